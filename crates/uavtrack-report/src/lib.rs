@@ -1,0 +1,3 @@
+//! Report layer of uavtrack: tables, CSV files, plots and Markdown reports
+//! built from the library's results. The library computes; this crate
+//! writes.

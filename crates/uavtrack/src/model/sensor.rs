@@ -1,0 +1,116 @@
+//! Range/bearing position sensor (spec §2).
+//!
+//! Each UAV measures every target's ground position `z = G χ + w`,
+//! `w ~ N(0, R)`. With `d = p − (x, y)` the ground offset UAV → target and
+//! `ρ² = |d|² + h²` the slant range squared,
+//!
+//! ```text
+//! σ_a = floor + range_noise   · ρ      (along the line of sight)
+//! σ_c = floor + bearing_noise · ρ      (across it)
+//! R   = σ_c² I + (σ_a² − σ_c²) d dᵀ / ρ²
+//! ```
+//!
+//! `R` is isotropic when the UAV is directly above the target; its smallest
+//! eigenvalue is at least `min(σ_a, σ_c)²`.
+
+use nalgebra::{Matrix2, Vector2};
+
+/// Noise parameters of one sensor.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorParams {
+    /// Along-line-of-sight standard deviation per metre of slant range.
+    pub range_noise: f64,
+    /// Across-line-of-sight standard deviation per metre of slant range (≈ rad).
+    pub bearing_noise: f64,
+    /// Standard deviation floor (m).
+    pub floor: f64,
+}
+
+impl Default for SensorParams {
+    /// The spec's defaults: 0.1, 0.0314, 1.0 m.
+    fn default() -> Self {
+        Self {
+            range_noise: 0.1,
+            bearing_noise: 0.0314,
+            floor: 1.0,
+        }
+    }
+}
+
+/// Measurement covariance, its inverse and what the adjoint needs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measurement {
+    /// `R` (m²).
+    pub cov: Matrix2<f64>,
+    /// `R⁻¹`.
+    pub info: Matrix2<f64>,
+}
+
+impl SensorParams {
+    /// Standard deviations `(σ_a, σ_c)` at slant range `rho`.
+    #[inline]
+    pub fn sigmas(&self, rho: f64) -> (f64, f64) {
+        (
+            self.floor + self.range_noise * rho,
+            self.floor + self.bearing_noise * rho,
+        )
+    }
+
+    /// `R` for ground offset `d` (UAV → target) at altitude `h`.
+    #[inline]
+    pub fn covariance(&self, d: Vector2<f64>, h: f64) -> Matrix2<f64> {
+        let rho2 = d.norm_squared() + h * h;
+        let (sa, sc) = self.sigmas(rho2.sqrt());
+        let a = sc * sc;
+        let m = (sa * sa - a) / rho2;
+        Matrix2::new(
+            a + m * d.x * d.x,
+            m * d.x * d.y,
+            m * d.x * d.y,
+            a + m * d.y * d.y,
+        )
+    }
+
+    /// `R` and `R⁻¹` for ground offset `d` at altitude `h`.
+    #[inline]
+    pub fn measurement(&self, d: Vector2<f64>, h: f64) -> Measurement {
+        let cov = self.covariance(d, h);
+        Measurement {
+            cov,
+            info: inverse2(&cov),
+        }
+    }
+
+    /// Gradient of a scalar `J` with respect to the offset `d`, given
+    /// `R̄ = ∂J/∂R` (symmetric).
+    ///
+    /// With `R = a(ρ) I + m(ρ) d dᵀ`, `a = σ_c²`, `m = (σ_a² − σ_c²)/ρ²`:
+    /// `∂J/∂d = (tr(R̄) a′ + dᵀR̄d m′) d/ρ + 2 m R̄ d`.
+    #[inline]
+    pub fn covariance_adjoint(&self, d: Vector2<f64>, h: f64, rbar: &Matrix2<f64>) -> Vector2<f64> {
+        let rho2 = d.norm_squared() + h * h;
+        let rho = rho2.sqrt();
+        let (sa, sc) = self.sigmas(rho);
+        let m = (sa * sa - sc * sc) / rho2;
+        let da = 2.0 * sc * self.bearing_noise;
+        let dm = (2.0 * sa * self.range_noise - 2.0 * sc * self.bearing_noise) / rho2
+            - 2.0 * (sa * sa - sc * sc) / (rho2 * rho);
+        let rd = rbar * d;
+        let s = (rbar.trace() * da + d.dot(&rd) * dm) / rho;
+        d * s + rd * (2.0 * m)
+    }
+}
+
+/// Inverse of a 2×2 matrix by the adjugate (no pivoting needed for the SPD
+/// matrices this crate inverts).
+#[inline]
+pub fn inverse2(m: &Matrix2<f64>) -> Matrix2<f64> {
+    let det = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
+    let inv = 1.0 / det;
+    Matrix2::new(
+        m[(1, 1)] * inv,
+        -m[(0, 1)] * inv,
+        -m[(1, 0)] * inv,
+        m[(0, 0)] * inv,
+    )
+}

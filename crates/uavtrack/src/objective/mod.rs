@@ -1,0 +1,358 @@
+//! The NBO objective and its exact gradient (spec §3).
+//!
+//! ```text
+//! J(u) = Σ_{k=1..H} Σ_i c(P_{i,k}),
+//! Pp_{i,k} = F_i P_{i,k-1} F_iᵀ + Q_i,
+//! P_{i,k}  = (Pp_{i,k}⁻¹ + Σ_j Gᵀ R_{ij,k}⁻¹ G)⁻¹,
+//! ```
+//!
+//! where `R_{ij,k}` is the sensor covariance of UAV `j` for target `i` at the
+//! target's nominal position `G ξ_{i,k}` (`ξ_{i,k} = F^k ξ_{i,0}`) and UAV
+//! `j`'s position after `k` steps of the plan.
+//!
+//! [`NboObjective`] owns a workspace sized once per problem; every
+//! evaluation reuses it (no allocation in the hot loop). The gradient is a
+//! hand-derived reverse-mode (adjoint) pass: with `P̄ = ∂J/∂P`,
+//!
+//! ```text
+//! S̄ = −(P Gᵀ)ᵀ P̄ (P Gᵀ),   P̄p = Lᵀ P̄ L  (L = P Pp⁻¹ = I − K G),
+//! P̄_{k−1} = c′ + Fᵀ P̄p F,   R̄_j = −R_j⁻¹ S̄ R_j⁻¹,
+//! ```
+//!
+//! then through the sensor model to the UAV positions and back through the
+//! kinematics to the controls. It costs about three evaluations of `J`.
+//!
+//! Two parametrisations of the decision vector are supported
+//! ([`Parametrization`]): the controls `(a_k, φ_k)` of the spec, where the
+//! speed clamp makes `J` non-smooth where the clamp starts to bind, and the
+//! speeds `(V_{k+1}, φ_k)`, in which `J` is smooth and the speed envelope
+//! becomes linear constraints (see [`crate::solver`]).
+
+use crate::filter::{ObjectiveKind, update_cov};
+use crate::model::sensor::inverse2;
+use crate::model::{SensorParams, TargetModel, UavLimits, UavState};
+use crate::problem::Problem;
+use nalgebra::{Matrix2, Matrix4, Matrix4x2, Vector2};
+
+/// Meaning of the flat decision vector `x` (pairs per UAV `j` and step `k`,
+/// index `(j H + k) 2`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Parametrization {
+    /// `x = (a_k, φ_k)`: acceleration (m/s²) and bank (rad); speeds follow
+    /// the clamped model `V_{k+1} = clamp(V_k + a_k T)`.
+    Controls,
+    /// `x = (V_{k+1}, φ_k)`: the speed after step `k` (m/s) and bank (rad);
+    /// the dynamics use the speeds as given (no clamp).
+    Speeds,
+}
+
+#[derive(Debug, Clone)]
+struct UavData {
+    init: UavState,
+    limits: UavLimits,
+    altitude: f64,
+    sensor: SensorParams,
+}
+
+#[derive(Debug, Clone)]
+struct TargetData {
+    model: TargetModel,
+    cov0: Matrix4<f64>,
+    /// Nominal positions at steps 1..=H.
+    positions: Vec<Vector2<f64>>,
+}
+
+/// The NBO objective of one problem with its evaluation workspace.
+#[derive(Debug, Clone)]
+pub struct NboObjective {
+    h: usize,
+    dt: f64,
+    g: f64,
+    kind: ObjectiveKind,
+    weight: Matrix4<f64>,
+    uavs: Vec<UavData>,
+    targets: Vec<TargetData>,
+    // --- workspace ---
+    /// UAV states, `(H+1)` per UAV.
+    states: Vec<UavState>,
+    /// Whether the clamp was inactive in step k (per UAV, H).
+    free: Vec<bool>,
+    /// Offsets `d = p − (x, y)`, per (target, step, UAV).
+    offsets: Vec<Vector2<f64>>,
+    /// `R⁻¹` per (target, step, UAV).
+    infos: Vec<Matrix2<f64>>,
+    /// Posteriors per (target, step).
+    posts: Vec<Matrix4<f64>>,
+    /// Gains per (target, step).
+    gains: Vec<Matrix4x2<f64>>,
+    /// Per-step cost `Σ_i c(P_{i,k})`.
+    step_costs: Vec<f64>,
+    /// `∂J/∂(x, y)` per UAV and step 1..=H (index k-1).
+    pos_bar: Vec<Vector2<f64>>,
+}
+
+impl NboObjective {
+    /// Objective of `problem`; allocates the workspace once.
+    pub fn new(problem: &Problem) -> Self {
+        let h = problem.horizon;
+        let (nu, nt) = (problem.uavs.len(), problem.targets.len());
+        let uavs = problem
+            .uavs
+            .iter()
+            .map(|u| UavData {
+                init: u.state,
+                limits: u.limits,
+                altitude: u.altitude,
+                sensor: u.sensor,
+            })
+            .collect();
+        let targets = (0..nt)
+            .map(|i| TargetData {
+                model: problem.target_model(i),
+                cov0: problem.targets[i].cov,
+                positions: problem
+                    .nominal_means(i)
+                    .iter()
+                    .map(|m| Vector2::new(m[0], m[1]))
+                    .collect(),
+            })
+            .collect();
+        Self {
+            h,
+            dt: problem.dt,
+            g: problem.gravity,
+            kind: problem.objective,
+            weight: problem.objective.weight(),
+            uavs,
+            targets,
+            states: vec![problem.uavs[0].state; nu * (h + 1)],
+            free: vec![true; nu * h],
+            offsets: vec![Vector2::zeros(); nt * h * nu],
+            infos: vec![Matrix2::zeros(); nt * h * nu],
+            posts: vec![Matrix4::zeros(); nt * h],
+            gains: vec![Matrix4x2::zeros(); nt * h],
+            step_costs: vec![0.0; h],
+            pos_bar: vec![Vector2::zeros(); nu * h],
+        }
+    }
+
+    /// Length of the decision vector (`2 H` per UAV).
+    pub fn dim(&self) -> usize {
+        2 * self.h * self.uavs.len()
+    }
+
+    /// Horizon `H`.
+    pub fn horizon(&self) -> usize {
+        self.h
+    }
+
+    /// Per-step costs `Σ_i c(P_{i,k})`, `k = 1..=H`, of the last evaluation.
+    pub fn step_costs(&self) -> &[f64] {
+        &self.step_costs
+    }
+
+    /// UAV states `s_0..s_H` of UAV `j` from the last evaluation.
+    pub fn trajectory(&self, j: usize) -> &[UavState] {
+        &self.states[j * (self.h + 1)..(j + 1) * (self.h + 1)]
+    }
+
+    /// Posterior covariance of target `i` at step `k` (1..=H) from the last
+    /// evaluation.
+    pub fn posterior(&self, i: usize, k: usize) -> &Matrix4<f64> {
+        &self.posts[i * self.h + k - 1]
+    }
+
+    /// `J(x)`.
+    pub fn value(&mut self, x: &[f64], param: Parametrization) -> f64 {
+        debug_assert_eq!(x.len(), self.dim());
+        self.rollout(x, param);
+        self.filter_forward()
+    }
+
+    /// `J(x)`, writing `∇J(x)` into `grad`.
+    ///
+    /// Where the speed clamp binds (controls parametrisation) the gradient
+    /// is the one-sided derivative with the clamp's derivative taken as 1
+    /// when `V + a T` lies in `[V_min, V_max]` and 0 outside.
+    pub fn value_and_gradient(&mut self, x: &[f64], param: Parametrization, grad: &mut [f64]) -> f64 {
+        debug_assert_eq!(x.len(), self.dim());
+        debug_assert_eq!(grad.len(), self.dim());
+        self.rollout(x, param);
+        let j = self.filter_forward();
+        self.filter_backward();
+        self.kinematics_backward(x, param, grad);
+        j
+    }
+
+    /// Converts a control vector into the speeds parametrisation (the speeds
+    /// the clamped model flies).
+    pub fn controls_to_speeds(&self, u: &[f64], z: &mut [f64]) {
+        let h = self.h;
+        for (j, uav) in self.uavs.iter().enumerate() {
+            let mut v = uav.init.speed;
+            for k in 0..h {
+                let i = (j * h + k) * 2;
+                v = (v + u[i] * self.dt).clamp(uav.limits.speed_min, uav.limits.speed_max);
+                z[i] = v;
+                z[i + 1] = u[i + 1];
+            }
+        }
+    }
+
+    /// Converts a speeds vector into controls: `a_k = (V_{k+1} − V_k)/T`,
+    /// clamped into `±accel_max` against rounding.
+    pub fn speeds_to_controls(&self, z: &[f64], u: &mut [f64]) {
+        let h = self.h;
+        for (j, uav) in self.uavs.iter().enumerate() {
+            let mut v = uav.init.speed;
+            let amax = uav.limits.accel_max;
+            for k in 0..h {
+                let i = (j * h + k) * 2;
+                u[i] = ((z[i] - v) / self.dt).clamp(-amax, amax);
+                u[i + 1] = z[i + 1];
+                v = z[i];
+            }
+        }
+    }
+
+    fn rollout(&mut self, x: &[f64], param: Parametrization) {
+        let (h, dt, g) = (self.h, self.dt, self.g);
+        for (j, uav) in self.uavs.iter().enumerate() {
+            let base = j * (h + 1);
+            let mut s = uav.init;
+            self.states[base] = s;
+            for k in 0..h {
+                let i = (j * h + k) * 2;
+                s = match param {
+                    Parametrization::Controls => {
+                        let pre = s.speed + x[i] * dt;
+                        self.free[j * h + k] = pre >= uav.limits.speed_min && pre <= uav.limits.speed_max;
+                        s.step(
+                            crate::model::Control {
+                                accel: x[i],
+                                bank: x[i + 1],
+                            },
+                            &uav.limits,
+                            dt,
+                            g,
+                        )
+                    }
+                    Parametrization::Speeds => s.step_to_speed(x[i], x[i + 1], dt, g),
+                };
+                self.states[base + k + 1] = s;
+            }
+        }
+    }
+
+    fn filter_forward(&mut self) -> f64 {
+        let (h, nu) = (self.h, self.uavs.len());
+        self.step_costs.iter_mut().for_each(|c| *c = 0.0);
+        let mut total = 0.0;
+        for (ti, t) in self.targets.iter().enumerate() {
+            let mut p = t.cov0;
+            for k in 0..h {
+                let pp = t.model.predict_cov(&p);
+                let tp = t.positions[k];
+                let r_eff = if nu == 1 {
+                    let s = &self.states[k + 1];
+                    let d = tp - Vector2::new(s.x, s.y);
+                    let u = &self.uavs[0];
+                    let cov = u.sensor.covariance(d, u.altitude);
+                    let idx = (ti * h + k) * nu;
+                    self.offsets[idx] = d;
+                    self.infos[idx] = inverse2(&cov);
+                    cov
+                } else {
+                    let mut info = Matrix2::zeros();
+                    for (j, u) in self.uavs.iter().enumerate() {
+                        let s = &self.states[j * (h + 1) + k + 1];
+                        let d = tp - Vector2::new(s.x, s.y);
+                        let rinv = inverse2(&u.sensor.covariance(d, u.altitude));
+                        let idx = (ti * h + k) * nu + j;
+                        self.offsets[idx] = d;
+                        self.infos[idx] = rinv;
+                        info += rinv;
+                    }
+                    inverse2(&info)
+                };
+                let up = update_cov(&pp, &r_eff);
+                p = up.cov;
+                self.posts[ti * h + k] = p;
+                self.gains[ti * h + k] = up.gain;
+                let c = self.kind.cost(&p);
+                self.step_costs[k] += c;
+                total += c;
+            }
+        }
+        total
+    }
+
+    fn filter_backward(&mut self) {
+        let (h, nu) = (self.h, self.uavs.len());
+        self.pos_bar.iter_mut().for_each(|v| *v = Vector2::zeros());
+        for (ti, t) in self.targets.iter().enumerate() {
+            let f = &t.model.f;
+            let mut pbar = Matrix4::zeros();
+            for k in (0..h).rev() {
+                pbar += self.weight;
+                let p = &self.posts[ti * h + k];
+                let gain = &self.gains[ti * h + k];
+                // S̄ = −(P Gᵀ)ᵀ P̄ (P Gᵀ)
+                let pg: Matrix4x2<f64> = p.fixed_columns::<2>(0).into_owned();
+                let sbar = -(pg.transpose() * pbar * pg);
+                for j in 0..nu {
+                    let idx = (ti * h + k) * nu + j;
+                    let rinv = &self.infos[idx];
+                    let rbar = -(rinv * sbar * rinv);
+                    let u = &self.uavs[j];
+                    let gd = u.sensor.covariance_adjoint(self.offsets[idx], u.altitude, &rbar);
+                    // d = p_target − p_uav
+                    self.pos_bar[j * h + k] -= gd;
+                }
+                // P̄p = Lᵀ P̄ L, L = I − K G
+                let mut l = Matrix4::identity();
+                {
+                    let mut c = l.fixed_columns_mut::<2>(0);
+                    c -= gain;
+                }
+                let ppbar = l.transpose() * pbar * l;
+                pbar = f.transpose() * ppbar * f;
+            }
+        }
+    }
+
+    fn kinematics_backward(&self, x: &[f64], param: Parametrization, grad: &mut [f64]) {
+        let (h, dt, g) = (self.h, self.dt, self.g);
+        for j in 0..self.uavs.len() {
+            let (mut xb, mut yb, mut thb, mut vb) = (0.0, 0.0, 0.0, 0.0);
+            for k in (0..h).rev() {
+                // Step k → k+1; position k+1 observed.
+                let pb = self.pos_bar[j * h + k];
+                xb += pb.x;
+                yb += pb.y;
+                let s = &self.states[j * (h + 1) + k];
+                let i = (j * h + k) * 2;
+                let (sn, cs) = s.heading.sin_cos();
+                let tb = x[i + 1].tan();
+                let v = s.speed;
+                grad[i + 1] = thb * g * dt * (1.0 + tb * tb) / v;
+                let vb_kin = dt * (cs * xb + sn * yb) - thb * g * dt * tb / (v * v);
+                match param {
+                    Parametrization::Controls => {
+                        let pass = if self.free[j * h + k] { vb } else { 0.0 };
+                        grad[i] = pass * dt;
+                        vb = vb_kin + pass;
+                    }
+                    Parametrization::Speeds => {
+                        grad[i] = vb;
+                        vb = vb_kin;
+                    }
+                }
+                thb += v * dt * (cs * yb - sn * xb);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;

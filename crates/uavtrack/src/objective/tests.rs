@@ -1,0 +1,148 @@
+use super::*;
+use crate::scenario::Scenario;
+use proptest::prelude::*;
+
+fn central_diff(obj: &mut NboObjective, x: &[f64], param: Parametrization, i: usize, h: f64) -> f64 {
+    let mut xp = x.to_vec();
+    let mut xm = x.to_vec();
+    xp[i] += h;
+    xm[i] -= h;
+    (obj.value(&xp, param) - obj.value(&xm, param)) / (2.0 * h)
+}
+
+#[test]
+fn paper_zero_plan_is_finite_and_positive() {
+    let s = Scenario::preset("paper").unwrap();
+    let mut obj = NboObjective::new(&s.problem);
+    let x = vec![0.0; obj.dim()];
+    let j = obj.value(&x, Parametrization::Controls);
+    assert!(j.is_finite() && j > 0.0);
+    let sum: f64 = obj.step_costs().iter().sum();
+    assert!((sum - j).abs() <= 1e-12 * j);
+}
+
+#[test]
+fn speeds_and_controls_agree_inside_the_envelope() {
+    let s = Scenario::preset("team").unwrap();
+    let mut obj = NboObjective::new(&s.problem);
+    let n = obj.dim();
+    let u: Vec<f64> = (0..n).map(|i| if i % 2 == 0 { 0.7 } else { 0.02 }).collect();
+    let mut z = vec![0.0; n];
+    obj.controls_to_speeds(&u, &mut z);
+    let ju = obj.value(&u, Parametrization::Controls);
+    let jz = obj.value(&z, Parametrization::Speeds);
+    assert!((ju - jz).abs() <= 1e-12 * ju, "{ju} vs {jz}");
+}
+
+/// Scenario with `nu` UAVs and `nt` targets built from a seed vector.
+fn random_problem(nu: usize, nt: usize, h: usize, kind: &str, r: &[f64]) -> Problem {
+    let mut text = format!("name = \"rnd\"\ndt = {}\nhorizon = {h}\n[objective]\nkind = \"{kind}\"\n", 0.5 + r[0]);
+    for j in 0..nu {
+        let o = 1 + 6 * j;
+        text += &format!(
+            "[[uav]]\nx = {}\ny = {}\nspeed = {}\nheading_deg = {}\naltitude = {}\nspeed_min = 5.0\nspeed_max = 20.0\naccel_max = 3.0\nbank_max_deg = 30.0\n",
+            200.0 * r[o] - 100.0,
+            200.0 * r[o + 1] - 100.0,
+            6.0 + 12.0 * r[o + 2],
+            360.0 * r[o + 3],
+            20.0 + 80.0 * r[o + 4]
+        );
+    }
+    for i in 0..nt {
+        let o = 20 + 6 * i;
+        text += &format!(
+            "[[target]]\nx = {}\ny = {}\nvx = {}\nvy = {}\nprocess_noise = {}\npos_std = {}\nvel_std = 2.0\n",
+            250.0 * r[o] - 125.0,
+            250.0 * r[o + 1] - 125.0,
+            4.0 * r[o + 2] - 2.0,
+            4.0 * r[o + 3] - 2.0,
+            r[o + 4],
+            3.0 + 20.0 * r[o + 5]
+        );
+    }
+    Scenario::from_toml_str(&text).unwrap().problem
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    /// ∇J from the adjoint equals central finite differences (both
+    /// parametrisations, several UAVs and targets, both objective kinds).
+    #[test]
+    fn gradient_matches_finite_differences(
+        nu in 1usize..=3, nt in 1usize..=3, h in 1usize..=12, position in any::<bool>(),
+        r in proptest::collection::vec(0.0f64..1.0, 40),
+        xs in proptest::collection::vec(-1.0f64..1.0, 72),
+        speeds in any::<bool>(),
+    ) {
+        let p = random_problem(nu, nt, h, if position { "position" } else { "trace" }, &r);
+        let mut obj = NboObjective::new(&p);
+        let n = obj.dim();
+        // Controls well inside the box; the speed clamp is kept away from its
+        // kinks by a small acceleration scale (the clamp is tested separately).
+        let mut x: Vec<f64> = (0..n).map(|i| if i % 2 == 0 { 0.3 * xs[i] } else { 0.45 * xs[i] }).collect();
+        let param = if speeds {
+            let u = x.clone();
+            obj.controls_to_speeds(&u, &mut x);
+            Parametrization::Speeds
+        } else {
+            Parametrization::Controls
+        };
+        let mut g = vec![0.0; n];
+        let j = obj.value_and_gradient(&x, param, &mut g);
+        prop_assert!(j.is_finite());
+        let scale = g.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-8);
+        for i in 0..n {
+            let fd = central_diff(&mut obj, &x, param, i, 1e-6);
+            prop_assert!((fd - g[i]).abs() <= 1e-5 * scale + 1e-7 * j,
+                "component {i}: adjoint {} vs fd {fd} (scale {scale})", g[i]);
+        }
+    }
+
+    /// Posterior covariances stay symmetric positive definite over long
+    /// horizons.
+    #[test]
+    fn covariances_stay_spd(
+        nu in 1usize..=2, nt in 1usize..=3,
+        r in proptest::collection::vec(0.0f64..1.0, 40),
+        xs in proptest::collection::vec(-1.0f64..1.0, 800),
+    ) {
+        let h = 200;
+        let p = random_problem(nu, nt, h, "trace", &r);
+        let mut obj = NboObjective::new(&p);
+        let n = obj.dim();
+        let x: Vec<f64> = (0..n).map(|i| xs[i % xs.len()] * if i % 2 == 0 { 3.0 } else { 0.5 }).collect();
+        let j = obj.value(&x, Parametrization::Controls);
+        prop_assert!(j.is_finite());
+        for i in 0..nt {
+            for k in 1..=h {
+                let c = obj.posterior(i, k);
+                prop_assert!((c - c.transpose()).abs().max() == 0.0);
+                let chol = c.cholesky();
+                prop_assert!(chol.is_some(), "P[{i}][{k}] not positive definite: {c}");
+            }
+        }
+    }
+}
+
+/// Where the clamp binds, the adjoint gives the one-sided derivative
+/// that the finite difference on the inner side sees.
+#[test]
+fn gradient_where_the_clamp_binds() {
+    let s = Scenario::preset("paper").unwrap();
+    let mut obj = NboObjective::new(&s.problem);
+    let n = obj.dim();
+    // Full acceleration: speed saturates at 15 m/s after one step.
+    let x: Vec<f64> = (0..n).map(|i| if i % 2 == 0 { 5.0 } else { 0.03 }).collect();
+    let mut g = vec![0.0; n];
+    obj.value_and_gradient(&x, Parametrization::Controls, &mut g);
+    // a_1..: clamp binds (V already 15): derivative is exactly 0.
+    for k in 1..10 {
+        assert_eq!(g[2 * k], 0.0);
+    }
+    // Banks are unaffected by the clamp: compare with FD.
+    for k in 0..10 {
+        let fd = central_diff(&mut obj, &x, Parametrization::Controls, 2 * k + 1, 1e-6);
+        assert!((fd - g[2 * k + 1]).abs() <= 1e-5 * fd.abs().max(1.0));
+    }
+}

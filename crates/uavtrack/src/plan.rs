@@ -1,0 +1,173 @@
+//! Control plans and their JSON form (spec §7).
+//!
+//! A [`Plan`] holds one list of `H` controls per UAV. The flat layout used by
+//! the objective and the solvers is `x[(j H + k) 2 + 0] = a` (m/s²) and
+//! `x[(j H + k) 2 + 1] = φ` (rad) for UAV `j`, step `k`.
+//!
+//! JSON (degrees for angles):
+//! `{"controls": [[{"accel": 0.0, "bank_deg": 3.0}, ...], ...]}`.
+
+use crate::error::InputError;
+use crate::model::Control;
+use crate::problem::Problem;
+use serde_json::Value;
+
+/// A plan: `controls[j][k]` is UAV `j`'s control at step `k`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    /// One list of controls per UAV.
+    pub controls: Vec<Vec<Control>>,
+}
+
+impl Plan {
+    /// The all-zero plan for `problem` (straight, constant-speed flight).
+    pub fn zeros(problem: &Problem) -> Self {
+        Self {
+            controls: vec![vec![Control::default(); problem.horizon]; problem.uavs.len()],
+        }
+    }
+
+    /// Plan from a flat vector with `n_uav` UAVs.
+    pub fn from_flat(x: &[f64], n_uav: usize) -> Self {
+        let h = x.len() / (2 * n_uav.max(1));
+        let controls = (0..n_uav)
+            .map(|j| {
+                (0..h)
+                    .map(|k| Control {
+                        accel: x[(j * h + k) * 2],
+                        bank: x[(j * h + k) * 2 + 1],
+                    })
+                    .collect()
+            })
+            .collect();
+        Self { controls }
+    }
+
+    /// The flat vector of this plan.
+    pub fn to_flat(&self) -> Vec<f64> {
+        self.controls
+            .iter()
+            .flat_map(|row| row.iter().flat_map(|c| [c.accel, c.bank]))
+            .collect()
+    }
+
+    /// Checks the plan's shape and bounds against `problem`.
+    pub fn validate(&self, problem: &Problem) -> Result<(), InputError> {
+        if self.controls.len() != problem.uavs.len() {
+            return Err(InputError::new(
+                "controls",
+                format!(
+                    "expected one list per UAV ({} UAVs), got {} lists",
+                    problem.uavs.len(),
+                    self.controls.len()
+                ),
+            ));
+        }
+        for (j, (row, uav)) in self.controls.iter().zip(&problem.uavs).enumerate() {
+            if row.len() != problem.horizon {
+                return Err(InputError::new(
+                    format!("controls[{j}]"),
+                    format!(
+                        "expected {} steps (the horizon), got {}",
+                        problem.horizon,
+                        row.len()
+                    ),
+                ));
+            }
+            for (k, c) in row.iter().enumerate() {
+                let lim = &uav.limits;
+                // Tolerate rounding from the degree conversion at the bound.
+                let tol = 1e-12;
+                if c.accel.abs() > lim.accel_max * (1.0 + tol) {
+                    return Err(InputError::new(
+                        format!("controls[{j}][{k}].accel"),
+                        format!("must be within ±{} (uav[{j}].accel_max), got {}", lim.accel_max, c.accel),
+                    ));
+                }
+                if c.bank.abs() > lim.bank_max * (1.0 + tol) {
+                    return Err(InputError::new(
+                        format!("controls[{j}][{k}].bank_deg"),
+                        format!(
+                            "must be within ±{} (uav[{j}].bank_max_deg), got {}",
+                            lim.bank_max.to_degrees(),
+                            c.bank.to_degrees()
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Parses plan JSON text. Shape and bounds are checked separately by
+    /// [`Plan::validate`].
+    pub fn from_json_str(text: &str) -> Result<Self, InputError> {
+        let v: Value = serde_json::from_str(text)
+            .map_err(|e| InputError::new("plan", format!("invalid JSON: {e}")))?;
+        Self::from_json_value(&v)
+    }
+
+    /// Parses the plan from a JSON value holding a `"controls"` array.
+    pub fn from_json_value(v: &Value) -> Result<Self, InputError> {
+        let obj = v
+            .as_object()
+            .ok_or_else(|| InputError::new("plan", "expected a JSON object with \"controls\""))?;
+        let rows = obj
+            .get("controls")
+            .ok_or_else(|| InputError::new("controls", "missing key"))?
+            .as_array()
+            .ok_or_else(|| InputError::new("controls", "expected an array of arrays"))?;
+        let mut controls = Vec::with_capacity(rows.len());
+        for (j, row) in rows.iter().enumerate() {
+            let row = row
+                .as_array()
+                .ok_or_else(|| InputError::new(format!("controls[{j}]"), "expected an array"))?;
+            let mut out = Vec::with_capacity(row.len());
+            for (k, item) in row.iter().enumerate() {
+                let key = format!("controls[{j}][{k}]");
+                let item = item
+                    .as_object()
+                    .ok_or_else(|| InputError::new(&key, "expected an object {\"accel\", \"bank_deg\"}"))?;
+                for name in item.keys() {
+                    if name != "accel" && name != "bank_deg" {
+                        return Err(InputError::new(format!("{key}.{name}"), "unknown key"));
+                    }
+                }
+                let num = |name: &str| -> Result<f64, InputError> {
+                    let v = item
+                        .get(name)
+                        .ok_or_else(|| InputError::new(format!("{key}.{name}"), "missing key"))?;
+                    let x = v.as_f64().ok_or_else(|| {
+                        InputError::new(format!("{key}.{name}"), format!("expected a number, got {v}"))
+                    })?;
+                    if !x.is_finite() {
+                        return Err(InputError::new(format!("{key}.{name}"), "must be finite"));
+                    }
+                    Ok(x)
+                };
+                out.push(Control {
+                    accel: num("accel")?,
+                    bank: num("bank_deg")?.to_radians(),
+                });
+            }
+            controls.push(out);
+        }
+        Ok(Self { controls })
+    }
+
+    /// The plan as JSON (the `"controls"` array, degrees for banks).
+    pub fn to_json_value(&self) -> Value {
+        Value::Array(
+            self.controls
+                .iter()
+                .map(|row| {
+                    Value::Array(
+                        row.iter()
+                            .map(|c| serde_json::json!({"accel": c.accel, "bank_deg": c.bank.to_degrees()}))
+                            .collect(),
+                    )
+                })
+                .collect(),
+        )
+    }
+}

@@ -1,0 +1,348 @@
+//! TOML → validated [`Scenario`], with errors that name the key.
+
+use super::Scenario;
+use crate::error::InputError;
+use crate::filter::ObjectiveKind;
+use crate::model::{SensorParams, UavLimits, UavState};
+use crate::problem::{DiscreteActions, Problem, TargetBelief, Uav, initial_cov};
+use nalgebra::Vector4;
+use toml::{Table, Value};
+
+/// Reads keys of one TOML table, remembering which were used so unknown keys
+/// can be reported.
+struct Section<'a> {
+    path: String,
+    table: &'a Table,
+    used: Vec<&'static str>,
+}
+
+impl<'a> Section<'a> {
+    fn new(path: impl Into<String>, table: &'a Table) -> Self {
+        Self {
+            path: path.into(),
+            table,
+            used: Vec::new(),
+        }
+    }
+
+    fn key(&self, name: &str) -> String {
+        if self.path.is_empty() {
+            name.to_string()
+        } else {
+            format!("{}.{name}", self.path)
+        }
+    }
+
+    fn err(&self, name: &str, msg: impl Into<String>) -> InputError {
+        InputError::new(self.key(name), msg)
+    }
+
+    fn get(&mut self, name: &'static str) -> Option<&'a Value> {
+        self.used.push(name);
+        self.table.get(name)
+    }
+
+    fn opt_f64(&mut self, name: &'static str) -> Result<Option<f64>, InputError> {
+        match self.get(name) {
+            None => Ok(None),
+            Some(v) => {
+                let x = match v {
+                    Value::Float(x) => *x,
+                    Value::Integer(i) => *i as f64,
+                    other => {
+                        return Err(self.err(name, format!("expected a number, got {}", type_name(other))));
+                    }
+                };
+                if !x.is_finite() {
+                    return Err(self.err(name, format!("must be finite, got {x}")));
+                }
+                Ok(Some(x))
+            }
+        }
+    }
+
+    fn f64(&mut self, name: &'static str) -> Result<f64, InputError> {
+        self.opt_f64(name)?
+            .ok_or_else(|| self.err(name, "missing required key"))
+    }
+
+    fn f64_where(
+        &mut self,
+        name: &'static str,
+        ok: impl Fn(f64) -> bool,
+        domain: &str,
+    ) -> Result<f64, InputError> {
+        let x = self.f64(name)?;
+        self.check(name, x, ok, domain)
+    }
+
+    fn check(&self, name: &str, x: f64, ok: impl Fn(f64) -> bool, domain: &str) -> Result<f64, InputError> {
+        if ok(x) {
+            Ok(x)
+        } else {
+            Err(self.err(name, format!("must be {domain}, got {x}")))
+        }
+    }
+
+    fn opt_table(&mut self, name: &'static str) -> Result<Option<&'a Table>, InputError> {
+        match self.get(name) {
+            None => Ok(None),
+            Some(Value::Table(t)) => Ok(Some(t)),
+            Some(other) => Err(self.err(name, format!("expected a table, got {}", type_name(other)))),
+        }
+    }
+
+    fn f64_list(&mut self, name: &'static str) -> Result<Vec<f64>, InputError> {
+        let v = self
+            .get(name)
+            .ok_or_else(|| self.err(name, "missing required key"))?;
+        let arr = v
+            .as_array()
+            .ok_or_else(|| self.err(name, format!("expected an array of numbers, got {}", type_name(v))))?;
+        if arr.is_empty() {
+            return Err(self.err(name, "must not be empty"));
+        }
+        arr.iter()
+            .enumerate()
+            .map(|(i, v)| {
+                let x = match v {
+                    Value::Float(x) => *x,
+                    Value::Integer(i) => *i as f64,
+                    other => {
+                        return Err(self.err(
+                            &format!("{name}[{i}]"),
+                            format!("expected a number, got {}", type_name(other)),
+                        ));
+                    }
+                };
+                if x.is_finite() {
+                    Ok(x)
+                } else {
+                    Err(self.err(&format!("{name}[{i}]"), format!("must be finite, got {x}")))
+                }
+            })
+            .collect()
+    }
+
+    /// Errors on the first key that was never asked for.
+    fn finish(self) -> Result<(), InputError> {
+        for k in self.table.keys() {
+            if !self.used.iter().any(|u| u == k) {
+                return Err(InputError::new(self.key(k), "unknown key"));
+            }
+        }
+        Ok(())
+    }
+}
+
+fn type_name(v: &Value) -> &'static str {
+    match v {
+        Value::String(_) => "a string",
+        Value::Integer(_) => "an integer",
+        Value::Float(_) => "a float",
+        Value::Boolean(_) => "a boolean",
+        Value::Datetime(_) => "a datetime",
+        Value::Array(_) => "an array",
+        Value::Table(_) => "a table",
+    }
+}
+
+fn array_of_tables<'a>(top: &mut Section<'a>, name: &'static str) -> Result<Vec<&'a Table>, InputError> {
+    let v = top
+        .get(name)
+        .ok_or_else(|| top.err(name, format!("missing required key (at least one [[{name}]])")))?;
+    let arr = v
+        .as_array()
+        .ok_or_else(|| top.err(name, format!("expected an array of tables [[{name}]], got {}", type_name(v))))?;
+    if arr.is_empty() {
+        return Err(top.err(name, format!("at least one [[{name}]] is required")));
+    }
+    arr.iter()
+        .enumerate()
+        .map(|(i, v)| {
+            v.as_table().ok_or_else(|| {
+                InputError::new(format!("{name}[{i}]"), format!("expected a table, got {}", type_name(v)))
+            })
+        })
+        .collect()
+}
+
+const POS: &str = "> 0";
+const NONNEG: &str = ">= 0";
+
+pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
+    let table: Table = text.parse().map_err(|e: toml::de::Error| {
+        let msg = e.message().to_string();
+        InputError::new("scenario", format!("invalid TOML: {msg}"))
+    })?;
+    let mut top = Section::new("", &table);
+
+    let name = match top.get("name") {
+        None => "scenario".to_string(),
+        Some(Value::String(s)) => s.clone(),
+        Some(other) => return Err(top.err("name", format!("expected a string, got {}", type_name(other)))),
+    };
+    let dt = top.f64_where("dt", |x| x > 0.0, POS)?;
+    let horizon = match top.get("horizon") {
+        None => return Err(top.err("horizon", "missing required key")),
+        Some(Value::Integer(h)) if *h >= 1 => *h as usize,
+        Some(Value::Integer(h)) => return Err(top.err("horizon", format!("must be >= 1, got {h}"))),
+        Some(other) => {
+            return Err(top.err("horizon", format!("expected an integer, got {}", type_name(other))));
+        }
+    };
+    let gravity = match top.opt_f64("gravity")? {
+        None => 9.81,
+        Some(g) => top.check("gravity", g, |x| x > 0.0, POS)?,
+    };
+
+    let objective = match top.opt_table("objective")? {
+        None => ObjectiveKind::Trace,
+        Some(t) => {
+            let mut s = Section::new("objective", t);
+            let kind = match s.get("kind") {
+                None => ObjectiveKind::Trace,
+                Some(Value::String(k)) if k == "trace" => ObjectiveKind::Trace,
+                Some(Value::String(k)) if k == "position" => ObjectiveKind::Position,
+                Some(Value::String(k)) => {
+                    return Err(s.err("kind", format!("must be \"trace\" or \"position\", got \"{k}\"")));
+                }
+                Some(other) => return Err(s.err("kind", format!("expected a string, got {}", type_name(other)))),
+            };
+            s.finish()?;
+            kind
+        }
+    };
+
+    let discrete_table = top.opt_table("discrete")?;
+    let uav_tables = array_of_tables(&mut top, "uav")?;
+    let target_tables = array_of_tables(&mut top, "target")?;
+    top.finish()?;
+
+    let mut uavs = Vec::with_capacity(uav_tables.len());
+    for (j, t) in uav_tables.iter().enumerate() {
+        let mut s = Section::new(format!("uav[{j}]"), t);
+        let x = s.f64("x")?;
+        let y = s.f64("y")?;
+        let speed_min = s.f64_where("speed_min", |v| v > 0.0, POS)?;
+        let speed_max = s.f64_where("speed_max", |v| v >= speed_min, &format!(">= speed_min ({speed_min})"))?;
+        let speed = s.f64_where(
+            "speed",
+            |v| v >= speed_min && v <= speed_max,
+            &format!("within [speed_min, speed_max] = [{speed_min}, {speed_max}]"),
+        )?;
+        let heading = s.f64("heading_deg")?.to_radians();
+        let altitude = s.f64_where("altitude", |v| v > 0.0, POS)?;
+        let accel_max = s.f64_where("accel_max", |v| v >= 0.0, NONNEG)?;
+        let bank_max_deg = s.f64_where("bank_max_deg", |v| (0.0..90.0).contains(&v), "in [0, 90)")?;
+        let sensor = match s.opt_table("sensor")? {
+            None => SensorParams::default(),
+            Some(st) => {
+                let d = SensorParams::default();
+                let mut ss = Section::new(format!("uav[{j}].sensor"), st);
+                let read = |ss: &mut Section, name: &'static str, default: f64| -> Result<f64, InputError> {
+                    match ss.opt_f64(name)? {
+                        None => Ok(default),
+                        Some(v) => ss.check(name, v, |v| v >= 0.0, NONNEG),
+                    }
+                };
+                let range_noise = read(&mut ss, "range_noise", d.range_noise)?;
+                let bearing_noise = read(&mut ss, "bearing_noise", d.bearing_noise)?;
+                let floor = read(&mut ss, "floor", d.floor)?;
+                if floor == 0.0 && (range_noise == 0.0 || bearing_noise == 0.0) {
+                    return Err(ss.err(
+                        "floor",
+                        "must be > 0 when range_noise or bearing_noise is 0 (the measurement covariance would be singular)",
+                    ));
+                }
+                ss.finish()?;
+                SensorParams {
+                    range_noise,
+                    bearing_noise,
+                    floor,
+                }
+            }
+        };
+        s.finish()?;
+        uavs.push(Uav {
+            state: UavState {
+                x,
+                y,
+                speed,
+                heading,
+            },
+            altitude,
+            limits: UavLimits {
+                speed_min,
+                speed_max,
+                accel_max,
+                bank_max: bank_max_deg.to_radians(),
+            },
+            sensor,
+        });
+    }
+
+    let mut targets = Vec::with_capacity(target_tables.len());
+    for (i, t) in target_tables.iter().enumerate() {
+        let mut s = Section::new(format!("target[{i}]"), t);
+        let x = s.f64("x")?;
+        let y = s.f64("y")?;
+        let vx = s.f64("vx")?;
+        let vy = s.f64("vy")?;
+        let process_noise = s.f64_where("process_noise", |v| v >= 0.0, NONNEG)?;
+        let pos_std = s.f64_where("pos_std", |v| v > 0.0, POS)?;
+        let vel_std = s.f64_where("vel_std", |v| v > 0.0, POS)?;
+        s.finish()?;
+        targets.push(TargetBelief {
+            mean: Vector4::new(x, y, vx, vy),
+            cov: initial_cov(pos_std, vel_std),
+            process_noise,
+        });
+    }
+
+    let discrete = match discrete_table {
+        None => None,
+        Some(t) => {
+            let mut s = Section::new("discrete", t);
+            let accels = s.f64_list("accels")?;
+            let banks_deg = s.f64_list("banks_deg")?;
+            s.finish()?;
+            for (j, uav) in uavs.iter().enumerate() {
+                for (i, a) in accels.iter().enumerate() {
+                    if a.abs() > uav.limits.accel_max {
+                        return Err(InputError::new(
+                            format!("discrete.accels[{i}]"),
+                            format!("|{a}| exceeds uav[{j}].accel_max = {}", uav.limits.accel_max),
+                        ));
+                    }
+                }
+                let bank_max_deg = uav.limits.bank_max.to_degrees();
+                for (i, b) in banks_deg.iter().enumerate() {
+                    if b.abs() > bank_max_deg * (1.0 + 1e-12) {
+                        return Err(InputError::new(
+                            format!("discrete.banks_deg[{i}]"),
+                            format!("|{b}| exceeds uav[{j}].bank_max_deg = {bank_max_deg}"),
+                        ));
+                    }
+                }
+            }
+            Some(DiscreteActions {
+                accels,
+                banks: banks_deg.iter().map(|b| b.to_radians()).collect(),
+            })
+        }
+    };
+
+    Ok(Scenario {
+        name,
+        problem: Problem {
+            dt,
+            horizon,
+            gravity,
+            objective,
+            discrete,
+            uavs,
+            targets,
+        },
+    })
+}

@@ -1,0 +1,25 @@
+//! Built-in scenarios, embedded in the binary as TOML text.
+
+/// `(name, description, TOML)` of every preset.
+pub const PRESETS: &[(&str, &str, &str)] = &[
+    (
+        "paper",
+        "1 UAV, 1 target, H = 10: the seed problem's set-up (many local optima)",
+        include_str!("presets/paper.toml"),
+    ),
+    (
+        "team",
+        "2 UAVs, 3 targets, H = 10: fusion across UAVs",
+        include_str!("presets/team.toml"),
+    ),
+];
+
+/// The TOML text of preset `name`.
+pub fn toml(name: &str) -> Option<&'static str> {
+    PRESETS.iter().find(|p| p.0 == name).map(|p| p.2)
+}
+
+/// Names of all presets.
+pub fn names() -> Vec<&'static str> {
+    PRESETS.iter().map(|p| p.0).collect()
+}

@@ -1,0 +1,1 @@
+//! Closed loop (receding horizon) and Monte Carlo (spec §5).

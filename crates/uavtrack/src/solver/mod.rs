@@ -1,0 +1,1 @@
+//! Continuous solvers of the NBO problem (local and multi-start).
