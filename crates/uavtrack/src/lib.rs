@@ -28,6 +28,7 @@ pub mod model;
 pub mod objective;
 pub mod plan;
 pub mod planner;
+pub mod planners;
 pub mod problem;
 pub mod scenario;
 pub mod search;
