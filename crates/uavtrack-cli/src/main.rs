@@ -1,1 +1,71 @@
-fn main() {}
+//! `uavtrack`: UAV path planning for target tracking.
+//!
+//! Parse → validate → run. Exit status 0 on success, 2 on bad input (a
+//! message naming the problem on stderr), 1 on any other failure.
+
+mod args;
+mod commands;
+mod output;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// UAV path planning for target tracking (nominal belief-state optimisation).
+#[derive(Debug, Parser)]
+#[command(name = "uavtrack", version, about, long_about = None)]
+struct Cli {
+    /// Worker threads for parallel solvers and Monte Carlo (default: all cores).
+    #[arg(long, global = true, value_name = "N")]
+    threads: Option<usize>,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Evaluate the objective J of a plan.
+    Evaluate(commands::evaluate::Args),
+    /// Plan controls over the horizon with a chosen solver.
+    Plan(commands::plan::Args),
+    /// List the built-in scenarios, or print one as TOML.
+    Preset(commands::preset::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    if let Err(e) = configure_threads(cli.threads) {
+        return report(e);
+    }
+    let result = match &cli.command {
+        Command::Evaluate(a) => commands::evaluate::run(a),
+        Command::Plan(a) => commands::plan::run(a),
+        Command::Preset(a) => commands::preset::run(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => report(e),
+    }
+}
+
+fn configure_threads(threads: Option<usize>) -> anyhow::Result<()> {
+    if let Some(n) = threads {
+        if n == 0 {
+            return Err(args::BadInput::new("--threads: must be >= 1, got 0").into());
+        }
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+            .map_err(|e| anyhow::anyhow!("cannot configure {n} threads: {e}"))?;
+    }
+    Ok(())
+}
+
+/// Prints the error chain and maps it to the exit status.
+fn report(e: anyhow::Error) -> ExitCode {
+    eprintln!("error: {e:#}");
+    if args::is_bad_input(&e) {
+        ExitCode::from(2)
+    } else {
+        ExitCode::from(1)
+    }
+}

@@ -1,0 +1,203 @@
+//! Human-readable tables and JSON objects of `evaluate` and `plan`.
+
+use serde_json::{Map, Value, json};
+use std::fmt::Write;
+use uavtrack::model::UavState;
+use uavtrack::{NboObjective, Plan, PlanOutcome, Scenario};
+
+/// What `evaluate` reports: J, its per-step terms and the UAV trajectories.
+pub struct Evaluation<'a> {
+    scenario: &'a Scenario,
+    plan: &'a Plan,
+    objective: f64,
+    step_costs: Vec<f64>,
+    trajectories: Vec<Vec<UavState>>,
+}
+
+impl<'a> Evaluation<'a> {
+    /// Collects the figures of the last evaluation of `obj` (which must have
+    /// evaluated `plan`).
+    pub fn new(scenario: &'a Scenario, plan: &'a Plan, obj: &NboObjective, objective: f64) -> Self {
+        Self {
+            scenario,
+            plan,
+            objective,
+            step_costs: obj.step_costs().to_vec(),
+            trajectories: (0..scenario.problem.uavs.len())
+                .map(|j| obj.trajectory(j).to_vec())
+                .collect(),
+        }
+    }
+
+    /// JSON object: objective, step costs, controls, UAV states.
+    pub fn json(&self) -> Value {
+        let p = &self.scenario.problem;
+        json!({
+            "scenario": self.scenario.name,
+            "horizon": p.horizon,
+            "objective_kind": p.objective.name(),
+            "objective": self.objective,
+            "step_costs": self.step_costs,
+            "controls": self.plan.to_json_value(),
+            "uav_states": self.trajectories.iter().map(|t| t.iter().map(state_json).collect::<Vec<_>>()).collect::<Vec<_>>(),
+        })
+    }
+
+    /// Readable table.
+    pub fn table(&self) -> String {
+        let mut s = header(self.scenario);
+        let _ = writeln!(s, "objective  {:.6}  (sum over steps of {})", self.objective, cost_name(self.scenario));
+        s.push('\n');
+        s.push_str(&step_table(self.scenario, self.plan, &self.step_costs));
+        s
+    }
+}
+
+fn state_json(s: &UavState) -> Value {
+    json!({"x": s.x, "y": s.y, "speed": s.speed, "heading_deg": s.heading.to_degrees()})
+}
+
+fn cost_name(scenario: &Scenario) -> &'static str {
+    match scenario.problem.objective {
+        uavtrack::filter::ObjectiveKind::Trace => "tr(P_k)",
+        uavtrack::filter::ObjectiveKind::Position => "tr(G P_k G^T)",
+    }
+}
+
+fn header(scenario: &Scenario) -> String {
+    let p = &scenario.problem;
+    format!(
+        "scenario   {} ({} UAV{}, {} target{}, H = {}, dt = {} s)\n",
+        scenario.name,
+        p.uavs.len(),
+        if p.uavs.len() == 1 { "" } else { "s" },
+        p.targets.len(),
+        if p.targets.len() == 1 { "" } else { "s" },
+        p.horizon,
+        p.dt
+    )
+}
+
+/// Per-step table: cost of the step and every UAV's control.
+fn step_table(scenario: &Scenario, plan: &Plan, step_costs: &[f64]) -> String {
+    let mut s = String::new();
+    let _ = write!(s, "{:>4}  {:>12}", "step", "cost");
+    for j in 0..plan.controls.len() {
+        let _ = write!(s, "  {:>10} {:>10}", format!("a{j} m/s2"), format!("bank{j} deg"));
+    }
+    s.push('\n');
+    for (k, c) in step_costs.iter().enumerate() {
+        let _ = write!(s, "{:>4}  {:>12.6}", k + 1, c);
+        for row in &plan.controls {
+            let u = row[k];
+            let _ = write!(s, "  {:>10.4} {:>10.4}", u.accel, u.bank.to_degrees());
+        }
+        s.push('\n');
+    }
+    let _ = scenario;
+    s
+}
+
+/// What `plan` reports.
+pub struct PlanReport<'a> {
+    /// The scenario planned for.
+    pub scenario: &'a Scenario,
+    /// The planner's outcome.
+    pub outcome: &'a PlanOutcome,
+    /// Per-step costs of the returned plan.
+    pub step_costs: Vec<f64>,
+}
+
+impl PlanReport<'_> {
+    /// JSON object: the common fields, then the planner's details.
+    pub fn json(&self) -> Value {
+        let o = self.outcome;
+        let p = &self.scenario.problem;
+        let mut m = Map::new();
+        m.insert("scenario".into(), json!(self.scenario.name));
+        m.insert("horizon".into(), json!(p.horizon));
+        m.insert("objective_kind".into(), json!(p.objective.name()));
+        m.insert("solver".into(), json!(o.solver));
+        m.insert("status".into(), json!(o.status.name()));
+        m.insert("objective".into(), json!(o.objective));
+        m.insert("step_costs".into(), json!(self.step_costs));
+        m.insert("controls".into(), o.plan.to_json_value());
+        m.insert("iterations".into(), json!(o.iterations));
+        m.insert("evaluations".into(), json!(o.evaluations));
+        m.insert("precompute_time_s".into(), json!(o.precompute_time.as_secs_f64()));
+        m.insert("solve_time_s".into(), json!(o.solve_time.as_secs_f64()));
+        m.insert(
+            "time_s".into(),
+            json!((o.precompute_time + o.solve_time).as_secs_f64()),
+        );
+        for (k, v) in &o.details {
+            m.entry(k.clone()).or_insert_with(|| v.clone());
+        }
+        Value::Object(m)
+    }
+
+    /// Readable table.
+    pub fn table(&self) -> String {
+        let o = self.outcome;
+        let mut s = header(self.scenario);
+        let _ = writeln!(s, "solver     {}", describe(o));
+        let _ = writeln!(s, "status     {}", o.status.name());
+        let _ = writeln!(s, "objective  {:.6}  (sum over steps of {})", o.objective, cost_name(self.scenario));
+        let _ = writeln!(
+            s,
+            "time       {} solve + {} pre-computation; {} iterations, {} evaluations",
+            fmt_duration(o.solve_time),
+            fmt_duration(o.precompute_time),
+            o.iterations,
+            o.evaluations
+        );
+        s.push('\n');
+        s.push_str(&step_table(self.scenario, &o.plan, &self.step_costs));
+        if let Some(Value::Array(starts)) = o.details.get("starts") {
+            s.push('\n');
+            let _ = writeln!(s, "{:>5}  {:>14}  {:>16}  {:>6}  {:>10}", "start", "objective", "status", "iters", "time");
+            for st in starts {
+                let _ = writeln!(
+                    s,
+                    "{:>5}  {:>14.6}  {:>16}  {:>6}  {:>10}",
+                    st["index"].as_u64().unwrap_or(0),
+                    st["objective"].as_f64().unwrap_or(f64::NAN),
+                    st["status"].as_str().unwrap_or("?"),
+                    st["iterations"].as_u64().unwrap_or(0),
+                    fmt_duration(std::time::Duration::from_secs_f64(st["solve_time_s"].as_f64().unwrap_or(0.0))),
+                );
+            }
+        }
+        s
+    }
+}
+
+fn describe(o: &PlanOutcome) -> String {
+    let mut parts = Vec::new();
+    for key in ["algorithm", "method", "k", "weight", "starts_count", "seed"] {
+        if let Some(v) = o.details.get(key) {
+            let v = match v {
+                Value::String(s) => s.clone(),
+                other => other.to_string(),
+            };
+            parts.push(format!("{key} {v}"));
+        }
+    }
+    if parts.is_empty() {
+        o.solver.clone()
+    } else {
+        format!("{} ({})", o.solver, parts.join(", "))
+    }
+}
+
+/// Formats a duration with a sensible unit.
+pub fn fmt_duration(d: std::time::Duration) -> String {
+    let s = d.as_secs_f64();
+    if s >= 1.0 {
+        format!("{s:.3} s")
+    } else if s >= 1e-3 {
+        format!("{:.3} ms", s * 1e3)
+    } else {
+        format!("{:.1} µs", s * 1e6)
+    }
+}
