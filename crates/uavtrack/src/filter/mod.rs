@@ -68,11 +68,11 @@ pub fn update_cov(pp: &Matrix4<f64>, r_eff: &Matrix2<f64>) -> Update {
     let pg: Matrix4x2<f64> = pp.fixed_columns::<2>(0).into_owned();
     let w = pp.fixed_view::<2, 2>(0, 0) + r_eff;
     let gain = pg * inverse2(&w);
-    let mut cov = pp - gain * pg.transpose();
-    // Restore exact symmetry lost to rounding.
-    for r in 0..4 {
-        for c in (r + 1)..4 {
-            let v = 0.5 * (cov[(r, c)] + cov[(c, r)]);
+    // P = Pp − K (G Pp): the upper triangle, mirrored, so P is exactly symmetric.
+    let mut cov = Matrix4::zeros();
+    for c in 0..4 {
+        for r in 0..=c {
+            let v = pp[(r, c)] - gain[(r, 0)] * pg[(c, 0)] - gain[(r, 1)] * pg[(c, 1)];
             cov[(r, c)] = v;
             cov[(c, r)] = v;
         }

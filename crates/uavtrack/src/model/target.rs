@@ -19,6 +19,8 @@ pub struct TargetModel {
     pub f: Matrix4<f64>,
     /// Process noise covariance `Q`.
     pub q: Matrix4<f64>,
+    /// Step length `T` (s).
+    dt: f64,
 }
 
 impl TargetModel {
@@ -35,7 +37,7 @@ impl TargetModel {
             b, 0.0, c, 0.0,
             0.0, b, 0.0, c,
         );
-        Self { f, q: qm }
+        Self { f, q: qm, dt }
     }
 
     /// Noise-free propagation of a mean `F χ`.
@@ -45,8 +47,31 @@ impl TargetModel {
     }
 
     /// Covariance prediction `F P Fᵀ + Q`.
+    ///
+    /// Written out by 2×2 blocks, `P = [[A, B], [Bᵀ, C]]`:
+    /// `A' = A + T (B + Bᵀ) + T² C`, `B' = B + T C`, `C' = C`, plus `Q`
+    /// (about a fifth of the flops of two dense 4×4 products). `P` must be
+    /// symmetric; the result is exactly symmetric.
     #[inline]
     pub fn predict_cov(&self, p: &Matrix4<f64>) -> Matrix4<f64> {
-        self.f * p * self.f.transpose() + self.q
+        let t = self.dt;
+        let mut out = Matrix4::zeros();
+        for r in 0..2 {
+            for c in r..2 {
+                // B + Bᵀ uses B[r][c] = P[r][c+2] and B[c][r] = P[c][r+2].
+                let a = p[(r, c)] + t * (p[(r, c + 2)] + p[(c, r + 2)]) + t * t * p[(r + 2, c + 2)];
+                out[(r, c)] = a + self.q[(r, c)];
+                out[(c, r)] = out[(r, c)];
+                let cc = p[(r + 2, c + 2)] + self.q[(r + 2, c + 2)];
+                out[(r + 2, c + 2)] = cc;
+                out[(c + 2, r + 2)] = cc;
+            }
+            for c in 0..2 {
+                let b = p[(r, c + 2)] + t * p[(r + 2, c + 2)] + self.q[(r, c + 2)];
+                out[(r, c + 2)] = b;
+                out[(c + 2, r)] = b;
+            }
+        }
+        out
     }
 }

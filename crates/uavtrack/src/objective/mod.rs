@@ -77,6 +77,8 @@ pub struct NboObjective {
     states: Vec<UavState>,
     /// Whether the clamp was inactive in step k (per UAV, H).
     free: Vec<bool>,
+    /// `(sin θ_k, cos θ_k, tan φ_k)` of step k (per UAV, H), for the adjoint.
+    trig: Vec<[f64; 3]>,
     /// Offsets `d = p − (x, y)`, per (target, step, UAV).
     offsets: Vec<Vector2<f64>>,
     /// `R⁻¹` per (target, step, UAV).
@@ -127,6 +129,7 @@ impl NboObjective {
             targets,
             states: vec![problem.uavs[0].state; nu * (h + 1)],
             free: vec![true; nu * h],
+            trig: vec![[0.0; 3]; nu * h],
             offsets: vec![Vector2::zeros(); nt * h * nu],
             infos: vec![Matrix2::zeros(); nt * h * nu],
             posts: vec![Matrix4::zeros(); nt * h],
@@ -166,7 +169,7 @@ impl NboObjective {
     pub fn value(&mut self, x: &[f64], param: Parametrization) -> f64 {
         debug_assert_eq!(x.len(), self.dim());
         self.rollout(x, param);
-        self.filter_forward()
+        self.filter_forward(false)
     }
 
     /// `J(x)`, writing `∇J(x)` into `grad`.
@@ -178,9 +181,9 @@ impl NboObjective {
         debug_assert_eq!(x.len(), self.dim());
         debug_assert_eq!(grad.len(), self.dim());
         self.rollout(x, param);
-        let j = self.filter_forward();
+        let j = self.filter_forward(true);
         self.filter_backward();
-        self.kinematics_backward(x, param, grad);
+        self.kinematics_backward(param, grad);
         j
     }
 
@@ -223,28 +226,32 @@ impl NboObjective {
             self.states[base] = s;
             for k in 0..h {
                 let i = (j * h + k) * 2;
-                s = match param {
+                let (sn, cs) = s.heading.sin_cos();
+                let tb = x[i + 1].tan();
+                self.trig[j * h + k] = [sn, cs, tb];
+                let next_speed = match param {
                     Parametrization::Controls => {
                         let pre = s.speed + x[i] * dt;
                         self.free[j * h + k] = pre >= uav.limits.speed_min && pre <= uav.limits.speed_max;
-                        s.step(
-                            crate::model::Control {
-                                accel: x[i],
-                                bank: x[i + 1],
-                            },
-                            &uav.limits,
-                            dt,
-                            g,
-                        )
+                        pre.clamp(uav.limits.speed_min, uav.limits.speed_max)
                     }
-                    Parametrization::Speeds => s.step_to_speed(x[i], x[i + 1], dt, g),
+                    Parametrization::Speeds => x[i],
+                };
+                // The step of `UavState::step`, with the trigonometry kept.
+                s = UavState {
+                    x: s.x + s.speed * dt * cs,
+                    y: s.y + s.speed * dt * sn,
+                    speed: next_speed,
+                    heading: s.heading + g * dt * tb / s.speed,
                 };
                 self.states[base + k + 1] = s;
             }
         }
     }
 
-    fn filter_forward(&mut self) -> f64 {
+    /// Forward Kalman recursion; `adjoint` also stores what the backward
+    /// pass needs (`R⁻¹` of single-UAV problems).
+    fn filter_forward(&mut self, adjoint: bool) -> f64 {
         let (h, nu) = (self.h, self.uavs.len());
         self.step_costs.iter_mut().for_each(|c| *c = 0.0);
         let mut total = 0.0;
@@ -260,7 +267,9 @@ impl NboObjective {
                     let cov = u.sensor.covariance(d, u.altitude);
                     let idx = (ti * h + k) * nu;
                     self.offsets[idx] = d;
-                    self.infos[idx] = inverse2(&cov);
+                    if adjoint {
+                        self.infos[idx] = inverse2(&cov);
+                    }
                     cov
                 } else {
                     let mut info = Matrix2::zeros();
@@ -321,7 +330,7 @@ impl NboObjective {
         }
     }
 
-    fn kinematics_backward(&self, x: &[f64], param: Parametrization, grad: &mut [f64]) {
+    fn kinematics_backward(&self, param: Parametrization, grad: &mut [f64]) {
         let (h, dt, g) = (self.h, self.dt, self.g);
         for j in 0..self.uavs.len() {
             let (mut xb, mut yb, mut thb, mut vb) = (0.0, 0.0, 0.0, 0.0);
@@ -332,8 +341,7 @@ impl NboObjective {
                 yb += pb.y;
                 let s = &self.states[j * (h + 1) + k];
                 let i = (j * h + k) * 2;
-                let (sn, cs) = s.heading.sin_cos();
-                let tb = x[i + 1].tan();
+                let [sn, cs, tb] = self.trig[j * h + k];
                 let v = s.speed;
                 grad[i + 1] = thb * g * dt * (1.0 + tb * tb) / v;
                 let vb_kin = dt * (cs * xb + sn * yb) - thb * g * dt * tb / (v * v);
