@@ -65,19 +65,33 @@ pub struct Update {
 /// measurement covariance `r_eff` (`R` of one sensor, or `(Σ R_j⁻¹)⁻¹`).
 #[inline]
 pub fn update_cov(pp: &Matrix4<f64>, r_eff: &Matrix2<f64>) -> Update {
-    let pg: Matrix4x2<f64> = pp.fixed_columns::<2>(0).into_owned();
-    let w = pp.fixed_view::<2, 2>(0, 0) + r_eff;
-    let gain = pg * inverse2(&w);
+    // Column-major storage: m[c][r]; Pp is symmetric, so m[c][r] = m[r][c].
+    let m = &pp.data.0;
+    let w00 = m[0][0] + r_eff[(0, 0)];
+    let w01 = m[1][0] + 0.5 * (r_eff[(0, 1)] + r_eff[(1, 0)]);
+    let w11 = m[1][1] + r_eff[(1, 1)];
+    let inv_det = 1.0 / (w00 * w11 - w01 * w01);
+    let (i00, i01, i11) = (w11 * inv_det, -w01 * inv_det, w00 * inv_det);
+    // K = Pp Gᵀ W⁻¹; row r of Pp Gᵀ is (Pp[r][0], Pp[r][1]).
+    let mut k = [[0.0; 2]; 4];
+    for (r, kr) in k.iter_mut().enumerate() {
+        let (g0, g1) = (m[0][r], m[1][r]);
+        *kr = [g0 * i00 + g1 * i01, g0 * i01 + g1 * i11];
+    }
     // P = Pp − K (G Pp): the upper triangle, mirrored, so P is exactly symmetric.
-    let mut cov = Matrix4::zeros();
+    let mut cov = [[0.0; 4]; 4];
     for c in 0..4 {
+        let (g0, g1) = (m[0][c], m[1][c]);
         for r in 0..=c {
-            let v = pp[(r, c)] - gain[(r, 0)] * pg[(c, 0)] - gain[(r, 1)] * pg[(c, 1)];
-            cov[(r, c)] = v;
-            cov[(c, r)] = v;
+            let v = m[c][r] - k[r][0] * g0 - k[r][1] * g1;
+            cov[c][r] = v;
+            cov[r][c] = v;
         }
     }
-    Update { cov, gain }
+    Update {
+        cov: Matrix4::from_data(nalgebra::ArrayStorage(cov)),
+        gain: Matrix4x2::new(k[0][0], k[0][1], k[1][0], k[1][1], k[2][0], k[2][1], k[3][0], k[3][1]),
+    }
 }
 
 /// Measurement update of a mean with measurement `z` and gain `gain`.

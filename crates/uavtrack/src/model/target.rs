@@ -55,23 +55,29 @@ impl TargetModel {
     #[inline]
     pub fn predict_cov(&self, p: &Matrix4<f64>) -> Matrix4<f64> {
         let t = self.dt;
-        let mut out = Matrix4::zeros();
-        for r in 0..2 {
-            for c in r..2 {
-                // B + Bᵀ uses B[r][c] = P[r][c+2] and B[c][r] = P[c][r+2].
-                let a = p[(r, c)] + t * (p[(r, c + 2)] + p[(c, r + 2)]) + t * t * p[(r + 2, c + 2)];
-                out[(r, c)] = a + self.q[(r, c)];
-                out[(c, r)] = out[(r, c)];
-                let cc = p[(r + 2, c + 2)] + self.q[(r + 2, c + 2)];
-                out[(r + 2, c + 2)] = cc;
-                out[(c + 2, r + 2)] = cc;
-            }
-            for c in 0..2 {
-                let b = p[(r, c + 2)] + t * p[(r + 2, c + 2)] + self.q[(r, c + 2)];
-                out[(r, c + 2)] = b;
-                out[(c + 2, r)] = b;
-            }
-        }
+        // Column-major storage: m[c][r].
+        let m = &p.data.0;
+        let q = &self.q.data.0;
+        let (p00, p01, p11) = (m[0][0], m[1][0], m[1][1]);
+        let (p02, p03, p12, p13) = (m[2][0], m[3][0], m[2][1], m[3][1]);
+        let (p22, p23, p33) = (m[2][2], m[3][2], m[3][3]);
+        let a00 = p00 + t * (2.0 * p02 + t * p22) + q[0][0];
+        let a01 = p01 + t * (p03 + p12 + t * p23) + q[1][0];
+        let a11 = p11 + t * (2.0 * p13 + t * p33) + q[1][1];
+        let b02 = p02 + t * p22 + q[2][0];
+        let b03 = p03 + t * p23 + q[3][0];
+        let b12 = p12 + t * p23 + q[2][1];
+        let b13 = p13 + t * p33 + q[3][1];
+        let c22 = p22 + q[2][2];
+        let c23 = p23 + q[3][2];
+        let c33 = p33 + q[3][3];
+        #[rustfmt::skip]
+        let out = Matrix4::new(
+            a00, a01, b02, b03,
+            a01, a11, b12, b13,
+            b02, b12, c22, c23,
+            b03, b13, c23, c33,
+        );
         out
     }
 }

@@ -50,3 +50,6 @@ impl Scenario {
         Ok(self)
     }
 }
+
+#[cfg(test)]
+mod tests;

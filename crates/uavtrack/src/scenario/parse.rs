@@ -124,6 +124,18 @@ impl<'a> Section<'a> {
             .collect()
     }
 
+    /// Errors on the first key not in `known` (checked before any other
+    /// key, so a misspelt key is reported as such rather than as a missing
+    /// one).
+    fn known(&self, known: &[&str]) -> Result<(), InputError> {
+        for k in self.table.keys() {
+            if !known.contains(&k.as_str()) {
+                return Err(InputError::new(self.key(k), "unknown key"));
+            }
+        }
+        Ok(())
+    }
+
     /// Errors on the first key that was never asked for.
     fn finish(self) -> Result<(), InputError> {
         for k in self.table.keys() {
@@ -176,6 +188,7 @@ pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
         InputError::new("scenario", format!("invalid TOML: {msg}"))
     })?;
     let mut top = Section::new("", &table);
+    top.known(&["name", "dt", "horizon", "gravity", "objective", "discrete", "uav", "target"])?;
 
     let name = match top.get("name") {
         None => "scenario".to_string(),
@@ -200,6 +213,7 @@ pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
         None => ObjectiveKind::Trace,
         Some(t) => {
             let mut s = Section::new("objective", t);
+            s.known(&["kind"])?;
             let kind = match s.get("kind") {
                 None => ObjectiveKind::Trace,
                 Some(Value::String(k)) if k == "trace" => ObjectiveKind::Trace,
@@ -222,6 +236,9 @@ pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
     let mut uavs = Vec::with_capacity(uav_tables.len());
     for (j, t) in uav_tables.iter().enumerate() {
         let mut s = Section::new(format!("uav[{j}]"), t);
+        s.known(&[
+            "x", "y", "speed", "heading_deg", "altitude", "speed_min", "speed_max", "accel_max", "bank_max_deg", "sensor",
+        ])?;
         let x = s.f64("x")?;
         let y = s.f64("y")?;
         let speed_min = s.f64_where("speed_min", |v| v > 0.0, POS)?;
@@ -240,6 +257,7 @@ pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
             Some(st) => {
                 let d = SensorParams::default();
                 let mut ss = Section::new(format!("uav[{j}].sensor"), st);
+                ss.known(&["range_noise", "bearing_noise", "floor"])?;
                 let read = |ss: &mut Section, name: &'static str, default: f64| -> Result<f64, InputError> {
                     match ss.opt_f64(name)? {
                         None => Ok(default),
@@ -285,6 +303,7 @@ pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
     let mut targets = Vec::with_capacity(target_tables.len());
     for (i, t) in target_tables.iter().enumerate() {
         let mut s = Section::new(format!("target[{i}]"), t);
+        s.known(&["x", "y", "vx", "vy", "process_noise", "pos_std", "vel_std"])?;
         let x = s.f64("x")?;
         let y = s.f64("y")?;
         let vx = s.f64("vx")?;
@@ -304,6 +323,7 @@ pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
         None => None,
         Some(t) => {
             let mut s = Section::new("discrete", t);
+            s.known(&["accels", "banks_deg"])?;
             let accels = s.f64_list("accels")?;
             let banks_deg = s.f64_list("banks_deg")?;
             s.finish()?;

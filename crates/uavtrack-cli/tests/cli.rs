@@ -1,0 +1,160 @@
+//! The command-line contract (spec §7) through the real binary: output
+//! shapes, exit statuses and the misuse cases.
+
+use serde_json::Value;
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_uavtrack"))
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().expect("binary runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn json(o: &Output) -> Value {
+    assert!(o.status.success(), "failed: {}", stderr(o));
+    serde_json::from_slice(&o.stdout).expect("stdout is one JSON object")
+}
+
+/// A scratch directory unique to the test.
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("uavtrack-cli-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn paper_toml() -> String {
+    String::from_utf8(run(&["preset", "paper"]).stdout).unwrap()
+}
+
+/// Runs `evaluate` on a modified paper scenario and returns the output.
+fn evaluate_modified(name: &str, from: &str, to: &str) -> Output {
+    let text = paper_toml();
+    assert!(text.contains(from), "{from} not in preset");
+    let path = scratch(name).join("s.toml");
+    std::fs::write(&path, text.replacen(from, to, 1)).unwrap();
+    run(&["evaluate", "--scenario", path.to_str().unwrap(), "--json"])
+}
+
+fn assert_bad_input(o: &Output, needle: &str) {
+    assert_eq!(o.status.code(), Some(2), "expected exit 2, stderr: {}", stderr(o));
+    let e = stderr(o);
+    assert!(e.contains(needle), "stderr does not name {needle:?}: {e}");
+    assert!(!e.contains("panicked"), "panic: {e}");
+    assert!(o.stdout.is_empty(), "partial output on stdout");
+}
+
+#[test]
+fn evaluate_defaults_to_paper_and_reports_step_costs() {
+    let v = json(&run(&["evaluate", "--json"]));
+    assert_eq!(v["scenario"], "paper");
+    let j = v["objective"].as_f64().unwrap();
+    let steps: Vec<f64> = v["step_costs"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    assert_eq!(steps.len(), 10);
+    assert!((steps.iter().sum::<f64>() - j).abs() < 1e-9 * j);
+}
+
+#[test]
+fn evaluate_reads_a_plan_and_horizon_override() {
+    let dir = scratch("plan");
+    let plan = dir.join("p.json");
+    let items: Vec<String> = (0..6).map(|k| format!("{{\"accel\": 0.5, \"bank_deg\": {}}}", k as f64 - 2.5)).collect();
+    std::fs::write(&plan, format!("{{\"controls\": [[{}]]}}", items.join(","))).unwrap();
+    let v = json(&run(&["evaluate", "--horizon", "6", "--plan", plan.to_str().unwrap(), "--json"]));
+    assert_eq!(v["horizon"], 6);
+    assert_eq!(v["controls"][0][5]["bank_deg"].as_f64().unwrap(), 2.5);
+    // The same plan at the paper's H = 10 has the wrong shape.
+    let o = run(&["evaluate", "--plan", plan.to_str().unwrap(), "--json"]);
+    assert_bad_input(&o, "controls[0]");
+}
+
+#[test]
+fn preset_lists_and_prints() {
+    let o = run(&["preset"]);
+    let s = String::from_utf8_lossy(&o.stdout);
+    assert!(s.contains("paper") && s.contains("team"));
+    assert!(paper_toml().contains("banks_deg = [-5.0, -3.0, -1.0, 1.0, 3.0, 5.0]"));
+    assert_bad_input(&run(&["preset", "nope"]), "unknown preset 'nope'");
+}
+
+#[test]
+fn scenario_errors_name_the_key() {
+    let cases = [
+        ("speed_min = 5.0", "speed_min = 0", "uav[0].speed_min: must be > 0, got 0"),
+        ("speed_min = 5.0", "speed_min = 5.0\nwingspan = 3", "uav[0].wingspan: unknown key"),
+        ("altitude = 50.0\n", "", "uav[0].altitude: missing required key"),
+        ("dt = 1.0", "dt = \"one\"", "dt: expected a number"),
+        ("dt = 1.0", "dt = nan", "dt: must be finite"),
+        ("pos_std = 10.0", "pos_std = inf", "target[0].pos_std: must be finite"),
+        ("vel_std = 2.0", "vel_std = -2.0", "target[0].vel_std: must be > 0"),
+        ("bank_max_deg = 5.0", "bank_max_deg = 90.0", "uav[0].bank_max_deg: must be in [0, 90)"),
+        ("speed = 10.0", "speed = 20.0", "uav[0].speed: must be within"),
+        ("horizon = 10", "horizon = 0", "horizon: must be >= 1"),
+        ("horizon = 10", "horizon = 2.5", "horizon: expected an integer"),
+        ("kind = \"trace\"", "kind = \"det\"", "objective.kind"),
+        ("banks_deg = [-5.0,", "banks_deg = [-7.0,", "discrete.banks_deg[0]"),
+        ("accels = [0.0]", "accels = []", "discrete.accels: must not be empty"),
+        ("[[target]]", "[[targets]]", "targets: unknown key"),
+    ];
+    for (i, (from, to, needle)) in cases.iter().enumerate() {
+        let o = evaluate_modified(&format!("case{i}"), from, to);
+        assert_bad_input(&o, needle);
+    }
+}
+
+#[test]
+fn plan_file_errors_are_bad_input() {
+    let dir = scratch("badplans");
+    let good_item = "{\"accel\": 0.0, \"bank_deg\": 0.0}";
+    let row = vec![good_item; 10].join(",");
+    let cases = [
+        ("not json", "invalid JSON".to_string()),
+        ("{}", "controls: missing key".to_string()),
+        (&*format!("{{\"controls\": [[{row}], [{row}]]}}"), "one list per UAV".to_string()),
+        (
+            &*format!("{{\"controls\": [[{}]]}}", row.replacen("\"bank_deg\": 0.0", "\"bank_deg\": 6.0", 1)),
+            "controls[0][0].bank_deg".to_string(),
+        ),
+        (
+            &*format!("{{\"controls\": [[{}]]}}", row.replacen("\"accel\": 0.0", "\"accel\": -9.0", 1)),
+            "controls[0][0].accel".to_string(),
+        ),
+        (
+            &*format!("{{\"controls\": [[{}]]}}", row.replacen("\"accel\": 0.0", "\"accel\": 1e999", 1)),
+            "plan".to_string(),
+        ),
+        (
+            &*format!("{{\"controls\": [[{}]]}}", row.replacen("\"accel\": 0.0", "\"accel\": \"x\"", 1)),
+            "controls[0][0].accel: expected a number".to_string(),
+        ),
+        (
+            &*format!("{{\"controls\": [[{}]]}}", row.replacen("\"accel\": 0.0", "\"acc\": 0.0", 1)),
+            "controls[0][0].acc: unknown key".to_string(),
+        ),
+    ];
+    for (i, (text, needle)) in cases.iter().enumerate() {
+        let p = dir.join(format!("p{i}.json"));
+        std::fs::write(&p, text).unwrap();
+        let o = run(&["evaluate", "--plan", p.to_str().unwrap(), "--json"]);
+        assert_bad_input(&o, needle);
+    }
+}
+
+#[test]
+fn missing_files_and_bad_flags_are_bad_input() {
+    assert_bad_input(&run(&["evaluate", "--scenario", "/nonexistent/s.toml"]), "/nonexistent/s.toml");
+    assert_bad_input(&run(&["evaluate", "--plan", "/nonexistent/p.json"]), "/nonexistent/p.json");
+    assert_bad_input(&run(&["evaluate", "--horizon", "0"]), "horizon");
+    assert_bad_input(&run(&["plan", "--solver", "simplex"]), "unknown solver 'simplex'");
+    assert_bad_input(&run(&["plan", "--starts", "0"]), "--starts");
+    assert_bad_input(&run(&["plan", "--weight", "1.5"]), "--weight");
+    assert_bad_input(&run(&["--threads", "0", "evaluate"]), "--threads");
+    // Usage errors from the argument parser also exit with 2.
+    assert_eq!(run(&["evaluate", "--no-such-flag"]).status.code(), Some(2));
+}
