@@ -11,7 +11,6 @@
 //! with `R_eff = (Σ_j R_j⁻¹)⁻¹`; the second, algebraically equivalent form
 //! inverts only 2×2 matrices.
 
-use crate::model::sensor::inverse2;
 use nalgebra::{Matrix2, Matrix4, Matrix4x2, Vector2, Vector4};
 
 /// Scalar cost `c(P)` summed by the objective (spec §3).
