@@ -158,3 +158,43 @@ fn missing_files_and_bad_flags_are_bad_input() {
     // Usage errors from the argument parser also exit with 2.
     assert_eq!(run(&["evaluate", "--no-such-flag"]).status.code(), Some(2));
 }
+
+/// Removes every timing field, recursively, so outputs can be compared.
+fn strip_times(v: &mut Value) {
+    match v {
+        Value::Object(m) => {
+            m.retain(|k, _| !k.ends_with("time_s"));
+            m.values_mut().for_each(strip_times);
+        }
+        Value::Array(a) => a.iter_mut().for_each(strip_times),
+        _ => {}
+    }
+}
+
+#[test]
+fn multistart_is_identical_with_one_or_two_threads() {
+    let mut outs: Vec<Value> = ["1", "2"]
+        .iter()
+        .map(|t| {
+            json(&run(&[
+                "--threads", t, "plan", "--preset", "team", "--solver", "multistart", "--starts", "6", "--seed", "7",
+                "--json",
+            ]))
+        })
+        .collect();
+    outs.iter_mut().for_each(strip_times);
+    assert_eq!(outs[0], outs[1]);
+    assert_eq!(outs[0]["starts"].as_array().unwrap().len(), 6);
+}
+
+#[test]
+fn plan_output_follows_the_contract_and_evaluates_back() {
+    let v = json(&run(&["plan", "--solver", "local", "--json"]));
+    assert_eq!(v["solver"], "local");
+    let dir = scratch("roundtrip");
+    let p = dir.join("plan.json");
+    std::fs::write(&p, serde_json::to_string(&serde_json::json!({"controls": v["controls"]})).unwrap()).unwrap();
+    let e = json(&run(&["evaluate", "--plan", p.to_str().unwrap(), "--json"]));
+    let (a, b) = (v["objective"].as_f64().unwrap(), e["objective"].as_f64().unwrap());
+    assert!(((a - b) / b).abs() < 1e-12, "plan says {a}, evaluate says {b}");
+}
