@@ -30,6 +30,7 @@ IPOPT_OPTIONS = {
     "ipopt.max_iter": 3000,
     "ipopt.hessian_approximation": "exact",
     "print_time": False,
+    "record_time": True,
 }
 
 NLOPT_FTOL_REL = 1e-12
@@ -48,17 +49,24 @@ def _score(sc: nbo.Scenario, u) -> tuple[np.ndarray, float]:
     return u, nbo.objective_numpy(sc, u)
 
 
+def ipopt_options(max_wall: float | None = None) -> dict:
+    opts = dict(IPOPT_OPTIONS)
+    if max_wall:
+        opts["ipopt.max_wall_time"] = float(max_wall)
+    return opts
+
+
 class IpoptBox:
     """IPOPT on the box of controls (accelerations and banks, speed clamp inside J)."""
 
     name = "IPOPT box"
 
-    def __init__(self, sc: nbo.Scenario):
+    def __init__(self, sc: nbo.Scenario, max_wall: float | None = None):
         import casadi as ca
 
         self.sc = sc
         u, J, _ = nbo.casadi_box(sc)
-        self.solver = ca.nlpsol("ipopt_box", "ipopt", {"x": u, "f": J}, IPOPT_OPTIONS)
+        self.solver = ca.nlpsol("ipopt_box", "ipopt", {"x": u, "f": J}, ipopt_options(max_wall))
         self.lo, self.hi = sc.box_bounds()
 
     def solve(self, u0) -> dict:
@@ -79,13 +87,13 @@ class IpoptSpeeds:
 
     name = "IPOPT speeds"
 
-    def __init__(self, sc: nbo.Scenario):
+    def __init__(self, sc: nbo.Scenario, max_wall: float | None = None):
         import casadi as ca
 
         self.sc = sc
         w, J, g, self.lbw, self.ubw, self.lbg, self.ubg = nbo.casadi_speeds(sc)
         self.solver = ca.nlpsol("ipopt_speeds", "ipopt", {"x": w, "f": J, "g": g},
-                                IPOPT_OPTIONS)
+                                ipopt_options(max_wall))
 
     def solve(self, u0) -> dict:
         try:
@@ -183,15 +191,14 @@ def scip_worker(lp_path: str, time_limit: float) -> dict:
     t0 = time.perf_counter()
     m.readProblem(lp_path)
     read_s = time.perf_counter() - t0
+    size = {"n_vars": m.getNVars(), "n_conss": m.getNConss(), "n_binaries": m.getNBinVars()}
     m.setParam("limits/gap", SCIP_GAP)
     m.setParam("numerics/feastol", SCIP_FEASTOL)
     m.setParam("limits/time", float(time_limit))
     m.optimize()
     status = m.getStatus()
-    out = {"status": status, "time_s": m.getSolvingTime(), "read_s": read_s,
-           "n_vars": m.getNVars(), "n_conss": m.getNConss(),
-           "n_binaries": m.getNBinVars(), "n_sols": m.getNSols(),
-           "nodes": m.getNNodes()}
+    out = {"status": status, "time_s": m.getSolvingTime(), "read_s": read_s, **size,
+           "n_sols": m.getNSols(), "nodes": m.getNNodes()}
     try:
         out["dual_bound"] = m.getDualbound()
     except Exception:  # noqa: BLE001

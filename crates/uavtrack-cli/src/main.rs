@@ -29,6 +29,14 @@ enum Command {
     Plan(commands::plan::Args),
     /// List the built-in scenarios, or print one as TOML.
     Preset(commands::preset::Args),
+    /// Write the MINLP of the full or pruned action tree (CPLEX LP format).
+    ExportMinlp(commands::export::Args),
+    /// Run the receding-horizon closed loop once; CSV + trajectory plot.
+    Simulate(commands::simulate::Args),
+    /// Monte Carlo study of the closed loop for one or more planners.
+    Montecarlo(commands::montecarlo::Args),
+    /// Run every experiment of the seed paper; CSV, plots and report.md.
+    Reproduce(commands::reproduce::Args),
 }
 
 fn main() -> ExitCode {
@@ -40,6 +48,10 @@ fn main() -> ExitCode {
         Command::Evaluate(a) => commands::evaluate::run(a),
         Command::Plan(a) => commands::plan::run(a),
         Command::Preset(a) => commands::preset::run(a),
+        Command::ExportMinlp(a) => commands::export::run(a),
+        Command::Simulate(a) => commands::simulate::run(a),
+        Command::Montecarlo(a) => commands::montecarlo::run(a),
+        Command::Reproduce(a) => commands::reproduce::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -22,6 +22,11 @@ pub struct PlannerConfig {
     pub weight: f64,
     /// Node budget of the full tree enumeration.
     pub node_budget: u64,
+    /// Exact method of the `tree` solver: `bnb` (branch-and-bound, the
+    /// default) or `enumerate` (every node of the full tree).
+    pub tree_method: String,
+    /// Discrete leaves refined by the `hybrid` solver (its `L`).
+    pub hybrid_seeds: usize,
 }
 
 impl Default for PlannerConfig {
@@ -34,20 +39,110 @@ impl Default for PlannerConfig {
             k: 10,
             weight: 0.5,
             node_budget: 50_000_000,
+            tree_method: "bnb".into(),
+            hybrid_seeds: 5,
         }
     }
 }
 
 /// Names of every solver [`build`] knows.
-pub const SOLVERS: &[&str] = &[];
+pub const SOLVERS: &[&str] = &[
+    "local",
+    "multistart",
+    "tree",
+    "prune-a",
+    "prune-b",
+    "beam",
+    "hybrid",
+];
 
 /// Builds the planner named by `cfg.solver`.
 pub fn build(cfg: &PlannerConfig) -> Result<Box<dyn Planner>, InputError> {
     #[allow(clippy::match_single_binding)]
     match cfg.solver.as_str() {
+        "local" => {
+            let settings = crate::solver::LocalSettings {
+                algorithm: cfg.algorithm.parse()?,
+                ..Default::default()
+            };
+            settings.validate()?;
+            Ok(Box::new(crate::solver::LocalPlanner { settings }))
+        }
+        "multistart" => {
+            let settings = crate::solver::MultistartSettings {
+                local: crate::solver::LocalSettings {
+                    algorithm: cfg.algorithm.parse()?,
+                    ..Default::default()
+                },
+                starts: cfg.starts,
+                seed: cfg.seed,
+                threads: 0,
+            };
+            settings.validate()?;
+            Ok(Box::new(crate::solver::MultistartPlanner { settings }))
+        }
+        "tree" => {
+            let method = crate::search::exact::ExactMethod::from_name(&cfg.tree_method)
+                .ok_or_else(|| {
+                    InputError::new(
+                        "tree_method",
+                        format!(
+                            "unknown tree method '{}'; available: bnb, enumerate, best-first",
+                            cfg.tree_method
+                        ),
+                    )
+                })?;
+            let settings = crate::search::exact::ExactSettings {
+                method,
+                node_budget: cfg.node_budget,
+                ..Default::default()
+            };
+            settings.validate()?;
+            Ok(Box::new(crate::search::planners::TreePlanner { settings }))
+        }
+        "prune-a" | "prune-b" => {
+            let rule = if cfg.solver == "prune-a" {
+                crate::search::prune::PruneRule::A
+            } else {
+                crate::search::prune::PruneRule::B { weight: cfg.weight }
+            };
+            let settings = crate::search::prune::PruneSettings {
+                rule,
+                k: cfg.k,
+                node_budget: cfg.node_budget,
+            };
+            settings.validate()?;
+            Ok(Box::new(crate::search::planners::PrunePlanner { settings }))
+        }
+        "beam" => {
+            let settings = crate::search::beam::BeamSettings {
+                k: cfg.k,
+                node_budget: cfg.node_budget,
+            };
+            settings.validate()?;
+            Ok(Box::new(crate::search::planners::BeamPlanner { settings }))
+        }
+        "hybrid" => {
+            let settings = crate::search::hybrid::HybridSettings {
+                seeds: cfg.hybrid_seeds,
+                beam_k: cfg.k,
+                local: crate::solver::LocalSettings {
+                    algorithm: cfg.algorithm.parse()?,
+                    ..Default::default()
+                },
+                ..Default::default()
+            };
+            settings.validate()?;
+            Ok(Box::new(crate::search::planners::HybridPlanner {
+                settings,
+            }))
+        }
         other => Err(InputError::new(
             "solver",
-            format!("unknown solver '{other}'; available: {}", SOLVERS.join(", ")),
+            format!(
+                "unknown solver '{other}'; available: {}",
+                SOLVERS.join(", ")
+            ),
         )),
     }
 }

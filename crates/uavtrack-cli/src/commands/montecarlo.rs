@@ -1,0 +1,176 @@
+//! `uavtrack montecarlo`: independent closed-loop runs in parallel, for one
+//! or several planners.
+//!
+//! Run `r` is seeded from (`--seed`, `r`), so the results are identical for
+//! any `--threads`. Writes `DIR/runs.csv` (one row per planner and run) and
+//! `DIR/cdf.png` / `.svg` (CDF of the runs' mean target-location errors),
+//! then prints a summary per planner. A progress bar is drawn on stderr
+//! when it is a terminal (never with `--quiet`).
+
+use super::simulate::lift;
+use crate::args::{BadInput, PlannerArgs, ScenarioArgs};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde_json::json;
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use uavtrack::planners;
+use uavtrack::sim::{MonteCarloResult, MonteCarloSettings, SimSettings, monte_carlo};
+use uavtrack_report::sim as report;
+
+/// Arguments of `montecarlo`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    #[command(flatten)]
+    pub planner: PlannerArgs,
+    /// Compare several planners (comma-separated names; each takes the
+    /// other planner options). Default: the one of --solver.
+    #[arg(long, value_delimiter = ',', value_name = "NAMES")]
+    pub solvers: Vec<String>,
+    /// Number of independent runs.
+    #[arg(long, default_value_t = 100, value_name = "R")]
+    pub runs: usize,
+    /// Closed-loop steps per run.
+    #[arg(long, default_value_t = 100, value_name = "N")]
+    pub steps: usize,
+    /// Do not warm-start each solve with the shifted previous plan.
+    #[arg(long)]
+    pub no_warm_start: bool,
+    /// Output directory.
+    #[arg(long, default_value = "results/montecarlo", value_name = "DIR")]
+    pub out: PathBuf,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Print the summary as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// A progress bar on stderr, hidden when stderr is not a terminal or
+/// `quiet` is set.
+pub fn progress_bar(total: u64, quiet: bool) -> ProgressBar {
+    if quiet || !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(total);
+    if let Ok(style) = ProgressStyle::with_template(
+        "{msg:28} [{bar:36}] {pos}/{len} {elapsed_precise} (eta {eta})",
+    ) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar
+}
+
+/// Runs the command.
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    let scenario = args.scenario.load()?;
+    let base = args.planner.config()?;
+    if args.runs == 0 {
+        return Err(BadInput::new("--runs: must be >= 1, got 0").into());
+    }
+    if args.steps == 0 {
+        return Err(BadInput::new("--steps: must be >= 1, got 0").into());
+    }
+    let names = if args.solvers.is_empty() {
+        vec![base.solver.clone()]
+    } else {
+        args.solvers.clone()
+    };
+    // Parse → validate: build every planner before any work.
+    let planners = names
+        .iter()
+        .map(|n| {
+            let mut cfg = base.clone();
+            cfg.solver = n.trim().to_string();
+            planners::build(&cfg)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let settings = MonteCarloSettings {
+        runs: args.runs,
+        sim: SimSettings {
+            steps: args.steps,
+            warm_start: !args.no_warm_start,
+        },
+        seed: base.seed,
+        threads: 0,
+    };
+    let bar = progress_bar((args.runs * planners.len()) as u64, args.quiet);
+    let mut results: Vec<(String, MonteCarloResult)> = Vec::new();
+    for p in &planners {
+        bar.set_message(p.name());
+        let tick = |_done: usize| bar.inc(1);
+        let mc = monte_carlo(&scenario.problem, p.as_ref(), &settings, &tick)?;
+        results.push((p.name(), mc));
+    }
+    bar.finish_and_clear();
+    let refs: Vec<(&str, &MonteCarloResult)> =
+        results.iter().map(|(n, m)| (n.as_str(), m)).collect();
+    let csv = args.out.join("runs.csv");
+    report::monte_carlo_table(&refs)
+        .write_csv(&csv)
+        .map_err(lift)?;
+    let title = format!(
+        "Monte Carlo, {} runs × {} steps (H = {})",
+        args.runs, args.steps, scenario.problem.horizon
+    );
+    let [png, svg] = report::cdf_chart(&title, &refs)
+        .render(&args.out.join("cdf"))
+        .map_err(lift)?;
+    let rows: Vec<_> = results
+        .iter()
+        .map(|(n, m)| {
+            let s = report::Stats::of(&m.mean_errors());
+            json!({
+                "solver": n,
+                "runs": m.runs.len(),
+                "mean_error_m": s.mean,
+                "median_error_m": s.median,
+                "p90_error_m": s.p90,
+                "mean_plan_time_s": m.mean_plan_time().as_secs_f64(),
+                "wall_time_s": m.wall_time.as_secs_f64(),
+            })
+        })
+        .collect();
+    if args.json {
+        let out = json!({
+            "scenario": scenario.name,
+            "horizon": scenario.problem.horizon,
+            "runs": args.runs,
+            "steps": args.steps,
+            "seed": base.seed,
+            "planners": rows,
+            "files": [csv, png, svg],
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        println!(
+            "scenario {} (H = {}), {} runs × {} steps, seed {}",
+            scenario.name, scenario.problem.horizon, args.runs, args.steps, base.seed
+        );
+        println!(
+            "{:<14} {:>12} {:>12} {:>12} {:>14} {:>10}",
+            "solver", "mean err m", "median m", "p90 m", "plan ms/step", "wall s"
+        );
+        for (n, m) in &results {
+            let s = report::Stats::of(&m.mean_errors());
+            println!(
+                "{:<14} {:>12.3} {:>12.3} {:>12.3} {:>14.3} {:>10.2}",
+                n,
+                s.mean,
+                s.median,
+                s.p90,
+                m.mean_plan_time().as_secs_f64() * 1e3,
+                m.wall_time.as_secs_f64()
+            );
+        }
+        println!(
+            "wrote {}, {}, {}",
+            csv.display(),
+            png.display(),
+            svg.display()
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,292 @@
+//! `reproduce --quick`, `simulate` and `montecarlo` through the real
+//! binary: every expected file exists and parses, the report references
+//! only files that exist, Monte Carlo results do not depend on the thread
+//! count, and bad input exits with status 2.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn run(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_uavtrack"))
+        .args(args)
+        .output()
+        .expect("binary runs")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("uavtrack-repro-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn ok(o: &Output) {
+    assert!(
+        o.status.success(),
+        "exit {:?}\nstdout: {}\nstderr: {}",
+        o.status.code(),
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+/// Parses a CSV file: a header and at least `min_rows` rows, all as long as
+/// the header; returns the records.
+fn csv_rows(path: &Path, min_rows: usize) -> (Vec<String>, Vec<csv::StringRecord>) {
+    let mut r = csv::Reader::from_path(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let header: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+    let rows: Vec<csv::StringRecord> = r
+        .records()
+        .map(|x| x.unwrap_or_else(|e| panic!("{}: {e}", path.display())))
+        .collect();
+    assert!(
+        rows.len() >= min_rows,
+        "{}: {} rows",
+        path.display(),
+        rows.len()
+    );
+    for row in &rows {
+        assert_eq!(row.len(), header.len(), "{}", path.display());
+    }
+    (header, rows)
+}
+
+/// A complete PNG: signature, IHDR with a non-zero size, IEND at the end.
+fn check_png(path: &Path) {
+    let b = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert_eq!(&b[..8], b"\x89PNG\r\n\x1a\n", "{}", path.display());
+    assert_eq!(&b[12..16], b"IHDR");
+    let w = u32::from_be_bytes(b[16..20].try_into().unwrap());
+    let h = u32::from_be_bytes(b[20..24].try_into().unwrap());
+    assert!(w >= 400 && h >= 300, "{}: {w}x{h}", path.display());
+    assert_eq!(
+        &b[b.len() - 8..b.len() - 4],
+        b"IEND",
+        "{} is truncated",
+        path.display()
+    );
+}
+
+/// A complete SVG with axis text.
+fn check_svg(path: &Path) {
+    let t = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert!(t.trim_start().starts_with("<svg"), "{}", path.display());
+    assert!(
+        t.trim_end().ends_with("</svg>"),
+        "{} is truncated",
+        path.display()
+    );
+    assert!(t.contains("<text"), "{} has no text", path.display());
+}
+
+fn check_chart(dir: &Path, name: &str) {
+    check_png(&dir.join(format!("{name}.png")));
+    check_svg(&dir.join(format!("{name}.svg")));
+}
+
+#[test]
+fn quick_reproduce_writes_every_file_and_a_consistent_report() {
+    let dir = scratch("quick");
+    let o = run(&[
+        "reproduce",
+        "--quick",
+        "--quiet",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    ok(&o);
+    // Every experiment: CSV + PNG + SVG.
+    for name in [
+        "fig1_objective_vs_init",
+        "fig2_objective_comparison",
+        "fig3_execution_time",
+        "table1_starts",
+        "fig4_trajectories",
+    ] {
+        csv_rows(&dir.join(format!("{name}.csv")), 3);
+        check_chart(&dir, name);
+    }
+    for name in ["fig5_monte_carlo_cdf", "fig7_objective", "fig8_time"] {
+        check_chart(&dir, name);
+    }
+    let (_, fig5) = csv_rows(&dir.join("fig5_monte_carlo_runs.csv"), 6);
+    let (h5, _) = csv_rows(&dir.join("fig5_summary.csv"), 2);
+    assert!(h5.contains(&"mean_error_m".to_string()));
+    let planners: std::collections::BTreeSet<&str> =
+        fig5.iter().map(|r| r.get(0).unwrap()).collect();
+    assert!(
+        planners.len() >= 2,
+        "Fig. 5 compares planners: {planners:?}"
+    );
+    for r in &fig5 {
+        let e: f64 = r.get(3).unwrap().parse().unwrap();
+        assert!(e.is_finite() && e > 0.0);
+    }
+    // Figs. 7–8: the tree, both pruning methods and the continuous reference.
+    let (_, d) = csv_rows(&dir.join("fig7_fig8_tree_and_pruning.csv"), 4);
+    let methods: Vec<&str> = d.iter().map(|r| r.get(0).unwrap()).collect();
+    for m in ["tree", "prune-a", "prune-b", "multistart (continuous)"] {
+        assert!(
+            methods.contains(&m),
+            "{m} missing from Figs. 7-8: {methods:?}"
+        );
+    }
+    // Resolution study.
+    csv_rows(&dir.join("resolution_open_loop.csv"), 3);
+    csv_rows(&dir.join("resolution_closed_loop_runs.csv"), 4);
+    csv_rows(&dir.join("resolution_closed_loop_summary.csv"), 3);
+    for name in [
+        "resolution_objective",
+        "resolution_time",
+        "resolution_closed_loop_cdf",
+    ] {
+        check_chart(&dir, name);
+    }
+    // The report: every section, the paper's Table I numbers, links to
+    // files that exist, and no experiment left out for a missing planner.
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    for needle in [
+        "## Summary",
+        "## Figs. 1–2",
+        "## Fig. 3",
+        "## Table I",
+        "## Figs. 4–5",
+        "## Figs. 7–8",
+        "## Beyond the paper",
+        "**Answer.**",
+        "18.07",
+        "15.08",
+        "12.2",
+    ] {
+        assert!(report.contains(needle), "report lacks {needle:?}");
+    }
+    assert!(
+        !report.contains("Not run:"),
+        "a planner was missing:\n{report}"
+    );
+    assert!(
+        !report.contains("NaN") && !report.contains("inf "),
+        "non-finite number in the report"
+    );
+    let mut links = 0;
+    for part in report.split("](").skip(1) {
+        let target = &part[..part.find(')').unwrap()];
+        assert!(
+            dir.join(target).is_file(),
+            "report links to missing {target}"
+        );
+        links += 1;
+    }
+    assert!(links >= 30, "only {links} links");
+    // No temporary file left behind.
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let name = e.unwrap().file_name().to_string_lossy().into_owned();
+        assert!(!name.contains(".tmp."), "temporary file {name} left");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn simulate_writes_a_step_table_and_a_trajectory_plot() {
+    let dir = scratch("simulate");
+    let o = run(&[
+        "simulate",
+        "--horizon",
+        "4",
+        "--solver",
+        "local",
+        "--steps",
+        "12",
+        "--json",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    ok(&o);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["steps"], 12);
+    let (header, rows) = csv_rows(&dir.join("steps.csv"), 13);
+    assert_eq!(rows.len(), 13, "initial state + 12 steps");
+    for col in [
+        "target0_truth_x_m",
+        "target0_est_x_m",
+        "target0_cov_trace",
+        "uav0_x_m",
+        "uav0_bank_deg",
+        "plan_time_s",
+    ] {
+        assert!(header.iter().any(|h| h == col), "missing column {col}");
+    }
+    // The mean error of the summary is the mean of the per-step errors.
+    let idx = header.iter().position(|h| h == "mean_error_m").unwrap();
+    let errs: Vec<f64> = rows[1..]
+        .iter()
+        .map(|r| r.get(idx).unwrap().parse().unwrap())
+        .collect();
+    let mean = errs.iter().sum::<f64>() / errs.len() as f64;
+    assert!((mean - v["mean_error_m"].as_f64().unwrap()).abs() < 1e-9);
+    check_chart(&dir, "trajectory");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn monte_carlo_is_identical_with_one_or_two_threads() {
+    let mut outs = Vec::new();
+    for threads in ["1", "2"] {
+        let dir = scratch(&format!("mc{threads}"));
+        let o = run(&[
+            "--threads",
+            threads,
+            "montecarlo",
+            "--horizon",
+            "4",
+            "--solvers",
+            "local,multistart",
+            "--starts",
+            "3",
+            "--runs",
+            "6",
+            "--steps",
+            "10",
+            "--quiet",
+            "--out",
+            dir.to_str().unwrap(),
+        ]);
+        ok(&o);
+        let (_, rows) = csv_rows(&dir.join("runs.csv"), 12);
+        // planner, run, seed, mean_error_m, final_error_m, mean_cov_trace
+        let key: Vec<Vec<String>> = rows
+            .iter()
+            .map(|r| (0..6).map(|i| r.get(i).unwrap().to_string()).collect())
+            .collect();
+        outs.push(key);
+        check_chart(&dir, "cdf");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+    assert_eq!(outs[0], outs[1]);
+}
+
+#[test]
+fn bad_input_exits_with_status_2() {
+    let dir = scratch("bad");
+    let d = dir.to_str().unwrap();
+    for args in [
+        vec!["simulate", "--steps", "0", "--out", d],
+        vec!["simulate", "--solver", "nope", "--out", d],
+        vec!["montecarlo", "--runs", "0", "--out", d],
+        vec!["montecarlo", "--solvers", "local,nope", "--out", d],
+        vec!["reproduce", "--only", "nope", "--out", d],
+        vec!["reproduce", "--quick", "--steps", "0", "--out", d],
+    ] {
+        let o = run(&args);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert!(!o.stderr.is_empty());
+    }
+    // Nothing was written for bad input.
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

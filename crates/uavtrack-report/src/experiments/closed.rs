@@ -1,0 +1,272 @@
+//! Figs. 4–5 of the seed paper (§III.A, dynamic setting): the
+//! receding-horizon loop with H = 6 — the trajectories of a local and the
+//! multi-start planner in one run, and Monte Carlo CDFs of the runs' mean
+//! target-location error for the local, multi-start, exact discrete and
+//! hybrid planners.
+
+use super::{Outputs, Progress, ReproduceConfig, config, paper_problem};
+use crate::ReportError;
+use crate::sim::{Stats, cdf_chart, monte_carlo_table, trajectory_chart};
+use crate::table::{Table, num};
+use uavtrack::planners::{self, PlannerConfig};
+use uavtrack::sim::{
+    MonteCarloResult, MonteCarloSettings, RunResult, SimSettings, monte_carlo, simulate,
+};
+use uavtrack::{Planner, Problem};
+
+/// One Monte Carlo study of a planner.
+#[derive(Debug, Clone)]
+pub struct Study {
+    /// Legend label.
+    pub label: String,
+    /// Planner configuration.
+    pub config: PlannerConfig,
+    /// The result.
+    pub result: MonteCarloResult,
+}
+
+impl Study {
+    /// Statistics of the runs' mean errors.
+    pub fn stats(&self) -> Stats {
+        Stats::of(&self.result.mean_errors())
+    }
+}
+
+/// Everything Figs. 4–5 need.
+#[derive(Debug, Clone)]
+pub struct ClosedResult {
+    /// Horizon of the loop.
+    pub horizon: usize,
+    /// Steps per run.
+    pub steps: usize,
+    /// Runs per study.
+    pub runs: usize,
+    /// The two runs of Fig. 4 (label, run 0).
+    pub fig4: Vec<(String, RunResult)>,
+    /// The studies of Fig. 5.
+    pub studies: Vec<Study>,
+    /// Planners that were not available.
+    pub missing: Vec<String>,
+}
+
+impl ClosedResult {
+    /// The study whose planner is `solver` (first match).
+    pub fn study(&self, solver: &str) -> Option<&Study> {
+        self.studies.iter().find(|s| s.config.solver == solver)
+    }
+}
+
+/// Runs one Monte Carlo study with a progress stage of its own.
+pub fn study(
+    problem: &Problem,
+    label: &str,
+    cfg: &PlannerConfig,
+    planner: &dyn Planner,
+    settings: &MonteCarloSettings,
+    progress: &dyn Progress,
+) -> Result<Study, ReportError> {
+    progress.stage(&format!("Monte Carlo: {label}"), settings.runs as u64);
+    let tick = |_n: usize| progress.inc(1);
+    let result = monte_carlo(problem, planner, settings, &tick)?;
+    Ok(Study {
+        label: label.to_string(),
+        config: cfg.clone(),
+        result,
+    })
+}
+
+/// The planners of Fig. 5: label and configuration.
+pub fn fig5_planners(cfg: &ReproduceConfig) -> Vec<(String, PlannerConfig)> {
+    let mut v = Vec::new();
+    for alg in &cfg.local_algorithms {
+        v.push((
+            format!("local ({alg})"),
+            PlannerConfig {
+                algorithm: alg.clone(),
+                ..config("local", cfg.seed)
+            },
+        ));
+    }
+    let alg = cfg.algorithm.clone();
+    v.push((
+        format!("multi-start n = {}", cfg.starts),
+        PlannerConfig {
+            algorithm: alg.clone(),
+            starts: cfg.starts,
+            ..config("multistart", cfg.seed)
+        },
+    ));
+    v.push((
+        "tree (exact, paper action set)".into(),
+        PlannerConfig {
+            node_budget: cfg.node_budget,
+            ..config("tree", cfg.seed)
+        },
+    ));
+    v.push((
+        "hybrid (paper action set)".into(),
+        PlannerConfig {
+            algorithm: alg,
+            node_budget: cfg.node_budget,
+            ..config("hybrid", cfg.seed)
+        },
+    ));
+    v
+}
+
+/// Runs the experiment and writes `fig4` and `fig5`.
+pub fn run(
+    cfg: &ReproduceConfig,
+    out: &mut Outputs,
+    progress: &dyn Progress,
+) -> Result<ClosedResult, ReportError> {
+    let problem = paper_problem(cfg.closed_horizon)?;
+    let sim = SimSettings {
+        steps: cfg.steps,
+        warm_start: true,
+    };
+    let settings = MonteCarloSettings {
+        runs: cfg.runs,
+        sim,
+        seed: cfg.seed,
+        threads: 0,
+    };
+    let mut missing = Vec::new();
+    let mut built = Vec::new();
+    for (label, pc) in fig5_planners(cfg) {
+        match planners::build(&pc) {
+            Ok(p) => built.push((label, pc, p)),
+            Err(_) => missing.push(label),
+        }
+    }
+    // Fig. 4: run 0 of the first local planner and of the multi-start.
+    let mut fig4 = Vec::new();
+    progress.stage("Fig. 4: trajectories", 2);
+    for (label, pc, p) in &built {
+        let first_local = pc.solver == "local" && !fig4.iter().any(|(_, s, _)| s == "local");
+        if first_local || pc.solver == "multistart" {
+            let r = simulate(&problem, p.as_ref(), &sim, cfg.seed, 0)?;
+            fig4.push((label.clone(), pc.solver.clone(), r));
+            progress.inc(1);
+        }
+    }
+    let fig4: Vec<(String, RunResult)> = fig4.into_iter().map(|(l, _, r)| (l, r)).collect();
+    let mut studies = Vec::new();
+    for (label, pc, p) in &built {
+        studies.push(study(&problem, label, pc, p.as_ref(), &settings, progress)?);
+    }
+    let res = ClosedResult {
+        horizon: cfg.closed_horizon,
+        steps: cfg.steps,
+        runs: cfg.runs,
+        fig4,
+        studies,
+        missing,
+    };
+    write(&res, problem.dt, out)?;
+    Ok(res)
+}
+
+fn write(res: &ClosedResult, dt: f64, out: &mut Outputs) -> Result<(), ReportError> {
+    let mut t = Table::new(&[
+        "planner",
+        "step",
+        "time_s",
+        "uav_x_m",
+        "uav_y_m",
+        "uav_speed_mps",
+        "uav_accel_mps2",
+        "uav_bank_deg",
+        "target_x_m",
+        "target_y_m",
+        "estimate_x_m",
+        "estimate_y_m",
+        "error_m",
+        "cov_trace",
+        "plan_time_s",
+    ]);
+    for (label, run) in &res.fig4 {
+        for r in &run.records {
+            let (u, tg) = (&r.uavs[0], &r.targets[0]);
+            let (a, b, pt) = match &r.decision {
+                Some(d) => (
+                    num(d.controls[0].accel),
+                    num(d.controls[0].bank.to_degrees()),
+                    num(d.plan_time.as_secs_f64()),
+                ),
+                None => (String::new(), String::new(), String::new()),
+            };
+            t.push(vec![
+                label.clone(),
+                r.step.to_string(),
+                num(r.step as f64 * dt),
+                num(u.x),
+                num(u.y),
+                num(u.speed),
+                a,
+                b,
+                num(tg.truth[0]),
+                num(tg.truth[1]),
+                num(tg.estimate[0]),
+                num(tg.estimate[1]),
+                num(tg.position_error()),
+                num(tg.cov_trace()),
+                pt,
+            ]);
+        }
+    }
+    out.csv("fig4_trajectories", &t)?;
+    let runs: Vec<(&str, &RunResult)> = res.fig4.iter().map(|(l, r)| (l.as_str(), r)).collect();
+    let chart = trajectory_chart(
+        &format!(
+            "Fig. 4: UAV trajectories, receding horizon H = {}, {} steps",
+            res.horizon, res.steps
+        ),
+        &runs,
+    );
+    out.chart("fig4_trajectories", &chart)?;
+    let studies: Vec<(&str, &MonteCarloResult)> = res
+        .studies
+        .iter()
+        .map(|s| (s.label.as_str(), &s.result))
+        .collect();
+    out.csv("fig5_monte_carlo_runs", &monte_carlo_table(&studies))?;
+    let chart = cdf_chart(
+        &format!(
+            "Fig. 5: CDF of the mean target-location error, {} runs (H = {})",
+            res.runs, res.horizon
+        ),
+        &studies,
+    );
+    out.chart("fig5_monte_carlo_cdf", &chart)?;
+    out.csv("fig5_summary", &summary_table(&res.studies))?;
+    Ok(())
+}
+
+/// Per-study summary: error statistics and planning time.
+pub fn summary_table(studies: &[Study]) -> Table {
+    let mut t = Table::new(&[
+        "planner",
+        "runs",
+        "mean_error_m",
+        "median_error_m",
+        "p10_error_m",
+        "p90_error_m",
+        "mean_plan_time_s",
+        "wall_time_s",
+    ]);
+    for s in studies {
+        let st = s.stats();
+        t.push(vec![
+            s.label.clone(),
+            st.n.to_string(),
+            num(st.mean),
+            num(st.median),
+            num(st.p10),
+            num(st.p90),
+            num(s.result.mean_plan_time().as_secs_f64()),
+            num(s.result.wall_time.as_secs_f64()),
+        ]);
+    }
+    t
+}

@@ -1,0 +1,461 @@
+//! The seed paper's experiments, and the resolution study it proposes, run
+//! from one call ([`reproduce`]), each written as CSV + PNG + SVG, with a
+//! self-contained Markdown report (`report.md`) stating for every figure
+//! and table what the paper found and what this run found. Every number of
+//! the report is computed by the run; only the paper's own numbers are
+//! quoted text.
+//!
+//! * [`local`] — Figs. 1–3 and Table I: local solvers from random initial
+//!   plans, multi-start, and the best objective against the number of starts;
+//! * [`closed`] — Figs. 4–5: the receding-horizon loop and its Monte Carlo
+//!   CDFs;
+//! * [`discrete`] — Figs. 7–8: the full tree and the two pruning methods;
+//! * [`resolution`] — beyond the paper: finer bank and acceleration levels
+//!   against the continuous solvers, open and closed loop.
+
+pub mod closed;
+pub mod discrete;
+pub mod local;
+pub mod report;
+pub mod resolution;
+
+use crate::ReportError;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+use uavtrack::planners::{self, PlannerConfig};
+use uavtrack::{
+    InputError, NboObjective, Parametrization, Plan, Planner, Problem, Scenario, SolveStatus,
+};
+
+/// Names of the experiments, in report order.
+pub const EXPERIMENTS: &[&str] = &["local", "closed", "discrete", "resolution"];
+
+/// Sizes of every experiment. [`ReproduceConfig::full`] are the paper's
+/// sizes; [`ReproduceConfig::quick`] shrinks them to run in well under a
+/// minute.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReproduceConfig {
+    /// Master seed of every random number (default 1).
+    pub seed: u64,
+    /// Whether these are the `--quick` sizes (stated in the report).
+    pub quick: bool,
+    /// Random initial plans of Figs. 1–3 (paper: 50).
+    pub inits: usize,
+    /// The local algorithms compared in Figs. 1–3 and 5 (the first is the
+    /// local planner of Fig. 4; default: `box`, the plain projected
+    /// quasi-Newton on the control box, then `pqn` and `panoc`).
+    pub local_algorithms: Vec<String>,
+    /// Local algorithm of the multi-start, hybrid and reference solves
+    /// (default `pqn`).
+    pub algorithm: String,
+    /// Starts of the multi-start solver wherever it is used (paper: 10).
+    pub starts: usize,
+    /// Numbers of starts of Table I (paper: 1, 3, 5, 10, 20).
+    pub table_starts: Vec<usize>,
+    /// Independent repetitions (seeds) per row of Table I.
+    pub table_repeats: usize,
+    /// Horizon of the closed loop (paper: 6).
+    pub closed_horizon: usize,
+    /// Steps of each closed-loop run (default 100).
+    pub steps: usize,
+    /// Monte Carlo runs of Fig. 5 (paper: 100).
+    pub runs: usize,
+    /// Horizon of the discrete experiments (paper: 5).
+    pub discrete_horizon: usize,
+    /// Pruning sizes of Figs. 7–8 (paper: 10, 100, 300, 800).
+    pub prune_ks: Vec<usize>,
+    /// Repetitions of each timed open-loop solve (the minimum is reported).
+    pub timing_repeats: usize,
+    /// Bank levels of the resolution study (6 = the paper's set).
+    pub bank_levels: Vec<usize>,
+    /// Acceleration level counts of the resolution study (1 = {0}, the
+    /// paper's; 3 = {−a, 0, a}; 5 = {−a, −a/2, 0, a/2, a}).
+    pub accel_levels: Vec<usize>,
+    /// Largest full tree (nodes) the exact discrete solver may enumerate.
+    pub node_budget: u64,
+    /// Monte Carlo runs per planner of the resolution study's closed loop.
+    pub resolution_runs: usize,
+    /// Action sets `(acceleration levels, bank levels)` flown in the
+    /// resolution study's closed loop by the beam search (`K` =
+    /// [`Self::closed_beam_k`]), which is cheap enough per step for fine sets.
+    pub closed_grid: Vec<(usize, usize)>,
+    /// Beam width of the resolution study's closed loop (default 16).
+    pub closed_beam_k: usize,
+    /// Action sets flown in the closed loop by the exact discrete optimum
+    /// (`tree`, branch-and-bound); the paper's set reuses Fig. 5.
+    pub exact_closed: Vec<(usize, usize)>,
+    /// Monte Carlo runs of the exact closed-loop studies other than the
+    /// paper's set (they cost tens of ms per step; runs 0..R share their
+    /// seeds with every other study).
+    pub exact_runs: usize,
+    /// Time limit of each exact solve of the open-loop grid (s); a solve
+    /// stopped by it reports its incumbent with status `time_limit`.
+    pub exact_time_limit: f64,
+    /// Run only these experiments (names of [`EXPERIMENTS`]); `None` = all.
+    pub only: Option<Vec<String>>,
+}
+
+impl ReproduceConfig {
+    /// The paper's sizes.
+    pub fn full() -> Self {
+        Self {
+            seed: 1,
+            quick: false,
+            inits: 50,
+            local_algorithms: vec!["box".into(), "pqn".into(), "panoc".into()],
+            algorithm: "pqn".into(),
+            starts: 10,
+            table_starts: vec![1, 3, 5, 10, 20],
+            table_repeats: 20,
+            closed_horizon: 6,
+            steps: 100,
+            runs: 100,
+            discrete_horizon: 5,
+            prune_ks: vec![10, 100, 300, 800],
+            timing_repeats: 3,
+            bank_levels: vec![6, 12, 24, 48],
+            accel_levels: vec![1, 3, 5],
+            node_budget: 50_000_000,
+            resolution_runs: 100,
+            closed_grid: vec![(1, 6), (1, 24), (1, 48), (3, 6), (3, 24)],
+            closed_beam_k: 16,
+            exact_closed: vec![(1, 6), (3, 6)],
+            exact_runs: 30,
+            exact_time_limit: 30.0,
+            only: None,
+        }
+    }
+
+    /// Sizes that run in well under a minute (same experiments, fewer
+    /// initialisations, runs and steps).
+    pub fn quick() -> Self {
+        Self {
+            quick: true,
+            inits: 10,
+            table_starts: vec![1, 3, 5, 10],
+            table_repeats: 3,
+            steps: 30,
+            runs: 8,
+            prune_ks: vec![10, 100, 300],
+            timing_repeats: 1,
+            bank_levels: vec![6, 12],
+            accel_levels: vec![1, 3],
+            node_budget: 2_000_000,
+            resolution_runs: 8,
+            closed_grid: vec![(1, 6), (1, 12), (3, 6)],
+            exact_runs: 4,
+            exact_time_limit: 2.0,
+            ..Self::full()
+        }
+    }
+
+    /// Checks the sizes.
+    pub fn validate(&self) -> Result<(), InputError> {
+        let pos = |v: usize, key: &str| {
+            if v == 0 {
+                Err(InputError::new(key, "must be >= 1, got 0"))
+            } else {
+                Ok(())
+            }
+        };
+        pos(self.inits, "inits")?;
+        pos(self.starts, "starts")?;
+        pos(self.table_repeats, "table_repeats")?;
+        pos(self.closed_horizon, "closed_horizon")?;
+        pos(self.steps, "steps")?;
+        pos(self.runs, "runs")?;
+        pos(self.discrete_horizon, "discrete_horizon")?;
+        pos(self.timing_repeats, "timing_repeats")?;
+        pos(self.resolution_runs, "resolution_runs")?;
+        for (list, key) in [
+            (&self.table_starts, "table_starts"),
+            (&self.prune_ks, "prune_ks"),
+            (&self.bank_levels, "bank_levels"),
+            (&self.accel_levels, "accel_levels"),
+        ] {
+            if list.is_empty() || list.contains(&0) {
+                return Err(InputError::new(
+                    key,
+                    "must be a non-empty list of positive numbers",
+                ));
+            }
+        }
+        if self.bank_levels.contains(&1) {
+            return Err(InputError::new(
+                "bank_levels",
+                "need at least 2 levels to span ±bank_max",
+            ));
+        }
+        pos(self.closed_beam_k, "closed_beam_k")?;
+        pos(self.exact_runs, "exact_runs")?;
+        if !(self.exact_time_limit.is_finite() && self.exact_time_limit > 0.0) {
+            return Err(InputError::new(
+                "exact_time_limit",
+                "must be finite and > 0",
+            ));
+        }
+        if self
+            .closed_grid
+            .iter()
+            .chain(&self.exact_closed)
+            .any(|&(a, b)| a == 0 || b < 2)
+        {
+            return Err(InputError::new(
+                "closed_grid",
+                "needs >= 1 acceleration and >= 2 bank levels",
+            ));
+        }
+        if self.local_algorithms.is_empty() {
+            return Err(InputError::new(
+                "local_algorithms",
+                "must name at least one algorithm",
+            ));
+        }
+        if let Some(only) = &self.only {
+            for name in only {
+                if !EXPERIMENTS.contains(&name.as_str()) {
+                    return Err(InputError::new(
+                        "only",
+                        format!(
+                            "unknown experiment '{name}'; available: {}",
+                            EXPERIMENTS.join(", ")
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether experiment `name` runs.
+    pub fn runs_experiment(&self, name: &str) -> bool {
+        self.only
+            .as_ref()
+            .is_none_or(|o| o.iter().any(|n| n == name))
+    }
+}
+
+/// Progress of a reproduction (the CLI turns it into a progress bar).
+pub trait Progress: Sync {
+    /// A new stage with `total` units of work begins.
+    fn stage(&self, name: &str, total: u64);
+    /// `n` units of the current stage are done.
+    fn inc(&self, n: u64);
+}
+
+/// Progress that reports nothing.
+pub struct NoProgress;
+
+impl Progress for NoProgress {
+    fn stage(&self, _name: &str, _total: u64) {}
+    fn inc(&self, _n: u64) {}
+}
+
+/// One timed open-loop solve, with `J` re-evaluated from the returned plan.
+#[derive(Debug, Clone)]
+pub struct Solve {
+    /// Planner name.
+    pub solver: String,
+    /// `J` of the returned plan, evaluated independently of the planner.
+    pub objective: f64,
+    /// Wall-clock time of the planner call (minimum over repetitions).
+    pub time: Duration,
+    /// How the solve ended.
+    pub status: SolveStatus,
+    /// Iterations or nodes expanded.
+    pub iterations: usize,
+    /// The plan.
+    pub plan: Plan,
+}
+
+/// Solves slower than this are timed once.
+pub const REPEAT_BELOW: Duration = Duration::from_millis(500);
+
+/// `J` of `plan` for `problem`.
+pub fn objective_of(problem: &Problem, plan: &Plan) -> f64 {
+    NboObjective::new(problem).value(&plan.to_flat(), Parametrization::Controls)
+}
+
+/// Runs `planner` on `problem` up to `repeats` times and keeps the fastest
+/// time (the results of a deterministic planner do not change between
+/// repeats); a solve slower than [`REPEAT_BELOW`] is not repeated.
+pub fn timed_solve(
+    planner: &dyn Planner,
+    problem: &Problem,
+    warm: Option<&Plan>,
+    repeats: usize,
+) -> Result<Solve, ReportError> {
+    let mut best: Option<Solve> = None;
+    for _ in 0..repeats.max(1) {
+        let t0 = Instant::now();
+        let out = planner.plan(problem, warm)?;
+        let time = t0.elapsed();
+        let slow = time > REPEAT_BELOW;
+        match &mut best {
+            Some(b) => b.time = b.time.min(time),
+            None => {
+                best = Some(Solve {
+                    solver: out.solver.clone(),
+                    objective: objective_of(problem, &out.plan),
+                    time,
+                    status: out.status,
+                    iterations: out.iterations,
+                    plan: out.plan,
+                })
+            }
+        }
+        if slow {
+            break;
+        }
+    }
+    Ok(best.expect("at least one repetition"))
+}
+
+/// Whether the registry knows `solver`.
+pub fn available(solver: &str) -> bool {
+    planners::SOLVERS.contains(&solver)
+}
+
+/// A planner configuration from the defaults with the given solver.
+pub fn config(solver: &str, seed: u64) -> PlannerConfig {
+    PlannerConfig {
+        solver: solver.into(),
+        seed,
+        ..PlannerConfig::default()
+    }
+}
+
+/// `n` levels evenly spaced over `[-max, max]` (both ends included; for
+/// `n = 1` the single level 0). Six bank levels over ±5° give the seed
+/// paper's set {−5, −3, −1, 1, 3, 5}°.
+pub fn levels(n: usize, max: f64) -> Vec<f64> {
+    if n <= 1 {
+        return vec![0.0];
+    }
+    (0..n)
+        .map(|i| -max + 2.0 * max * i as f64 / (n - 1) as f64)
+        .collect()
+}
+
+/// The seed problem (`paper` preset) with horizon `h`.
+pub fn paper_problem(h: usize) -> Result<Problem, ReportError> {
+    Ok(Scenario::preset("paper")?.with_horizon(h)?.problem)
+}
+
+/// Records the files an experiment wrote.
+#[derive(Debug, Default)]
+pub struct Outputs {
+    /// Output directory.
+    pub dir: PathBuf,
+    /// Every file written, relative to `dir`.
+    pub files: Vec<PathBuf>,
+}
+
+impl Outputs {
+    /// Outputs under `dir`.
+    pub fn new(dir: &Path) -> Self {
+        Self {
+            dir: dir.to_path_buf(),
+            files: Vec::new(),
+        }
+    }
+
+    /// Writes `table` as `<name>.csv`.
+    pub fn csv(&mut self, name: &str, table: &crate::table::Table) -> Result<(), ReportError> {
+        let rel = PathBuf::from(format!("{name}.csv"));
+        table.write_csv(&self.dir.join(&rel))?;
+        self.files.push(rel);
+        Ok(())
+    }
+
+    /// Renders `chart` as `<name>.png` and `<name>.svg`.
+    pub fn chart(&mut self, name: &str, chart: &crate::plot::Chart) -> Result<(), ReportError> {
+        chart.render(&self.dir.join(name))?;
+        self.files.push(PathBuf::from(format!("{name}.png")));
+        self.files.push(PathBuf::from(format!("{name}.svg")));
+        Ok(())
+    }
+}
+
+/// What [`reproduce`] produced.
+#[derive(Debug)]
+pub struct Reproduction {
+    /// Every file written, relative to the output directory (`report.md`
+    /// last).
+    pub files: Vec<PathBuf>,
+    /// Wall-clock time of the whole reproduction.
+    pub wall_time: Duration,
+    /// The README sample: the headline table of the report (Markdown).
+    pub headline: String,
+}
+
+/// Runs every experiment selected by `cfg`, writing CSV + PNG + SVG files
+/// and `report.md` into `out`.
+pub fn reproduce(
+    cfg: &ReproduceConfig,
+    out: &Path,
+    progress: &dyn Progress,
+) -> Result<Reproduction, ReportError> {
+    cfg.validate()?;
+    let t0 = Instant::now();
+    let mut outputs = Outputs::new(out);
+    let mut rep = report::Report::new(cfg);
+    if cfg.runs_experiment("local") {
+        let t = Instant::now();
+        let r = local::run(cfg, &mut outputs, progress)?;
+        rep.local = Some((r, t.elapsed()));
+    }
+    if cfg.runs_experiment("closed") {
+        let t = Instant::now();
+        let r = closed::run(cfg, &mut outputs, progress)?;
+        rep.closed = Some((r, t.elapsed()));
+    }
+    if cfg.runs_experiment("discrete") {
+        let t = Instant::now();
+        let r = discrete::run(cfg, &mut outputs, progress)?;
+        rep.discrete = Some((r, t.elapsed()));
+    }
+    if cfg.runs_experiment("resolution") {
+        let t = Instant::now();
+        let closed = rep.closed.as_ref().map(|(c, _)| c);
+        let r = resolution::run(cfg, closed, &mut outputs, progress)?;
+        rep.resolution = Some((r, t.elapsed()));
+    }
+    let wall_time = t0.elapsed();
+    let headline = rep.headline_table();
+    let text = rep.markdown(wall_time, &outputs.files);
+    crate::write::atomic_write(&out.join("report.md"), text.as_bytes())?;
+    outputs.files.push(PathBuf::from("report.md"));
+    Ok(Reproduction {
+        files: outputs.files,
+        wall_time,
+        headline,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn six_levels_are_the_paper_set() {
+        let l = levels(6, 5.0);
+        let want = [-5.0, -3.0, -1.0, 1.0, 3.0, 5.0];
+        for (a, b) in l.iter().zip(want) {
+            assert!((a - b).abs() < 1e-12);
+        }
+        assert_eq!(levels(1, 5.0), vec![0.0]);
+        assert_eq!(levels(3, 5.0), vec![-5.0, 0.0, 5.0]);
+    }
+
+    #[test]
+    fn configs_validate() {
+        ReproduceConfig::full().validate().unwrap();
+        ReproduceConfig::quick().validate().unwrap();
+        let bad = ReproduceConfig {
+            only: Some(vec!["nope".into()]),
+            ..ReproduceConfig::quick()
+        };
+        assert_eq!(bad.validate().unwrap_err().key, "only");
+    }
+}

@@ -1,0 +1,267 @@
+//! CSV files and plots of closed-loop runs and Monte Carlo studies.
+
+use crate::plot::{Chart, Legend, Series, Style, ecdf_steps};
+use crate::table::{Table, num};
+use uavtrack::sim::{MonteCarloResult, RunResult};
+
+/// Heading in degrees, wrapped into `[0, 360)`.
+fn heading_deg(rad: f64) -> f64 {
+    rad.to_degrees().rem_euclid(360.0)
+}
+
+/// The per-step table of one run: step, time, per target truth / estimate /
+/// `tr(P)` / error, per UAV state and applied control, the planner's `J`,
+/// status and planning time. Row 0 is the initial state (no decision).
+pub fn run_table(run: &RunResult, dt: f64) -> Table {
+    let first = &run.records[0];
+    let (nt, nu) = (first.targets.len(), first.uavs.len());
+    let mut header = vec!["step".to_string(), "time_s".into()];
+    for i in 0..nt {
+        for c in [
+            "truth_x_m",
+            "truth_y_m",
+            "truth_vx_mps",
+            "truth_vy_mps",
+            "est_x_m",
+            "est_y_m",
+            "est_vx_mps",
+            "est_vy_mps",
+            "cov_trace",
+            "error_m",
+        ] {
+            header.push(format!("target{i}_{c}"));
+        }
+    }
+    for j in 0..nu {
+        for c in [
+            "x_m",
+            "y_m",
+            "speed_mps",
+            "heading_deg",
+            "accel_mps2",
+            "bank_deg",
+        ] {
+            header.push(format!("uav{j}_{c}"));
+        }
+    }
+    header.extend(["mean_error_m", "planned_objective", "status", "plan_time_s"].map(String::from));
+    let mut t = Table {
+        header,
+        rows: Vec::with_capacity(run.records.len()),
+    };
+    for rec in &run.records {
+        let mut row = vec![rec.step.to_string(), num(rec.step as f64 * dt)];
+        for tr in &rec.targets {
+            row.extend(tr.truth.iter().map(|v| num(*v)));
+            row.extend(tr.estimate.iter().map(|v| num(*v)));
+            row.push(num(tr.cov_trace()));
+            row.push(num(tr.position_error()));
+        }
+        for (j, u) in rec.uavs.iter().enumerate() {
+            row.extend([
+                num(u.x),
+                num(u.y),
+                num(u.speed),
+                num(heading_deg(u.heading)),
+            ]);
+            match &rec.decision {
+                Some(d) => row.extend([
+                    num(d.controls[j].accel),
+                    num(d.controls[j].bank.to_degrees()),
+                ]),
+                None => row.extend([String::new(), String::new()]),
+            }
+        }
+        row.push(num(rec.mean_error()));
+        match &rec.decision {
+            Some(d) => row.extend([
+                num(d.objective),
+                d.status.name().to_string(),
+                num(d.plan_time.as_secs_f64()),
+            ]),
+            None => row.extend([String::new(), String::new(), String::new()]),
+        }
+        t.push(row);
+    }
+    t
+}
+
+/// Trajectory plot (the seed paper's Fig. 4): the UAV paths of each
+/// labelled run and the true target paths (drawn from the first run; runs
+/// with the same seed share the target truth).
+pub fn trajectory_chart(title: &str, runs: &[(&str, &RunResult)]) -> Chart {
+    let mut chart = Chart {
+        equal_aspect: true,
+        legend: Legend::UpperLeft,
+        size: (900, 800),
+        ..Chart::new(title, "east x (m)", "north y (m)")
+    };
+    let mut color = 0;
+    if let Some((_, r0)) = runs.first() {
+        let nt = r0.records[0].targets.len();
+        for i in 0..nt {
+            let pts = r0
+                .records
+                .iter()
+                .map(|r| (r.targets[i].truth[0], r.targets[i].truth[1]))
+                .collect();
+            let name = if nt == 1 {
+                "target (truth)".to_string()
+            } else {
+                format!("target {i} (truth)")
+            };
+            chart
+                .series
+                .push(Series::new(name, pts, Style::Line).color(6));
+        }
+    }
+    for (name, run) in runs {
+        let nu = run.records[0].uavs.len();
+        for j in 0..nu {
+            let pts: Vec<(f64, f64)> = run
+                .records
+                .iter()
+                .map(|r| (r.uavs[j].x, r.uavs[j].y))
+                .collect();
+            let label = if nu == 1 {
+                format!("UAV, {name}")
+            } else {
+                format!("UAV {j}, {name}")
+            };
+            chart
+                .series
+                .push(Series::new(label, pts.clone(), Style::Line).color(color));
+            // Start marker.
+            chart
+                .series
+                .push(Series::new("", pts[..1].to_vec(), Style::Points).color(color));
+            color += 1;
+        }
+    }
+    chart
+}
+
+/// The per-run table of one or more Monte Carlo studies (one row per
+/// planner and run).
+pub fn monte_carlo_table(results: &[(&str, &MonteCarloResult)]) -> Table {
+    let mut t = Table::new(&[
+        "planner",
+        "run",
+        "seed",
+        "mean_error_m",
+        "final_error_m",
+        "mean_cov_trace",
+        "mean_plan_time_s",
+        "max_plan_time_s",
+        "wall_time_s",
+    ]);
+    for (name, mc) in results {
+        for r in &mc.runs {
+            t.push(vec![
+                name.to_string(),
+                r.run.to_string(),
+                r.seed.to_string(),
+                num(r.mean_error),
+                num(r.final_error),
+                num(r.mean_cov_trace),
+                num(r.mean_plan_time.as_secs_f64()),
+                num(r.max_plan_time.as_secs_f64()),
+                num(r.wall_time.as_secs_f64()),
+            ]);
+        }
+    }
+    t
+}
+
+/// CDF plot of the runs' mean target-location errors (the seed paper's
+/// Fig. 5), one staircase per labelled study.
+pub fn cdf_chart(title: &str, results: &[(&str, &MonteCarloResult)]) -> Chart {
+    let mut chart = Chart {
+        legend: Legend::LowerRight,
+        y_range: Some((0.0, 1.02)),
+        ..Chart::new(
+            title,
+            "mean target-location error of a run (m)",
+            "empirical CDF (fraction of runs)",
+        )
+    };
+    for (i, (name, mc)) in results.iter().enumerate() {
+        chart.series.push(
+            Series::new(name.to_string(), ecdf_steps(&mc.mean_errors()), Style::Line).color(i),
+        );
+    }
+    chart
+}
+
+/// Summary statistics of a sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stats {
+    /// Number of finite values.
+    pub n: usize,
+    /// Mean.
+    pub mean: f64,
+    /// Median.
+    pub median: f64,
+    /// 10 % quantile.
+    pub p10: f64,
+    /// 90 % quantile.
+    pub p90: f64,
+    /// Smallest value.
+    pub min: f64,
+    /// Largest value.
+    pub max: f64,
+}
+
+impl Stats {
+    /// Statistics of the finite values of `v` (quantiles by linear
+    /// interpolation between order statistics).
+    pub fn of(v: &[f64]) -> Self {
+        let mut s: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+        s.sort_by(f64::total_cmp);
+        let n = s.len();
+        if n == 0 {
+            return Self {
+                n,
+                mean: f64::NAN,
+                median: f64::NAN,
+                p10: f64::NAN,
+                p90: f64::NAN,
+                min: f64::NAN,
+                max: f64::NAN,
+            };
+        }
+        let q = |p: f64| {
+            let x = p * (n - 1) as f64;
+            let (i, f) = (x.floor() as usize, x - x.floor());
+            if i + 1 < n {
+                s[i] * (1.0 - f) + s[i + 1] * f
+            } else {
+                s[n - 1]
+            }
+        };
+        Self {
+            n,
+            mean: s.iter().sum::<f64>() / n as f64,
+            median: q(0.5),
+            p10: q(0.1),
+            p90: q(0.9),
+            min: s[0],
+            max: s[n - 1],
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stats_of_a_small_sample() {
+        let s = Stats::of(&[4.0, 1.0, 3.0, 2.0, f64::NAN]);
+        assert_eq!(s.n, 4);
+        assert_eq!(s.mean, 2.5);
+        assert_eq!(s.median, 2.5);
+        assert!((s.p10 - 1.3).abs() < 1e-12);
+        assert_eq!((s.min, s.max), (1.0, 4.0));
+    }
+}

@@ -1,0 +1,235 @@
+//! Beam search: at each depth keep the `K` nodes whose *true* cost so far
+//! plus admissible lower bound of the rest ([`super::bound`]) is smallest.
+//!
+//! Unlike the seed's pruning rules, which rank nodes by the trace of the
+//! measurement covariance alone, the beam ranks by a lower bound of the
+//! objective of the best leaf below each node: the exact cost
+//! `g = Σ_{k=1..d+1} c(P_k)` of the node's covariances plus the reachable-
+//! set bound of the steps still to come. With `K` at least the width of
+//! the tree it is exact. Ties are broken by the lexicographic joint action
+//! sequence, so results are deterministic.
+//!
+//! Memory is `O(K)` nodes: the `K` best children of a depth are selected
+//! with a bounded heap while the parents are expanded one at a time, then
+//! the parents of the selected children are expanded again to materialise
+//! them.
+
+use super::bound::RootBound;
+use super::expand::{Children, Node};
+use super::tree::{ActionTree, DEFAULT_NODE_BUDGET};
+use super::{Leaves, SearchResult, SearchStats};
+use crate::error::{Error, InputError};
+use crate::planner::SolveStatus;
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+use std::time::Instant;
+
+/// Settings of the beam search.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BeamSettings {
+    /// Nodes kept per depth (default 64).
+    pub k: usize,
+    /// Largest `K` accepted: the beam holds `2 K` nodes (default
+    /// [`DEFAULT_NODE_BUDGET`]).
+    pub node_budget: u64,
+}
+
+impl Default for BeamSettings {
+    fn default() -> Self {
+        Self {
+            k: 64,
+            node_budget: DEFAULT_NODE_BUDGET,
+        }
+    }
+}
+
+impl BeamSettings {
+    /// Checks the settings.
+    pub fn validate(&self) -> Result<(), InputError> {
+        if self.k == 0 {
+            return Err(InputError::new("k", "must be >= 1"));
+        }
+        if self.k as u64 > self.node_budget {
+            return Err(InputError::new(
+                "k",
+                format!(
+                    "K = {} nodes per depth exceeds the node budget of {}; lower --k or raise --node-budget",
+                    self.k, self.node_budget
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Beam search on `tree`.
+pub fn solve(tree: &ActionTree, settings: &BeamSettings) -> Result<SearchResult, Error> {
+    settings.validate()?;
+    search(tree, settings.k)
+}
+
+/// A candidate child: its score and its lexicographic key (rank of the
+/// parent in the current level, which is in lexicographic order, and the
+/// joint action).
+#[derive(Debug, Clone, Copy)]
+struct Cand {
+    score: f64,
+    parent: u32,
+    action: u32,
+}
+
+impl PartialEq for Cand {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == Ordering::Equal
+    }
+}
+impl Eq for Cand {}
+impl PartialOrd for Cand {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Cand {
+    fn cmp(&self, other: &Self) -> Ordering {
+        self.score
+            .total_cmp(&other.score)
+            .then(self.parent.cmp(&other.parent))
+            .then(self.action.cmp(&other.action))
+    }
+}
+
+/// The final level of a beam: nodes at depth `H − 1` (their `g` is the
+/// objective of their leaves) with their action sequences, in
+/// lexicographic order.
+pub(crate) struct BeamLevel {
+    pub nodes: Vec<Node>,
+    pub paths: Vec<Vec<usize>>,
+}
+
+/// Beam search of width `k` (no settings check).
+pub(crate) fn search(tree: &ActionTree, k: usize) -> Result<SearchResult, Error> {
+    Ok(solve_top(tree, k, 1)?.0)
+}
+
+/// Beam search of width `k`; also returns the `keep` best leaves of the
+/// final level (distinct depth `H − 1` nodes, last action 0), best first
+/// (ties lexicographic).
+pub fn solve_top(
+    tree: &ActionTree,
+    k: usize,
+    keep: usize,
+) -> Result<(SearchResult, Leaves), Error> {
+    if k == 0 || keep == 0 {
+        return Err(InputError::new("k", "must be >= 1").into());
+    }
+    super::expand::check_buffers(tree, 1)?;
+    let node_bytes = (tree.n_uav() * 48 + tree.n_target() * 80 + 64 + tree.horizon() * 8) as u64;
+    if (k as u64).saturating_mul(2 * node_bytes) > super::expand::MAX_BUFFER_BYTES {
+        return Err(InputError::new(
+            "k",
+            format!("K = {k} nodes per depth need more than 1 GiB; lower --k"),
+        )
+        .into());
+    }
+    let t0 = Instant::now();
+    let (level, stats, exact) = run(tree, k);
+    let mut order: Vec<usize> = (0..level.nodes.len()).collect();
+    // Stable: equal objectives stay in lexicographic order.
+    order.sort_by(|&x, &y| level.nodes[x].g.total_cmp(&level.nodes[y].g));
+    let top: Leaves = order
+        .iter()
+        .take(keep)
+        .map(|&t| {
+            let mut a = level.paths[t].clone();
+            a.push(0);
+            (a, level.nodes[t].g)
+        })
+        .collect();
+    Ok((
+        SearchResult {
+            method: "beam".into(),
+            actions: top[0].0.clone(),
+            objective: top[0].1,
+            status: if exact {
+                SolveStatus::Optimal
+            } else {
+                SolveStatus::Heuristic
+            },
+            stats,
+            warm_stats: None,
+            precompute_time: std::time::Duration::ZERO,
+            solve_time: t0.elapsed(),
+        },
+        top,
+    ))
+}
+
+/// Runs the beam; returns the final level, the statistics and whether no
+/// node was ever discarded (then the result is exact).
+pub(crate) fn run(tree: &ActionTree, k: usize) -> (BeamLevel, SearchStats, bool) {
+    let (h, bn) = (tree.horizon(), tree.branching());
+    let mut stats = SearchStats {
+        leaves_total: tree.total_leaves(),
+        ..SearchStats::default()
+    };
+    let mut nodes = vec![tree.root()];
+    let mut paths: Vec<Vec<usize>> = vec![Vec::new()];
+    let mut ch = Children::new(tree);
+    let mut exact = true;
+    let mut heap: BinaryHeap<Cand> = BinaryHeap::with_capacity(k + 1);
+    let mut scratch = tree.root();
+    let root = RootBound::new(tree);
+    for _depth in 1..h {
+        // Score every child of every kept node; keep the k best.
+        heap.clear();
+        for (p, node) in nodes.iter().enumerate() {
+            tree.expand(node, &mut ch);
+            stats.nodes_expanded += 1;
+            stats.nodes_generated += bn as u64;
+            for b in 0..bn {
+                let score = tree.child_bound(&mut ch, b, &root, f64::INFINITY);
+                stats.bound_evaluations += 1;
+                let c = Cand {
+                    score,
+                    parent: p as u32,
+                    action: b as u32,
+                };
+                if heap.len() < k {
+                    heap.push(c);
+                } else if c < *heap.peek().expect("heap is full") {
+                    heap.pop();
+                    heap.push(c);
+                    stats.nodes_discarded += 1;
+                    exact = false;
+                } else {
+                    stats.nodes_discarded += 1;
+                    exact = false;
+                }
+            }
+        }
+        // Materialise the survivors in lexicographic order.
+        let mut keep: Vec<Cand> = heap.drain().collect();
+        keep.sort_by(|x, y| x.parent.cmp(&y.parent).then(x.action.cmp(&y.action)));
+        let mut new_nodes = Vec::with_capacity(keep.len());
+        let mut new_paths = Vec::with_capacity(keep.len());
+        let mut current = u32::MAX;
+        for c in &keep {
+            if c.parent != current {
+                tree.expand(&nodes[c.parent as usize], &mut ch);
+                current = c.parent;
+            }
+            ch.node(tree, c.action as usize, &mut scratch);
+            new_nodes.push(scratch.clone());
+            let mut path = paths[c.parent as usize].clone();
+            path.push(c.action as usize);
+            new_paths.push(path);
+        }
+        nodes = new_nodes;
+        paths = new_paths;
+    }
+    // Every kept node at depth H − 1 stands for its B leaves.
+    stats.nodes_expanded += nodes.len() as u64;
+    stats.nodes_generated += (nodes.len() * bn) as u64;
+    stats.leaves = (nodes.len() * bn) as u64;
+    (BeamLevel { nodes, paths }, stats, exact)
+}

@@ -1,0 +1,241 @@
+//! Admissible lower bounds on the cost still to come below a node.
+//!
+//! **Monotonicity.** The covariance step
+//! `Φ(P, W) = ((F P Fᵀ + Q)⁻¹ + Gᵀ W G)⁻¹` is monotone (Loewner order):
+//! larger `P` gives a larger result, more information `W` a smaller one.
+//! If `W ⪯ ι I` and `P ⪰ P̲`, then `Φ(P, W) ⪰ Φ(P̲, ι I)`, and the costs
+//! `tr` and `tr(G · Gᵀ)` are monotone too. So any upper bound `ι` on the
+//! information of every reachable measurement bounds every later
+//! covariance — hence the rest of the objective — from below.
+//!
+//! **Information bound.** With `d̂` the ground direction UAV → target,
+//! `R⁻¹ = a (I − d̂d̂ᵀ) + b d̂d̂ᵀ` with `a = 1/σ_c²` (across the line of
+//! sight) and `b = 1/λ_∥`, `λ_∥ = (σ_c² h² + σ_a² |d|²)/ρ²` (along it).
+//! Both grow as the UAV gets closer (`σ_a, σ_c` increase with the slant
+//! range `ρ`, and `λ_∥` with `|d|` when `range_noise ≥ bearing_noise`;
+//! otherwise `λ_∥ ≥ σ_a²`), so over a reachable set at ground distance at
+//! least `D⁻` they are at most `a⁺, b⁺` evaluated there, and
+//! `R⁻¹ ⪯ a⁺ (I − d̂d̂ᵀ) + b⁺ d̂d̂ᵀ`. When the set is a disc of radius `r`
+//! seen from the target at distance `D > r`, the direction `d̂` lies in a
+//! cone of half-angle `γ = asin(r / D)` around the direction `d̂₀` to the
+//! disc's centre. With `G₀ = (a⁺ + b⁺)/2`, `G₁ = (a⁺ − b⁺)/2`, every such
+//! matrix is dominated by
+//!
+//! ```text
+//! U = u₁ d̂₀d̂₀ᵀ + u₂ (I − d̂₀d̂₀ᵀ),   u₁,₂ = G₀ + |G₁| sin 2γ ∓ G₁ cos 2γ
+//! ```
+//!
+//! (for `γ < π/4`; writing `xᵀ R⁻¹ x = G₀ − G₁ cos 2(χ − ψ)` for unit `x`
+//! at angle `χ` and `d̂` at angle `ψ`, `xᵀ U x − xᵀ R⁻¹ x =
+//! |G₁| sin 2γ + Re[(G₁ e^{iβ} − G₁ cos 2γ) e^{iφ}] ≥ 0` for every
+//! `|β| ≤ 2γ`); for `γ ≥ π/4`, or a disc containing the target, by the
+//! isotropic `max(a⁺, b⁺) I`. At `γ = 0` the bound is exact. The fused
+//! information of all UAVs is at most `Σ_j U_j`.
+//!
+//! **Reachable set.** From a UAV state `s_e` (depth `e`) the position at
+//! step `e + 1` is known; later speeds lie in intervals
+//! `[V⁻_m, V⁺_m]` (the extreme acceleration levels, clamped) and headings in
+//! `θ_e + [L_m, U_m]` (the extreme bank levels over the extreme speeds). The
+//! position at step `k` then lies in the disc of centre
+//! `c_k = p_{e+1} + Σ_{m=e+1}^{k−1} V̂_m T u(θ_e + μ_m)` and radius
+//! `r_k = Σ T (ΔV_m + V̂_m · 2 sin(min(w_m, π)/2))`, where `V̂, ΔV` are the
+//! mid-point and half-width of the speed interval, `μ, w` those of the
+//! heading interval and `u(θ) = (cos θ, sin θ)`:
+//! `|V u(θ) − V̂ u(θ̂)| ≤ |V − V̂| + V̂ |u(θ) − u(θ̂)|`. The distance to a
+//! target's nominal position is at least `|p − c_k| − r_k`.
+
+use super::tree::{ActionTree, Sym4};
+use crate::model::{SensorParams, UavState};
+use nalgebra::Vector2;
+
+/// Safety margin subtracted from every distance bound (m): the positions
+/// of the tree are computed in floating point.
+const DISTANCE_MARGIN: f64 = 1e-9;
+
+/// Relative margin of every bound test: a node is pruned only when its
+/// bound exceeds the incumbent by more than this (so rounding can never
+/// discard an optimal leaf).
+pub(crate) const PRUNE_MARGIN: f64 = 1e-12;
+
+impl ActionTree {
+    /// Information bounds of UAV `j` in state `s` at depth `e` (its
+    /// position at step `e + 1` is `next`): writes the packed bound `U_{ij}(k)`
+    /// for `k = e + 2 ..= H` into `out[(k − e − 2) · n_target + i]`.
+    pub(crate) fn info_bounds(
+        &self,
+        j: usize,
+        s: &UavState,
+        next: Vector2<f64>,
+        e: usize,
+        out: &mut [[f64; 3]],
+    ) {
+        let (h, dt, nt) = (self.h, self.dt, self.targets.len());
+        let u = &self.uavs[j];
+        let lim = &u.limits;
+        let (amin, amax) = self.accel_range;
+        let (tlo, thi) = self.turn_range;
+        let sensor = &u.sensor;
+        let h2 = u.altitude * u.altitude;
+        let (mut lo, mut hi) = (s.speed, s.speed);
+        let (mut l, mut up) = (0.0f64, 0.0f64);
+        let mut c = next;
+        let mut r = 0.0f64;
+        for m in (e + 1)..h {
+            // Intervals of heading offset and speed at step m.
+            l += tlo / if tlo >= 0.0 { hi } else { lo };
+            up += thi / if thi >= 0.0 { lo } else { hi };
+            lo = (lo + amin * dt).clamp(lim.speed_min, lim.speed_max);
+            hi = (hi + amax * dt).clamp(lim.speed_min, lim.speed_max);
+            let (sn, cs) = (s.heading + 0.5 * (l + up)).sin_cos();
+            let w = (0.5 * (up - l)).min(std::f64::consts::PI);
+            let (vh, dv) = (0.5 * (lo + hi), 0.5 * (hi - lo));
+            c += Vector2::new(cs, sn) * (vh * dt);
+            r += dt * (dv + vh * 2.0 * (0.5 * w).sin());
+            let k = m + 1;
+            let rr = r + DISTANCE_MARGIN * (1.0 + c.norm());
+            let row = &mut out[(k - e - 2) * nt..(k - e - 1) * nt];
+            for (i, t) in self.targets.iter().enumerate() {
+                row[i] = info_bound(sensor, h2, t.positions[k - 1] - c, rr);
+            }
+        }
+    }
+
+    /// Lower bound of `J` over the leaves below a node at depth `e` with
+    /// cost `g` and look-ahead posteriors `posts` (`P_{e+1}`), given the
+    /// information bounds `info(k, i)` of target `i` at step `k`.
+    ///
+    /// Per step and target the larger of the node's own bound `c(P̲_k)` and
+    /// the root's `root.step` is used (both are lower bounds of `c(P_k)`
+    /// for every leaf below). The evaluation stops as soon as the partial
+    /// sum plus the root's bound of the remaining steps exceeds `thr`; the
+    /// returned value is then still a valid lower bound (`> thr`).
+    #[inline]
+    #[allow(clippy::too_many_arguments)] // hot internal kernel; a struct would only add copies
+    pub(crate) fn bound_below(
+        &self,
+        e: usize,
+        g: f64,
+        posts: &[Sym4],
+        info: impl Fn(usize, usize) -> [f64; 3],
+        root: &RootBound,
+        thr: f64,
+        scratch: &mut [Sym4],
+    ) -> f64 {
+        let nt = self.targets.len();
+        scratch[..nt].copy_from_slice(&posts[..nt]);
+        let mut lb = g;
+        for k in (e + 2)..=self.h {
+            for (i, t) in self.targets.iter().enumerate() {
+                let p = scratch[i]
+                    .predict(self.dt, &t.q)
+                    .update(inverse_info(info(k, i)));
+                lb += p.cost(self.kind).max(root.step[k * nt + i]);
+                scratch[i] = p;
+            }
+            let with_tail = lb + root.tail[k + 1];
+            if with_tail > thr {
+                return with_tail;
+            }
+        }
+        lb
+    }
+}
+
+/// Upper bound (packed, Loewner order) of `R⁻¹` of a sensor at altitude²
+/// `h2` over UAV positions in a disc of radius `r` whose centre is at
+/// offset `v` from the target (`v = p_target − centre`).
+#[inline]
+pub(crate) fn info_bound(sensor: &SensorParams, h2: f64, v: Vector2<f64>, r: f64) -> [f64; 3] {
+    let dist2 = v.norm_squared();
+    let dist = dist2.sqrt();
+    let dmin = (dist - r).max(0.0);
+    let rho2 = dmin * dmin + h2;
+    let rho = rho2.sqrt();
+    let sc = sensor.floor + sensor.bearing_noise * rho;
+    let sa = sensor.floor + sensor.range_noise * rho;
+    let a = 1.0 / (sc * sc);
+    let b = if sensor.range_noise >= sensor.bearing_noise {
+        rho2 / (sc * sc * h2 + sa * sa * dmin * dmin)
+    } else {
+        1.0 / (sa * sa)
+    };
+    // Cone of directions: sin γ = r / D; γ < π/4 ⇔ 2 r² < D².
+    let r2 = r * r;
+    if 2.0 * r2 >= dist2 {
+        let m = a.max(b);
+        return [m, 0.0, m];
+    }
+    let sin_g2 = r2 / dist2;
+    let s2 = 2.0 * (sin_g2 * (1.0 - sin_g2)).sqrt();
+    let c2 = 1.0 - 2.0 * sin_g2;
+    let (g0, g1) = (0.5 * (a + b), 0.5 * (a - b));
+    let h0 = g0 + g1.abs() * s2;
+    let h1 = -g1 * c2;
+    let (u1, u2) = (h0 + h1, h0 - h1);
+    let (dx, dy) = (v.x / dist, v.y / dist);
+    let du = u1 - u2;
+    [u2 + du * dx * dx, du * dx * dy, u2 + du * dy * dy]
+}
+
+/// `W⁻¹` of a packed symmetric positive definite 2×2 `W`.
+#[inline]
+pub(crate) fn inverse_info(w: [f64; 3]) -> [f64; 3] {
+    let inv = 1.0 / (w[0] * w[2] - w[1] * w[1]);
+    [w[2] * inv, -w[1] * inv, w[0] * inv]
+}
+
+/// Per-depth bound from the root, valid for every node of a depth.
+#[derive(Debug, Clone)]
+pub(crate) struct RootBound {
+    /// `rest[d]`: lower bound of `Σ_{k=d+2..H} c(P_k)` for every node at
+    /// depth `d` (0 for `d ≥ H − 1`).
+    pub rest: Vec<f64>,
+    /// `step[k n_target + i]`: lower bound of `c(P_{i,k})` for every leaf
+    /// (`k = 2..=H`; 0 for `k < 2`).
+    pub step: Vec<f64>,
+    /// `tail[k] = Σ_{k' ≥ k} Σ_i step[k' n_target + i]` (`k = 0..=H + 1`).
+    pub tail: Vec<f64>,
+}
+
+impl RootBound {
+    /// Bounds from the root's reachable sets: `P̲_1 = P_1` (exact), then
+    /// `P̲_k = Φ(P̲_{k−1}, U_k)` with `U_k` the information bound over every
+    /// position reachable from the root at step `k`.
+    pub(crate) fn new(tree: &ActionTree) -> Self {
+        let (h, nt) = (tree.h, tree.targets.len());
+        let mut iota = vec![[0.0; 3]; h.saturating_sub(1) * nt];
+        let mut scratch = vec![[0.0; 3]; h.saturating_sub(1) * nt];
+        let roots: Vec<(UavState, Vector2<f64>)> = tree
+            .uavs
+            .iter()
+            .map(|u| (u.init, tree.next_position(&u.init)))
+            .collect();
+        for (j, (s, next)) in roots.iter().enumerate() {
+            tree.info_bounds(j, s, *next, 0, &mut scratch);
+            for (a, b) in iota.iter_mut().zip(&scratch) {
+                for (x, y) in a.iter_mut().zip(b) {
+                    *x += y;
+                }
+            }
+        }
+        let mut step = vec![0.0; (h + 1) * nt];
+        for (i, t) in tree.targets.iter().enumerate() {
+            let r1 = tree.effective_r(|j| tree.sensor_term(j, roots[j].1, i, 1));
+            let mut p = t.p0.predict(tree.dt, &t.q).update(r1);
+            for k in 2..=h {
+                p = p
+                    .predict(tree.dt, &t.q)
+                    .update(inverse_info(iota[(k - 2) * nt + i]));
+                step[k * nt + i] = p.cost(tree.kind);
+            }
+        }
+        let mut tail = vec![0.0; h + 2];
+        for k in (0..=h).rev() {
+            tail[k] = tail[k + 1] + step[k * nt..(k + 1) * nt].iter().sum::<f64>();
+        }
+        let rest = (0..=h)
+            .map(|d| if d + 2 <= h { tail[d + 2] } else { 0.0 })
+            .collect();
+        Self { rest, step, tail }
+    }
+}

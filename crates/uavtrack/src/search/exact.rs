@@ -1,0 +1,515 @@
+//! Exact solution of the discretised problem: full enumeration and
+//! branch-and-bound.
+//!
+//! Both walk the action tree depth first with the covariances carried down
+//! the recursion (memory `O(H B)`, no node is stored), and both return the
+//! same leaf: the one with the smallest `J`, ties broken by the
+//! lexicographic joint action sequence (spec §4).
+//!
+//! * [`ExactMethod::Enumerate`] visits every node in lexicographic order —
+//!   the full tree of the seed's MINLP (§III.B). Every node's state and
+//!   covariance is computed; siblings share their covariance (see
+//!   [`super::tree`]), which is computed once.
+//! * [`ExactMethod::BranchAndBound`] discards a node when an admissible
+//!   lower bound of every leaf below it ([`super::bound`]) exceeds the best
+//!   leaf found so far. Two tests, cheapest first: the node's exact cost so
+//!   far plus a per-depth bound computed once from the root; then the
+//!   node's own reachable-set bound from its actual covariances. Children
+//!   are visited in the [`ChildOrder`] of the settings; an optional beam
+//!   search supplies the first incumbent.
+
+use super::beam;
+use super::bound::{PRUNE_MARGIN, RootBound};
+use super::expand::{Children, Node};
+use super::tree::{ActionTree, DEFAULT_NODE_BUDGET};
+use super::{Leaves, SearchResult, SearchStats};
+use crate::error::{Error, InputError};
+use crate::planner::SolveStatus;
+use std::time::{Duration, Instant};
+
+/// How the exact optimum is found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ExactMethod {
+    /// Every node of the full tree (refused above the node budget).
+    Enumerate,
+    /// Depth-first branch-and-bound with the reachable-set bound (the default).
+    #[default]
+    BranchAndBound,
+    /// Best-first branch-and-bound: always expands the open node of smallest
+    /// bound (same bound; the open nodes are stored, at most `node_budget`).
+    BestFirst,
+}
+
+impl ExactMethod {
+    /// Name used in settings and JSON (`enumerate`, `bnb`).
+    pub fn name(self) -> &'static str {
+        match self {
+            ExactMethod::Enumerate => "enumerate",
+            ExactMethod::BranchAndBound => "bnb",
+            ExactMethod::BestFirst => "best-first",
+        }
+    }
+
+    /// Parses a name of [`Self::name`].
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "enumerate" | "enumeration" | "full" => Some(ExactMethod::Enumerate),
+            "bnb" | "branch-and-bound" => Some(ExactMethod::BranchAndBound),
+            "best-first" => Some(ExactMethod::BestFirst),
+            _ => None,
+        }
+    }
+}
+
+/// Order in which branch-and-bound visits the children of a node.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ChildOrder {
+    /// Joint action order.
+    Lexicographic,
+    /// Increasing exact cost so far `g` (ties in joint action order; the
+    /// default).
+    #[default]
+    PartialCost,
+    /// Increasing lower bound (ties in joint action order).
+    Bound,
+}
+
+/// Settings of the exact search.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExactSettings {
+    /// Enumeration or branch-and-bound (default branch-and-bound).
+    pub method: ExactMethod,
+    /// Child order of branch-and-bound (default [`ChildOrder::PartialCost`]).
+    pub order: ChildOrder,
+    /// Width of the beam search that supplies the first incumbent of
+    /// branch-and-bound; 0 disables it (the default: the ordered
+    /// depth-first search finds a good incumbent on its first dive).
+    pub warm_beam: usize,
+    /// Largest full tree (`Σ_{k=1..H} B^k` nodes) that enumeration accepts
+    /// (default [`DEFAULT_NODE_BUDGET`]).
+    pub node_budget: u64,
+    /// Stop after this long with the incumbent (status `TimeLimit`);
+    /// default none.
+    pub time_limit: Option<Duration>,
+}
+
+impl Default for ExactSettings {
+    fn default() -> Self {
+        Self {
+            method: ExactMethod::BranchAndBound,
+            order: ChildOrder::PartialCost,
+            warm_beam: 0,
+            node_budget: DEFAULT_NODE_BUDGET,
+            time_limit: None,
+        }
+    }
+}
+
+impl ExactSettings {
+    /// Checks the settings.
+    pub fn validate(&self) -> Result<(), InputError> {
+        if self.node_budget == 0 {
+            return Err(InputError::new("node_budget", "must be >= 1"));
+        }
+        if let Some(t) = self.time_limit
+            && t.is_zero()
+        {
+            return Err(InputError::new("time_limit", "must be > 0"));
+        }
+        Ok(())
+    }
+}
+
+/// Refuses enumeration of a tree with more nodes than `budget`.
+pub(crate) fn check_budget(tree: &ActionTree, budget: u64, what: &str) -> Result<(), InputError> {
+    let total = tree.total_nodes();
+    if total > budget {
+        return Err(InputError::new(
+            "node_budget",
+            format!(
+                "{what} has {} nodes ({} joint actions per node, H = {}), more than the node budget of {budget}; \
+                 raise it with --node-budget, or use branch-and-bound (--solver tree, its default method) \
+                 or pruning (--solver prune-a / prune-b / beam --k K)",
+                fmt_count(total),
+                tree.branching(),
+                tree.horizon()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// A node count for messages (`≥ 1.8e19` when saturated).
+pub(crate) fn fmt_count(n: u64) -> String {
+    if n == u64::MAX {
+        format!(">= {:.3e}", n as f64)
+    } else {
+        n.to_string()
+    }
+}
+
+/// Solves the discretised problem of `tree` exactly.
+pub fn solve(tree: &ActionTree, settings: &ExactSettings) -> Result<SearchResult, Error> {
+    Ok(solve_top(tree, settings, 1)?.0)
+}
+
+/// Solves the discretised problem exactly and also returns the `keep` best
+/// leaves (distinct depth `H − 1` nodes, each with last action 0) with
+/// their objectives, best first (ties lexicographic). Branch-and-bound then
+/// prunes against the `keep`-th best leaf found so far; `keep = 1` is
+/// [`solve`].
+pub fn solve_top(
+    tree: &ActionTree,
+    settings: &ExactSettings,
+    keep: usize,
+) -> Result<(SearchResult, Leaves), Error> {
+    settings.validate()?;
+    if keep == 0 {
+        return Err(InputError::new("keep", "must be >= 1").into());
+    }
+    let t0 = Instant::now();
+    let enumerate = settings.method == ExactMethod::Enumerate;
+    if enumerate {
+        check_budget(tree, settings.node_budget, "the full tree")?;
+    }
+    let h = tree.horizon();
+    let b = tree.branching();
+    super::expand::check_buffers(tree, h.saturating_sub(1))?;
+    let mut dfs = Dfs {
+        tree,
+        levels: (0..h.saturating_sub(1))
+            .map(|_| Children::new(tree))
+            .collect(),
+        node: tree.root(),
+        path: vec![0; h],
+        keep,
+        top: Vec::with_capacity(keep + 1),
+        use_bound: !enumerate,
+        order: if enumerate {
+            ChildOrder::Lexicographic
+        } else {
+            settings.order
+        },
+        root: None,
+        stats: SearchStats {
+            leaves_total: tree.total_leaves(),
+            ..SearchStats::default()
+        },
+        deadline: settings.time_limit.map(|t| t0 + t),
+        timed_out: false,
+        ticks: 0,
+    };
+    if dfs.use_bound {
+        dfs.root = Some(RootBound::new(tree));
+    }
+    let mut warm_stats = None;
+    if dfs.use_bound && settings.warm_beam > 0 && h >= 2 {
+        let w = beam::search(tree, settings.warm_beam)?;
+        dfs.top.push((w.objective, w.actions));
+        warm_stats = Some(w.stats);
+    }
+    let precompute_time = t0.elapsed();
+    let t1 = Instant::now();
+    dfs.stats.nodes_expanded = 1;
+    if h == 1 {
+        // The root's children are the leaves; they all share J = g(root).
+        dfs.stats.nodes_generated = b as u64;
+        dfs.stats.leaves = b as u64;
+        dfs.top = vec![(dfs.node.g, vec![0])];
+    } else {
+        let root = dfs.node.clone();
+        if settings.method == ExactMethod::BestFirst {
+            dfs.stats.nodes_expanded = 0;
+            dfs.best_first(root, settings.node_budget)?;
+        } else {
+            tree.expand(&root, &mut dfs.levels[0]);
+            dfs.stats.nodes_generated = b as u64;
+            dfs.visit(0);
+        }
+    }
+    let solve_time = t1.elapsed();
+    let status = if dfs.timed_out {
+        SolveStatus::TimeLimit
+    } else {
+        SolveStatus::Optimal
+    };
+    let top: Leaves = dfs.top.into_iter().map(|(j, p)| (p, j)).collect();
+    Ok((
+        SearchResult {
+            method: settings.method.name().into(),
+            actions: top[0].0.clone(),
+            objective: top[0].1,
+            status,
+            stats: dfs.stats,
+            warm_stats,
+            precompute_time,
+            solve_time,
+        },
+        top,
+    ))
+}
+
+struct Dfs<'a> {
+    tree: &'a ActionTree,
+    /// `levels[e]`: the children of the current node at depth `e`.
+    levels: Vec<Children>,
+    /// Scratch node.
+    node: Node,
+    path: Vec<usize>,
+    /// Number of best leaves kept.
+    keep: usize,
+    /// The best leaves so far `(J, actions)`, sorted by `J` then actions.
+    top: Vec<(f64, Vec<usize>)>,
+    use_bound: bool,
+    order: ChildOrder,
+    root: Option<RootBound>,
+    stats: SearchStats,
+    deadline: Option<Instant>,
+    timed_out: bool,
+    ticks: u32,
+}
+
+impl Dfs<'_> {
+    /// Pruning threshold: the `keep`-th best objective so far plus the
+    /// rounding margin (∞ while fewer leaves are known).
+    #[inline]
+    fn threshold(&self) -> f64 {
+        if self.top.len() < self.keep {
+            return f64::INFINITY;
+        }
+        let c = self.top[self.keep - 1].0;
+        c + PRUNE_MARGIN * c.abs()
+    }
+
+    /// Offers the leaf `path[..d] + [0]` with objective `g`.
+    fn offer(&mut self, g: f64, d: usize) {
+        let better = |j: f64, q: &[usize]| g < j || (g == j && self.path[..d] < q[..d]);
+        if self.top.len() == self.keep {
+            let w = &self.top[self.keep - 1];
+            if !better(w.0, &w.1) {
+                return;
+            }
+        }
+        if self.top.iter().any(|(_, q)| q[..d] == self.path[..d]) {
+            return;
+        }
+        let pos = self
+            .top
+            .iter()
+            .position(|(j, q)| better(*j, q))
+            .unwrap_or(self.top.len());
+        let mut p = self.path[..d].to_vec();
+        p.push(0);
+        self.top.insert(pos, (g, p));
+        self.top.truncate(self.keep);
+    }
+
+    /// Best-first search from `root` (depth 0, `H ≥ 2`): pops the open node
+    /// of smallest bound (ties lexicographic) until that bound exceeds the
+    /// threshold. At most `budget` open nodes are stored.
+    fn best_first(&mut self, root: Node, budget: u64) -> Result<(), Error> {
+        use std::cmp::Reverse;
+        use std::collections::BinaryHeap;
+        #[derive(PartialEq)]
+        struct Key(f64, Vec<usize>, usize);
+        impl Eq for Key {}
+        impl PartialOrd for Key {
+            fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+                Some(self.cmp(o))
+            }
+        }
+        impl Ord for Key {
+            fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+                self.0.total_cmp(&o.0).then_with(|| self.1.cmp(&o.1))
+            }
+        }
+        let tree = self.tree;
+        let (h, bn) = (tree.horizon(), tree.branching());
+        let mut arena: Vec<Option<Node>> = vec![Some(root)];
+        let mut free: Vec<usize> = Vec::new();
+        let mut open = BinaryHeap::new();
+        open.push(Reverse(Key(f64::NEG_INFINITY, Vec::new(), 0)));
+        let mut stored = 1u64;
+        let root_bound = self.root.take().expect("bounds are set up");
+        while let Some(Reverse(Key(lb, prefix, id))) = open.pop() {
+            if lb > self.threshold() {
+                self.stats.nodes_pruned_by_bound += 1 + open.len() as u64;
+                break;
+            }
+            let node = arena[id].take().expect("open node");
+            free.push(id);
+            stored -= 1;
+            let d = node.depth;
+            tree.expand(&node, &mut self.levels[0]);
+            self.stats.nodes_expanded += 1;
+            self.stats.nodes_generated += bn as u64;
+            self.path[..d].copy_from_slice(&prefix);
+            for b in 0..bn {
+                let g = self.levels[0].g[b];
+                self.path[d] = b;
+                if d + 1 == h - 1 {
+                    self.stats.nodes_expanded += 1;
+                    self.stats.nodes_generated += bn as u64;
+                    self.stats.leaves += bn as u64;
+                    self.offer(g, d + 1);
+                    continue;
+                }
+                let thr = self.threshold();
+                if g + root_bound.rest[d + 1] > thr {
+                    self.stats.nodes_pruned_by_bound += 1;
+                    continue;
+                }
+                let clb = tree.child_bound(&mut self.levels[0], b, &root_bound, thr);
+                self.stats.bound_evaluations += 1;
+                if clb > thr {
+                    self.stats.nodes_pruned_by_bound += 1;
+                    continue;
+                }
+                if stored >= budget {
+                    self.root = Some(root_bound);
+                    return Err(InputError::new(
+                        "node_budget",
+                        format!(
+                            "best-first search needs more than {budget} open nodes; raise --node-budget or use depth-first branch-and-bound (the default)"
+                        ),
+                    )
+                    .into());
+                }
+                let mut child = node.clone();
+                self.levels[0].node(tree, b, &mut child);
+                let slot = match free.pop() {
+                    Some(s) => {
+                        arena[s] = Some(child);
+                        s
+                    }
+                    None => {
+                        arena.push(Some(child));
+                        arena.len() - 1
+                    }
+                };
+                stored += 1;
+                open.push(Reverse(Key(clb, self.path[..=d].to_vec(), slot)));
+            }
+            self.ticks += 1;
+            if self.ticks >= 1024 {
+                self.ticks = 0;
+                if let Some(dl) = self.deadline
+                    && Instant::now() >= dl
+                {
+                    self.timed_out = true;
+                    break;
+                }
+            }
+        }
+        self.root = Some(root_bound);
+        Ok(())
+    }
+
+    /// Visits the children held in `levels[e]` (children at depth `e + 1`).
+    fn visit(&mut self, e: usize) {
+        let tree = self.tree;
+        let (h, bn) = (tree.horizon(), tree.branching());
+        let d = e + 1;
+        {
+            let ch = &mut self.levels[e];
+            match self.order {
+                ChildOrder::Lexicographic => {
+                    for (t, o) in ch.order.iter_mut().enumerate() {
+                        *o = t as u32;
+                    }
+                }
+                ChildOrder::PartialCost => {
+                    for (t, o) in ch.order.iter_mut().enumerate() {
+                        *o = t as u32;
+                    }
+                    let g = &ch.g;
+                    ch.order
+                        .sort_by(|&x, &y| g[x as usize].total_cmp(&g[y as usize]));
+                }
+                ChildOrder::Bound => {
+                    for (t, o) in ch.order.iter_mut().enumerate() {
+                        *o = t as u32;
+                    }
+                    if d < h - 1 {
+                        let root = self.root.as_ref().expect("bounds are set up");
+                        for b in 0..bn {
+                            tree.child_bound(ch, b, root, f64::INFINITY);
+                        }
+                        self.stats.bound_evaluations += bn as u64;
+                        let lb = &ch.lb;
+                        ch.order
+                            .sort_by(|&x, &y| lb[x as usize].total_cmp(&lb[y as usize]));
+                    } else {
+                        let g = &ch.g;
+                        ch.order
+                            .sort_by(|&x, &y| g[x as usize].total_cmp(&g[y as usize]));
+                    }
+                }
+            }
+        }
+        for t in 0..bn {
+            let b = self.levels[e].order[t] as usize;
+            let g = self.levels[e].g[b];
+            if d == h - 1 {
+                // A depth H − 1 node: J of its B leaves is g (its first
+                // leaf, last action 0, is the lexicographic candidate).
+                self.stats.nodes_expanded += 1;
+                self.stats.nodes_generated += bn as u64;
+                self.stats.leaves += bn as u64;
+                self.path[e] = b;
+                self.offer(g, d);
+                continue;
+            }
+            if self.use_bound {
+                let thr = self.threshold();
+                let root = self.root.as_ref().expect("bounds are set up");
+                if g + root.rest[d] > thr {
+                    if self.order == ChildOrder::PartialCost {
+                        // Sorted by g: every later child fails this test too.
+                        self.stats.nodes_pruned_by_bound += (bn - t) as u64;
+                        break;
+                    }
+                    self.stats.nodes_pruned_by_bound += 1;
+                    continue;
+                }
+                let was = self.levels[e].lb[b].is_nan();
+                let lb = tree.child_bound(&mut self.levels[e], b, root, thr);
+                if was {
+                    self.stats.bound_evaluations += 1;
+                }
+                if lb > thr {
+                    if self.order == ChildOrder::Bound {
+                        // Sorted by bound: every later child is pruned too.
+                        self.stats.nodes_pruned_by_bound += (bn - t) as u64;
+                        break;
+                    }
+                    self.stats.nodes_pruned_by_bound += 1;
+                    continue;
+                }
+            }
+            self.path[e] = b;
+            self.levels[e].node(tree, b, &mut self.node);
+            let (lo, hi) = self.levels.split_at_mut(d);
+            let _ = lo;
+            tree.expand(&self.node, &mut hi[0]);
+            self.stats.nodes_expanded += 1;
+            self.stats.nodes_generated += bn as u64;
+            self.ticks += 1;
+            if self.ticks >= 1024 {
+                self.ticks = 0;
+                if let Some(dl) = self.deadline
+                    && Instant::now() >= dl
+                {
+                    self.timed_out = true;
+                }
+            }
+            if self.timed_out {
+                return;
+            }
+            self.visit(d);
+            if self.timed_out {
+                return;
+            }
+        }
+    }
+}

@@ -1,0 +1,295 @@
+//! Node expansion: the kernel every search shares.
+//!
+//! A node at depth `d` is held as its UAV states `s_d`, the UAVs' positions
+//! at step `d + 1` (fixed by `s_d`), its look-ahead posteriors `P_{d+1}`
+//! (one per target) and its cost `g = Σ_{k=1..d+1} c(P_k)` (see
+//! [`super::tree`]). Expanding it generates its `B` children at depth
+//! `d + 1` with their look-ahead posteriors `P_{d+2}`. The per-UAV parts
+//! (kinematics, sensor terms, reachable sets) are computed once per UAV
+//! action and combined per joint action, and the prediction
+//! `F P_{d+1} Fᵀ + Q` is shared by all children.
+
+use super::bound::RootBound;
+use super::tree::{ActionTree, Sym4};
+use crate::model::UavState;
+use nalgebra::Vector2;
+
+/// The children of one node, with their look-ahead posteriors and costs.
+#[derive(Debug, Clone)]
+pub(crate) struct Children {
+    /// Depth of the children.
+    pub depth: usize,
+    /// Per-UAV child states, index `j A + a`.
+    pub ustate: Vec<UavState>,
+    /// Their positions at step `depth + 1`.
+    pub unext: Vec<Vector2<f64>>,
+    /// Sensor terms at step `depth + 1`, index `(j A + a) n_target + i`.
+    uterm: Vec<[f64; 3]>,
+    /// Information bounds, index `((j A + a) S + (k − depth − 2)) n_target + i`
+    /// with `S = H − depth − 1` future steps.
+    uiota: Vec<[f64; 3]>,
+    iota_ready: bool,
+    /// Prediction of the parent's look-ahead posteriors (per target).
+    preds: Vec<Sym4>,
+    /// Look-ahead posteriors `P_{depth+1}` per joint child, index `b n_target + i`.
+    pub posts: Vec<Sym4>,
+    /// Costs `g` per joint child.
+    pub g: Vec<f64>,
+    /// Lower bounds per joint child (NaN until computed).
+    pub lb: Vec<f64>,
+    /// Whether `lb` was evaluated to the end (not stopped early).
+    pub lb_complete: Vec<bool>,
+    /// Scratch posteriors of the bound (per target).
+    scratch: Vec<Sym4>,
+    /// Visiting order (joint action indices).
+    pub order: Vec<u32>,
+}
+
+/// Largest memory the per-depth child buffers of a search may take (1 GiB).
+pub(crate) const MAX_BUFFER_BYTES: u64 = 1 << 30;
+
+/// Bytes of one [`Children`] buffer of `tree`.
+pub(crate) fn children_bytes(tree: &ActionTree) -> u64 {
+    let (n, a, nt, b, h) = (
+        tree.n_uav() as u64,
+        tree.n_act as u64,
+        tree.n_target() as u64,
+        tree.branching as u64,
+        tree.h as u64,
+    );
+    let per_uav_action = 32 + 16 + nt * 24 + h * nt * 24;
+    let per_child = nt * 80 + 8 + 8 + 1 + 4;
+    n * a * per_uav_action + b * per_child
+}
+
+/// Refuses a search needing `levels` child buffers over [`MAX_BUFFER_BYTES`].
+pub(crate) fn check_buffers(
+    tree: &ActionTree,
+    levels: usize,
+) -> Result<(), crate::error::InputError> {
+    let bytes = children_bytes(tree).saturating_mul(levels as u64);
+    if bytes > MAX_BUFFER_BYTES {
+        return Err(crate::error::InputError::new(
+            "discrete",
+            format!(
+                "{} joint actions per node over H = {} need {:.1} GiB of search buffers (limit {} GiB); use fewer action levels or UAVs",
+                tree.branching,
+                tree.h,
+                bytes as f64 / (1u64 << 30) as f64,
+                MAX_BUFFER_BYTES >> 30
+            ),
+        ));
+    }
+    Ok(())
+}
+
+impl Children {
+    /// Buffers for the children of one node of `tree`.
+    pub fn new(tree: &ActionTree) -> Self {
+        let (n, a, nt, b, h) = (
+            tree.n_uav(),
+            tree.n_act,
+            tree.n_target(),
+            tree.branching,
+            tree.h,
+        );
+        Self {
+            depth: 0,
+            ustate: vec![tree.uavs[0].init; n * a],
+            unext: vec![Vector2::zeros(); n * a],
+            uterm: vec![[0.0; 3]; n * a * nt],
+            uiota: vec![[0.0; 3]; n * a * h * nt],
+            iota_ready: false,
+            preds: vec![Sym4::default(); nt],
+            posts: vec![Sym4::default(); b * nt],
+            g: vec![0.0; b],
+            lb: vec![f64::NAN; b],
+            lb_complete: vec![false; b],
+            scratch: vec![Sym4::default(); nt],
+            order: (0..b as u32).collect(),
+        }
+    }
+
+    /// Copies child `b` into `node`.
+    pub fn node(&self, tree: &ActionTree, b: usize, node: &mut Node) {
+        let (n, a, nt) = (tree.n_uav(), tree.n_act, tree.n_target());
+        for j in 0..n {
+            let idx = j * a + tree.uav_action(b, j);
+            node.states[j] = self.ustate[idx];
+            node.next[j] = self.unext[idx];
+        }
+        node.posts
+            .copy_from_slice(&self.posts[b * nt..(b + 1) * nt]);
+        node.g = self.g[b];
+        node.depth = self.depth;
+    }
+}
+
+/// One node held by value (the root, or a node of a beam).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Node {
+    /// Depth `d`.
+    pub depth: usize,
+    /// UAV states `s_d`.
+    pub states: Vec<UavState>,
+    /// UAV positions at step `d + 1`.
+    pub next: Vec<Vector2<f64>>,
+    /// Look-ahead posteriors `P_{d+1}` per target.
+    pub posts: Vec<Sym4>,
+    /// `g = Σ_{k=1..d+1} c(P_k)`.
+    pub g: f64,
+}
+
+impl ActionTree {
+    /// The root (depth 0) with its look-ahead posteriors `P_1`.
+    pub(crate) fn root(&self) -> Node {
+        let states: Vec<UavState> = self.uavs.iter().map(|u| u.init).collect();
+        let next: Vec<Vector2<f64>> = states.iter().map(|s| self.next_position(s)).collect();
+        let mut g = 0.0;
+        let posts = self
+            .targets
+            .iter()
+            .enumerate()
+            .map(|(i, t)| {
+                let r = self.effective_r(|j| self.sensor_term(j, next[j], i, 1));
+                let p = t.p0.predict(self.dt, &t.q).update(r);
+                g += p.cost(self.kind);
+                p
+            })
+            .collect();
+        Node {
+            depth: 0,
+            states,
+            next,
+            posts,
+            g,
+        }
+    }
+
+    /// Generates the children of `node` (depth `d ≤ H − 2`) into `out`.
+    pub(crate) fn expand(&self, node: &Node, out: &mut Children) {
+        let (n, a, nt) = (self.n_uav(), self.n_act, self.n_target());
+        let d = node.depth;
+        debug_assert!(d + 2 <= self.h);
+        out.depth = d + 1;
+        out.iota_ready = false;
+        for j in 0..n {
+            for act in 0..a {
+                let idx = j * a + act;
+                let s = self.step(&node.states[j], node.next[j], j, act);
+                let next = self.next_position(&s);
+                out.ustate[idx] = s;
+                out.unext[idx] = next;
+                for i in 0..nt {
+                    out.uterm[idx * nt + i] = self.sensor_term(j, next, i, d + 2);
+                }
+            }
+        }
+        for (i, t) in self.targets.iter().enumerate() {
+            out.preds[i] = node.posts[i].predict(self.dt, &t.q);
+        }
+        for b in 0..self.branching {
+            let mut g = node.g;
+            for i in 0..nt {
+                let r = self.effective_r(|j| out.uterm[(j * a + self.uav_action(b, j)) * nt + i]);
+                let p = out.preds[i].update(r);
+                g += p.cost(self.kind);
+                out.posts[b * nt + i] = p;
+            }
+            out.g[b] = g;
+            out.lb[b] = f64::NAN;
+        }
+    }
+
+    /// Lower bound of `J` over the leaves below child `b` of `ch` (see
+    /// [`ActionTree::bound_below`]; the evaluation may stop early once the
+    /// bound exceeds `thr`). Cached per child: a cached bound is returned
+    /// when it is complete or already exceeds `thr`.
+    pub(crate) fn child_bound(
+        &self,
+        ch: &mut Children,
+        b: usize,
+        root: &RootBound,
+        thr: f64,
+    ) -> f64 {
+        let lb = ch.lb[b];
+        if !lb.is_nan() && (ch.lb_complete[b] || lb > thr) {
+            return lb;
+        }
+        let (n, a, nt, h) = (self.n_uav(), self.n_act, self.n_target(), self.h);
+        let d = ch.depth;
+        if d + 2 > h {
+            ch.lb[b] = ch.g[b];
+            ch.lb_complete[b] = true;
+            return ch.g[b];
+        }
+        let steps = h - d - 1;
+        if !ch.iota_ready {
+            for idx in 0..n * a {
+                let j = idx / a;
+                let (s, next) = (ch.ustate[idx], ch.unext[idx]);
+                let base = idx * steps * nt;
+                self.info_bounds(j, &s, next, d, &mut ch.uiota[base..base + steps * nt]);
+            }
+            ch.iota_ready = true;
+        }
+        let uiota = &ch.uiota;
+        let joint = &self.joint[b * n..(b + 1) * n];
+        let info = |k: usize, i: usize| {
+            if n == 1 {
+                return uiota[(joint[0] as usize * steps + (k - d - 2)) * nt + i];
+            }
+            let mut s = [0.0; 3];
+            for (j, &aj) in joint.iter().enumerate() {
+                let w = uiota[(((j * a) + aj as usize) * steps + (k - d - 2)) * nt + i];
+                s[0] += w[0];
+                s[1] += w[1];
+                s[2] += w[2];
+            }
+            s
+        };
+        let lb = self.bound_below(
+            d,
+            ch.g[b],
+            &ch.posts[b * nt..(b + 1) * nt],
+            info,
+            root,
+            thr,
+            &mut ch.scratch,
+        );
+        ch.lb[b] = lb;
+        ch.lb_complete[b] = lb <= thr;
+        lb
+    }
+
+    /// Complete lower bound of `J` over the leaves below `node`.
+    #[cfg(test)]
+    pub(crate) fn node_bound(&self, node: &Node, root: &RootBound) -> f64 {
+        let (n, nt, h) = (self.n_uav(), self.n_target(), self.h);
+        let d = node.depth;
+        if d + 2 > h {
+            return node.g;
+        }
+        let steps = h - d - 1;
+        let mut iota = vec![[0.0; 3]; steps * nt];
+        let mut scratch = vec![[0.0; 3]; steps * nt];
+        for j in 0..n {
+            self.info_bounds(j, &node.states[j], node.next[j], d, &mut scratch);
+            for (x, y) in iota.iter_mut().zip(&scratch) {
+                for (p, q) in x.iter_mut().zip(y) {
+                    *p += q;
+                }
+            }
+        }
+        let mut posts = vec![Sym4::default(); nt];
+        self.bound_below(
+            d,
+            node.g,
+            &node.posts,
+            |k, i| iota[(k - d - 2) * nt + i],
+            root,
+            f64::INFINITY,
+            &mut posts,
+        )
+    }
+}

@@ -1,0 +1,338 @@
+//! PrunMethod-A and PrunMethod-B: the seed's Algorithms 1 and 2 (§III.C,
+//! spec §4).
+//!
+//! Depth by depth, the children of the nodes kept at the depth above are
+//! generated (at depth 1, the `B` children of the root) and scored; the `K`
+//! with the smallest score are kept, ties broken by the lexicographic joint
+//! action sequence of the node:
+//!
+//! * **A**: `score = Σ_{j,i} tr(R_{ij})` of the node (its UAVs' positions,
+//!   the targets' nominal positions at its depth);
+//! * **B**: `score = w Σ tr(R) + (1 − w) branch_cost(parent)`, where
+//!   `branch_cost(node) = branch_cost(parent) + Σ tr(R)` sums the traces
+//!   from the root (`branch_cost(root) = 0`).
+//!
+//! Then the branches that end before depth `H` (kept nodes none of whose
+//! children were kept) are discarded, the objective of every surviving leaf
+//! is evaluated along its path, and the best leaf is returned (ties
+//! lexicographic). The pre-computation time covers building the pruned
+//! tree and its measurement covariances; the solve time, the covariance
+//! recursion over the surviving paths and the choice of the best leaf.
+//!
+//! Because the position at depth `k` depends on the actions up to depth
+//! `k − 2` (see [`super::tree`]), siblings share their `R`: at depth 1 all
+//! children of the root tie, and the `K` kept are the first `K` joint
+//! actions.
+
+use super::exact::fmt_count;
+use super::tree::{ActionTree, DEFAULT_NODE_BUDGET, Sym4};
+use super::{SearchResult, SearchStats};
+use crate::error::{Error, InputError};
+use crate::model::UavState;
+use crate::planner::SolveStatus;
+use nalgebra::Vector2;
+use std::time::Instant;
+
+/// Scoring rule of the pruning.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PruneRule {
+    /// PrunMethod-A: `Σ tr(R)` of the node.
+    A,
+    /// PrunMethod-B: `w Σ tr(R) + (1 − w) branch_cost(parent)`.
+    B {
+        /// Weight `w ∈ [0, 1]` (spec default 0.5).
+        weight: f64,
+    },
+}
+
+impl PruneRule {
+    /// Name used in JSON (`prune-a`, `prune-b`).
+    pub fn name(self) -> &'static str {
+        match self {
+            PruneRule::A => "prune-a",
+            PruneRule::B { .. } => "prune-b",
+        }
+    }
+}
+
+/// Settings of the pruning methods.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PruneSettings {
+    /// Scoring rule (default A).
+    pub rule: PruneRule,
+    /// Nodes kept per depth `K` (default 10).
+    pub k: usize,
+    /// Largest number of children generated over all depths
+    /// (`Σ_k min(K, B^{k−1}) B`) accepted (default [`DEFAULT_NODE_BUDGET`]).
+    pub node_budget: u64,
+}
+
+impl Default for PruneSettings {
+    fn default() -> Self {
+        Self {
+            rule: PruneRule::A,
+            k: 10,
+            node_budget: DEFAULT_NODE_BUDGET,
+        }
+    }
+}
+
+impl PruneSettings {
+    /// Checks the settings.
+    pub fn validate(&self) -> Result<(), InputError> {
+        if self.k == 0 {
+            return Err(InputError::new("k", "must be >= 1"));
+        }
+        if let PruneRule::B { weight } = self.rule
+            && !(weight.is_finite() && (0.0..=1.0).contains(&weight))
+        {
+            return Err(InputError::new(
+                "weight",
+                format!("must be in [0, 1], got {weight}"),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// One node of an explicit (pruned or full) tree.
+#[derive(Debug, Clone)]
+pub(crate) struct PNode {
+    /// Index of the parent in the level above (0 for the root's children).
+    pub parent: u32,
+    /// Joint action leading to this node.
+    pub action: u32,
+    /// UAV states at this node (their positions are where `R` is taken).
+    pub states: Vec<UavState>,
+    /// Branch cost `Σ tr(R)` from the root.
+    pub branch_cost: f64,
+    /// Effective measurement covariance per target (`(Σ_j R_j⁻¹)⁻¹`).
+    pub r_eff: Vec<[f64; 3]>,
+    /// Whether the node lies on a root-to-leaf path of length `H`.
+    pub survives: bool,
+}
+
+/// An explicit tree: `levels[k − 1]` holds the kept nodes at depth `k`, in
+/// lexicographic order.
+#[derive(Debug, Clone)]
+pub(crate) struct ExplicitTree {
+    pub levels: Vec<Vec<PNode>>,
+    /// Children generated over all depths.
+    pub generated: u64,
+    /// Children discarded by rank.
+    pub discarded: u64,
+}
+
+impl ExplicitTree {
+    /// Number of surviving nodes (root excluded).
+    pub fn surviving(&self) -> usize {
+        self.levels
+            .iter()
+            .map(|l| l.iter().filter(|n| n.survives).count())
+            .sum()
+    }
+
+    /// Joint action sequence of node `idx` at depth `k`.
+    pub fn path(&self, k: usize, idx: usize) -> Vec<usize> {
+        let mut out = vec![0; k];
+        let mut i = idx;
+        for d in (1..=k).rev() {
+            let n = &self.levels[d - 1][i];
+            out[d - 1] = n.action as usize;
+            i = n.parent as usize;
+        }
+        out
+    }
+}
+
+/// Children generated by a pruning of width `k`: `Σ_{k=1..H} min(K, B^{k−1}) B`.
+pub(crate) fn generated_count(tree: &ActionTree, k: usize) -> u64 {
+    let b = tree.branching() as u64;
+    (1..=tree.horizon()).fold(0u64, |s, d| {
+        s.saturating_add(tree.nodes_at_depth(d - 1).min(k as u64).saturating_mul(b))
+    })
+}
+
+/// Builds the pruned tree (`rule = None`: keep everything, the full tree).
+/// Marks the surviving nodes.
+pub(crate) fn build(tree: &ActionTree, rule: Option<PruneRule>, k: usize) -> ExplicitTree {
+    let (h, bn, n, nt) = (
+        tree.horizon(),
+        tree.branching(),
+        tree.n_uav(),
+        tree.n_target(),
+    );
+    let root_states: Vec<UavState> = tree.uavs.iter().map(|u| u.init).collect();
+    let mut levels: Vec<Vec<PNode>> = Vec::with_capacity(h);
+    let mut generated = 0u64;
+    let mut discarded = 0u64;
+    // Candidates of one depth: (score, parent, action).
+    let mut cands: Vec<(f64, u32, u32)> = Vec::new();
+    let mut next: Vec<Vec<Vector2<f64>>> = Vec::new();
+    let mut tr: Vec<f64> = Vec::new();
+    for depth in 1..=h {
+        let parents: Vec<(&[UavState], f64)> = if depth == 1 {
+            vec![(&root_states[..], 0.0)]
+        } else {
+            levels[depth - 2]
+                .iter()
+                .map(|p| (&p.states[..], p.branch_cost))
+                .collect()
+        };
+        // Per parent: the children's positions (shared) and Σ tr(R) there.
+        next.clear();
+        tr.clear();
+        cands.clear();
+        for (p, (states, bc)) in parents.iter().enumerate() {
+            let pos: Vec<Vector2<f64>> = states.iter().map(|s| tree.next_position(s)).collect();
+            let t = tree.trace_r(|j| pos[j], depth);
+            let score = match rule {
+                None | Some(PruneRule::A) => t,
+                Some(PruneRule::B { weight }) => weight * t + (1.0 - weight) * bc,
+            };
+            for b in 0..bn {
+                cands.push((score, p as u32, b as u32));
+            }
+            next.push(pos);
+            tr.push(t);
+        }
+        generated += cands.len() as u64;
+        // Keep the k smallest by (score, lexicographic position); the
+        // candidates are generated in lexicographic order.
+        let keep = k.min(cands.len());
+        if keep < cands.len() {
+            cands.select_nth_unstable_by(keep - 1, |x, y| {
+                x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2))
+            });
+            discarded += (cands.len() - keep) as u64;
+            cands.truncate(keep);
+            cands.sort_unstable_by(|x, y| x.1.cmp(&y.1).then(x.2.cmp(&y.2)));
+        }
+        let mut level = Vec::with_capacity(cands.len());
+        for &(_, p, b) in &cands {
+            let (pstates, pbc) = parents[p as usize];
+            let pos = &next[p as usize];
+            let states: Vec<UavState> = (0..n)
+                .map(|j| tree.step(&pstates[j], pos[j], j, tree.uav_action(b as usize, j)))
+                .collect();
+            let r_eff = (0..nt)
+                .map(|i| tree.effective_r(|j| tree.sensor_term(j, pos[j], i, depth)))
+                .collect();
+            level.push(PNode {
+                parent: p,
+                action: b,
+                states,
+                branch_cost: pbc + tr[p as usize],
+                r_eff,
+                survives: depth == h,
+            });
+        }
+        levels.push(level);
+    }
+    // Discard the branches that end before depth H.
+    for depth in (2..=h).rev() {
+        let (above, below) = levels.split_at_mut(depth - 1);
+        let parents = &mut above[depth - 2];
+        for c in below[0].iter().filter(|c| c.survives) {
+            parents[c.parent as usize].survives = true;
+        }
+    }
+    ExplicitTree {
+        levels,
+        generated,
+        discarded,
+    }
+}
+
+/// Evaluates `J` of every surviving leaf (covariance recursion along the
+/// surviving paths); returns the index of the best leaf at depth `H` (ties:
+/// the lexicographically first) and its `J`.
+pub(crate) fn evaluate(tree: &ActionTree, et: &ExplicitTree) -> (usize, f64) {
+    let nt = tree.n_target();
+    let mut prev_post: Vec<Sym4> = tree.targets.iter().map(|t| t.p0).collect();
+    let mut prev_cum = vec![0.0];
+    for level in &et.levels {
+        let mut post = vec![Sym4::default(); level.len() * nt];
+        let mut cum = vec![f64::NAN; level.len()];
+        for (idx, node) in level.iter().enumerate() {
+            if !node.survives {
+                continue;
+            }
+            let p = node.parent as usize;
+            let mut c = prev_cum[p];
+            for (i, t) in tree.targets.iter().enumerate() {
+                let q = prev_post[p * nt + i]
+                    .predict(tree.dt, &t.q)
+                    .update(node.r_eff[i]);
+                c += q.cost(tree.kind);
+                post[idx * nt + i] = q;
+            }
+            cum[idx] = c;
+        }
+        prev_post = post;
+        prev_cum = cum;
+    }
+    let mut best = 0;
+    for (idx, &c) in prev_cum.iter().enumerate() {
+        if c < prev_cum[best] {
+            best = idx;
+        }
+    }
+    (best, prev_cum[best])
+}
+
+/// Runs PrunMethod-A or -B on `tree`.
+pub fn solve(tree: &ActionTree, settings: &PruneSettings) -> Result<SearchResult, Error> {
+    settings.validate()?;
+    let total = generated_count(tree, settings.k);
+    if total > settings.node_budget {
+        return Err(InputError::new(
+            "node_budget",
+            format!(
+                "pruning with K = {} generates {} nodes, more than the node budget of {}; lower --k or raise --node-budget",
+                settings.k,
+                fmt_count(total),
+                settings.node_budget
+            ),
+        )
+        .into());
+    }
+    let t0 = Instant::now();
+    let et = build(tree, Some(settings.rule), settings.k);
+    let precompute_time = t0.elapsed();
+    let t1 = Instant::now();
+    let (best, objective) = evaluate(tree, &et);
+    let solve_time = t1.elapsed();
+    let h = tree.horizon();
+    let kept: u64 = et.levels.iter().map(|l| l.len() as u64).sum();
+    let stats = SearchStats {
+        nodes_generated: et.generated,
+        nodes_expanded: 1 + kept - et.levels[h - 1].len() as u64,
+        nodes_pruned_by_bound: 0,
+        nodes_discarded: et.discarded,
+        leaves: et.levels[h - 1].len() as u64,
+        leaves_total: tree.total_leaves(),
+        bound_evaluations: 0,
+    };
+    Ok(SearchResult {
+        method: settings.rule.name().into(),
+        actions: et.path(h, best),
+        objective,
+        status: if et.discarded == 0 {
+            SolveStatus::Optimal
+        } else {
+            SolveStatus::Heuristic
+        },
+        stats,
+        warm_stats: None,
+        precompute_time,
+        solve_time,
+    })
+}
+
+/// Number of nodes of the pruned tree that survive (on a root-to-leaf path
+/// of length `H`), for reports.
+pub fn surviving_nodes(tree: &ActionTree, settings: &PruneSettings) -> Result<usize, Error> {
+    settings.validate()?;
+    Ok(build(tree, Some(settings.rule), settings.k).surviving())
+}

@@ -1,0 +1,1015 @@
+use super::beam::{self, BeamSettings};
+use super::exact::{self, ChildOrder, ExactMethod, ExactSettings};
+use super::expand::{Children, Node};
+use super::prune::{self, PruneRule, PruneSettings};
+use super::tree::ActionTree;
+use crate::error::Error;
+use crate::model::UavState;
+use crate::objective::{NboObjective, Parametrization};
+use crate::planner::Planner;
+use crate::problem::Problem;
+use crate::scenario::Scenario;
+use proptest::prelude::*;
+
+/// A random scenario with a `[discrete]` section: `nu` UAVs, `nt` targets,
+/// horizon `h`, `na` acceleration levels (0 = only 0 m/s²) and `nb` bank
+/// levels, built from the seed vector `r` (values in [0, 1)). Speeds start
+/// near their bounds so the clamp binds for some acceleration sequences.
+pub(crate) fn random_problem(
+    nu: usize,
+    nt: usize,
+    h: usize,
+    na: usize,
+    nb: usize,
+    r: &[f64],
+) -> Problem {
+    let kind = if r[0] < 0.3 { "position" } else { "trace" };
+    let accels: Vec<String> = match na {
+        0 | 1 => vec!["0.0".into()],
+        2 => vec![
+            format!("{:.3}", -2.0 - r[1]),
+            format!("{:.3}", 1.0 + 2.0 * r[2]),
+        ],
+        _ => vec![
+            format!("{:.3}", -3.0 * r[1]),
+            "0.0".into(),
+            format!("{:.3}", 3.0 * r[2]),
+        ],
+    };
+    // Bank span from a few degrees (narrow reachable cones, tight bounds)
+    // to 25 degrees.
+    let span = 2.0 + 23.0 * r[9];
+    let banks: Vec<String> = (0..nb)
+        .map(|l| {
+            format!(
+                "{:.3}",
+                span * (2.0 * (l as f64 + r[3 + l]) / nb as f64 - 1.0)
+            )
+        })
+        .collect();
+    let mut text = format!(
+        "name = \"rnd\"\ndt = {}\nhorizon = {h}\n[objective]\nkind = \"{kind}\"\n[discrete]\naccels = [{}]\nbanks_deg = [{}]\n",
+        0.5 + r[8],
+        accels.join(", "),
+        banks.join(", ")
+    );
+    for j in 0..nu {
+        let o = 10 + 6 * j;
+        let speed = if r[o + 2] < 0.5 {
+            5.5 + r[o + 2]
+        } else {
+            19.0 + r[o + 2]
+        };
+        text += &format!(
+            "[[uav]]\nx = {}\ny = {}\nspeed = {}\nheading_deg = {}\naltitude = {}\nspeed_min = 5.0\nspeed_max = 20.0\naccel_max = 3.0\nbank_max_deg = 30.0\n",
+            200.0 * r[o] - 100.0,
+            200.0 * r[o + 1] - 100.0,
+            speed,
+            360.0 * r[o + 3],
+            20.0 + 80.0 * r[o + 4]
+        );
+        if r[o + 5] < 0.3 {
+            text += &format!(
+                "[uav.sensor]\nrange_noise = {}\nbearing_noise = {}\nfloor = {}\n",
+                0.05 + 0.1 * r[o + 5],
+                0.02 + 0.05 * r[o + 4],
+                0.5 + r[o + 3]
+            );
+        }
+    }
+    for i in 0..nt {
+        let o = 24 + 6 * i;
+        text += &format!(
+            "[[target]]\nx = {}\ny = {}\nvx = {}\nvy = {}\nprocess_noise = {}\npos_std = {}\nvel_std = 2.0\n",
+            150.0 * r[o] - 75.0,
+            150.0 * r[o + 1] - 75.0,
+            4.0 * r[o + 2] - 2.0,
+            4.0 * r[o + 3] - 2.0,
+            r[o + 4],
+            3.0 + 20.0 * r[o + 5]
+        );
+    }
+    Scenario::from_toml_str(&text).unwrap().problem
+}
+
+/// Every leaf of `tree` in lexicographic order with its `J` (tree arithmetic).
+fn all_leaves(tree: &ActionTree) -> Vec<(Vec<usize>, f64)> {
+    let (h, b) = (tree.horizon(), tree.branching());
+    let total = b.pow(h as u32);
+    (0..total)
+        .map(|mut idx| {
+            let mut seq = vec![0; h];
+            for k in (0..h).rev() {
+                seq[k] = idx % b;
+                idx /= b;
+            }
+            let j = tree.objective_of(&seq);
+            (seq, j)
+        })
+        .collect()
+}
+
+/// The lexicographically first minimiser.
+fn argmin(leaves: &[(Vec<usize>, f64)]) -> (Vec<usize>, f64) {
+    let mut best = 0;
+    for (t, l) in leaves.iter().enumerate() {
+        if l.1 < leaves[best].1 {
+            best = t;
+        }
+    }
+    leaves[best].clone()
+}
+
+fn enumerate(tree: &ActionTree) -> super::SearchResult {
+    exact::solve(
+        tree,
+        &ExactSettings {
+            method: ExactMethod::Enumerate,
+            ..ExactSettings::default()
+        },
+    )
+    .unwrap()
+}
+
+fn nbo_value(problem: &Problem, tree: &ActionTree, actions: &[usize]) -> f64 {
+    let mut obj = NboObjective::new(problem);
+    obj.value(&tree.plan_of(actions).to_flat(), Parametrization::Controls)
+}
+
+/// The node reached by `prefix` from the root.
+fn node_of(tree: &ActionTree, prefix: &[usize]) -> Node {
+    let mut node = tree.root();
+    let mut ch = Children::new(tree);
+    for &b in prefix {
+        tree.expand(&node, &mut ch);
+        let mut next = node.clone();
+        ch.node(tree, b, &mut next);
+        node = next;
+    }
+    node
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(40))]
+
+    /// Enumeration returns the lexicographically first minimiser over every
+    /// leaf, and its J is the NBO objective of its plan.
+    #[test]
+    fn enumeration_equals_brute_force(
+        nu in 1usize..=2, nt in 1usize..=3, h in 1usize..=4, na in 0usize..=3, nb in 2usize..=3,
+        r in proptest::collection::vec(0.0f64..1.0, 48),
+    ) {
+        let p = random_problem(nu, nt, h, na, nb, &r);
+        let tree = ActionTree::new(&p).unwrap();
+        prop_assume!(tree.total_leaves() <= 6000);
+        let leaves = all_leaves(&tree);
+        let (seq, j) = argmin(&leaves);
+        let res = enumerate(&tree);
+        prop_assert_eq!(&res.actions, &seq);
+        prop_assert_eq!(res.objective, j);
+        prop_assert_eq!(*res.actions.last().unwrap(), 0);
+        // Brute force with the NBO objective itself.
+        let mut obj = NboObjective::new(&p);
+        let best_nbo = leaves
+            .iter()
+            .map(|(s, _)| obj.value(&tree.plan_of(s).to_flat(), Parametrization::Controls))
+            .fold(f64::INFINITY, f64::min);
+        let jn = nbo_value(&p, &tree, &res.actions);
+        prop_assert!((jn - res.objective).abs() <= 1e-12 * jn, "{} vs {}", jn, res.objective);
+        prop_assert!((best_nbo - res.objective).abs() <= 1e-12 * best_nbo);
+        // Every node is counted.
+        prop_assert_eq!(res.stats.leaves, tree.total_leaves());
+        prop_assert_eq!(res.stats.nodes_generated, tree.total_nodes());
+        prop_assert_eq!(res.stats.nodes_pruned_by_bound, 0);
+    }
+
+    /// Branch-and-bound (every child order, with and without a beam
+    /// incumbent) returns exactly the leaf of enumeration.
+    #[test]
+    fn branch_and_bound_equals_enumeration(
+        nu in 1usize..=2, nt in 1usize..=3, h in 1usize..=5, na in 0usize..=3, nb in 2usize..=4,
+        r in proptest::collection::vec(0.0f64..1.0, 48),
+    ) {
+        let p = random_problem(nu, nt, h, na, nb, &r);
+        let tree = ActionTree::new(&p).unwrap();
+        prop_assume!(tree.total_nodes() <= 200_000);
+        let reference = enumerate(&tree);
+        for order in [ChildOrder::Lexicographic, ChildOrder::PartialCost, ChildOrder::Bound] {
+            for warm_beam in [0, 1, 3] {
+                let s = ExactSettings { method: ExactMethod::BranchAndBound, order, warm_beam, ..ExactSettings::default() };
+                let res = exact::solve(&tree, &s).unwrap();
+                prop_assert_eq!(&res.actions, &reference.actions, "{:?} warm {}", order, warm_beam);
+                prop_assert_eq!(res.objective, reference.objective);
+                prop_assert!(res.stats.leaves <= reference.stats.leaves);
+            }
+        }
+        // The best `keep` leaves agree too.
+        let keep = 1 + (r[47] * 4.0) as usize;
+        let enum_settings = ExactSettings { method: ExactMethod::Enumerate, ..ExactSettings::default() };
+        let (_, top_e) = exact::solve_top(&tree, &enum_settings, keep).unwrap();
+        for order in [ChildOrder::PartialCost, ChildOrder::Bound] {
+            let s = ExactSettings { order, warm_beam: 2, ..ExactSettings::default() };
+            let (best, top_b) = exact::solve_top(&tree, &s, keep).unwrap();
+            prop_assert_eq!(&top_b, &top_e);
+            prop_assert_eq!(&best.actions, &reference.actions);
+        }
+        for warm_beam in [0, 2] {
+            let s = ExactSettings { method: ExactMethod::BestFirst, warm_beam, ..ExactSettings::default() };
+            let (best, top_b) = exact::solve_top(&tree, &s, keep).unwrap();
+            prop_assert_eq!(&top_b, &top_e);
+            prop_assert_eq!(&best.actions, &reference.actions);
+            prop_assert_eq!(best.objective, reference.objective);
+        }
+    }
+
+    /// The best `keep` leaves of enumeration are the `keep` best distinct
+    /// depth H − 1 nodes of brute force.
+    #[test]
+    fn top_leaves_equal_brute_force(
+        nu in 1usize..=2, nt in 1usize..=2, h in 1usize..=4, na in 0usize..=2, nb in 2usize..=3, keep in 1usize..=6,
+        r in proptest::collection::vec(0.0f64..1.0, 48),
+    ) {
+        let p = random_problem(nu, nt, h, na, nb, &r);
+        let tree = ActionTree::new(&p).unwrap();
+        prop_assume!(tree.total_leaves() <= 6000);
+        let leaves = all_leaves(&tree);
+        let mut groups: Vec<(Vec<usize>, f64)> = leaves.into_iter().filter(|(s, _)| *s.last().unwrap() == 0).collect();
+        groups.sort_by(|x, y| x.1.total_cmp(&y.1).then(x.0.cmp(&y.0)));
+        groups.truncate(keep);
+        let (_, top) = exact::solve_top(&tree, &ExactSettings { method: ExactMethod::Enumerate, ..ExactSettings::default() }, keep).unwrap();
+        prop_assert_eq!(&top, &groups);
+        let (_, top) = exact::solve_top(&tree, &ExactSettings::default(), keep).unwrap();
+        prop_assert_eq!(&top, &groups);
+    }
+
+    /// The bounds are admissible: for every node of a small tree, the
+    /// node's bound and the root's per-depth bound are at most the best
+    /// leaf below it.
+    #[test]
+    fn bounds_are_admissible(
+        nu in 1usize..=2, nt in 1usize..=2, h in 2usize..=7, na in 0usize..=2, nb in 2usize..=3,
+        r in proptest::collection::vec(0.0f64..1.0, 48),
+    ) {
+        let p = random_problem(nu, nt, h, na, nb, &r);
+        let tree = ActionTree::new(&p).unwrap();
+        prop_assume!(tree.total_leaves() <= 4000);
+        let leaves = all_leaves(&tree);
+        let root = super::bound::RootBound::new(&tree);
+        let b = tree.branching();
+        for d in 0..h {
+            let group = b.pow((h - d) as u32);
+            for (g, chunk) in leaves.chunks(group).enumerate() {
+                let best = chunk.iter().map(|l| l.1).fold(f64::INFINITY, f64::min);
+                let prefix = &chunk[0].0[..d];
+                let node = node_of(&tree, prefix);
+                let lb = tree.node_bound(&node, &root);
+                prop_assert!(lb <= best * (1.0 + 1e-13), "depth {} node {}: bound {} > best {}", d, g, lb, best);
+                prop_assert!(node.g + root.rest[d] <= best * (1.0 + 1e-13));
+                if d + 1 == h {
+                    prop_assert_eq!(node.g, best);
+                }
+            }
+        }
+    }
+
+    /// PrunMethod-A and -B agree with a direct implementation of the
+    /// seed's Algorithms 1 and 2 on the model primitives.
+    #[test]
+    fn pruning_matches_reference(
+        nu in 1usize..=2, nt in 1usize..=3, h in 1usize..=5, na in 0usize..=2, nb in 2usize..=3,
+        k in 1usize..=12, wsel in 0usize..=3,
+        r in proptest::collection::vec(0.0f64..1.0, 48),
+    ) {
+        let p = random_problem(nu, nt, h, na, nb, &r);
+        let tree = ActionTree::new(&p).unwrap();
+        prop_assume!(tree.branching() <= 36);
+        for rule in [PruneRule::A, PruneRule::B { weight: [0.0, 0.3, 0.5, 1.0][wsel] }] {
+            let res = prune::solve(&tree, &PruneSettings { rule, k, ..PruneSettings::default() }).unwrap();
+            let (seq, j) = reference_prune(&p, &tree, rule, k);
+            prop_assert_eq!(&res.actions, &seq, "{:?}", rule);
+            prop_assert!((res.objective - j).abs() <= 1e-12 * j);
+        }
+    }
+
+    /// With K at least the width of the tree, pruning and beam keep every
+    /// node and return the exact optimum.
+    #[test]
+    fn full_width_pruning_and_beam_are_exact(
+        nu in 1usize..=2, nt in 1usize..=2, h in 1usize..=4, na in 0usize..=2, nb in 2usize..=3,
+        r in proptest::collection::vec(0.0f64..1.0, 48),
+    ) {
+        let p = random_problem(nu, nt, h, na, nb, &r);
+        let tree = ActionTree::new(&p).unwrap();
+        prop_assume!(tree.total_nodes() <= 50_000);
+        let reference = enumerate(&tree);
+        let k = tree.total_leaves() as usize;
+        for rule in [PruneRule::A, PruneRule::B { weight: 0.5 }] {
+            let res = prune::solve(&tree, &PruneSettings { rule, k, ..PruneSettings::default() }).unwrap();
+            prop_assert_eq!(&res.actions, &reference.actions);
+            prop_assert_eq!(res.objective, reference.objective);
+            prop_assert_eq!(res.status, crate::planner::SolveStatus::Optimal);
+        }
+        let res = beam::solve(&tree, &BeamSettings { k, ..BeamSettings::default() }).unwrap();
+        prop_assert_eq!(&res.actions, &reference.actions);
+        prop_assert_eq!(res.objective, reference.objective);
+        prop_assert_eq!(res.status, crate::planner::SolveStatus::Optimal);
+    }
+}
+
+/// Direct implementation of PrunMethod-A/B (spec §4) over explicit action
+/// sequences: positions by rolling out [`UavState::step`], scores from
+/// [`crate::model::SensorParams::covariance`], leaves scored by
+/// [`NboObjective`].
+fn reference_prune(p: &Problem, tree: &ActionTree, rule: PruneRule, k: usize) -> (Vec<usize>, f64) {
+    let disc = p.discrete.as_ref().unwrap();
+    let (a, n, h) = (disc.len(), p.uavs.len(), p.horizon);
+    let b = a.pow(n as u32);
+    let means: Vec<_> = (0..p.targets.len()).map(|i| p.nominal_means(i)).collect();
+    let position = |seq: &[usize], j: usize| -> UavState {
+        let u = &p.uavs[j];
+        let mut s = u.state;
+        for &act in seq {
+            let aj = (act / a.pow((n - 1 - j) as u32)) % a;
+            s = s.step(disc.action(aj), &u.limits, p.dt, p.gravity);
+        }
+        s
+    };
+    let trace_r = |seq: &[usize]| -> f64 {
+        let depth = seq.len();
+        let mut t = 0.0;
+        for j in 0..n {
+            let s = position(seq, j);
+            let u = &p.uavs[j];
+            for m in &means {
+                let d = nalgebra::Vector2::new(m[depth - 1][0], m[depth - 1][1])
+                    - nalgebra::Vector2::new(s.x, s.y);
+                let r = u.sensor.covariance(d, u.altitude);
+                t += r[(0, 0)] + r[(1, 1)];
+            }
+        }
+        t
+    };
+    let mut kept: Vec<(Vec<usize>, f64)> = vec![(Vec::new(), 0.0)];
+    for _depth in 1..=h {
+        let mut cands: Vec<(f64, Vec<usize>, f64)> = Vec::new();
+        for (seq, bc) in &kept {
+            for act in 0..b {
+                let mut child = seq.clone();
+                child.push(act);
+                let t = trace_r(&child);
+                let score = match rule {
+                    PruneRule::A => t,
+                    PruneRule::B { weight } => weight * t + (1.0 - weight) * bc,
+                };
+                cands.push((score, child, bc + t));
+            }
+        }
+        cands.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+        cands.truncate(k);
+        cands.sort_by(|x, y| x.1.cmp(&y.1));
+        kept = cands.into_iter().map(|(_, s, bc)| (s, bc)).collect();
+    }
+    let mut obj = NboObjective::new(p);
+    let mut best: Option<(Vec<usize>, f64)> = None;
+    for (seq, _) in kept {
+        let j = obj.value(&tree.plan_of(&seq).to_flat(), Parametrization::Controls);
+        if best.as_ref().is_none_or(|b| j < b.1) {
+            best = Some((seq, j));
+        }
+    }
+    best.unwrap()
+}
+
+/// Siblings share their position, so every rule keeps the first `K`
+/// actions at depth 1; with `K = 1` both rules follow action 0 throughout.
+#[test]
+fn pruning_hand_checked_cases() {
+    let s = Scenario::preset("paper").unwrap().with_horizon(5).unwrap();
+    let tree = ActionTree::new(&s.problem).unwrap();
+    for rule in [PruneRule::A, PruneRule::B { weight: 0.5 }] {
+        let r = prune::solve(
+            &tree,
+            &PruneSettings {
+                rule,
+                k: 1,
+                ..PruneSettings::default()
+            },
+        )
+        .unwrap();
+        assert_eq!(r.actions, vec![0; 5]);
+        assert_eq!(r.stats.nodes_generated, 5 * 6);
+        assert_eq!(r.stats.leaves, 1);
+        let et = prune::build(&tree, Some(rule), 4);
+        let first: Vec<u32> = et.levels[0].iter().map(|n| n.action).collect();
+        assert_eq!(first, vec![0, 1, 2, 3]);
+        assert!(et.levels.iter().all(|l| l.len() == 4));
+    }
+    // K = B with rule A: each depth keeps all children of the parent whose
+    // next position has the smallest tr(R) — greedy in tr(R).
+    let et = prune::build(&tree, Some(PruneRule::A), 6);
+    for level in &et.levels {
+        assert!(level.iter().all(|n| n.parent == level[0].parent));
+    }
+}
+
+#[test]
+fn enumeration_over_the_node_budget_is_refused() {
+    let s = Scenario::preset("paper").unwrap(); // H = 10: 72.6 M nodes
+    let tree = ActionTree::new(&s.problem).unwrap();
+    let e = exact::solve(
+        &tree,
+        &ExactSettings {
+            method: ExactMethod::Enumerate,
+            ..ExactSettings::default()
+        },
+    )
+    .unwrap_err();
+    match e {
+        Error::Input(e) => {
+            assert_eq!(e.key, "node_budget");
+            assert!(e.message.contains("--node-budget"), "{}", e.message);
+            assert!(e.message.contains("--solver tree"), "{}", e.message);
+            assert!(e.message.contains("prune"), "{}", e.message);
+        }
+        other => panic!("unexpected {other:?}"),
+    }
+    // A horizon whose node count overflows u64 is refused too.
+    let big = Scenario::preset("paper").unwrap().with_horizon(40).unwrap();
+    let tree = ActionTree::new(&big.problem).unwrap();
+    assert_eq!(tree.total_nodes(), u64::MAX);
+    assert!(
+        exact::solve(
+            &tree,
+            &ExactSettings {
+                method: ExactMethod::Enumerate,
+                ..ExactSettings::default()
+            }
+        )
+        .is_err()
+    );
+    assert!(
+        prune::solve(
+            &tree,
+            &PruneSettings {
+                k: usize::MAX,
+                ..PruneSettings::default()
+            }
+        )
+        .is_err()
+    );
+}
+
+#[test]
+fn paper_tree_methods_agree_and_match_the_objective() {
+    let s = Scenario::preset("paper").unwrap().with_horizon(5).unwrap();
+    let tree = ActionTree::new(&s.problem).unwrap();
+    let e = enumerate(&tree);
+    let b = exact::solve(&tree, &ExactSettings::default()).unwrap();
+    assert_eq!(e.actions, b.actions);
+    assert_eq!(e.objective, b.objective);
+    assert_eq!(e.stats.leaves, 7776);
+    assert_eq!(e.stats.nodes_generated, 6 + 36 + 216 + 1296 + 7776);
+    assert_eq!(e.stats.nodes_expanded, 1 + 6 + 36 + 216 + 1296);
+    assert!(b.stats.nodes_expanded < e.stats.nodes_expanded);
+    let jn = nbo_value(&s.problem, &tree, &b.actions);
+    assert!((jn - b.objective).abs() <= 1e-12 * jn);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+
+    /// `R⁻¹ ⪯ U` for every UAV position in the disc (random sensors, both
+    /// orders of range and bearing noise, discs near and far).
+    #[test]
+    fn information_bound_dominates_every_position_in_the_disc(
+        rn in 0.0f64..0.3, bn in 0.0f64..0.3, floor in 0.1f64..3.0, alt in 5.0f64..150.0,
+        cx in -300.0f64..300.0, cy in -300.0f64..300.0, r in 0.0f64..200.0,
+        samples in proptest::collection::vec((0.0f64..1.0, 0.0f64..std::f64::consts::TAU), 64),
+    ) {
+        let sensor = crate::model::SensorParams { range_noise: rn, bearing_noise: bn, floor };
+        let target = nalgebra::Vector2::new(10.0, -20.0);
+        let centre = nalgebra::Vector2::new(cx, cy);
+        let u = super::bound::info_bound(&sensor, alt * alt, target - centre, r);
+        let um = nalgebra::Matrix2::new(u[0], u[1], u[1], u[2]);
+        for &(t, ang) in &samples {
+            // Points in the disc, including its boundary.
+            let rad = r * t.sqrt().max(if t > 0.9 { 1.0 } else { 0.0 });
+            let pos = centre + nalgebra::Vector2::new(ang.cos(), ang.sin()) * rad;
+            let info = sensor.measurement(target - pos, alt).info;
+            let diff = um - info;
+            let eig = diff.symmetric_eigenvalues();
+            let scale = info.norm();
+            prop_assert!(eig.min() >= -1e-12 * scale, "U − R⁻¹ has eigenvalue {} (scale {})", eig.min(), scale);
+        }
+    }
+}
+
+/// A parsed constraint of an exported LP: linear terms, products, rhs.
+#[derive(Debug)]
+struct LpRow {
+    name: String,
+    linear: Vec<(f64, String)>,
+    products: Vec<(String, String)>,
+    rhs: f64,
+}
+
+/// Objective terms, constraints, bounds and binaries of a parsed LP.
+type ParsedLp = (
+    Vec<(f64, String)>,
+    Vec<LpRow>,
+    std::collections::HashMap<String, (f64, f64)>,
+    Vec<String>,
+);
+
+/// Minimal reader of the LP text written by the export (its own layout);
+/// asserts the structure on the way.
+fn parse_lp(text: &str) -> ParsedLp {
+    assert!(!text.contains('^'), "powers are not allowed");
+    let mut section = "";
+    let mut order = Vec::new();
+    let mut stmt = String::new();
+    let mut obj = Vec::new();
+    let mut rows = Vec::new();
+    let mut bounds = std::collections::HashMap::new();
+    let mut bins = Vec::new();
+    let flush_row = |stmt: &str, rows: &mut Vec<LpRow>| {
+        let (name, body) = stmt.split_once(':').expect("named constraint");
+        let (lhs, rhs) = body.rsplit_once(" = ").expect("equality");
+        let toks: Vec<&str> = lhs.split_whitespace().collect();
+        let mut row = LpRow {
+            name: name.trim().into(),
+            linear: vec![],
+            products: vec![],
+            rhs: rhs.trim().parse().unwrap(),
+        };
+        let mut t = 0;
+        let mut in_bracket = false;
+        while t < toks.len() {
+            match toks[t] {
+                "[" => {
+                    in_bracket = true;
+                    t += 1;
+                }
+                "]" => {
+                    in_bracket = false;
+                    t += 1;
+                }
+                "+" | "-" if in_bracket => {
+                    assert_eq!(toks[t], "+");
+                    assert_eq!(toks[t + 2], "*");
+                    row.products.push((toks[t + 1].into(), toks[t + 3].into()));
+                    t += 4;
+                }
+                "+" | "-" => {
+                    let sign = if toks[t] == "-" { -1.0 } else { 1.0 };
+                    if let Ok(c) = toks[t + 1].parse::<f64>() {
+                        row.linear.push((sign * c, toks[t + 2].into()));
+                        t += 3;
+                    } else {
+                        row.linear.push((sign, toks[t + 1].into()));
+                        t += 2;
+                    }
+                }
+                other => panic!("unexpected token {other:?} in {stmt}"),
+            }
+        }
+        assert!(!in_bracket, "unbalanced brackets in {stmt}");
+        rows.push(row);
+    };
+    for line in text.lines() {
+        if line.starts_with('\\') {
+            continue;
+        }
+        match line {
+            "Minimize" | "Subject To" | "Bounds" | "Binaries" | "End" => {
+                if section == "Subject To" && !stmt.is_empty() {
+                    flush_row(&stmt, &mut rows);
+                    stmt.clear();
+                }
+                section = line;
+                order.push(line.to_string());
+                continue;
+            }
+            _ => {}
+        }
+        match section {
+            "Minimize" => {
+                let body = line.trim_start().strip_prefix("obj:").unwrap_or(line);
+                let toks: Vec<&str> = body.split_whitespace().collect();
+                for pair in toks.chunks(2) {
+                    assert_eq!(pair[0], "+");
+                    obj.push((1.0, pair[1].to_string()));
+                }
+            }
+            "Subject To" => {
+                if line.starts_with("   ") {
+                    stmt.push_str(line);
+                } else {
+                    if !stmt.is_empty() {
+                        flush_row(&stmt, &mut rows);
+                    }
+                    stmt = line.to_string();
+                }
+            }
+            "Bounds" => {
+                let t: Vec<&str> = line.split_whitespace().collect();
+                assert_eq!((t.len(), t[1], t[3]), (5, "<=", "<="), "{line}");
+                let (l, u): (f64, f64) = (t[0].parse().unwrap(), t[4].parse().unwrap());
+                assert!(l.is_finite() && u.is_finite() && l <= u, "{line}");
+                assert!(
+                    bounds.insert(t[2].to_string(), (l, u)).is_none(),
+                    "duplicate bound {line}"
+                );
+            }
+            "Binaries" => bins.extend(line.split_whitespace().map(String::from)),
+            _ => panic!("text outside a section: {line}"),
+        }
+    }
+    assert_eq!(
+        order,
+        ["Minimize", "Subject To", "Bounds", "Binaries", "End"]
+    );
+    (obj, rows, bounds, bins)
+}
+
+/// The export is well-formed, every variable is declared, and the optimal
+/// leaf's exact solution satisfies every constraint with objective J*.
+#[test]
+fn exported_minlp_is_well_formed_and_contains_the_optimum() {
+    use super::export::{ExportMethod, ExportOptions, minlp_lp_with_summary};
+    use std::collections::HashMap;
+    let mut cases: Vec<(Problem, ExportMethod)> = Vec::new();
+    let mut paper = Scenario::preset("paper")
+        .unwrap()
+        .with_horizon(3)
+        .unwrap()
+        .problem;
+    paper.discrete.as_mut().unwrap().banks.truncate(3);
+    cases.push((paper.clone(), ExportMethod::Full));
+    cases.push((
+        Scenario::preset("paper")
+            .unwrap()
+            .with_horizon(4)
+            .unwrap()
+            .problem,
+        ExportMethod::PruneB { k: 5, w: 0.5 },
+    ));
+    cases.push((
+        Scenario::preset("team")
+            .unwrap()
+            .with_horizon(2)
+            .unwrap()
+            .problem,
+        ExportMethod::Full,
+    ));
+    let mut pos = Scenario::preset("team")
+        .unwrap()
+        .with_horizon(3)
+        .unwrap()
+        .problem;
+    pos.objective = crate::filter::ObjectiveKind::Position;
+    cases.push((pos, ExportMethod::PruneA { k: 4 }));
+    for (p, method) in cases {
+        let (text, summary) = minlp_lp_with_summary(&p, &ExportOptions::new(method)).unwrap();
+        let (obj, rows, bounds, bins) = parse_lp(&text);
+        let tree = ActionTree::new(&p).unwrap();
+        let expected = match method {
+            ExportMethod::Full => enumerate(&tree),
+            ExportMethod::PruneA { k } => prune::solve(
+                &tree,
+                &PruneSettings {
+                    rule: PruneRule::A,
+                    k,
+                    ..PruneSettings::default()
+                },
+            )
+            .unwrap(),
+            ExportMethod::PruneB { k, w } => prune::solve(
+                &tree,
+                &PruneSettings {
+                    rule: PruneRule::B { weight: w },
+                    k,
+                    ..PruneSettings::default()
+                },
+            )
+            .unwrap(),
+        };
+        assert_eq!(summary.tree_optimum, expected.objective);
+        assert_eq!(summary.actions, expected.actions);
+        assert_eq!(bins.len(), summary.binaries);
+        assert_eq!(rows.len(), summary.constraints);
+        // Every variable is declared exactly once.
+        let declared: std::collections::HashSet<&String> =
+            bounds.keys().chain(bins.iter()).collect();
+        assert_eq!(declared.len(), bounds.len() + bins.len());
+        for row in &rows {
+            for (_, v) in &row.linear {
+                assert!(declared.contains(v), "{v} undeclared ({})", row.name);
+            }
+            for (x, y) in &row.products {
+                assert!(declared.contains(x) && declared.contains(y));
+                assert_ne!(x, y, "squares are not written");
+            }
+        }
+        // The solution of the best leaf.
+        let mut val: HashMap<String, f64> = HashMap::new();
+        for b in &bins {
+            val.insert(b.clone(), 0.0);
+        }
+        val.insert("v_0_0".into(), 1.0);
+        // Node indices along the best path: re-derive from the binaries'
+        // names via the pruned tree.
+        let rule = match method {
+            ExportMethod::Full => None,
+            ExportMethod::PruneA { .. } => Some(PruneRule::A),
+            ExportMethod::PruneB { w, .. } => Some(PruneRule::B { weight: w }),
+        };
+        let k = match method {
+            ExportMethod::Full => usize::MAX,
+            ExportMethod::PruneA { k } | ExportMethod::PruneB { k, .. } => k,
+        };
+        let et = prune::build(&tree, rule, k);
+        let h = p.horizon;
+        let mut path_idx = vec![0usize; h];
+        {
+            // Walk down the surviving nodes following the actions.
+            let mut parent = 0usize;
+            for (d, slot) in path_idx.iter_mut().enumerate() {
+                let level = &et.levels[d];
+                let idx = level
+                    .iter()
+                    .position(|n| {
+                        n.survives
+                            && n.parent as usize == parent
+                            && n.action as usize == expected.actions[d]
+                    })
+                    .unwrap();
+                *slot = idx;
+                parent = idx;
+            }
+        }
+        let mut states: Vec<UavState> = p.uavs.iter().map(|u| u.state).collect();
+        for d in 0..h {
+            let level = &et.levels[d];
+            let new_id = level[..path_idx[d]].iter().filter(|n| n.survives).count();
+            val.insert(format!("v_{}_{new_id}", d + 1), 1.0);
+            let node = &level[path_idx[d]];
+            for (j, u) in p.uavs.iter().enumerate() {
+                states[j] = states[j].step(
+                    p.discrete
+                        .as_ref()
+                        .unwrap()
+                        .action(tree.uav_action(node.action as usize, j)),
+                    &u.limits,
+                    p.dt,
+                    p.gravity,
+                );
+            }
+            assert_eq!(states, node.states);
+        }
+        const RC: [&str; 10] = ["00", "01", "02", "03", "11", "12", "13", "22", "23", "33"];
+        let mut j_total = 0.0;
+        for i in 0..p.targets.len() {
+            let model = p.target_model(i);
+            let means = p.nominal_means(i);
+            let mut cov = p.targets[i].cov;
+            for k in 1..=h {
+                let pp = model.f * cov * model.f.transpose() + model.q;
+                let m = pp.try_inverse().unwrap();
+                let node = &et.levels[k - 1][path_idx[k - 1]];
+                let mut w = nalgebra::Matrix2::zeros();
+                for (j, u) in p.uavs.iter().enumerate() {
+                    let d = nalgebra::Vector2::new(
+                        means[k - 1][0] - node.states[j].x,
+                        means[k - 1][1] - node.states[j].y,
+                    );
+                    w += u.sensor.measurement(d, u.altitude).info;
+                }
+                let mut a = m;
+                for r in 0..2 {
+                    for c in 0..2 {
+                        a[(r, c)] += w[(r, c)];
+                    }
+                }
+                cov = a.try_inverse().unwrap();
+                j_total += p.objective.cost(&cov);
+                for rc in RC.iter() {
+                    let (r, c) = (rc.as_bytes()[0] - b'0', rc.as_bytes()[1] - b'0');
+                    let (r, c) = (r as usize, c as usize);
+                    val.insert(format!("P_{i}_{k}_{rc}"), cov[(r, c)]);
+                    val.insert(format!("A_{i}_{k}_{rc}"), a[(r, c)]);
+                    if k >= 2 {
+                        val.insert(format!("Pp_{i}_{k}_{rc}"), pp[(r, c)]);
+                        val.insert(format!("M_{i}_{k}_{rc}"), m[(r, c)]);
+                    }
+                }
+            }
+        }
+        assert!((j_total - expected.objective).abs() <= 1e-9 * j_total);
+        assert_eq!(val.len(), declared.len(), "a value for every variable");
+        let objective: f64 = obj.iter().map(|(c, v)| c * val[v]).sum();
+        assert!(
+            (objective - expected.objective).abs() <= 1e-9 * objective,
+            "{objective} vs {}",
+            expected.objective
+        );
+        for row in &rows {
+            let lhs: f64 = row.linear.iter().map(|(c, v)| c * val[v]).sum::<f64>()
+                + row
+                    .products
+                    .iter()
+                    .map(|(x, y)| val[x] * val[y])
+                    .sum::<f64>();
+            let scale = 1.0
+                + row
+                    .linear
+                    .iter()
+                    .map(|(c, v)| (c * val[v]).abs())
+                    .sum::<f64>()
+                + row
+                    .products
+                    .iter()
+                    .map(|(x, y)| (val[x] * val[y]).abs())
+                    .sum::<f64>();
+            assert!(
+                (lhs - row.rhs).abs() <= 1e-9 * scale,
+                "{}: {lhs} vs {}",
+                row.name,
+                row.rhs
+            );
+        }
+        for (v, (l, u)) in &bounds {
+            assert!(
+                val[v] >= *l && val[v] <= *u,
+                "{v} = {} outside [{l}, {u}]",
+                val[v]
+            );
+        }
+    }
+}
+
+#[test]
+fn export_over_the_node_budget_is_refused() {
+    use super::export::{ExportMethod, ExportOptions, minlp_lp};
+    let p = Scenario::preset("paper").unwrap().problem;
+    let e = minlp_lp(&p, &ExportOptions::new(ExportMethod::Full)).unwrap_err();
+    assert!(
+        matches!(&e, Error::Input(i) if i.key == "node_budget" && i.message.contains("--node-budget")),
+        "{e}"
+    );
+    assert!(
+        minlp_lp(
+            &p,
+            &ExportOptions::new(ExportMethod::PruneB { k: 10, w: 0.5 })
+        )
+        .is_ok()
+    );
+}
+
+/// Every tree solver builds from the registry and reports its statistics;
+/// the hybrid is never worse than the discrete optimum, scored by the NBO
+/// objective.
+#[test]
+fn planners_report_statistics_and_hybrid_never_loses_to_the_tree() {
+    use crate::planners::{PlannerConfig, build};
+    let s = Scenario::preset("paper").unwrap().with_horizon(6).unwrap();
+    let p = &s.problem;
+    let mut obj = NboObjective::new(p);
+    let mut results = std::collections::HashMap::new();
+    for name in ["tree", "prune-a", "prune-b", "beam", "hybrid"] {
+        let cfg = PlannerConfig {
+            solver: name.into(),
+            k: 20,
+            ..PlannerConfig::default()
+        };
+        let planner = build(&cfg).unwrap();
+        assert_eq!(planner.name(), name);
+        let out = planner.plan(p, None).unwrap();
+        out.plan.validate(p).unwrap();
+        let j = obj.value(&out.plan.to_flat(), Parametrization::Controls);
+        assert!(
+            (j - out.objective).abs() <= 1e-12 * j,
+            "{name}: {j} vs {}",
+            out.objective
+        );
+        for key in [
+            "method",
+            "nodes_generated",
+            "nodes_expanded",
+            "nodes_pruned_by_bound",
+            "leaves",
+            "leaves_total",
+            "precompute_time_s",
+            "solve_time_s",
+        ] {
+            assert!(out.details.contains_key(key), "{name}: no {key}");
+        }
+        if name.starts_with("prune") || name == "beam" {
+            assert_eq!(out.details["k"], 20);
+        }
+        if name == "prune-b" {
+            assert_eq!(out.details["weight"], 0.5);
+        }
+        results.insert(name, out);
+    }
+    let tree_j = results["tree"].objective;
+    for name in ["prune-a", "prune-b", "beam"] {
+        assert!(
+            results[name].objective >= tree_j,
+            "{name} beats the exact optimum"
+        );
+    }
+    let hybrid = &results["hybrid"];
+    assert!(hybrid.objective <= tree_j);
+    assert_eq!(
+        hybrid.details["discrete_objective"].as_f64().unwrap(),
+        obj.value(&results["tree"].plan.to_flat(), Parametrization::Controls)
+    );
+    assert_eq!(hybrid.details["seeds"].as_array().unwrap().len(), 5);
+    // With a warm plan, it is refined too.
+    let cfg = PlannerConfig {
+        solver: "hybrid".into(),
+        hybrid_seeds: 2,
+        ..PlannerConfig::default()
+    };
+    let warm = crate::plan::Plan::zeros(p);
+    let out = build(&cfg).unwrap().plan(p, Some(&warm)).unwrap();
+    assert_eq!(out.details["seeds"].as_array().unwrap().len(), 3);
+    assert!(out.objective <= tree_j);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(16))]
+
+    /// The hybrid's result is never worse than the best discrete leaf.
+    #[test]
+    fn hybrid_is_never_worse_than_the_discrete_optimum(
+        nu in 1usize..=2, nt in 1usize..=2, h in 2usize..=4, na in 0usize..=2, nb in 2usize..=3,
+        r in proptest::collection::vec(0.0f64..1.0, 48),
+    ) {
+        let p = random_problem(nu, nt, h, na, nb, &r);
+        let tree = ActionTree::new(&p).unwrap();
+        let exact = exact::solve(&tree, &ExactSettings::default()).unwrap();
+        let out = super::hybrid::HybridPlanner::default().plan(&p, None).unwrap();
+        let discrete = nbo_value(&p, &tree, &exact.actions);
+        prop_assert!(out.objective <= discrete, "{} > {}", out.objective, discrete);
+        let mut obj = NboObjective::new(&p);
+        prop_assert_eq!(out.objective, obj.value(&out.plan.to_flat(), Parametrization::Controls));
+        out.plan.validate(&p).unwrap();
+    }
+}
+
+/// Above the exact-search limit the hybrid seeds from the beam, with the
+/// same guarantee against the beam's best leaf.
+#[test]
+fn hybrid_falls_back_to_the_beam_on_large_trees() {
+    use super::hybrid::{HybridPlanner, HybridSettings};
+    let p = Scenario::preset("team")
+        .unwrap()
+        .with_horizon(5)
+        .unwrap()
+        .problem;
+    let planner = HybridPlanner {
+        settings: HybridSettings {
+            exact_leaf_limit: 1000,
+            beam_k: 8,
+            seeds: 3,
+            ..HybridSettings::default()
+        },
+    };
+    let out = planner.plan(&p, None).unwrap();
+    assert_eq!(out.details["method"], "hybrid");
+    assert_eq!(out.details["discrete_method"], "beam");
+    let tree = ActionTree::new(&p).unwrap();
+    let (b, top) = beam::solve_top(&tree, 8, 3).unwrap();
+    assert_eq!(top.len(), 3);
+    assert_eq!(b.actions, top[0].0);
+    assert!(top.windows(2).all(|w| w[0].1 <= w[1].1));
+    let discrete = nbo_value(&p, &tree, &b.actions);
+    assert_eq!(
+        out.details["discrete_objective"].as_f64().unwrap(),
+        discrete
+    );
+    assert!(out.objective <= discrete);
+}
+
+/// Trees whose per-depth buffers would exceed the memory limit are refused
+/// before the search allocates them.
+#[test]
+fn searches_with_oversized_buffers_are_refused() {
+    let mut p = Scenario::preset("team").unwrap().problem; // 2 UAVs, 3 targets, H = 10
+    let d = p.discrete.as_mut().unwrap();
+    d.accels = (0..10).map(|i| -3.0 + 6.0 * i as f64 / 9.0).collect();
+    d.banks = (0..100)
+        .map(|i| (-5.0 + 10.0 * i as f64 / 99.0).to_radians())
+        .collect();
+    let tree = ActionTree::new(&p).unwrap();
+    assert_eq!(tree.branching(), 1_000_000);
+    match exact::solve(&tree, &ExactSettings::default()).unwrap_err() {
+        Error::Input(e) => assert_eq!(e.key, "discrete", "{e}"),
+        other => panic!("unexpected {other:?}"),
+    }
+    // Three UAVs of 1000 actions: 10^9 joint actions, refused by the tree.
+    p.uavs.push(p.uavs[0].clone());
+    assert!(ActionTree::new(&p).is_err());
+}

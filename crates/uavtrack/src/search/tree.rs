@@ -1,0 +1,536 @@
+//! The action tree of the discretised problem (spec §4) and its
+//! pre-computations.
+//!
+//! Each UAV has `A = M N` actions per step (`M` accelerations × `N` banks,
+//! accelerations outer, see [`crate::problem::DiscreteActions::action`]); with `n` UAVs a
+//! node branches `B = A^n` ways over the *joint* actions, numbered
+//! lexicographically with UAV 0 most significant:
+//! `b = a_0 A^{n−1} + a_1 A^{n−2} + … + a_{n−1}`.
+//!
+//! A node at depth `k` is a joint action sequence `b_0 … b_{k−1}`; it
+//! carries the UAV states `s_k` after those actions and, per (UAV, target)
+//! pair, the measurement covariance `R_k` at the UAVs' positions and the
+//! targets' nominal positions `G ξ_k`.
+//!
+//! **One-step delay.** Position and heading are updated with the speed and
+//! heading *before* the step (spec §1), so the position at step `k` depends
+//! on the actions `b_0 … b_{k−2}` only: all children of a node share their
+//! position, their `R` and their posterior covariance. A node at depth `d`
+//! therefore already determines the posterior `P_{d+1}` of its children;
+//! the searches carry this *look-ahead* posterior with the node and the
+//! cost `g = Σ_{k=1..d+1} c(P_k)`. For a node at depth `H − 1`, `g` is the
+//! objective `J` of each of its `B` leaves (the last action never changes
+//! `J`; among these tied leaves the lexicographically first, last action
+//! 0, is reported).
+//!
+//! The covariances are kept packed ([`Sym4`]) and propagated with the
+//! structure of `F = [[I, T I], [0, I]]`; the arithmetic of the UAV
+//! kinematics and the sensor model is the one of
+//! [`crate::objective::NboObjective`], so the objective of a leaf agrees with
+//! `NboObjective::value` of its plan to rounding (≈ 1e-15 relative).
+
+use crate::error::InputError;
+use crate::filter::ObjectiveKind;
+use crate::model::sensor::inverse2;
+use crate::model::{Control, SensorParams, UavLimits, UavState};
+use crate::plan::Plan;
+use crate::problem::Problem;
+use nalgebra::{Matrix2, Matrix4, Vector2};
+
+/// Default node budget of the trees that are materialised or fully
+/// enumerated: 50 million nodes (`Σ_{k=1..H} B^k`). The paper tree at
+/// `H = 9` (12.1 M nodes) fits, `H = 10` (72.6 M) does not.
+pub const DEFAULT_NODE_BUDGET: u64 = 50_000_000;
+
+/// Packed symmetric 4×4 matrix: the upper triangle row by row,
+/// `(00, 01, 02, 03, 11, 12, 13, 22, 23, 33)`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Sym4(pub [f64; 10]);
+
+/// Index of entry `(r, c)` of a [`Sym4`].
+#[inline]
+pub const fn sym_index(r: usize, c: usize) -> usize {
+    let (r, c) = if r <= c { (r, c) } else { (c, r) };
+    // Row offsets of the packed upper triangle: 0, 4, 7, 9.
+    const OFF: [usize; 4] = [0, 4, 7, 9];
+    OFF[r] + (c - r)
+}
+
+impl Sym4 {
+    /// Packs the upper triangle of `m`.
+    pub fn from_matrix(m: &Matrix4<f64>) -> Self {
+        let mut s = [0.0; 10];
+        for r in 0..4 {
+            for c in r..4 {
+                s[sym_index(r, c)] = m[(r, c)];
+            }
+        }
+        Sym4(s)
+    }
+
+    /// The full matrix.
+    pub fn to_matrix(&self) -> Matrix4<f64> {
+        Matrix4::from_fn(|r, c| self.0[sym_index(r, c)])
+    }
+
+    /// Entry `(r, c)`.
+    #[inline]
+    pub fn get(&self, r: usize, c: usize) -> f64 {
+        self.0[sym_index(r, c)]
+    }
+
+    /// Prediction `F P Fᵀ + Q` for `F = [[I, T I], [0, I]]`.
+    #[inline]
+    pub fn predict(&self, dt: f64, q: &Sym4) -> Sym4 {
+        let p = &self.0;
+        let q = &q.0;
+        let t2 = dt * dt;
+        Sym4([
+            p[0] + 2.0 * dt * p[2] + t2 * p[7] + q[0],
+            p[1] + dt * (p[3] + p[5]) + t2 * p[8] + q[1],
+            p[2] + dt * p[7] + q[2],
+            p[3] + dt * p[8] + q[3],
+            p[4] + 2.0 * dt * p[6] + t2 * p[9] + q[4],
+            p[5] + dt * p[8] + q[5],
+            p[6] + dt * p[9] + q[6],
+            p[7] + q[7],
+            p[8] + q[8],
+            p[9] + q[9],
+        ])
+    }
+
+    /// Measurement update of the prior `self` with the effective measurement
+    /// covariance `r = (r00, r01, r11)` of the position:
+    /// `P = Pp − K G Pp`, `K = Pp Gᵀ (G Pp Gᵀ + R)⁻¹`.
+    #[inline]
+    pub fn update(&self, r: [f64; 3]) -> Sym4 {
+        let p = &self.0;
+        let s00 = p[0] + r[0];
+        let s01 = p[1] + r[1];
+        let s11 = p[4] + r[2];
+        let inv = 1.0 / (s00 * s11 - s01 * s01);
+        let (i00, i01, i11) = (s11 * inv, -s01 * inv, s00 * inv);
+        // Column 0 and 1 of Pp (rows 0..4).
+        let c0 = [p[0], p[1], p[2], p[3]];
+        let c1 = [p[1], p[4], p[5], p[6]];
+        // Gain rows K_r = (c0_r, c1_r) · S⁻¹.
+        let mut k0 = [0.0; 4];
+        let mut k1 = [0.0; 4];
+        for r in 0..4 {
+            k0[r] = c0[r] * i00 + c1[r] * i01;
+            k1[r] = c0[r] * i01 + c1[r] * i11;
+        }
+        let e = |r: usize, c: usize, v: f64| v - (k0[r] * c0[c] + k1[r] * c1[c]);
+        Sym4([
+            e(0, 0, p[0]),
+            e(0, 1, p[1]),
+            e(0, 2, p[2]),
+            e(0, 3, p[3]),
+            e(1, 1, p[4]),
+            e(1, 2, p[5]),
+            e(1, 3, p[6]),
+            e(2, 2, p[7]),
+            e(2, 3, p[8]),
+            e(3, 3, p[9]),
+        ])
+    }
+
+    /// Cost `c(P)` of the objective kind.
+    #[inline]
+    pub fn cost(&self, kind: ObjectiveKind) -> f64 {
+        let p = &self.0;
+        match kind {
+            ObjectiveKind::Trace => p[0] + p[4] + p[7] + p[9],
+            ObjectiveKind::Position => p[0] + p[4],
+        }
+    }
+}
+
+/// Packs a symmetric 2×2 matrix as `(m00, m01, m11)`.
+#[inline]
+pub(crate) fn pack2(m: &Matrix2<f64>) -> [f64; 3] {
+    [m[(0, 0)], m[(0, 1)], m[(1, 1)]]
+}
+
+/// A UAV of the tree.
+#[derive(Debug, Clone)]
+pub(crate) struct TreeUav {
+    pub init: UavState,
+    pub limits: UavLimits,
+    pub altitude: f64,
+    pub sensor: SensorParams,
+}
+
+/// A target of the tree.
+#[derive(Debug, Clone)]
+pub(crate) struct TreeTarget {
+    /// Process noise `Q`, packed.
+    pub q: Sym4,
+    /// Prior covariance `P_0`, packed.
+    pub p0: Sym4,
+    /// Nominal positions `G ξ_k` at steps `1..=H` (index `k − 1`).
+    pub positions: Vec<Vector2<f64>>,
+}
+
+/// The discretised problem: the action levels, the UAVs, the targets'
+/// nominal trajectories, and the arithmetic every tree search shares.
+#[derive(Debug, Clone)]
+pub struct ActionTree {
+    pub(crate) h: usize,
+    pub(crate) dt: f64,
+    pub(crate) kind: ObjectiveKind,
+    /// Actions per UAV, `A = M N`.
+    pub(crate) n_act: usize,
+    /// Joint actions per node, `B = A^n`.
+    pub(crate) branching: usize,
+    /// Controls of the per-UAV actions.
+    pub(crate) controls: Vec<Control>,
+    /// `g T tan φ` per action (the heading change is this over the speed).
+    pub(crate) turn: Vec<f64>,
+    /// Smallest and largest acceleration level.
+    pub(crate) accel_range: (f64, f64),
+    /// `g T tan φ` of the smallest and largest bank level.
+    pub(crate) turn_range: (f64, f64),
+    pub(crate) uavs: Vec<TreeUav>,
+    pub(crate) targets: Vec<TreeTarget>,
+    /// Per joint action, the per-UAV action indices (`B × n`).
+    pub(crate) joint: Vec<u32>,
+}
+
+/// Largest number of joint actions per node the searches accept (their
+/// per-depth buffers hold one entry per joint action).
+pub const MAX_BRANCHING: usize = 1 << 20;
+
+impl ActionTree {
+    /// The tree of `problem`; needs its `[discrete]` section.
+    pub fn new(problem: &Problem) -> Result<Self, InputError> {
+        let disc = problem.discrete.as_ref().ok_or_else(|| {
+            InputError::new(
+                "discrete",
+                "the tree solvers need a [discrete] section with the action levels (accels, banks_deg)",
+            )
+        })?;
+        if disc.accels.is_empty() {
+            return Err(InputError::new("discrete.accels", "must not be empty"));
+        }
+        if disc.banks.is_empty() {
+            return Err(InputError::new("discrete.banks_deg", "must not be empty"));
+        }
+        if problem.horizon == 0 {
+            return Err(InputError::new("horizon", "must be >= 1, got 0"));
+        }
+        if problem.uavs.is_empty() || problem.targets.is_empty() {
+            return Err(InputError::new(
+                "uav",
+                "the tree needs at least one UAV and one target",
+            ));
+        }
+        let n = problem.uavs.len();
+        let a = disc.len();
+        let branching = (a as u64)
+            .checked_pow(n as u32)
+            .filter(|&b| b <= MAX_BRANCHING as u64)
+            .ok_or_else(|| {
+                InputError::new(
+                    "discrete",
+                    format!(
+                        "{a} actions per UAV and {n} UAVs give {a}^{n} joint actions per node, more than the {MAX_BRANCHING} the tree searches accept; use fewer levels"
+                    ),
+                )
+            })? as usize;
+        let (dt, g) = (problem.dt, problem.gravity);
+        let controls: Vec<Control> = (0..a).map(|i| disc.action(i)).collect();
+        let turn = controls.iter().map(|c| g * dt * c.bank.tan()).collect();
+        let fold = |v: &[f64]| {
+            v.iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
+                    (lo.min(x), hi.max(x))
+                })
+        };
+        let accel_range = fold(&disc.accels);
+        let bank_range = fold(&disc.banks);
+        let turn_range = (g * dt * bank_range.0.tan(), g * dt * bank_range.1.tan());
+        let uavs = problem
+            .uavs
+            .iter()
+            .map(|u| TreeUav {
+                init: u.state,
+                limits: u.limits,
+                altitude: u.altitude,
+                sensor: u.sensor,
+            })
+            .collect();
+        let targets = (0..problem.targets.len())
+            .map(|i| {
+                let model = problem.target_model(i);
+                TreeTarget {
+                    q: Sym4::from_matrix(&model.q),
+                    p0: Sym4::from_matrix(&problem.targets[i].cov),
+                    positions: problem
+                        .nominal_means(i)
+                        .iter()
+                        .map(|m| Vector2::new(m[0], m[1]))
+                        .collect(),
+                }
+            })
+            .collect();
+        let mut joint = Vec::with_capacity(branching * n);
+        for b in 0..branching {
+            let mut rest = b;
+            let start = joint.len();
+            joint.resize(start + n, 0);
+            for j in (0..n).rev() {
+                joint[start + j] = (rest % a) as u32;
+                rest /= a;
+            }
+        }
+        Ok(Self {
+            h: problem.horizon,
+            dt,
+            kind: problem.objective,
+            n_act: a,
+            branching,
+            controls,
+            turn,
+            accel_range,
+            turn_range,
+            uavs,
+            targets,
+            joint,
+        })
+    }
+
+    /// Horizon `H` (depth of the leaves).
+    pub fn horizon(&self) -> usize {
+        self.h
+    }
+
+    /// Joint actions per node `B = (M N)^n`.
+    pub fn branching(&self) -> usize {
+        self.branching
+    }
+
+    /// Number of UAVs.
+    pub fn n_uav(&self) -> usize {
+        self.uavs.len()
+    }
+
+    /// Number of targets.
+    pub fn n_target(&self) -> usize {
+        self.targets.len()
+    }
+
+    /// Nodes at depth `k`, `B^k` (saturating at `u64::MAX`).
+    pub fn nodes_at_depth(&self, k: usize) -> u64 {
+        sat_pow(self.branching as u64, k)
+    }
+
+    /// Nodes of the full tree below the root, `Σ_{k=1..H} B^k` (saturating).
+    pub fn total_nodes(&self) -> u64 {
+        (1..=self.h).fold(0u64, |s, k| s.saturating_add(self.nodes_at_depth(k)))
+    }
+
+    /// Leaves of the full tree, `B^H` (saturating).
+    pub fn total_leaves(&self) -> u64 {
+        self.nodes_at_depth(self.h)
+    }
+
+    /// Action of UAV `j` in joint action `b`.
+    #[inline]
+    pub fn uav_action(&self, b: usize, j: usize) -> usize {
+        self.joint[b * self.uavs.len() + j] as usize
+    }
+
+    /// The plan of a joint action sequence (`H` joint actions, one per step).
+    pub fn plan_of(&self, actions: &[usize]) -> Plan {
+        let controls = (0..self.uavs.len())
+            .map(|j| {
+                actions
+                    .iter()
+                    .map(|&b| self.controls[self.uav_action(b, j)])
+                    .collect()
+            })
+            .collect();
+        Plan { controls }
+    }
+
+    /// UAV state after one step with action `a` (the arithmetic of
+    /// [`UavState::step`], with `g T tan φ` pre-computed).
+    #[inline]
+    pub(crate) fn step(&self, s: &UavState, next: Vector2<f64>, j: usize, a: usize) -> UavState {
+        let lim = &self.uavs[j].limits;
+        UavState {
+            x: next.x,
+            y: next.y,
+            speed: (s.speed + self.controls[a].accel * self.dt).clamp(lim.speed_min, lim.speed_max),
+            heading: s.heading + self.turn[a] / s.speed,
+        }
+    }
+
+    /// Position one step after `s` (it does not depend on the action).
+    #[inline]
+    pub(crate) fn next_position(&self, s: &UavState) -> Vector2<f64> {
+        let (sn, cs) = s.heading.sin_cos();
+        Vector2::new(s.x + s.speed * self.dt * cs, s.y + s.speed * self.dt * sn)
+    }
+
+    /// Sensor term of UAV `j` at `pos` for target `i` at step `k` (1-based):
+    /// `R` when there is one UAV, `R⁻¹` otherwise (packed).
+    #[inline]
+    pub(crate) fn sensor_term(&self, j: usize, pos: Vector2<f64>, i: usize, k: usize) -> [f64; 3] {
+        let u = &self.uavs[j];
+        let d = self.targets[i].positions[k - 1] - pos;
+        let r = u.sensor.covariance(d, u.altitude);
+        if self.uavs.len() == 1 {
+            pack2(&r)
+        } else {
+            pack2(&inverse2(&r))
+        }
+    }
+
+    /// Effective measurement covariance from the per-UAV sensor terms of
+    /// [`Self::sensor_term`] (`terms(j)` for UAV `j`): `R` itself for one
+    /// UAV, `(Σ_j R_j⁻¹)⁻¹` otherwise.
+    #[inline]
+    pub(crate) fn effective_r(&self, terms: impl Fn(usize) -> [f64; 3]) -> [f64; 3] {
+        let n = self.uavs.len();
+        if n == 1 {
+            return terms(0);
+        }
+        let mut w = Matrix2::zeros();
+        for j in 0..n {
+            let t = terms(j);
+            w += Matrix2::new(t[0], t[1], t[1], t[2]);
+        }
+        pack2(&inverse2(&w))
+    }
+
+    /// Information `Σ_j R_j⁻¹` (packed) of UAV positions `pos(j)` for target
+    /// `i` at step `k` (what the MINLP export adds through the binaries).
+    pub(crate) fn information(
+        &self,
+        pos: impl Fn(usize) -> Vector2<f64>,
+        i: usize,
+        k: usize,
+    ) -> [f64; 3] {
+        let mut w = Matrix2::zeros();
+        for (j, u) in self.uavs.iter().enumerate() {
+            let d = self.targets[i].positions[k - 1] - pos(j);
+            w += inverse2(&u.sensor.covariance(d, u.altitude));
+        }
+        pack2(&w)
+    }
+
+    /// `Σ_{j,i} tr(R_{ij})` of UAV positions `pos(j)` at step `k`: the score
+    /// of the pruning rules.
+    pub(crate) fn trace_r(&self, pos: impl Fn(usize) -> Vector2<f64>, k: usize) -> f64 {
+        let mut s = 0.0;
+        for (j, u) in self.uavs.iter().enumerate() {
+            let p = pos(j);
+            for t in &self.targets {
+                let r = u.sensor.covariance(t.positions[k - 1] - p, u.altitude);
+                s += r[(0, 0)] + r[(1, 1)];
+            }
+        }
+        s
+    }
+
+    /// Objective `J` of a joint action sequence by a direct forward pass
+    /// (the tree's own arithmetic; used by tests and the hybrid solver).
+    pub fn objective_of(&self, actions: &[usize]) -> f64 {
+        let n = self.uavs.len();
+        let mut states: Vec<UavState> = self.uavs.iter().map(|u| u.init).collect();
+        let mut posts: Vec<Sym4> = self.targets.iter().map(|t| t.p0).collect();
+        let mut j_total = 0.0;
+        for k in 1..=self.h {
+            // Positions at step k from the states at k − 1, then the action
+            // of step k − 1 moves speed and heading.
+            let next: Vec<Vector2<f64>> = states.iter().map(|s| self.next_position(s)).collect();
+            let b = actions[k - 1];
+            for j in 0..n {
+                states[j] = self.step(&states[j], next[j], j, self.uav_action(b, j));
+            }
+            for (i, t) in self.targets.iter().enumerate() {
+                let r = self.effective_r(|j| self.sensor_term(j, next[j], i, k));
+                posts[i] = posts[i].predict(self.dt, &t.q).update(r);
+                j_total += posts[i].cost(self.kind);
+            }
+        }
+        j_total
+    }
+}
+
+/// `b^k`, saturating at `u64::MAX`.
+pub(crate) fn sat_pow(b: u64, k: usize) -> u64 {
+    let mut r: u64 = 1;
+    for _ in 0..k {
+        r = r.saturating_mul(b);
+    }
+    r
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::objective::{NboObjective, Parametrization};
+    use crate::scenario::Scenario;
+
+    #[test]
+    fn sym_predict_and_update_match_dense() {
+        let s = Scenario::preset("team").unwrap();
+        let p = &s.problem;
+        let model = p.target_model(1);
+        let mut m = p.targets[1].cov;
+        m[(0, 1)] = 3.0;
+        m[(1, 0)] = 3.0;
+        m[(0, 3)] = -1.5;
+        m[(3, 0)] = -1.5;
+        let pp_dense = model.predict_cov(&m);
+        let pp = Sym4::from_matrix(&m).predict(p.dt, &Sym4::from_matrix(&model.q));
+        assert!((pp.to_matrix() - pp_dense).abs().max() <= 1e-12 * pp_dense.abs().max());
+        let r = Matrix2::new(4.0, 0.7, 0.7, 2.5);
+        let dense = crate::filter::update_cov(&pp_dense, &r).cov;
+        let packed = pp.update(pack2(&r));
+        assert!((packed.to_matrix() - dense).abs().max() <= 1e-12 * dense.abs().max());
+    }
+
+    #[test]
+    fn joint_actions_are_lexicographic_uav0_most_significant() {
+        let s = Scenario::preset("team").unwrap();
+        let t = ActionTree::new(&s.problem).unwrap();
+        assert_eq!(t.branching(), 9);
+        let pairs: Vec<(usize, usize)> = (0..9)
+            .map(|b| (t.uav_action(b, 0), t.uav_action(b, 1)))
+            .collect();
+        assert_eq!(pairs[0], (0, 0));
+        assert_eq!(pairs[1], (0, 1));
+        assert_eq!(pairs[3], (1, 0));
+        assert_eq!(pairs[8], (2, 2));
+    }
+
+    #[test]
+    fn objective_of_matches_nbo_objective() {
+        for name in ["paper", "team"] {
+            let s = Scenario::preset(name).unwrap();
+            let t = ActionTree::new(&s.problem).unwrap();
+            let mut obj = NboObjective::new(&s.problem);
+            for seed in 0..5usize {
+                let actions: Vec<usize> = (0..t.horizon())
+                    .map(|k| (k * 7 + seed * 3 + k * k) % t.branching())
+                    .collect();
+                let plan = t.plan_of(&actions);
+                let jn = obj.value(&plan.to_flat(), Parametrization::Controls);
+                let jt = t.objective_of(&actions);
+                assert!((jn - jt).abs() <= 1e-12 * jn, "{name}: {jn} vs {jt}");
+            }
+        }
+    }
+
+    #[test]
+    fn missing_discrete_section_is_an_input_error() {
+        let mut s = Scenario::preset("paper").unwrap();
+        s.problem.discrete = None;
+        let e = ActionTree::new(&s.problem).unwrap_err();
+        assert_eq!(e.key, "discrete");
+    }
+}

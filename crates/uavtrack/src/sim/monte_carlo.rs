@@ -1,0 +1,153 @@
+//! Monte Carlo studies of the closed loop.
+//!
+//! Run `r` of a study with master seed `m` is [`super::simulate`]`(…, m, r)`:
+//! its generator is seeded with [`super::run_seed`]`(m, r)` and depends on
+//! nothing else, so the results are identical whatever the number of
+//! threads. Runs execute in parallel on a rayon pool; the planner is shared
+//! by every run (planners are `Sync` and deterministic for a given problem).
+
+use super::closed_loop::{RunResult, SimSettings, simulate};
+use crate::error::{InputError, Result};
+use crate::planner::Planner;
+use crate::problem::Problem;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+
+/// Settings of a Monte Carlo study.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MonteCarloSettings {
+    /// Number of independent runs (default 100).
+    pub runs: usize,
+    /// Settings of every run (default: 100 steps, warm start).
+    pub sim: SimSettings,
+    /// Master seed (default 1).
+    pub seed: u64,
+    /// Worker threads; 0 (the default) uses the current rayon pool.
+    pub threads: usize,
+}
+
+impl Default for MonteCarloSettings {
+    fn default() -> Self {
+        Self {
+            runs: 100,
+            sim: SimSettings::default(),
+            seed: 1,
+            threads: 0,
+        }
+    }
+}
+
+impl MonteCarloSettings {
+    /// Checks the settings.
+    pub fn validate(&self) -> Result<(), InputError> {
+        if self.runs == 0 {
+            return Err(InputError::new("runs", "must be >= 1, got 0"));
+        }
+        self.sim.validate()
+    }
+}
+
+/// Summary of one run (what the per-run CSV holds).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunSummary {
+    /// Run index.
+    pub run: usize,
+    /// Seed of the run's generator.
+    pub seed: u64,
+    /// Mean target-location error over steps `1..=N` (m).
+    pub mean_error: f64,
+    /// Target-location error at step `N` (m).
+    pub final_error: f64,
+    /// Mean of `Σ tr(P_k)` over steps `1..=N`.
+    pub mean_cov_trace: f64,
+    /// Mean planning time per step.
+    pub mean_plan_time: Duration,
+    /// Longest planning time of a step.
+    pub max_plan_time: Duration,
+    /// Wall-clock time of the run.
+    pub wall_time: Duration,
+}
+
+impl From<&RunResult> for RunSummary {
+    fn from(r: &RunResult) -> Self {
+        Self {
+            run: r.run,
+            seed: r.seed,
+            mean_error: r.mean_error(),
+            final_error: r.final_error(),
+            mean_cov_trace: r.mean_cov_trace(),
+            mean_plan_time: r.mean_plan_time(),
+            max_plan_time: r.max_plan_time(),
+            wall_time: r.wall_time,
+        }
+    }
+}
+
+/// Result of a study: one summary per run, in run order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MonteCarloResult {
+    /// Name of the planner.
+    pub planner: String,
+    /// Per-run summaries, `runs[r].run == r`.
+    pub runs: Vec<RunSummary>,
+    /// Wall-clock time of the study.
+    pub wall_time: Duration,
+}
+
+impl MonteCarloResult {
+    /// The runs' mean target-location errors (m), in run order.
+    pub fn mean_errors(&self) -> Vec<f64> {
+        self.runs.iter().map(|r| r.mean_error).collect()
+    }
+
+    /// Average of the runs' mean errors (m).
+    pub fn average_error(&self) -> f64 {
+        self.runs.iter().map(|r| r.mean_error).sum::<f64>() / self.runs.len().max(1) as f64
+    }
+
+    /// Average planning time per step over all runs.
+    pub fn mean_plan_time(&self) -> Duration {
+        self.runs.iter().map(|r| r.mean_plan_time).sum::<Duration>() / self.runs.len().max(1) as u32
+    }
+}
+
+/// Runs a study. `progress` is called with the number of finished runs each
+/// time a run finishes (from worker threads, in completion order).
+pub fn monte_carlo(
+    initial: &Problem,
+    planner: &dyn Planner,
+    settings: &MonteCarloSettings,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<MonteCarloResult> {
+    settings.validate()?;
+    let t0 = Instant::now();
+    let done = AtomicUsize::new(0);
+    let work = || -> Result<Vec<RunSummary>> {
+        (0..settings.runs)
+            .into_par_iter()
+            .map(|r| {
+                let res = simulate(initial, planner, &settings.sim, settings.seed, r)?;
+                progress(done.fetch_add(1, Ordering::SeqCst) + 1);
+                Ok(RunSummary::from(&res))
+            })
+            .collect()
+    };
+    let runs = if settings.threads > 0 {
+        match rayon::ThreadPoolBuilder::new()
+            .num_threads(settings.threads)
+            .build()
+        {
+            Ok(pool) => pool.install(work)?,
+            // No pool could be made: the current one gives the same numbers.
+            Err(_) => work()?,
+        }
+    } else {
+        work()?
+    };
+    Ok(MonteCarloResult {
+        planner: planner.name(),
+        runs,
+        wall_time: t0.elapsed(),
+    })
+}

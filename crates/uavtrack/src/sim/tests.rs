@@ -1,0 +1,270 @@
+use super::*;
+use crate::model::Control;
+use crate::plan::Plan;
+use crate::planner::{PlanOutcome, Planner, SolveStatus};
+use crate::problem::Problem;
+use crate::scenario::Scenario;
+use nalgebra::{Vector2, Vector4};
+use std::time::Duration;
+
+/// Always flies the same control (a trivial planner for the tests).
+struct FixedPlanner(Control);
+
+impl Planner for FixedPlanner {
+    fn name(&self) -> String {
+        "fixed".into()
+    }
+    fn plan(&self, problem: &Problem, _warm: Option<&Plan>) -> crate::Result<PlanOutcome> {
+        Ok(PlanOutcome {
+            solver: self.name(),
+            plan: Plan {
+                controls: vec![vec![self.0; problem.horizon]; problem.uavs.len()],
+            },
+            objective: 0.0,
+            status: SolveStatus::Heuristic,
+            iterations: 0,
+            evaluations: 0,
+            precompute_time: Duration::ZERO,
+            solve_time: Duration::ZERO,
+            details: Default::default(),
+        })
+    }
+}
+
+/// Turns towards the target's current estimate with the full bank (a
+/// state-dependent planner, so that the UAV path depends on the noise).
+struct PursuitPlanner;
+
+impl Planner for PursuitPlanner {
+    fn name(&self) -> String {
+        "pursuit".into()
+    }
+    fn plan(&self, problem: &Problem, _warm: Option<&Plan>) -> crate::Result<PlanOutcome> {
+        let t = &problem.targets[0].mean;
+        let controls = problem
+            .uavs
+            .iter()
+            .map(|u| {
+                let want = (t[1] - u.state.y).atan2(t[0] - u.state.x);
+                let mut e = want - u.state.heading;
+                e = (e + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
+                    - std::f64::consts::PI;
+                let bank = u.limits.bank_max * e.signum();
+                let accel = if e.abs() > 1.0 {
+                    -u.limits.accel_max
+                } else {
+                    u.limits.accel_max
+                };
+                vec![Control { accel, bank }; problem.horizon]
+            })
+            .collect();
+        let mut out = FixedPlanner(Control::default()).plan(problem, None)?;
+        out.plan = Plan { controls };
+        out.solver = self.name();
+        Ok(out)
+    }
+}
+
+fn paper() -> Problem {
+    Scenario::preset("paper")
+        .unwrap()
+        .with_horizon(6)
+        .unwrap()
+        .problem
+}
+
+#[test]
+fn hand_computed_step() {
+    // One UAV at (31, 40.5) flying east at 10 m/s with zero control reaches
+    // (41, 40.5): exactly above the predicted target position, where R is
+    // isotropic. The target's truth starts at ξ0 + (10, 0, 0, 0).
+    let mut p = paper();
+    p.uavs[0].state = crate::model::UavState {
+        x: 31.0,
+        y: 40.5,
+        speed: 10.0,
+        heading: 0.0,
+    };
+    // Initial draws n = (1, 0, 0, 0): χ0 = ξ0 + diag(10, 10, 2, 2) n.
+    let mut cl = ClosedLoop::new(&p, &[Vector4::new(1.0, 0.0, 0.0, 0.0)], true).unwrap();
+    assert_eq!(cl.truth()[0], Vector4::new(50.0, 40.0, 1.0, 0.5));
+    // No process noise; measurement draw (1, 0).
+    let mut noise = StepNoise::zeros(1, 1);
+    noise.measurement[0] = Vector2::new(1.0, 0.0);
+    let rec = cl
+        .advance(&FixedPlanner(Control::default()), &noise)
+        .unwrap();
+    assert_eq!(rec.step, 1);
+    let u = rec.uavs[0];
+    assert_eq!((u.x, u.y, u.speed, u.heading), (41.0, 40.5, 10.0, 0.0));
+    let t = rec.targets[0];
+    assert_eq!(t.truth, Vector4::new(51.0, 40.5, 1.0, 0.5));
+    // Measurement: truth offset from the UAV d = (10, 0), ρ² = 100 + 2500;
+    // R(true) = σc² I + (σa² − σc²) d dᵀ/ρ² is diagonal with
+    // R_xx = σc² + (σa² − σc²)/26, so z = (51 + √R_xx, 40.5).
+    let rho = (100.0f64 + 2500.0).sqrt();
+    let (sa, sc) = (1.0 + 0.1 * rho, 1.0 + 0.0314 * rho);
+    let z = 51.0 + (sc * sc + (sa * sa - sc * sc) / 26.0).sqrt();
+    // Filter: R at the predicted position (41, 40.5), straight below the
+    // UAV: R = σc(50)² I, σc(50) = 1 + 0.0314·50 = 2.57.
+    let r = 2.57f64 * 2.57;
+    // P⁻ = F P0 Fᵀ + Q with P0 = diag(100, 100, 4, 4), q = 0.5, T = 1:
+    // pp = 104 + 1/6, pv = 4 + 1/4, vv = 4 + 1/2 (per axis).
+    let (pp, pv, vv) = (104.0 + 0.5 / 3.0, 4.25, 4.5);
+    let (kp, kv) = (pp / (pp + r), pv / (pp + r));
+    let innov = z - 41.0;
+    let tol = 1e-12;
+    assert!(
+        (t.estimate[0] - (41.0 + kp * innov)).abs() < tol,
+        "{} vs {}",
+        t.estimate[0],
+        41.0 + kp * innov
+    );
+    assert!((t.estimate[1] - 40.5).abs() < tol);
+    assert!((t.estimate[2] - (1.0 + kv * innov)).abs() < tol);
+    assert!((t.estimate[3] - 0.5).abs() < tol);
+    assert!((t.cov[(0, 0)] - (pp - kp * pp)).abs() < 1e-10);
+    assert!((t.cov[(0, 2)] - (pv - kp * pv)).abs() < 1e-10);
+    assert!((t.cov[(2, 2)] - (vv - kv * pv)).abs() < 1e-10);
+    assert!((t.cov[(1, 1)] - t.cov[(0, 0)]).abs() < 1e-10);
+    assert!(t.cov[(0, 1)].abs() < 1e-12);
+    let err = (51.0 - t.estimate[0]).abs();
+    assert!((rec.mean_error() - err).abs() < 1e-12);
+    // The loop's problem now holds the posterior and the new UAV state.
+    assert_eq!(cl.problem().targets[0].mean, t.estimate);
+    assert_eq!(cl.problem().uavs[0].state, u);
+    let d = rec.decision.unwrap();
+    assert_eq!(d.controls, vec![Control::default()]);
+}
+
+#[test]
+fn shifted_plan_repeats_the_last_control() {
+    let c = |a: f64| Control {
+        accel: a,
+        bank: 0.0,
+    };
+    let plan = Plan {
+        controls: vec![vec![c(1.0), c(2.0), c(3.0)], vec![c(4.0)]],
+    };
+    let s = shift(&plan);
+    assert_eq!(s.controls, vec![vec![c(2.0), c(3.0), c(3.0)], vec![c(4.0)]]);
+}
+
+#[test]
+fn monte_carlo_is_identical_for_one_and_two_threads() {
+    let p = Scenario::preset("team")
+        .unwrap()
+        .with_horizon(3)
+        .unwrap()
+        .problem;
+    let mut s = MonteCarloSettings {
+        runs: 12,
+        seed: 42,
+        threads: 1,
+        ..Default::default()
+    };
+    s.sim.steps = 30;
+    let calls = std::sync::atomic::AtomicUsize::new(0);
+    let obs = |n: usize| {
+        assert!((1..=12).contains(&n));
+        calls.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+    };
+    let a = monte_carlo(&p, &PursuitPlanner, &s, &obs).unwrap();
+    s.threads = 2;
+    let b = monte_carlo(&p, &PursuitPlanner, &s, &obs).unwrap();
+    assert_eq!(calls.load(std::sync::atomic::Ordering::SeqCst), 24);
+    let key = |m: &MonteCarloResult| -> Vec<(usize, u64, u64, u64)> {
+        m.runs
+            .iter()
+            .map(|r| {
+                (
+                    r.run,
+                    r.seed,
+                    r.mean_error.to_bits(),
+                    r.final_error.to_bits(),
+                )
+            })
+            .collect()
+    };
+    assert_eq!(key(&a), key(&b));
+    // Runs differ from each other, and a run equals the single simulation.
+    assert_ne!(a.runs[0].mean_error, a.runs[1].mean_error);
+    let single = simulate(&p, &PursuitPlanner, &s.sim, 42, 5).unwrap();
+    assert_eq!(
+        single.mean_error().to_bits(),
+        a.runs[5].mean_error.to_bits()
+    );
+    // A different master seed changes the numbers.
+    s.seed = 43;
+    let c = monte_carlo(&p, &PursuitPlanner, &s, &|_| {}).unwrap();
+    assert_ne!(key(&a), key(&c));
+}
+
+#[test]
+fn filter_is_consistent() {
+    // Over many runs the NEES of the 4-state filter averages to 4 (its
+    // chi-square mean) if the filter's covariance matches its actual errors.
+    // R is evaluated at the predicted instead of the true position, a small
+    // mismatch, so the band is ±10 %: with 200 runs × 40 steps the sampling
+    // error of the mean is about 1 %.
+    let p = paper();
+    let s = SimSettings {
+        steps: 40,
+        warm_start: true,
+    };
+    let (mut sum, mut n) = (0.0, 0.0);
+    for run in 0..200 {
+        let r = simulate(&p, &PursuitPlanner, &s, 9, run).unwrap();
+        for rec in &r.records[1..] {
+            sum += rec.targets[0].nees();
+            n += 1.0;
+        }
+    }
+    let nees = sum / n;
+    assert!((3.6..4.4).contains(&nees), "mean NEES {nees}");
+}
+
+#[test]
+fn measurements_reduce_the_error() {
+    // Flying near the target gives a much smaller error than the prior
+    // alone would: the prior position std of 10 m grows without updates,
+    // while the tracked error should settle at a few metres.
+    let p = paper();
+    let s = SimSettings {
+        steps: 60,
+        warm_start: true,
+    };
+    let errs: Vec<f64> = (0..30)
+        .map(|run| {
+            simulate(&p, &PursuitPlanner, &s, 3, run)
+                .unwrap()
+                .mean_error()
+        })
+        .collect();
+    let avg = errs.iter().sum::<f64>() / errs.len() as f64;
+    // Prior error at step 0: E|G(χ0 − ξ0)| = 10 √(π/2) ≈ 12.5 m.
+    assert!(avg < 6.0, "average error {avg}");
+    // And the posterior trace shrinks from the prior's 208.
+    let r = simulate(&p, &PursuitPlanner, &s, 3, 0).unwrap();
+    assert!(r.mean_cov_trace() < 100.0);
+    assert!(r.records[0].total_cov_trace() > 200.0);
+}
+
+#[test]
+fn bad_settings_are_input_errors() {
+    let p = paper();
+    let s = SimSettings {
+        steps: 0,
+        warm_start: true,
+    };
+    assert!(matches!(
+        simulate(&p, &PursuitPlanner, &s, 1, 0),
+        Err(crate::Error::Input(e)) if e.key == "steps"
+    ));
+    let m = MonteCarloSettings {
+        runs: 0,
+        ..Default::default()
+    };
+    assert!(m.validate().is_err());
+    assert!(ClosedLoop::new(&p, &[], true).is_err());
+}

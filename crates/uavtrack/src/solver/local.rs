@@ -1,0 +1,403 @@
+//! The local solver: one run of a selectable algorithm from one start.
+//!
+//! The problem is `min J(u)` over the control box. The speed clamp of the
+//! kinematics makes `J` non-smooth in the controls exactly where optima tend
+//! to lie (speeds at `V_min` or `V_max`), so the smooth algorithms work in the
+//! speeds parametrisation ([`crate::Parametrization::Speeds`]) over the speed
+//! tube (see [`super::projection`]): the clamped model flies exactly the
+//! speed sequences of the tube, and `J` is smooth there. Starts are given in
+//! controls and mapped to the speeds the clamped model flies; results are
+//! mapped back with `a_k = (V_{k+1} − V_k) / T`, clamped into `±a_max`
+//! against rounding, and `J` is re-evaluated on the returned controls.
+//!
+//! # Scaling
+//!
+//! The algorithms iterate in scaled variables `w = d ∘ z`: speeds (or
+//! accelerations) as they are, banks multiplied by `g T` in the speeds
+//! formulation (by `g` in the controls formulation). A bank change `δφ`
+//! turns the heading by `g T δφ / V` per step and so displaces the later
+//! positions by about `g T² δφ` per step, as a speed change `δV` displaces
+//! them by `T δV`: in these units the curvatures of `J` along speeds and
+//! banks are closer (at the best plan of the `paper` preset the typical
+//! diagonal entry of `∇²J` is about 10³ times larger for banks in radians
+//! than for speeds, and about 10 times after scaling), which makes gradient
+//! steps, PANOC's step size and the first BFGS model sensible: scaling cut
+//! the median iterations of `pqn` on `paper` from 55 to 28 and of `panoc`
+//! from 770 to 80.
+
+use super::panoc::{self, Guard};
+use super::projection::{ControlBox, FeasibleSet, SpeedsSet, projected_gradient_norm};
+use super::qn::{QnLimits, QnWorkspace};
+use crate::error::InputError;
+use crate::objective::{NboObjective, Parametrization};
+use crate::planner::SolveStatus;
+use crate::problem::Problem;
+use optimization_engine::panoc::PANOCCache;
+use std::fmt;
+use std::str::FromStr;
+use std::time::{Duration, Instant};
+
+/// PANOC's fixed-point residual `‖w − P(w − γ∇J)‖₂` is compared with this
+/// fraction of [`LocalSettings::tolerance`] (its step `γ ≈ 0.95 / L` is
+/// below one on these problems, so its residual is smaller than the unit-step
+/// stationarity).
+const PANOC_TOLERANCE_FACTOR: f64 = 0.1;
+
+/// Local optimisation algorithm.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Algorithm {
+    /// `panoc`: OpEn's PANOC (forward–backward envelope with L-BFGS
+    /// directions) on the speeds parametrisation, with the exact speed-tube
+    /// projection.
+    Panoc,
+    /// `pqn`: active-set projected quasi-Newton (gradient projection for the
+    /// face, dense damped BFGS on the face) on the speeds parametrisation;
+    /// see [`super::qn`].
+    Pqn,
+    /// `box`: the same quasi-Newton method directly on the control box with
+    /// the clamped model (non-smooth where the clamp binds): the naive
+    /// formulation, a baseline.
+    Box,
+}
+
+impl Algorithm {
+    /// Every algorithm, in the order of [`Algorithm::name`] listings.
+    pub const ALL: &'static [Algorithm] = &[Algorithm::Panoc, Algorithm::Pqn, Algorithm::Box];
+
+    /// Name used on the command line and in JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            Algorithm::Panoc => "panoc",
+            Algorithm::Pqn => "pqn",
+            Algorithm::Box => "box",
+        }
+    }
+
+    /// One-line description.
+    pub fn description(self) -> &'static str {
+        match self {
+            Algorithm::Panoc => {
+                "OpEn PANOC on the speeds formulation with the exact speed-tube projection"
+            }
+            Algorithm::Pqn => {
+                "active-set projected quasi-Newton (dense BFGS) on the speeds formulation"
+            }
+            Algorithm::Box => {
+                "projected quasi-Newton on the plain control box with the speed clamp (baseline)"
+            }
+        }
+    }
+
+    /// The parametrisation the algorithm iterates in.
+    pub fn parametrization(self) -> Parametrization {
+        match self {
+            Algorithm::Panoc | Algorithm::Pqn => Parametrization::Speeds,
+            Algorithm::Box => Parametrization::Controls,
+        }
+    }
+}
+
+impl fmt::Display for Algorithm {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Algorithm {
+    type Err = InputError;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Algorithm::ALL
+            .iter()
+            .copied()
+            .find(|a| a.name() == s)
+            .ok_or_else(|| {
+                let names: Vec<&str> = Algorithm::ALL.iter().map(|a| a.name()).collect();
+                InputError::new(
+                    "algorithm",
+                    format!(
+                        "unknown local algorithm '{s}'; available: {}",
+                        names.join(", ")
+                    ),
+                )
+            })
+    }
+}
+
+/// Settings of the local solver.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LocalSettings {
+    /// Algorithm. Default [`Algorithm::Pqn`].
+    pub algorithm: Algorithm,
+    /// Stationarity tolerance. `pqn` and `box` have converged when
+    /// `‖w − P(w − ∇J(w))‖_∞ ≤ tolerance` in the algorithm's scaled
+    /// variables `w` (module docs; `P` the projection onto the feasible
+    /// set). `panoc` stops on its own fixed-point residual
+    /// `‖w − P(w − γ ∇J(w))‖₂ ≤ 0.1 · tolerance` (`γ` its step), which
+    /// typically leaves the unit-step measure within a small multiple of
+    /// `tolerance`; [`LocalResult::stationarity`] reports it. Default `1e-8`.
+    pub tolerance: f64,
+    /// Iteration limit. Default `1000`.
+    pub max_iter: usize,
+    /// Wall-clock limit of one solve; `None` (the default) for none. A time
+    /// limit makes results depend on the machine's speed.
+    pub max_time: Option<Duration>,
+    /// L-BFGS memory of `panoc`. Default `10`.
+    pub lbfgs_memory: usize,
+}
+
+impl Default for LocalSettings {
+    fn default() -> Self {
+        Self {
+            algorithm: Algorithm::Pqn,
+            tolerance: 1e-8,
+            max_iter: 1000,
+            max_time: None,
+            lbfgs_memory: 10,
+        }
+    }
+}
+
+impl LocalSettings {
+    /// Checks every field.
+    pub fn validate(&self) -> Result<(), InputError> {
+        if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
+            return Err(InputError::new(
+                "tolerance",
+                format!("must be finite and > 0, got {}", self.tolerance),
+            ));
+        }
+        if self.max_iter == 0 {
+            return Err(InputError::new("max_iter", "must be >= 1, got 0"));
+        }
+        if self.max_time.is_some_and(|t| t.is_zero()) {
+            return Err(InputError::new("max_time", "must be > 0"));
+        }
+        if self.lbfgs_memory == 0 {
+            return Err(InputError::new("lbfgs_memory", "must be >= 1, got 0"));
+        }
+        Ok(())
+    }
+}
+
+/// Result of one local solve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LocalResult {
+    /// The best point, as controls (flat layout of [`crate::Plan::to_flat`]),
+    /// inside the control box.
+    pub x: Vec<f64>,
+    /// `J(x)` of the returned controls.
+    pub objective: f64,
+    /// How the solve ended: [`SolveStatus::Converged`],
+    /// [`SolveStatus::IterationLimit`], [`SolveStatus::TimeLimit`], or
+    /// [`SolveStatus::NumericalTrouble`] (a non-finite value, or — `pqn`,
+    /// `box` — no decrease possible in floating point before the tolerance
+    /// was met). The point is the best one reached in every case.
+    pub status: SolveStatus,
+    /// Iterations of the algorithm.
+    pub iterations: usize,
+    /// Evaluations of `J` (with or without gradient).
+    pub evaluations: usize,
+    /// Final stationarity `‖w − P(w − ∇J(w))‖_∞` in the algorithm's scaled
+    /// variables (see [`LocalSettings::tolerance`]).
+    pub stationarity: f64,
+    /// Wall-clock time of the solve.
+    pub time: Duration,
+}
+
+/// A local solver for one problem: the objective and every algorithm's
+/// workspace, allocated once and reused by every [`LocalSolver::solve`].
+pub struct LocalSolver {
+    settings: LocalSettings,
+    obj: NboObjective,
+    /// The control box in physical units (starts and results).
+    control_box: ControlBox,
+    /// The feasible set in the algorithm's scaled variables.
+    speeds: SpeedsSet,
+    scaled_box: ControlBox,
+    /// Variable scales `d` (solver variable `w = d ∘ z`).
+    scale: Vec<f64>,
+    guard: Guard,
+    qn: QnWorkspace,
+    panoc: PANOCCache,
+    /// Point in physical units (speeds or controls).
+    z: Vec<f64>,
+    /// Point in scaled units.
+    w: Vec<f64>,
+    grad: Vec<f64>,
+    scratch: Vec<f64>,
+}
+
+impl fmt::Debug for LocalSolver {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("LocalSolver")
+            .field("settings", &self.settings)
+            .field("dim", &self.z.len())
+            .finish_non_exhaustive()
+    }
+}
+
+impl LocalSolver {
+    /// Solver of `problem` with `settings`.
+    ///
+    /// # Panics
+    /// If `settings.validate()` fails (validate user input first, or use
+    /// [`LocalSolver::try_new`]).
+    pub fn new(problem: &Problem, settings: LocalSettings) -> Self {
+        match Self::try_new(problem, settings) {
+            Ok(s) => s,
+            Err(e) => panic!("invalid local solver settings: {e}"),
+        }
+    }
+
+    /// Solver of `problem`, checking `settings` first.
+    pub fn try_new(problem: &Problem, settings: LocalSettings) -> Result<Self, InputError> {
+        settings.validate()?;
+        let n = problem.dim();
+        let bank_scale = match settings.algorithm.parametrization() {
+            Parametrization::Speeds => problem.gravity * problem.dt,
+            Parametrization::Controls => problem.gravity,
+        };
+        let bank_scale = if bank_scale.is_finite() && bank_scale > 0.0 {
+            bank_scale
+        } else {
+            1.0
+        };
+        Ok(Self {
+            obj: NboObjective::new(problem),
+            control_box: ControlBox::new(problem),
+            speeds: SpeedsSet::with_bank_scale(problem, bank_scale),
+            scaled_box: ControlBox::with_bank_scale(problem, bank_scale),
+            scale: (0..n)
+                .map(|i| if i % 2 == 1 { bank_scale } else { 1.0 })
+                .collect(),
+            guard: Guard::new(problem),
+            qn: QnWorkspace::new(n),
+            panoc: PANOCCache::new(n, settings.tolerance, settings.lbfgs_memory),
+            z: vec![0.0; n],
+            w: vec![0.0; n],
+            grad: vec![0.0; n],
+            scratch: vec![0.0; n],
+            settings,
+        })
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &LocalSettings {
+        &self.settings
+    }
+
+    /// Length of the decision vector.
+    pub fn dim(&self) -> usize {
+        self.z.len()
+    }
+
+    /// Solves from the controls `x0` (flat layout; projected onto the box
+    /// first). Never fails: trouble is reported in the status.
+    ///
+    /// # Panics
+    /// If `x0.len() != self.dim()`.
+    pub fn solve(&mut self, x0: &[f64]) -> LocalResult {
+        assert_eq!(x0.len(), self.dim(), "start has the wrong length");
+        let start = Instant::now();
+        let s = &self.settings;
+        let param = s.algorithm.parametrization();
+        // Start: the controls clamped into the box (non-finite → 0), then
+        // mapped to the speeds the clamped model flies.
+        for (u, v) in self.scratch.iter_mut().zip(x0) {
+            *u = if v.is_finite() { *v } else { 0.0 };
+        }
+        self.control_box.project(&mut self.scratch);
+        match param {
+            Parametrization::Speeds => self.obj.controls_to_speeds(&self.scratch, &mut self.z),
+            Parametrization::Controls => self.z.copy_from_slice(&self.scratch),
+        }
+        for ((w, z), d) in self.w.iter_mut().zip(&self.z).zip(&self.scale) {
+            *w = z * d;
+        }
+        let (status, iterations, evaluations, stationarity) = match s.algorithm {
+            Algorithm::Panoc => {
+                // PANOC stops on its own step-scaled residual
+                // ‖w − P(w − γ∇J)‖₂ ≤ PANOC_TOLERANCE_FACTOR · tolerance; the
+                // unit-step stationarity is evaluated afterwards (one more
+                // gradient) and reported.
+                let run = panoc::run(
+                    &mut self.obj,
+                    &self.speeds,
+                    &self.guard,
+                    &self.scale,
+                    &mut self.panoc,
+                    &mut self.w,
+                    &mut self.z,
+                    &mut self.grad,
+                    PANOC_TOLERANCE_FACTOR * s.tolerance,
+                    s.max_iter,
+                    s.max_time,
+                );
+                for ((z, w), d) in self.z.iter_mut().zip(&self.w).zip(&self.scale) {
+                    *z = w / d;
+                }
+                self.obj.value_and_gradient(&self.z, param, &mut self.grad);
+                for (g, d) in self.grad.iter_mut().zip(&self.scale) {
+                    *g /= d;
+                }
+                let r =
+                    projected_gradient_norm(&self.speeds, &self.w, &self.grad, &mut self.scratch);
+                (run.status, run.iterations, run.evaluations + 1, r)
+            }
+            Algorithm::Pqn | Algorithm::Box => {
+                let limits = QnLimits {
+                    tolerance: s.tolerance,
+                    max_iter: s.max_iter,
+                    max_time: s.max_time,
+                };
+                let mut evals = 0usize;
+                let (obj, z, scale) = (&mut self.obj, &mut self.z, &self.scale);
+                let mut eval = |w: &[f64], g: &mut [f64]| {
+                    evals += 1;
+                    for ((z, w), d) in z.iter_mut().zip(w).zip(scale) {
+                        *z = w / d;
+                    }
+                    let v = obj.value_and_gradient(z, param, g);
+                    for (g, d) in g.iter_mut().zip(scale) {
+                        *g /= d;
+                    }
+                    v
+                };
+                let rep = if param == Parametrization::Speeds {
+                    self.qn.solve(&self.speeds, &mut eval, &mut self.w, limits)
+                } else {
+                    self.qn
+                        .solve(&self.scaled_box, &mut eval, &mut self.w, limits)
+                };
+                (rep.status, rep.iterations, evals, rep.stationarity)
+            }
+        };
+        let mut evaluations = evaluations;
+        for ((z, w), d) in self.z.iter_mut().zip(&self.w).zip(&self.scale) {
+            *z = w / d;
+        }
+        let mut x = vec![0.0; self.dim()];
+        match param {
+            Parametrization::Speeds => self.obj.speeds_to_controls(&self.z, &mut x),
+            Parametrization::Controls => x.copy_from_slice(&self.z),
+        }
+        self.control_box.project(&mut x);
+        let objective = self.obj.value(&x, Parametrization::Controls);
+        evaluations += 1;
+        let status = if !objective.is_finite() {
+            SolveStatus::NumericalTrouble
+        } else {
+            status
+        };
+        LocalResult {
+            x,
+            objective,
+            status,
+            iterations,
+            evaluations,
+            stationarity,
+            time: start.elapsed(),
+        }
+    }
+}

@@ -1,0 +1,536 @@
+//! Local and multi-start solvers through their public API.
+
+use crate::objective::{NboObjective, Parametrization};
+use crate::plan::Plan;
+use crate::planner::SolveStatus;
+use crate::planners::{PlannerConfig, build};
+use crate::problem::Problem;
+use crate::scenario::Scenario;
+use crate::solver::projection::SpeedsSet;
+use crate::solver::*;
+use std::time::Duration;
+
+/// A distant target ahead: the optimum accelerates at `a_max` and then flies
+/// at `V_max`, where the speed clamp binds.
+pub(crate) const CHASE: &str = r#"
+name = "chase"
+dt = 1.0
+horizon = 10
+[objective]
+kind = "trace"
+[[uav]]
+x = 0.0
+y = 0.0
+speed = 8.0
+heading_deg = 0.0
+altitude = 50.0
+speed_min = 5.0
+speed_max = 12.0
+accel_max = 2.0
+bank_max_deg = 10.0
+[[target]]
+x = 400.0
+y = 30.0
+vx = 6.0
+vy = 0.0
+process_noise = 0.5
+pos_std = 10.0
+vel_std = 2.0
+"#;
+
+/// A target behind a fast UAV: the optimum brakes to `V_min` (the lower
+/// clamp binds) and turns.
+const BRAKE: &str = r#"
+name = "brake"
+dt = 1.0
+horizon = 8
+[objective]
+kind = "position"
+[[uav]]
+x = 0.0
+y = 0.0
+speed = 14.0
+heading_deg = 0.0
+altitude = 40.0
+speed_min = 6.0
+speed_max = 15.0
+accel_max = 4.0
+bank_max_deg = 25.0
+[[target]]
+x = 30.0
+y = 5.0
+vx = 0.0
+vy = 0.0
+process_noise = 0.2
+pos_std = 8.0
+vel_std = 1.0
+"#;
+
+fn problem(name: &str) -> Problem {
+    match name {
+        "chase" => Scenario::from_toml_str(CHASE).unwrap().problem,
+        "brake" => Scenario::from_toml_str(BRAKE).unwrap().problem,
+        p => Scenario::preset(p).unwrap().problem,
+    }
+}
+
+fn settings(algorithm: Algorithm) -> LocalSettings {
+    LocalSettings {
+        algorithm,
+        ..Default::default()
+    }
+}
+
+/// Speeds flown by the clamped model under controls `x` (UAV 0).
+fn speeds(p: &Problem, x: &[f64]) -> Vec<f64> {
+    let mut obj = NboObjective::new(p);
+    obj.value(x, Parametrization::Controls);
+    obj.trajectory(0).iter().map(|s| s.speed).collect()
+}
+
+/// Independent local-optimality check: no small feasible perturbation (in
+/// the speeds formulation, projected onto the tube) decreases `J`.
+fn assert_local_minimum(p: &Problem, x: &[f64]) {
+    let mut obj = NboObjective::new(p);
+    let n = p.dim();
+    let mut z = vec![0.0; n];
+    obj.controls_to_speeds(x, &mut z);
+    let f0 = obj.value(&z, Parametrization::Speeds);
+    let set = SpeedsSet::new(p);
+    let mut rng = 0x2545f4914f6cdd1du64;
+    for step in [1e-3, 1e-4] {
+        for _ in 0..200 {
+            let mut y = z.clone();
+            for (i, v) in y.iter_mut().enumerate() {
+                rng ^= rng << 13;
+                rng ^= rng >> 7;
+                rng ^= rng << 17;
+                let u = (rng >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+                // Banks in rad vary less than speeds in m/s.
+                *v += 2.0 * u * step * if i % 2 == 1 { 0.05 } else { 1.0 };
+            }
+            projection::FeasibleSet::project(&set, &mut y);
+            let f = obj.value(&y, Parametrization::Speeds);
+            assert!(
+                f >= f0 - 1e-9 * f0.abs(),
+                "J decreased from {f0} to {f} at step {step}"
+            );
+        }
+    }
+}
+
+fn check_result(p: &Problem, r: &LocalResult) {
+    // Valid plan, objective = J of the returned controls.
+    let plan = Plan::from_flat(&r.x, p.uavs.len());
+    plan.validate(p).unwrap();
+    let mut obj = NboObjective::new(p);
+    assert_eq!(r.objective, obj.value(&r.x, Parametrization::Controls));
+    assert!(r.evaluations >= r.iterations);
+}
+
+#[test]
+fn both_algorithms_converge_from_zero_on_every_scenario() {
+    for name in ["paper", "team", "chase", "brake"] {
+        let p = problem(name);
+        for alg in [Algorithm::Panoc, Algorithm::Pqn] {
+            let mut solver = LocalSolver::new(&p, settings(alg));
+            let r = solver.solve(&vec![0.0; p.dim()]);
+            assert_eq!(r.status, SolveStatus::Converged, "{name} {alg}: {r:?}");
+            // PANOC stops on its own residual (documented): allow a small
+            // multiple of the tolerance.
+            let tol = if alg == Algorithm::Panoc { 2e-7 } else { 1e-8 };
+            assert!(
+                r.stationarity <= tol,
+                "{name} {alg}: stationarity {}",
+                r.stationarity
+            );
+            check_result(&p, &r);
+            assert_local_minimum(&p, &r.x);
+        }
+    }
+}
+
+#[test]
+fn the_clamp_binds_at_the_optimum_of_chase_and_brake() {
+    let p = problem("chase");
+    let lim = p.uavs[0].limits;
+    for alg in [Algorithm::Panoc, Algorithm::Pqn] {
+        let r = LocalSolver::new(&p, settings(alg)).solve(&vec![0.0; p.dim()]);
+        let v = speeds(&p, &r.x);
+        // Climb at a_max, then stay at V_max (the last speed does not enter J).
+        assert!(
+            (v[1] - 10.0).abs() < 1e-9 && (v[2] - 12.0).abs() < 1e-9,
+            "{alg}: {v:?}"
+        );
+        for (k, s) in v.iter().enumerate().take(p.horizon).skip(2) {
+            assert!((s - lim.speed_max).abs() < 1e-9, "{alg}: V_{k} = {s}");
+        }
+    }
+    let p = problem("brake");
+    let lim = p.uavs[0].limits;
+    for alg in [Algorithm::Panoc, Algorithm::Pqn] {
+        let r = LocalSolver::new(&p, settings(alg)).solve(&vec![0.0; p.dim()]);
+        let v = speeds(&p, &r.x);
+        assert!(
+            v.iter().any(|s| (s - lim.speed_min).abs() < 1e-9),
+            "{alg}: V_min never reached: {v:?}"
+        );
+    }
+}
+
+#[test]
+fn algorithms_reach_the_same_best_value_on_paper() {
+    let p = problem("paper");
+    let mut bests = Vec::new();
+    for alg in [Algorithm::Panoc, Algorithm::Pqn] {
+        let ms = MultistartSettings {
+            local: settings(alg),
+            starts: 10,
+            seed: 1,
+            threads: 0,
+        };
+        let res = multistart(&p, &ms, None);
+        bests.push(res.best_result().objective);
+    }
+    assert!((bests[0] - bests[1]).abs() <= 1e-9 * bests[0], "{bests:?}");
+    // Reference: the best of 10 IPOPT runs (exact Hessian, speeds
+    // formulation) on this preset is 214.542082.
+    assert!(
+        bests[1] <= 214.542083 && bests[1] >= 214.542081,
+        "{bests:?}"
+    );
+}
+
+#[test]
+fn multistart_is_bit_identical_with_one_and_two_threads() {
+    let p = problem("team");
+    let ms = MultistartSettings {
+        starts: 6,
+        seed: 42,
+        ..Default::default()
+    };
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| multistart(&p, &ms, None))
+    };
+    let (a, b) = (run(1), run(2));
+    assert_eq!(a.best, b.best);
+    for (sa, sb) in a.starts.iter().zip(&b.starts) {
+        assert_eq!(sa.initial, sb.initial);
+        assert_eq!(sa.result.x, sb.result.x);
+        assert_eq!(sa.result.objective.to_bits(), sb.result.objective.to_bits());
+        assert_eq!(sa.result.iterations, sb.result.iterations);
+        assert_eq!(sa.result.evaluations, sb.result.evaluations);
+        assert_eq!(sa.result.status, sb.result.status);
+    }
+    // The settings' own pool gives the same answer.
+    let c = multistart(
+        &p,
+        &MultistartSettings {
+            threads: 2,
+            ..ms.clone()
+        },
+        None,
+    );
+    assert_eq!(c.best_result().x, a.best_result().x);
+}
+
+#[test]
+fn multistart_best_is_no_worse_than_any_start() {
+    let p = problem("paper");
+    let first: Vec<f64> = (0..p.dim())
+        .map(|i| if i % 2 == 1 { -0.05 } else { 1.0 })
+        .collect();
+    let ms = MultistartSettings {
+        starts: 8,
+        seed: 3,
+        ..Default::default()
+    };
+    let res = multistart(&p, &ms, Some(&first));
+    assert_eq!(res.starts.len(), 8);
+    assert_eq!(res.starts[0].initial, first);
+    let best = res.best_result().objective;
+    for (i, s) in res.starts.iter().enumerate() {
+        assert!(best <= s.result.objective);
+        if s.result.objective == best {
+            assert!(res.best <= i, "ties go to the lowest index");
+        }
+        check_result(&p, &s.result);
+        // Random starts lie in the box.
+        Plan::from_flat(&s.initial, 1).validate(&p).unwrap();
+    }
+    // Start 0 is the given plan: a local solve from it gives its result.
+    let r0 = LocalSolver::new(&p, LocalSettings::default()).solve(&first);
+    assert_eq!(r0.x, res.starts[0].result.x);
+    // Without a plan, start 0 is the all-zero plan; the other starts only
+    // depend on the seed.
+    let res2 = multistart(&p, &ms, None);
+    assert!(res2.starts[0].initial.iter().all(|v| *v == 0.0));
+    assert_eq!(res2.starts[1].initial, res.starts[1].initial);
+    let other = multistart(
+        &p,
+        &MultistartSettings {
+            seed: 4,
+            ..ms.clone()
+        },
+        None,
+    );
+    assert_ne!(other.starts[1].initial, res.starts[1].initial);
+}
+
+#[test]
+fn workspace_reuse_does_not_change_results() {
+    let p = problem("team");
+    // A short iteration budget keeps the (slow) box baseline cheap; results
+    // must still be identical.
+    let starts = start_points(
+        &p,
+        &MultistartSettings {
+            starts: 3,
+            seed: 9,
+            ..Default::default()
+        },
+        None,
+    );
+    for alg in Algorithm::ALL {
+        let s = LocalSettings {
+            max_iter: 60,
+            ..settings(*alg)
+        };
+        let fresh = |x0: &[f64]| LocalSolver::new(&p, s.clone()).solve(x0);
+        let mut reused = LocalSolver::new(&p, s.clone());
+        let _ = reused.solve(&starts[1]);
+        let _ = reused.solve(&starts[2]);
+        let a = reused.solve(&starts[0]);
+        let b = fresh(&starts[0]);
+        assert_eq!(a.x, b.x, "{alg}");
+        assert_eq!(a.iterations, b.iterations, "{alg}");
+        assert_eq!(a.evaluations, b.evaluations, "{alg}");
+    }
+}
+
+#[test]
+fn box_baseline_returns_valid_plans_and_is_not_better_than_the_speeds_formulation() {
+    let p = problem("paper");
+    let starts = start_points(&p, &MultistartSettings::default(), None);
+    let mut boxed = LocalSolver::new(&p, settings(Algorithm::Box));
+    let best_box = starts
+        .iter()
+        .map(|x0| {
+            let r = boxed.solve(x0);
+            check_result(&p, &r);
+            r.objective
+        })
+        .fold(f64::INFINITY, f64::min);
+    let best = multistart(&p, &MultistartSettings::default(), None)
+        .best_result()
+        .objective;
+    assert!(best <= best_box + 1e-9, "{best} vs box {best_box}");
+}
+
+#[test]
+fn limits_and_bad_starts_are_statuses_not_panics() {
+    let p = problem("paper");
+    let n = p.dim();
+    for alg in Algorithm::ALL {
+        // Iteration limit.
+        let r = LocalSolver::new(
+            &p,
+            LocalSettings {
+                max_iter: 2,
+                ..settings(*alg)
+            },
+        )
+        .solve(&vec![0.0; n]);
+        assert_eq!(r.status, SolveStatus::IterationLimit, "{alg}");
+        check_result(&p, &r);
+        // Time limit.
+        let r = LocalSolver::new(
+            &p,
+            LocalSettings {
+                max_time: Some(Duration::from_nanos(1)),
+                ..settings(*alg)
+            },
+        )
+        .solve(&vec![0.0; n]);
+        assert_eq!(r.status, SolveStatus::TimeLimit, "{alg}");
+        check_result(&p, &r);
+        // Non-finite and out-of-box starts are clamped into the box.
+        let mut x0 = vec![f64::NAN; n];
+        x0[0] = 1e9;
+        x0[1] = -1e9;
+        let r = LocalSolver::new(&p, settings(*alg)).solve(&x0);
+        check_result(&p, &r);
+        assert!(r.objective.is_finite());
+    }
+}
+
+#[test]
+fn settings_are_validated() {
+    assert!(LocalSettings::default().validate().is_ok());
+    let bad = [
+        LocalSettings {
+            tolerance: 0.0,
+            ..Default::default()
+        },
+        LocalSettings {
+            tolerance: f64::NAN,
+            ..Default::default()
+        },
+        LocalSettings {
+            max_iter: 0,
+            ..Default::default()
+        },
+        LocalSettings {
+            lbfgs_memory: 0,
+            ..Default::default()
+        },
+        LocalSettings {
+            max_time: Some(Duration::ZERO),
+            ..Default::default()
+        },
+    ];
+    let keys = [
+        "tolerance",
+        "tolerance",
+        "max_iter",
+        "lbfgs_memory",
+        "max_time",
+    ];
+    for (s, key) in bad.iter().zip(keys) {
+        assert_eq!(s.validate().unwrap_err().key, key);
+        assert!(LocalSolver::try_new(&problem("paper"), s.clone()).is_err());
+    }
+    let ms = MultistartSettings {
+        starts: 0,
+        ..Default::default()
+    };
+    assert_eq!(ms.validate().unwrap_err().key, "starts");
+    // Names round-trip; unknown names are input errors naming the key.
+    for a in Algorithm::ALL {
+        assert_eq!(a.name().parse::<Algorithm>().unwrap(), *a);
+    }
+    let e = "fmincon".parse::<Algorithm>().unwrap_err();
+    assert_eq!(e.key, "algorithm");
+    assert!(e.message.contains("panoc") && e.message.contains("pqn"));
+}
+
+#[test]
+fn planners_report_plans_and_per_start_details() {
+    let p = problem("paper");
+    let cfg = PlannerConfig {
+        solver: "multistart".into(),
+        algorithm: "pqn".into(),
+        starts: 4,
+        seed: 5,
+        ..Default::default()
+    };
+    let planner = build(&cfg).unwrap();
+    assert_eq!(planner.name(), "multistart");
+    let out = planner.plan(&p, None).unwrap();
+    out.plan.validate(&p).unwrap();
+    let mut obj = NboObjective::new(&p);
+    assert_eq!(
+        out.objective,
+        obj.value(&out.plan.to_flat(), Parametrization::Controls)
+    );
+    let starts = out.details["starts"].as_array().unwrap();
+    assert_eq!(starts.len(), 4);
+    let best = out.details["best_start"].as_u64().unwrap() as usize;
+    assert_eq!(starts[best]["objective"].as_f64().unwrap(), out.objective);
+    for (i, s) in starts.iter().enumerate() {
+        assert_eq!(s["index"].as_u64().unwrap() as usize, i);
+        for key in [
+            "objective",
+            "status",
+            "iterations",
+            "evaluations",
+            "solve_time_s",
+        ] {
+            assert!(s.get(key).is_some(), "missing {key}");
+        }
+        // The initial controls are a plan's "controls" array.
+        let plan =
+            Plan::from_json_value(&serde_json::json!({"controls": s["initial_controls"]})).unwrap();
+        plan.validate(&p).unwrap();
+    }
+    assert_eq!(out.details["algorithm"], "pqn");
+
+    // The local planner starts from the warm plan.
+    let local = build(&PlannerConfig {
+        solver: "local".into(),
+        algorithm: "panoc".into(),
+        ..Default::default()
+    })
+    .unwrap();
+    let warm =
+        Plan::from_json_value(&serde_json::json!({"controls": starts[2]["initial_controls"]}))
+            .unwrap();
+    let out = local.plan(&p, Some(&warm)).unwrap();
+    assert_eq!(out.details["algorithm"], "panoc");
+    let direct = LocalSolver::new(&p, settings(Algorithm::Panoc)).solve(&warm.to_flat());
+    assert_eq!(out.plan.to_flat(), direct.x);
+    // A warm plan of the wrong shape is bad input.
+    let wrong = Plan::zeros(&problem("team"));
+    assert!(local.plan(&p, Some(&wrong)).is_err());
+    // Unknown algorithms are rejected when the planner is built.
+    let e = build(&PlannerConfig {
+        solver: "local".into(),
+        algorithm: "sqp".into(),
+        ..Default::default()
+    })
+    .err()
+    .unwrap();
+    assert_eq!(e.key, "algorithm");
+}
+
+#[test]
+#[should_panic(expected = "J decreased")]
+fn the_local_minimum_check_rejects_a_non_stationary_plan() {
+    let p = problem("paper");
+    assert_local_minimum(&p, &vec![0.0; p.dim()]);
+}
+
+#[test]
+fn short_horizons_converge() {
+    for h in [1, 2, 3] {
+        let p = Scenario::preset("team")
+            .unwrap()
+            .with_horizon(h)
+            .unwrap()
+            .problem;
+        for alg in Algorithm::ALL {
+            let r = LocalSolver::new(&p, settings(*alg)).solve(&vec![0.1; p.dim()]);
+            assert_eq!(r.status, SolveStatus::Converged, "H={h} {alg}: {r:?}");
+            check_result(&p, &r);
+        }
+    }
+}
+
+#[test]
+fn panoc_guard_rejects_points_far_outside_the_domain() {
+    use crate::solver::panoc::Guard;
+    let p = problem("team");
+    let guard = Guard::new(&p);
+    let mut z = vec![0.0; p.dim()];
+    NboObjective::new(&p).controls_to_speeds(&vec![0.0; p.dim()], &mut z);
+    assert!(guard.inside(&z));
+    // Slightly outside the tube is still evaluated as it is.
+    z[0] = p.uavs[0].limits.speed_min * 0.5;
+    z[1] = 1.5;
+    assert!(guard.inside(&z));
+    for (i, v) in [
+        (0, 0.0),
+        (0, -3.0),
+        (1, 89.5f64.to_radians()),
+        (2 * p.horizon + 1, -1.6),
+        (0, f64::NAN),
+    ] {
+        let mut y = z.clone();
+        y[i] = v;
+        assert!(!guard.inside(&y), "{i} = {v}");
+    }
+}
