@@ -30,7 +30,10 @@ pub fn is_bad_input(e: &anyhow::Error) -> bool {
     e.chain().any(|c| {
         c.is::<BadInput>()
             || c.is::<InputError>()
-            || matches!(c.downcast_ref::<uavtrack::Error>(), Some(uavtrack::Error::Input(_)))
+            || matches!(
+                c.downcast_ref::<uavtrack::Error>(),
+                Some(uavtrack::Error::Input(_))
+            )
     })
 }
 
@@ -54,7 +57,8 @@ impl ScenarioArgs {
         let scenario = match (&self.scenario, &self.preset) {
             (Some(path), _) => {
                 let text = read_text(path, "scenario")?;
-                Scenario::from_toml_str(&text).with_context(|| format!("scenario {}", path.display()))?
+                Scenario::from_toml_str(&text)
+                    .with_context(|| format!("scenario {}", path.display()))?
             }
             (None, Some(name)) => Scenario::preset(name)?,
             (None, None) => Scenario::preset("paper")?,
@@ -68,8 +72,9 @@ impl ScenarioArgs {
 
 /// Reads a text file; failure is bad input naming the file.
 pub fn read_text(path: &std::path::Path, what: &str) -> anyhow::Result<String> {
-    std::fs::read_to_string(path)
-        .map_err(|e| BadInput::new(format!("cannot read {what} file {}: {e}", path.display())).into())
+    std::fs::read_to_string(path).map_err(|e| {
+        BadInput::new(format!("cannot read {what} file {}: {e}", path.display())).into()
+    })
 }
 
 /// Reads and validates a plan file against the scenario's problem.
@@ -117,7 +122,9 @@ impl PlannerArgs {
             return Err(BadInput::new("--k: must be >= 1, got 0").into());
         }
         if !(0.0..=1.0).contains(&self.weight) {
-            return Err(BadInput::new(format!("--weight: must be in [0, 1], got {}", self.weight)).into());
+            return Err(
+                BadInput::new(format!("--weight: must be in [0, 1], got {}", self.weight)).into(),
+            );
         }
         let mut cfg = PlannerConfig {
             solver: self.solver.clone(),

@@ -46,7 +46,12 @@ impl<'a> Evaluation<'a> {
     /// Readable table.
     pub fn table(&self) -> String {
         let mut s = header(self.scenario);
-        let _ = writeln!(s, "objective  {:.6}  (sum over steps of {})", self.objective, cost_name(self.scenario));
+        let _ = writeln!(
+            s,
+            "objective  {:.6}  (sum over steps of {})",
+            self.objective,
+            cost_name(self.scenario)
+        );
         s.push('\n');
         s.push_str(&step_table(self.scenario, self.plan, &self.step_costs));
         s
@@ -83,7 +88,12 @@ fn step_table(scenario: &Scenario, plan: &Plan, step_costs: &[f64]) -> String {
     let mut s = String::new();
     let _ = write!(s, "{:>4}  {:>12}", "step", "cost");
     for j in 0..plan.controls.len() {
-        let _ = write!(s, "  {:>10} {:>10}", format!("a{j} m/s2"), format!("bank{j} deg"));
+        let _ = write!(
+            s,
+            "  {:>10} {:>10}",
+            format!("a{j} m/s2"),
+            format!("bank{j} deg")
+        );
     }
     s.push('\n');
     for (k, c) in step_costs.iter().enumerate() {
@@ -124,7 +134,10 @@ impl PlanReport<'_> {
         m.insert("controls".into(), o.plan.to_json_value());
         m.insert("iterations".into(), json!(o.iterations));
         m.insert("evaluations".into(), json!(o.evaluations));
-        m.insert("precompute_time_s".into(), json!(o.precompute_time.as_secs_f64()));
+        m.insert(
+            "precompute_time_s".into(),
+            json!(o.precompute_time.as_secs_f64()),
+        );
         m.insert("solve_time_s".into(), json!(o.solve_time.as_secs_f64()));
         m.insert(
             "time_s".into(),
@@ -142,7 +155,12 @@ impl PlanReport<'_> {
         let mut s = header(self.scenario);
         let _ = writeln!(s, "solver     {}", describe(o));
         let _ = writeln!(s, "status     {}", o.status.name());
-        let _ = writeln!(s, "objective  {:.6}  (sum over steps of {})", o.objective, cost_name(self.scenario));
+        let _ = writeln!(
+            s,
+            "objective  {:.6}  (sum over steps of {})",
+            o.objective,
+            cost_name(self.scenario)
+        );
         let _ = writeln!(
             s,
             "time       {} solve + {} pre-computation; {} iterations, {} evaluations",
@@ -155,7 +173,11 @@ impl PlanReport<'_> {
         s.push_str(&step_table(self.scenario, &o.plan, &self.step_costs));
         if let Some(Value::Array(starts)) = o.details.get("starts") {
             s.push('\n');
-            let _ = writeln!(s, "{:>5}  {:>14}  {:>16}  {:>6}  {:>10}", "start", "objective", "status", "iters", "time");
+            let _ = writeln!(
+                s,
+                "{:>5}  {:>14}  {:>16}  {:>6}  {:>10}",
+                "start", "objective", "status", "iters", "time"
+            );
             for st in starts {
                 let _ = writeln!(
                     s,
@@ -164,7 +186,9 @@ impl PlanReport<'_> {
                     st["objective"].as_f64().unwrap_or(f64::NAN),
                     st["status"].as_str().unwrap_or("?"),
                     st["iterations"].as_u64().unwrap_or(0),
-                    fmt_duration(std::time::Duration::from_secs_f64(st["solve_time_s"].as_f64().unwrap_or(0.0))),
+                    fmt_duration(std::time::Duration::from_secs_f64(
+                        st["solve_time_s"].as_f64().unwrap_or(0.0)
+                    )),
                 );
             }
         }

@@ -43,7 +43,12 @@ fn evaluate_modified(name: &str, from: &str, to: &str) -> Output {
 }
 
 fn assert_bad_input(o: &Output, needle: &str) {
-    assert_eq!(o.status.code(), Some(2), "expected exit 2, stderr: {}", stderr(o));
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "expected exit 2, stderr: {}",
+        stderr(o)
+    );
     let e = stderr(o);
     assert!(e.contains(needle), "stderr does not name {needle:?}: {e}");
     assert!(!e.contains("panicked"), "panic: {e}");
@@ -55,7 +60,12 @@ fn evaluate_defaults_to_paper_and_reports_step_costs() {
     let v = json(&run(&["evaluate", "--json"]));
     assert_eq!(v["scenario"], "paper");
     let j = v["objective"].as_f64().unwrap();
-    let steps: Vec<f64> = v["step_costs"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    let steps: Vec<f64> = v["step_costs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
     assert_eq!(steps.len(), 10);
     assert!((steps.iter().sum::<f64>() - j).abs() < 1e-9 * j);
 }
@@ -64,9 +74,18 @@ fn evaluate_defaults_to_paper_and_reports_step_costs() {
 fn evaluate_reads_a_plan_and_horizon_override() {
     let dir = scratch("plan");
     let plan = dir.join("p.json");
-    let items: Vec<String> = (0..6).map(|k| format!("{{\"accel\": 0.5, \"bank_deg\": {}}}", k as f64 - 2.5)).collect();
+    let items: Vec<String> = (0..6)
+        .map(|k| format!("{{\"accel\": 0.5, \"bank_deg\": {}}}", k as f64 - 2.5))
+        .collect();
     std::fs::write(&plan, format!("{{\"controls\": [[{}]]}}", items.join(","))).unwrap();
-    let v = json(&run(&["evaluate", "--horizon", "6", "--plan", plan.to_str().unwrap(), "--json"]));
+    let v = json(&run(&[
+        "evaluate",
+        "--horizon",
+        "6",
+        "--plan",
+        plan.to_str().unwrap(),
+        "--json",
+    ]));
     assert_eq!(v["horizon"], 6);
     assert_eq!(v["controls"][0][5]["bank_deg"].as_f64().unwrap(), 2.5);
     // The same plan at the paper's H = 10 has the wrong shape.
@@ -86,20 +105,60 @@ fn preset_lists_and_prints() {
 #[test]
 fn scenario_errors_name_the_key() {
     let cases = [
-        ("speed_min = 5.0", "speed_min = 0", "uav[0].speed_min: must be > 0, got 0"),
-        ("speed_min = 5.0", "speed_min = 5.0\nwingspan = 3", "uav[0].wingspan: unknown key"),
-        ("altitude = 50.0\n", "", "uav[0].altitude: missing required key"),
+        (
+            "speed_min = 5.0",
+            "speed_min = 0",
+            "uav[0].speed_min: must be > 0, got 0",
+        ),
+        (
+            "speed_min = 5.0",
+            "speed_min = 5.0\nwingspan = 3",
+            "uav[0].wingspan: unknown key",
+        ),
+        (
+            "altitude = 50.0\n",
+            "",
+            "uav[0].altitude: missing required key",
+        ),
         ("dt = 1.0", "dt = \"one\"", "dt: expected a number"),
         ("dt = 1.0", "dt = nan", "dt: must be finite"),
-        ("pos_std = 10.0", "pos_std = inf", "target[0].pos_std: must be finite"),
-        ("vel_std = 2.0", "vel_std = -2.0", "target[0].vel_std: must be > 0"),
-        ("bank_max_deg = 5.0", "bank_max_deg = 90.0", "uav[0].bank_max_deg: must be in [0, 90)"),
-        ("speed = 10.0", "speed = 20.0", "uav[0].speed: must be within"),
+        (
+            "pos_std = 10.0",
+            "pos_std = inf",
+            "target[0].pos_std: must be finite",
+        ),
+        (
+            "vel_std = 2.0",
+            "vel_std = -2.0",
+            "target[0].vel_std: must be > 0",
+        ),
+        (
+            "bank_max_deg = 5.0",
+            "bank_max_deg = 90.0",
+            "uav[0].bank_max_deg: must be in [0, 90)",
+        ),
+        (
+            "speed = 10.0",
+            "speed = 20.0",
+            "uav[0].speed: must be within",
+        ),
         ("horizon = 10", "horizon = 0", "horizon: must be >= 1"),
-        ("horizon = 10", "horizon = 2.5", "horizon: expected an integer"),
+        (
+            "horizon = 10",
+            "horizon = 2.5",
+            "horizon: expected an integer",
+        ),
         ("kind = \"trace\"", "kind = \"det\"", "objective.kind"),
-        ("banks_deg = [-5.0,", "banks_deg = [-7.0,", "discrete.banks_deg[0]"),
-        ("accels = [0.0]", "accels = []", "discrete.accels: must not be empty"),
+        (
+            "banks_deg = [-5.0,",
+            "banks_deg = [-7.0,",
+            "discrete.banks_deg[0]",
+        ),
+        (
+            "accels = [0.0]",
+            "accels = []",
+            "discrete.accels: must not be empty",
+        ),
         ("[[target]]", "[[targets]]", "targets: unknown key"),
     ];
     for (i, (from, to, needle)) in cases.iter().enumerate() {
@@ -116,25 +175,43 @@ fn plan_file_errors_are_bad_input() {
     let cases = [
         ("not json", "invalid JSON".to_string()),
         ("{}", "controls: missing key".to_string()),
-        (&*format!("{{\"controls\": [[{row}], [{row}]]}}"), "one list per UAV".to_string()),
         (
-            &*format!("{{\"controls\": [[{}]]}}", row.replacen("\"bank_deg\": 0.0", "\"bank_deg\": 6.0", 1)),
+            &*format!("{{\"controls\": [[{row}], [{row}]]}}"),
+            "one list per UAV".to_string(),
+        ),
+        (
+            &*format!(
+                "{{\"controls\": [[{}]]}}",
+                row.replacen("\"bank_deg\": 0.0", "\"bank_deg\": 6.0", 1)
+            ),
             "controls[0][0].bank_deg".to_string(),
         ),
         (
-            &*format!("{{\"controls\": [[{}]]}}", row.replacen("\"accel\": 0.0", "\"accel\": -9.0", 1)),
+            &*format!(
+                "{{\"controls\": [[{}]]}}",
+                row.replacen("\"accel\": 0.0", "\"accel\": -9.0", 1)
+            ),
             "controls[0][0].accel".to_string(),
         ),
         (
-            &*format!("{{\"controls\": [[{}]]}}", row.replacen("\"accel\": 0.0", "\"accel\": 1e999", 1)),
+            &*format!(
+                "{{\"controls\": [[{}]]}}",
+                row.replacen("\"accel\": 0.0", "\"accel\": 1e999", 1)
+            ),
             "plan".to_string(),
         ),
         (
-            &*format!("{{\"controls\": [[{}]]}}", row.replacen("\"accel\": 0.0", "\"accel\": \"x\"", 1)),
+            &*format!(
+                "{{\"controls\": [[{}]]}}",
+                row.replacen("\"accel\": 0.0", "\"accel\": \"x\"", 1)
+            ),
             "controls[0][0].accel: expected a number".to_string(),
         ),
         (
-            &*format!("{{\"controls\": [[{}]]}}", row.replacen("\"accel\": 0.0", "\"acc\": 0.0", 1)),
+            &*format!(
+                "{{\"controls\": [[{}]]}}",
+                row.replacen("\"accel\": 0.0", "\"acc\": 0.0", 1)
+            ),
             "controls[0][0].acc: unknown key".to_string(),
         ),
     ];
@@ -148,10 +225,19 @@ fn plan_file_errors_are_bad_input() {
 
 #[test]
 fn missing_files_and_bad_flags_are_bad_input() {
-    assert_bad_input(&run(&["evaluate", "--scenario", "/nonexistent/s.toml"]), "/nonexistent/s.toml");
-    assert_bad_input(&run(&["evaluate", "--plan", "/nonexistent/p.json"]), "/nonexistent/p.json");
+    assert_bad_input(
+        &run(&["evaluate", "--scenario", "/nonexistent/s.toml"]),
+        "/nonexistent/s.toml",
+    );
+    assert_bad_input(
+        &run(&["evaluate", "--plan", "/nonexistent/p.json"]),
+        "/nonexistent/p.json",
+    );
     assert_bad_input(&run(&["evaluate", "--horizon", "0"]), "horizon");
-    assert_bad_input(&run(&["plan", "--solver", "simplex"]), "unknown solver 'simplex'");
+    assert_bad_input(
+        &run(&["plan", "--solver", "simplex"]),
+        "unknown solver 'simplex'",
+    );
     assert_bad_input(&run(&["plan", "--starts", "0"]), "--starts");
     assert_bad_input(&run(&["plan", "--weight", "1.5"]), "--weight");
     assert_bad_input(&run(&["--threads", "0", "evaluate"]), "--threads");
@@ -177,7 +263,17 @@ fn multistart_is_identical_with_one_or_two_threads() {
         .iter()
         .map(|t| {
             json(&run(&[
-                "--threads", t, "plan", "--preset", "team", "--solver", "multistart", "--starts", "6", "--seed", "7",
+                "--threads",
+                t,
+                "plan",
+                "--preset",
+                "team",
+                "--solver",
+                "multistart",
+                "--starts",
+                "6",
+                "--seed",
+                "7",
                 "--json",
             ]))
         })
@@ -193,8 +289,18 @@ fn plan_output_follows_the_contract_and_evaluates_back() {
     assert_eq!(v["solver"], "local");
     let dir = scratch("roundtrip");
     let p = dir.join("plan.json");
-    std::fs::write(&p, serde_json::to_string(&serde_json::json!({"controls": v["controls"]})).unwrap()).unwrap();
+    std::fs::write(
+        &p,
+        serde_json::to_string(&serde_json::json!({"controls": v["controls"]})).unwrap(),
+    )
+    .unwrap();
     let e = json(&run(&["evaluate", "--plan", p.to_str().unwrap(), "--json"]));
-    let (a, b) = (v["objective"].as_f64().unwrap(), e["objective"].as_f64().unwrap());
-    assert!(((a - b) / b).abs() < 1e-12, "plan says {a}, evaluate says {b}");
+    let (a, b) = (
+        v["objective"].as_f64().unwrap(),
+        e["objective"].as_f64().unwrap(),
+    );
+    assert!(
+        ((a - b) / b).abs() < 1e-12,
+        "plan says {a}, evaluate says {b}"
+    );
 }

@@ -8,13 +8,21 @@ use uavtrack::{NboObjective, Parametrization, Scenario};
 /// A fixed, non-trivial plan: gentle turns and speed changes.
 fn plan(n: usize) -> Vec<f64> {
     (0..n)
-        .map(|i| if i % 2 == 0 { 0.5 * ((i as f64) * 0.7).sin() } else { 0.04 * ((i as f64) * 0.3).cos() })
+        .map(|i| {
+            if i % 2 == 0 {
+                0.5 * ((i as f64) * 0.7).sin()
+            } else {
+                0.04 * ((i as f64) * 0.3).cos()
+            }
+        })
         .collect()
 }
 
 fn objective(c: &mut Criterion) {
     let mut group = c.benchmark_group("objective");
-    group.measurement_time(Duration::from_secs(3)).warm_up_time(Duration::from_secs(1));
+    group
+        .measurement_time(Duration::from_secs(3))
+        .warm_up_time(Duration::from_secs(1));
     for name in ["paper", "team"] {
         let s = Scenario::preset(name).unwrap();
         let mut obj = NboObjective::new(&s.problem);

@@ -81,7 +81,10 @@ impl Plan {
                 if c.accel.abs() > lim.accel_max * (1.0 + tol) {
                     return Err(InputError::new(
                         format!("controls[{j}][{k}].accel"),
-                        format!("must be within ±{} (uav[{j}].accel_max), got {}", lim.accel_max, c.accel),
+                        format!(
+                            "must be within ±{} (uav[{j}].accel_max), got {}",
+                            lim.accel_max, c.accel
+                        ),
                     ));
                 }
                 if c.bank.abs() > lim.bank_max * (1.0 + tol) {
@@ -125,9 +128,9 @@ impl Plan {
             let mut out = Vec::with_capacity(row.len());
             for (k, item) in row.iter().enumerate() {
                 let key = format!("controls[{j}][{k}]");
-                let item = item
-                    .as_object()
-                    .ok_or_else(|| InputError::new(&key, "expected an object {\"accel\", \"bank_deg\"}"))?;
+                let item = item.as_object().ok_or_else(|| {
+                    InputError::new(&key, "expected an object {\"accel\", \"bank_deg\"}")
+                })?;
                 for name in item.keys() {
                     if name != "accel" && name != "bank_deg" {
                         return Err(InputError::new(format!("{key}.{name}"), "unknown key"));
@@ -138,7 +141,10 @@ impl Plan {
                         .get(name)
                         .ok_or_else(|| InputError::new(format!("{key}.{name}"), "missing key"))?;
                     let x = v.as_f64().ok_or_else(|| {
-                        InputError::new(format!("{key}.{name}"), format!("expected a number, got {v}"))
+                        InputError::new(
+                            format!("{key}.{name}"),
+                            format!("expected a number, got {v}"),
+                        )
                     })?;
                     if !x.is_finite() {
                         return Err(InputError::new(format!("{key}.{name}"), "must be finite"));

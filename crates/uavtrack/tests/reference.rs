@@ -15,18 +15,32 @@ fn objective_matches_independent_reference_values() {
         let name = case["name"].as_str().unwrap();
         let scenario = Scenario::from_toml_str(case["scenario_toml"].as_str().unwrap())
             .unwrap_or_else(|e| panic!("{name}: {e}"));
-        let plan = Plan::from_json_value(&serde_json::json!({"controls": case["controls"]})).unwrap();
-        plan.validate(&scenario.problem).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let plan =
+            Plan::from_json_value(&serde_json::json!({"controls": case["controls"]})).unwrap();
+        plan.validate(&scenario.problem)
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
         let mut obj = NboObjective::new(&scenario.problem);
         let j = obj.value(&plan.to_flat(), Parametrization::Controls);
         let want = case["objective"].as_f64().unwrap();
         let rel = ((j - want) / want).abs();
         worst = worst.max(rel);
-        assert!(rel <= 1e-11, "{name}: J = {j}, reference {want} (relative {rel:e})");
-        let steps: Vec<f64> = case["step_costs"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        assert!(
+            rel <= 1e-11,
+            "{name}: J = {j}, reference {want} (relative {rel:e})"
+        );
+        let steps: Vec<f64> = case["step_costs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
         assert_eq!(steps.len(), obj.step_costs().len(), "{name}");
         for (k, (a, b)) in obj.step_costs().iter().zip(&steps).enumerate() {
-            assert!(((a - b) / b).abs() <= 1e-11, "{name}: step {}: {a} vs {b}", k + 1);
+            assert!(
+                ((a - b) / b).abs() <= 1e-11,
+                "{name}: step {}: {a} vs {b}",
+                k + 1
+            );
         }
     }
     eprintln!("worst relative deviation: {worst:e}");

@@ -3,7 +3,9 @@
 
 use crate::args::{BadInput, ScenarioArgs};
 use std::path::PathBuf;
-use uavtrack::search::export::{DEFAULT_EXPORT_NODE_BUDGET, ExportMethod, ExportOptions, minlp_lp_with_summary};
+use uavtrack::search::export::{
+    DEFAULT_EXPORT_NODE_BUDGET, ExportMethod, ExportOptions, minlp_lp_with_summary,
+};
 
 /// Arguments of `export-minlp`.
 #[derive(Debug, clap::Args)]
@@ -37,7 +39,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         return Err(BadInput::new("--k: must be >= 1, got 0").into());
     }
     if !(0.0..=1.0).contains(&args.weight) {
-        return Err(BadInput::new(format!("--weight: must be in [0, 1], got {}", args.weight)).into());
+        return Err(
+            BadInput::new(format!("--weight: must be in [0, 1], got {}", args.weight)).into(),
+        );
     }
     let method = match args.solver.as_str() {
         "tree" | "full" => ExportMethod::Full,

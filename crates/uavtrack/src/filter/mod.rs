@@ -89,7 +89,9 @@ pub fn update_cov(pp: &Matrix4<f64>, r_eff: &Matrix2<f64>) -> Update {
     }
     Update {
         cov: Matrix4::from_data(nalgebra::ArrayStorage(cov)),
-        gain: Matrix4x2::new(k[0][0], k[0][1], k[1][0], k[1][1], k[2][0], k[2][1], k[3][0], k[3][1]),
+        gain: Matrix4x2::new(
+            k[0][0], k[0][1], k[1][0], k[1][1], k[2][0], k[2][1], k[3][0], k[3][1],
+        ),
     }
 }
 

@@ -177,7 +177,12 @@ impl NboObjective {
     /// Where the speed clamp binds (controls parametrisation) the gradient
     /// is the one-sided derivative with the clamp's derivative taken as 1
     /// when `V + a T` lies in `[V_min, V_max]` and 0 outside.
-    pub fn value_and_gradient(&mut self, x: &[f64], param: Parametrization, grad: &mut [f64]) -> f64 {
+    pub fn value_and_gradient(
+        &mut self,
+        x: &[f64],
+        param: Parametrization,
+        grad: &mut [f64],
+    ) -> f64 {
         debug_assert_eq!(x.len(), self.dim());
         debug_assert_eq!(grad.len(), self.dim());
         self.rollout(x, param);
@@ -232,7 +237,8 @@ impl NboObjective {
                 let next_speed = match param {
                     Parametrization::Controls => {
                         let pre = s.speed + x[i] * dt;
-                        self.free[j * h + k] = pre >= uav.limits.speed_min && pre <= uav.limits.speed_max;
+                        self.free[j * h + k] =
+                            pre >= uav.limits.speed_min && pre <= uav.limits.speed_max;
                         pre.clamp(uav.limits.speed_min, uav.limits.speed_max)
                     }
                     Parametrization::Speeds => x[i],
@@ -314,7 +320,9 @@ impl NboObjective {
                     let rinv = &self.infos[idx];
                     let rbar = -(rinv * sbar * rinv);
                     let u = &self.uavs[j];
-                    let gd = u.sensor.covariance_adjoint(self.offsets[idx], u.altitude, &rbar);
+                    let gd = u
+                        .sensor
+                        .covariance_adjoint(self.offsets[idx], u.altitude, &rbar);
                     // d = p_target − p_uav
                     self.pos_bar[j * h + k] -= gd;
                 }

@@ -2,7 +2,13 @@ use super::*;
 use crate::scenario::Scenario;
 use proptest::prelude::*;
 
-fn central_diff(obj: &mut NboObjective, x: &[f64], param: Parametrization, i: usize, h: f64) -> f64 {
+fn central_diff(
+    obj: &mut NboObjective,
+    x: &[f64],
+    param: Parametrization,
+    i: usize,
+    h: f64,
+) -> f64 {
     let mut xp = x.to_vec();
     let mut xm = x.to_vec();
     xp[i] += h;
@@ -26,7 +32,9 @@ fn speeds_and_controls_agree_inside_the_envelope() {
     let s = Scenario::preset("team").unwrap();
     let mut obj = NboObjective::new(&s.problem);
     let n = obj.dim();
-    let u: Vec<f64> = (0..n).map(|i| if i % 2 == 0 { 0.7 } else { 0.02 }).collect();
+    let u: Vec<f64> = (0..n)
+        .map(|i| if i % 2 == 0 { 0.7 } else { 0.02 })
+        .collect();
     let mut z = vec![0.0; n];
     obj.controls_to_speeds(&u, &mut z);
     let ju = obj.value(&u, Parametrization::Controls);
@@ -36,7 +44,10 @@ fn speeds_and_controls_agree_inside_the_envelope() {
 
 /// Scenario with `nu` UAVs and `nt` targets built from a seed vector.
 fn random_problem(nu: usize, nt: usize, h: usize, kind: &str, r: &[f64]) -> Problem {
-    let mut text = format!("name = \"rnd\"\ndt = {}\nhorizon = {h}\n[objective]\nkind = \"{kind}\"\n", 0.5 + r[0]);
+    let mut text = format!(
+        "name = \"rnd\"\ndt = {}\nhorizon = {h}\n[objective]\nkind = \"{kind}\"\n",
+        0.5 + r[0]
+    );
     for j in 0..nu {
         let o = 1 + 6 * j;
         text += &format!(
@@ -133,7 +144,9 @@ fn gradient_where_the_clamp_binds() {
     let mut obj = NboObjective::new(&s.problem);
     let n = obj.dim();
     // Full acceleration: speed saturates at 15 m/s after one step.
-    let x: Vec<f64> = (0..n).map(|i| if i % 2 == 0 { 5.0 } else { 0.03 }).collect();
+    let x: Vec<f64> = (0..n)
+        .map(|i| if i % 2 == 0 { 5.0 } else { 0.03 })
+        .collect();
     let mut g = vec![0.0; n];
     obj.value_and_gradient(&x, Parametrization::Controls, &mut g);
     // a_1..: clamp binds (V already 15): derivative is exactly 0.

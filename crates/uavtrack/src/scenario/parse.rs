@@ -50,7 +50,9 @@ impl<'a> Section<'a> {
                     Value::Float(x) => *x,
                     Value::Integer(i) => *i as f64,
                     other => {
-                        return Err(self.err(name, format!("expected a number, got {}", type_name(other))));
+                        return Err(
+                            self.err(name, format!("expected a number, got {}", type_name(other)))
+                        );
                     }
                 };
                 if !x.is_finite() {
@@ -76,7 +78,13 @@ impl<'a> Section<'a> {
         self.check(name, x, ok, domain)
     }
 
-    fn check(&self, name: &str, x: f64, ok: impl Fn(f64) -> bool, domain: &str) -> Result<f64, InputError> {
+    fn check(
+        &self,
+        name: &str,
+        x: f64,
+        ok: impl Fn(f64) -> bool,
+        domain: &str,
+    ) -> Result<f64, InputError> {
         if ok(x) {
             Ok(x)
         } else {
@@ -88,7 +96,9 @@ impl<'a> Section<'a> {
         match self.get(name) {
             None => Ok(None),
             Some(Value::Table(t)) => Ok(Some(t)),
-            Some(other) => Err(self.err(name, format!("expected a table, got {}", type_name(other)))),
+            Some(other) => {
+                Err(self.err(name, format!("expected a table, got {}", type_name(other))))
+            }
         }
     }
 
@@ -96,9 +106,12 @@ impl<'a> Section<'a> {
         let v = self
             .get(name)
             .ok_or_else(|| self.err(name, "missing required key"))?;
-        let arr = v
-            .as_array()
-            .ok_or_else(|| self.err(name, format!("expected an array of numbers, got {}", type_name(v))))?;
+        let arr = v.as_array().ok_or_else(|| {
+            self.err(
+                name,
+                format!("expected an array of numbers, got {}", type_name(v)),
+            )
+        })?;
         if arr.is_empty() {
             return Err(self.err(name, "must not be empty"));
         }
@@ -159,13 +172,25 @@ fn type_name(v: &Value) -> &'static str {
     }
 }
 
-fn array_of_tables<'a>(top: &mut Section<'a>, name: &'static str) -> Result<Vec<&'a Table>, InputError> {
-    let v = top
-        .get(name)
-        .ok_or_else(|| top.err(name, format!("missing required key (at least one [[{name}]])")))?;
-    let arr = v
-        .as_array()
-        .ok_or_else(|| top.err(name, format!("expected an array of tables [[{name}]], got {}", type_name(v))))?;
+fn array_of_tables<'a>(
+    top: &mut Section<'a>,
+    name: &'static str,
+) -> Result<Vec<&'a Table>, InputError> {
+    let v = top.get(name).ok_or_else(|| {
+        top.err(
+            name,
+            format!("missing required key (at least one [[{name}]])"),
+        )
+    })?;
+    let arr = v.as_array().ok_or_else(|| {
+        top.err(
+            name,
+            format!(
+                "expected an array of tables [[{name}]], got {}",
+                type_name(v)
+            ),
+        )
+    })?;
     if arr.is_empty() {
         return Err(top.err(name, format!("at least one [[{name}]] is required")));
     }
@@ -173,7 +198,10 @@ fn array_of_tables<'a>(top: &mut Section<'a>, name: &'static str) -> Result<Vec<
         .enumerate()
         .map(|(i, v)| {
             v.as_table().ok_or_else(|| {
-                InputError::new(format!("{name}[{i}]"), format!("expected a table, got {}", type_name(v)))
+                InputError::new(
+                    format!("{name}[{i}]"),
+                    format!("expected a table, got {}", type_name(v)),
+                )
             })
         })
         .collect()
@@ -188,12 +216,26 @@ pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
         InputError::new("scenario", format!("invalid TOML: {msg}"))
     })?;
     let mut top = Section::new("", &table);
-    top.known(&["name", "dt", "horizon", "gravity", "objective", "discrete", "uav", "target"])?;
+    top.known(&[
+        "name",
+        "dt",
+        "horizon",
+        "gravity",
+        "objective",
+        "discrete",
+        "uav",
+        "target",
+    ])?;
 
     let name = match top.get("name") {
         None => "scenario".to_string(),
         Some(Value::String(s)) => s.clone(),
-        Some(other) => return Err(top.err("name", format!("expected a string, got {}", type_name(other)))),
+        Some(other) => {
+            return Err(top.err(
+                "name",
+                format!("expected a string, got {}", type_name(other)),
+            ));
+        }
     };
     let dt = top.f64_where("dt", |x| x > 0.0, POS)?;
     let horizon = match top.get("horizon") {
@@ -201,7 +243,10 @@ pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
         Some(Value::Integer(h)) if *h >= 1 => *h as usize,
         Some(Value::Integer(h)) => return Err(top.err("horizon", format!("must be >= 1, got {h}"))),
         Some(other) => {
-            return Err(top.err("horizon", format!("expected an integer, got {}", type_name(other))));
+            return Err(top.err(
+                "horizon",
+                format!("expected an integer, got {}", type_name(other)),
+            ));
         }
     };
     let gravity = match top.opt_f64("gravity")? {
@@ -219,9 +264,17 @@ pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
                 Some(Value::String(k)) if k == "trace" => ObjectiveKind::Trace,
                 Some(Value::String(k)) if k == "position" => ObjectiveKind::Position,
                 Some(Value::String(k)) => {
-                    return Err(s.err("kind", format!("must be \"trace\" or \"position\", got \"{k}\"")));
+                    return Err(s.err(
+                        "kind",
+                        format!("must be \"trace\" or \"position\", got \"{k}\""),
+                    ));
                 }
-                Some(other) => return Err(s.err("kind", format!("expected a string, got {}", type_name(other)))),
+                Some(other) => {
+                    return Err(s.err(
+                        "kind",
+                        format!("expected a string, got {}", type_name(other)),
+                    ));
+                }
             };
             s.finish()?;
             kind
@@ -237,12 +290,25 @@ pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
     for (j, t) in uav_tables.iter().enumerate() {
         let mut s = Section::new(format!("uav[{j}]"), t);
         s.known(&[
-            "x", "y", "speed", "heading_deg", "altitude", "speed_min", "speed_max", "accel_max", "bank_max_deg", "sensor",
+            "x",
+            "y",
+            "speed",
+            "heading_deg",
+            "altitude",
+            "speed_min",
+            "speed_max",
+            "accel_max",
+            "bank_max_deg",
+            "sensor",
         ])?;
         let x = s.f64("x")?;
         let y = s.f64("y")?;
         let speed_min = s.f64_where("speed_min", |v| v > 0.0, POS)?;
-        let speed_max = s.f64_where("speed_max", |v| v >= speed_min, &format!(">= speed_min ({speed_min})"))?;
+        let speed_max = s.f64_where(
+            "speed_max",
+            |v| v >= speed_min,
+            &format!(">= speed_min ({speed_min})"),
+        )?;
         let speed = s.f64_where(
             "speed",
             |v| v >= speed_min && v <= speed_max,
@@ -251,14 +317,18 @@ pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
         let heading = s.f64("heading_deg")?.to_radians();
         let altitude = s.f64_where("altitude", |v| v > 0.0, POS)?;
         let accel_max = s.f64_where("accel_max", |v| v >= 0.0, NONNEG)?;
-        let bank_max_deg = s.f64_where("bank_max_deg", |v| (0.0..90.0).contains(&v), "in [0, 90)")?;
+        let bank_max_deg =
+            s.f64_where("bank_max_deg", |v| (0.0..90.0).contains(&v), "in [0, 90)")?;
         let sensor = match s.opt_table("sensor")? {
             None => SensorParams::default(),
             Some(st) => {
                 let d = SensorParams::default();
                 let mut ss = Section::new(format!("uav[{j}].sensor"), st);
                 ss.known(&["range_noise", "bearing_noise", "floor"])?;
-                let read = |ss: &mut Section, name: &'static str, default: f64| -> Result<f64, InputError> {
+                let read = |ss: &mut Section,
+                            name: &'static str,
+                            default: f64|
+                 -> Result<f64, InputError> {
                     match ss.opt_f64(name)? {
                         None => Ok(default),
                         Some(v) => ss.check(name, v, |v| v >= 0.0, NONNEG),
@@ -332,7 +402,10 @@ pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
                     if a.abs() > uav.limits.accel_max {
                         return Err(InputError::new(
                             format!("discrete.accels[{i}]"),
-                            format!("|{a}| exceeds uav[{j}].accel_max = {}", uav.limits.accel_max),
+                            format!(
+                                "|{a}| exceeds uav[{j}].accel_max = {}",
+                                uav.limits.accel_max
+                            ),
                         ));
                     }
                 }

@@ -7,8 +7,14 @@ fn paper_preset_has_the_documented_numbers() {
     assert_eq!((p.dt, p.horizon, p.gravity), (1.0, 10, 9.81));
     assert_eq!(p.uavs.len(), 1);
     let u = &p.uavs[0];
-    assert_eq!((u.state.x, u.state.y, u.state.speed, u.state.heading), (0.0, 0.0, 10.0, 0.0));
-    assert_eq!((u.limits.speed_min, u.limits.speed_max, u.limits.accel_max), (5.0, 15.0, 5.0));
+    assert_eq!(
+        (u.state.x, u.state.y, u.state.speed, u.state.heading),
+        (0.0, 0.0, 10.0, 0.0)
+    );
+    assert_eq!(
+        (u.limits.speed_min, u.limits.speed_max, u.limits.accel_max),
+        (5.0, 15.0, 5.0)
+    );
     assert!((u.limits.bank_max - 5f64.to_radians()).abs() < 1e-15);
     assert_eq!(u.sensor, crate::model::SensorParams::default());
     let t = &p.targets[0];
@@ -45,12 +51,35 @@ fn errors_name_the_key() {
     let base = presets::toml("team").unwrap();
     let err = |from: &str, to: &str| {
         assert!(base.contains(from));
-        Scenario::from_toml_str(&base.replacen(from, to, 1)).unwrap_err().to_string()
+        Scenario::from_toml_str(&base.replacen(from, to, 1))
+            .unwrap_err()
+            .to_string()
     };
-    assert_eq!(err("speed_max = 18.0", "speed_max = 4.0"), "uav[1].speed_max: must be >= speed_min (5), got 4");
-    assert_eq!(err("accel_max = 3.0", "accel_max = -3.0"), "uav[1].accel_max: must be >= 0, got -3");
-    assert_eq!(err("process_noise = 0.1", "process_noise = \"low\""), "target[2].process_noise: expected a number, got a string");
-    assert_eq!(err("gravity = 9.81", "gravity = 0.0"), "gravity: must be > 0, got 0");
-    assert!(err("bank_max_deg = 20.0", "bank_max_deg = 4.0").starts_with("discrete.banks_deg[0]: |-5| exceeds uav[1].bank_max_deg"));
-    assert_eq!(err("bank_max_deg = 20.0", "bank_max_deg = 20.0\n[uav.sensor]\nrange = 1"), "uav[1].sensor.range: unknown key");
+    assert_eq!(
+        err("speed_max = 18.0", "speed_max = 4.0"),
+        "uav[1].speed_max: must be >= speed_min (5), got 4"
+    );
+    assert_eq!(
+        err("accel_max = 3.0", "accel_max = -3.0"),
+        "uav[1].accel_max: must be >= 0, got -3"
+    );
+    assert_eq!(
+        err("process_noise = 0.1", "process_noise = \"low\""),
+        "target[2].process_noise: expected a number, got a string"
+    );
+    assert_eq!(
+        err("gravity = 9.81", "gravity = 0.0"),
+        "gravity: must be > 0, got 0"
+    );
+    assert!(
+        err("bank_max_deg = 20.0", "bank_max_deg = 4.0")
+            .starts_with("discrete.banks_deg[0]: |-5| exceeds uav[1].bank_max_deg")
+    );
+    assert_eq!(
+        err(
+            "bank_max_deg = 20.0",
+            "bank_max_deg = 20.0\n[uav.sensor]\nrange = 1"
+        ),
+        "uav[1].sensor.range: unknown key"
+    );
 }
