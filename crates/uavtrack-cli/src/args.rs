@@ -110,6 +110,12 @@ pub struct PlannerArgs {
     /// Largest full tree (nodes) the enumeration accepts.
     #[arg(long, value_name = "NODES")]
     pub node_budget: Option<u64>,
+    /// Exact method of `tree`: bnb (branch-and-bound), best-first, enumerate.
+    #[arg(long, default_value = "bnb", value_name = "NAME")]
+    pub tree_method: String,
+    /// Discrete leaves refined by `hybrid`.
+    #[arg(long, default_value_t = 5, value_name = "L")]
+    pub seeds: usize,
 }
 
 impl PlannerArgs {
@@ -117,6 +123,9 @@ impl PlannerArgs {
     pub fn config(&self) -> anyhow::Result<PlannerConfig> {
         if self.starts == 0 {
             return Err(BadInput::new("--starts: must be >= 1, got 0").into());
+        }
+        if self.seeds == 0 {
+            return Err(BadInput::new("--seeds: must be >= 1, got 0").into());
         }
         if self.k == 0 {
             return Err(BadInput::new("--k: must be >= 1, got 0").into());
@@ -133,6 +142,8 @@ impl PlannerArgs {
             seed: self.seed,
             k: self.k,
             weight: self.weight,
+            tree_method: self.tree_method.clone(),
+            hybrid_seeds: self.seeds,
             ..PlannerConfig::default()
         };
         if let Some(b) = self.node_budget {

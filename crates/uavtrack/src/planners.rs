@@ -20,10 +20,12 @@ pub struct PlannerConfig {
     pub k: usize,
     /// Weight `w` of PrunMethod-B.
     pub weight: f64,
-    /// Node budget of the full tree enumeration.
+    /// Node budget of the tree solvers: the full tree of `tree` with
+    /// `tree_method = "enumerate"` (default 50 M nodes), the children generated
+    /// by `prune-a`/`prune-b`, the width of `beam`.
     pub node_budget: u64,
     /// Exact method of the `tree` solver: `bnb` (branch-and-bound, the
-    /// default) or `enumerate` (every node of the full tree).
+    /// default), `best-first` or `enumerate` (every node of the full tree).
     pub tree_method: String,
     /// Discrete leaves refined by the `hybrid` solver (its `L`).
     pub hybrid_seeds: usize,
@@ -125,7 +127,6 @@ pub fn build(cfg: &PlannerConfig) -> Result<Box<dyn Planner>, InputError> {
         "hybrid" => {
             let settings = crate::search::hybrid::HybridSettings {
                 seeds: cfg.hybrid_seeds,
-                beam_k: cfg.k,
                 local: crate::solver::LocalSettings {
                     algorithm: cfg.algorithm.parse()?,
                     ..Default::default()

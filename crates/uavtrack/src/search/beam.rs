@@ -112,8 +112,8 @@ pub(crate) fn search(tree: &ActionTree, k: usize) -> Result<SearchResult, Error>
 }
 
 /// Beam search of width `k`; also returns the `keep` best leaves of the
-/// final level (distinct depth `H − 1` nodes, last action 0), best first
-/// (ties lexicographic).
+/// final level with distinct objective values (the lexicographically first
+/// of each, last action 0), best first.
 pub fn solve_top(
     tree: &ActionTree,
     k: usize,
@@ -136,6 +136,8 @@ pub fn solve_top(
     let mut order: Vec<usize> = (0..level.nodes.len()).collect();
     // Stable: equal objectives stay in lexicographic order.
     order.sort_by(|&x, &y| level.nodes[x].g.total_cmp(&level.nodes[y].g));
+    // Distinct objective values (the first, lexicographically, of each).
+    order.dedup_by(|x, y| level.nodes[*x].g == level.nodes[*y].g);
     let top: Leaves = order
         .iter()
         .take(keep)

@@ -88,9 +88,13 @@ pub struct ExactSettings {
     /// Largest full tree (`Σ_{k=1..H} B^k` nodes) that enumeration accepts
     /// (default [`DEFAULT_NODE_BUDGET`]).
     pub node_budget: u64,
-    /// Stop after this long with the incumbent (status `TimeLimit`);
-    /// default none.
+    /// Stop after this long with the incumbent (status `TimeLimit`; only
+    /// once a leaf is known); default none.
     pub time_limit: Option<Duration>,
+    /// Stop after this many node expansions with the incumbent (status
+    /// `IterationLimit`; only once a leaf is known; deterministic, unlike
+    /// the time limit); default none.
+    pub max_expansions: Option<u64>,
 }
 
 impl Default for ExactSettings {
@@ -101,6 +105,7 @@ impl Default for ExactSettings {
             warm_beam: 0,
             node_budget: DEFAULT_NODE_BUDGET,
             time_limit: None,
+            max_expansions: None,
         }
     }
 }
@@ -115,6 +120,9 @@ impl ExactSettings {
             && t.is_zero()
         {
             return Err(InputError::new("time_limit", "must be > 0"));
+        }
+        if self.max_expansions == Some(0) {
+            return Err(InputError::new("max_expansions", "must be >= 1"));
         }
         Ok(())
     }
@@ -154,8 +162,8 @@ pub fn solve(tree: &ActionTree, settings: &ExactSettings) -> Result<SearchResult
 }
 
 /// Solves the discretised problem exactly and also returns the `keep` best
-/// leaves (distinct depth `H − 1` nodes, each with last action 0) with
-/// their objectives, best first (ties lexicographic). Branch-and-bound then
+/// leaves of distinct objective values (each the lexicographically first
+/// of the leaves with that value, so its last action is 0), best first. Branch-and-bound then
 /// prunes against the `keep`-th best leaf found so far; `keep = 1` is
 /// [`solve`].
 pub fn solve_top(
@@ -196,7 +204,9 @@ pub fn solve_top(
             ..SearchStats::default()
         },
         deadline: settings.time_limit.map(|t| t0 + t),
+        max_expansions: settings.max_expansions.unwrap_or(u64::MAX),
         timed_out: false,
+        hit_limit: false,
         ticks: 0,
     };
     if dfs.use_bound {
@@ -230,6 +240,8 @@ pub fn solve_top(
     let solve_time = t1.elapsed();
     let status = if dfs.timed_out {
         SolveStatus::TimeLimit
+    } else if dfs.hit_limit {
+        SolveStatus::IterationLimit
     } else {
         SolveStatus::Optimal
     };
@@ -265,7 +277,9 @@ struct Dfs<'a> {
     root: Option<RootBound>,
     stats: SearchStats,
     deadline: Option<Instant>,
+    max_expansions: u64,
     timed_out: bool,
+    hit_limit: bool,
     ticks: u32,
 }
 
@@ -284,14 +298,21 @@ impl Dfs<'_> {
     /// Offers the leaf `path[..d] + [0]` with objective `g`.
     fn offer(&mut self, g: f64, d: usize) {
         let better = |j: f64, q: &[usize]| g < j || (g == j && self.path[..d] < q[..d]);
+        // Leaves of equal objective count once (different action sequences
+        // can fly the same trajectory where the speed clamp binds): the
+        // lexicographically first is kept.
+        if let Some(t) = self.top.iter().position(|(j, _)| *j == g) {
+            if self.path[..d] < self.top[t].1[..d] {
+                self.top[t].1[..d].copy_from_slice(&self.path[..d]);
+                self.top[t].1[d] = 0;
+            }
+            return;
+        }
         if self.top.len() == self.keep {
             let w = &self.top[self.keep - 1];
             if !better(w.0, &w.1) {
                 return;
             }
-        }
-        if self.top.iter().any(|(_, q)| q[..d] == self.path[..d]) {
-            return;
         }
         let pos = self
             .top
@@ -390,11 +411,16 @@ impl Dfs<'_> {
                 stored += 1;
                 open.push(Reverse(Key(clb, self.path[..=d].to_vec(), slot)));
             }
+            if self.stats.nodes_expanded >= self.max_expansions && !self.top.is_empty() {
+                self.hit_limit = true;
+                break;
+            }
             self.ticks += 1;
             if self.ticks >= 1024 {
                 self.ticks = 0;
                 if let Some(dl) = self.deadline
                     && Instant::now() >= dl
+                    && !self.top.is_empty()
                 {
                     self.timed_out = true;
                     break;
@@ -494,20 +520,29 @@ impl Dfs<'_> {
             tree.expand(&self.node, &mut hi[0]);
             self.stats.nodes_expanded += 1;
             self.stats.nodes_generated += bn as u64;
+            // The limits stop the search only once a leaf is known (the first
+            // dive reaches one after H − 1 expansions).
+            if self.stats.nodes_expanded >= self.max_expansions && !self.top.is_empty() {
+                self.hit_limit = true;
+            }
             self.ticks += 1;
             if self.ticks >= 1024 {
                 self.ticks = 0;
                 if let Some(dl) = self.deadline
                     && Instant::now() >= dl
+                    && !self.top.is_empty()
                 {
                     self.timed_out = true;
                 }
+            }
+            if self.hit_limit || self.timed_out {
+                return;
             }
             if self.timed_out {
                 return;
             }
             self.visit(d);
-            if self.timed_out {
+            if self.timed_out || self.hit_limit {
                 return;
             }
         }

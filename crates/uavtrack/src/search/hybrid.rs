@@ -3,9 +3,12 @@
 //!
 //! 1. The discretised problem is solved exactly by branch-and-bound
 //!    ([`super::exact::solve_top`]), keeping its `L` best leaves (distinct
-//!    depth `H − 1` nodes); a tree with more than
-//!    [`HybridSettings::exact_leaf_limit`] leaves is searched by a beam
-//!    ([`super::beam`]) instead, whose `L` best final nodes are taken.
+//!    objective values: different action sequences can fly the same
+//!    trajectory where the speed clamp binds). If the search reaches
+//!    [`HybridSettings::max_expansions`] before proving optimality, a beam
+//!    ([`super::beam`]) is run too and the `L` best leaves of both are
+//!    taken. The limit counts expansions, not time, so the result does not
+//!    depend on the machine's load.
 //! 2. Each leaf's plan (and the warm plan, when one is given) starts the
 //!    local solver ([`crate::solver::LocalSolver`], one workspace for all
 //!    starts).
@@ -31,11 +34,11 @@ use std::time::Instant;
 pub struct HybridSettings {
     /// Number `L` of discrete leaves refined (default 5).
     pub seeds: usize,
-    /// Largest tree (in leaves, `B^H`) searched exactly; larger trees are
-    /// searched by the beam (default `1e12`: the `paper` tree up to
-    /// `H = 15`, about 0.1 s, and the `team` tree up to `H = 12`).
-    pub exact_leaf_limit: u64,
-    /// Width of the beam for larger trees (default 64).
+    /// Node expansions of branch-and-bound before the beam is used too
+    /// (default 200 000, 0.2–2 s: the `paper` tree is solved exactly up to
+    /// `H = 16` within it, with accelerations {−5, 0, 5} up to `H = 10`).
+    pub max_expansions: u64,
+    /// Width of that beam (default 128).
     pub beam_k: usize,
     /// Settings of the exact search.
     pub exact: ExactSettings,
@@ -47,8 +50,8 @@ impl Default for HybridSettings {
     fn default() -> Self {
         Self {
             seeds: 5,
-            exact_leaf_limit: 1_000_000_000_000,
-            beam_k: 64,
+            max_expansions: 200_000,
+            beam_k: 128,
             exact: ExactSettings::default(),
             local: LocalSettings::default(),
         }
@@ -63,6 +66,9 @@ impl HybridSettings {
         }
         if self.beam_k == 0 {
             return Err(InputError::new("k", "must be >= 1"));
+        }
+        if self.max_expansions == 0 {
+            return Err(InputError::new("max_expansions", "must be >= 1"));
         }
         self.exact.validate()?;
         self.local.validate()
@@ -88,11 +94,25 @@ impl Planner for HybridPlanner {
         let tree = ActionTree::new(problem)?;
         let setup = t0.elapsed();
         // 1. Discrete search.
-        let (disc, leaves) = if tree.total_leaves() <= s.exact_leaf_limit {
-            exact::solve_top(&tree, &s.exact, s.seeds)?
-        } else {
-            beam::solve_top(&tree, s.beam_k, s.seeds)?
+        let exact_settings = ExactSettings {
+            max_expansions: Some(s.max_expansions),
+            ..s.exact.clone()
         };
+        let (mut disc, mut leaves) = exact::solve_top(&tree, &exact_settings, s.seeds)?;
+        let mut discrete_method = disc.method.clone();
+        if disc.status != SolveStatus::Optimal {
+            let (b, more) = beam::solve_top(&tree, s.beam_k, s.seeds)?;
+            leaves.extend(more);
+            leaves.sort_by(|x, y| x.1.total_cmp(&y.1).then_with(|| x.0.cmp(&y.0)));
+            leaves.dedup_by(|x, y| x.1 == y.1);
+            leaves.truncate(s.seeds);
+            disc.solve_time += b.solve_time;
+            disc.stats.nodes_generated += b.stats.nodes_generated;
+            disc.stats.nodes_expanded += b.stats.nodes_expanded;
+            disc.stats.leaves += b.stats.leaves;
+            disc.stats.bound_evaluations += b.stats.bound_evaluations;
+            discrete_method = format!("{}+beam", disc.method);
+        }
         // 2. Refinement of every seed.
         let t1 = Instant::now();
         let mut obj = NboObjective::new(problem);
@@ -141,7 +161,7 @@ impl Planner for HybridPlanner {
         };
         let mut details = disc.details();
         details.insert("method".into(), json!("hybrid"));
-        details.insert("discrete_method".into(), json!(disc.method));
+        details.insert("discrete_method".into(), json!(discrete_method));
         details.insert("discrete_objective".into(), json!(discrete_j));
         details.insert("discrete_status".into(), json!(disc.status.name()));
         details.insert("refined_objective".into(), json!(objective));

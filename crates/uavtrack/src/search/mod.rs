@@ -13,9 +13,16 @@
 //! * [`beam`] — a beam of `K` nodes ranked by true cost plus lower bound;
 //! * [`export`] — the seed's MINLP of the full or pruned tree in CPLEX LP
 //!   format, for an external MINLP solver;
+//! * [`hybrid`] — the discrete search's best leaves seed the continuous
+//!   local solver; the result is never worse than the best discrete plan;
 //! * [`planners`] — the [`crate::planner::Planner`]s `tree`, `prune-a`,
-//!   `prune-b`, `beam` and `hybrid` (discrete search, then continuous
-//!   refinement).
+//!   `prune-b`, `beam` and `hybrid`.
+//!
+//! Every search refuses, before allocating, a problem that exceeds its
+//! budget (full enumeration: [`DEFAULT_NODE_BUDGET`] nodes by default) with
+//! an input error that names the budget and the alternatives; the
+//! statistics ([`SearchStats`]) and the pre-computation and solve times
+//! are reported separately.
 //!
 //! Ties between leaves of equal `J` — every node at depth `H − 1` has `B`
 //! leaves of equal `J`, since the last action moves a UAV only after the

@@ -235,6 +235,8 @@ proptest! {
         let leaves = all_leaves(&tree);
         let mut groups: Vec<(Vec<usize>, f64)> = leaves.into_iter().filter(|(s, _)| *s.last().unwrap() == 0).collect();
         groups.sort_by(|x, y| x.1.total_cmp(&y.1).then(x.0.cmp(&y.0)));
+        // Distinct objective values, the lexicographically first of each.
+        groups.dedup_by(|x, y| x.1 == y.1);
         groups.truncate(keep);
         let (_, top) = exact::solve_top(&tree, &ExactSettings { method: ExactMethod::Enumerate, ..ExactSettings::default() }, keep).unwrap();
         prop_assert_eq!(&top, &groups);
@@ -959,19 +961,19 @@ proptest! {
     }
 }
 
-/// Above the exact-search limit the hybrid seeds from the beam, with the
-/// same guarantee against the beam's best leaf.
+/// When branch-and-bound reaches its expansion limit the hybrid adds the
+/// beam's leaves, with the same guarantee against the best of them.
 #[test]
 fn hybrid_falls_back_to_the_beam_on_large_trees() {
     use super::hybrid::{HybridPlanner, HybridSettings};
-    let p = Scenario::preset("team")
+    let p = Scenario::preset("paper")
         .unwrap()
-        .with_horizon(5)
+        .with_horizon(10)
         .unwrap()
         .problem;
     let planner = HybridPlanner {
         settings: HybridSettings {
-            exact_leaf_limit: 1000,
+            max_expansions: 20,
             beam_k: 8,
             seeds: 3,
             ..HybridSettings::default()
@@ -979,13 +981,33 @@ fn hybrid_falls_back_to_the_beam_on_large_trees() {
     };
     let out = planner.plan(&p, None).unwrap();
     assert_eq!(out.details["method"], "hybrid");
-    assert_eq!(out.details["discrete_method"], "beam");
+    assert_eq!(out.details["discrete_method"], "bnb+beam");
     let tree = ActionTree::new(&p).unwrap();
+    let limited = ExactSettings {
+        max_expansions: Some(20),
+        ..ExactSettings::default()
+    };
+    let (e, etop) = exact::solve_top(&tree, &limited, 3).unwrap();
+    assert_eq!(e.status, crate::planner::SolveStatus::IterationLimit);
+    assert!(e.stats.nodes_expanded >= 20 && e.stats.nodes_expanded < 40);
+    assert_eq!(etop.len(), 3);
+    // Stopped before any leaf is known, it finishes the first dive.
+    let tiny = ExactSettings {
+        max_expansions: Some(1),
+        ..ExactSettings::default()
+    };
+    let (t, _) = exact::solve_top(&tree, &tiny, 1).unwrap();
+    assert!(t.objective.is_finite());
     let (b, top) = beam::solve_top(&tree, 8, 3).unwrap();
     assert_eq!(top.len(), 3);
     assert_eq!(b.actions, top[0].0);
     assert!(top.windows(2).all(|w| w[0].1 <= w[1].1));
-    let discrete = nbo_value(&p, &tree, &b.actions);
+    let best = if etop[0].1 <= top[0].1 {
+        &etop[0].0
+    } else {
+        &top[0].0
+    };
+    let discrete = nbo_value(&p, &tree, best);
     assert_eq!(
         out.details["discrete_objective"].as_f64().unwrap(),
         discrete
