@@ -185,9 +185,7 @@ impl Chart {
             // itself well).
             Some(t) => match (lx, ly) {
                 (false, false) => self.draw(root, x0..x1, y0..y1),
-                (true, false) => {
-                    self.draw(root, (x0..x1).log_scale().with_key_points(t), y0..y1)
-                }
+                (true, false) => self.draw(root, (x0..x1).log_scale().with_key_points(t), y0..y1),
                 (false, true) => self.draw(root, x0..x1, (y0..y1).log_scale()),
                 (true, true) => self.draw(
                     root,
@@ -301,10 +299,10 @@ impl Chart {
             .filter(|v| finite(*v, self.log_y));
         let mut xr = self
             .x_range
-            .unwrap_or_else(|| pad(bounds(xs, self.log_x), self.log_x));
+            .unwrap_or_else(|| pad(bounds(xs, self.log_x), self.log_x, false));
         let mut yr = self
             .y_range
-            .unwrap_or_else(|| pad(bounds(ys, self.log_y), self.log_y));
+            .unwrap_or_else(|| pad(bounds(ys, self.log_y), self.log_y, true));
         if self.equal_aspect && !self.log_x && !self.log_y {
             // Plot area is roughly the image minus label areas and margins.
             let (w, h) = (self.size.0 as f64 - 110.0, self.size.1 as f64 - 110.0);
@@ -354,7 +352,7 @@ fn bounds(it: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
     }
 }
 
-fn pad((lo, hi): (f64, f64), log: bool) -> (f64, f64) {
+fn pad((lo, hi): (f64, f64), log: bool, decade: bool) -> (f64, f64) {
     if log {
         if !(lo > 0.0 && hi.is_finite()) {
             // No positive data: a fixed decade keeps the log axis finite.
@@ -362,9 +360,13 @@ fn pad((lo, hi): (f64, f64), log: bool) -> (f64, f64) {
         }
         let (a, b) = (lo.log10(), hi.log10());
         let m = if b - a < 1e-9 { 0.5 } else { 0.05 * (b - a) };
-        // Start at a power of ten when the data spans less than three
-        // decades, so the axis labels its lower values too.
-        let floor = if b - a < 3.0 { a.floor().min(a - m) } else { a - m };
+        // Start just below a power of ten when the data spans less than
+        // three decades, so the axis labels its lower values too.
+        let floor = if decade && b - a < 3.0 {
+            (a.floor() - 0.02).min(a - m)
+        } else {
+            a - m
+        };
         (10f64.powf(floor), 10f64.powf(b + m))
     } else {
         let m = if hi - lo < 1e-12 {
@@ -376,9 +378,10 @@ fn pad((lo, hi): (f64, f64), log: bool) -> (f64, f64) {
     }
 }
 
-/// A colour-blind-friendly palette (Okabe–Ito, then greys).
+/// A colour-blind-friendly palette (Okabe–Ito), then further distinct
+/// colours.
 pub fn palette(i: usize) -> RGBColor {
-    const P: [RGBColor; 9] = [
+    const P: [RGBColor; 13] = [
         RGBColor(0, 114, 178),
         RGBColor(213, 94, 0),
         RGBColor(0, 158, 115),
@@ -388,6 +391,10 @@ pub fn palette(i: usize) -> RGBColor {
         RGBColor(0, 0, 0),
         RGBColor(240, 228, 66),
         RGBColor(120, 120, 120),
+        RGBColor(170, 0, 0),
+        RGBColor(110, 60, 170),
+        RGBColor(140, 90, 40),
+        RGBColor(0, 90, 60),
     ];
     P[i % P.len()]
 }

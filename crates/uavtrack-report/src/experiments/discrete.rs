@@ -267,6 +267,10 @@ fn write(
         c8.series
             .push(hline("full tree (no pruning)", ms_time(s), 2));
     }
+    if let Some(s) = &res.bnb {
+        c8.series
+            .push(hline("exact by branch-and-bound", ms_time(s), 3));
+    }
     if let Some(s) = &res.multistart {
         c8.series.push(hline(
             &format!("continuous multi-start n = {}", cfg.starts),

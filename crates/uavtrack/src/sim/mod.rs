@@ -2,7 +2,7 @@
 //!
 //! * [`closed_loop`] — truth, tracker and UAVs advanced one step at a time:
 //!   plan, apply the first control, move the targets, measure, filter;
-//! * [`monte_carlo`] — independent runs in parallel, each seeded from the
+//! * [`mod@monte_carlo`] — independent runs in parallel, each seeded from the
 //!   master seed and its index, with a progress observer;
 //! * [`noise`] — seeds and the standard-normal draws of a step.
 //!
