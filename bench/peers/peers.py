@@ -10,7 +10,7 @@ Parts:
  1. Continuous: the paper and team presets and N seeded random scenarios
     (H = 10). The 10 starting plans come from uavtrack's multi-start
     ("starts"[i]["initial_controls"]); every method starts from those same
-    plans: uavtrack local (panoc, spg) and multi-start, IPOPT on the box of
+    plans: uavtrack local (panoc, pqn, box) and multi-start, IPOPT on the box of
     controls and on the speeds-as-variables form, NLopt LD_SLSQP and LD_LBFGS.
  2. Cross-check: CasADi's J at every plan uavtrack returned equals
     uavtrack's J to 1e-9 relative, and uavtrack evaluate at the peers' best
@@ -102,6 +102,9 @@ class Uavtrack:
             return f"unknown ({e})"
 
 
+# Local algorithm of uavtrack's multi-start (the CLI default).
+MULTISTART_ALGORITHM = "pqn"
+
 def build_uavtrack(log: Path) -> str | None:
     """cargo build --release; returns an error text or None."""
     t0 = time.perf_counter()
@@ -191,7 +194,7 @@ def run_continuous_instance(name: str, path: Path, ut: Uavtrack, args, plan_dir:
     ms_runs = []
     try:
         ms = ut.json("plan", "--scenario", path, "--solver", "multistart", "--starts", args.starts,
-                     "--seed", args.seed, "--algorithm", "panoc")
+                     "--seed", args.seed, "--algorithm", MULTISTART_ALGORITHM)
         starts = [plan_controls(s["initial_controls"]) for s in ms["starts"]]
         for s in ms["starts"]:
             ms_runs.append({"objective": float(s["objective"]),
@@ -553,6 +556,12 @@ def render(meta: dict, cont: list, disc: list, args) -> str:
       f"{meta['machine']['memory']}), {meta['machine']['os']}, Python {meta['machine']['python']}.\n")
     w("Versions: " + ", ".join(f"{k} {v}" for k, v in meta["versions"].items()) + ".\n")
     w(f"Command: `{meta['command']}`\n")
+    if meta.get("continuous_from"):
+        w(f"Parts 1-2 (continuous, cross-check) are the results of the run of "
+          f"{meta['continuous_from']['date']} read from `{meta['continuous_from']['file']}`.\n")
+    if meta.get("discrete_from"):
+        w(f"Part 3 (discrete) is the result of the run of "
+          f"{meta['discrete_from']['date']} read from `{meta['discrete_from']['file']}`.\n")
     if meta.get("build_error"):
         w(f"**uavtrack build failed**: {meta['build_error']}\n")
     targets = []
@@ -583,7 +592,7 @@ def render_continuous(w, cont: list, args) -> list:
     w("## 1. Continuous problem (H = 10)\n")
     w(f"Every method starts from the same {args.starts} plans: the initial controls of uavtrack's "
       f"multi-start (`--solver multistart --starts {args.starts} --seed {args.seed} --algorithm "
-      f"panoc --threads {args.threads}`). "
+      f"{MULTISTART_ALGORITHM} --threads {args.threads}`). "
       "*best* / *mean*: final objective over the starts; *hits*: starts whose final objective "
       f"is within {HIT_TOL:g} (relative) of the best known (the best of every method on that "
       "instance); *median t*: median time per solve (uavtrack: `solve_time_s` of its JSON, "
@@ -728,7 +737,8 @@ def render_discrete(w, disc: list, args) -> list:
       "(reading the file excluded). uavtrack's time is its JSON `time_s` (pre-computation + "
       "search). *python* is an independent re-implementation of the tree search (full "
       "enumeration or PrunMethod-A/B, best surviving leaf by the numpy J). *same optimum*: SCIP and "
-      f"python against uavtrack, {DISC_TOL:g} relative.\n")
+      f"python against uavtrack, {DISC_TOL:g} relative. SCIP status `gaplimit` means solved to "
+      "the gap limit; on a time-limit hit the SCIP column is its best plan found, if any.\n")
     w("| instance | uavtrack | uavtrack t | python | SCIP | SCIP status | SCIP t | binaries | "
       "same optimum | time ratio SCIP / uavtrack |")
     w("|---|---|---|---|---|---|---|---|---|---|")
@@ -742,15 +752,16 @@ def render_discrete(w, disc: list, args) -> list:
         if uJ is not None and pJ is not None:
             same.append("python " + ("yes" if abs(pJ - uJ) <= DISC_TOL * abs(uJ) else "**NO**"))
         status = s.get("status", "?")
-        solved = status == "optimal"
+        solved = status in ("optimal", "gaplimit")  # gaplimit: solved to limits/gap
         if uJ is not None and sJ is not None:
             ok = abs(sJ - uJ) <= DISC_TOL * abs(uJ)
             same.append("SCIP " + ("yes" if ok else ("**NO**" if solved else "no (not solved)")))
         ut_t, sc_t = u.get("time_s", math.nan), s.get("time_s", math.nan)
         ratio = sc_t / ut_t if (math.isfinite(ut_t) and ut_t > 0 and math.isfinite(sc_t)) else math.nan
         if status == "timelimit":
-            status = (f"**time limit** ({args.scip_time_limit:g} s), dual bound "
-                      f"{fnum(s.get('dual_bound'))}")
+            db = s.get("dual_bound")
+            db = fnum(db) if db is not None and abs(db) < 1e19 else "none"
+            status = f"**time limit** ({args.scip_time_limit:g} s), dual bound {db}"
             rtxt = f"> {fratio(ratio)} (time limit)"
         else:
             rtxt = fratio(ratio)
@@ -801,6 +812,10 @@ def main() -> int:
     ap.add_argument("--skip-continuous", action="store_true")
     ap.add_argument("--skip-discrete", action="store_true")
     ap.add_argument("--out", type=Path, default=HERE / "out")
+    ap.add_argument("--continuous-from", type=Path, default=None,
+                    help="take part 1-2 results from an earlier peers.json instead of running them")
+    ap.add_argument("--discrete-from", type=Path, default=None,
+                    help="take part 3 results from an earlier peers.json instead of running it")
     ap.add_argument("--only", default=None,
                     help="comma-separated instance names to run (e.g. 'paper,random-3,paper H=2')")
     args = ap.parse_args()
@@ -825,13 +840,18 @@ def main() -> int:
         args.algorithms = [a.strip() for a in args.algorithms.split(",") if a.strip()]
     else:
         args.algorithms = discover_algorithms(ut) if ut.ok else ["panoc"]
-    if "panoc" in args.algorithms:  # the multi-start's algorithm first
-        args.algorithms.remove("panoc")
-        args.algorithms.insert(0, "panoc")
+    if MULTISTART_ALGORITHM in args.algorithms:  # the multi-start's algorithm first
+        args.algorithms.remove(MULTISTART_ALGORITHM)
+        args.algorithms.insert(0, MULTISTART_ALGORITHM)
     meta["algorithms"] = args.algorithms
 
     cont, disc = [], []
-    if not args.skip_continuous:
+    if args.continuous_from:
+        prev = json.loads(Path(args.continuous_from).read_text())
+        cont = prev.get("continuous", [])
+        meta["continuous_from"] = {"file": rel(args.continuous_from),
+                                   "date": prev.get("meta", {}).get("date")}
+    elif not args.skip_continuous:
         for name, path in continuous_instances(args, out / "scenarios"):
             if args.only and name not in args.only:
                 continue
@@ -846,7 +866,12 @@ def main() -> int:
             print(f"[continuous] {name}: best known {inst['best_known']:.9f}; " + "; ".join(
                 f"{k} {m[k].get('best', math.nan):.6f}" for k in m) +
                 f" ({time.perf_counter() - t0:.0f} s)", file=sys.stderr)
-    if not args.skip_discrete:
+    if args.discrete_from:
+        prev = json.loads(Path(args.discrete_from).read_text())
+        disc = prev.get("discrete", [])
+        meta["discrete_from"] = {"file": rel(args.discrete_from),
+                                 "date": prev.get("meta", {}).get("date")}
+    elif not args.skip_discrete:
         for label, path, H, solver, k in discrete_instances(args, out / "scenarios"):
             if args.only and label not in args.only:
                 continue
