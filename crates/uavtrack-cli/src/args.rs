@@ -92,8 +92,9 @@ pub struct PlannerArgs {
     /// Solver: local, multistart, tree, prune-a, prune-b, beam, hybrid.
     #[arg(long, default_value = "multistart", value_name = "NAME")]
     pub solver: String,
-    /// Local algorithm of the continuous solvers.
-    #[arg(long, default_value = "panoc", value_name = "NAME")]
+    /// Local algorithm of the continuous solvers: pqn (projected quasi-Newton),
+    /// panoc (OpEn), box (plain control box, a baseline).
+    #[arg(long, default_value = "pqn", value_name = "NAME")]
     pub algorithm: String,
     /// Number of starts of the multi-start solver.
     #[arg(long, default_value_t = 10, value_name = "N")]

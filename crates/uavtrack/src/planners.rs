@@ -35,7 +35,7 @@ impl Default for PlannerConfig {
     fn default() -> Self {
         Self {
             solver: "multistart".into(),
-            algorithm: "panoc".into(),
+            algorithm: "pqn".into(),
             starts: 10,
             seed: 1,
             k: 10,
