@@ -28,7 +28,8 @@
 //! and non-decreasing, with at most two new breakpoints per stage. Then
 //! `V_H = m_H` and `V_{k−1} = clamp(m_{k−1}, V_k − c, V_k + c)`. The cost is
 //! `O(H²)` in the worst case (`O(H)` breakpoints per stage), no iteration and
-//! no tolerance: the result is the exact minimiser up to rounding.
+//! no tolerance: the result is the exact minimiser up to rounding. A point
+//! already in the tube is returned unchanged after an `O(H)` check.
 //!
 //! # Faces
 //!

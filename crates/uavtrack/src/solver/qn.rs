@@ -73,6 +73,10 @@ pub(crate) struct QnWorkspace {
     bs: Vec<f64>,
     ghat: Vec<f64>,
     groups: Vec<usize>,
+    /// Indices of the free variables of the current face.
+    free: Vec<usize>,
+    /// Whether the objective ignores variable `i` (cached per solve).
+    ignored: Vec<bool>,
     rg: Vec<f64>,
     rh: Vec<f64>,
     scratch: Vec<f64>,
@@ -147,6 +151,8 @@ impl QnWorkspace {
             bs: vec![0.0; n],
             ghat: vec![0.0; n],
             groups: vec![FIXED; n],
+            free: Vec::with_capacity(n),
+            ignored: vec![false; n],
             rg: vec![0.0; n],
             rh: vec![0.0; n * n],
             scratch: vec![0.0; n],
@@ -154,11 +160,11 @@ impl QnWorkspace {
     }
 
     /// `B = diag` times the identity (1 on the ignored variables).
-    fn reset_model(&mut self, diag: f64, set: &impl FeasibleSet) {
+    fn reset_model(&mut self, diag: f64) {
         let n = self.n;
         self.b.iter_mut().for_each(|v| *v = 0.0);
         for i in 0..n {
-            self.b[i * n + i] = if set.is_ignored(i) { 1.0 } else { diag };
+            self.b[i * n + i] = if self.ignored[i] { 1.0 } else { diag };
         }
     }
 
@@ -225,6 +231,9 @@ impl QnWorkspace {
         let n = self.n;
         debug_assert_eq!(x.len(), n);
         let start = Instant::now();
+        for (i, ig) in self.ignored.iter_mut().enumerate() {
+            *ig = set.is_ignored(i);
+        }
         set.project(x);
         let mut f = eval(x, &mut self.g);
         let report = |status, iterations, stationarity| QnReport {
@@ -243,7 +252,7 @@ impl QnWorkspace {
         } else {
             1.0
         };
-        self.reset_model(1.0 / gamma, set);
+        self.reset_model(1.0 / gamma);
         let mut scaled = false;
         let mut fresh_model = true;
         for it in 0..limits.max_iter {
@@ -290,29 +299,24 @@ impl QnWorkspace {
             }
             self.cand.copy_from_slice(&self.ypt);
             if m > 0 {
+                self.free.clear();
+                self.free
+                    .extend((0..n).filter(|&i| self.groups[i] != FIXED));
                 self.rg[..m].iter_mut().for_each(|v| *v = 0.0);
                 self.rh[..m * m].iter_mut().for_each(|v| *v = 0.0);
-                for i in 0..n {
+                for &i in &self.free {
                     let a = self.groups[i];
-                    if a == FIXED {
-                        continue;
-                    }
                     self.rg[a] -= self.ghat[i];
                     let row = &self.b[i * n..(i + 1) * n];
-                    for (j, bij) in row.iter().enumerate() {
-                        let c = self.groups[j];
-                        if c != FIXED {
-                            self.rh[a * m + c] += bij;
-                        }
+                    let rh_row = &mut self.rh[a * m..(a + 1) * m];
+                    for &j in &self.free {
+                        rh_row[self.groups[j]] += row[j];
                     }
                 }
                 if cholesky(&mut self.rh[..m * m], m) {
                     cholesky_solve(&self.rh[..m * m], m, &mut self.rg[..m]);
-                    for i in 0..n {
-                        let a = self.groups[i];
-                        if a != FIXED {
-                            self.cand[i] += self.rg[a];
-                        }
+                    for &i in &self.free {
+                        self.cand[i] += self.rg[self.groups[i]];
                     }
                     set.project(&mut self.cand);
                 }
@@ -336,7 +340,7 @@ impl QnWorkspace {
                 if !fresh_model {
                     // Restart from a scaled-identity model once.
                     fresh_model = true;
-                    self.reset_model(1.0 / gamma, set);
+                    self.reset_model(1.0 / gamma);
                     continue;
                 }
                 // No decrease is possible in floating point from here.
@@ -346,7 +350,7 @@ impl QnWorkspace {
             fresh_model = false;
             // 4. BFGS update with s = xt − x, y = gt − g.
             for (i, xi) in x.iter().enumerate() {
-                let ignored = set.is_ignored(i);
+                let ignored = self.ignored[i];
                 self.s[i] = if ignored { 0.0 } else { self.xt[i] - xi };
                 self.yv[i] = if ignored { 0.0 } else { self.gt[i] - self.g[i] };
             }
@@ -356,7 +360,7 @@ impl QnWorkspace {
                 gamma = (ss / sy).clamp(1e-12, 1e12);
                 if !scaled {
                     scaled = true;
-                    self.reset_model(dot(&self.yv, &self.yv) / sy, set);
+                    self.reset_model(dot(&self.yv, &self.yv) / sy);
                 }
             }
             Self::b_times(&self.b, n, &self.s, &mut self.bs);
@@ -373,10 +377,10 @@ impl QnWorkspace {
                 }
                 let sr = theta * sy + (1.0 - theta) * sbs;
                 for i in 0..n {
-                    let (bsi, ri) = (self.bs[i], self.ghat[i]);
+                    let (ci, di) = (self.ghat[i] / sr, self.bs[i] / sbs);
                     let row = &mut self.b[i * n..(i + 1) * n];
                     for ((b, rj), bsj) in row.iter_mut().zip(&self.ghat).zip(&self.bs) {
-                        *b += ri * rj / sr - bsi * bsj / sbs;
+                        *b += ci * rj - di * bsj;
                     }
                 }
             }
