@@ -106,6 +106,15 @@ impl Problem {
             .collect()
     }
 
+    /// Nominal ground positions `G ξ_{i,k}` of target `i` at steps `1..=H`
+    /// (where the sensor models are evaluated).
+    pub fn nominal_positions(&self, i: usize) -> Vec<nalgebra::Vector2<f64>> {
+        self.nominal_means(i)
+            .iter()
+            .map(|m| nalgebra::Vector2::new(m[0], m[1]))
+            .collect()
+    }
+
     /// Lower and upper bounds of the flat control vector (layout of
     /// [`crate::plan::Plan::to_flat`]).
     pub fn control_bounds(&self) -> (Vec<f64>, Vec<f64>) {

@@ -112,11 +112,7 @@ impl NboObjective {
             .map(|i| TargetData {
                 model: problem.target_model(i),
                 cov0: problem.targets[i].cov,
-                positions: problem
-                    .nominal_means(i)
-                    .iter()
-                    .map(|m| Vector2::new(m[0], m[1]))
-                    .collect(),
+                positions: problem.nominal_positions(i),
             })
             .collect();
         Self {

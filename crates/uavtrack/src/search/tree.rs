@@ -266,11 +266,7 @@ impl ActionTree {
                 TreeTarget {
                     q: Sym4::from_matrix(&model.q),
                     p0: Sym4::from_matrix(&problem.targets[i].cov),
-                    positions: problem
-                        .nominal_means(i)
-                        .iter()
-                        .map(|m| Vector2::new(m[0], m[1]))
-                        .collect(),
+                    positions: problem.nominal_positions(i),
                 }
             })
             .collect();
