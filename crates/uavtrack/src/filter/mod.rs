@@ -11,6 +11,10 @@
 //! with `R_eff = (Σ_j R_j⁻¹)⁻¹`; the second, algebraically equivalent form
 //! inverts only 2×2 matrices.
 
+pub mod sym4;
+
+pub use sym4::Sym4;
+
 use nalgebra::{Matrix2, Matrix4, Matrix4x2, Vector2, Vector4};
 
 /// Scalar cost `c(P)` summed by the objective (spec §3).

@@ -28,7 +28,7 @@
 //! speeds `(V_{k+1}, φ_k)`, in which `J` is smooth and the speed envelope
 //! becomes linear constraints (see [`crate::solver`]).
 
-use crate::filter::{ObjectiveKind, update_cov};
+use crate::filter::{ObjectiveKind, Sym4};
 use crate::model::sensor::inverse2;
 use crate::model::{SensorParams, TargetModel, UavLimits, UavState};
 use crate::problem::Problem;
@@ -57,7 +57,9 @@ struct UavData {
 #[derive(Debug, Clone)]
 struct TargetData {
     model: TargetModel,
-    cov0: Matrix4<f64>,
+    /// `Q` and `P_0`, packed.
+    q: Sym4,
+    cov0: Sym4,
     /// Nominal positions at steps 1..=H.
     positions: Vec<Vector2<f64>>,
 }
@@ -84,7 +86,7 @@ pub struct NboObjective {
     /// `R⁻¹` per (target, step, UAV).
     infos: Vec<Matrix2<f64>>,
     /// Posteriors per (target, step).
-    posts: Vec<Matrix4<f64>>,
+    posts: Vec<Sym4>,
     /// Gains per (target, step).
     gains: Vec<Matrix4x2<f64>>,
     /// Per-step cost `Σ_i c(P_{i,k})`.
@@ -111,7 +113,8 @@ impl NboObjective {
         let targets = (0..nt)
             .map(|i| TargetData {
                 model: problem.target_model(i),
-                cov0: problem.targets[i].cov,
+                q: Sym4::from_matrix(&problem.target_model(i).q),
+                cov0: Sym4::from_matrix(&problem.targets[i].cov),
                 positions: problem.nominal_positions(i),
             })
             .collect();
@@ -128,7 +131,7 @@ impl NboObjective {
             trig: vec![[0.0; 3]; nu * h],
             offsets: vec![Vector2::zeros(); nt * h * nu],
             infos: vec![Matrix2::zeros(); nt * h * nu],
-            posts: vec![Matrix4::zeros(); nt * h],
+            posts: vec![Sym4::default(); nt * h],
             gains: vec![Matrix4x2::zeros(); nt * h],
             step_costs: vec![0.0; h],
             pos_bar: vec![Vector2::zeros(); nu * h],
@@ -157,8 +160,8 @@ impl NboObjective {
 
     /// Posterior covariance of target `i` at step `k` (1..=H) from the last
     /// evaluation.
-    pub fn posterior(&self, i: usize, k: usize) -> &Matrix4<f64> {
-        &self.posts[i * self.h + k - 1]
+    pub fn posterior(&self, i: usize, k: usize) -> Matrix4<f64> {
+        self.posts[i * self.h + k - 1].to_matrix()
     }
 
     /// `J(x)`.
@@ -260,7 +263,7 @@ impl NboObjective {
         for (ti, t) in self.targets.iter().enumerate() {
             let mut p = t.cov0;
             for k in 0..h {
-                let pp = t.model.predict_cov(&p);
+                let pp = p.predict(self.dt, &t.q);
                 let tp = t.positions[k];
                 let r_eff = if nu == 1 {
                     let s = &self.states[k + 1];
@@ -286,11 +289,14 @@ impl NboObjective {
                     }
                     inverse2(&info)
                 };
-                let up = update_cov(&pp, &r_eff);
-                p = up.cov;
+                let (post, gain) =
+                    pp.update_with_gain([r_eff[(0, 0)], r_eff[(0, 1)], r_eff[(1, 1)]]);
+                p = post;
                 self.posts[ti * h + k] = p;
-                self.gains[ti * h + k] = up.gain;
-                let c = self.kind.cost(&p);
+                if adjoint {
+                    self.gains[ti * h + k] = gain;
+                }
+                let c = p.cost(self.kind);
                 self.step_costs[k] += c;
                 total += c;
             }
@@ -306,7 +312,7 @@ impl NboObjective {
             let mut pbar = Matrix4::zeros();
             for k in (0..h).rev() {
                 pbar += self.weight;
-                let p = &self.posts[ti * h + k];
+                let p = self.posts[ti * h + k].to_matrix();
                 let gain = &self.gains[ti * h + k];
                 // S̄ = −(P Gᵀ)ᵀ P̄ (P Gᵀ)
                 let pg: Matrix4x2<f64> = p.fixed_columns::<2>(0).into_owned();

@@ -35,122 +35,15 @@ use crate::model::sensor::inverse2;
 use crate::model::{Control, SensorParams, UavLimits, UavState};
 use crate::plan::Plan;
 use crate::problem::Problem;
-use nalgebra::{Matrix2, Matrix4, Vector2};
+use nalgebra::{Matrix2, Vector2};
 
 /// Default node budget of the trees that are materialised or fully
 /// enumerated: 50 million nodes (`Σ_{k=1..H} B^k`). The paper tree at
 /// `H = 9` (12.1 M nodes) fits, `H = 10` (72.6 M) does not.
 pub const DEFAULT_NODE_BUDGET: u64 = 50_000_000;
 
-/// Packed symmetric 4×4 matrix: the upper triangle row by row,
-/// `(00, 01, 02, 03, 11, 12, 13, 22, 23, 33)`.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Sym4(pub [f64; 10]);
-
-/// Index of entry `(r, c)` of a [`Sym4`].
-#[inline]
-pub const fn sym_index(r: usize, c: usize) -> usize {
-    let (r, c) = if r <= c { (r, c) } else { (c, r) };
-    // Row offsets of the packed upper triangle: 0, 4, 7, 9.
-    const OFF: [usize; 4] = [0, 4, 7, 9];
-    OFF[r] + (c - r)
-}
-
-impl Sym4 {
-    /// Packs the upper triangle of `m`.
-    pub fn from_matrix(m: &Matrix4<f64>) -> Self {
-        let mut s = [0.0; 10];
-        for r in 0..4 {
-            for c in r..4 {
-                s[sym_index(r, c)] = m[(r, c)];
-            }
-        }
-        Sym4(s)
-    }
-
-    /// The full matrix.
-    pub fn to_matrix(&self) -> Matrix4<f64> {
-        Matrix4::from_fn(|r, c| self.0[sym_index(r, c)])
-    }
-
-    /// Entry `(r, c)`.
-    #[inline]
-    pub fn get(&self, r: usize, c: usize) -> f64 {
-        self.0[sym_index(r, c)]
-    }
-
-    /// Prediction `F P Fᵀ + Q` for `F = [[I, T I], [0, I]]`.
-    #[inline]
-    pub fn predict(&self, dt: f64, q: &Sym4) -> Sym4 {
-        let p = &self.0;
-        let q = &q.0;
-        let t2 = dt * dt;
-        Sym4([
-            p[0] + 2.0 * dt * p[2] + t2 * p[7] + q[0],
-            p[1] + dt * (p[3] + p[5]) + t2 * p[8] + q[1],
-            p[2] + dt * p[7] + q[2],
-            p[3] + dt * p[8] + q[3],
-            p[4] + 2.0 * dt * p[6] + t2 * p[9] + q[4],
-            p[5] + dt * p[8] + q[5],
-            p[6] + dt * p[9] + q[6],
-            p[7] + q[7],
-            p[8] + q[8],
-            p[9] + q[9],
-        ])
-    }
-
-    /// Measurement update of the prior `self` with the effective measurement
-    /// covariance `r = (r00, r01, r11)` of the position:
-    /// `P = Pp − K G Pp`, `K = Pp Gᵀ (G Pp Gᵀ + R)⁻¹`.
-    #[inline]
-    pub fn update(&self, r: [f64; 3]) -> Sym4 {
-        let p = &self.0;
-        let s00 = p[0] + r[0];
-        let s01 = p[1] + r[1];
-        let s11 = p[4] + r[2];
-        let inv = 1.0 / (s00 * s11 - s01 * s01);
-        let (i00, i01, i11) = (s11 * inv, -s01 * inv, s00 * inv);
-        // Column 0 and 1 of Pp (rows 0..4).
-        let c0 = [p[0], p[1], p[2], p[3]];
-        let c1 = [p[1], p[4], p[5], p[6]];
-        // Gain rows K_r = (c0_r, c1_r) · S⁻¹.
-        let mut k0 = [0.0; 4];
-        let mut k1 = [0.0; 4];
-        for r in 0..4 {
-            k0[r] = c0[r] * i00 + c1[r] * i01;
-            k1[r] = c0[r] * i01 + c1[r] * i11;
-        }
-        let e = |r: usize, c: usize, v: f64| v - (k0[r] * c0[c] + k1[r] * c1[c]);
-        Sym4([
-            e(0, 0, p[0]),
-            e(0, 1, p[1]),
-            e(0, 2, p[2]),
-            e(0, 3, p[3]),
-            e(1, 1, p[4]),
-            e(1, 2, p[5]),
-            e(1, 3, p[6]),
-            e(2, 2, p[7]),
-            e(2, 3, p[8]),
-            e(3, 3, p[9]),
-        ])
-    }
-
-    /// Cost `c(P)` of the objective kind.
-    #[inline]
-    pub fn cost(&self, kind: ObjectiveKind) -> f64 {
-        let p = &self.0;
-        match kind {
-            ObjectiveKind::Trace => p[0] + p[4] + p[7] + p[9],
-            ObjectiveKind::Position => p[0] + p[4],
-        }
-    }
-}
-
-/// Packs a symmetric 2×2 matrix as `(m00, m01, m11)`.
-#[inline]
-pub(crate) fn pack2(m: &Matrix2<f64>) -> [f64; 3] {
-    [m[(0, 0)], m[(0, 1)], m[(1, 1)]]
-}
+pub(crate) use crate::filter::sym4::pack2;
+pub use crate::filter::sym4::{Sym4, sym_index};
 
 /// A UAV of the tree.
 #[derive(Debug, Clone)]
