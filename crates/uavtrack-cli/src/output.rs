@@ -53,7 +53,7 @@ impl<'a> Evaluation<'a> {
             cost_name(self.scenario)
         );
         s.push('\n');
-        s.push_str(&step_table(self.scenario, self.plan, &self.step_costs));
+        s.push_str(&step_table(self.plan, &self.step_costs));
         s
     }
 }
@@ -84,7 +84,7 @@ fn header(scenario: &Scenario) -> String {
 }
 
 /// Per-step table: cost of the step and every UAV's control.
-fn step_table(scenario: &Scenario, plan: &Plan, step_costs: &[f64]) -> String {
+fn step_table(plan: &Plan, step_costs: &[f64]) -> String {
     let mut s = String::new();
     let _ = write!(s, "{:>4}  {:>12}", "step", "cost");
     for j in 0..plan.controls.len() {
@@ -104,7 +104,6 @@ fn step_table(scenario: &Scenario, plan: &Plan, step_costs: &[f64]) -> String {
         }
         s.push('\n');
     }
-    let _ = scenario;
     s
 }
 
@@ -170,7 +169,7 @@ impl PlanReport<'_> {
             o.evaluations
         );
         s.push('\n');
-        s.push_str(&step_table(self.scenario, &o.plan, &self.step_costs));
+        s.push_str(&step_table(&o.plan, &self.step_costs));
         if let Some(Value::Array(starts)) = o.details.get("starts") {
             s.push('\n');
             let _ = writeln!(

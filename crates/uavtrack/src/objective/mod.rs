@@ -111,11 +111,14 @@ impl NboObjective {
             })
             .collect();
         let targets = (0..nt)
-            .map(|i| TargetData {
-                model: problem.target_model(i),
-                q: Sym4::from_matrix(&problem.target_model(i).q),
-                cov0: Sym4::from_matrix(&problem.targets[i].cov),
-                positions: problem.nominal_positions(i),
+            .map(|i| {
+                let model = problem.target_model(i);
+                TargetData {
+                    q: Sym4::from_matrix(&model.q),
+                    model,
+                    cov0: Sym4::from_matrix(&problem.targets[i].cov),
+                    positions: problem.nominal_positions(i),
+                }
             })
             .collect();
         Self {
