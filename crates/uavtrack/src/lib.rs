@@ -17,13 +17,15 @@
 //! Layers: [`scenario`] reads and validates input, [`model`] and [`filter`]
 //! hold the physics, [`objective`] evaluates `J` and its exact gradient,
 //! [`solver`] holds the continuous solvers, [`search`] the discrete (tree)
-//! solvers, [`sim`] the closed loop; every solver is a [`planner::Planner`].
+//! solvers, [`minlp`] writes the discretised problem as a MINLP, [`sim`]
+//! the closed loop; every solver is a [`planner::Planner`].
 //! The library never prints and never touches files.
 
 #![deny(missing_docs)]
 
 pub mod error;
 pub mod filter;
+pub mod minlp;
 pub mod model;
 pub mod objective;
 pub mod plan;

@@ -6,7 +6,7 @@
 //! initial one; the closed loop builds a new one at every step.
 
 use crate::filter::ObjectiveKind;
-use crate::model::{SensorParams, TargetModel, UavLimits, UavState};
+use crate::model::{Physics, SensorParams, TargetModel, UavLimits, UavState};
 use nalgebra::{Matrix4, Vector4};
 
 /// One UAV: state, altitude, limits and sensor.
@@ -87,6 +87,13 @@ impl Problem {
     /// (`2 H` per UAV: acceleration and bank per step).
     pub fn dim(&self) -> usize {
         2 * self.horizon * self.uavs.len()
+    }
+
+    /// The physics of the problem (step length, gravity, environment): the
+    /// one UAV step and sensor observation every solver and the closed loop
+    /// use.
+    pub fn physics(&self) -> Physics {
+        Physics::new(self.dt, self.gravity)
     }
 
     /// The motion model of target `i`.

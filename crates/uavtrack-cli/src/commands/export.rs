@@ -3,7 +3,7 @@
 
 use crate::args::{BadInput, ScenarioArgs};
 use std::path::PathBuf;
-use uavtrack::search::export::{
+use uavtrack::minlp::{
     DEFAULT_EXPORT_NODE_BUDGET, ExportMethod, ExportOptions, minlp_lp_with_summary,
 };
 

@@ -1,12 +1,17 @@
 //! Packed symmetric 4×4 covariance and the Kalman steps on it.
 //!
-//! The hot loops (the objective's forward pass, the tree search) run the
-//! prediction and the update on the 10 distinct entries of the covariance:
-//! written out this way they take about half the instructions of the same
-//! steps on dense `Matrix4` storage.
+//! Every Kalman step of the program (objective, tree, bound, export, closed
+//! loop) runs the prediction and the update on the 10 distinct entries of
+//! the covariance: written out this way they take about half the
+//! instructions of the same steps on dense `Matrix4` storage, and the
+//! results are exactly symmetric.
 
 use crate::filter::ObjectiveKind;
-use nalgebra::{Matrix2, Matrix4};
+use crate::model::Sym2;
+use nalgebra::{Matrix4, Matrix4x2};
+
+/// Kalman gain `K` (4×2).
+pub type Gain = Matrix4x2<f64>;
 
 /// Packed symmetric 4×4 matrix: the upper triangle row by row,
 /// `(00, 01, 02, 03, 11, 12, 13, 22, 23, 33)`.
@@ -15,7 +20,7 @@ pub struct Sym4(pub [f64; 10]);
 
 /// Index of entry `(r, c)` of a [`Sym4`].
 #[inline]
-pub const fn sym_index(r: usize, c: usize) -> usize {
+pub(crate) const fn sym_index(r: usize, c: usize) -> usize {
     let (r, c) = if r <= c { (r, c) } else { (c, r) };
     // Row offsets of the packed upper triangle: 0, 4, 7, 9.
     const OFF: [usize; 4] = [0, 4, 7, 9];
@@ -66,16 +71,28 @@ impl Sym4 {
     }
 
     /// Measurement update of the prior `self` with the effective measurement
-    /// covariance `r = (r00, r01, r11)` of the position:
-    /// `P = Pp − K G Pp`, `K = Pp Gᵀ (G Pp Gᵀ + R)⁻¹`.
+    /// covariance `r_eff` of the position ([`crate::filter::Fusion`]):
+    /// `P = Pp − K G Pp`, `K = Pp Gᵀ (G Pp Gᵀ + R_eff)⁻¹`; `None` (no UAV
+    /// sees the target) leaves the prior unchanged.
     #[inline]
-    pub fn update(&self, r: [f64; 3]) -> Sym4 {
-        self.update_with_gain(r).0
+    pub fn update(&self, r_eff: Option<Sym2>) -> Sym4 {
+        match r_eff {
+            Some(r) => self.update_with_gain_of(r).0,
+            None => *self,
+        }
     }
 
-    /// [`Sym4::update`], also returning the gain `K` (4×2).
+    /// [`Sym4::update`], also returning the gain `K` (zero without update).
     #[inline]
-    pub fn update_with_gain(&self, r: [f64; 3]) -> (Sym4, nalgebra::Matrix4x2<f64>) {
+    pub fn update_with_gain(&self, r_eff: Option<Sym2>) -> (Sym4, Gain) {
+        match r_eff {
+            Some(r) => self.update_with_gain_of(r),
+            None => (*self, Gain::zeros()),
+        }
+    }
+
+    #[inline]
+    fn update_with_gain_of(&self, r: Sym2) -> (Sym4, Gain) {
         let p = &self.0;
         let s00 = p[0] + r[0];
         let s01 = p[1] + r[1];
@@ -105,11 +122,12 @@ impl Sym4 {
             e(2, 3, p[8]),
             e(3, 3, p[9]),
         ]);
-        let gain = nalgebra::Matrix4x2::new(k0[0], k1[0], k0[1], k1[1], k0[2], k1[2], k0[3], k1[3]);
+        let gain = Gain::new(k0[0], k1[0], k0[1], k1[1], k0[2], k1[2], k0[3], k1[3]);
         (post, gain)
     }
 
-    /// Cost `c(P)` of the objective kind.
+    /// Cost `c(P)` of the objective kind: `tr(P)` or `tr(G P Gᵀ)` (the one
+    /// evaluation of the objective's cost).
     #[inline]
     pub fn cost(&self, kind: ObjectiveKind) -> f64 {
         let p = &self.0;
@@ -118,10 +136,4 @@ impl Sym4 {
             ObjectiveKind::Position => p[0] + p[4],
         }
     }
-}
-
-/// Packs a symmetric 2×2 matrix as `(m00, m01, m11)`.
-#[inline]
-pub fn pack2(m: &Matrix2<f64>) -> [f64; 3] {
-    [m[(0, 0)], m[(0, 1)], m[(1, 1)]]
 }

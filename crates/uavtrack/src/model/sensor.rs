@@ -37,14 +37,9 @@ impl Default for SensorParams {
     }
 }
 
-/// Measurement covariance, its inverse and what the adjoint needs.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Measurement {
-    /// `R` (m²).
-    pub cov: Matrix2<f64>,
-    /// `R⁻¹`.
-    pub info: Matrix2<f64>,
-}
+/// A symmetric 2×2 matrix packed as `(m₀₀, m₀₁, m₁₁)` (the sensor's `R`
+/// and `R⁻¹`, the fused `R_eff`).
+pub type Sym2 = [f64; 3];
 
 impl SensorParams {
     /// Standard deviations `(σ_a, σ_c)` at slant range `rho`.
@@ -56,29 +51,28 @@ impl SensorParams {
         )
     }
 
-    /// `R` for ground offset `d` (UAV → target) at altitude `h`.
+    /// The measurement covariance `R` (m², packed) for ground offset `d`
+    /// (UAV → target, m) at altitude `h` (m): the one computation of `R`.
     #[inline]
-    pub fn covariance(&self, d: Vector2<f64>, h: f64) -> Matrix2<f64> {
+    pub fn noise(&self, d: Vector2<f64>, h: f64) -> Sym2 {
         let rho2 = d.norm_squared() + h * h;
         let (sa, sc) = self.sigmas(rho2.sqrt());
         let a = sc * sc;
         let m = (sa * sa - a) / rho2;
-        Matrix2::new(
-            a + m * d.x * d.x,
-            m * d.x * d.y,
-            m * d.x * d.y,
-            a + m * d.y * d.y,
-        )
+        [a + m * d.x * d.x, m * d.x * d.y, a + m * d.y * d.y]
     }
 
-    /// `R` and `R⁻¹` for ground offset `d` at altitude `h`.
+    /// The information `R⁻¹` (1/m², packed) for ground offset `d` at
+    /// altitude `h`.
     #[inline]
-    pub fn measurement(&self, d: Vector2<f64>, h: f64) -> Measurement {
-        let cov = self.covariance(d, h);
-        Measurement {
-            cov,
-            info: inverse2(&cov),
-        }
+    pub fn information(&self, d: Vector2<f64>, h: f64) -> Sym2 {
+        inverse_sym2(self.noise(d, h))
+    }
+
+    /// [`Self::noise`] as a full matrix.
+    #[inline]
+    pub fn covariance(&self, d: Vector2<f64>, h: f64) -> Matrix2<f64> {
+        unpack2(self.noise(d, h))
     }
 
     /// Gradient of a scalar `J` with respect to the offset `d`, given
@@ -101,16 +95,22 @@ impl SensorParams {
     }
 }
 
-/// Inverse of a 2×2 matrix by the adjugate (no pivoting needed for the SPD
-/// matrices this crate inverts).
+/// Inverse of a packed symmetric positive definite 2×2 matrix by the
+/// adjugate (no pivoting needed for the SPD matrices this crate inverts).
 #[inline]
-pub fn inverse2(m: &Matrix2<f64>) -> Matrix2<f64> {
-    let det = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
-    let inv = 1.0 / det;
-    Matrix2::new(
-        m[(1, 1)] * inv,
-        -m[(0, 1)] * inv,
-        -m[(1, 0)] * inv,
-        m[(0, 0)] * inv,
-    )
+pub(crate) fn inverse_sym2(w: Sym2) -> Sym2 {
+    let inv = 1.0 / (w[0] * w[2] - w[1] * w[1]);
+    [w[2] * inv, -w[1] * inv, w[0] * inv]
+}
+
+/// The full matrix of a packed symmetric 2×2.
+#[inline]
+pub fn unpack2(w: Sym2) -> Matrix2<f64> {
+    Matrix2::new(w[0], w[1], w[1], w[2])
+}
+
+/// Packs a symmetric 2×2 matrix as `(m₀₀, m₀₁, m₁₁)`.
+#[inline]
+pub fn pack2(m: &Matrix2<f64>) -> Sym2 {
+    [m[(0, 0)], m[(0, 1)], m[(1, 1)]]
 }

@@ -11,7 +11,9 @@
 //! V' = clamp(V + a T, V_min, V_max)
 //! ```
 //!
-//! Position and heading use the speed *before* the step.
+//! Position and heading use the speed *before* the step. The step itself
+//! is [`crate::model::Physics::step`] (the one copy, shared by every part of
+//! the program); this file holds the state and control types.
 
 /// Kinematic state of one UAV.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -46,34 +48,6 @@ pub struct Control {
     pub accel: f64,
     /// Bank angle (rad).
     pub bank: f64,
-}
-
-impl UavState {
-    /// The state after one step of length `dt` under `u` (gravity `g`).
-    #[inline]
-    pub fn step(&self, u: Control, limits: &UavLimits, dt: f64, g: f64) -> UavState {
-        let (s, c) = self.heading.sin_cos();
-        UavState {
-            x: self.x + self.speed * dt * c,
-            y: self.y + self.speed * dt * s,
-            speed: (self.speed + u.accel * dt).clamp(limits.speed_min, limits.speed_max),
-            heading: self.heading + g * dt * u.bank.tan() / self.speed,
-        }
-    }
-
-    /// The state after one step flown at an explicitly given next speed
-    /// (the speeds-as-variables formulation: no clamp, the next speed is a
-    /// decision variable).
-    #[inline]
-    pub fn step_to_speed(&self, next_speed: f64, bank: f64, dt: f64, g: f64) -> UavState {
-        let (s, c) = self.heading.sin_cos();
-        UavState {
-            x: self.x + self.speed * dt * c,
-            y: self.y + self.speed * dt * s,
-            speed: next_speed,
-            heading: self.heading + g * dt * bank.tan() / self.speed,
-        }
-    }
 }
 
 impl UavLimits {

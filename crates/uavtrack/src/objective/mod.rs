@@ -28,11 +28,11 @@
 //! speeds `(V_{k+1}, φ_k)`, in which `J` is smooth and the speed envelope
 //! becomes linear constraints (see [`crate::solver`]).
 
-use crate::filter::{ObjectiveKind, Sym4};
-use crate::model::sensor::inverse2;
-use crate::model::{SensorParams, TargetModel, UavLimits, UavState};
+use crate::filter::{Fusion, Gain, ObjectiveKind, Sym4};
+use crate::model::sensor::{inverse_sym2, unpack2};
+use crate::model::{Physics, SensorParams, Sym2, TargetModel, UavLimits, UavState};
 use crate::problem::Problem;
-use nalgebra::{Matrix2, Matrix4, Matrix4x2, Vector2};
+use nalgebra::{Matrix4, Matrix4x2, Vector2};
 
 /// Meaning of the flat decision vector `x` (pairs per UAV `j` and step `k`,
 /// index `(j H + k) 2`).
@@ -57,8 +57,9 @@ struct UavData {
 #[derive(Debug, Clone)]
 struct TargetData {
     model: TargetModel,
-    /// `Q` and `P_0`, packed.
-    q: Sym4,
+    /// `F` (for the adjoint).
+    f: Matrix4<f64>,
+    /// `P_0`, packed.
     cov0: Sym4,
     /// Nominal positions at steps 1..=H.
     positions: Vec<Vector2<f64>>,
@@ -68,8 +69,8 @@ struct TargetData {
 #[derive(Debug, Clone)]
 pub struct NboObjective {
     h: usize,
-    dt: f64,
-    g: f64,
+    physics: Physics,
+    fusion: Fusion,
     kind: ObjectiveKind,
     weight: Matrix4<f64>,
     uavs: Vec<UavData>,
@@ -83,12 +84,12 @@ pub struct NboObjective {
     trig: Vec<[f64; 3]>,
     /// Offsets `d = p − (x, y)`, per (target, step, UAV).
     offsets: Vec<Vector2<f64>>,
-    /// `R⁻¹` per (target, step, UAV).
-    infos: Vec<Matrix2<f64>>,
+    /// Sensor terms ([`Fusion::term`]) per (target, step, UAV).
+    terms: Vec<Option<Sym2>>,
     /// Posteriors per (target, step).
     posts: Vec<Sym4>,
     /// Gains per (target, step).
-    gains: Vec<Matrix4x2<f64>>,
+    gains: Vec<Gain>,
     /// Per-step cost `Σ_i c(P_{i,k})`.
     step_costs: Vec<f64>,
     /// `∂J/∂(x, y)` per UAV and step 1..=H (index k-1).
@@ -114,7 +115,7 @@ impl NboObjective {
             .map(|i| {
                 let model = problem.target_model(i);
                 TargetData {
-                    q: Sym4::from_matrix(&model.q),
+                    f: model.f(),
                     model,
                     cov0: Sym4::from_matrix(&problem.targets[i].cov),
                     positions: problem.nominal_positions(i),
@@ -123,19 +124,19 @@ impl NboObjective {
             .collect();
         Self {
             h,
-            dt: problem.dt,
-            g: problem.gravity,
+            physics: problem.physics(),
+            fusion: Fusion::new(nu),
             kind: problem.objective,
-            weight: problem.objective.weight(),
+            weight: Matrix4::from_diagonal(&problem.objective.weight().into()),
             uavs,
             targets,
             states: vec![problem.uavs[0].state; nu * (h + 1)],
             free: vec![true; nu * h],
             trig: vec![[0.0; 3]; nu * h],
             offsets: vec![Vector2::zeros(); nt * h * nu],
-            infos: vec![Matrix2::zeros(); nt * h * nu],
+            terms: vec![None; nt * h * nu],
             posts: vec![Sym4::default(); nt * h],
-            gains: vec![Matrix4x2::zeros(); nt * h],
+            gains: vec![Gain::zeros(); nt * h],
             step_costs: vec![0.0; h],
             pos_bar: vec![Vector2::zeros(); nu * h],
         }
@@ -170,7 +171,7 @@ impl NboObjective {
     /// `J(x)`.
     pub fn value(&mut self, x: &[f64], param: Parametrization) -> f64 {
         debug_assert_eq!(x.len(), self.dim());
-        self.rollout(x, param);
+        self.rollout(x, param, false);
         self.filter_forward(false)
     }
 
@@ -187,7 +188,7 @@ impl NboObjective {
     ) -> f64 {
         debug_assert_eq!(x.len(), self.dim());
         debug_assert_eq!(grad.len(), self.dim());
-        self.rollout(x, param);
+        self.rollout(x, param, true);
         let j = self.filter_forward(true);
         self.filter_backward();
         self.kinematics_backward(param, grad);
@@ -202,7 +203,7 @@ impl NboObjective {
             let mut v = uav.init.speed;
             for k in 0..h {
                 let i = (j * h + k) * 2;
-                v = (v + u[i] * self.dt).clamp(uav.limits.speed_min, uav.limits.speed_max);
+                v = uav.limits.speed_after(v, u[i], self.physics.dt).0;
                 z[i] = v;
                 z[i + 1] = u[i + 1];
             }
@@ -218,47 +219,46 @@ impl NboObjective {
             let amax = uav.limits.accel_max;
             for k in 0..h {
                 let i = (j * h + k) * 2;
-                u[i] = ((z[i] - v) / self.dt).clamp(-amax, amax);
+                u[i] = ((z[i] - v) / self.physics.dt).clamp(-amax, amax);
                 u[i + 1] = z[i + 1];
                 v = z[i];
             }
         }
     }
 
-    fn rollout(&mut self, x: &[f64], param: Parametrization) {
-        let (h, dt, g) = (self.h, self.dt, self.g);
+    /// The UAV trajectories of `x`; `adjoint` also keeps the clamp states
+    /// and the trigonometry for the backward pass.
+    fn rollout(&mut self, x: &[f64], param: Parametrization, adjoint: bool) {
+        let (h, dt) = (self.h, self.physics.dt);
         for (j, uav) in self.uavs.iter().enumerate() {
             let base = j * (h + 1);
             let mut s = uav.init;
             self.states[base] = s;
             for k in 0..h {
                 let i = (j * h + k) * 2;
-                let (sn, cs) = s.heading.sin_cos();
                 let tb = x[i + 1].tan();
-                self.trig[j * h + k] = [sn, cs, tb];
                 let next_speed = match param {
                     Parametrization::Controls => {
-                        let pre = s.speed + x[i] * dt;
-                        self.free[j * h + k] =
-                            pre >= uav.limits.speed_min && pre <= uav.limits.speed_max;
-                        pre.clamp(uav.limits.speed_min, uav.limits.speed_max)
+                        let (v, free) = uav.limits.speed_after(s.speed, x[i], dt);
+                        if adjoint {
+                            self.free[j * h + k] = free;
+                        }
+                        v
                     }
                     Parametrization::Speeds => x[i],
                 };
-                // The step of `UavState::step`, with the trigonometry kept.
-                s = UavState {
-                    x: s.x + s.speed * dt * cs,
-                    y: s.y + s.speed * dt * sn,
-                    speed: next_speed,
-                    heading: s.heading + g * dt * tb / s.speed,
-                };
+                let (next, trig) = self.physics.step(&s, next_speed, tb);
+                if adjoint {
+                    self.trig[j * h + k] = [trig.sin_heading, trig.cos_heading, tb];
+                }
+                s = next;
                 self.states[base + k + 1] = s;
             }
         }
     }
 
-    /// Forward Kalman recursion; `adjoint` also stores what the backward
-    /// pass needs (`R⁻¹` of single-UAV problems).
+    /// Forward Kalman recursion; `adjoint` also stores the gains for the
+    /// backward pass.
     fn filter_forward(&mut self, adjoint: bool) -> f64 {
         let (h, nu) = (self.h, self.uavs.len());
         self.step_costs.iter_mut().for_each(|c| *c = 0.0);
@@ -266,34 +266,37 @@ impl NboObjective {
         for (ti, t) in self.targets.iter().enumerate() {
             let mut p = t.cov0;
             for k in 0..h {
-                let pp = p.predict(self.dt, &t.q);
+                let pp = t.model.predict(&p);
                 let tp = t.positions[k];
+                let base = (ti * h + k) * nu;
+                // The sensor terms of the UAVs (see `Fusion`): `R` with one
+                // UAV, `R⁻¹` with several, `None` where a UAV does not see
+                // the target; kept with the offsets for the adjoint.
                 let r_eff = if nu == 1 {
-                    let s = &self.states[k + 1];
-                    let d = tp - Vector2::new(s.x, s.y);
-                    let u = &self.uavs[0];
-                    let cov = u.sensor.covariance(d, u.altitude);
-                    let idx = (ti * h + k) * nu;
-                    self.offsets[idx] = d;
+                    // `self.fusion` is `Fusion::SINGLE` here; the constant
+                    // lets the compiler drop the fusion's branches.
+                    let fusion = Fusion::SINGLE;
+                    let (u, s) = (&self.uavs[0], &self.states[k + 1]);
+                    let pos = Vector2::new(s.x, s.y);
+                    let term = fusion.term(self.physics.observe(&u.sensor, u.altitude, pos, tp));
                     if adjoint {
-                        self.infos[idx] = inverse2(&cov);
+                        self.offsets[base] = tp - pos;
+                        self.terms[base] = term;
                     }
-                    cov
+                    fusion.r_eff(std::iter::once(term))
                 } else {
-                    let mut info = Matrix2::zeros();
                     for (j, u) in self.uavs.iter().enumerate() {
                         let s = &self.states[j * (h + 1) + k + 1];
-                        let d = tp - Vector2::new(s.x, s.y);
-                        let rinv = inverse2(&u.sensor.covariance(d, u.altitude));
-                        let idx = (ti * h + k) * nu + j;
-                        self.offsets[idx] = d;
-                        self.infos[idx] = rinv;
-                        info += rinv;
+                        let pos = Vector2::new(s.x, s.y);
+                        self.offsets[base + j] = tp - pos;
+                        self.terms[base + j] = self
+                            .fusion
+                            .term(self.physics.observe(&u.sensor, u.altitude, pos, tp));
                     }
-                    inverse2(&info)
+                    self.fusion
+                        .r_eff(self.terms[base..base + nu].iter().copied())
                 };
-                let (post, gain) =
-                    pp.update_with_gain([r_eff[(0, 0)], r_eff[(0, 1)], r_eff[(1, 1)]]);
+                let (post, gain) = pp.update_with_gain(r_eff);
                 p = post;
                 self.posts[ti * h + k] = p;
                 if adjoint {
@@ -311,7 +314,7 @@ impl NboObjective {
         let (h, nu) = (self.h, self.uavs.len());
         self.pos_bar.iter_mut().for_each(|v| *v = Vector2::zeros());
         for (ti, t) in self.targets.iter().enumerate() {
-            let f = &t.model.f;
+            let f = &t.f;
             let mut pbar = Matrix4::zeros();
             for k in (0..h).rev() {
                 pbar += self.weight;
@@ -322,7 +325,15 @@ impl NboObjective {
                 let sbar = -(pg.transpose() * pbar * pg);
                 for j in 0..nu {
                     let idx = (ti * h + k) * nu + j;
-                    let rinv = &self.infos[idx];
+                    // A UAV that does not see the target has no `R` term.
+                    let Some(term) = self.terms[idx] else {
+                        continue;
+                    };
+                    let rinv = unpack2(if self.fusion.is_single() {
+                        inverse_sym2(term)
+                    } else {
+                        term
+                    });
                     let rbar = -(rinv * sbar * rinv);
                     let u = &self.uavs[j];
                     let gd = u
@@ -344,7 +355,7 @@ impl NboObjective {
     }
 
     fn kinematics_backward(&self, param: Parametrization, grad: &mut [f64]) {
-        let (h, dt, g) = (self.h, self.dt, self.g);
+        let (h, dt, g) = (self.h, self.physics.dt, self.physics.gravity);
         for j in 0..self.uavs.len() {
             let (mut xb, mut yb, mut thb, mut vb) = (0.0, 0.0, 0.0, 0.0);
             for k in (0..h).rev() {

@@ -45,6 +45,7 @@
 //! target's nominal position is at least `|p − c_k| − r_k`.
 
 use super::tree::{ActionTree, Sym4};
+use crate::model::sensor::inverse_sym2;
 use crate::model::{SensorParams, UavState};
 use nalgebra::Vector2;
 
@@ -84,12 +85,14 @@ impl ActionTree {
             // Intervals of heading offset and speed at step m.
             l += tlo / if tlo >= 0.0 { hi } else { lo };
             up += thi / if thi >= 0.0 { lo } else { hi };
-            lo = (lo + amin * dt).clamp(lim.speed_min, lim.speed_max);
-            hi = (hi + amax * dt).clamp(lim.speed_min, lim.speed_max);
+            lo = lim.speed_after(lo, amin, dt).0;
+            hi = lim.speed_after(hi, amax, dt).0;
             let (sn, cs) = (s.heading + 0.5 * (l + up)).sin_cos();
             let w = (0.5 * (up - l)).min(std::f64::consts::PI);
             let (vh, dv) = (0.5 * (lo + hi), 0.5 * (hi - lo));
-            c += Vector2::new(cs, sn) * (vh * dt);
+            // The centre moves with the displacement of the mid-point speed
+            // and heading (the one position update of the physics).
+            c += self.physics.displacement(vh, sn, cs);
             r += dt * (dv + vh * 2.0 * (0.5 * w).sin());
             let k = m + 1;
             let rr = r + DISTANCE_MARGIN * (1.0 + c.norm());
@@ -128,7 +131,7 @@ impl ActionTree {
             for (i, t) in self.targets.iter().enumerate() {
                 let p = scratch[i]
                     .predict(self.dt, &t.q)
-                    .update(inverse_info(info(k, i)));
+                    .update(Some(inverse_sym2(info(k, i))));
                 lb += p.cost(self.kind).max(root.step[k * nt + i]);
                 scratch[i] = p;
             }
@@ -177,13 +180,6 @@ pub(crate) fn info_bound(sensor: &SensorParams, h2: f64, v: Vector2<f64>, r: f64
     [u2 + du * dx * dx, du * dx * dy, u2 + du * dy * dy]
 }
 
-/// `W⁻¹` of a packed symmetric positive definite 2×2 `W`.
-#[inline]
-pub(crate) fn inverse_info(w: [f64; 3]) -> [f64; 3] {
-    let inv = 1.0 / (w[0] * w[2] - w[1] * w[1]);
-    [w[2] * inv, -w[1] * inv, w[0] * inv]
-}
-
 /// Per-depth bound from the root, valid for every node of a depth.
 #[derive(Debug, Clone)]
 pub(crate) struct RootBound {
@@ -225,7 +221,7 @@ impl RootBound {
             for k in 2..=h {
                 p = p
                     .predict(tree.dt, &t.q)
-                    .update(inverse_info(iota[(k - 2) * nt + i]));
+                    .update(Some(inverse_sym2(iota[(k - 2) * nt + i])));
                 step[k * nt + i] = p.cost(tree.kind);
             }
         }

@@ -11,7 +11,7 @@
 
 use super::bound::RootBound;
 use super::tree::{ActionTree, Sym4};
-use crate::model::UavState;
+use crate::model::{Sym2, UavState};
 use nalgebra::Vector2;
 
 /// The children of one node, with their look-ahead posteriors and costs.
@@ -24,7 +24,7 @@ pub(crate) struct Children {
     /// Their positions at step `depth + 1`.
     pub unext: Vec<Vector2<f64>>,
     /// Sensor terms at step `depth + 1`, index `(j A + a) n_target + i`.
-    uterm: Vec<[f64; 3]>,
+    uterm: Vec<Option<Sym2>>,
     /// Information bounds, index `((j A + a) S + (k − depth − 2)) n_target + i`
     /// with `S = H − depth − 1` future steps.
     uiota: Vec<[f64; 3]>,
@@ -57,7 +57,7 @@ pub(crate) fn children_bytes(tree: &ActionTree) -> u64 {
         tree.branching as u64,
         tree.h as u64,
     );
-    let per_uav_action = 32 + 16 + nt * 24 + h * nt * 24;
+    let per_uav_action = 32 + 16 + nt * 32 + h * nt * 24;
     let per_child = nt * 80 + 8 + 8 + 1 + 4;
     n * a * per_uav_action + b * per_child
 }
@@ -97,7 +97,7 @@ impl Children {
             depth: 0,
             ustate: vec![tree.uavs[0].init; n * a],
             unext: vec![Vector2::zeros(); n * a],
-            uterm: vec![[0.0; 3]; n * a * nt],
+            uterm: vec![None; n * a * nt],
             uiota: vec![[0.0; 3]; n * a * h * nt],
             iota_ready: false,
             preds: vec![Sym4::default(); nt],

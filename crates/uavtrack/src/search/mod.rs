@@ -34,7 +34,6 @@ pub mod beam;
 pub mod bound;
 pub mod exact;
 mod expand;
-pub mod export;
 pub mod hybrid;
 pub mod planners;
 pub mod prune;

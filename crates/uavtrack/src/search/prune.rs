@@ -107,7 +107,7 @@ pub(crate) struct PNode {
     /// Branch cost `Σ tr(R)` from the root.
     pub branch_cost: f64,
     /// Effective measurement covariance per target (`(Σ_j R_j⁻¹)⁻¹`).
-    pub r_eff: Vec<[f64; 3]>,
+    pub r_eff: Vec<Option<[f64; 3]>>,
     /// Whether the node lies on a root-to-leaf path of length `H`.
     pub survives: bool,
 }

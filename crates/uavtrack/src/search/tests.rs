@@ -319,7 +319,7 @@ proptest! {
 }
 
 /// Direct implementation of PrunMethod-A/B (spec §4) over explicit action
-/// sequences: positions by rolling out [`UavState::step`], scores from
+/// sequences: positions by rolling out [`crate::model::Physics::step_control`], scores from
 /// [`crate::model::SensorParams::covariance`], leaves scored by
 /// [`NboObjective`].
 fn reference_prune(p: &Problem, tree: &ActionTree, rule: PruneRule, k: usize) -> (Vec<usize>, f64) {
@@ -332,7 +332,7 @@ fn reference_prune(p: &Problem, tree: &ActionTree, rule: PruneRule, k: usize) ->
         let mut s = u.state;
         for &act in seq {
             let aj = (act / a.pow((n - 1 - j) as u32)) % a;
-            s = s.step(disc.action(aj), &u.limits, p.dt, p.gravity);
+            s = p.physics().step_control(&s, disc.action(aj), &u.limits);
         }
         s
     };
@@ -497,7 +497,7 @@ proptest! {
             // Points in the disc, including its boundary.
             let rad = r * t.sqrt().max(if t > 0.9 { 1.0 } else { 0.0 });
             let pos = centre + nalgebra::Vector2::new(ang.cos(), ang.sin()) * rad;
-            let info = sensor.measurement(target - pos, alt).info;
+            let info = crate::model::sensor::unpack2(sensor.information(target - pos, alt));
             let diff = um - info;
             let eig = diff.symmetric_eigenvalues();
             let scale = info.norm();
@@ -638,7 +638,7 @@ fn parse_lp(text: &str) -> ParsedLp {
 /// leaf's exact solution satisfies every constraint with objective J*.
 #[test]
 fn exported_minlp_is_well_formed_and_contains_the_optimum() {
-    use super::export::{ExportMethod, ExportOptions, minlp_lp_with_summary};
+    use crate::minlp::{ExportMethod, ExportOptions, minlp_lp_with_summary};
     use std::collections::HashMap;
     let mut cases: Vec<(Problem, ExportMethod)> = Vec::new();
     let mut paper = Scenario::preset("paper")
@@ -757,14 +757,13 @@ fn exported_minlp_is_well_formed_and_contains_the_optimum() {
             val.insert(format!("v_{}_{new_id}", d + 1), 1.0);
             let node = &level[path_idx[d]];
             for (j, u) in p.uavs.iter().enumerate() {
-                states[j] = states[j].step(
+                states[j] = p.physics().step_control(
+                    &states[j],
                     p.discrete
                         .as_ref()
                         .unwrap()
                         .action(tree.uav_action(node.action as usize, j)),
                     &u.limits,
-                    p.dt,
-                    p.gravity,
                 );
             }
             assert_eq!(states, node.states);
@@ -776,7 +775,8 @@ fn exported_minlp_is_well_formed_and_contains_the_optimum() {
             let means = p.nominal_means(i);
             let mut cov = p.targets[i].cov;
             for k in 1..=h {
-                let pp = model.f * cov * model.f.transpose() + model.q;
+                let f = model.f();
+                let pp = f * cov * f.transpose() + model.q().to_matrix();
                 let m = pp.try_inverse().unwrap();
                 let node = &et.levels[k - 1][path_idx[k - 1]];
                 let mut w = nalgebra::Matrix2::zeros();
@@ -785,7 +785,7 @@ fn exported_minlp_is_well_formed_and_contains_the_optimum() {
                         means[k - 1][0] - node.states[j].x,
                         means[k - 1][1] - node.states[j].y,
                     );
-                    w += u.sensor.measurement(d, u.altitude).info;
+                    w += crate::model::sensor::unpack2(u.sensor.information(d, u.altitude));
                 }
                 let mut a = m;
                 for r in 0..2 {
@@ -794,7 +794,10 @@ fn exported_minlp_is_well_formed_and_contains_the_optimum() {
                     }
                 }
                 cov = a.try_inverse().unwrap();
-                j_total += p.objective.cost(&cov);
+                j_total += match p.objective {
+                    crate::filter::ObjectiveKind::Trace => cov.trace(),
+                    crate::filter::ObjectiveKind::Position => cov[(0, 0)] + cov[(1, 1)],
+                };
                 for rc in RC.iter() {
                     let (r, c) = (rc.as_bytes()[0] - b'0', rc.as_bytes()[1] - b'0');
                     let (r, c) = (r as usize, c as usize);
@@ -852,7 +855,7 @@ fn exported_minlp_is_well_formed_and_contains_the_optimum() {
 
 #[test]
 fn export_over_the_node_budget_is_refused() {
-    use super::export::{ExportMethod, ExportOptions, minlp_lp};
+    use crate::minlp::{ExportMethod, ExportOptions, minlp_lp};
     let p = Scenario::preset("paper").unwrap().problem;
     let e = minlp_lp(&p, &ExportOptions::new(ExportMethod::Full)).unwrap_err();
     assert!(

@@ -24,26 +24,25 @@
 //! 0, is reported).
 //!
 //! The covariances are kept packed ([`Sym4`]) and propagated with the
-//! structure of `F = [[I, T I], [0, I]]`; the arithmetic of the UAV
-//! kinematics and the sensor model is the one of
-//! [`crate::objective::NboObjective`], so the objective of a leaf agrees with
-//! `NboObjective::value` of its plan to rounding (≈ 1e-15 relative).
+//! structure of `F = [[I, T I], [0, I]]`; the UAV step, the sensor model,
+//! the fusion and the Kalman step are the ones of
+//! [`crate::objective::NboObjective`] ([`crate::model::Physics`],
+//! [`crate::filter::Fusion`], [`Sym4`]), so the objective of a leaf agrees
+//! with `NboObjective::value` of its plan to rounding (≈ 1e-15 relative).
 
 use crate::error::InputError;
-use crate::filter::ObjectiveKind;
-use crate::model::sensor::inverse2;
-use crate::model::{Control, SensorParams, UavLimits, UavState};
+use crate::filter::{Fusion, ObjectiveKind};
+use crate::model::{Control, Physics, SensorParams, Sym2, UavLimits, UavState};
 use crate::plan::Plan;
 use crate::problem::Problem;
-use nalgebra::{Matrix2, Vector2};
+use nalgebra::Vector2;
 
 /// Default node budget of the trees that are materialised or fully
 /// enumerated: 50 million nodes (`Σ_{k=1..H} B^k`). The paper tree at
 /// `H = 9` (12.1 M nodes) fits, `H = 10` (72.6 M) does not.
 pub const DEFAULT_NODE_BUDGET: u64 = 50_000_000;
 
-pub(crate) use crate::filter::sym4::pack2;
-pub use crate::filter::sym4::{Sym4, sym_index};
+pub use crate::filter::sym4::Sym4;
 
 /// A UAV of the tree.
 #[derive(Debug, Clone)]
@@ -71,6 +70,10 @@ pub(crate) struct TreeTarget {
 pub struct ActionTree {
     pub(crate) h: usize,
     pub(crate) dt: f64,
+    /// The UAV step and the sensor observation.
+    pub(crate) physics: Physics,
+    /// How the UAVs' measurements are fused.
+    pub(crate) fusion: Fusion,
     pub(crate) kind: ObjectiveKind,
     /// Actions per UAV, `A = M N`.
     pub(crate) n_act: usize,
@@ -131,9 +134,13 @@ impl ActionTree {
                     ),
                 )
             })? as usize;
-        let (dt, g) = (problem.dt, problem.gravity);
+        let physics = problem.physics();
+        let dt = physics.dt;
         let controls: Vec<Control> = (0..a).map(|i| disc.action(i)).collect();
-        let turn = controls.iter().map(|c| g * dt * c.bank.tan()).collect();
+        let turn = controls
+            .iter()
+            .map(|c| physics.turn(c.bank.tan()))
+            .collect();
         let fold = |v: &[f64]| {
             v.iter()
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
@@ -142,7 +149,10 @@ impl ActionTree {
         };
         let accel_range = fold(&disc.accels);
         let bank_range = fold(&disc.banks);
-        let turn_range = (g * dt * bank_range.0.tan(), g * dt * bank_range.1.tan());
+        let turn_range = (
+            physics.turn(bank_range.0.tan()),
+            physics.turn(bank_range.1.tan()),
+        );
         let uavs = problem
             .uavs
             .iter()
@@ -157,7 +167,7 @@ impl ActionTree {
             .map(|i| {
                 let model = problem.target_model(i);
                 TreeTarget {
-                    q: Sym4::from_matrix(&model.q),
+                    q: *model.q(),
                     p0: Sym4::from_matrix(&problem.targets[i].cov),
                     positions: problem.nominal_positions(i),
                 }
@@ -176,6 +186,8 @@ impl ActionTree {
         Ok(Self {
             h: problem.horizon,
             dt,
+            physics,
+            fusion: Fusion::new(n),
             kind: problem.objective,
             n_act: a,
             branching,
@@ -243,71 +255,72 @@ impl ActionTree {
         Plan { controls }
     }
 
-    /// UAV state after one step with action `a` (the arithmetic of
-    /// [`UavState::step`], with `g T tan φ` pre-computed).
+    /// UAV state after one step with action `a` from `s`, whose next
+    /// position is `next` ([`Physics::complete_step`] with the clamped speed
+    /// and `g T tan φ` pre-computed).
     #[inline]
     pub(crate) fn step(&self, s: &UavState, next: Vector2<f64>, j: usize, a: usize) -> UavState {
         let lim = &self.uavs[j].limits;
-        UavState {
-            x: next.x,
-            y: next.y,
-            speed: (s.speed + self.controls[a].accel * self.dt).clamp(lim.speed_min, lim.speed_max),
-            heading: s.heading + self.turn[a] / s.speed,
-        }
+        let (v, _) = lim.speed_after(s.speed, self.controls[a].accel, self.dt);
+        self.physics.complete_step(s, next, v, self.turn[a])
     }
 
     /// Position one step after `s` (it does not depend on the action).
     #[inline]
     pub(crate) fn next_position(&self, s: &UavState) -> Vector2<f64> {
-        let (sn, cs) = s.heading.sin_cos();
-        Vector2::new(s.x + s.speed * self.dt * cs, s.y + s.speed * self.dt * sn)
+        self.physics.next_position(s).0
     }
 
-    /// Sensor term of UAV `j` at `pos` for target `i` at step `k` (1-based):
-    /// `R` when there is one UAV, `R⁻¹` otherwise (packed).
+    /// Sensor term ([`Fusion::term`]) of UAV `j` at `pos` for target `i` at
+    /// step `k` (1-based): `R` when there is one UAV, `R⁻¹` otherwise
+    /// (packed), `None` when the UAV does not see the target.
     #[inline]
-    pub(crate) fn sensor_term(&self, j: usize, pos: Vector2<f64>, i: usize, k: usize) -> [f64; 3] {
+    pub(crate) fn sensor_term(
+        &self,
+        j: usize,
+        pos: Vector2<f64>,
+        i: usize,
+        k: usize,
+    ) -> Option<Sym2> {
         let u = &self.uavs[j];
-        let d = self.targets[i].positions[k - 1] - pos;
-        let r = u.sensor.covariance(d, u.altitude);
-        if self.uavs.len() == 1 {
-            pack2(&r)
-        } else {
-            pack2(&inverse2(&r))
-        }
+        let r = self
+            .physics
+            .observe(&u.sensor, u.altitude, pos, self.targets[i].positions[k - 1]);
+        self.fusion.term(r)
     }
 
-    /// Effective measurement covariance from the per-UAV sensor terms of
-    /// [`Self::sensor_term`] (`terms(j)` for UAV `j`): `R` itself for one
-    /// UAV, `(Σ_j R_j⁻¹)⁻¹` otherwise.
+    /// Effective measurement covariance ([`Fusion::r_eff`]) from the
+    /// per-UAV sensor terms of [`Self::sensor_term`] (`terms(j)` for UAV `j`).
     #[inline]
-    pub(crate) fn effective_r(&self, terms: impl Fn(usize) -> [f64; 3]) -> [f64; 3] {
-        let n = self.uavs.len();
-        if n == 1 {
-            return terms(0);
-        }
-        let mut w = Matrix2::zeros();
-        for j in 0..n {
-            let t = terms(j);
-            w += Matrix2::new(t[0], t[1], t[1], t[2]);
-        }
-        pack2(&inverse2(&w))
+    pub(crate) fn effective_r(&self, terms: impl Fn(usize) -> Option<Sym2>) -> Option<Sym2> {
+        self.fusion.r_eff((0..self.uavs.len()).map(terms))
     }
 
     /// Information `Σ_j R_j⁻¹` (packed) of UAV positions `pos(j)` for target
-    /// `i` at step `k` (what the MINLP export adds through the binaries).
+    /// `i` at step `k` (what the MINLP export adds through the binaries);
+    /// UAVs that do not see the target add nothing.
     pub(crate) fn information(
         &self,
         pos: impl Fn(usize) -> Vector2<f64>,
         i: usize,
         k: usize,
-    ) -> [f64; 3] {
-        let mut w = Matrix2::zeros();
+    ) -> Sym2 {
+        let mut w = [0.0; 3];
         for (j, u) in self.uavs.iter().enumerate() {
-            let d = self.targets[i].positions[k - 1] - pos(j);
-            w += inverse2(&u.sensor.covariance(d, u.altitude));
+            let r = self.physics.observe(
+                &u.sensor,
+                u.altitude,
+                pos(j),
+                self.targets[i].positions[k - 1],
+            );
+            if let Some(r) = r {
+                let t = crate::model::sensor::inverse_sym2(r);
+                w[0] += t[0];
+                w[1] += t[1];
+                w[2] += t[2];
+            }
         }
-        pack2(&w)
+        w
     }
 
     /// `Σ_{j,i} tr(R_{ij})` of UAV positions `pos(j)` at step `k`: the score
@@ -317,8 +330,12 @@ impl ActionTree {
         for (j, u) in self.uavs.iter().enumerate() {
             let p = pos(j);
             for t in &self.targets {
-                let r = u.sensor.covariance(t.positions[k - 1] - p, u.altitude);
-                s += r[(0, 0)] + r[(1, 1)];
+                if let Some(r) = self
+                    .physics
+                    .observe(&u.sensor, u.altitude, p, t.positions[k - 1])
+                {
+                    s += r[0] + r[2];
+                }
             }
         }
         s
@@ -363,25 +380,6 @@ mod tests {
     use super::*;
     use crate::objective::{NboObjective, Parametrization};
     use crate::scenario::Scenario;
-
-    #[test]
-    fn sym_predict_and_update_match_dense() {
-        let s = Scenario::preset("team").unwrap();
-        let p = &s.problem;
-        let model = p.target_model(1);
-        let mut m = p.targets[1].cov;
-        m[(0, 1)] = 3.0;
-        m[(1, 0)] = 3.0;
-        m[(0, 3)] = -1.5;
-        m[(3, 0)] = -1.5;
-        let pp_dense = model.predict_cov(&m);
-        let pp = Sym4::from_matrix(&m).predict(p.dt, &Sym4::from_matrix(&model.q));
-        assert!((pp.to_matrix() - pp_dense).abs().max() <= 1e-12 * pp_dense.abs().max());
-        let r = Matrix2::new(4.0, 0.7, 0.7, 2.5);
-        let dense = crate::filter::update_cov(&pp_dense, &r).cov;
-        let packed = pp.update(pack2(&r));
-        assert!((packed.to_matrix() - dense).abs().max() <= 1e-12 * dense.abs().max());
-    }
 
     #[test]
     fn joint_actions_are_lexicographic_uav0_most_significant() {

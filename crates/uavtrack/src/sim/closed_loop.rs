@@ -7,7 +7,7 @@
 //!    and discrete levels as the initial problem), warm-started with the
 //!    previous plan shifted by one step (its last control repeated);
 //! 2. every UAV applies the first control of the plan with the clamped model
-//!    `s_{k+1} = ψ(s_k, u_k)` ([`crate::model::UavState::step`]);
+//!    `s_{k+1} = ψ(s_k, u_k)` ([`crate::model::Physics::step_control`]);
 //! 3. every true target moves, `χ_{k+1} = F χ_k + L_Q n`, `L_Q L_Qᵀ = Q`;
 //! 4. every UAV measures every target, `z_j = G χ_{k+1} + L_R n_j` with `R`
 //!    evaluated at the *true* target position and UAV `j`'s new position;
@@ -17,7 +17,13 @@
 //!    update uses `R_eff = (Σ_j R_j⁻¹)⁻¹` and `z_eff = R_eff Σ_j R_j⁻¹ z_j`;
 //!    for independent measurement noises this is algebraically identical to
 //!    updating with each UAV's measurement in turn, and it is exactly the
-//!    update the planner's objective predicts ([`crate::objective`]).
+//!    update the planner's objective predicts ([`crate::objective`]): the
+//!    same sensor model, fusion ([`crate::filter::Fusion`]) and packed
+//!    Kalman step ([`crate::filter::Sym4`]).
+//!
+//! Steps 2–5 are [`ClosedLoop::apply`], which can also be driven with given
+//! controls: with zero noise and the truth at the beliefs' means it
+//! reproduces the objective's posterior covariances of those controls.
 //!
 //! The step's target-location error is `e_{k+1} = |G (χ_{k+1} − ξ_{k+1})|`
 //! (m), averaged over the targets when there are several. The metric of a
@@ -27,13 +33,13 @@
 
 use super::noise::{StepNoise, cholesky2, run_seed, sqrt_psd4, standard_normal4};
 use crate::error::{InputError, NumericalError, Result};
-use crate::filter::{update_cov, update_mean};
-use crate::model::sensor::inverse2;
-use crate::model::{Control, TargetModel, UavState};
+use crate::filter::{Fusion, Sym4, update_mean};
+use crate::model::sensor::unpack2;
+use crate::model::{Control, Physics, TargetModel, UavState};
 use crate::plan::Plan;
 use crate::planner::{Planner, SolveStatus};
 use crate::problem::Problem;
-use nalgebra::{Matrix2, Matrix4, Vector2, Vector4};
+use nalgebra::{Matrix4, Vector2, Vector4};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::time::{Duration, Instant};
@@ -228,7 +234,10 @@ impl ClosedLoop {
         let models: Vec<TargetModel> = (0..initial.targets.len())
             .map(|i| initial.target_model(i))
             .collect();
-        let q_sqrt = models.iter().map(|m| sqrt_psd4(&m.q)).collect();
+        let q_sqrt = models
+            .iter()
+            .map(|m| sqrt_psd4(&m.q().to_matrix()))
+            .collect();
         Ok(Self {
             problem: initial.clone(),
             models,
@@ -333,70 +342,9 @@ impl ClosedLoop {
             )
             .into());
         }
-        // 2. Apply the first control (inside the control box).
-        let (dt, g) = (self.problem.dt, self.problem.gravity);
-        let mut controls = Vec::with_capacity(nu);
-        for (uav, row) in self.problem.uavs.iter_mut().zip(&plan.controls) {
-            let u = row[0];
-            if !(u.accel.is_finite() && u.bank.is_finite()) {
-                return Err(NumericalError::NotFinite("planned control").into());
-            }
-            let lim = &uav.limits;
-            let u = Control {
-                accel: u.accel.clamp(-lim.accel_max, lim.accel_max),
-                bank: u.bank.clamp(-lim.bank_max, lim.bank_max),
-            };
-            uav.state = uav.state.step(u, lim, dt, g);
-            controls.push(u);
-        }
-        // 3. Truth moves.
-        for ((t, m), (l, n)) in self
-            .truth
-            .iter_mut()
-            .zip(&self.models)
-            .zip(self.q_sqrt.iter().zip(&noise.process))
-        {
-            *t = m.f * *t + l * n;
-        }
-        // 4.–5. Measure, predict, update.
-        for (i, (belief, model)) in self
-            .problem
-            .targets
-            .iter_mut()
-            .zip(&self.models)
-            .enumerate()
-        {
-            let mean_p = model.propagate(&belief.mean);
-            let cov_p = model.predict_cov(&belief.cov);
-            let p_true = Vector2::new(self.truth[i][0], self.truth[i][1]);
-            let p_pred = Vector2::new(mean_p[0], mean_p[1]);
-            let (r_eff, z_eff) = if nu == 1 {
-                let uav = &self.problem.uavs[0];
-                let pos = Vector2::new(uav.state.x, uav.state.y);
-                let z = measure(uav, p_true, pos, &noise.measurement[i]);
-                (uav.sensor.covariance(p_pred - pos, uav.altitude), z)
-            } else {
-                let mut info = Matrix2::zeros();
-                let mut info_z = Vector2::zeros();
-                for (j, uav) in self.problem.uavs.iter().enumerate() {
-                    let pos = Vector2::new(uav.state.x, uav.state.y);
-                    let z = measure(uav, p_true, pos, &noise.measurement[i * nu + j]);
-                    let rinv = inverse2(&uav.sensor.covariance(p_pred - pos, uav.altitude));
-                    info += rinv;
-                    info_z += rinv * z;
-                }
-                let r_eff = inverse2(&info);
-                (r_eff, r_eff * info_z)
-            };
-            let up = update_cov(&cov_p, &r_eff);
-            belief.mean = update_mean(&mean_p, &up.gain, &z_eff);
-            belief.cov = up.cov;
-            if !(belief.mean.iter().all(|v| v.is_finite())
-                && belief.cov.iter().all(|v| v.is_finite()))
-            {
-                return Err(NumericalError::NotFinite("tracker state").into());
-            }
-        }
+        // 2.–5. Apply the first controls, move, measure, filter.
+        let first: Vec<Control> = plan.controls.iter().map(|row| row[0]).collect();
+        let controls = self.apply(&first, noise)?;
         // Warm start of the next solve: the plan shifted by one step.
         self.warm = Some(shift(&plan));
         self.step += 1;
@@ -411,16 +359,95 @@ impl ClosedLoop {
     }
 }
 
-/// `z = p + L_R n` with `R` at the true offset.
-#[inline]
-fn measure(
-    uav: &crate::problem::Uav,
-    p_true: Vector2<f64>,
-    pos: Vector2<f64>,
-    n: &Vector2<f64>,
-) -> Vector2<f64> {
-    let r = uav.sensor.covariance(p_true - pos, uav.altitude);
-    p_true + cholesky2(&r) * n
+impl ClosedLoop {
+    /// Steps 2–5 of the loop (see the module documentation) with the given
+    /// controls, one per UAV: every UAV flies its control (clamped into the
+    /// control box), the truth moves, every UAV measures, the tracker
+    /// predicts and updates. Returns the controls as applied. Does not
+    /// advance the planning state (warm start, step index).
+    pub fn apply(&mut self, controls: &[Control], noise: &StepNoise) -> Result<Vec<Control>> {
+        let (nu, nt) = (self.problem.uavs.len(), self.problem.targets.len());
+        if controls.len() != nu {
+            return Err(InputError::new(
+                "controls",
+                format!("expected {nu} controls, got {}", controls.len()),
+            )
+            .into());
+        }
+        if noise.process.len() != nt || noise.measurement.len() != nt * nu {
+            return Err(InputError::new(
+                "noise",
+                format!("expected {nt} process and {} measurement draws", nt * nu),
+            )
+            .into());
+        }
+        let physics: Physics = self.problem.physics();
+        let fusion = Fusion::new(nu);
+        // 2. Apply the controls (inside the control box).
+        let mut applied = Vec::with_capacity(nu);
+        for (uav, &u) in self.problem.uavs.iter_mut().zip(controls) {
+            if !(u.accel.is_finite() && u.bank.is_finite()) {
+                return Err(NumericalError::NotFinite("planned control").into());
+            }
+            let lim = &uav.limits;
+            let u = Control {
+                accel: u.accel.clamp(-lim.accel_max, lim.accel_max),
+                bank: u.bank.clamp(-lim.bank_max, lim.bank_max),
+            };
+            uav.state = physics.step_control(&uav.state, u, lim);
+            applied.push(u);
+        }
+        // 3. Truth moves.
+        for ((t, m), (l, n)) in self
+            .truth
+            .iter_mut()
+            .zip(&self.models)
+            .zip(self.q_sqrt.iter().zip(&noise.process))
+        {
+            *t = m.propagate(t) + l * n;
+        }
+        // 4.–5. Measure, predict, update.
+        let uavs = &self.problem.uavs;
+        for (i, (belief, model)) in self
+            .problem
+            .targets
+            .iter_mut()
+            .zip(&self.models)
+            .enumerate()
+        {
+            let mean_p = model.propagate(&belief.mean);
+            let cov_p = model.predict(&Sym4::from_matrix(&belief.cov));
+            let p_true = Vector2::new(self.truth[i][0], self.truth[i][1]);
+            let p_pred = Vector2::new(mean_p[0], mean_p[1]);
+            // Each UAV: its measurement of the truth (R at the true
+            // position) and its term in the tracker's fusion (R at the
+            // predicted position).
+            let fused = fusion.fuse_measurements(uavs.iter().enumerate().map(|(j, uav)| {
+                let pos = Vector2::new(uav.state.x, uav.state.y);
+                let z = physics
+                    .observe(&uav.sensor, uav.altitude, pos, p_true)
+                    .map(|r| p_true + cholesky2(&unpack2(r)) * noise.measurement[i * nu + j]);
+                let term = fusion.term(physics.observe(&uav.sensor, uav.altitude, pos, p_pred));
+                match z {
+                    Some(z) => (term, z),
+                    // No measurement: the tracker has nothing to fuse.
+                    None => (None, Vector2::zeros()),
+                }
+            }));
+            let (post, gain) = cov_p.update_with_gain(fused.map(|(r, _)| r));
+            belief.mean = match fused {
+                Some((_, z_eff)) => update_mean(&mean_p, &gain, &z_eff),
+                None => mean_p,
+            };
+            belief.cov = post.to_matrix();
+            if !(belief.mean.iter().all(|v| v.is_finite())
+                && belief.cov.iter().all(|v| v.is_finite()))
+            {
+                return Err(NumericalError::NotFinite("tracker state").into());
+            }
+        }
+        Ok(applied)
+    }
 }
 
 /// The plan advanced by one step: controls `1..H` followed by a copy of the

@@ -2,6 +2,11 @@
 //! mixed-integer program with bilinear equality constraints, in CPLEX LP
 //! format (readable by SCIP and Gurobi).
 //!
+//! This module writes a model; it does not search. The tree it writes is
+//! built by [`crate::search`] (the same UAV step, sensor model and Kalman
+//! step as the objective), and the bounds of its variables come from the
+//! same packed Kalman step ([`Sym4`]).
+//!
 //! For a tree whose surviving nodes at depth `k` are `n ∈ N_k`, each with a
 //! pre-computed information `W_{n,i} = Σ_j R_{j,n,i}⁻¹` per target `i` (the
 //! UAVs' positions at that node, the target's nominal position), the
@@ -35,12 +40,13 @@
 //! Without finite bounds a spatial branch-and-bound has no relaxation of the
 //! bilinear terms.
 
-use super::exact::fmt_count;
-use super::prune::{self, ExplicitTree, PruneRule};
-use super::tree::{ActionTree, Sym4, sym_index};
 use crate::error::{Error, InputError};
 use crate::filter::ObjectiveKind;
+use crate::filter::sym4::sym_index;
 use crate::problem::Problem;
+use crate::search::exact::fmt_count;
+use crate::search::prune::{self, ExplicitTree, PruneRule};
+use crate::search::tree::{ActionTree, Sym4};
 use nalgebra::{Matrix2, Matrix4};
 use std::fmt::Write;
 
@@ -385,9 +391,9 @@ fn write_lp(
     // Covariance recursion per target.
     let mut bounds: Vec<(String, (f64, f64))> = Vec::new();
     for i in 0..nt {
-        let f = models[i].f;
-        let q = models[i].q;
-        let p0 = problem.targets[i].cov;
+        let f = models[i].f();
+        let q = models[i].q().to_matrix();
+        let p0 = Sym4::from_matrix(&problem.targets[i].cov);
         let mut p_lo = p0;
         let mut p_hi = p0;
         for k in 1..=h {
@@ -397,18 +403,13 @@ fn write_lp(
                 wl = wl.min(a);
                 wh = wh.max(b);
             }
-            let pp_lo = f * p_lo * f.transpose() + q;
-            let pp_hi = f * p_hi * f.transpose() + q;
-            let new_lo = Sym4::from_matrix(&pp_lo)
-                .update([1.0 / wh, 0.0, 1.0 / wh])
-                .to_matrix();
-            let new_hi = if wl > 0.0 {
-                Sym4::from_matrix(&pp_hi)
-                    .update([1.0 / wl, 0.0, 1.0 / wl])
-                    .to_matrix()
-            } else {
-                pp_hi
-            };
+            // The one Kalman step, at the extreme informations.
+            let pp_lo_s = models[i].predict(&p_lo);
+            let pp_hi_s = models[i].predict(&p_hi);
+            let new_lo_s = pp_lo_s.update(Some([1.0 / wh, 0.0, 1.0 / wh]));
+            let new_hi_s = pp_hi_s.update((wl > 0.0).then_some([1.0 / wl, 0.0, 1.0 / wl]));
+            let (pp_lo, pp_hi) = (pp_lo_s.to_matrix(), pp_hi_s.to_matrix());
+            let (new_lo, new_hi) = (new_lo_s.to_matrix(), new_hi_s.to_matrix());
             let pb = entry_bounds(&new_lo, &new_hi);
             let ab = entry_bounds(&inv4(&new_hi), &inv4(&new_lo));
             for e in 0..10 {
@@ -506,8 +507,8 @@ fn write_lp(
                     ncons += 1;
                 }
             }
-            p_lo = new_lo;
-            p_hi = new_hi;
+            p_lo = new_lo_s;
+            p_hi = new_hi_s;
         }
     }
     writeln!(out, "Bounds")?;

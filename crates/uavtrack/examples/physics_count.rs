@@ -1,0 +1,58 @@
+//! A small driver for instruction counts of the physics hot paths
+//! (`valgrind --tool=callgrind`, load-independent; see BENCHMARKS.md).
+//!
+//! `physics_count MODE N`: evaluates `N` times, on the `paper` preset at
+//! H = 10 with the plan of `benches/core.rs`, one of
+//! `j` (J), `grad` (J + ∇J), `bnb` (branch-and-bound of the tree, H = 8).
+//! The per-call count is the difference of two runs with different `N`
+//! divided by the difference of the `N`.
+
+use std::hint::black_box;
+use uavtrack::search::ActionTree;
+use uavtrack::search::exact::{self, ExactSettings};
+use uavtrack::{NboObjective, Parametrization, Scenario};
+
+fn plan(n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|i| {
+            if i % 2 == 0 {
+                0.5 * ((i as f64) * 0.7).sin()
+            } else {
+                0.04 * ((i as f64) * 0.3).cos()
+            }
+        })
+        .collect()
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let mode = args.get(1).map_or("j", String::as_str);
+    let n: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(1000);
+    let s = Scenario::preset("paper").unwrap();
+    let mut acc = 0.0;
+    match mode {
+        "j" | "grad" => {
+            let mut obj = NboObjective::new(&s.problem);
+            let x = plan(obj.dim());
+            let mut g = vec![0.0; obj.dim()];
+            for _ in 0..n {
+                acc += if mode == "j" {
+                    obj.value(black_box(&x), Parametrization::Controls)
+                } else {
+                    obj.value_and_gradient(black_box(&x), Parametrization::Controls, &mut g)
+                };
+            }
+        }
+        "bnb" => {
+            let s = s.with_horizon(8).unwrap();
+            let tree = ActionTree::new(&s.problem).unwrap();
+            for _ in 0..n {
+                acc += exact::solve(black_box(&tree), &ExactSettings::default())
+                    .unwrap()
+                    .objective;
+            }
+        }
+        other => panic!("unknown mode {other}"),
+    }
+    println!("{acc}");
+}

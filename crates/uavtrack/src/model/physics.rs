@@ -1,0 +1,190 @@
+//! The one copy of the physics: the UAV step (spec §1) and what a sensor
+//! observes (spec §2), shared by the objective, the tree search and its
+//! bound, the MINLP export and the closed loop.
+//!
+//! One step of length `T` of a UAV in state `s = (x, y, V, θ)` flying to
+//! the next speed `V'` with bank `φ`:
+//!
+//! ```text
+//! (x', y') = (x, y) + Δ(V, θ),   Δ(V, θ) = V T (cos θ, sin θ)
+//! θ'       = θ + τ(φ) / V,        τ(φ)    = g T tan φ
+//! ```
+//!
+//! (position and heading use the speed *before* the step). The two
+//! parametrisations of the speed both end here: the clamped controls give
+//! `V' = clamp(V + a T, V_min, V_max)` ([`UavLimits::speed_after`]), the
+//! speeds formulation gives `V'` directly.
+//!
+//! The step is split into its two halves because the tree search shares the
+//! first among all children of a node: [`Physics::next_position`] (the
+//! position at the next step depends on the state only) and
+//! [`Physics::complete_step`] (speed and heading); [`Physics::step`] is
+//! their composition. Every position update goes through
+//! [`Physics::displacement`], and every sensor evaluation through
+//! [`Physics::observe`]: an environment term (a constant wind in the
+//! displacement, a line-of-sight test in the observation) enters there and
+//! nowhere else.
+
+use super::sensor::{SensorParams, Sym2};
+use super::uav::{Control, UavLimits, UavState};
+use nalgebra::Vector2;
+
+/// Step length, gravity and the environment: everything the motion and
+/// sensing of every UAV share.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Physics {
+    /// Step length `T` (s), > 0.
+    pub dt: f64,
+    /// Gravity `g` (m/s²).
+    pub gravity: f64,
+}
+
+/// The trigonometry of the heading *before* a step, kept for the adjoint
+/// (`∂Δ/∂V = T (cos θ, sin θ)`, `∂Δ/∂θ = V T (−sin θ, cos θ)`).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StepTrig {
+    /// `sin θ`.
+    pub sin_heading: f64,
+    /// `cos θ`.
+    pub cos_heading: f64,
+}
+
+impl Physics {
+    /// Physics of step `dt` (s) under gravity `gravity` (m/s²).
+    pub fn new(dt: f64, gravity: f64) -> Self {
+        Self { dt, gravity }
+    }
+
+    /// Ground displacement over one step at speed `speed` (m/s) and heading
+    /// with sine `sin` and cosine `cos`: `Δ = V T (cos θ, sin θ)` (m).
+    #[inline]
+    pub fn displacement(&self, speed: f64, sin: f64, cos: f64) -> Vector2<f64> {
+        let vt = speed * self.dt;
+        Vector2::new(vt * cos, vt * sin)
+    }
+
+    /// Heading-change numerator `τ = g T tan φ` of a bank with tangent
+    /// `tan_bank` (the heading changes by `τ / V`).
+    #[inline]
+    pub fn turn(&self, tan_bank: f64) -> f64 {
+        self.gravity * self.dt * tan_bank
+    }
+
+    /// Position one step after `s` (it does not depend on the control) and
+    /// the trigonometry of `s`'s heading.
+    #[inline]
+    pub fn next_position(&self, s: &UavState) -> (Vector2<f64>, StepTrig) {
+        let (sin, cos) = s.heading.sin_cos();
+        let p = Vector2::new(s.x, s.y) + self.displacement(s.speed, sin, cos);
+        (
+            p,
+            StepTrig {
+                sin_heading: sin,
+                cos_heading: cos,
+            },
+        )
+    }
+
+    /// The state after `s` given its next position `next` (from
+    /// [`Self::next_position`]), the next speed and the turn `τ`
+    /// ([`Self::turn`]): `θ' = θ + τ / V`.
+    #[inline]
+    pub fn complete_step(
+        &self,
+        s: &UavState,
+        next: Vector2<f64>,
+        next_speed: f64,
+        turn: f64,
+    ) -> UavState {
+        UavState {
+            x: next.x,
+            y: next.y,
+            speed: next_speed,
+            heading: s.heading + turn / s.speed,
+        }
+    }
+
+    /// The one UAV step: the state after `s` flown to `next_speed` with a
+    /// bank of tangent `tan_bank`, and the trigonometry the adjoint needs.
+    #[inline]
+    pub fn step(&self, s: &UavState, next_speed: f64, tan_bank: f64) -> (UavState, StepTrig) {
+        let (next, trig) = self.next_position(s);
+        (
+            self.complete_step(s, next, next_speed, self.turn(tan_bank)),
+            trig,
+        )
+    }
+
+    /// The step under the control `u` with the clamped speed model
+    /// `V' = clamp(V + a T, V_min, V_max)` of spec §1.
+    #[inline]
+    pub fn step_control(&self, s: &UavState, u: Control, limits: &UavLimits) -> UavState {
+        let (v, _) = limits.speed_after(s.speed, u.accel, self.dt);
+        self.step(s, v, u.bank.tan()).0
+    }
+
+    /// What a sensor at ground position `uav` (altitude `altitude`) observes
+    /// of a target at ground position `target`: its measurement covariance
+    /// `R` (packed), or `None` when it does not see the target (never, in
+    /// an environment without obstacles).
+    #[inline]
+    pub fn observe(
+        &self,
+        sensor: &SensorParams,
+        altitude: f64,
+        uav: Vector2<f64>,
+        target: Vector2<f64>,
+    ) -> Option<Sym2> {
+        Some(sensor.noise(target - uav, altitude))
+    }
+}
+
+impl UavLimits {
+    /// Speed after one step of acceleration `accel` from `speed`:
+    /// `clamp(V + a T, V_min, V_max)`, and whether the clamp was inactive
+    /// (`V + a T` inside the envelope; the derivative of the clamp is then 1).
+    #[inline]
+    pub fn speed_after(&self, speed: f64, accel: f64, dt: f64) -> (f64, bool) {
+        let pre = speed + accel * dt;
+        (
+            pre.clamp(self.speed_min, self.speed_max),
+            pre >= self.speed_min && pre <= self.speed_max,
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn step_follows_the_spec_equations() {
+        let ph = Physics::new(0.5, 9.81);
+        let lim = UavLimits {
+            speed_min: 10.0,
+            speed_max: 30.0,
+            accel_max: 3.0,
+            bank_max: 0.7,
+        };
+        let s = UavState {
+            x: 1.0,
+            y: -2.0,
+            speed: 20.0,
+            heading: 0.3,
+        };
+        let u = Control {
+            accel: 2.0,
+            bank: 0.2,
+        };
+        let n = ph.step_control(&s, u, &lim);
+        assert_eq!(n.x, 1.0 + 20.0 * 0.5 * 0.3f64.cos());
+        assert_eq!(n.y, -2.0 + 20.0 * 0.5 * 0.3f64.sin());
+        assert_eq!(n.speed, 21.0);
+        assert!((n.heading - (0.3 + 9.81 * 0.5 * 0.2f64.tan() / 20.0)).abs() < 1e-15);
+        // The clamp binds at the top of the envelope.
+        let fast = UavState { speed: 29.5, ..s };
+        assert_eq!(ph.step_control(&fast, u, &lim).speed, 30.0);
+        assert_eq!(lim.speed_after(29.5, 2.0, 0.5), (30.0, false));
+        assert_eq!(lim.speed_after(20.0, 2.0, 0.5), (21.0, true));
+    }
+}
