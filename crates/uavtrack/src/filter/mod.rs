@@ -146,3 +146,93 @@ pub fn update_mean(prior: &Vector4<f64>, gain: &Gain, z: &Vector2<f64>) -> Vecto
     let innovation = z - prior.fixed_rows::<2>(0);
     prior + gain * innovation
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::TargetModel;
+    use nalgebra::{Matrix2, Matrix4};
+
+    fn prior() -> Matrix4<f64> {
+        #[rustfmt::skip]
+        let m = Matrix4::new(
+            25.0, 3.0, 2.0, -1.5,
+            3.0, 16.0, 0.5, 1.0,
+            2.0, 0.5, 4.0, 0.3,
+            -1.5, 1.0, 0.3, 2.0,
+        );
+        m
+    }
+
+    /// Reference: the information form `(Pp⁻¹ + Gᵀ W G)⁻¹` of spec §3 with
+    /// dense nalgebra inverses.
+    fn information_form(pp: &Matrix4<f64>, w: &Matrix2<f64>) -> Matrix4<f64> {
+        let mut a = pp.try_inverse().unwrap();
+        for r in 0..2 {
+            for c in 0..2 {
+                a[(r, c)] += w[(r, c)];
+            }
+        }
+        a.try_inverse().unwrap()
+    }
+
+    #[test]
+    fn packed_prediction_and_update_match_the_dense_formulas() {
+        let model = TargetModel::new(0.7, 0.3);
+        let p = prior();
+        let f = model.f();
+        let pp_dense = f * p * f.transpose() + model.q().to_matrix();
+        let pp = model.predict(&Sym4::from_matrix(&p));
+        assert!((pp.to_matrix() - pp_dense).abs().max() <= 1e-13 * pp_dense.abs().max());
+        let r = Matrix2::new(4.0, 0.7, 0.7, 2.5);
+        let expected = information_form(&pp_dense, &r.try_inverse().unwrap());
+        let (post, gain) = pp.update_with_gain(Some([4.0, 0.7, 2.5]));
+        assert!((post.to_matrix() - expected).abs().max() <= 1e-12 * expected.abs().max());
+        // K = P Gᵀ R⁻¹ (posterior form of the gain).
+        let k_ref = expected.fixed_columns::<2>(0) * r.try_inverse().unwrap();
+        assert!((gain - k_ref).abs().max() <= 1e-12 * k_ref.abs().max());
+        // No sensor sees the target: no update.
+        let (same, zero) = pp.update_with_gain(None);
+        assert_eq!(same, pp);
+        assert_eq!(zero, Gain::zeros());
+    }
+
+    #[test]
+    fn fusion_equals_sequential_updates() {
+        let pp = Sym4::from_matrix(&prior());
+        let rs = [[4.0, 0.7, 2.5], [9.0, -1.2, 3.0], [2.0, 0.1, 6.0]];
+        let zs = [
+            Vector2::new(1.0, -2.0),
+            Vector2::new(0.5, 0.3),
+            Vector2::new(-1.0, 1.5),
+        ];
+        let fusion = Fusion::new(rs.len());
+        let (r_eff, z_eff) = fusion
+            .fuse_measurements(rs.iter().zip(&zs).map(|(r, z)| (fusion.term(Some(*r)), *z)))
+            .unwrap();
+        let mean = Vector4::new(0.2, -0.1, 1.0, 0.5);
+        let (post, gain) = pp.update_with_gain(Some(r_eff));
+        let fused_mean = update_mean(&mean, &gain, &z_eff);
+        // One UAV after the other.
+        let (mut p, mut m) = (pp, mean);
+        for (r, z) in rs.iter().zip(&zs) {
+            let (q, k) = p.update_with_gain(Some(*r));
+            m = update_mean(&m, &k, z);
+            p = q;
+        }
+        assert!(
+            (post.to_matrix() - p.to_matrix()).abs().max() <= 1e-12 * p.to_matrix().abs().max()
+        );
+        assert!((fused_mean - m).abs().max() <= 1e-12 * m.abs().max());
+        assert_eq!(
+            fusion.r_eff(rs.iter().map(|r| fusion.term(Some(*r)))),
+            Some(r_eff)
+        );
+        // Invisible UAVs add nothing; none visible: no update.
+        let partial = fusion.r_eff([fusion.term(Some(rs[0])), None, None]);
+        let single = Fusion::SINGLE.r_eff([Some(rs[0])]).unwrap();
+        let a = partial.unwrap();
+        assert!((0..3).all(|e| (a[e] - single[e]).abs() <= 1e-12 * single[0]));
+        assert_eq!(fusion.r_eff([None, None, None]), None);
+    }
+}

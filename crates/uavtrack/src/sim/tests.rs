@@ -268,3 +268,92 @@ fn bad_settings_are_input_errors() {
     assert!(m.validate().is_err());
     assert!(ClosedLoop::new(&p, &[], true).is_err());
 }
+
+/// Largest relative gap, over every step `k = 1..=H` and target, between
+/// the tracker's posterior covariance when the closed loop built from
+/// `loop_problem` flies `plan` (zero noise, truth at the beliefs' means)
+/// and the objective's posterior `P_k` of `plan` on `problem`; also checks
+/// the UAV states against the objective's trajectory and returns the
+/// largest gap of those too.
+fn closed_loop_vs_objective(problem: &Problem, loop_problem: &Problem, plan: &Plan) -> f64 {
+    let mut obj = crate::NboObjective::new(problem);
+    obj.value(&plan.to_flat(), crate::Parametrization::Controls);
+    let truth: Vec<Vector4<f64>> = loop_problem.targets.iter().map(|t| t.mean).collect();
+    let mut cl = ClosedLoop::with_truth(loop_problem, truth, false).unwrap();
+    let noise = StepNoise::zeros(problem.targets.len(), problem.uavs.len());
+    let mut gap = 0.0f64;
+    for k in 1..=problem.horizon {
+        let controls: Vec<Control> = plan.controls.iter().map(|row| row[k - 1]).collect();
+        cl.apply(&controls, &noise).unwrap();
+        for (i, belief) in cl.problem().targets.iter().enumerate() {
+            let expected = obj.posterior(i, k);
+            let scale = expected.abs().max();
+            gap = gap.max((belief.cov - expected).abs().max() / scale);
+        }
+        for (j, uav) in cl.problem().uavs.iter().enumerate() {
+            let s = obj.trajectory(j)[k];
+            let d = [
+                uav.state.x - s.x,
+                uav.state.y - s.y,
+                uav.state.speed - s.speed,
+                uav.state.heading - s.heading,
+            ];
+            let scale = s.x.abs().max(s.y.abs()).max(s.speed).max(1.0);
+            gap = gap.max(d.iter().fold(0.0f64, |m, v| m.max(v.abs())) / scale);
+        }
+    }
+    gap
+}
+
+/// A plan that turns both ways and changes speed until the clamp binds.
+fn varied_plan(p: &Problem) -> Plan {
+    Plan {
+        controls: p
+            .uavs
+            .iter()
+            .enumerate()
+            .map(|(j, u)| {
+                (0..p.horizon)
+                    .map(|k| Control {
+                        accel: u.limits.accel_max * (0.9 * ((k + 2 * j) as f64 * 0.8).sin()),
+                        bank: u.limits.bank_max * (0.7 * ((k + j) as f64 * 0.5).cos()),
+                    })
+                    .collect()
+            })
+            .collect(),
+    }
+}
+
+#[test]
+fn closed_loop_reproduces_the_objectives_posteriors() {
+    for name in ["paper", "team"] {
+        let p = Scenario::preset(name).unwrap().problem;
+        let plan = varied_plan(&p);
+        let gap = closed_loop_vs_objective(&p, &p, &plan);
+        assert!(gap <= 1e-12, "{name}: relative gap {gap:e}");
+    }
+}
+
+#[test]
+fn closed_loop_agreement_detects_a_perturbed_sensor_or_motion_model() {
+    // The comparison of the test above can fail: the same check with the
+    // closed loop's R (sensor floor), Q or step length perturbed by 1e-9
+    // relative reports a gap far above 1e-12.
+    for name in ["paper", "team"] {
+        let p = Scenario::preset(name).unwrap().problem;
+        let plan = varied_plan(&p);
+        let mut r = p.clone();
+        r.uavs[0].sensor.floor *= 1.0 + 1e-9;
+        let mut q = p.clone();
+        q.targets[0].process_noise *= 1.0 + 1e-9;
+        let mut g = p.clone();
+        g.gravity *= 1.0 + 1e-9;
+        for (what, perturbed) in [("R", r), ("Q", q), ("g", g)] {
+            let gap = closed_loop_vs_objective(&p, &perturbed, &plan);
+            assert!(
+                gap > 1e-11,
+                "{name}, perturbed {what}: gap {gap:e} not detected"
+            );
+        }
+    }
+}
