@@ -103,10 +103,10 @@ proptest! {
         let j = obj.value_and_gradient(&x, param, &mut g);
         prop_assert!(j.is_finite());
         let scale = g.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-8);
-        for i in 0..n {
+        for (i, &gi) in g.iter().enumerate() {
             let fd = central_diff(&mut obj, &x, param, i, 1e-6);
-            prop_assert!((fd - g[i]).abs() <= 1e-5 * scale + 1e-7 * j,
-                "component {i}: adjoint {} vs fd {fd} (scale {scale})", g[i]);
+            prop_assert!((fd - gi).abs() <= 1e-5 * scale + 1e-7 * j,
+                "component {i}: adjoint {gi} vs fd {fd} (scale {scale})");
         }
     }
 
