@@ -45,7 +45,7 @@ pub struct DiscreteActions {
 impl DiscreteActions {
     /// Number of actions per UAV and step (`M N`).
     pub fn len(&self) -> usize {
-        self.accels.len() * self.banks.len()
+        self.accels.len().saturating_mul(self.banks.len())
     }
 
     /// Whether there are no actions.

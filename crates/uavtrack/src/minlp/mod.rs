@@ -46,13 +46,22 @@ use crate::filter::sym4::sym_index;
 use crate::problem::Problem;
 use crate::search::exact::fmt_count;
 use crate::search::prune::{self, ExplicitTree, PruneRule};
-use crate::search::tree::{ActionTree, Sym4};
+use crate::search::tree::{ActionTree, Sym4, check_node_memory};
 use nalgebra::{Matrix2, Matrix4};
 use std::fmt::Write;
 
 /// Default largest number of tree nodes an export accepts (1 million;
 /// the LP text grows by roughly 100 bytes per node and target).
 pub const DEFAULT_EXPORT_NODE_BUDGET: u64 = 1_000_000;
+
+/// Bytes per node of the export that do not depend on the targets: the
+/// node's record (parent, action, cost, flags, vector headers), its binary's
+/// name and its tree constraint.
+const EXPORT_BYTES_PER_NODE: u64 = 128;
+
+/// Bytes per node and target: the fused information (`R_eff`, `Σ R⁻¹`) and
+/// its three terms in the LP text (about 100 characters).
+const EXPORT_BYTES_PER_NODE_AND_TARGET: u64 = 32 + 24 + 100;
 
 /// Which tree to export.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -160,6 +169,22 @@ pub fn minlp_lp_with_summary(
         )
         .into());
     }
+    // Memory of the explicit tree and of the LP text, estimated before
+    // anything is allocated (checked arithmetic: no overflow for any size).
+    let (n, nt) = (tree.n_uav() as u64, tree.n_target() as u64);
+    let per_node = n
+        .saturating_mul(32)
+        .saturating_add(nt.saturating_mul(EXPORT_BYTES_PER_NODE_AND_TARGET))
+        .saturating_add(EXPORT_BYTES_PER_NODE);
+    check_node_memory(
+        nodes,
+        per_node,
+        &format!(
+            "the MINLP export of {} nodes (node_budget {})",
+            fmt_count(nodes),
+            options.node_budget
+        ),
+    )?;
     let et = prune::build(&tree, rule, k);
     let (best, optimum) = prune::evaluate(&tree, &et);
     let actions = et.path(tree.horizon(), best);

@@ -346,6 +346,12 @@ impl Dfs<'_> {
         }
         let tree = self.tree;
         let (h, bn) = (tree.horizon(), tree.branching());
+        // The open nodes are held in memory: at most `node_budget` of them,
+        // and never more than `MAX_NODE_MEMORY` bytes (checked before each
+        // node is stored).
+        let node_bytes = tree.node_bytes();
+        let by_memory = super::tree::MAX_NODE_MEMORY / node_bytes.max(1);
+        let budget = budget.min(by_memory);
         let mut arena: Vec<Option<Node>> = vec![Some(root)];
         let mut free: Vec<usize> = Vec::new();
         let mut open = BinaryHeap::new();
@@ -391,7 +397,9 @@ impl Dfs<'_> {
                     return Err(InputError::new(
                         "node_budget",
                         format!(
-                            "best-first search needs more than {budget} open nodes; raise --node-budget or use depth-first branch-and-bound (the default)"
+                            "best-first search needs more than {budget} open nodes of {node_bytes} bytes ({}; memory limit {} GiB); raise --node-budget or use depth-first branch-and-bound (the default)",
+                            super::tree::fmt_bytes(budget.saturating_mul(node_bytes)),
+                            super::tree::MAX_NODE_MEMORY >> 30
                         ),
                     )
                     .into());

@@ -48,7 +48,8 @@ pub(crate) struct Children {
 /// Largest memory the per-depth child buffers of a search may take (1 GiB).
 pub(crate) const MAX_BUFFER_BYTES: u64 = 1 << 30;
 
-/// Bytes of one [`Children`] buffer of `tree`.
+/// Bytes of one [`Children`] buffer of `tree` (checked arithmetic:
+/// `u64::MAX` when the count overflows).
 pub(crate) fn children_bytes(tree: &ActionTree) -> u64 {
     let (n, a, nt, b, h) = (
         tree.n_uav() as u64,
@@ -57,12 +58,25 @@ pub(crate) fn children_bytes(tree: &ActionTree) -> u64 {
         tree.branching as u64,
         tree.h as u64,
     );
-    let per_uav_action = 32 + 16 + nt * 32 + h * nt * 24;
-    let per_child = nt * 80 + 8 + 8 + 1 + 4;
-    n * a * per_uav_action + b * per_child
+    let bytes = || -> Option<u64> {
+        // State, position, sensor terms and the information bounds of the
+        // remaining steps, per UAV action.
+        let per_uav_action = h
+            .checked_mul(nt)?
+            .checked_mul(24)?
+            .checked_add(nt.checked_mul(32)?)?
+            .checked_add(48)?;
+        // Look-ahead posteriors, cost, bound, flag and order, per child.
+        let per_child = nt.checked_mul(80)?.checked_add(21)?;
+        n.checked_mul(a)?
+            .checked_mul(per_uav_action)?
+            .checked_add(b.checked_mul(per_child)?)
+    };
+    bytes().unwrap_or(u64::MAX)
 }
 
-/// Refuses a search needing `levels` child buffers over [`MAX_BUFFER_BYTES`].
+/// Refuses a search needing `levels` child buffers over [`MAX_BUFFER_BYTES`]
+/// (before any of them is allocated).
 pub(crate) fn check_buffers(
     tree: &ActionTree,
     levels: usize,
@@ -72,10 +86,10 @@ pub(crate) fn check_buffers(
         return Err(crate::error::InputError::new(
             "discrete",
             format!(
-                "{} joint actions per node over H = {} need {:.1} GiB of search buffers (limit {} GiB); use fewer action levels or UAVs",
+                "{} joint actions per node over H = {} need {} of search buffers (limit {} GiB); use fewer action levels or UAVs, or a shorter horizon",
                 tree.branching,
                 tree.h,
-                bytes as f64 / (1u64 << 30) as f64,
+                super::tree::fmt_bytes(bytes),
                 MAX_BUFFER_BYTES >> 30
             ),
         ));

@@ -97,6 +97,46 @@ pub struct ActionTree {
 /// per-depth buffers hold one entry per joint action).
 pub const MAX_BRANCHING: usize = 1 << 20;
 
+/// Largest memory the nodes a search or the MINLP export stores, and the
+/// tree's own tables, may take (4 GiB). Every size is computed with checked
+/// arithmetic and compared with this before anything is allocated.
+pub const MAX_NODE_MEMORY: u64 = 4 << 30;
+
+/// A byte count for messages (`> 1.8e19 B` when it overflowed).
+pub(crate) fn fmt_bytes(b: u64) -> String {
+    if b == u64::MAX {
+        return "more than 1.8e19 bytes".into();
+    }
+    let gib = b as f64 / (1u64 << 30) as f64;
+    if gib >= 0.1 {
+        format!("{gib:.1} GiB")
+    } else {
+        format!("{:.1} MiB", b as f64 / (1u64 << 20) as f64)
+    }
+}
+
+/// `nodes × bytes_per_node` if it does not overflow and is at most
+/// [`MAX_NODE_MEMORY`]; otherwise an [`InputError`] naming `node_budget`
+/// with the numbers (`what` says what the nodes are).
+pub(crate) fn check_node_memory(
+    nodes: u64,
+    bytes_per_node: u64,
+    what: &str,
+) -> Result<u64, InputError> {
+    match nodes.checked_mul(bytes_per_node) {
+        Some(b) if b <= MAX_NODE_MEMORY => Ok(b),
+        b => Err(InputError::new(
+            "node_budget",
+            format!(
+                "{what}: {} nodes of {bytes_per_node} bytes need {}, more than the limit of {} GiB; lower --node-budget, the horizon or the number of action levels",
+                super::exact::fmt_count(nodes),
+                fmt_bytes(b.unwrap_or(u64::MAX)),
+                MAX_NODE_MEMORY >> 30
+            ),
+        )),
+    }
+}
+
 impl ActionTree {
     /// The tree of `problem`; needs its `[discrete]` section.
     pub fn new(problem: &Problem) -> Result<Self, InputError> {
@@ -124,7 +164,7 @@ impl ActionTree {
         let n = problem.uavs.len();
         let a = disc.len();
         let branching = (a as u64)
-            .checked_pow(n as u32)
+            .checked_pow(u32::try_from(n).unwrap_or(u32::MAX))
             .filter(|&b| b <= MAX_BRANCHING as u64)
             .ok_or_else(|| {
                 InputError::new(
@@ -134,6 +174,29 @@ impl ActionTree {
                     ),
                 )
             })? as usize;
+        // The tree's own tables: the targets' nominal positions (H per
+        // target) and the joint-action table (B × n), checked before
+        // anything is allocated.
+        let nt = problem.targets.len() as u64;
+        let table_bytes = (problem.horizon as u64)
+            .checked_mul(nt)
+            .and_then(|x| x.checked_mul(16 + 32))
+            .and_then(|x| x.checked_add((branching as u64).checked_mul(n as u64)?.checked_mul(4)?));
+        match table_bytes {
+            Some(b) if b <= MAX_NODE_MEMORY => {}
+            b => {
+                return Err(InputError::new(
+                    "horizon",
+                    format!(
+                        "H = {} with {} target(s) and {branching} joint actions per node needs {} for the tree's tables, more than the limit of {} GiB",
+                        problem.horizon,
+                        nt,
+                        fmt_bytes(b.unwrap_or(u64::MAX)),
+                        MAX_NODE_MEMORY >> 30
+                    ),
+                ));
+            }
+        }
         let physics = problem.physics();
         let dt = physics.dt;
         let controls: Vec<Control> = (0..a).map(|i| disc.action(i)).collect();
@@ -219,6 +282,17 @@ impl ActionTree {
     /// Number of targets.
     pub fn n_target(&self) -> usize {
         self.targets.len()
+    }
+
+    /// Bytes of one node held by value by a search (UAV states and next
+    /// positions, look-ahead posteriors, cost and depth, the action prefix
+    /// of up to `H` steps and the bookkeeping of a heap entry), saturating.
+    pub fn node_bytes(&self) -> u64 {
+        let (n, nt, h) = (self.n_uav() as u64, self.n_target() as u64, self.h as u64);
+        n.saturating_mul(48)
+            .saturating_add(nt.saturating_mul(80))
+            .saturating_add(h.saturating_mul(8))
+            .saturating_add(3 * 24 + 8 + 8 + 40)
     }
 
     /// Nodes at depth `k`, `B^k` (saturating at `u64::MAX`).
@@ -410,6 +484,43 @@ mod tests {
                 let jt = t.objective_of(&actions);
                 assert!((jn - jt).abs() <= 1e-12 * jn, "{name}: {jn} vs {jt}");
             }
+        }
+    }
+
+    #[test]
+    fn huge_sizes_are_refused_before_allocating() {
+        // A horizon whose tables cannot be held: an input error naming the
+        // horizon, not a capacity-overflow panic.
+        let mut s = Scenario::preset("paper").unwrap();
+        s.problem.horizon = 1 << 62;
+        let e = ActionTree::new(&s.problem).unwrap_err();
+        assert_eq!(e.key, "horizon", "{e}");
+        // Node memory: checked product, overflow included.
+        assert!(check_node_memory(1000, 300, "x").is_ok());
+        let e = check_node_memory(u64::MAX, 300, "the export").unwrap_err();
+        assert_eq!(e.key, "node_budget");
+        assert!(e.message.contains("1.8e19"), "{}", e.message);
+        let e = check_node_memory(MAX_NODE_MEMORY, 2, "x").unwrap_err();
+        assert_eq!(e.key, "node_budget");
+        // The search buffers of a long horizon overflow nothing either.
+        let s = Scenario::preset("team")
+            .unwrap()
+            .with_horizon(1 << 40)
+            .unwrap();
+        let t = ActionTree::new(&s.problem);
+        if let Ok(t) = t {
+            assert!(crate::search::expand::check_buffers(&t, t.horizon() - 1).is_err());
+        }
+        // The MINLP export with an unlimited node budget refuses by memory.
+        let s = Scenario::preset("paper").unwrap().with_horizon(30).unwrap();
+        let opts = crate::minlp::ExportOptions {
+            node_budget: u64::MAX,
+            ..crate::minlp::ExportOptions::default()
+        };
+        let e = crate::minlp::minlp_lp(&s.problem, &opts).unwrap_err();
+        match e {
+            crate::Error::Input(e) => assert_eq!(e.key, "node_budget", "{e}"),
+            other => panic!("expected an input error, got {other}"),
         }
     }
 
