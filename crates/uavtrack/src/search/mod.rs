@@ -11,8 +11,8 @@
 //!   and 2, §III.C), which keep `K` nodes per depth by scores built from
 //!   `tr(R)`;
 //! * [`beam`] — a beam of `K` nodes ranked by true cost plus lower bound;
-//! * [`export`] — the seed's MINLP of the full or pruned tree in CPLEX LP
-//!   format, for an external MINLP solver;
+//! * the seed's MINLP of the full or pruned tree in CPLEX LP format, for an
+//!   external MINLP solver, is written by [`crate::minlp`];
 //! * [`hybrid`] — the discrete search's best leaves seed the continuous
 //!   local solver; the result is never worse than the best discrete plan;
 //! * [`planners`] — the [`crate::planner::Planner`]s `tree`, `prune-a`,

@@ -50,7 +50,7 @@ use crate::problem::Problem;
 const ACTIVE_TOL: f64 = 1e-9;
 
 /// Group id of a variable that cannot move on the current face.
-pub const FIXED: usize = usize::MAX;
+pub(crate) const FIXED: usize = usize::MAX;
 
 /// A closed convex set with an exact Euclidean projection and face
 /// identification, as used by the local solvers.
@@ -63,9 +63,9 @@ pub trait FeasibleSet {
 
     /// Describes the face of the set that the (feasible) point `x` lies on:
     /// writes into `groups[i]` the group of variable `i` (variables of one
-    /// group move together by the same amount) or [`FIXED`], and returns the
-    /// number of groups. Variables that the objective ignores are reported
-    /// [`FIXED`] as well.
+    /// group move together by the same amount) or `usize::MAX` for a
+    /// variable that cannot move, and returns the number of groups.
+    /// Variables that the objective ignores are reported fixed as well.
     fn face(&self, x: &[f64], groups: &mut [usize]) -> usize;
 
     /// Whether the objective ignores variable `i` (the last step's control
@@ -99,7 +99,7 @@ struct Piece {
 /// Scratch memory of [`SpeedTube::project_strided`], sized for one horizon and
 /// reused across calls.
 #[derive(Debug, Clone, Default)]
-pub struct TubeWorkspace {
+pub(crate) struct TubeWorkspace {
     cur: Vec<Piece>,
     next: Vec<Piece>,
     mins: Vec<f64>,
@@ -156,7 +156,7 @@ impl SpeedTube {
     }
 
     /// Projects the `h` speeds `y[k * stride]` onto the tube, in place.
-    pub fn project_strided(&self, y: &mut [f64], h: usize, stride: usize, ws: &mut TubeWorkspace) {
+    pub(crate) fn project_strided(&self, y: &mut [f64], h: usize, stride: usize, ws: &mut TubeWorkspace) {
         if h == 0 || self.contains(y, h, stride, 0.0) {
             return;
         }
