@@ -4,7 +4,18 @@
 //! limits, the current Gaussian belief `(ξ, P)` of each target, the step
 //! length, horizon and objective. A [`crate::scenario::Scenario`] builds the
 //! initial one; the closed loop builds a new one at every step.
+//!
+//! **Invariants** ([`Problem::validate`], checked by [`Problem::new`] and so
+//! by the scenario parser): `H ≥ 1`; at least one UAV and one target;
+//! `dt > 0`, `g > 0`, every altitude `> 0`; `0 < V_min ≤ V ≤ V_max`,
+//! `a_max ≥ 0`, `0 ≤ φ_max < π/2`; sensor noises `≥ 0` with a non-singular
+//! `R`; every value finite; every target covariance symmetric positive
+//! definite and every process noise `≥ 0`; the discrete levels, if any,
+//! non-empty and inside every UAV's control bounds. The fields are public
+//! for the solvers that read them; code that changes them re-checks with
+//! [`Problem::validate`].
 
+use crate::error::InputError;
 use crate::filter::ObjectiveKind;
 use crate::model::{Physics, SensorParams, TargetModel, UavLimits, UavState};
 use nalgebra::{Matrix4, Vector4};
@@ -83,6 +94,178 @@ pub struct Problem {
 }
 
 impl Problem {
+    /// A problem with its invariants checked (see the module documentation);
+    /// the error names the offending key as a scenario file spells it.
+    #[allow(clippy::too_many_arguments)] // one argument per part of the problem
+    pub fn new(
+        dt: f64,
+        horizon: usize,
+        gravity: f64,
+        objective: ObjectiveKind,
+        discrete: Option<DiscreteActions>,
+        uavs: Vec<Uav>,
+        targets: Vec<TargetBelief>,
+    ) -> Result<Self, InputError> {
+        let p = Self {
+            dt,
+            horizon,
+            gravity,
+            objective,
+            discrete,
+            uavs,
+            targets,
+        };
+        p.validate()?;
+        Ok(p)
+    }
+
+    /// Checks the invariants of the module documentation.
+    pub fn validate(&self) -> Result<(), InputError> {
+        let bad = |key: String, msg: String| Err(InputError::new(key, msg));
+        if self.horizon == 0 {
+            return bad("horizon".into(), "must be >= 1, got 0".into());
+        }
+        if !(self.dt.is_finite() && self.dt > 0.0) {
+            return bad(
+                "dt".into(),
+                format!("must be finite and > 0, got {}", self.dt),
+            );
+        }
+        if !(self.gravity.is_finite() && self.gravity > 0.0) {
+            return bad(
+                "gravity".into(),
+                format!("must be finite and > 0, got {}", self.gravity),
+            );
+        }
+        if self.uavs.is_empty() {
+            return bad("uav".into(), "at least one UAV is needed".into());
+        }
+        if self.targets.is_empty() {
+            return bad("target".into(), "at least one target is needed".into());
+        }
+        for (j, u) in self.uavs.iter().enumerate() {
+            let key = |k: &str| format!("uav[{j}].{k}");
+            let s = &u.state;
+            for (k, v) in [("x", s.x), ("y", s.y), ("heading_deg", s.heading)] {
+                if !v.is_finite() {
+                    return bad(key(k), format!("must be finite, got {v}"));
+                }
+            }
+            let l = &u.limits;
+            if !(l.speed_min.is_finite() && l.speed_min > 0.0) {
+                return bad(
+                    key("speed_min"),
+                    format!("must be > 0, got {}", l.speed_min),
+                );
+            }
+            if !(l.speed_max.is_finite() && l.speed_max >= l.speed_min) {
+                return bad(
+                    key("speed_max"),
+                    format!(
+                        "must be finite and >= speed_min ({}), got {}",
+                        l.speed_min, l.speed_max
+                    ),
+                );
+            }
+            if !(s.speed >= l.speed_min && s.speed <= l.speed_max) {
+                return bad(
+                    key("speed"),
+                    format!(
+                        "must be within [speed_min, speed_max] = [{}, {}], got {}",
+                        l.speed_min, l.speed_max, s.speed
+                    ),
+                );
+            }
+            if !(l.accel_max.is_finite() && l.accel_max >= 0.0) {
+                return bad(
+                    key("accel_max"),
+                    format!("must be finite and >= 0, got {}", l.accel_max),
+                );
+            }
+            if !(l.bank_max >= 0.0 && l.bank_max < std::f64::consts::FRAC_PI_2) {
+                return bad(
+                    key("bank_max_deg"),
+                    format!("must be in [0, 90), got {}", l.bank_max.to_degrees()),
+                );
+            }
+            if !(u.altitude.is_finite() && u.altitude > 0.0) {
+                return bad(
+                    key("altitude"),
+                    format!("must be finite and > 0, got {}", u.altitude),
+                );
+            }
+            let sp = &u.sensor;
+            for (k, v) in [
+                ("sensor.range_noise", sp.range_noise),
+                ("sensor.bearing_noise", sp.bearing_noise),
+                ("sensor.floor", sp.floor),
+            ] {
+                if !(v.is_finite() && v >= 0.0) {
+                    return bad(key(k), format!("must be finite and >= 0, got {v}"));
+                }
+            }
+            // σ_a, σ_c ≥ floor + noise · h must be > 0 for R to be invertible.
+            let min_sigma = sp.floor + sp.range_noise.min(sp.bearing_noise) * u.altitude;
+            if min_sigma <= 0.0 {
+                return bad(
+                    key("sensor.floor"),
+                    "must be > 0 when range_noise or bearing_noise is 0 (the measurement covariance would be singular)".into(),
+                );
+            }
+        }
+        for (i, t) in self.targets.iter().enumerate() {
+            let key = |k: &str| format!("target[{i}].{k}");
+            if !t.mean.iter().all(|v| v.is_finite()) {
+                return bad(key("x"), "the target state must be finite".into());
+            }
+            if !(t.process_noise.is_finite() && t.process_noise >= 0.0) {
+                return bad(
+                    key("process_noise"),
+                    format!("must be finite and >= 0, got {}", t.process_noise),
+                );
+            }
+            let c = &t.cov;
+            let symmetric = (0..4).all(|r| (0..4).all(|k| c[(r, k)] == c[(k, r)]));
+            if !(c.iter().all(|v| v.is_finite()) && symmetric && c.cholesky().is_some()) {
+                return bad(
+                    key("cov"),
+                    "the covariance must be finite, symmetric and positive definite".into(),
+                );
+            }
+        }
+        if let Some(d) = &self.discrete {
+            if d.accels.is_empty() {
+                return bad("discrete.accels".into(), "must not be empty".into());
+            }
+            if d.banks.is_empty() {
+                return bad("discrete.banks_deg".into(), "must not be empty".into());
+            }
+            for (j, u) in self.uavs.iter().enumerate() {
+                for (i, &a) in d.accels.iter().enumerate() {
+                    if !(a.abs() <= u.limits.accel_max) {
+                        return bad(
+                            format!("discrete.accels[{i}]"),
+                            format!("|{a}| exceeds uav[{j}].accel_max = {}", u.limits.accel_max),
+                        );
+                    }
+                }
+                for (i, &b) in d.banks.iter().enumerate() {
+                    if !(b.abs() <= u.limits.bank_max) {
+                        return bad(
+                            format!("discrete.banks_deg[{i}]"),
+                            format!(
+                                "|{}| exceeds uav[{j}].bank_max_deg = {}",
+                                b.to_degrees(),
+                                u.limits.bank_max.to_degrees()
+                            ),
+                        );
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Number of decision variables of the continuous problem
     /// (`2 H` per UAV: acceleration and bank per step).
     pub fn dim(&self) -> usize {
@@ -145,4 +328,77 @@ pub fn initial_cov(pos_std: f64, vel_std: f64) -> Matrix4<f64> {
         vel_std * vel_std,
         vel_std * vel_std,
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::scenario::Scenario;
+
+    #[test]
+    fn invariants_are_checked_at_construction() {
+        let ok = Scenario::preset("team").unwrap().problem;
+        assert!(ok.validate().is_ok());
+        let cases: Vec<(&str, Box<dyn Fn(&mut super::Problem)>)> = vec![
+            ("horizon", Box::new(|p| p.horizon = 0)),
+            ("dt", Box::new(|p| p.dt = 0.0)),
+            ("gravity", Box::new(|p| p.gravity = f64::NAN)),
+            ("uav", Box::new(|p| p.uavs.clear())),
+            ("target", Box::new(|p| p.targets.clear())),
+            ("uav[1].altitude", Box::new(|p| p.uavs[1].altitude = -1.0)),
+            ("uav[0].speed", Box::new(|p| p.uavs[0].state.speed = 1e3)),
+            (
+                "uav[0].speed_min",
+                Box::new(|p| p.uavs[0].limits.speed_min = 0.0),
+            ),
+            ("uav[0].x", Box::new(|p| p.uavs[0].state.x = f64::INFINITY)),
+            (
+                "uav[0].bank_max_deg",
+                Box::new(|p| p.uavs[0].limits.bank_max = 2.0),
+            ),
+            (
+                "uav[0].sensor.floor",
+                Box::new(|p| {
+                    p.uavs[0].sensor.floor = 0.0;
+                    p.uavs[0].sensor.range_noise = 0.0;
+                }),
+            ),
+            (
+                "target[2].cov",
+                Box::new(|p| p.targets[2].cov[(0, 0)] = -1.0),
+            ),
+            (
+                "target[0].cov",
+                Box::new(|p| p.targets[0].cov[(0, 1)] = 0.5),
+            ),
+            (
+                "target[0].process_noise",
+                Box::new(|p| p.targets[0].process_noise = -0.1),
+            ),
+            (
+                "discrete.banks_deg[0]",
+                Box::new(|p| p.discrete.as_mut().unwrap().banks[0] = 1.0),
+            ),
+            (
+                "discrete.accels",
+                Box::new(|p| p.discrete.as_mut().unwrap().accels.clear()),
+            ),
+        ];
+        for (key, break_it) in cases {
+            let mut p = ok.clone();
+            break_it(&mut p);
+            let e = p.validate().unwrap_err();
+            assert_eq!(e.key, key, "{e}");
+            let e = super::Problem::new(
+                p.dt,
+                p.horizon,
+                p.gravity,
+                p.objective,
+                p.discrete.clone(),
+                p.uavs.clone(),
+                p.targets.clone(),
+            )
+            .unwrap_err();
+            assert_eq!(e.key, key);
+        }
+    }
 }

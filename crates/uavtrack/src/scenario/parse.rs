@@ -428,14 +428,6 @@ pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
 
     Ok(Scenario {
         name,
-        problem: Problem {
-            dt,
-            horizon,
-            gravity,
-            objective,
-            discrete,
-            uavs,
-            targets,
-        },
+        problem: Problem::new(dt, horizon, gravity, objective, discrete, uavs, targets)?,
     })
 }

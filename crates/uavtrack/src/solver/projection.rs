@@ -156,7 +156,13 @@ impl SpeedTube {
     }
 
     /// Projects the `h` speeds `y[k * stride]` onto the tube, in place.
-    pub(crate) fn project_strided(&self, y: &mut [f64], h: usize, stride: usize, ws: &mut TubeWorkspace) {
+    pub(crate) fn project_strided(
+        &self,
+        y: &mut [f64],
+        h: usize,
+        stride: usize,
+        ws: &mut TubeWorkspace,
+    ) {
         if h == 0 || self.contains(y, h, stride, 0.0) {
             return;
         }
