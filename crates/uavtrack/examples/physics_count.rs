@@ -3,7 +3,8 @@
 //!
 //! `physics_count MODE N`: evaluates `N` times, on the `paper` preset at
 //! H = 10 with the plan of `benches/core.rs`, one of
-//! `j` (J), `grad` (J + ∇J), `bnb` (branch-and-bound of the tree, H = 8).
+//! `j` (J), `grad` (J + ∇J), `bnb` (branch-and-bound of the tree, H = 8);
+//! `team-j`, `team-grad`, `team-bnb` (H = 6) do the same on `team`.
 //! The per-call count is the difference of two runs with different `N`
 //! divided by the difference of the `N`.
 
@@ -28,7 +29,11 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let mode = args.get(1).map_or("j", String::as_str);
     let n: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(1000);
-    let s = Scenario::preset("paper").unwrap();
+    let (preset, mode, bnb_h) = match mode.strip_prefix("team-") {
+        Some(m) => ("team", m, 6),
+        None => ("paper", mode, 8),
+    };
+    let s = Scenario::preset(preset).unwrap();
     let mut acc = 0.0;
     match mode {
         "j" | "grad" => {
@@ -44,7 +49,7 @@ fn main() {
             }
         }
         "bnb" => {
-            let s = s.with_horizon(8).unwrap();
+            let s = s.with_horizon(bnb_h).unwrap();
             let tree = ActionTree::new(&s.problem).unwrap();
             for _ in 0..n {
                 acc += exact::solve(black_box(&tree), &ExactSettings::default())

@@ -94,48 +94,49 @@ impl Fusion {
         if self.single { r } else { r.map(inverse_sym2) }
     }
 
-    /// The one fusion: `R_eff` and `z_eff = R_eff Σ_j R_j⁻¹ z_j` of the terms
-    /// (from [`Self::term`]) and measurements `z_j` of the UAVs; `None` when
-    /// no UAV sees the target.
+    /// The one fusion of the planning model: `R_eff` of the terms (from
+    /// [`Self::term`]) of the UAVs; `None` when no UAV sees the target.
     #[inline]
-    pub fn fuse_measurements(
-        self,
-        terms: impl IntoIterator<Item = (Option<Sym2>, Vector2<f64>)>,
-    ) -> Option<(Sym2, Vector2<f64>)> {
+    pub fn r_eff(self, terms: impl IntoIterator<Item = Option<Sym2>>) -> Option<Sym2> {
         let mut it = terms.into_iter();
         if self.single {
             // One UAV: its term is `R` itself.
-            let (t, z) = it.next()?;
-            return t.map(|t| (t, z));
+            return it.next()?;
         }
         let mut w = [0.0; 3];
-        let mut wz = Vector2::zeros();
-        let mut any = false;
-        for (t, z) in it {
+        let mut seen = false;
+        for t in it {
             if let Some(t) = t {
                 w[0] += t[0];
                 w[1] += t[1];
                 w[2] += t[2];
-                wz += Vector2::new(t[0] * z.x + t[1] * z.y, t[1] * z.x + t[2] * z.y);
-                any = true;
+                seen = true;
             }
         }
-        if !any {
-            return None;
+        seen.then(|| inverse_sym2(w))
+    }
+
+    /// The fusion of the tracker: `R_eff` ([`Self::r_eff`] of the same
+    /// terms) and `z_eff = R_eff Σ_j R_j⁻¹ z_j` of the terms and
+    /// measurements `z_j` of the UAVs; `None` when no UAV sees the target.
+    pub fn fuse_measurements(
+        self,
+        terms: &[(Option<Sym2>, Vector2<f64>)],
+    ) -> Option<(Sym2, Vector2<f64>)> {
+        let r = self.r_eff(terms.iter().map(|(t, _)| *t))?;
+        if self.single {
+            return terms.first().map(|&(_, z)| (r, z));
         }
-        let r = inverse_sym2(w);
+        let mut wz = Vector2::zeros();
+        for (t, z) in terms {
+            if let Some(t) = t {
+                wz += Vector2::new(t[0] * z.x + t[1] * z.y, t[1] * z.x + t[2] * z.y);
+            }
+        }
         Some((
             r,
             Vector2::new(r[0] * wz.x + r[1] * wz.y, r[1] * wz.x + r[2] * wz.y),
         ))
-    }
-
-    /// `R_eff` of the terms alone (the planning model, which has no
-    /// measurements): [`Self::fuse_measurements`] without the `z`.
-    #[inline]
-    pub fn r_eff(self, terms: impl IntoIterator<Item = Option<Sym2>>) -> Option<Sym2> {
-        self.fuse_measurements(terms.into_iter().map(|t| (t, Vector2::zeros())))
-            .map(|(r, _)| r)
     }
 }
 
@@ -208,7 +209,12 @@ mod tests {
         ];
         let fusion = Fusion::new(rs.len());
         let (r_eff, z_eff) = fusion
-            .fuse_measurements(rs.iter().zip(&zs).map(|(r, z)| (fusion.term(Some(*r)), *z)))
+            .fuse_measurements(
+                &rs.iter()
+                    .zip(&zs)
+                    .map(|(r, z)| (fusion.term(Some(*r)), *z))
+                    .collect::<Vec<_>>(),
+            )
             .unwrap();
         let mean = Vector4::new(0.2, -0.1, 1.0, 0.5);
         let (post, gain) = pp.update_with_gain(Some(r_eff));
@@ -229,7 +235,7 @@ mod tests {
             Some(r_eff)
         );
         // Invisible UAVs add nothing; none visible: no update.
-        let partial = fusion.r_eff([fusion.term(Some(rs[0])), None, None]);
+        let partial = fusion.r_eff([None, fusion.term(Some(rs[0])), None]);
         let single = Fusion::SINGLE.r_eff([Some(rs[0])]).unwrap();
         let a = partial.unwrap();
         assert!((0..3).all(|e| (a[e] - single[e]).abs() <= 1e-12 * single[0]));

@@ -285,16 +285,17 @@ impl NboObjective {
                     }
                     fusion.r_eff(std::iter::once(term))
                 } else {
-                    for (j, u) in self.uavs.iter().enumerate() {
-                        let s = &self.states[j * (h + 1) + k + 1];
+                    let (physics, fusion) = (&self.physics, self.fusion);
+                    let (states, offsets, terms) =
+                        (&self.states, &mut self.offsets, &mut self.terms);
+                    fusion.r_eff(self.uavs.iter().enumerate().map(|(j, u)| {
+                        let s = &states[j * (h + 1) + k + 1];
                         let pos = Vector2::new(s.x, s.y);
-                        self.offsets[base + j] = tp - pos;
-                        self.terms[base + j] = self
-                            .fusion
-                            .term(self.physics.observe(&u.sensor, u.altitude, pos, tp));
-                    }
-                    self.fusion
-                        .r_eff(self.terms[base..base + nu].iter().copied())
+                        let term = fusion.term(physics.observe(&u.sensor, u.altitude, pos, tp));
+                        offsets[base + j] = tp - pos;
+                        terms[base + j] = term;
+                        term
+                    }))
                 };
                 let (post, gain) = pp.update_with_gain(r_eff);
                 p = post;

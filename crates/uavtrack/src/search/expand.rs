@@ -204,8 +204,15 @@ impl ActionTree {
         }
         for b in 0..self.branching {
             let mut g = node.g;
+            // Per-UAV actions of joint action `b`, looked up once.
+            let joint = &self.joint[b * n..(b + 1) * n];
             for i in 0..nt {
-                let r = self.effective_r(|j| out.uterm[(j * a + self.uav_action(b, j)) * nt + i]);
+                let r = self.fusion.r_eff(
+                    joint
+                        .iter()
+                        .enumerate()
+                        .map(|(j, &aj)| out.uterm[(j * a + aj as usize) * nt + i]),
+                );
                 let p = out.preds[i].update(r);
                 g += p.cost(self.kind);
                 out.posts[b * nt + i] = p;

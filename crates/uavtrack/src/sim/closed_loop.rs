@@ -422,18 +422,23 @@ impl ClosedLoop {
             // Each UAV: its measurement of the truth (R at the true
             // position) and its term in the tracker's fusion (R at the
             // predicted position).
-            let fused = fusion.fuse_measurements(uavs.iter().enumerate().map(|(j, uav)| {
-                let pos = Vector2::new(uav.state.x, uav.state.y);
-                let z = physics
-                    .observe(&uav.sensor, uav.altitude, pos, p_true)
-                    .map(|r| p_true + cholesky2(&unpack2(r)) * noise.measurement[i * nu + j]);
-                let term = fusion.term(physics.observe(&uav.sensor, uav.altitude, pos, p_pred));
-                match z {
-                    Some(z) => (term, z),
-                    // No measurement: the tracker has nothing to fuse.
-                    None => (None, Vector2::zeros()),
-                }
-            }));
+            let terms: Vec<_> = uavs
+                .iter()
+                .enumerate()
+                .map(|(j, uav)| {
+                    let pos = Vector2::new(uav.state.x, uav.state.y);
+                    let z = physics
+                        .observe(&uav.sensor, uav.altitude, pos, p_true)
+                        .map(|r| p_true + cholesky2(&unpack2(r)) * noise.measurement[i * nu + j]);
+                    let term = fusion.term(physics.observe(&uav.sensor, uav.altitude, pos, p_pred));
+                    match z {
+                        Some(z) => (term, z),
+                        // No measurement: the tracker has nothing to fuse.
+                        None => (None, Vector2::zeros()),
+                    }
+                })
+                .collect();
+            let fused = fusion.fuse_measurements(&terms);
             let (post, gain) = cov_p.update_with_gain(fused.map(|(r, _)| r));
             belief.mean = match fused {
                 Some((_, z_eff)) => update_mean(&mean_p, &gain, &z_eff),
