@@ -242,7 +242,7 @@ impl Problem {
             }
             for (j, u) in self.uavs.iter().enumerate() {
                 for (i, &a) in d.accels.iter().enumerate() {
-                    if !(a.abs() <= u.limits.accel_max) {
+                    if a.is_nan() || a.abs() > u.limits.accel_max {
                         return bad(
                             format!("discrete.accels[{i}]"),
                             format!("|{a}| exceeds uav[{j}].accel_max = {}", u.limits.accel_max),
@@ -250,7 +250,7 @@ impl Problem {
                     }
                 }
                 for (i, &b) in d.banks.iter().enumerate() {
-                    if !(b.abs() <= u.limits.bank_max) {
+                    if b.is_nan() || b.abs() > u.limits.bank_max {
                         return bad(
                             format!("discrete.banks_deg[{i}]"),
                             format!(
@@ -338,7 +338,8 @@ mod tests {
     fn invariants_are_checked_at_construction() {
         let ok = Scenario::preset("team").unwrap().problem;
         assert!(ok.validate().is_ok());
-        let cases: Vec<(&str, Box<dyn Fn(&mut super::Problem)>)> = vec![
+        type Break = Box<dyn Fn(&mut super::Problem)>;
+        let cases: Vec<(&str, Break)> = vec![
             ("horizon", Box::new(|p| p.horizon = 0)),
             ("dt", Box::new(|p| p.dt = 0.0)),
             ("gravity", Box::new(|p| p.gravity = f64::NAN)),

@@ -105,6 +105,8 @@ impl Fusion {
         }
         let mut w = [0.0; 3];
         let mut seen = false;
+        // A plain loop: `Iterator::flatten` costs measurably more here.
+        #[allow(clippy::manual_flatten)]
         for t in it {
             if let Some(t) = t {
                 w[0] += t[0];
