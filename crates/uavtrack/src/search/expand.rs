@@ -11,7 +11,7 @@
 
 use super::bound::RootBound;
 use super::tree::{ActionTree, Sym4};
-use crate::model::UavState;
+use crate::model::{Sym2, UavState};
 use nalgebra::Vector2;
 
 /// The children of one node, with their look-ahead posteriors and costs.
@@ -24,7 +24,7 @@ pub(crate) struct Children {
     /// Their positions at step `depth + 1`.
     pub unext: Vec<Vector2<f64>>,
     /// Sensor terms at step `depth + 1`, index `(j A + a) n_target + i`.
-    uterm: Vec<[f64; 3]>,
+    uterm: Vec<Option<Sym2>>,
     /// Information bounds, index `((j A + a) S + (k − depth − 2)) n_target + i`
     /// with `S = H − depth − 1` future steps.
     uiota: Vec<[f64; 3]>,
@@ -48,7 +48,8 @@ pub(crate) struct Children {
 /// Largest memory the per-depth child buffers of a search may take (1 GiB).
 pub(crate) const MAX_BUFFER_BYTES: u64 = 1 << 30;
 
-/// Bytes of one [`Children`] buffer of `tree`.
+/// Bytes of one [`Children`] buffer of `tree` (checked arithmetic:
+/// `u64::MAX` when the count overflows).
 pub(crate) fn children_bytes(tree: &ActionTree) -> u64 {
     let (n, a, nt, b, h) = (
         tree.n_uav() as u64,
@@ -57,12 +58,25 @@ pub(crate) fn children_bytes(tree: &ActionTree) -> u64 {
         tree.branching as u64,
         tree.h as u64,
     );
-    let per_uav_action = 32 + 16 + nt * 24 + h * nt * 24;
-    let per_child = nt * 80 + 8 + 8 + 1 + 4;
-    n * a * per_uav_action + b * per_child
+    let bytes = || -> Option<u64> {
+        // State, position, sensor terms and the information bounds of the
+        // remaining steps, per UAV action.
+        let per_uav_action = h
+            .checked_mul(nt)?
+            .checked_mul(24)?
+            .checked_add(nt.checked_mul(32)?)?
+            .checked_add(48)?;
+        // Look-ahead posteriors, cost, bound, flag and order, per child.
+        let per_child = nt.checked_mul(80)?.checked_add(21)?;
+        n.checked_mul(a)?
+            .checked_mul(per_uav_action)?
+            .checked_add(b.checked_mul(per_child)?)
+    };
+    bytes().unwrap_or(u64::MAX)
 }
 
-/// Refuses a search needing `levels` child buffers over [`MAX_BUFFER_BYTES`].
+/// Refuses a search needing `levels` child buffers over [`MAX_BUFFER_BYTES`]
+/// (before any of them is allocated).
 pub(crate) fn check_buffers(
     tree: &ActionTree,
     levels: usize,
@@ -72,10 +86,10 @@ pub(crate) fn check_buffers(
         return Err(crate::error::InputError::new(
             "discrete",
             format!(
-                "{} joint actions per node over H = {} need {:.1} GiB of search buffers (limit {} GiB); use fewer action levels or UAVs",
+                "{} joint actions per node over H = {} need {} of search buffers (limit {} GiB); use fewer action levels or UAVs, or a shorter horizon",
                 tree.branching,
                 tree.h,
-                bytes as f64 / (1u64 << 30) as f64,
+                super::tree::fmt_bytes(bytes),
                 MAX_BUFFER_BYTES >> 30
             ),
         ));
@@ -97,7 +111,7 @@ impl Children {
             depth: 0,
             ustate: vec![tree.uavs[0].init; n * a],
             unext: vec![Vector2::zeros(); n * a],
-            uterm: vec![[0.0; 3]; n * a * nt],
+            uterm: vec![None; n * a * nt],
             uiota: vec![[0.0; 3]; n * a * h * nt],
             iota_ready: false,
             preds: vec![Sym4::default(); nt],
@@ -190,8 +204,15 @@ impl ActionTree {
         }
         for b in 0..self.branching {
             let mut g = node.g;
+            // Per-UAV actions of joint action `b`, looked up once.
+            let joint = &self.joint[b * n..(b + 1) * n];
             for i in 0..nt {
-                let r = self.effective_r(|j| out.uterm[(j * a + self.uav_action(b, j)) * nt + i]);
+                let r = self.fusion.r_eff(
+                    joint
+                        .iter()
+                        .enumerate()
+                        .map(|(j, &aj)| out.uterm[(j * a + aj as usize) * nt + i]),
+                );
                 let p = out.preds[i].update(r);
                 g += p.cost(self.kind);
                 out.posts[b * nt + i] = p;

@@ -24,26 +24,25 @@
 //! 0, is reported).
 //!
 //! The covariances are kept packed ([`Sym4`]) and propagated with the
-//! structure of `F = [[I, T I], [0, I]]`; the arithmetic of the UAV
-//! kinematics and the sensor model is the one of
-//! [`crate::objective::NboObjective`], so the objective of a leaf agrees with
-//! `NboObjective::value` of its plan to rounding (≈ 1e-15 relative).
+//! structure of `F = [[I, T I], [0, I]]`; the UAV step, the sensor model,
+//! the fusion and the Kalman step are the ones of
+//! [`crate::objective::NboObjective`] ([`crate::model::Physics`],
+//! [`crate::filter::Fusion`], [`Sym4`]), so the objective of a leaf agrees
+//! with `NboObjective::value` of its plan to rounding (≈ 1e-15 relative).
 
 use crate::error::InputError;
-use crate::filter::ObjectiveKind;
-use crate::model::sensor::inverse2;
-use crate::model::{Control, SensorParams, UavLimits, UavState};
+use crate::filter::{Fusion, ObjectiveKind};
+use crate::model::{Control, Physics, SensorParams, Sym2, UavLimits, UavState};
 use crate::plan::Plan;
 use crate::problem::Problem;
-use nalgebra::{Matrix2, Vector2};
+use nalgebra::Vector2;
 
 /// Default node budget of the trees that are materialised or fully
 /// enumerated: 50 million nodes (`Σ_{k=1..H} B^k`). The paper tree at
 /// `H = 9` (12.1 M nodes) fits, `H = 10` (72.6 M) does not.
 pub const DEFAULT_NODE_BUDGET: u64 = 50_000_000;
 
-pub(crate) use crate::filter::sym4::pack2;
-pub use crate::filter::sym4::{Sym4, sym_index};
+pub use crate::filter::sym4::Sym4;
 
 /// A UAV of the tree.
 #[derive(Debug, Clone)]
@@ -71,6 +70,10 @@ pub(crate) struct TreeTarget {
 pub struct ActionTree {
     pub(crate) h: usize,
     pub(crate) dt: f64,
+    /// The UAV step and the sensor observation.
+    pub(crate) physics: Physics,
+    /// How the UAVs' measurements are fused.
+    pub(crate) fusion: Fusion,
     pub(crate) kind: ObjectiveKind,
     /// Actions per UAV, `A = M N`.
     pub(crate) n_act: usize,
@@ -93,6 +96,46 @@ pub struct ActionTree {
 /// Largest number of joint actions per node the searches accept (their
 /// per-depth buffers hold one entry per joint action).
 pub const MAX_BRANCHING: usize = 1 << 20;
+
+/// Largest memory the nodes a search or the MINLP export stores, and the
+/// tree's own tables, may take (4 GiB). Every size is computed with checked
+/// arithmetic and compared with this before anything is allocated.
+pub const MAX_NODE_MEMORY: u64 = 4 << 30;
+
+/// A byte count for messages (`> 1.8e19 B` when it overflowed).
+pub(crate) fn fmt_bytes(b: u64) -> String {
+    if b == u64::MAX {
+        return "more than 1.8e19 bytes".into();
+    }
+    let gib = b as f64 / (1u64 << 30) as f64;
+    if gib >= 0.1 {
+        format!("{gib:.1} GiB")
+    } else {
+        format!("{:.1} MiB", b as f64 / (1u64 << 20) as f64)
+    }
+}
+
+/// `nodes × bytes_per_node` if it does not overflow and is at most
+/// [`MAX_NODE_MEMORY`]; otherwise an [`InputError`] naming `node_budget`
+/// with the numbers (`what` says what the nodes are).
+pub(crate) fn check_node_memory(
+    nodes: u64,
+    bytes_per_node: u64,
+    what: &str,
+) -> Result<u64, InputError> {
+    match nodes.checked_mul(bytes_per_node) {
+        Some(b) if b <= MAX_NODE_MEMORY => Ok(b),
+        b => Err(InputError::new(
+            "node_budget",
+            format!(
+                "{what}: {} nodes of {bytes_per_node} bytes need {}, more than the limit of {} GiB; lower --node-budget, the horizon or the number of action levels",
+                super::exact::fmt_count(nodes),
+                fmt_bytes(b.unwrap_or(u64::MAX)),
+                MAX_NODE_MEMORY >> 30
+            ),
+        )),
+    }
+}
 
 impl ActionTree {
     /// The tree of `problem`; needs its `[discrete]` section.
@@ -121,7 +164,7 @@ impl ActionTree {
         let n = problem.uavs.len();
         let a = disc.len();
         let branching = (a as u64)
-            .checked_pow(n as u32)
+            .checked_pow(u32::try_from(n).unwrap_or(u32::MAX))
             .filter(|&b| b <= MAX_BRANCHING as u64)
             .ok_or_else(|| {
                 InputError::new(
@@ -131,9 +174,36 @@ impl ActionTree {
                     ),
                 )
             })? as usize;
-        let (dt, g) = (problem.dt, problem.gravity);
+        // The tree's own tables: the targets' nominal positions (H per
+        // target) and the joint-action table (B × n), checked before
+        // anything is allocated.
+        let nt = problem.targets.len() as u64;
+        let table_bytes = (problem.horizon as u64)
+            .checked_mul(nt)
+            .and_then(|x| x.checked_mul(16 + 32))
+            .and_then(|x| x.checked_add((branching as u64).checked_mul(n as u64)?.checked_mul(4)?));
+        match table_bytes {
+            Some(b) if b <= MAX_NODE_MEMORY => {}
+            b => {
+                return Err(InputError::new(
+                    "horizon",
+                    format!(
+                        "H = {} with {} target(s) and {branching} joint actions per node needs {} for the tree's tables, more than the limit of {} GiB",
+                        problem.horizon,
+                        nt,
+                        fmt_bytes(b.unwrap_or(u64::MAX)),
+                        MAX_NODE_MEMORY >> 30
+                    ),
+                ));
+            }
+        }
+        let physics = problem.physics();
+        let dt = physics.dt;
         let controls: Vec<Control> = (0..a).map(|i| disc.action(i)).collect();
-        let turn = controls.iter().map(|c| g * dt * c.bank.tan()).collect();
+        let turn = controls
+            .iter()
+            .map(|c| physics.turn(c.bank.tan()))
+            .collect();
         let fold = |v: &[f64]| {
             v.iter()
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
@@ -142,7 +212,10 @@ impl ActionTree {
         };
         let accel_range = fold(&disc.accels);
         let bank_range = fold(&disc.banks);
-        let turn_range = (g * dt * bank_range.0.tan(), g * dt * bank_range.1.tan());
+        let turn_range = (
+            physics.turn(bank_range.0.tan()),
+            physics.turn(bank_range.1.tan()),
+        );
         let uavs = problem
             .uavs
             .iter()
@@ -157,7 +230,7 @@ impl ActionTree {
             .map(|i| {
                 let model = problem.target_model(i);
                 TreeTarget {
-                    q: Sym4::from_matrix(&model.q),
+                    q: *model.q(),
                     p0: Sym4::from_matrix(&problem.targets[i].cov),
                     positions: problem.nominal_positions(i),
                 }
@@ -176,6 +249,8 @@ impl ActionTree {
         Ok(Self {
             h: problem.horizon,
             dt,
+            physics,
+            fusion: Fusion::new(n),
             kind: problem.objective,
             n_act: a,
             branching,
@@ -207,6 +282,17 @@ impl ActionTree {
     /// Number of targets.
     pub fn n_target(&self) -> usize {
         self.targets.len()
+    }
+
+    /// Bytes of one node held by value by a search (UAV states and next
+    /// positions, look-ahead posteriors, cost and depth, the action prefix
+    /// of up to `H` steps and the bookkeeping of a heap entry), saturating.
+    pub fn node_bytes(&self) -> u64 {
+        let (n, nt, h) = (self.n_uav() as u64, self.n_target() as u64, self.h as u64);
+        n.saturating_mul(48)
+            .saturating_add(nt.saturating_mul(80))
+            .saturating_add(h.saturating_mul(8))
+            .saturating_add(3 * 24 + 8 + 8 + 40)
     }
 
     /// Nodes at depth `k`, `B^k` (saturating at `u64::MAX`).
@@ -243,71 +329,72 @@ impl ActionTree {
         Plan { controls }
     }
 
-    /// UAV state after one step with action `a` (the arithmetic of
-    /// [`UavState::step`], with `g T tan φ` pre-computed).
+    /// UAV state after one step with action `a` from `s`, whose next
+    /// position is `next` ([`Physics::complete_step`] with the clamped speed
+    /// and `g T tan φ` pre-computed).
     #[inline]
     pub(crate) fn step(&self, s: &UavState, next: Vector2<f64>, j: usize, a: usize) -> UavState {
         let lim = &self.uavs[j].limits;
-        UavState {
-            x: next.x,
-            y: next.y,
-            speed: (s.speed + self.controls[a].accel * self.dt).clamp(lim.speed_min, lim.speed_max),
-            heading: s.heading + self.turn[a] / s.speed,
-        }
+        let (v, _) = lim.speed_after(s.speed, self.controls[a].accel, self.dt);
+        self.physics.complete_step(s, next, v, self.turn[a])
     }
 
     /// Position one step after `s` (it does not depend on the action).
     #[inline]
     pub(crate) fn next_position(&self, s: &UavState) -> Vector2<f64> {
-        let (sn, cs) = s.heading.sin_cos();
-        Vector2::new(s.x + s.speed * self.dt * cs, s.y + s.speed * self.dt * sn)
+        self.physics.next_position(s).0
     }
 
-    /// Sensor term of UAV `j` at `pos` for target `i` at step `k` (1-based):
-    /// `R` when there is one UAV, `R⁻¹` otherwise (packed).
+    /// Sensor term ([`Fusion::term`]) of UAV `j` at `pos` for target `i` at
+    /// step `k` (1-based): `R` when there is one UAV, `R⁻¹` otherwise
+    /// (packed), `None` when the UAV does not see the target.
     #[inline]
-    pub(crate) fn sensor_term(&self, j: usize, pos: Vector2<f64>, i: usize, k: usize) -> [f64; 3] {
+    pub(crate) fn sensor_term(
+        &self,
+        j: usize,
+        pos: Vector2<f64>,
+        i: usize,
+        k: usize,
+    ) -> Option<Sym2> {
         let u = &self.uavs[j];
-        let d = self.targets[i].positions[k - 1] - pos;
-        let r = u.sensor.covariance(d, u.altitude);
-        if self.uavs.len() == 1 {
-            pack2(&r)
-        } else {
-            pack2(&inverse2(&r))
-        }
+        let r = self
+            .physics
+            .observe(&u.sensor, u.altitude, pos, self.targets[i].positions[k - 1]);
+        self.fusion.term(r)
     }
 
-    /// Effective measurement covariance from the per-UAV sensor terms of
-    /// [`Self::sensor_term`] (`terms(j)` for UAV `j`): `R` itself for one
-    /// UAV, `(Σ_j R_j⁻¹)⁻¹` otherwise.
+    /// Effective measurement covariance ([`Fusion::r_eff`]) from the
+    /// per-UAV sensor terms of [`Self::sensor_term`] (`terms(j)` for UAV `j`).
     #[inline]
-    pub(crate) fn effective_r(&self, terms: impl Fn(usize) -> [f64; 3]) -> [f64; 3] {
-        let n = self.uavs.len();
-        if n == 1 {
-            return terms(0);
-        }
-        let mut w = Matrix2::zeros();
-        for j in 0..n {
-            let t = terms(j);
-            w += Matrix2::new(t[0], t[1], t[1], t[2]);
-        }
-        pack2(&inverse2(&w))
+    pub(crate) fn effective_r(&self, terms: impl Fn(usize) -> Option<Sym2>) -> Option<Sym2> {
+        self.fusion.r_eff((0..self.uavs.len()).map(terms))
     }
 
     /// Information `Σ_j R_j⁻¹` (packed) of UAV positions `pos(j)` for target
-    /// `i` at step `k` (what the MINLP export adds through the binaries).
+    /// `i` at step `k` (what the MINLP export adds through the binaries);
+    /// UAVs that do not see the target add nothing.
     pub(crate) fn information(
         &self,
         pos: impl Fn(usize) -> Vector2<f64>,
         i: usize,
         k: usize,
-    ) -> [f64; 3] {
-        let mut w = Matrix2::zeros();
+    ) -> Sym2 {
+        let mut w = [0.0; 3];
         for (j, u) in self.uavs.iter().enumerate() {
-            let d = self.targets[i].positions[k - 1] - pos(j);
-            w += inverse2(&u.sensor.covariance(d, u.altitude));
+            let r = self.physics.observe(
+                &u.sensor,
+                u.altitude,
+                pos(j),
+                self.targets[i].positions[k - 1],
+            );
+            if let Some(r) = r {
+                let t = crate::model::sensor::inverse_sym2(r);
+                w[0] += t[0];
+                w[1] += t[1];
+                w[2] += t[2];
+            }
         }
-        pack2(&w)
+        w
     }
 
     /// `Σ_{j,i} tr(R_{ij})` of UAV positions `pos(j)` at step `k`: the score
@@ -317,8 +404,12 @@ impl ActionTree {
         for (j, u) in self.uavs.iter().enumerate() {
             let p = pos(j);
             for t in &self.targets {
-                let r = u.sensor.covariance(t.positions[k - 1] - p, u.altitude);
-                s += r[(0, 0)] + r[(1, 1)];
+                if let Some(r) = self
+                    .physics
+                    .observe(&u.sensor, u.altitude, p, t.positions[k - 1])
+                {
+                    s += r[0] + r[2];
+                }
             }
         }
         s
@@ -365,25 +456,6 @@ mod tests {
     use crate::scenario::Scenario;
 
     #[test]
-    fn sym_predict_and_update_match_dense() {
-        let s = Scenario::preset("team").unwrap();
-        let p = &s.problem;
-        let model = p.target_model(1);
-        let mut m = p.targets[1].cov;
-        m[(0, 1)] = 3.0;
-        m[(1, 0)] = 3.0;
-        m[(0, 3)] = -1.5;
-        m[(3, 0)] = -1.5;
-        let pp_dense = model.predict_cov(&m);
-        let pp = Sym4::from_matrix(&m).predict(p.dt, &Sym4::from_matrix(&model.q));
-        assert!((pp.to_matrix() - pp_dense).abs().max() <= 1e-12 * pp_dense.abs().max());
-        let r = Matrix2::new(4.0, 0.7, 0.7, 2.5);
-        let dense = crate::filter::update_cov(&pp_dense, &r).cov;
-        let packed = pp.update(pack2(&r));
-        assert!((packed.to_matrix() - dense).abs().max() <= 1e-12 * dense.abs().max());
-    }
-
-    #[test]
     fn joint_actions_are_lexicographic_uav0_most_significant() {
         let s = Scenario::preset("team").unwrap();
         let t = ActionTree::new(&s.problem).unwrap();
@@ -412,6 +484,43 @@ mod tests {
                 let jt = t.objective_of(&actions);
                 assert!((jn - jt).abs() <= 1e-12 * jn, "{name}: {jn} vs {jt}");
             }
+        }
+    }
+
+    #[test]
+    fn huge_sizes_are_refused_before_allocating() {
+        // A horizon whose tables cannot be held: an input error naming the
+        // horizon, not a capacity-overflow panic.
+        let mut s = Scenario::preset("paper").unwrap();
+        s.problem.horizon = 1 << 62;
+        let e = ActionTree::new(&s.problem).unwrap_err();
+        assert_eq!(e.key, "horizon", "{e}");
+        // Node memory: checked product, overflow included.
+        assert!(check_node_memory(1000, 300, "x").is_ok());
+        let e = check_node_memory(u64::MAX, 300, "the export").unwrap_err();
+        assert_eq!(e.key, "node_budget");
+        assert!(e.message.contains("1.8e19"), "{}", e.message);
+        let e = check_node_memory(MAX_NODE_MEMORY, 2, "x").unwrap_err();
+        assert_eq!(e.key, "node_budget");
+        // The search buffers of a long horizon overflow nothing either.
+        let s = Scenario::preset("team")
+            .unwrap()
+            .with_horizon(1 << 40)
+            .unwrap();
+        let t = ActionTree::new(&s.problem);
+        if let Ok(t) = t {
+            assert!(crate::search::expand::check_buffers(&t, t.horizon() - 1).is_err());
+        }
+        // The MINLP export with an unlimited node budget refuses by memory.
+        let s = Scenario::preset("paper").unwrap().with_horizon(30).unwrap();
+        let opts = crate::minlp::ExportOptions {
+            node_budget: u64::MAX,
+            ..crate::minlp::ExportOptions::default()
+        };
+        let e = crate::minlp::minlp_lp(&s.problem, &opts).unwrap_err();
+        match e {
+            crate::Error::Input(e) => assert_eq!(e.key, "node_budget", "{e}"),
+            other => panic!("expected an input error, got {other}"),
         }
     }
 

@@ -2,6 +2,11 @@
 //! mixed-integer program with bilinear equality constraints, in CPLEX LP
 //! format (readable by SCIP and Gurobi).
 //!
+//! This module writes a model; it does not search. The tree it writes is
+//! built by [`crate::search`] (the same UAV step, sensor model and Kalman
+//! step as the objective), and the bounds of its variables come from the
+//! same packed Kalman step ([`Sym4`]).
+//!
 //! For a tree whose surviving nodes at depth `k` are `n ∈ N_k`, each with a
 //! pre-computed information `W_{n,i} = Σ_j R_{j,n,i}⁻¹` per target `i` (the
 //! UAVs' positions at that node, the target's nominal position), the
@@ -35,18 +40,28 @@
 //! Without finite bounds a spatial branch-and-bound has no relaxation of the
 //! bilinear terms.
 
-use super::exact::fmt_count;
-use super::prune::{self, ExplicitTree, PruneRule};
-use super::tree::{ActionTree, Sym4, sym_index};
 use crate::error::{Error, InputError};
 use crate::filter::ObjectiveKind;
+use crate::filter::sym4::sym_index;
 use crate::problem::Problem;
+use crate::search::exact::fmt_count;
+use crate::search::prune::{self, ExplicitTree, PruneRule};
+use crate::search::tree::{ActionTree, Sym4, check_node_memory};
 use nalgebra::{Matrix2, Matrix4};
 use std::fmt::Write;
 
 /// Default largest number of tree nodes an export accepts (1 million;
 /// the LP text grows by roughly 100 bytes per node and target).
 pub const DEFAULT_EXPORT_NODE_BUDGET: u64 = 1_000_000;
+
+/// Bytes per node of the export that do not depend on the targets: the
+/// node's record (parent, action, cost, flags, vector headers), its binary's
+/// name and its tree constraint.
+const EXPORT_BYTES_PER_NODE: u64 = 128;
+
+/// Bytes per node and target: the fused information (`R_eff`, `Σ R⁻¹`) and
+/// its three terms in the LP text (about 100 characters).
+const EXPORT_BYTES_PER_NODE_AND_TARGET: u64 = 32 + 24 + 100;
 
 /// Which tree to export.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -154,6 +169,22 @@ pub fn minlp_lp_with_summary(
         )
         .into());
     }
+    // Memory of the explicit tree and of the LP text, estimated before
+    // anything is allocated (checked arithmetic: no overflow for any size).
+    let (n, nt) = (tree.n_uav() as u64, tree.n_target() as u64);
+    let per_node = n
+        .saturating_mul(32)
+        .saturating_add(nt.saturating_mul(EXPORT_BYTES_PER_NODE_AND_TARGET))
+        .saturating_add(EXPORT_BYTES_PER_NODE);
+    check_node_memory(
+        nodes,
+        per_node,
+        &format!(
+            "the MINLP export of {} nodes (node_budget {})",
+            fmt_count(nodes),
+            options.node_budget
+        ),
+    )?;
     let et = prune::build(&tree, rule, k);
     let (best, optimum) = prune::evaluate(&tree, &et);
     let actions = et.path(tree.horizon(), best);
@@ -385,9 +416,9 @@ fn write_lp(
     // Covariance recursion per target.
     let mut bounds: Vec<(String, (f64, f64))> = Vec::new();
     for i in 0..nt {
-        let f = models[i].f;
-        let q = models[i].q;
-        let p0 = problem.targets[i].cov;
+        let f = models[i].f();
+        let q = models[i].q().to_matrix();
+        let p0 = Sym4::from_matrix(&problem.targets[i].cov);
         let mut p_lo = p0;
         let mut p_hi = p0;
         for k in 1..=h {
@@ -397,18 +428,13 @@ fn write_lp(
                 wl = wl.min(a);
                 wh = wh.max(b);
             }
-            let pp_lo = f * p_lo * f.transpose() + q;
-            let pp_hi = f * p_hi * f.transpose() + q;
-            let new_lo = Sym4::from_matrix(&pp_lo)
-                .update([1.0 / wh, 0.0, 1.0 / wh])
-                .to_matrix();
-            let new_hi = if wl > 0.0 {
-                Sym4::from_matrix(&pp_hi)
-                    .update([1.0 / wl, 0.0, 1.0 / wl])
-                    .to_matrix()
-            } else {
-                pp_hi
-            };
+            // The one Kalman step, at the extreme informations.
+            let pp_lo_s = models[i].predict(&p_lo);
+            let pp_hi_s = models[i].predict(&p_hi);
+            let new_lo_s = pp_lo_s.update(Some([1.0 / wh, 0.0, 1.0 / wh]));
+            let new_hi_s = pp_hi_s.update((wl > 0.0).then_some([1.0 / wl, 0.0, 1.0 / wl]));
+            let (pp_lo, pp_hi) = (pp_lo_s.to_matrix(), pp_hi_s.to_matrix());
+            let (new_lo, new_hi) = (new_lo_s.to_matrix(), new_hi_s.to_matrix());
             let pb = entry_bounds(&new_lo, &new_hi);
             let ab = entry_bounds(&inv4(&new_hi), &inv4(&new_lo));
             for e in 0..10 {
@@ -506,8 +532,8 @@ fn write_lp(
                     ncons += 1;
                 }
             }
-            p_lo = new_lo;
-            p_hi = new_hi;
+            p_lo = new_lo_s;
+            p_hi = new_hi_s;
         }
     }
     writeln!(out, "Bounds")?;
