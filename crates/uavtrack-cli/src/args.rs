@@ -2,8 +2,13 @@
 
 use anyhow::Context;
 use std::path::PathBuf;
-use uavtrack::planners::PlannerConfig;
-use uavtrack::{InputError, Plan, Scenario};
+use std::time::Duration;
+use uavtrack::limits::{
+    MAX_HORIZON, MAX_HYBRID_LEAVES, MAX_K, MAX_NODE_BUDGET, MAX_RUNS, MAX_STARTS, MAX_STEPS,
+};
+use uavtrack::search::exact::ExactMethod;
+use uavtrack::solver::Algorithm;
+use uavtrack::{InputError, Plan, PlannerSettings, Scenario};
 
 /// Bad input found by the CLI itself (unreadable file, bad flag value).
 /// Exit status 2.
@@ -46,14 +51,17 @@ pub struct ScenarioArgs {
     /// Built-in scenario (see `uavtrack preset`); default `paper`.
     #[arg(long, value_name = "NAME")]
     pub preset: Option<String>,
-    /// Override the scenario's horizon H (steps).
+    /// Override the scenario's horizon H (steps, 1 to 1000).
     #[arg(long, value_name = "H")]
-    pub horizon: Option<usize>,
+    pub horizon: Option<u64>,
 }
 
 impl ScenarioArgs {
     /// Loads and validates the scenario.
     pub fn load(&self) -> anyhow::Result<Scenario> {
+        if let Some(h) = self.horizon {
+            check_flag("--horizon", h, MAX_HORIZON as u64)?;
+        }
         let scenario = match (&self.scenario, &self.preset) {
             (Some(path), _) => {
                 let text = read_text(path, "scenario")?;
@@ -64,7 +72,7 @@ impl ScenarioArgs {
             (None, None) => Scenario::preset("paper")?,
         };
         match self.horizon {
-            Some(h) => Ok(scenario.with_horizon(h).context("--horizon")?),
+            Some(h) => Ok(scenario.with_horizon(h as usize).context("--horizon")?),
             None => Ok(scenario),
         }
     }
@@ -86,7 +94,37 @@ pub fn load_plan(path: &std::path::Path, scenario: &Scenario) -> anyhow::Result<
     Ok(plan)
 }
 
+/// Checks a size flag: `1 <= value <= max`, else bad input naming the
+/// flag and the limit.
+pub fn check_flag(flag: &str, value: u64, max: u64) -> anyhow::Result<()> {
+    if value == 0 {
+        return Err(BadInput::new(format!("{flag}: must be >= 1, got 0")).into());
+    }
+    if value > max {
+        return Err(BadInput::new(format!("{flag}: must be at most {max}, got {value}")).into());
+    }
+    Ok(())
+}
+
+/// Checks `--steps` (closed-loop steps per run).
+pub fn check_steps(steps: u64) -> anyhow::Result<usize> {
+    check_flag("--steps", steps, MAX_STEPS as u64)?;
+    Ok(steps as usize)
+}
+
+/// Checks `--runs` (Monte Carlo runs).
+pub fn check_runs(runs: u64) -> anyhow::Result<usize> {
+    check_flag("--runs", runs, MAX_RUNS as u64)?;
+    Ok(runs as usize)
+}
+
+/// Largest `--time-limit` (seconds).
+pub const MAX_TIME_LIMIT_S: f64 = 1e9;
+
 /// Solver selection and options (shared by `plan`, `simulate`, `montecarlo`).
+///
+/// The defaults of the per-solver options are the library's (each
+/// solver's settings struct); a flag given overrides them.
 #[derive(Debug, Clone, clap::Args)]
 pub struct PlannerArgs {
     /// Solver: local, multistart, tree, prune-a, prune-b, beam, hybrid.
@@ -96,60 +134,113 @@ pub struct PlannerArgs {
     /// panoc (OpEn), box (plain control box, a baseline).
     #[arg(long, default_value = "pqn", value_name = "NAME")]
     pub algorithm: String,
-    /// Number of starts of the multi-start solver.
-    #[arg(long, default_value_t = 10, value_name = "N")]
-    pub starts: usize,
+    /// Number of starts of the multi-start solver (default 10; at most
+    /// 1000000).
+    #[arg(long, value_name = "N")]
+    pub starts: Option<u64>,
     /// Master seed of every random number.
     #[arg(long, default_value_t = 1, value_name = "S")]
     pub seed: u64,
-    /// Nodes kept per depth (prune-a, prune-b, beam).
-    #[arg(long, default_value_t = 10, value_name = "K")]
-    pub k: usize,
-    /// Weight w of PrunMethod-B (in [0, 1]).
-    #[arg(long, default_value_t = 0.5, value_name = "W")]
-    pub weight: f64,
-    /// Largest full tree (nodes) the enumeration accepts.
+    /// Nodes kept per depth of prune-a, prune-b, beam (default 10; at most
+    /// 10000000).
+    #[arg(long, value_name = "K")]
+    pub k: Option<u64>,
+    /// Weight w of PrunMethod-B (in [0, 1]; default 0.5).
+    #[arg(long, value_name = "W")]
+    pub weight: Option<f64>,
+    /// Node budget of the tree solvers (default 50000000; at most 1e12).
     #[arg(long, value_name = "NODES")]
     pub node_budget: Option<u64>,
     /// Exact method of `tree`: bnb (branch-and-bound), best-first, enumerate.
     #[arg(long, default_value = "bnb", value_name = "NAME")]
     pub tree_method: String,
-    /// Discrete leaves refined by `hybrid`.
-    #[arg(long, default_value_t = 5, value_name = "L")]
-    pub seeds: usize,
+    /// Discrete leaves refined by `hybrid` (default 5; at most 10000).
+    /// `--seeds` is an old name of this flag.
+    #[arg(long = "hybrid-leaves", alias = "seeds", value_name = "L")]
+    pub hybrid_leaves: Option<u64>,
+    /// Wall-clock limit of each planning call, in seconds (finite, > 0).
+    /// On expiry the solver returns its best plan so far with status
+    /// time_limit.
+    #[arg(long, value_name = "SECONDS")]
+    pub time_limit: Option<f64>,
 }
 
 impl PlannerArgs {
-    /// The checked planner configuration.
-    pub fn config(&self) -> anyhow::Result<PlannerConfig> {
-        if self.starts == 0 {
-            return Err(BadInput::new("--starts: must be >= 1, got 0").into());
-        }
-        if self.seeds == 0 {
-            return Err(BadInput::new("--seeds: must be >= 1, got 0").into());
-        }
-        if self.k == 0 {
-            return Err(BadInput::new("--k: must be >= 1, got 0").into());
-        }
-        if !(0.0..=1.0).contains(&self.weight) {
-            return Err(
-                BadInput::new(format!("--weight: must be in [0, 1], got {}", self.weight)).into(),
-            );
-        }
-        let mut cfg = PlannerConfig {
-            solver: self.solver.clone(),
-            algorithm: self.algorithm.clone(),
-            starts: self.starts,
-            seed: self.seed,
-            k: self.k,
-            weight: self.weight,
-            tree_method: self.tree_method.clone(),
-            hybrid_seeds: self.seeds,
-            ..PlannerConfig::default()
+    /// The checked `--time-limit`.
+    pub fn time_limit(&self) -> anyhow::Result<Option<Duration>> {
+        let Some(t) = self.time_limit else {
+            return Ok(None);
         };
-        if let Some(b) = self.node_budget {
-            cfg.node_budget = b;
+        if !(t.is_finite() && t > 0.0 && t <= MAX_TIME_LIMIT_S) {
+            return Err(BadInput::new(format!(
+                "--time-limit: must be finite, > 0 and at most {MAX_TIME_LIMIT_S:e} s, got {t}"
+            ))
+            .into());
         }
-        Ok(cfg)
+        Ok(Some(Duration::from_secs_f64(t)))
+    }
+
+    /// The checked settings of the solver of `--solver`.
+    pub fn settings(&self) -> anyhow::Result<PlannerSettings> {
+        self.settings_for(&self.solver)
+    }
+
+    /// The checked settings of the solver `name` with the other options of
+    /// these arguments.
+    pub fn settings_for(&self, name: &str) -> anyhow::Result<PlannerSettings> {
+        // Sizes first, before anything is built.
+        if let Some(n) = self.starts {
+            check_flag("--starts", n, MAX_STARTS as u64)?;
+        }
+        if let Some(k) = self.k {
+            check_flag("--k", k, MAX_K as u64)?;
+        }
+        if let Some(b) = self.node_budget {
+            check_flag("--node-budget", b, MAX_NODE_BUDGET)?;
+        }
+        if let Some(l) = self.hybrid_leaves {
+            check_flag("--hybrid-leaves", l, MAX_HYBRID_LEAVES as u64)?;
+        }
+        if let Some(w) = self.weight
+            && !(0.0..=1.0).contains(&w)
+        {
+            return Err(BadInput::new(format!("--weight: must be in [0, 1], got {w}")).into());
+        }
+        let time_limit = self.time_limit()?;
+        let algorithm: Algorithm = self.algorithm.parse().context("--algorithm")?;
+        let method = ExactMethod::from_name(&self.tree_method).ok_or_else(|| {
+            BadInput::new(format!(
+                "--tree-method: unknown tree method '{}'; available: bnb, best-first, enumerate",
+                self.tree_method
+            ))
+        })?;
+        let mut s = PlannerSettings::default_for(name.trim())
+            .context("--solver")?
+            .with_algorithm(algorithm)
+            .with_seed(self.seed)
+            .with_time_limit(time_limit);
+        if let Some(n) = self.starts {
+            s = s.with_starts(n as usize);
+        }
+        if let Some(k) = self.k {
+            s = s.with_k(k as usize);
+        }
+        if let Some(w) = self.weight {
+            s = s.with_weight(w);
+        }
+        if let Some(b) = self.node_budget {
+            s = s.with_node_budget(b);
+        }
+        match &mut s {
+            PlannerSettings::Tree(t) => t.method = method,
+            PlannerSettings::Hybrid(h) => {
+                if let Some(l) = self.hybrid_leaves {
+                    h.leaves = l as usize;
+                }
+            }
+            _ => {}
+        }
+        s.validate()?;
+        Ok(s)
     }
 }

@@ -14,7 +14,8 @@ use std::process::ExitCode;
 #[derive(Debug, Parser)]
 #[command(name = "uavtrack", version, about, long_about = None)]
 struct Cli {
-    /// Worker threads for parallel solvers and Monte Carlo (default: all cores).
+    /// Worker threads for parallel solvers and Monte Carlo (default: all
+    /// cores; at most 1024).
     #[arg(long, global = true, value_name = "N")]
     threads: Option<usize>,
     #[command(subcommand)]
@@ -61,9 +62,7 @@ fn main() -> ExitCode {
 
 fn configure_threads(threads: Option<usize>) -> anyhow::Result<()> {
     if let Some(n) = threads {
-        if n == 0 {
-            return Err(args::BadInput::new("--threads: must be >= 1, got 0").into());
-        }
+        args::check_flag("--threads", n as u64, uavtrack::limits::MAX_THREADS as u64)?;
         rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build_global()

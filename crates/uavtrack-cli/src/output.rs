@@ -3,7 +3,9 @@
 use serde_json::{Map, Value, json};
 use std::fmt::Write;
 use uavtrack::model::UavState;
-use uavtrack::{NboObjective, Plan, PlanOutcome, Scenario};
+use uavtrack::planner::{LocalStats, TreeStats};
+use uavtrack::search::SearchStats;
+use uavtrack::{NboObjective, Plan, PlanOutcome, Scenario, SolverStats};
 
 /// What `evaluate` reports: J, its per-step terms and the UAV trajectories.
 pub struct Evaluation<'a> {
@@ -115,6 +117,8 @@ pub struct PlanReport<'a> {
     pub outcome: &'a PlanOutcome,
     /// Per-step costs of the returned plan.
     pub step_costs: Vec<f64>,
+    /// The time limit of the call, if any.
+    pub time_limit: Option<std::time::Duration>,
 }
 
 impl PlanReport<'_> {
@@ -131,8 +135,8 @@ impl PlanReport<'_> {
         m.insert("objective".into(), json!(o.objective));
         m.insert("step_costs".into(), json!(self.step_costs));
         m.insert("controls".into(), o.plan.to_json_value());
-        m.insert("iterations".into(), json!(o.iterations));
-        m.insert("evaluations".into(), json!(o.evaluations));
+        m.insert("iterations".into(), json!(o.iterations()));
+        m.insert("evaluations".into(), json!(o.evaluations()));
         m.insert(
             "precompute_time_s".into(),
             json!(o.precompute_time.as_secs_f64()),
@@ -142,8 +146,14 @@ impl PlanReport<'_> {
             "time_s".into(),
             json!((o.precompute_time + o.solve_time).as_secs_f64()),
         );
-        for (k, v) in &o.details {
-            m.entry(k.clone()).or_insert_with(|| v.clone());
+        if let Some(t) = self.time_limit {
+            m.insert("time_limit_s".into(), json!(t.as_secs_f64()));
+        }
+        for (k, v) in stats_json(&o.stats) {
+            m.entry(k).or_insert(v);
+        }
+        if matches!(o.stats, SolverStats::Hybrid(_)) {
+            m.insert("refined_objective".into(), json!(o.objective));
         }
         Value::Object(m)
     }
@@ -165,29 +175,35 @@ impl PlanReport<'_> {
             "time       {} solve + {} pre-computation; {} iterations, {} evaluations",
             fmt_duration(o.solve_time),
             fmt_duration(o.precompute_time),
-            o.iterations,
-            o.evaluations
+            o.iterations(),
+            o.evaluations()
         );
         s.push('\n');
         s.push_str(&step_table(&o.plan, &self.step_costs));
-        if let Some(Value::Array(starts)) = o.details.get("starts") {
+        if let SolverStats::Multistart(ms) = &o.stats {
             s.push('\n');
             let _ = writeln!(
                 s,
                 "{:>5}  {:>14}  {:>16}  {:>6}  {:>10}",
                 "start", "objective", "status", "iters", "time"
             );
-            for st in starts {
+            for st in &ms.records {
                 let _ = writeln!(
                     s,
                     "{:>5}  {:>14.6}  {:>16}  {:>6}  {:>10}",
-                    st["index"].as_u64().unwrap_or(0),
-                    st["objective"].as_f64().unwrap_or(f64::NAN),
-                    st["status"].as_str().unwrap_or("?"),
-                    st["iterations"].as_u64().unwrap_or(0),
-                    fmt_duration(std::time::Duration::from_secs_f64(
-                        st["solve_time_s"].as_f64().unwrap_or(0.0)
-                    )),
+                    st.index,
+                    st.objective,
+                    st.status.name(),
+                    st.iterations,
+                    fmt_duration(st.time),
+                );
+            }
+            if ms.starts_run > ms.records.len() {
+                let _ = writeln!(
+                    s,
+                    "({} more starts not listed; best start {})",
+                    ms.starts_run - ms.records.len(),
+                    ms.best_start
                 );
             }
         }
@@ -195,10 +211,105 @@ impl PlanReport<'_> {
     }
 }
 
+fn local_json(m: &mut Map<String, Value>, l: &LocalStats) {
+    m.insert("algorithm".into(), json!(l.algorithm.name()));
+    m.insert("tolerance".into(), json!(l.tolerance));
+    m.insert("max_iter".into(), json!(l.max_iter));
+    m.insert("stationarity".into(), json!(l.stationarity));
+}
+
+fn counts_json(c: &SearchStats) -> Map<String, Value> {
+    let mut m = Map::new();
+    m.insert("nodes_generated".into(), json!(c.nodes_generated));
+    m.insert("nodes_expanded".into(), json!(c.nodes_expanded));
+    m.insert(
+        "nodes_pruned_by_bound".into(),
+        json!(c.nodes_pruned_by_bound),
+    );
+    m.insert("nodes_discarded".into(), json!(c.nodes_discarded));
+    m.insert("leaves".into(), json!(c.leaves));
+    m.insert("leaves_total".into(), json!(c.leaves_total));
+    m.insert("bound_evaluations".into(), json!(c.bound_evaluations));
+    m
+}
+
+fn tree_json(m: &mut Map<String, Value>, t: &TreeStats) {
+    m.insert("method".into(), json!(t.method));
+    m.extend(counts_json(&t.counts));
+    if let Some(w) = &t.warm_start {
+        m.insert("warm_start".into(), Value::Object(counts_json(w)));
+    }
+    if let Some(k) = t.k {
+        m.insert("k".into(), json!(k));
+    }
+    if let Some(w) = t.weight {
+        m.insert("weight".into(), json!(w));
+    }
+}
+
+/// The solver-specific JSON fields of a planning call.
+pub fn stats_json(stats: &SolverStats) -> Map<String, Value> {
+    let mut m = Map::new();
+    match stats {
+        SolverStats::None => {}
+        SolverStats::Local(l) => local_json(&mut m, l),
+        SolverStats::Multistart(ms) => {
+            local_json(&mut m, &ms.local);
+            m.insert("seed".into(), json!(ms.seed));
+            m.insert("n_starts".into(), json!(ms.starts_requested));
+            m.insert("starts_run".into(), json!(ms.starts_run));
+            m.insert("best_start".into(), json!(ms.best_start));
+            let starts: Vec<Value> = ms
+                .records
+                .iter()
+                .map(|s| {
+                    json!({
+                        "index": s.index,
+                        "initial_controls": s.initial.to_json_value(),
+                        "objective": s.objective,
+                        "status": s.status.name(),
+                        "iterations": s.iterations,
+                        "evaluations": s.evaluations,
+                        "stationarity": s.stationarity,
+                        "solve_time_s": s.time.as_secs_f64(),
+                    })
+                })
+                .collect();
+            m.insert("starts".into(), Value::Array(starts));
+        }
+        SolverStats::Tree(t) => tree_json(&mut m, t),
+        SolverStats::Hybrid(h) => {
+            tree_json(&mut m, &h.discrete);
+            m.insert("method".into(), json!("hybrid"));
+            m.insert("discrete_method".into(), json!(h.discrete.method));
+            m.insert("discrete_objective".into(), json!(h.discrete_objective));
+            m.insert("discrete_status".into(), json!(h.discrete_status.name()));
+            m.insert("chosen".into(), json!(h.chosen));
+            let seeds: Vec<Value> = h
+                .seeds
+                .iter()
+                .map(|s| {
+                    json!({
+                        "seed": s.label,
+                        "start_objective": s.start_objective,
+                        "refined_objective": s.refined_objective,
+                        "status": s.status.name(),
+                        "iterations": s.iterations,
+                    })
+                })
+                .collect();
+            m.insert("seeds".into(), Value::Array(seeds));
+            m.insert("refine_time_s".into(), json!(h.refine_time.as_secs_f64()));
+        }
+    }
+    m
+}
+
 fn describe(o: &PlanOutcome) -> String {
     let mut parts = Vec::new();
-    for key in ["algorithm", "method", "k", "weight", "starts_count", "seed"] {
-        if let Some(v) = o.details.get(key) {
+    let fields = stats_json(&o.stats);
+    for key in ["algorithm", "method", "k", "weight", "n_starts", "seed"] {
+        if let Some(v) = fields.get(key) {
             let v = match v {
                 Value::String(s) => s.clone(),
                 other => other.to_string(),

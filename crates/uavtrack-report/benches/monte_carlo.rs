@@ -9,18 +9,14 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::time::Duration;
-use uavtrack::Scenario;
-use uavtrack::planners::{self, PlannerConfig};
 use uavtrack::sim::{MonteCarloSettings, SimSettings, monte_carlo, simulate};
+use uavtrack::{PlannerSettings, Scenario};
 
 fn multistart(algorithm: &str) -> Box<dyn uavtrack::Planner> {
-    planners::build(&PlannerConfig {
-        solver: "multistart".into(),
-        algorithm: algorithm.into(),
-        starts: 10,
-        ..PlannerConfig::default()
-    })
-    .expect("multistart planner")
+    PlannerSettings::default_for("multistart")
+        .and_then(|s| Ok(s.with_algorithm(algorithm.parse()?).with_starts(10)))
+        .and_then(|s| s.build())
+        .expect("multistart planner")
 }
 
 fn bench(c: &mut Criterion) {
@@ -36,9 +32,9 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("closed_loop");
     g.sample_size(10).measurement_time(Duration::from_secs(20));
     for alg in ["pqn", "panoc"] {
-        let p = multistart(alg);
+        let mut p = multistart(alg);
         g.bench_function(format!("run_h6_100_steps_multistart10_{alg}"), |b| {
-            b.iter(|| simulate(&problem, p.as_ref(), &sim, 1, 0).unwrap())
+            b.iter(|| simulate(&problem, p.as_mut(), &sim, 1, 0).unwrap())
         });
     }
     g.finish();

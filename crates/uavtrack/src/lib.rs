@@ -17,18 +17,20 @@
 //! Layers: [`scenario`] reads and validates input, [`model`] and [`filter`]
 //! hold the physics, [`objective`] evaluates `J` and its exact gradient,
 //! [`solver`] holds the continuous solvers, [`search`] the discrete (tree)
-//! solvers, [`sim`] the closed loop; every solver is a [`planner::Planner`].
+//! solvers, [`sim`] the closed loop; every solver is a [`planner::Planner`]
+//! built from typed [`planner::PlannerSettings`]; [`limits`] bounds every
+//! size a user can ask for.
 //! The library never prints and never touches files.
 
 #![deny(missing_docs)]
 
 pub mod error;
 pub mod filter;
+pub mod limits;
 pub mod model;
 pub mod objective;
 pub mod plan;
 pub mod planner;
-pub mod planners;
 pub mod problem;
 pub mod scenario;
 pub mod search;
@@ -38,6 +40,6 @@ pub mod solver;
 pub use error::{Error, InputError, NumericalError, Result};
 pub use objective::{NboObjective, Parametrization};
 pub use plan::Plan;
-pub use planner::{PlanOutcome, Planner, SolveStatus};
+pub use planner::{Deadline, PlanOutcome, Planner, PlannerSettings, SolveStatus, SolverStats};
 pub use problem::Problem;
 pub use scenario::Scenario;

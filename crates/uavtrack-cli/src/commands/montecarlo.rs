@@ -8,12 +8,11 @@
 //! when it is a terminal (never with `--quiet`).
 
 use super::simulate::lift;
-use crate::args::{BadInput, PlannerArgs, ScenarioArgs};
+use crate::args::{PlannerArgs, ScenarioArgs, check_runs, check_steps};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 use std::io::IsTerminal;
 use std::path::PathBuf;
-use uavtrack::planners;
 use uavtrack::sim::{MonteCarloResult, MonteCarloSettings, SimSettings, monte_carlo};
 use uavtrack_report::sim as report;
 
@@ -28,12 +27,12 @@ pub struct Args {
     /// other planner options). Default: the one of --solver.
     #[arg(long, value_delimiter = ',', value_name = "NAMES")]
     pub solvers: Vec<String>,
-    /// Number of independent runs.
+    /// Number of independent runs (at most 1000000).
     #[arg(long, default_value_t = 100, value_name = "R")]
-    pub runs: usize,
-    /// Closed-loop steps per run.
+    pub runs: u64,
+    /// Closed-loop steps per run (at most 100000).
     #[arg(long, default_value_t = 100, value_name = "N")]
-    pub steps: usize,
+    pub steps: u64,
     /// Do not warm-start each solve with the shifted previous plan.
     #[arg(long)]
     pub no_warm_start: bool,
@@ -66,37 +65,29 @@ pub fn progress_bar(total: u64, quiet: bool) -> ProgressBar {
 /// Runs the command.
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let scenario = args.scenario.load()?;
-    let base = args.planner.config()?;
-    if args.runs == 0 {
-        return Err(BadInput::new("--runs: must be >= 1, got 0").into());
-    }
-    if args.steps == 0 {
-        return Err(BadInput::new("--steps: must be >= 1, got 0").into());
-    }
+    let runs = check_runs(args.runs)?;
+    let steps = check_steps(args.steps)?;
+    let seed = args.planner.seed;
     let names = if args.solvers.is_empty() {
-        vec![base.solver.clone()]
+        vec![args.planner.solver.clone()]
     } else {
         args.solvers.clone()
     };
     // Parse → validate: build every planner before any work.
     let planners = names
         .iter()
-        .map(|n| {
-            let mut cfg = base.clone();
-            cfg.solver = n.trim().to_string();
-            planners::build(&cfg)
-        })
-        .collect::<Result<Vec<_>, _>>()?;
+        .map(|n| Ok(args.planner.settings_for(n)?.build()?))
+        .collect::<anyhow::Result<Vec<_>>>()?;
     let settings = MonteCarloSettings {
-        runs: args.runs,
+        runs,
         sim: SimSettings {
-            steps: args.steps,
+            steps,
             warm_start: !args.no_warm_start,
         },
-        seed: base.seed,
+        seed,
         threads: 0,
     };
-    let bar = progress_bar((args.runs * planners.len()) as u64, args.quiet);
+    let bar = progress_bar(args.runs.saturating_mul(planners.len() as u64), args.quiet);
     let mut results: Vec<(String, MonteCarloResult)> = Vec::new();
     for p in &planners {
         bar.set_message(p.name());
@@ -139,7 +130,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             "horizon": scenario.problem.horizon,
             "runs": args.runs,
             "steps": args.steps,
-            "seed": base.seed,
+            "seed": seed,
+            "time_limit_s": args.planner.time_limit()?.map(|t| t.as_secs_f64()),
             "planners": rows,
             "files": [csv, png, svg],
         });
@@ -147,7 +139,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     } else {
         println!(
             "scenario {} (H = {}), {} runs × {} steps, seed {}",
-            scenario.name, scenario.problem.horizon, args.runs, args.steps, base.seed
+            scenario.name, scenario.problem.horizon, args.runs, args.steps, seed
         );
         println!(
             "{:<14} {:>12} {:>12} {:>12} {:>14} {:>10}",

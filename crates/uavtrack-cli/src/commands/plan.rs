@@ -3,7 +3,7 @@
 use crate::args::{PlannerArgs, ScenarioArgs, load_plan};
 use crate::output::PlanReport;
 use std::path::PathBuf;
-use uavtrack::{NboObjective, Parametrization, planners};
+use uavtrack::{NboObjective, Parametrization};
 
 /// Arguments of `plan`.
 #[derive(Debug, clap::Args)]
@@ -27,8 +27,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         Some(p) => Some(load_plan(p, &scenario)?),
         None => None,
     };
-    let cfg = args.planner.config()?;
-    let planner = planners::build(&cfg)?;
+    let settings = args.planner.settings()?;
+    let mut planner = settings.build()?;
     let outcome = planner.plan(&scenario.problem, init.as_ref())?;
     let mut obj = NboObjective::new(&scenario.problem);
     obj.value(&outcome.plan.to_flat(), Parametrization::Controls);
@@ -36,6 +36,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         scenario: &scenario,
         outcome: &outcome,
         step_costs: obj.step_costs().to_vec(),
+        time_limit: settings.time_limit(),
     };
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report.json())?);

@@ -4,10 +4,9 @@
 //! states, controls, planning time per step) and `DIR/trajectory.png` /
 //! `.svg`, then prints a summary.
 
-use crate::args::{BadInput, PlannerArgs, ScenarioArgs};
+use crate::args::{PlannerArgs, ScenarioArgs, check_steps};
 use serde_json::json;
 use std::path::PathBuf;
-use uavtrack::planners;
 use uavtrack::sim::{self, SimSettings};
 use uavtrack_report::{ReportError, sim as report};
 
@@ -18,9 +17,9 @@ pub struct Args {
     pub scenario: ScenarioArgs,
     #[command(flatten)]
     pub planner: PlannerArgs,
-    /// Number of closed-loop steps.
+    /// Number of closed-loop steps (at most 100000).
     #[arg(long, default_value_t = 100, value_name = "N")]
-    pub steps: usize,
+    pub steps: u64,
     /// Run index: the run's generator is seeded from (--seed, run), so run R
     /// here reproduces run R of `montecarlo` with the same seed.
     #[arg(long, default_value_t = 0, value_name = "R")]
@@ -48,20 +47,19 @@ pub fn lift(e: ReportError) -> anyhow::Error {
 /// Runs the command.
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let scenario = args.scenario.load()?;
-    let cfg = args.planner.config()?;
-    if args.steps == 0 {
-        return Err(BadInput::new("--steps: must be >= 1, got 0").into());
-    }
-    let planner = planners::build(&cfg)?;
+    let steps = check_steps(args.steps)?;
+    let cfg = args.planner.settings()?;
+    let mut planner = cfg.build()?;
+    let seed = args.planner.seed;
     let settings = SimSettings {
-        steps: args.steps,
+        steps,
         warm_start: !args.no_warm_start,
     };
     let result = sim::simulate(
         &scenario.problem,
-        planner.as_ref(),
+        planner.as_mut(),
         &settings,
-        cfg.seed,
+        seed,
         args.run,
     )?;
     let csv = args.out.join("steps.csv");
@@ -82,7 +80,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         "solver": planner.name(),
         "horizon": scenario.problem.horizon,
         "steps": args.steps,
-        "seed": cfg.seed,
+        "seed": seed,
+        "time_limit_s": cfg.time_limit().map(|t| t.as_secs_f64()),
+        "steps_time_limit": result.records.iter().filter(|r| r.decision.as_ref().is_some_and(|d| d.status == uavtrack::SolveStatus::TimeLimit)).count(),
         "run": args.run,
         "run_seed": result.seed,
         "mean_error_m": result.mean_error(),
@@ -102,7 +102,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             scenario.problem.horizon,
             planner.name(),
             args.steps,
-            cfg.seed,
+            seed,
             args.run
         );
         println!(

@@ -4,11 +4,11 @@
 //! target-location error for the local, multi-start, exact discrete and
 //! hybrid planners.
 
+use super::PlannerConfig;
 use super::{Outputs, Progress, ReproduceConfig, config, paper_problem};
 use crate::ReportError;
 use crate::sim::{Stats, cdf_chart, monte_carlo_table, trajectory_chart};
 use crate::table::{Table, num};
-use uavtrack::planners::{self, PlannerConfig};
 use uavtrack::sim::{
     MonteCarloResult, MonteCarloSettings, RunResult, SimSettings, monte_carlo, simulate,
 };
@@ -134,7 +134,7 @@ pub fn run(
     let mut missing = Vec::new();
     let mut built = Vec::new();
     for (label, pc) in fig5_planners(cfg) {
-        match planners::build(&pc) {
+        match pc.build() {
             Ok(p) => built.push((label, pc, p)),
             Err(_) => missing.push(label),
         }
@@ -145,7 +145,7 @@ pub fn run(
     for (label, pc, p) in &built {
         let first_local = pc.solver == "local" && !fig4.iter().any(|(_, s, _)| s == "local");
         if first_local || pc.solver == "multistart" {
-            let r = simulate(&problem, p.as_ref(), &sim, cfg.seed, 0)?;
+            let r = simulate(&problem, p.fresh().as_mut(), &sim, cfg.seed, 0)?;
             fig4.push((label.clone(), pc.solver.clone(), r));
             progress.inc(1);
         }

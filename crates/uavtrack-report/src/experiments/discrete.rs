@@ -3,16 +3,16 @@
 //! by the full tree and by PrunMethod-A / PrunMethod-B for several pruning
 //! sizes K, with the continuous multi-start optimum as a reference.
 
+use super::PlannerConfig;
 use super::{
     Outputs, Progress, ReproduceConfig, Solve, config, levels, paper_problem, timed_solve,
 };
 use crate::ReportError;
 use crate::plot::{Chart, Legend, Series, Style};
 use crate::table::{Table, num};
-use uavtrack::planners::{self, PlannerConfig};
 use uavtrack::problem::DiscreteActions;
+use uavtrack::search::exact::TreePlanner;
 use uavtrack::search::exact::{ExactMethod, ExactSettings};
-use uavtrack::search::planners::TreePlanner;
 use uavtrack::{Plan, Problem};
 
 /// Everything Figs. 7–8 need.
@@ -59,7 +59,7 @@ pub fn try_solve(
     repeats: usize,
     missing: &mut Vec<String>,
 ) -> Result<Option<Solve>, ReportError> {
-    match planners::build(pc) {
+    match pc.build() {
         Ok(p) => Ok(Some(timed_solve(p.as_ref(), problem, warm, repeats)?)),
         Err(_) => {
             if !missing.iter().any(|m| m == label) {
@@ -83,13 +83,11 @@ pub fn run(
         "Figs. 7-8: tree and pruning",
         (3 + 2 * cfg.prune_ks.len()) as u64,
     );
-    let full = TreePlanner {
-        settings: ExactSettings {
-            method: ExactMethod::Enumerate,
-            node_budget: cfg.node_budget,
-            ..ExactSettings::default()
-        },
-    };
+    let full = TreePlanner::new(ExactSettings {
+        method: ExactMethod::Enumerate,
+        node_budget: cfg.node_budget,
+        ..ExactSettings::default()
+    });
     let tree = Some(timed_solve(&full, &problem, None, reps)?);
     let tree_cfg = PlannerConfig {
         node_budget: cfg.node_budget,

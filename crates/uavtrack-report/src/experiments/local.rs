@@ -3,6 +3,7 @@
 //! local algorithms from random initial plans and by the multi-start solver,
 //! and the best objective against the number of starts.
 
+use super::PlannerConfig;
 use super::{Outputs, Progress, Solve, config, paper_problem, timed_solve};
 use crate::ReportError;
 use crate::plot::{Chart, Legend, Series, Style};
@@ -11,7 +12,6 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::time::Duration;
 use uavtrack::model::Control;
-use uavtrack::planners::{self, PlannerConfig};
 use uavtrack::sim::run_seed;
 use uavtrack::{Plan, Problem};
 
@@ -103,7 +103,7 @@ pub fn run(
             algorithm: alg.clone(),
             ..config("local", cfg.seed)
         };
-        match planners::build(&c) {
+        match c.build() {
             Ok(p) => {
                 algorithms.push(alg.clone());
                 locals.push(p);
@@ -117,7 +117,7 @@ pub fn run(
         starts,
         ..config("multistart", seed)
     };
-    let have_ms = planners::build(&ms_cfg(cfg.seed, cfg.starts)).is_ok();
+    let have_ms = ms_cfg(cfg.seed, cfg.starts).build().is_ok();
     if !have_ms {
         missing.push("multistart".into());
     }
@@ -151,7 +151,7 @@ pub fn run(
             progress.inc(1);
         }
         if have_ms {
-            let p = planners::build(&ms_cfg(run_seed(cfg.seed, i), cfg.starts))?;
+            let p = ms_cfg(run_seed(cfg.seed, i), cfg.starts).build()?;
             methods[locals.len()]
                 .solves
                 .push(timed_solve(p.as_ref(), &problem, Some(init), 1)?);
@@ -184,7 +184,7 @@ pub fn run(
         for &n in &cfg.table_starts {
             let mut v = Vec::new();
             for (r, first) in firsts.iter().enumerate() {
-                let p = planners::build(&ms_cfg(run_seed(cfg.seed ^ 0x7AB1E, r), n))?;
+                let p = ms_cfg(run_seed(cfg.seed ^ 0x7AB1E, r), n).build()?;
                 v.push(timed_solve(p.as_ref(), &problem, Some(first), 1)?);
                 progress.inc(1);
             }

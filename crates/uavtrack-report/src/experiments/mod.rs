@@ -22,7 +22,10 @@ pub mod resolution;
 use crate::ReportError;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
-use uavtrack::planners::{self, PlannerConfig};
+use uavtrack::PlannerSettings;
+use uavtrack::planner::SOLVERS;
+use uavtrack::search::DEFAULT_NODE_BUDGET;
+use uavtrack::solver::{Algorithm, MultistartSettings};
 use uavtrack::{
     InputError, NboObjective, Parametrization, Plan, Planner, Problem, Scenario, SolveStatus,
 };
@@ -288,7 +291,7 @@ pub fn timed_solve(
     let mut best: Option<Solve> = None;
     for _ in 0..repeats.max(1) {
         let t0 = Instant::now();
-        let out = planner.plan(problem, warm)?;
+        let out = planner.fresh().plan(problem, warm)?;
         let time = t0.elapsed();
         let slow = time > REPEAT_BELOW;
         match &mut best {
@@ -299,7 +302,7 @@ pub fn timed_solve(
                     objective: objective_of(problem, &out.plan),
                     time,
                     status: out.status,
-                    iterations: out.iterations,
+                    iterations: out.iterations(),
                     plan: out.plan,
                 })
             }
@@ -313,7 +316,63 @@ pub fn timed_solve(
 
 /// Whether the registry knows `solver`.
 pub fn available(solver: &str) -> bool {
-    planners::SOLVERS.contains(&solver)
+    SOLVERS.contains(&solver)
+}
+
+/// The options an experiment sets on a planner chosen by name; turned
+/// into the library's typed [`PlannerSettings`] once, by
+/// [`PlannerConfig::settings`]. Defaults are the library's.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlannerConfig {
+    /// Solver name (one of the registry's).
+    pub solver: String,
+    /// Local algorithm name (`local`, `multistart`, `hybrid`).
+    pub algorithm: String,
+    /// Starts of `multistart`.
+    pub starts: usize,
+    /// Seed of `multistart`'s random starts.
+    pub seed: u64,
+    /// `K` of pruning and beam.
+    pub k: usize,
+    /// Weight of PrunMethod-B.
+    pub weight: f64,
+    /// Node budget of the tree solvers.
+    pub node_budget: u64,
+}
+
+impl Default for PlannerConfig {
+    fn default() -> Self {
+        Self {
+            solver: "multistart".into(),
+            algorithm: "pqn".into(),
+            starts: MultistartSettings::default().starts,
+            seed: 1,
+            k: uavtrack::search::DEFAULT_K,
+            weight: uavtrack::search::prune::PruneRule::DEFAULT_WEIGHT,
+            node_budget: DEFAULT_NODE_BUDGET,
+        }
+    }
+}
+
+impl PlannerConfig {
+    /// The typed settings (bad input for an unknown solver or algorithm).
+    pub fn settings(&self) -> Result<PlannerSettings, InputError> {
+        let algorithm: Algorithm = self.algorithm.parse()?;
+        let s = PlannerSettings::default_for(&self.solver)?
+            .with_algorithm(algorithm)
+            .with_starts(self.starts)
+            .with_seed(self.seed)
+            .with_k(self.k)
+            .with_weight(self.weight)
+            .with_node_budget(self.node_budget);
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// The planner.
+    pub fn build(&self) -> Result<Box<dyn Planner>, InputError> {
+        self.settings()?.build()
+    }
 }
 
 /// A planner configuration from the defaults with the given solver.

@@ -11,6 +11,7 @@
 //! to fixed speed (`accel_max = 0`) separates the effect of the speed
 //! control from that of the bank resolution.
 
+use super::PlannerConfig;
 use super::closed::{ClosedResult, Study, study};
 use super::discrete::try_solve;
 use super::{Outputs, Progress, ReproduceConfig, Solve, config, levels, paper_problem};
@@ -19,10 +20,9 @@ use crate::plot::{Chart, Legend, Series, Style};
 use crate::sim::{cdf_chart, monte_carlo_table};
 use crate::table::{Table, num};
 use std::time::Duration;
-use uavtrack::planners::{self, PlannerConfig};
 use uavtrack::problem::DiscreteActions;
 use uavtrack::search::exact::ExactSettings;
-use uavtrack::search::planners::TreePlanner;
+use uavtrack::search::exact::TreePlanner;
 use uavtrack::sim::{MonteCarloResult, MonteCarloSettings, SimSettings};
 use uavtrack::{Plan, Problem, SolveStatus};
 
@@ -185,12 +185,10 @@ pub fn run(
         "Resolution: open loop",
         (cfg.accel_levels.len() * cfg.bank_levels.len() + 3) as u64,
     );
-    let exact = TreePlanner {
-        settings: ExactSettings {
-            time_limit: Some(Duration::from_secs_f64(cfg.exact_time_limit)),
-            ..ExactSettings::default()
-        },
-    };
+    let exact = TreePlanner::new(ExactSettings {
+        time_limit: Some(Duration::from_secs_f64(cfg.exact_time_limit)),
+        ..ExactSettings::default()
+    });
     let mut grid = Vec::new();
     for &m in &cfg.accel_levels {
         for &n in &cfg.bank_levels {
@@ -274,7 +272,7 @@ pub fn run(
                 return Ok(());
             }
         }
-        match planners::build(pc) {
+        match pc.build() {
             Ok(pl) => {
                 let study = study(p, &label, pc, pl.as_ref(), &settings(runs), progress)?;
                 studies.push(ClosedStudy { study, kind, set });

@@ -13,32 +13,43 @@
 //! with a bounded heap while the parents are expanded one at a time, then
 //! the parents of the selected children are expanded again to materialise
 //! them.
+//!
+//! The deadline is checked before every parent's expansion; once it has
+//! passed, the depth is closed with the children scored so far and the
+//! remaining depths keep one node each (a greedy completion, `B` children
+//! per depth), so a leaf is always returned (status `time_limit`).
 
 use super::bound::RootBound;
 use super::expand::{Children, Node};
 use super::tree::{ActionTree, DEFAULT_NODE_BUDGET};
-use super::{Leaves, SearchResult, SearchStats};
-use crate::error::{Error, InputError};
-use crate::planner::SolveStatus;
+use super::{DEFAULT_K, Leaves, SearchResult, SearchStats};
+use crate::error::{Error, InputError, Result as LibResult};
+use crate::limits::{MAX_K, MAX_NODE_BUDGET, check_size};
+use crate::plan::Plan;
+use crate::planner::{Deadline, PlanOutcome, Planner, SolveStatus, check_time_limit};
+use crate::problem::Problem;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// Settings of the beam search.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BeamSettings {
-    /// Nodes kept per depth (default 64).
+    /// Nodes kept per depth (1 to [`MAX_K`]; default [`DEFAULT_K`]).
     pub k: usize,
     /// Largest `K` accepted: the beam holds `2 K` nodes (default
     /// [`DEFAULT_NODE_BUDGET`]).
     pub node_budget: u64,
+    /// Wall-clock limit of one search (see the module docs); default none.
+    pub time_limit: Option<Duration>,
 }
 
 impl Default for BeamSettings {
     fn default() -> Self {
         Self {
-            k: 64,
+            k: DEFAULT_K,
             node_budget: DEFAULT_NODE_BUDGET,
+            time_limit: None,
         }
     }
 }
@@ -46,9 +57,9 @@ impl Default for BeamSettings {
 impl BeamSettings {
     /// Checks the settings.
     pub fn validate(&self) -> Result<(), InputError> {
-        if self.k == 0 {
-            return Err(InputError::new("k", "must be >= 1"));
-        }
+        check_size("k", self.k as u64, MAX_K as u64)?;
+        check_size("node_budget", self.node_budget, MAX_NODE_BUDGET)?;
+        check_time_limit("time_limit", self.time_limit)?;
         if self.k as u64 > self.node_budget {
             return Err(InputError::new(
                 "k",
@@ -65,7 +76,7 @@ impl BeamSettings {
 /// Beam search on `tree`.
 pub fn solve(tree: &ActionTree, settings: &BeamSettings) -> Result<SearchResult, Error> {
     settings.validate()?;
-    search(tree, settings.k)
+    search(tree, settings.k, Deadline::after(settings.time_limit))
 }
 
 /// A candidate child: its score and its lexicographic key (rank of the
@@ -107,8 +118,12 @@ pub(crate) struct BeamLevel {
 }
 
 /// Beam search of width `k` (no settings check).
-pub(crate) fn search(tree: &ActionTree, k: usize) -> Result<SearchResult, Error> {
-    Ok(solve_top(tree, k, 1)?.0)
+pub(crate) fn search(
+    tree: &ActionTree,
+    k: usize,
+    deadline: Deadline,
+) -> Result<SearchResult, Error> {
+    Ok(solve_top_until(tree, k, 1, deadline)?.0)
 }
 
 /// Beam search of width `k`; also returns the `keep` best leaves of the
@@ -118,6 +133,16 @@ pub fn solve_top(
     tree: &ActionTree,
     k: usize,
     keep: usize,
+) -> Result<(SearchResult, Leaves), Error> {
+    solve_top_until(tree, k, keep, Deadline::NONE)
+}
+
+/// [`solve_top`] that stops at `deadline` (see the module docs).
+pub fn solve_top_until(
+    tree: &ActionTree,
+    k: usize,
+    keep: usize,
+    deadline: Deadline,
 ) -> Result<(SearchResult, Leaves), Error> {
     if k == 0 || keep == 0 {
         return Err(InputError::new("k", "must be >= 1").into());
@@ -132,7 +157,7 @@ pub fn solve_top(
         .into());
     }
     let t0 = Instant::now();
-    let (level, stats, exact) = run(tree, k);
+    let (level, stats, exact, timed_out) = run(tree, k, deadline);
     let mut order: Vec<usize> = (0..level.nodes.len()).collect();
     // Stable: equal objectives stay in lexicographic order.
     order.sort_by(|&x, &y| level.nodes[x].g.total_cmp(&level.nodes[y].g));
@@ -152,7 +177,9 @@ pub fn solve_top(
             method: "beam".into(),
             actions: top[0].0.clone(),
             objective: top[0].1,
-            status: if exact {
+            status: if timed_out {
+                SolveStatus::TimeLimit
+            } else if exact {
                 SolveStatus::Optimal
             } else {
                 SolveStatus::Heuristic
@@ -166,9 +193,14 @@ pub fn solve_top(
     ))
 }
 
-/// Runs the beam; returns the final level, the statistics and whether no
-/// node was ever discarded (then the result is exact).
-pub(crate) fn run(tree: &ActionTree, k: usize) -> (BeamLevel, SearchStats, bool) {
+/// Runs the beam; returns the final level, the statistics, whether no
+/// node was ever discarded (then the result is exact) and whether the
+/// deadline stopped it.
+pub(crate) fn run(
+    tree: &ActionTree,
+    k: usize,
+    deadline: Deadline,
+) -> (BeamLevel, SearchStats, bool, bool) {
     let (h, bn) = (tree.horizon(), tree.branching());
     let mut stats = SearchStats {
         leaves_total: tree.total_leaves(),
@@ -178,13 +210,26 @@ pub(crate) fn run(tree: &ActionTree, k: usize) -> (BeamLevel, SearchStats, bool)
     let mut paths: Vec<Vec<usize>> = vec![Vec::new()];
     let mut ch = Children::new(tree);
     let mut exact = true;
-    let mut heap: BinaryHeap<Cand> = BinaryHeap::with_capacity(k + 1);
+    let mut heap: BinaryHeap<Cand> = BinaryHeap::with_capacity(k.min(4096) + 1);
     let mut scratch = tree.root();
     let root = RootBound::new(tree);
+    let mut k = k;
+    let mut timed_out = false;
     for _depth in 1..h {
         // Score every child of every kept node; keep the k best.
         heap.clear();
         for (p, node) in nodes.iter().enumerate() {
+            if p > 0 && !timed_out && deadline.expired() {
+                timed_out = true;
+            }
+            if timed_out && p > 0 {
+                // Out of time: close the depth with the children scored so
+                // far (the unexpanded parents are discarded).
+                let rest = (nodes.len() - p) as u64;
+                stats.nodes_discarded += rest;
+                exact = false;
+                break;
+            }
             tree.expand(node, &mut ch);
             stats.nodes_expanded += 1;
             stats.nodes_generated += bn as u64;
@@ -208,6 +253,14 @@ pub(crate) fn run(tree: &ActionTree, k: usize) -> (BeamLevel, SearchStats, bool)
                     exact = false;
                 }
             }
+        }
+        if timed_out && k > 1 {
+            // Greedy completion: keep the best child only from here on.
+            while heap.len() > 1 {
+                heap.pop();
+                stats.nodes_discarded += 1;
+            }
+            k = 1;
         }
         // Materialise the survivors in lexicographic order.
         let mut keep: Vec<Cand> = heap.drain().collect();
@@ -233,5 +286,49 @@ pub(crate) fn run(tree: &ActionTree, k: usize) -> (BeamLevel, SearchStats, bool)
     stats.nodes_expanded += nodes.len() as u64;
     stats.nodes_generated += (nodes.len() * bn) as u64;
     stats.leaves = (nodes.len() * bn) as u64;
-    (BeamLevel { nodes, paths }, stats, exact)
+    (BeamLevel { nodes, paths }, stats, exact, timed_out)
+}
+
+/// `beam`: `K` nodes per depth ranked by true cost plus lower bound.
+#[derive(Debug, Clone, Default)]
+pub struct BeamPlanner {
+    settings: BeamSettings,
+}
+
+impl BeamPlanner {
+    /// A planner with `settings`.
+    pub fn new(settings: BeamSettings) -> Self {
+        Self { settings }
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &BeamSettings {
+        &self.settings
+    }
+}
+
+impl Planner for BeamPlanner {
+    fn name(&self) -> String {
+        "beam".into()
+    }
+
+    fn plan(&mut self, problem: &Problem, _warm: Option<&Plan>) -> LibResult<PlanOutcome> {
+        self.settings.validate()?;
+        let deadline = Deadline::after(self.settings.time_limit);
+        let (tree, setup) = super::tree_of(problem)?;
+        let r = search(&tree, self.settings.k, deadline)?;
+        let plan = tree.plan_of(&r.actions);
+        Ok(super::outcome(
+            "beam",
+            plan,
+            r,
+            setup,
+            Some(self.settings.k),
+            None,
+        ))
+    }
+
+    fn fresh(&self) -> Box<dyn Planner> {
+        Box::new(self.clone())
+    }
 }

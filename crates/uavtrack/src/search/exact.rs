@@ -17,14 +17,29 @@
 //!   node's own reachable-set bound from its actual covariances. Children
 //!   are visited in the [`ChildOrder`] of the settings; an optional beam
 //!   search supplies the first incumbent.
+//!
+//! # Limits
+//!
+//! One check ([`Dfs::limit_reached`]) runs after every node expansion of
+//! both searches: it stops the search at the expansion limit
+//! ([`ExactSettings::max_expansions`], status `iteration_limit`) or at the
+//! deadline ([`ExactSettings::time_limit`], status `time_limit`), but only
+//! once a leaf is known (the first dive reaches one after `H − 1`
+//! expansions), and returns the incumbent. When both have tripped at the
+//! same check, `iteration_limit` wins: it is the deterministic one — the
+//! same search without a time limit stops at the same node with the same
+//! plan.
 
 use super::beam;
 use super::bound::{PRUNE_MARGIN, RootBound};
 use super::expand::{Children, Node};
 use super::tree::{ActionTree, DEFAULT_NODE_BUDGET};
 use super::{Leaves, SearchResult, SearchStats};
-use crate::error::{Error, InputError};
-use crate::planner::SolveStatus;
+use crate::error::{Error, InputError, Result as LibResult};
+use crate::limits::{MAX_NODE_BUDGET, check_size};
+use crate::plan::Plan;
+use crate::planner::{Deadline, PlanOutcome, Planner, SolveStatus, check_time_limit};
+use crate::problem::Problem;
 use std::time::{Duration, Instant};
 
 /// How the exact optimum is found.
@@ -89,7 +104,7 @@ pub struct ExactSettings {
     /// (default [`DEFAULT_NODE_BUDGET`]).
     pub node_budget: u64,
     /// Stop after this long with the incumbent (status `TimeLimit`; only
-    /// once a leaf is known); default none.
+    /// once a leaf is known; see the module docs); default none.
     pub time_limit: Option<Duration>,
     /// Stop after this many node expansions with the incumbent (status
     /// `IterationLimit`; only once a leaf is known; deterministic, unlike
@@ -113,14 +128,8 @@ impl Default for ExactSettings {
 impl ExactSettings {
     /// Checks the settings.
     pub fn validate(&self) -> Result<(), InputError> {
-        if self.node_budget == 0 {
-            return Err(InputError::new("node_budget", "must be >= 1"));
-        }
-        if let Some(t) = self.time_limit
-            && t.is_zero()
-        {
-            return Err(InputError::new("time_limit", "must be > 0"));
-        }
+        check_size("node_budget", self.node_budget, MAX_NODE_BUDGET)?;
+        check_time_limit("time_limit", self.time_limit)?;
         if self.max_expansions == Some(0) {
             return Err(InputError::new("max_expansions", "must be >= 1"));
         }
@@ -171,11 +180,23 @@ pub fn solve_top(
     settings: &ExactSettings,
     keep: usize,
 ) -> Result<(SearchResult, Leaves), Error> {
+    solve_top_until(tree, settings, keep, Deadline::after(settings.time_limit))
+}
+
+/// [`solve_top`] with the deadline given (the earlier of it and the
+/// settings' time limit counts).
+pub fn solve_top_until(
+    tree: &ActionTree,
+    settings: &ExactSettings,
+    keep: usize,
+    deadline: Deadline,
+) -> Result<(SearchResult, Leaves), Error> {
     settings.validate()?;
     if keep == 0 {
         return Err(InputError::new("keep", "must be >= 1").into());
     }
     let t0 = Instant::now();
+    let deadline = deadline.min(Deadline::after(settings.time_limit));
     let enumerate = settings.method == ExactMethod::Enumerate;
     if enumerate {
         check_budget(tree, settings.node_budget, "the full tree")?;
@@ -191,7 +212,7 @@ pub fn solve_top(
         node: tree.root(),
         path: vec![0; h],
         keep,
-        top: Vec::with_capacity(keep + 1),
+        top: Vec::with_capacity(keep.min(1024) + 1),
         use_bound: !enumerate,
         order: if enumerate {
             ChildOrder::Lexicographic
@@ -203,18 +224,16 @@ pub fn solve_top(
             leaves_total: tree.total_leaves(),
             ..SearchStats::default()
         },
-        deadline: settings.time_limit.map(|t| t0 + t),
+        deadline,
         max_expansions: settings.max_expansions.unwrap_or(u64::MAX),
-        timed_out: false,
-        hit_limit: false,
-        ticks: 0,
+        stop: None,
     };
     if dfs.use_bound {
         dfs.root = Some(RootBound::new(tree));
     }
     let mut warm_stats = None;
     if dfs.use_bound && settings.warm_beam > 0 && h >= 2 {
-        let w = beam::search(tree, settings.warm_beam)?;
+        let w = beam::search(tree, settings.warm_beam, deadline)?;
         dfs.top.push((w.objective, w.actions));
         warm_stats = Some(w.stats);
     }
@@ -238,13 +257,7 @@ pub fn solve_top(
         }
     }
     let solve_time = t1.elapsed();
-    let status = if dfs.timed_out {
-        SolveStatus::TimeLimit
-    } else if dfs.hit_limit {
-        SolveStatus::IterationLimit
-    } else {
-        SolveStatus::Optimal
-    };
+    let status = dfs.stop.unwrap_or(SolveStatus::Optimal);
     let top: Leaves = dfs.top.into_iter().map(|(j, p)| (p, j)).collect();
     Ok((
         SearchResult {
@@ -276,14 +289,32 @@ struct Dfs<'a> {
     order: ChildOrder,
     root: Option<RootBound>,
     stats: SearchStats,
-    deadline: Option<Instant>,
+    deadline: Deadline,
     max_expansions: u64,
-    timed_out: bool,
-    hit_limit: bool,
-    ticks: u32,
+    /// Why the search stopped early (set once, by [`Dfs::limit_reached`]).
+    stop: Option<SolveStatus>,
 }
 
 impl Dfs<'_> {
+    /// The one limit check, after every node expansion (see the module
+    /// docs): whether to stop now. Only once a leaf is known; the
+    /// expansion limit is tested first and wins when both have tripped.
+    #[inline]
+    fn limit_reached(&mut self) -> bool {
+        if self.stop.is_some() {
+            return true;
+        }
+        if self.top.is_empty() {
+            return false;
+        }
+        if self.stats.nodes_expanded >= self.max_expansions {
+            self.stop = Some(SolveStatus::IterationLimit);
+        } else if self.deadline.expired() {
+            self.stop = Some(SolveStatus::TimeLimit);
+        }
+        self.stop.is_some()
+    }
+
     /// Pruning threshold: the `keep`-th best objective so far plus the
     /// rounding margin (∞ while fewer leaves are known).
     #[inline]
@@ -351,6 +382,13 @@ impl Dfs<'_> {
         let mut open = BinaryHeap::new();
         open.push(Reverse(Key(f64::NEG_INFINITY, Vec::new(), 0)));
         let mut stored = 1u64;
+        // The open nodes may take at most MAX_BUFFER_BYTES.
+        let node_bytes = (std::mem::size_of::<Node>()
+            + tree.n_uav() * (std::mem::size_of::<crate::model::UavState>() + 16)
+            + tree.n_target() * std::mem::size_of::<super::Sym4>()
+            + h * 8
+            + 64) as u64;
+        let budget = budget.min(super::expand::MAX_BUFFER_BYTES / node_bytes);
         let root_bound = self.root.take().expect("bounds are set up");
         while let Some(Reverse(Key(lb, prefix, id))) = open.pop() {
             if lb > self.threshold() {
@@ -391,7 +429,7 @@ impl Dfs<'_> {
                     return Err(InputError::new(
                         "node_budget",
                         format!(
-                            "best-first search needs more than {budget} open nodes; raise --node-budget or use depth-first branch-and-bound (the default)"
+                            "best-first search needs more than {budget} open nodes (at most the node budget, and 1 GiB); raise --node-budget or use depth-first branch-and-bound (the default)"
                         ),
                     )
                     .into());
@@ -411,20 +449,8 @@ impl Dfs<'_> {
                 stored += 1;
                 open.push(Reverse(Key(clb, self.path[..=d].to_vec(), slot)));
             }
-            if self.stats.nodes_expanded >= self.max_expansions && !self.top.is_empty() {
-                self.hit_limit = true;
+            if self.limit_reached() {
                 break;
-            }
-            self.ticks += 1;
-            if self.ticks >= 1024 {
-                self.ticks = 0;
-                if let Some(dl) = self.deadline
-                    && Instant::now() >= dl
-                    && !self.top.is_empty()
-                {
-                    self.timed_out = true;
-                    break;
-                }
             }
         }
         self.root = Some(root_bound);
@@ -520,31 +546,52 @@ impl Dfs<'_> {
             tree.expand(&self.node, &mut hi[0]);
             self.stats.nodes_expanded += 1;
             self.stats.nodes_generated += bn as u64;
-            // The limits stop the search only once a leaf is known (the first
-            // dive reaches one after H − 1 expansions).
-            if self.stats.nodes_expanded >= self.max_expansions && !self.top.is_empty() {
-                self.hit_limit = true;
-            }
-            self.ticks += 1;
-            if self.ticks >= 1024 {
-                self.ticks = 0;
-                if let Some(dl) = self.deadline
-                    && Instant::now() >= dl
-                    && !self.top.is_empty()
-                {
-                    self.timed_out = true;
-                }
-            }
-            if self.hit_limit || self.timed_out {
-                return;
-            }
-            if self.timed_out {
+            if self.limit_reached() {
                 return;
             }
             self.visit(d);
-            if self.timed_out || self.hit_limit {
+            if self.stop.is_some() {
                 return;
             }
         }
+    }
+}
+
+/// `tree`: the exact optimum of the discretised problem (branch-and-bound
+/// by default, or full enumeration). The action tree and its bounds depend
+/// on the initial state, so they are rebuilt at every call.
+#[derive(Debug, Clone, Default)]
+pub struct TreePlanner {
+    settings: ExactSettings,
+}
+
+impl TreePlanner {
+    /// A planner with `settings`.
+    pub fn new(settings: ExactSettings) -> Self {
+        Self { settings }
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &ExactSettings {
+        &self.settings
+    }
+}
+
+impl Planner for TreePlanner {
+    fn name(&self) -> String {
+        "tree".into()
+    }
+
+    fn plan(&mut self, problem: &Problem, _warm: Option<&Plan>) -> LibResult<PlanOutcome> {
+        self.settings.validate()?;
+        let deadline = Deadline::after(self.settings.time_limit);
+        let (tree, setup) = super::tree_of(problem)?;
+        let (r, _) = solve_top_until(&tree, &self.settings, 1, deadline)?;
+        let plan = tree.plan_of(&r.actions);
+        Ok(super::outcome("tree", plan, r, setup, None, None))
+    }
+
+    fn fresh(&self) -> Box<dyn Planner> {
+        Box::new(self.clone())
     }
 }

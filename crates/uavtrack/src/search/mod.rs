@@ -14,9 +14,16 @@
 //! * [`export`] — the seed's MINLP of the full or pruned tree in CPLEX LP
 //!   format, for an external MINLP solver;
 //! * [`hybrid`] — the discrete search's best leaves seed the continuous
-//!   local solver; the result is never worse than the best discrete plan;
-//! * [`planners`] — the [`crate::planner::Planner`]s `tree`, `prune-a`,
-//!   `prune-b`, `beam` and `hybrid`.
+//!   local solver; the result is never worse than the best discrete plan.
+//!
+//! The [`crate::planner::Planner`]s `tree`, `prune-a`, `prune-b`, `beam`
+//! and `hybrid` are [`exact::TreePlanner`], [`prune::PrunePlanner`],
+//! [`beam::BeamPlanner`] and [`hybrid::HybridPlanner`]. Every search takes a
+//! [`crate::planner::Deadline`], checked at every node expansion (pruning
+//! and beam: at every parent whose children are generated); on expiry
+//! branch-and-bound returns its incumbent, and pruning and beam complete
+//! their remaining depths greedily (`K = 1`) — status `time_limit` in both
+//! cases.
 //!
 //! Every search refuses, before allocating, a problem that exceeds its
 //! budget (full enumeration: [`DEFAULT_NODE_BUDGET`] nodes by default) with
@@ -36,7 +43,6 @@ pub mod exact;
 mod expand;
 pub mod export;
 pub mod hybrid;
-pub mod planners;
 pub mod prune;
 pub mod tree;
 
@@ -45,9 +51,13 @@ mod tests;
 
 pub use tree::{ActionTree, DEFAULT_NODE_BUDGET, Sym4};
 
-use crate::planner::SolveStatus;
-use serde_json::{Map, Value, json};
-use std::time::Duration;
+use crate::plan::Plan;
+use crate::planner::{PlanOutcome, SolveStatus, SolverStats, TreeStats};
+use crate::problem::Problem;
+use std::time::{Duration, Instant};
+
+/// Default `K` (nodes kept per depth) of `prune-a`, `prune-b` and `beam`.
+pub const DEFAULT_K: usize = 10;
 
 /// Leaves of a search with their objectives: `(joint actions, J)`, best
 /// first.
@@ -76,24 +86,6 @@ pub struct SearchStats {
     pub bound_evaluations: u64,
 }
 
-impl SearchStats {
-    /// The counts as JSON fields.
-    pub fn to_json(&self) -> Map<String, Value> {
-        let mut m = Map::new();
-        m.insert("nodes_generated".into(), json!(self.nodes_generated));
-        m.insert("nodes_expanded".into(), json!(self.nodes_expanded));
-        m.insert(
-            "nodes_pruned_by_bound".into(),
-            json!(self.nodes_pruned_by_bound),
-        );
-        m.insert("nodes_discarded".into(), json!(self.nodes_discarded));
-        m.insert("leaves".into(), json!(self.leaves));
-        m.insert("leaves_total".into(), json!(self.leaves_total));
-        m.insert("bound_evaluations".into(), json!(self.bound_evaluations));
-        m
-    }
-}
-
 /// Outcome of a tree search.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SearchResult {
@@ -118,20 +110,42 @@ pub struct SearchResult {
 }
 
 impl SearchResult {
-    /// The `details` map of a [`crate::planner::PlanOutcome`]: method,
-    /// node counts, times.
-    pub fn details(&self) -> Map<String, Value> {
-        let mut m = Map::new();
-        m.insert("method".into(), json!(self.method));
-        m.extend(self.stats.to_json());
-        if let Some(w) = &self.warm_stats {
-            m.insert("warm_start".into(), Value::Object(w.to_json()));
+    /// The typed statistics of the search (`k`, `weight`: of pruning and
+    /// beam).
+    pub fn tree_stats(&self, k: Option<usize>, weight: Option<f64>) -> TreeStats {
+        TreeStats {
+            method: self.method.clone(),
+            counts: self.stats,
+            warm_start: self.warm_stats,
+            k,
+            weight,
         }
-        m.insert(
-            "precompute_time_s".into(),
-            json!(self.precompute_time.as_secs_f64()),
-        );
-        m.insert("solve_time_s".into(), json!(self.solve_time.as_secs_f64()));
-        m
+    }
+}
+
+/// Builds the tree of `problem`, timing it.
+pub(crate) fn tree_of(problem: &Problem) -> crate::error::Result<(ActionTree, Duration)> {
+    let t0 = Instant::now();
+    let tree = ActionTree::new(problem)?;
+    Ok((tree, t0.elapsed()))
+}
+
+/// The outcome of a search (`setup` is added to the pre-computation time).
+pub(crate) fn outcome(
+    solver: &str,
+    plan: Plan,
+    r: SearchResult,
+    setup: Duration,
+    k: Option<usize>,
+    weight: Option<f64>,
+) -> PlanOutcome {
+    PlanOutcome {
+        solver: solver.into(),
+        plan,
+        objective: r.objective,
+        status: r.status,
+        precompute_time: r.precompute_time + setup,
+        solve_time: r.solve_time,
+        stats: SolverStats::Tree(r.tree_stats(k, weight)),
     }
 }

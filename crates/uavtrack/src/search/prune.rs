@@ -15,7 +15,12 @@
 //! Then the branches that end before depth `H` (kept nodes none of whose
 //! children were kept) are discarded, the objective of every surviving leaf
 //! is evaluated along its path, and the best leaf is returned (ties
-//! lexicographic). The pre-computation time covers building the pruned
+//! lexicographic).
+//!
+//! The deadline is checked before every parent's children are generated;
+//! once it has passed, the depth is closed with the children generated so
+//! far and the remaining depths keep one node each (a greedy completion),
+//! so a leaf is always evaluated and returned (status `time_limit`). The pre-computation time covers building the pruned
 //! tree and its measurement covariances; the solve time, the covariance
 //! recursion over the surviving paths and the choice of the best leaf.
 //!
@@ -26,12 +31,15 @@
 
 use super::exact::fmt_count;
 use super::tree::{ActionTree, DEFAULT_NODE_BUDGET, Sym4};
-use super::{SearchResult, SearchStats};
-use crate::error::{Error, InputError};
+use super::{DEFAULT_K, SearchResult, SearchStats};
+use crate::error::{Error, InputError, Result as LibResult};
+use crate::limits::{MAX_K, MAX_NODE_BUDGET, check_size};
 use crate::model::UavState;
-use crate::planner::SolveStatus;
+use crate::plan::Plan;
+use crate::planner::{Deadline, PlanOutcome, Planner, SolveStatus, check_time_limit};
+use crate::problem::Problem;
 use nalgebra::Vector2;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// Scoring rule of the pruning.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -46,6 +54,9 @@ pub enum PruneRule {
 }
 
 impl PruneRule {
+    /// Default weight `w` of PrunMethod-B (the spec's).
+    pub const DEFAULT_WEIGHT: f64 = 0.5;
+
     /// Name used in JSON (`prune-a`, `prune-b`).
     pub fn name(self) -> &'static str {
         match self {
@@ -60,19 +71,22 @@ impl PruneRule {
 pub struct PruneSettings {
     /// Scoring rule (default A).
     pub rule: PruneRule,
-    /// Nodes kept per depth `K` (default 10).
+    /// Nodes kept per depth `K` (1 to [`MAX_K`]; default [`DEFAULT_K`]).
     pub k: usize,
     /// Largest number of children generated over all depths
     /// (`Σ_k min(K, B^{k−1}) B`) accepted (default [`DEFAULT_NODE_BUDGET`]).
     pub node_budget: u64,
+    /// Wall-clock limit of one search (see the module docs); default none.
+    pub time_limit: Option<Duration>,
 }
 
 impl Default for PruneSettings {
     fn default() -> Self {
         Self {
             rule: PruneRule::A,
-            k: 10,
+            k: DEFAULT_K,
             node_budget: DEFAULT_NODE_BUDGET,
+            time_limit: None,
         }
     }
 }
@@ -80,9 +94,9 @@ impl Default for PruneSettings {
 impl PruneSettings {
     /// Checks the settings.
     pub fn validate(&self) -> Result<(), InputError> {
-        if self.k == 0 {
-            return Err(InputError::new("k", "must be >= 1"));
-        }
+        check_size("k", self.k as u64, MAX_K as u64)?;
+        check_size("node_budget", self.node_budget, MAX_NODE_BUDGET)?;
+        check_time_limit("time_limit", self.time_limit)?;
         if let PruneRule::B { weight } = self.rule
             && !(weight.is_finite() && (0.0..=1.0).contains(&weight))
         {
@@ -121,6 +135,8 @@ pub(crate) struct ExplicitTree {
     pub generated: u64,
     /// Children discarded by rank.
     pub discarded: u64,
+    /// Whether the deadline cut the build short.
+    pub timed_out: bool,
 }
 
 impl ExplicitTree {
@@ -156,6 +172,18 @@ pub(crate) fn generated_count(tree: &ActionTree, k: usize) -> u64 {
 /// Builds the pruned tree (`rule = None`: keep everything, the full tree).
 /// Marks the surviving nodes.
 pub(crate) fn build(tree: &ActionTree, rule: Option<PruneRule>, k: usize) -> ExplicitTree {
+    build_until(tree, rule, k, Deadline::NONE)
+}
+
+/// [`build`] that stops at `deadline` (see the module docs).
+pub(crate) fn build_until(
+    tree: &ActionTree,
+    rule: Option<PruneRule>,
+    k: usize,
+    deadline: Deadline,
+) -> ExplicitTree {
+    let mut k = k;
+    let mut timed_out = false;
     let (h, bn, n, nt) = (
         tree.horizon(),
         tree.branching(),
@@ -184,6 +212,11 @@ pub(crate) fn build(tree: &ActionTree, rule: Option<PruneRule>, k: usize) -> Exp
         tr.clear();
         cands.clear();
         for (p, (states, bc)) in parents.iter().enumerate() {
+            if p > 0 && (timed_out || deadline.expired()) {
+                // Out of time: close the depth with the children so far.
+                timed_out = true;
+                break;
+            }
             let pos: Vec<Vector2<f64>> = states.iter().map(|s| tree.next_position(s)).collect();
             let t = tree.trace_r(|j| pos[j], depth);
             let score = match rule {
@@ -197,6 +230,9 @@ pub(crate) fn build(tree: &ActionTree, rule: Option<PruneRule>, k: usize) -> Exp
             tr.push(t);
         }
         generated += cands.len() as u64;
+        if timed_out {
+            k = 1;
+        }
         // Keep the k smallest by (score, lexicographic position); the
         // candidates are generated in lexicographic order.
         let keep = k.min(cands.len());
@@ -241,6 +277,7 @@ pub(crate) fn build(tree: &ActionTree, rule: Option<PruneRule>, k: usize) -> Exp
         levels,
         generated,
         discarded,
+        timed_out,
     }
 }
 
@@ -283,22 +320,21 @@ pub(crate) fn evaluate(tree: &ActionTree, et: &ExplicitTree) -> (usize, f64) {
 
 /// Runs PrunMethod-A or -B on `tree`.
 pub fn solve(tree: &ActionTree, settings: &PruneSettings) -> Result<SearchResult, Error> {
+    solve_until(tree, settings, Deadline::after(settings.time_limit))
+}
+
+/// [`solve`] that stops at `deadline` (the earlier of it and the settings'
+/// time limit; see the module docs).
+pub fn solve_until(
+    tree: &ActionTree,
+    settings: &PruneSettings,
+    deadline: Deadline,
+) -> Result<SearchResult, Error> {
     settings.validate()?;
-    let total = generated_count(tree, settings.k);
-    if total > settings.node_budget {
-        return Err(InputError::new(
-            "node_budget",
-            format!(
-                "pruning with K = {} generates {} nodes, more than the node budget of {}; lower --k or raise --node-budget",
-                settings.k,
-                fmt_count(total),
-                settings.node_budget
-            ),
-        )
-        .into());
-    }
+    check_generated(tree, settings)?;
+    let deadline = deadline.min(Deadline::after(settings.time_limit));
     let t0 = Instant::now();
-    let et = build(tree, Some(settings.rule), settings.k);
+    let et = build_until(tree, Some(settings.rule), settings.k, deadline);
     let precompute_time = t0.elapsed();
     let t1 = Instant::now();
     let (best, objective) = evaluate(tree, &et);
@@ -318,7 +354,9 @@ pub fn solve(tree: &ActionTree, settings: &PruneSettings) -> Result<SearchResult
         method: settings.rule.name().into(),
         actions: et.path(h, best),
         objective,
-        status: if et.discarded == 0 {
+        status: if et.timed_out {
+            SolveStatus::TimeLimit
+        } else if et.discarded == 0 {
             SolveStatus::Optimal
         } else {
             SolveStatus::Heuristic
@@ -335,4 +373,69 @@ pub fn solve(tree: &ActionTree, settings: &PruneSettings) -> Result<SearchResult
 pub fn surviving_nodes(tree: &ActionTree, settings: &PruneSettings) -> Result<usize, Error> {
     settings.validate()?;
     Ok(build(tree, Some(settings.rule), settings.k).surviving())
+}
+
+/// Refuses a pruning that would generate more children than the budget.
+fn check_generated(tree: &ActionTree, settings: &PruneSettings) -> Result<(), InputError> {
+    let total = generated_count(tree, settings.k);
+    if total > settings.node_budget {
+        return Err(InputError::new(
+            "node_budget",
+            format!(
+                "pruning with K = {} generates {} nodes, more than the node budget of {}; lower --k or raise --node-budget",
+                settings.k,
+                fmt_count(total),
+                settings.node_budget
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// `prune-a` / `prune-b`: the seed's pruning rules.
+#[derive(Debug, Clone, Default)]
+pub struct PrunePlanner {
+    settings: PruneSettings,
+}
+
+impl PrunePlanner {
+    /// A planner with `settings`.
+    pub fn new(settings: PruneSettings) -> Self {
+        Self { settings }
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &PruneSettings {
+        &self.settings
+    }
+}
+
+impl Planner for PrunePlanner {
+    fn name(&self) -> String {
+        self.settings.rule.name().into()
+    }
+
+    fn plan(&mut self, problem: &Problem, _warm: Option<&Plan>) -> LibResult<PlanOutcome> {
+        self.settings.validate()?;
+        let deadline = Deadline::after(self.settings.time_limit);
+        let (tree, setup) = super::tree_of(problem)?;
+        let r = solve_until(&tree, &self.settings, deadline)?;
+        let plan = tree.plan_of(&r.actions);
+        let weight = match self.settings.rule {
+            PruneRule::B { weight } => Some(weight),
+            PruneRule::A => None,
+        };
+        Ok(super::outcome(
+            self.settings.rule.name(),
+            plan,
+            r,
+            setup,
+            Some(self.settings.k),
+            weight,
+        ))
+    }
+
+    fn fresh(&self) -> Box<dyn Planner> {
+        Box::new(self.clone())
+    }
 }

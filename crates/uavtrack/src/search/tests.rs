@@ -873,18 +873,14 @@ fn export_over_the_node_budget_is_refused() {
 /// objective.
 #[test]
 fn planners_report_statistics_and_hybrid_never_loses_to_the_tree() {
-    use crate::planners::{PlannerConfig, build};
+    use crate::planner::{PlannerSettings, SolverStats};
     let s = Scenario::preset("paper").unwrap().with_horizon(6).unwrap();
     let p = &s.problem;
     let mut obj = NboObjective::new(p);
     let mut results = std::collections::HashMap::new();
     for name in ["tree", "prune-a", "prune-b", "beam", "hybrid"] {
-        let cfg = PlannerConfig {
-            solver: name.into(),
-            k: 20,
-            ..PlannerConfig::default()
-        };
-        let planner = build(&cfg).unwrap();
+        let cfg = PlannerSettings::default_for(name).unwrap().with_k(20);
+        let mut planner = cfg.build().unwrap();
         assert_eq!(planner.name(), name);
         let out = planner.plan(p, None).unwrap();
         out.plan.validate(p).unwrap();
@@ -894,23 +890,20 @@ fn planners_report_statistics_and_hybrid_never_loses_to_the_tree() {
             "{name}: {j} vs {}",
             out.objective
         );
-        for key in [
-            "method",
-            "nodes_generated",
-            "nodes_expanded",
-            "nodes_pruned_by_bound",
-            "leaves",
-            "leaves_total",
-            "precompute_time_s",
-            "solve_time_s",
-        ] {
-            assert!(out.details.contains_key(key), "{name}: no {key}");
-        }
+        let ts = match &out.stats {
+            SolverStats::Tree(t) => t.clone(),
+            SolverStats::Hybrid(h) => h.discrete.clone(),
+            other => panic!("{name}: unexpected statistics {other:?}"),
+        };
+        assert!(!ts.method.is_empty(), "{name}: no method");
+        assert!(ts.counts.nodes_generated > 0 && ts.counts.nodes_expanded > 0);
+        assert!(ts.counts.leaves > 0 && ts.counts.leaves_total >= ts.counts.leaves);
+        assert_eq!(out.iterations() as u64, out.stats.iterations());
         if name.starts_with("prune") || name == "beam" {
-            assert_eq!(out.details["k"], 20);
+            assert_eq!(ts.k, Some(20));
         }
         if name == "prune-b" {
-            assert_eq!(out.details["weight"], 0.5);
+            assert_eq!(ts.weight, Some(0.5));
         }
         results.insert(name, out);
     }
@@ -923,20 +916,30 @@ fn planners_report_statistics_and_hybrid_never_loses_to_the_tree() {
     }
     let hybrid = &results["hybrid"];
     assert!(hybrid.objective <= tree_j);
+    let SolverStats::Hybrid(hs) = &hybrid.stats else {
+        panic!("hybrid statistics")
+    };
     assert_eq!(
-        hybrid.details["discrete_objective"].as_f64().unwrap(),
+        hs.discrete_objective,
         obj.value(&results["tree"].plan.to_flat(), Parametrization::Controls)
     );
-    assert_eq!(hybrid.details["seeds"].as_array().unwrap().len(), 5);
+    assert_eq!(hs.seeds.len(), 5);
     // With a warm plan, it is refined too.
-    let cfg = PlannerConfig {
-        solver: "hybrid".into(),
-        hybrid_seeds: 2,
-        ..PlannerConfig::default()
+    let PlannerSettings::Hybrid(mut hsettings) = PlannerSettings::default_for("hybrid").unwrap()
+    else {
+        panic!("hybrid settings")
     };
+    hsettings.leaves = 2;
     let warm = crate::plan::Plan::zeros(p);
-    let out = build(&cfg).unwrap().plan(p, Some(&warm)).unwrap();
-    assert_eq!(out.details["seeds"].as_array().unwrap().len(), 3);
+    let out = PlannerSettings::Hybrid(hsettings)
+        .build()
+        .unwrap()
+        .plan(p, Some(&warm))
+        .unwrap();
+    let SolverStats::Hybrid(hs) = &out.stats else {
+        panic!("hybrid statistics")
+    };
+    assert_eq!(hs.seeds.len(), 3);
     assert!(out.objective <= tree_j);
 }
 
@@ -953,6 +956,7 @@ proptest! {
         let tree = ActionTree::new(&p).unwrap();
         let exact = exact::solve(&tree, &ExactSettings::default()).unwrap();
         let out = super::hybrid::HybridPlanner::default().plan(&p, None).unwrap();
+        prop_assert!(out.status != crate::planner::SolveStatus::TimeLimit);
         let discrete = nbo_value(&p, &tree, &exact.actions);
         prop_assert!(out.objective <= discrete, "{} > {}", out.objective, discrete);
         let mut obj = NboObjective::new(&p);
@@ -971,17 +975,18 @@ fn hybrid_falls_back_to_the_beam_on_large_trees() {
         .with_horizon(10)
         .unwrap()
         .problem;
-    let planner = HybridPlanner {
-        settings: HybridSettings {
-            max_expansions: 20,
-            beam_k: 8,
-            seeds: 3,
-            ..HybridSettings::default()
-        },
-    };
+    let mut planner = HybridPlanner::new(HybridSettings {
+        max_expansions: 20,
+        beam_k: 8,
+        leaves: 3,
+        ..HybridSettings::default()
+    });
     let out = planner.plan(&p, None).unwrap();
-    assert_eq!(out.details["method"], "hybrid");
-    assert_eq!(out.details["discrete_method"], "bnb+beam");
+    assert_eq!(out.solver, "hybrid");
+    let crate::planner::SolverStats::Hybrid(hs) = &out.stats else {
+        panic!("hybrid statistics")
+    };
+    assert_eq!(hs.discrete.method, "bnb+beam");
     let tree = ActionTree::new(&p).unwrap();
     let limited = ExactSettings {
         max_expansions: Some(20),
@@ -1008,10 +1013,7 @@ fn hybrid_falls_back_to_the_beam_on_large_trees() {
         &top[0].0
     };
     let discrete = nbo_value(&p, &tree, best);
-    assert_eq!(
-        out.details["discrete_objective"].as_f64().unwrap(),
-        discrete
-    );
+    assert_eq!(hs.discrete_objective, discrete);
     assert!(out.objective <= discrete);
 }
 

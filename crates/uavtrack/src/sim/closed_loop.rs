@@ -41,7 +41,7 @@ use std::time::{Duration, Instant};
 /// Settings of one closed-loop run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct SimSettings {
-    /// Number of steps `N` (default 100).
+    /// Number of steps `N` (1 to [`crate::limits::MAX_STEPS`]; default 100).
     pub steps: usize,
     /// Warm-start each solve with the previous plan shifted by one step
     /// (default `true`); `false` passes no initial plan.
@@ -60,10 +60,7 @@ impl Default for SimSettings {
 impl SimSettings {
     /// Checks the settings.
     pub fn validate(&self) -> Result<(), InputError> {
-        if self.steps == 0 {
-            return Err(InputError::new("steps", "must be >= 1, got 0"));
-        }
-        Ok(())
+        crate::limits::check_size("steps", self.steps as u64, crate::limits::MAX_STEPS as u64)
     }
 }
 
@@ -304,7 +301,11 @@ impl ClosedLoop {
 
     /// One step of the loop with the given standard-normal draws (see the
     /// module documentation). Returns the record of the new step.
-    pub fn advance(&mut self, planner: &dyn Planner, noise: &StepNoise) -> Result<StepRecord> {
+    /// The planner is called once per step with the current problem and
+    /// keeps its workspace between the calls; a step whose planner stopped
+    /// at its time limit still applies the first control of the best plan
+    /// it returned (the status is in the step's [`Decision`]).
+    pub fn advance(&mut self, planner: &mut dyn Planner, noise: &StepNoise) -> Result<StepRecord> {
         let (nu, nt) = (self.problem.uavs.len(), self.problem.targets.len());
         if noise.process.len() != nt || noise.measurement.len() != nt * nu {
             return Err(InputError::new(
@@ -443,10 +444,11 @@ pub fn shift(plan: &Plan) -> Plan {
 
 /// Simulates one run of `settings.steps` steps with every random number
 /// drawn from `ChaCha8Rng::seed_from_u64(seed)`: first the initial truth of
-/// every target, then per step a [`StepNoise`].
+/// every target, then per step a [`StepNoise`]. One planner (and its
+/// workspace) serves every step.
 pub fn simulate_seeded(
     initial: &Problem,
-    planner: &dyn Planner,
+    planner: &mut dyn Planner,
     settings: &SimSettings,
     seed: u64,
 ) -> Result<RunResult> {
@@ -459,7 +461,8 @@ pub fn simulate_seeded(
         .map(|_| standard_normal4(&mut rng))
         .collect();
     let mut cl = ClosedLoop::new(initial, &draws, settings.warm_start)?;
-    let mut records = Vec::with_capacity(settings.steps + 1);
+    // (`settings.steps` is at most MAX_STEPS; grown as the run goes.)
+    let mut records = Vec::with_capacity(settings.steps.min(4096) + 1);
     records.push(cl.record());
     let mut noise = StepNoise::zeros(initial.targets.len(), initial.uavs.len());
     for _ in 0..settings.steps {
@@ -479,7 +482,7 @@ pub fn simulate_seeded(
 /// single simulation of the `simulate` command.
 pub fn simulate(
     initial: &Problem,
-    planner: &dyn Planner,
+    planner: &mut dyn Planner,
     settings: &SimSettings,
     master: u64,
     run: usize,

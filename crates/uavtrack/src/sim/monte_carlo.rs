@@ -3,21 +3,25 @@
 //! Run `r` of a study with master seed `m` is [`super::simulate`]`(…, m, r)`:
 //! its generator is seeded with [`super::run_seed`]`(m, r)` and depends on
 //! nothing else, so the results are identical whatever the number of
-//! threads. Runs execute in parallel on a rayon pool; the planner is shared
-//! by every run (planners are `Sync` and deterministic for a given problem).
+//! threads. Runs execute in parallel on a rayon pool; each worker owns a
+//! planner made by [`Planner::fresh`] from the given one, whose workspace
+//! serves every step of every run the worker executes (a plan never
+//! depends on the workspace's history, so neither do the results).
 
 use super::closed_loop::{RunResult, SimSettings, simulate};
 use crate::error::{InputError, Result};
 use crate::planner::Planner;
 use crate::problem::Problem;
 use rayon::prelude::*;
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 /// Settings of a Monte Carlo study.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct MonteCarloSettings {
-    /// Number of independent runs (default 100).
+    /// Number of independent runs (1 to [`crate::limits::MAX_RUNS`];
+    /// default 100).
     pub runs: usize,
     /// Settings of every run (default: 100 steps, warm start).
     pub sim: SimSettings,
@@ -41,8 +45,16 @@ impl Default for MonteCarloSettings {
 impl MonteCarloSettings {
     /// Checks the settings.
     pub fn validate(&self) -> Result<(), InputError> {
-        if self.runs == 0 {
-            return Err(InputError::new("runs", "must be >= 1, got 0"));
+        crate::limits::check_size("runs", self.runs as u64, crate::limits::MAX_RUNS as u64)?;
+        if self.threads > crate::limits::MAX_THREADS {
+            return Err(InputError::new(
+                "threads",
+                format!(
+                    "must be at most {}, got {}",
+                    crate::limits::MAX_THREADS,
+                    self.threads
+                ),
+            ));
         }
         self.sim.validate()
     }
@@ -123,14 +135,22 @@ pub fn monte_carlo(
     settings.validate()?;
     let t0 = Instant::now();
     let done = AtomicUsize::new(0);
+    // Planners need not be `Sync`: workers make theirs from this one.
+    let prototype = Mutex::new(planner.fresh());
     let work = || -> Result<Vec<RunSummary>> {
         (0..settings.runs)
             .into_par_iter()
-            .map(|r| {
-                let res = simulate(initial, planner, &settings.sim, settings.seed, r)?;
-                progress(done.fetch_add(1, Ordering::SeqCst) + 1);
-                Ok(RunSummary::from(&res))
-            })
+            .map_init(
+                || match prototype.lock() {
+                    Ok(p) => p.fresh(),
+                    Err(poisoned) => poisoned.into_inner().fresh(),
+                },
+                |worker, r| {
+                    let res = simulate(initial, worker.as_mut(), &settings.sim, settings.seed, r)?;
+                    progress(done.fetch_add(1, Ordering::SeqCst) + 1);
+                    Ok(RunSummary::from(&res))
+                },
+            )
             .collect()
     };
     let runs = if settings.threads > 0 {

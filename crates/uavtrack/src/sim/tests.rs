@@ -14,7 +14,10 @@ impl Planner for FixedPlanner {
     fn name(&self) -> String {
         "fixed".into()
     }
-    fn plan(&self, problem: &Problem, _warm: Option<&Plan>) -> crate::Result<PlanOutcome> {
+    fn fresh(&self) -> Box<dyn Planner> {
+        Box::new(FixedPlanner(self.0))
+    }
+    fn plan(&mut self, problem: &Problem, _warm: Option<&Plan>) -> crate::Result<PlanOutcome> {
         Ok(PlanOutcome {
             solver: self.name(),
             plan: Plan {
@@ -22,11 +25,9 @@ impl Planner for FixedPlanner {
             },
             objective: 0.0,
             status: SolveStatus::Heuristic,
-            iterations: 0,
-            evaluations: 0,
             precompute_time: Duration::ZERO,
             solve_time: Duration::ZERO,
-            details: Default::default(),
+            stats: Default::default(),
         })
     }
 }
@@ -39,7 +40,10 @@ impl Planner for PursuitPlanner {
     fn name(&self) -> String {
         "pursuit".into()
     }
-    fn plan(&self, problem: &Problem, _warm: Option<&Plan>) -> crate::Result<PlanOutcome> {
+    fn fresh(&self) -> Box<dyn Planner> {
+        Box::new(PursuitPlanner)
+    }
+    fn plan(&mut self, problem: &Problem, _warm: Option<&Plan>) -> crate::Result<PlanOutcome> {
         let t = &problem.targets[0].mean;
         let controls = problem
             .uavs
@@ -92,7 +96,7 @@ fn hand_computed_step() {
     let mut noise = StepNoise::zeros(1, 1);
     noise.measurement[0] = Vector2::new(1.0, 0.0);
     let rec = cl
-        .advance(&FixedPlanner(Control::default()), &noise)
+        .advance(&mut FixedPlanner(Control::default()), &noise)
         .unwrap();
     assert_eq!(rec.step, 1);
     let u = rec.uavs[0];
@@ -189,7 +193,7 @@ fn monte_carlo_is_identical_for_one_and_two_threads() {
     assert_eq!(key(&a), key(&b));
     // Runs differ from each other, and a run equals the single simulation.
     assert_ne!(a.runs[0].mean_error, a.runs[1].mean_error);
-    let single = simulate(&p, &PursuitPlanner, &s.sim, 42, 5).unwrap();
+    let single = simulate(&p, &mut PursuitPlanner, &s.sim, 42, 5).unwrap();
     assert_eq!(
         single.mean_error().to_bits(),
         a.runs[5].mean_error.to_bits()
@@ -214,7 +218,7 @@ fn filter_is_consistent() {
     };
     let (mut sum, mut n) = (0.0, 0.0);
     for run in 0..200 {
-        let r = simulate(&p, &PursuitPlanner, &s, 9, run).unwrap();
+        let r = simulate(&p, &mut PursuitPlanner, &s, 9, run).unwrap();
         for rec in &r.records[1..] {
             sum += rec.targets[0].nees();
             n += 1.0;
@@ -236,7 +240,7 @@ fn measurements_reduce_the_error() {
     };
     let errs: Vec<f64> = (0..30)
         .map(|run| {
-            simulate(&p, &PursuitPlanner, &s, 3, run)
+            simulate(&p, &mut PursuitPlanner, &s, 3, run)
                 .unwrap()
                 .mean_error()
         })
@@ -245,7 +249,7 @@ fn measurements_reduce_the_error() {
     // Prior error at step 0: E|G(χ0 − ξ0)| = 10 √(π/2) ≈ 12.5 m.
     assert!(avg < 6.0, "average error {avg}");
     // And the posterior trace shrinks from the prior's 208.
-    let r = simulate(&p, &PursuitPlanner, &s, 3, 0).unwrap();
+    let r = simulate(&p, &mut PursuitPlanner, &s, 3, 0).unwrap();
     assert!(r.mean_cov_trace() < 100.0);
     assert!(r.records[0].total_cov_trace() > 200.0);
 }
@@ -258,7 +262,7 @@ fn bad_settings_are_input_errors() {
         warm_start: true,
     };
     assert!(matches!(
-        simulate(&p, &PursuitPlanner, &s, 1, 0),
+        simulate(&p, &mut PursuitPlanner, &s, 1, 0),
         Err(crate::Error::Input(e)) if e.key == "steps"
     ));
     let m = MonteCarloSettings {

@@ -29,8 +29,13 @@ use super::panoc::{self, Guard};
 use super::projection::{ControlBox, FeasibleSet, SpeedsSet, projected_gradient_norm};
 use super::qn::{QnLimits, QnWorkspace};
 use crate::error::InputError;
+use crate::error::Result as LibResult;
 use crate::objective::{NboObjective, Parametrization};
-use crate::planner::SolveStatus;
+use crate::plan::Plan;
+use crate::planner::{
+    Deadline, LocalStats, PlanOutcome, Planner, ProblemShape, SolveStatus, SolverStats,
+    check_time_limit,
+};
 use crate::problem::Problem;
 use optimization_engine::panoc::PANOCCache;
 use std::fmt;
@@ -139,9 +144,13 @@ pub struct LocalSettings {
     pub tolerance: f64,
     /// Iteration limit. Default `1000`.
     pub max_iter: usize,
-    /// Wall-clock limit of one solve; `None` (the default) for none. A time
-    /// limit makes results depend on the machine's speed.
-    pub max_time: Option<Duration>,
+    /// Wall-clock limit of one solve; `None` (the default) for none. It is
+    /// checked before every iteration and every line-search evaluation
+    /// (`pqn`, `box`) or once per PANOC iteration (`panoc`); on expiry the
+    /// better of the last iterate and the start is returned with status
+    /// [`SolveStatus::TimeLimit`]. A time limit makes results depend on
+    /// the machine's speed.
+    pub time_limit: Option<Duration>,
     /// L-BFGS memory of `panoc`. Default `10`.
     pub lbfgs_memory: usize,
 }
@@ -152,7 +161,7 @@ impl Default for LocalSettings {
             algorithm: Algorithm::Pqn,
             tolerance: 1e-8,
             max_iter: 1000,
-            max_time: None,
+            time_limit: None,
             lbfgs_memory: 10,
         }
     }
@@ -170,9 +179,7 @@ impl LocalSettings {
         if self.max_iter == 0 {
             return Err(InputError::new("max_iter", "must be >= 1, got 0"));
         }
-        if self.max_time.is_some_and(|t| t.is_zero()) {
-            return Err(InputError::new("max_time", "must be > 0"));
-        }
+        check_time_limit("time_limit", self.time_limit)?;
         if self.lbfgs_memory == 0 {
             return Err(InputError::new("lbfgs_memory", "must be >= 1, got 0"));
         }
@@ -189,10 +196,11 @@ pub struct LocalResult {
     /// `J(x)` of the returned controls.
     pub objective: f64,
     /// How the solve ended: [`SolveStatus::Converged`],
-    /// [`SolveStatus::IterationLimit`], [`SolveStatus::TimeLimit`], or
-    /// [`SolveStatus::NumericalTrouble`] (a non-finite value, or — `pqn`,
-    /// `box` — no decrease possible in floating point before the tolerance
-    /// was met). The point is the best one reached in every case.
+    /// [`SolveStatus::IterationLimit`], [`SolveStatus::TimeLimit`],
+    /// [`SolveStatus::Stalled`] (`pqn`, `box`: no decrease possible in
+    /// floating point before the tolerance was met) or
+    /// [`SolveStatus::NumericalTrouble`] (a non-finite value). The point is
+    /// the best one reached in every case.
     pub status: SolveStatus,
     /// Iterations of the algorithm.
     pub iterations: usize,
@@ -226,6 +234,8 @@ pub struct LocalSolver {
     w: Vec<f64>,
     grad: Vec<f64>,
     scratch: Vec<f64>,
+    /// The start (controls inside the box), kept for the time limit.
+    start: Vec<f64>,
 }
 
 impl fmt::Debug for LocalSolver {
@@ -278,8 +288,37 @@ impl LocalSolver {
             w: vec![0.0; n],
             grad: vec![0.0; n],
             scratch: vec![0.0; n],
+            start: vec![0.0; n],
             settings,
         })
+    }
+
+    /// Points the solver at `problem` (a new initial state, same or other
+    /// shape). With the same dimension the algorithms' workspaces (the
+    /// `pqn` BFGS matrix, the PANOC cache, every buffer) are kept — each
+    /// solve re-initialises them, so results do not depend on earlier
+    /// solves — and only the problem data (objective, feasible sets) are
+    /// rebuilt; otherwise everything is.
+    pub fn reset(&mut self, problem: &Problem) {
+        if problem.dim() != self.dim() {
+            *self = match Self::try_new(problem, self.settings.clone()) {
+                Ok(s) => s,
+                // The settings were checked when the solver was made.
+                Err(e) => panic!("invalid local solver settings: {e}"),
+            };
+            return;
+        }
+        let bank_scale = self.scale.get(1).copied().unwrap_or(1.0);
+        self.obj = NboObjective::new(problem);
+        self.control_box = ControlBox::new(problem);
+        self.speeds = SpeedsSet::with_bank_scale(problem, bank_scale);
+        self.scaled_box = ControlBox::with_bank_scale(problem, bank_scale);
+        self.guard = Guard::new(problem);
+    }
+
+    /// The statistics of a result of this solver.
+    pub fn stats(&self, r: &LocalResult) -> LocalStats {
+        local_stats(&self.settings, r)
     }
 
     /// The settings.
@@ -293,13 +332,26 @@ impl LocalSolver {
     }
 
     /// Solves from the controls `x0` (flat layout; projected onto the box
-    /// first). Never fails: trouble is reported in the status.
+    /// first) within the settings' time limit. Never fails: trouble is
+    /// reported in the status.
     ///
     /// # Panics
     /// If `x0.len() != self.dim()`.
     pub fn solve(&mut self, x0: &[f64]) -> LocalResult {
+        self.solve_until(x0, Deadline::NONE)
+    }
+
+    /// [`LocalSolver::solve`] that also stops at `deadline` (the earlier of
+    /// it and the settings' time limit). On expiry the better of the last
+    /// iterate and the start is returned (status
+    /// [`SolveStatus::TimeLimit`]), with its `J`.
+    ///
+    /// # Panics
+    /// If `x0.len() != self.dim()`.
+    pub fn solve_until(&mut self, x0: &[f64], deadline: Deadline) -> LocalResult {
         assert_eq!(x0.len(), self.dim(), "start has the wrong length");
         let start = Instant::now();
+        let deadline = deadline.min(Deadline::after(self.settings.time_limit));
         let s = &self.settings;
         let param = s.algorithm.parametrization();
         // Start: the controls clamped into the box (non-finite → 0), then
@@ -308,6 +360,7 @@ impl LocalSolver {
             *u = if v.is_finite() { *v } else { 0.0 };
         }
         self.control_box.project(&mut self.scratch);
+        self.start.copy_from_slice(&self.scratch);
         match param {
             Parametrization::Speeds => self.obj.controls_to_speeds(&self.scratch, &mut self.z),
             Parametrization::Controls => self.z.copy_from_slice(&self.scratch),
@@ -332,7 +385,7 @@ impl LocalSolver {
                     &mut self.grad,
                     PANOC_TOLERANCE_FACTOR * s.tolerance,
                     s.max_iter,
-                    s.max_time,
+                    deadline,
                 );
                 for ((z, w), d) in self.z.iter_mut().zip(&self.w).zip(&self.scale) {
                     *z = w / d;
@@ -349,7 +402,7 @@ impl LocalSolver {
                 let limits = QnLimits {
                     tolerance: s.tolerance,
                     max_iter: s.max_iter,
-                    max_time: s.max_time,
+                    deadline,
                 };
                 let mut evals = 0usize;
                 let (obj, z, scale) = (&mut self.obj, &mut self.z, &self.scale);
@@ -383,9 +436,19 @@ impl LocalSolver {
             Parametrization::Controls => x.copy_from_slice(&self.z),
         }
         self.control_box.project(&mut x);
-        let objective = self.obj.value(&x, Parametrization::Controls);
+        let mut objective = self.obj.value(&x, Parametrization::Controls);
         evaluations += 1;
-        let status = if !objective.is_finite() {
+        let trouble = !objective.is_finite();
+        if status == SolveStatus::TimeLimit || trouble {
+            // Stopped early: never return worse than the start.
+            let j0 = self.obj.value(&self.start, Parametrization::Controls);
+            evaluations += 1;
+            if j0 < objective || !objective.is_finite() && j0.is_finite() {
+                objective = j0;
+                x.copy_from_slice(&self.start);
+            }
+        }
+        let status = if trouble {
             SolveStatus::NumericalTrouble
         } else {
             status
@@ -399,5 +462,100 @@ impl LocalSolver {
             stationarity,
             time: start.elapsed(),
         }
+    }
+}
+
+/// `local`: one local solve from the warm plan (or the all-zero plan). The
+/// planner keeps its [`LocalSolver`] (objective, BFGS memory, PANOC cache)
+/// across calls.
+#[derive(Debug)]
+pub struct LocalPlanner {
+    settings: LocalSettings,
+    workspace: Option<(ProblemShape, LocalSolver)>,
+}
+
+impl LocalPlanner {
+    /// A planner with `settings` (checked at the first [`Planner::plan`]).
+    pub fn new(settings: LocalSettings) -> Self {
+        Self {
+            settings,
+            workspace: None,
+        }
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &LocalSettings {
+        &self.settings
+    }
+}
+
+impl Default for LocalPlanner {
+    fn default() -> Self {
+        Self::new(LocalSettings::default())
+    }
+}
+
+/// The statistics of a local result obtained with `settings`.
+pub fn local_stats(settings: &LocalSettings, r: &LocalResult) -> LocalStats {
+    LocalStats {
+        algorithm: settings.algorithm,
+        tolerance: settings.tolerance,
+        max_iter: settings.max_iter,
+        iterations: r.iterations,
+        evaluations: r.evaluations,
+        stationarity: r.stationarity,
+    }
+}
+
+/// The warm plan as a flat start, checked against `problem`.
+pub(crate) fn warm_start(problem: &Problem, warm: Option<&Plan>) -> LibResult<Option<Vec<f64>>> {
+    match warm {
+        Some(p) => {
+            p.validate(problem)?;
+            Ok(Some(p.to_flat()))
+        }
+        None => Ok(None),
+    }
+}
+
+/// The solver of `slot` pointed at `problem`: reused when the shape is the
+/// same, rebuilt otherwise.
+pub(crate) fn local_solver<'a>(
+    slot: &'a mut Option<(ProblemShape, LocalSolver)>,
+    problem: &Problem,
+    settings: &LocalSettings,
+) -> Result<&'a mut LocalSolver, InputError> {
+    let shape = ProblemShape::of(problem);
+    match slot {
+        Some((s, solver)) if *s == shape => solver.reset(problem),
+        _ => *slot = Some((shape, LocalSolver::try_new(problem, settings.clone())?)),
+    }
+    Ok(&mut slot.as_mut().expect("just set").1)
+}
+
+impl Planner for LocalPlanner {
+    fn name(&self) -> String {
+        "local".into()
+    }
+
+    fn plan(&mut self, problem: &Problem, warm: Option<&Plan>) -> LibResult<PlanOutcome> {
+        self.settings.validate()?;
+        let deadline = Deadline::after(self.settings.time_limit);
+        let x0 = warm_start(problem, warm)?.unwrap_or_else(|| vec![0.0; problem.dim()]);
+        let solver = local_solver(&mut self.workspace, problem, &self.settings)?;
+        let r = solver.solve_until(&x0, deadline);
+        Ok(PlanOutcome {
+            solver: "local".into(),
+            plan: Plan::from_flat(&r.x, problem.uavs.len()),
+            objective: r.objective,
+            status: r.status,
+            precompute_time: Duration::ZERO,
+            solve_time: r.time,
+            stats: SolverStats::Local(solver.stats(&r)),
+        })
+    }
+
+    fn fresh(&self) -> Box<dyn Planner> {
+        Box::new(Self::new(self.settings.clone()))
     }
 }

@@ -14,20 +14,24 @@
 //!   `pqn`: an active-set projected quasi-Newton method, [`qn`]; `box`: the
 //!   naive formulation on the control box, a baseline);
 //! * [`multistart`](mod@multistart) — many local solves from seeded random
-//!   starts, in parallel, deterministic whatever the thread count;
-//! * [`planner`] — the `local` and `multistart` [`crate::Planner`]s.
+//!   starts drawn lazily, in parallel, deterministic whatever the thread
+//!   count.
+//!
+//! The `local` and `multistart` [`crate::Planner`]s are
+//! [`LocalPlanner`] and [`MultistartPlanner`].
 
 pub mod local;
 pub mod multistart;
 pub mod panoc;
-pub mod planner;
 pub mod projection;
 pub mod qn;
 
 pub use crate::planner::SolveStatus;
-pub use local::{Algorithm, LocalResult, LocalSettings, LocalSolver};
-pub use multistart::{MultistartResult, MultistartSettings, StartResult, multistart, start_points};
-pub use planner::{LocalPlanner, MultistartPlanner};
+pub use local::{Algorithm, LocalPlanner, LocalResult, LocalSettings, LocalSolver, local_stats};
+pub use multistart::{
+    MultistartPlanner, MultistartResult, MultistartSettings, StartResult, StartStream, multistart,
+    start_points,
+};
 
 #[cfg(test)]
 mod tests;

@@ -2,34 +2,56 @@
 //!
 //! Start 0 is the given plan (or the all-zero plan); starts `1..N` are
 //! uniform random plans in the control box, drawn in order from a
-//! `ChaCha8` generator seeded with [`MultistartSettings::seed`] before any
-//! solve begins. The starts are solved in parallel on the current rayon
-//! pool (or on a pool of [`MultistartSettings::threads`] threads), each
-//! worker with its own [`LocalSolver`] workspace; results are collected in
-//! start order and the best is the smallest objective (ties: the lowest
+//! `ChaCha8` generator seeded with [`MultistartSettings::seed`]
+//! ([`StartStream`]). The starts are drawn lazily, [`BATCH`] at a time, and
+//! each batch is solved in parallel on the current rayon pool (or on a pool
+//! of [`MultistartSettings::threads`] threads), each worker with its own
+//! [`LocalSolver`] workspace; only the best start and the first
+//! [`MAX_START_RECORDS`] per-start records are kept, so memory does not
+//! grow with `N`. The best is the smallest objective (ties: the lowest
 //! index). Each local solve depends only on its start, so the output is
 //! bit-identical whatever the number of threads, as long as no time limit
 //! is set.
+//!
+//! With a time limit ([`MultistartSettings::time_limit`]) the deadline is
+//! checked before every start (start 0 always runs) and inside every
+//! start's local solve; the best of the starts solved so far is returned
+//! with status [`SolveStatus::TimeLimit`].
 
-use super::local::{LocalResult, LocalSettings, LocalSolver};
-use crate::error::InputError;
+use super::local::{
+    LocalResult, LocalSettings, LocalSolver, local_solver, local_stats, warm_start,
+};
+use crate::error::{InputError, Result as LibResult};
+use crate::limits::{MAX_START_RECORDS, MAX_STARTS, MAX_THREADS, check_size};
+use crate::plan::Plan;
+use crate::planner::{
+    Deadline, MultistartStats, PlanOutcome, Planner, ProblemShape, SolveStatus, SolverStats,
+    StartRecord, check_time_limit,
+};
 use crate::problem::Problem;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use std::time::{Duration, Instant};
 
+/// Starts drawn and solved per parallel batch (bounds the memory of the
+/// starts in flight; results do not depend on it).
+pub const BATCH: usize = 256;
+
 /// Settings of the multi-start solver.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MultistartSettings {
     /// Settings of every local solve. Default [`LocalSettings::default`].
     pub local: LocalSettings,
-    /// Number of starts `N` (≥ 1). Default `10`.
+    /// Number of starts `N` (1 to [`MAX_STARTS`]). Default `10`.
     pub starts: usize,
     /// Seed of the random starts. Default `1`.
     pub seed: u64,
-    /// Worker threads; `0` (the default) runs on the current rayon pool.
+    /// Worker threads (at most [`MAX_THREADS`]); `0` (the default) runs on
+    /// the current rayon pool.
     pub threads: usize,
+    /// Wall-clock limit of the whole multi-start call; default none.
+    pub time_limit: Option<Duration>,
 }
 
 impl Default for MultistartSettings {
@@ -39,6 +61,7 @@ impl Default for MultistartSettings {
             starts: 10,
             seed: 1,
             threads: 0,
+            time_limit: None,
         }
     }
 }
@@ -47,16 +70,22 @@ impl MultistartSettings {
     /// Checks every field.
     pub fn validate(&self) -> Result<(), InputError> {
         self.local.validate()?;
-        if self.starts == 0 {
-            return Err(InputError::new("starts", "must be >= 1, got 0"));
+        check_size("starts", self.starts as u64, MAX_STARTS as u64)?;
+        if self.threads > MAX_THREADS {
+            return Err(InputError::new(
+                "threads",
+                format!("must be at most {MAX_THREADS}, got {}", self.threads),
+            ));
         }
-        Ok(())
+        check_time_limit("time_limit", self.time_limit)
     }
 }
 
 /// One start and its local solve.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StartResult {
+    /// Start index.
+    pub index: usize,
     /// The starting controls (flat layout of [`crate::Plan::to_flat`]).
     pub initial: Vec<f64>,
     /// The local solve from it.
@@ -66,10 +95,20 @@ pub struct StartResult {
 /// Result of a multi-start solve.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MultistartResult {
-    /// Index of the best start in [`MultistartResult::starts`].
+    /// Index of the best start.
     pub best: usize,
-    /// Every start, in start order.
+    /// The best start.
+    pub best_start: StartResult,
+    /// The first [`MAX_START_RECORDS`] starts solved, in start order.
     pub starts: Vec<StartResult>,
+    /// Starts solved (all of them unless the time limit tripped).
+    pub starts_run: usize,
+    /// Whether the time limit stopped the solve.
+    pub timed_out: bool,
+    /// Total iterations over all starts.
+    pub total_iterations: u64,
+    /// Total evaluations of `J` over all starts.
+    pub total_evaluations: u64,
     /// Wall-clock time of the whole solve.
     pub time: Duration,
 }
@@ -77,22 +116,83 @@ pub struct MultistartResult {
 impl MultistartResult {
     /// The best start's local result.
     pub fn best_result(&self) -> &LocalResult {
-        &self.starts[self.best].result
+        &self.best_start.result
     }
 
     /// Total iterations over all starts.
     pub fn iterations(&self) -> usize {
-        self.starts.iter().map(|s| s.result.iterations).sum()
+        usize::try_from(self.total_iterations).unwrap_or(usize::MAX)
     }
 
     /// Total evaluations of `J` over all starts.
     pub fn evaluations(&self) -> usize {
-        self.starts.iter().map(|s| s.result.evaluations).sum()
+        usize::try_from(self.total_evaluations).unwrap_or(usize::MAX)
+    }
+
+    /// Status of the solve: [`SolveStatus::TimeLimit`] if the time limit
+    /// tripped, else the best start's.
+    pub fn status(&self) -> SolveStatus {
+        if self.timed_out {
+            SolveStatus::TimeLimit
+        } else {
+            self.best_result().status
+        }
     }
 }
 
-/// The `settings.starts` starting points: `first` (or zeros), then uniform
-/// random controls in the box from `settings.seed`.
+/// The starting points in order: `first` (or zeros), then uniform random
+/// controls in the box drawn from `ChaCha8Rng::seed_from_u64(seed)`.
+#[derive(Debug, Clone)]
+pub struct StartStream {
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    first: Option<Vec<f64>>,
+    rng: ChaCha8Rng,
+}
+
+impl StartStream {
+    /// The stream of `problem`.
+    ///
+    /// # Panics
+    /// If `first` has the wrong length.
+    pub fn new(problem: &Problem, seed: u64, first: Option<&[f64]>) -> Self {
+        let (lo, hi) = problem.control_bounds();
+        let first = Some(match first {
+            Some(x) => {
+                assert_eq!(x.len(), lo.len(), "first start has the wrong length");
+                x.to_vec()
+            }
+            None => vec![0.0; lo.len()],
+        });
+        Self {
+            lo,
+            hi,
+            first,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+        }
+    }
+}
+
+impl Iterator for StartStream {
+    type Item = Vec<f64>;
+
+    fn next(&mut self) -> Option<Vec<f64>> {
+        if let Some(f) = self.first.take() {
+            return Some(f);
+        }
+        let rng = &mut self.rng;
+        Some(
+            self.lo
+                .iter()
+                .zip(&self.hi)
+                .map(|(l, h)| rng.random_range(*l..=*h))
+                .collect(),
+        )
+    }
+}
+
+/// The `settings.starts` starting points of [`StartStream`], all at once
+/// (for tests and benchmarks; the solver draws them lazily).
 ///
 /// # Panics
 /// If `first` has the wrong length.
@@ -101,32 +201,13 @@ pub fn start_points(
     settings: &MultistartSettings,
     first: Option<&[f64]>,
 ) -> Vec<Vec<f64>> {
-    let n = problem.dim();
-    let (lo, hi) = problem.control_bounds();
-    let mut rng = ChaCha8Rng::seed_from_u64(settings.seed);
-    let mut out = Vec::with_capacity(settings.starts);
-    if settings.starts > 0 {
-        out.push(match first {
-            Some(x) => {
-                assert_eq!(x.len(), n, "first start has the wrong length");
-                x.to_vec()
-            }
-            None => vec![0.0; n],
-        });
-    }
-    for _ in 1..settings.starts {
-        out.push(
-            lo.iter()
-                .zip(&hi)
-                .map(|(l, h)| rng.random_range(*l..=*h))
-                .collect(),
-        );
-    }
-    out
+    StartStream::new(problem, settings.seed, first)
+        .take(settings.starts)
+        .collect()
 }
 
-/// Runs the multi-start solver (see the module docs). `settings` should be
-/// valid ([`MultistartSettings::validate`]).
+/// Runs the multi-start solver (see the module docs) on its own
+/// workspaces. `settings` should be valid ([`MultistartSettings::validate`]).
 ///
 /// # Panics
 /// If `settings` are invalid or `first` has the wrong length.
@@ -138,46 +219,224 @@ pub fn multistart(
     if let Err(e) = settings.validate() {
         panic!("invalid multi-start settings: {e}");
     }
+    let deadline = Deadline::after(settings.time_limit);
+    let mut solvers = Vec::new();
+    let pool = make_pool(settings.threads);
+    install(pool.as_ref(), || {
+        run(problem, settings, first, &mut solvers, deadline)
+    })
+}
+
+fn make_pool(threads: usize) -> Option<rayon::ThreadPool> {
+    if threads == 0 {
+        return None;
+    }
+    // No pool could be made: the current one gives the same results.
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .ok()
+}
+
+fn install<R: Send>(pool: Option<&rayon::ThreadPool>, f: impl FnOnce() -> R + Send) -> R {
+    match pool {
+        Some(p) => p.install(f),
+        None => f(),
+    }
+}
+
+/// The solve proper on the current pool, with `solvers` as the workers'
+/// workspaces (grown to the pool's size and pointed at `problem`).
+fn run(
+    problem: &Problem,
+    settings: &MultistartSettings,
+    first: Option<&[f64]>,
+    solvers: &mut Vec<LocalSolver>,
+    deadline: Deadline,
+) -> MultistartResult {
     let t0 = Instant::now();
-    let initial = start_points(problem, settings, first);
-    let run = || -> Vec<LocalResult> {
-        initial
-            .par_iter()
-            .map_init(
-                || LocalSolver::new(problem, settings.local.clone()),
-                |solver, x0| solver.solve(x0),
-            )
-            .collect()
-    };
-    let results = if settings.threads > 0 {
-        match rayon::ThreadPoolBuilder::new()
-            .num_threads(settings.threads)
-            .build()
-        {
-            Ok(pool) => pool.install(run),
-            // No pool could be created: the ambient pool gives the same results.
-            Err(_) => run(),
+    let workers = rayon::current_num_threads().clamp(1, settings.starts.max(1));
+    for s in solvers.iter_mut() {
+        s.reset(problem);
+    }
+    while solvers.len() < workers {
+        solvers.push(LocalSolver::new(problem, settings.local.clone()));
+    }
+    let mut stream = StartStream::new(problem, settings.seed, first);
+    let mut best: Option<StartResult> = None;
+    let mut records = Vec::new();
+    let (mut iterations, mut evaluations) = (0u64, 0u64);
+    let mut run_count = 0usize;
+    let mut timed_out = false;
+    let mut next = 0usize;
+    while next < settings.starts {
+        if next > 0 && deadline.expired() {
+            timed_out = true;
+            break;
         }
-    } else {
-        run()
-    };
-    let starts: Vec<StartResult> = initial
-        .into_iter()
-        .zip(results)
-        .map(|(initial, result)| StartResult { initial, result })
-        .collect();
-    let best = starts.iter().enumerate().fold(0, |b, (i, s)| {
-        if s.result.objective < starts[b].result.objective
-            || !starts[b].result.objective.is_finite() && s.result.objective.is_finite()
+        let n = BATCH.min(settings.starts - next);
+        let batch: Vec<Vec<f64>> = stream.by_ref().take(n).collect();
+        let chunk = n.div_ceil(workers);
+        let base = next;
+        let results: Vec<Vec<Option<LocalResult>>> = solvers[..workers]
+            .par_iter_mut()
+            .zip(batch.par_chunks(chunk))
+            .enumerate()
+            .map(|(c, (solver, starts))| {
+                starts
+                    .iter()
+                    .enumerate()
+                    .map(|(k, x0)| {
+                        let index = base + c * chunk + k;
+                        (index == 0 || !deadline.expired())
+                            .then(|| solver.solve_until(x0, deadline))
+                    })
+                    .collect()
+            })
+            .collect();
+        for (k, (initial, r)) in batch
+            .into_iter()
+            .zip(results.into_iter().flatten())
+            .enumerate()
         {
-            i
-        } else {
-            b
+            let Some(result) = r else {
+                timed_out = true;
+                continue;
+            };
+            run_count += 1;
+            iterations += result.iterations as u64;
+            evaluations += result.evaluations as u64;
+            if result.status == SolveStatus::TimeLimit {
+                timed_out = true;
+            }
+            let start = StartResult {
+                index: base + k,
+                initial,
+                result,
+            };
+            if records.len() < MAX_START_RECORDS {
+                records.push(start.clone());
+            }
+            let better = match &best {
+                None => true,
+                Some(b) => {
+                    let (j, jb) = (start.result.objective, b.result.objective);
+                    j < jb || !jb.is_finite() && j.is_finite()
+                }
+            };
+            if better {
+                best = Some(start);
+            }
         }
-    });
+        next += n;
+    }
+    let best_start = best.expect("start 0 always runs");
     MultistartResult {
-        best,
-        starts,
+        best: best_start.index,
+        best_start,
+        starts: records,
+        starts_run: run_count,
+        timed_out,
+        total_iterations: iterations,
+        total_evaluations: evaluations,
         time: t0.elapsed(),
+    }
+}
+
+/// `multistart`: local solves from the warm plan and seeded random starts;
+/// the best is returned. The planner keeps one [`LocalSolver`] per worker
+/// (and its thread pool, if [`MultistartSettings::threads`] is set) across
+/// calls.
+#[derive(Debug)]
+pub struct MultistartPlanner {
+    settings: MultistartSettings,
+    workspace: Option<(ProblemShape, Vec<LocalSolver>)>,
+    pool: Option<rayon::ThreadPool>,
+}
+
+impl MultistartPlanner {
+    /// A planner with `settings` (checked at the first [`Planner::plan`]).
+    pub fn new(settings: MultistartSettings) -> Self {
+        Self {
+            pool: make_pool(settings.threads),
+            settings,
+            workspace: None,
+        }
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &MultistartSettings {
+        &self.settings
+    }
+}
+
+impl Default for MultistartPlanner {
+    fn default() -> Self {
+        Self::new(MultistartSettings::default())
+    }
+}
+
+impl Planner for MultistartPlanner {
+    fn name(&self) -> String {
+        "multistart".into()
+    }
+
+    fn plan(&mut self, problem: &Problem, warm: Option<&Plan>) -> LibResult<PlanOutcome> {
+        let s = &self.settings;
+        s.validate()?;
+        let deadline = Deadline::after(s.time_limit);
+        let first = warm_start(problem, warm)?;
+        let shape = ProblemShape::of(problem);
+        let solvers = match &mut self.workspace {
+            Some((sh, solvers)) if *sh == shape => solvers,
+            _ => {
+                // Checks the local settings against this problem once.
+                let mut slot = None;
+                local_solver(&mut slot, problem, &s.local)?;
+                let solver = slot.map(|(_, l)| l).into_iter().collect();
+                &mut self.workspace.insert((shape, solver)).1
+            }
+        };
+        let res = install(self.pool.as_ref(), || {
+            run(problem, s, first.as_deref(), solvers, deadline)
+        });
+        let n_uav = problem.uavs.len();
+        let best = res.best_result();
+        let stats = MultistartStats {
+            local: local_stats(&s.local, best),
+            seed: s.seed,
+            starts_requested: s.starts,
+            starts_run: res.starts_run,
+            best_start: res.best,
+            iterations: res.total_iterations,
+            evaluations: res.total_evaluations,
+            records: res
+                .starts
+                .iter()
+                .map(|st| StartRecord {
+                    index: st.index,
+                    initial: Plan::from_flat(&st.initial, n_uav),
+                    objective: st.result.objective,
+                    status: st.result.status,
+                    iterations: st.result.iterations,
+                    evaluations: st.result.evaluations,
+                    stationarity: st.result.stationarity,
+                    time: st.result.time,
+                })
+                .collect(),
+        };
+        Ok(PlanOutcome {
+            solver: self.name(),
+            plan: Plan::from_flat(&best.x, n_uav),
+            objective: best.objective,
+            status: res.status(),
+            precompute_time: Duration::ZERO,
+            solve_time: res.time,
+            stats: SolverStats::Multistart(stats),
+        })
+    }
+
+    fn fresh(&self) -> Box<dyn Planner> {
+        Box::new(Self::new(self.settings.clone()))
     }
 }

@@ -13,13 +13,12 @@
 
 use super::projection::{FeasibleSet, SpeedsSet};
 use crate::objective::{NboObjective, Parametrization};
-use crate::planner::SolveStatus;
+use crate::planner::{Deadline, SolveStatus};
 use optimization_engine::constraints::Constraint;
 use optimization_engine::core::ExitStatus;
 use optimization_engine::panoc::{PANOCCache, PANOCOptimizer};
 use optimization_engine::{FunctionCallResult, SolverError};
 use std::cell::{Cell, RefCell};
-use std::time::Duration;
 
 /// Fraction of `V_min` below which a speed counts as far outside the set.
 pub const SPEED_FLOOR: f64 = 0.05;
@@ -79,7 +78,9 @@ pub(crate) struct PanocRun {
 
 /// Runs PANOC from the scaled point `w` (feasible; `z = w / scale` in
 /// physical units) and leaves its best point in `w` (the start if PANOC
-/// fails); `zbuf` and `backup` are scratch of the length of `w`.
+/// fails); `zbuf` and `backup` are scratch of the length of `w`. The
+/// deadline is OpEn's `max_duration`, checked by PANOC once per iteration
+/// (an iteration is a few evaluations of `J`).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn run(
     obj: &mut NboObjective,
@@ -92,8 +93,15 @@ pub(crate) fn run(
     backup: &mut [f64],
     tolerance: f64,
     max_iter: usize,
-    max_time: Option<Duration>,
+    deadline: Deadline,
 ) -> PanocRun {
+    if deadline.expired() {
+        return PanocRun {
+            status: SolveStatus::TimeLimit,
+            iterations: 0,
+            evaluations: 0,
+        };
+    }
     let state = RefCell::new((obj, zbuf));
     let evals = Cell::new(0usize);
     let cost = |u: &[f64], c: &mut f64| -> FunctionCallResult {
@@ -131,7 +139,7 @@ pub(crate) fn run(
     let mut opt = PANOCOptimizer::new(problem, cache)
         .with_tolerance(tolerance)
         .with_max_iter(max_iter.max(1));
-    if let Some(t) = max_time {
+    if let Some(t) = deadline.remaining() {
         opt = opt.with_max_duration(t);
     }
     backup.copy_from_slice(w);

@@ -28,8 +28,7 @@
 //! when `‖x − P(x − ∇f(x))‖_∞ ≤ tolerance`.
 
 use super::projection::{FIXED, FeasibleSet, projected_gradient_norm};
-use crate::planner::SolveStatus;
-use std::time::{Duration, Instant};
+use crate::planner::{Deadline, SolveStatus};
 
 /// Sufficient-decrease constant of the Armijo test.
 const ARMIJO: f64 = 1e-4;
@@ -45,7 +44,18 @@ const MAX_BACKTRACKS: usize = 40;
 pub(crate) struct QnLimits {
     pub tolerance: f64,
     pub max_iter: usize,
-    pub max_time: Option<Duration>,
+    /// Checked before every iteration and every line-search evaluation.
+    pub deadline: Deadline,
+}
+
+/// Outcome of one line search.
+enum Search {
+    /// A point was accepted with this value.
+    Accepted(f64),
+    /// No acceptable point within the trials.
+    Failed,
+    /// The deadline passed.
+    OutOfTime,
 }
 
 /// How one run ended.
@@ -177,30 +187,35 @@ impl QnWorkspace {
 
     /// Backtracking line search along `d` from `x` (value `f`, slope
     /// `gᵀd < 0`); on success `xt`, `gt` hold the new point and its
-    /// gradient and the new value is returned.
+    /// gradient and the new value is returned. Stops without a point
+    /// ([`Search::OutOfTime`]) when `deadline` passes before an evaluation.
     fn line_search(
         &mut self,
         eval: &mut impl FnMut(&[f64], &mut [f64]) -> f64,
         x: &[f64],
         f: f64,
         slope: f64,
-    ) -> Option<f64> {
+        deadline: Deadline,
+    ) -> Search {
         let mut t = 1.0;
         for _ in 0..MAX_BACKTRACKS {
+            if deadline.expired() {
+                return Search::OutOfTime;
+            }
             for ((xt, x), d) in self.xt.iter_mut().zip(x).zip(&self.d) {
                 *xt = x + t * d;
             }
             let ft = eval(&self.xt, &mut self.gt);
             if ft.is_finite() && all_finite(&self.gt) {
                 if ft <= f + ARMIJO * t * slope {
-                    return Some(ft);
+                    return Search::Accepted(ft);
                 }
                 // Near a minimiser the decrease drowns in rounding: accept
                 // the approximate Wolfe conditions of Hager and Zhang (value
                 // within noise, directional derivative not overshooting).
                 let new_slope = dot(&self.gt, &self.d);
                 if ft <= f + NOISE * f.abs() && new_slope <= (1.0 - 2.0 * WOLFE_DELTA) * (-slope) {
-                    return Some(ft);
+                    return Search::Accepted(ft);
                 }
             }
             // Minimiser of the quadratic through f, slope and ft, safeguarded.
@@ -216,7 +231,7 @@ impl QnWorkspace {
             };
             t = next.clamp(0.1 * t, 0.5 * t);
         }
-        None
+        Search::Failed
     }
 
     /// Minimises `eval` (value, writing the gradient) over `set` from `x`
@@ -230,7 +245,6 @@ impl QnWorkspace {
     ) -> QnReport {
         let n = self.n;
         debug_assert_eq!(x.len(), n);
-        let start = Instant::now();
         for (i, ig) in self.ignored.iter_mut().enumerate() {
             *ig = set.is_ignored(i);
         }
@@ -284,7 +298,7 @@ impl QnWorkspace {
                 let exact = projected_gradient_norm(set, x, &self.g, &mut self.scratch);
                 return report(SolveStatus::Converged, it, exact);
             }
-            if limits.max_time.is_some_and(|t| start.elapsed() > t) {
+            if limits.deadline.expired() {
                 let exact = projected_gradient_norm(set, x, &self.g, &mut self.scratch);
                 return report(SolveStatus::TimeLimit, it, exact);
             }
@@ -330,9 +344,18 @@ impl QnWorkspace {
                 }
                 let slope = dot(&self.g, &self.d);
                 if slope < 0.0 {
-                    accepted = self.line_search(eval, x, f, slope);
-                    if accepted.is_some() {
-                        break;
+                    match self.line_search(eval, x, f, slope, limits.deadline) {
+                        Search::Accepted(ft) => {
+                            accepted = Some(ft);
+                            break;
+                        }
+                        Search::Failed => {}
+                        Search::OutOfTime => {
+                            // x is still the last accepted iterate (with
+                            // its value f and gradient g).
+                            let exact = projected_gradient_norm(set, x, &self.g, &mut self.scratch);
+                            return report(SolveStatus::TimeLimit, it, exact);
+                        }
                     }
                 }
             }
@@ -345,7 +368,7 @@ impl QnWorkspace {
                 }
                 // No decrease is possible in floating point from here.
                 let exact = projected_gradient_norm(set, x, &self.g, &mut self.scratch);
-                return report(SolveStatus::NumericalTrouble, it, exact);
+                return report(SolveStatus::Stalled, it, exact);
             };
             fresh_model = false;
             // 4. BFGS update with s = xt − x, y = gt − g.

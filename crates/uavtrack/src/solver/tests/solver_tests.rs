@@ -3,7 +3,7 @@
 use crate::objective::{NboObjective, Parametrization};
 use crate::plan::Plan;
 use crate::planner::SolveStatus;
-use crate::planners::{PlannerConfig, build};
+use crate::planner::{PlannerSettings, SolverStats};
 use crate::problem::Problem;
 use crate::scenario::Scenario;
 use crate::solver::projection::SpeedsSet;
@@ -188,6 +188,7 @@ fn algorithms_reach_the_same_best_value_on_paper() {
             starts: 10,
             seed: 1,
             threads: 0,
+            time_limit: None,
         };
         let res = multistart(&p, &ms, None);
         bests.push(res.best_result().objective);
@@ -351,7 +352,7 @@ fn limits_and_bad_starts_are_statuses_not_panics() {
         let r = LocalSolver::new(
             &p,
             LocalSettings {
-                max_time: Some(Duration::from_nanos(1)),
+                time_limit: Some(Duration::from_nanos(1)),
                 ..settings(*alg)
             },
         )
@@ -389,7 +390,7 @@ fn settings_are_validated() {
             ..Default::default()
         },
         LocalSettings {
-            max_time: Some(Duration::ZERO),
+            time_limit: Some(Duration::ZERO),
             ..Default::default()
         },
     ];
@@ -398,7 +399,7 @@ fn settings_are_validated() {
         "tolerance",
         "max_iter",
         "lbfgs_memory",
-        "max_time",
+        "time_limit",
     ];
     for (s, key) in bad.iter().zip(keys) {
         assert_eq!(s.validate().unwrap_err().key, key);
@@ -421,14 +422,12 @@ fn settings_are_validated() {
 #[test]
 fn planners_report_plans_and_per_start_details() {
     let p = problem("paper");
-    let cfg = PlannerConfig {
-        solver: "multistart".into(),
-        algorithm: "pqn".into(),
-        starts: 4,
-        seed: 5,
-        ..Default::default()
-    };
-    let planner = build(&cfg).unwrap();
+    let cfg = PlannerSettings::default_for("multistart")
+        .unwrap()
+        .with_algorithm(Algorithm::Pqn)
+        .with_starts(4)
+        .with_seed(5);
+    let mut planner = cfg.build().unwrap();
     assert_eq!(planner.name(), "multistart");
     let out = planner.plan(&p, None).unwrap();
     out.plan.validate(&p).unwrap();
@@ -437,54 +436,55 @@ fn planners_report_plans_and_per_start_details() {
         out.objective,
         obj.value(&out.plan.to_flat(), Parametrization::Controls)
     );
-    let starts = out.details["starts"].as_array().unwrap();
+    let SolverStats::Multistart(ms) = &out.stats else {
+        panic!("multistart statistics")
+    };
+    let starts = &ms.records;
     assert_eq!(starts.len(), 4);
-    let best = out.details["best_start"].as_u64().unwrap() as usize;
-    assert_eq!(starts[best]["objective"].as_f64().unwrap(), out.objective);
+    assert_eq!((ms.starts_requested, ms.starts_run, ms.seed), (4, 4, 5));
+    let best = ms.best_start;
+    assert_eq!(starts[best].objective, out.objective);
+    assert_eq!(
+        ms.iterations,
+        starts.iter().map(|s| s.iterations as u64).sum::<u64>()
+    );
     for (i, s) in starts.iter().enumerate() {
-        assert_eq!(s["index"].as_u64().unwrap() as usize, i);
-        for key in [
-            "objective",
-            "status",
-            "iterations",
-            "evaluations",
-            "solve_time_s",
-        ] {
-            assert!(s.get(key).is_some(), "missing {key}");
-        }
-        // The initial controls are a plan's "controls" array.
-        let plan =
-            Plan::from_json_value(&serde_json::json!({"controls": s["initial_controls"]})).unwrap();
-        plan.validate(&p).unwrap();
+        assert_eq!(s.index, i);
+        assert!(s.objective.is_finite() && s.evaluations >= s.iterations);
+        s.initial.validate(&p).unwrap();
     }
-    assert_eq!(out.details["algorithm"], "pqn");
+    assert_eq!(ms.local.algorithm, Algorithm::Pqn);
+    // The same planner again (its workspace reused) gives the same answer.
+    let again = planner.plan(&p, None).unwrap();
+    assert_eq!(again.plan, out.plan);
+    assert_eq!(again.objective, out.objective);
 
     // The local planner starts from the warm plan.
-    let local = build(&PlannerConfig {
-        solver: "local".into(),
-        algorithm: "panoc".into(),
-        ..Default::default()
-    })
-    .unwrap();
-    let warm =
-        Plan::from_json_value(&serde_json::json!({"controls": starts[2]["initial_controls"]}))
-            .unwrap();
+    let mut local = PlannerSettings::default_for("local")
+        .unwrap()
+        .with_algorithm(Algorithm::Panoc)
+        .build()
+        .unwrap();
+    let warm = starts[2].initial.clone();
     let out = local.plan(&p, Some(&warm)).unwrap();
-    assert_eq!(out.details["algorithm"], "panoc");
+    let SolverStats::Local(ls) = &out.stats else {
+        panic!("local statistics")
+    };
+    assert_eq!(ls.algorithm, Algorithm::Panoc);
     let direct = LocalSolver::new(&p, settings(Algorithm::Panoc)).solve(&warm.to_flat());
     assert_eq!(out.plan.to_flat(), direct.x);
     // A warm plan of the wrong shape is bad input.
     let wrong = Plan::zeros(&problem("team"));
     assert!(local.plan(&p, Some(&wrong)).is_err());
-    // Unknown algorithms are rejected when the planner is built.
-    let e = build(&PlannerConfig {
-        solver: "local".into(),
-        algorithm: "sqp".into(),
-        ..Default::default()
-    })
-    .err()
-    .unwrap();
-    assert_eq!(e.key, "algorithm");
+    // A problem of another shape rebuilds the workspace: same answer as a
+    // fresh planner.
+    let team = problem("team");
+    let a = local.plan(&team, None).unwrap();
+    let b = local.fresh().plan(&team, None).unwrap();
+    assert_eq!(a.plan, b.plan);
+    // Unknown solvers are rejected by the registry.
+    let e = PlannerSettings::default_for("sqp").err().unwrap();
+    assert_eq!(e.key, "solver");
 }
 
 #[test]
