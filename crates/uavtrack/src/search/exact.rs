@@ -391,6 +391,16 @@ impl Dfs<'_> {
         let budget = budget.min(super::expand::MAX_BUFFER_BYTES / node_bytes);
         let root_bound = self.root.take().expect("bounds are set up");
         while let Some(Reverse(Key(lb, prefix, id))) = open.pop() {
+            if self.top.is_empty() && self.deadline.expired() {
+                // Out of time before any leaf: dive greedily from the open
+                // node of smallest bound for an incumbent, then stop.
+                let node = arena[id].take().expect("open node");
+                self.path[..prefix.len()].copy_from_slice(&prefix);
+                self.greedy_dive(node);
+                self.stats.nodes_pruned_by_bound += open.len() as u64;
+                self.stop = Some(SolveStatus::TimeLimit);
+                break;
+            }
             if lb > self.threshold() {
                 self.stats.nodes_pruned_by_bound += 1 + open.len() as u64;
                 break;
@@ -455,6 +465,32 @@ impl Dfs<'_> {
         }
         self.root = Some(root_bound);
         Ok(())
+    }
+
+    /// From `node` (depth `d < H − 1`, its actions in `path[..d]`), follows
+    /// the child of smallest `g` (ties: the lowest joint action) down to
+    /// depth `H − 1` and offers that leaf.
+    fn greedy_dive(&mut self, mut node: Node) {
+        let tree = self.tree;
+        let (h, bn) = (tree.horizon(), tree.branching());
+        loop {
+            let d = node.depth;
+            tree.expand(&node, &mut self.levels[0]);
+            self.stats.nodes_expanded += 1;
+            self.stats.nodes_generated += bn as u64;
+            let g = &self.levels[0].g;
+            let b = (0..bn).fold(0, |m, b| if g[b] < g[m] { b } else { m });
+            self.path[d] = b;
+            if d + 1 == h - 1 {
+                self.stats.nodes_expanded += 1;
+                self.stats.nodes_generated += bn as u64;
+                self.stats.leaves += bn as u64;
+                let gb = g[b];
+                self.offer(gb, d + 1);
+                return;
+            }
+            self.levels[0].node(tree, b, &mut node);
+        }
     }
 
     /// Visits the children held in `levels[e]` (children at depth `e + 1`).

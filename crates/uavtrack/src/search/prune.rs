@@ -375,8 +375,28 @@ pub fn surviving_nodes(tree: &ActionTree, settings: &PruneSettings) -> Result<us
     Ok(build(tree, Some(settings.rule), settings.k).surviving())
 }
 
-/// Refuses a pruning that would generate more children than the budget.
+/// Refuses a pruning that would generate more children than the budget,
+/// or whose kept nodes would need more than 1 GiB.
 fn check_generated(tree: &ActionTree, settings: &PruneSettings) -> Result<(), InputError> {
+    let kept = (1..=tree.horizon()).fold(0u64, |s, d| {
+        s.saturating_add(tree.nodes_at_depth(d).min(settings.k as u64))
+    });
+    let node_bytes = (std::mem::size_of::<PNode>()
+        + tree.n_uav() * std::mem::size_of::<UavState>()
+        + tree.n_target() * std::mem::size_of::<[f64; 3]>()
+        + 32) as u64;
+    let bytes = kept.saturating_mul(node_bytes);
+    if bytes > super::expand::MAX_BUFFER_BYTES {
+        return Err(InputError::new(
+            "k",
+            format!(
+                "pruning with K = {} keeps {} nodes ({:.1} GiB), more than 1 GiB; lower --k or the horizon",
+                settings.k,
+                fmt_count(kept),
+                bytes as f64 / (1u64 << 30) as f64
+            ),
+        ));
+    }
     let total = generated_count(tree, settings.k);
     if total > settings.node_budget {
         return Err(InputError::new(

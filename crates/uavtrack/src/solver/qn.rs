@@ -93,10 +93,15 @@ pub(crate) struct QnWorkspace {
 }
 
 /// In-place Cholesky factorisation `A = L Lᵀ` of the leading `m × m` block
-/// (row-major); false if `A` is not numerically positive definite.
-fn cholesky(a: &mut [f64], m: usize) -> bool {
+/// (row-major); false if `A` is not numerically positive definite, or if
+/// `deadline` passes (checked every 64 columns: on large faces one
+/// factorisation is the longest step of an iteration).
+fn cholesky(a: &mut [f64], m: usize, deadline: Deadline) -> bool {
     let scale = (0..m).fold(0.0f64, |s, i| s.max(a[i * m + i].abs()));
     for j in 0..m {
+        if j % 64 == 63 && deadline.expired() {
+            return false;
+        }
         let mut d = a[j * m + j];
         for k in 0..j {
             d -= a[j * m + k] * a[j * m + k];
@@ -327,7 +332,7 @@ impl QnWorkspace {
                         rh_row[self.groups[j]] += row[j];
                     }
                 }
-                if cholesky(&mut self.rh[..m * m], m) {
+                if cholesky(&mut self.rh[..m * m], m, limits.deadline) {
                     cholesky_solve(&self.rh[..m * m], m, &mut self.rg[..m]);
                     for &i in &self.free {
                         self.cand[i] += self.rg[self.groups[i]];
