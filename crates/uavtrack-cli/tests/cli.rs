@@ -171,7 +171,7 @@ fn scenario_errors_name_the_key() {
 fn plan_file_errors_are_bad_input() {
     let dir = scratch("badplans");
     let good_item = "{\"accel\": 0.0, \"bank_deg\": 0.0}";
-    let row = vec![good_item; 10].join(",");
+    let row = [good_item; 10].join(",");
     let cases = [
         ("not json", "invalid JSON".to_string()),
         ("{}", "controls: missing key".to_string()),

@@ -20,7 +20,7 @@
 //!
 //! # Limits
 //!
-//! One check ([`Dfs::limit_reached`]) runs after every node expansion of
+//! One check (`Dfs::limit_reached`) runs after every node expansion of
 //! both searches: it stops the search at the expansion limit
 //! ([`ExactSettings::max_expansions`], status `iteration_limit`) or at the
 //! deadline ([`ExactSettings::time_limit`], status `time_limit`), but only
