@@ -307,12 +307,20 @@ impl Dfs<'_> {
         if self.top.is_empty() {
             return false;
         }
-        if self.stats.nodes_expanded >= self.max_expansions {
-            self.stop = Some(SolveStatus::IterationLimit);
-        } else if self.deadline.expired() {
-            self.stop = Some(SolveStatus::TimeLimit);
-        }
+        self.stop = self.tripped();
         self.stop.is_some()
+    }
+
+    /// Which limit has tripped, if any (the expansion limit first).
+    #[inline]
+    fn tripped(&self) -> Option<SolveStatus> {
+        if self.stats.nodes_expanded >= self.max_expansions {
+            Some(SolveStatus::IterationLimit)
+        } else if self.deadline.expired() {
+            Some(SolveStatus::TimeLimit)
+        } else {
+            None
+        }
     }
 
     /// Pruning threshold: the `keep`-th best objective so far plus the
@@ -391,14 +399,18 @@ impl Dfs<'_> {
         let budget = budget.min(super::expand::MAX_BUFFER_BYTES / node_bytes);
         let root_bound = self.root.take().expect("bounds are set up");
         while let Some(Reverse(Key(lb, prefix, id))) = open.pop() {
-            if self.top.is_empty() && self.deadline.expired() {
-                // Out of time before any leaf: dive greedily from the open
-                // node of smallest bound for an incumbent, then stop.
+            if self.top.is_empty()
+                && self.stats.nodes_expanded > 0
+                && let Some(reason) = self.tripped()
+            {
+                // A limit before any leaf (best-first may expand many nodes
+                // before its first leaf): dive greedily from the open node
+                // of smallest bound for an incumbent, then stop.
                 let node = arena[id].take().expect("open node");
                 self.path[..prefix.len()].copy_from_slice(&prefix);
                 self.greedy_dive(node);
                 self.stats.nodes_pruned_by_bound += open.len() as u64;
-                self.stop = Some(SolveStatus::TimeLimit);
+                self.stop = Some(reason);
                 break;
             }
             if lb > self.threshold() {

@@ -1037,3 +1037,80 @@ fn searches_with_oversized_buffers_are_refused() {
     p.uavs.push(p.uavs[0].clone());
     assert!(ActionTree::new(&p).is_err());
 }
+
+/// Issue 8: one limit check in the exact search. When the expansion limit
+/// and the deadline have both tripped, `iteration_limit` (the
+/// deterministic one) wins; the deadline alone gives `time_limit`; both
+/// return the incumbent with its J.
+#[test]
+fn exact_search_has_one_limit_check_and_iteration_limit_wins() {
+    use crate::planner::{Deadline, SolveStatus};
+    let p = Scenario::preset("paper")
+        .unwrap()
+        .with_horizon(12)
+        .unwrap()
+        .problem;
+    let tree = ActionTree::new(&p).unwrap();
+    let expired = Deadline::at(std::time::Instant::now());
+    for method in [
+        ExactMethod::BranchAndBound,
+        ExactMethod::BestFirst,
+        ExactMethod::Enumerate,
+    ] {
+        let both = ExactSettings {
+            method,
+            max_expansions: Some(1),
+            node_budget: crate::limits::MAX_NODE_BUDGET,
+            ..ExactSettings::default()
+        };
+        let (r, _) = exact::solve_top_until(&tree, &both, 1, expired).unwrap();
+        assert_eq!(r.status, SolveStatus::IterationLimit, "{method:?}");
+        assert_eq!(r.objective, nbo_value(&p, &tree, &r.actions), "{method:?}");
+        let time_only = ExactSettings {
+            max_expansions: None,
+            ..both
+        };
+        let (r, _) = exact::solve_top_until(&tree, &time_only, 1, expired).unwrap();
+        assert_eq!(r.status, SolveStatus::TimeLimit, "{method:?}");
+        assert_eq!(r.objective, nbo_value(&p, &tree, &r.actions), "{method:?}");
+    }
+    // Pruning and beam complete greedily on expiry.
+    let pr = prune::solve_until(&tree, &PruneSettings::default(), expired).unwrap();
+    assert_eq!(pr.status, SolveStatus::TimeLimit);
+    assert_eq!(pr.actions.len(), 12);
+    assert_eq!(pr.objective, nbo_value(&p, &tree, &pr.actions));
+    let (b, _) = beam::solve_top_until(&tree, 64, 1, expired).unwrap();
+    assert_eq!(b.status, SolveStatus::TimeLimit);
+    assert_eq!(b.objective, nbo_value(&p, &tree, &b.actions));
+}
+
+/// Issue 10: with acceleration levels at H = 12 the hybrid's discrete
+/// search is exact (it stopped at 200 000 expansions and returned 236.03
+/// where the tree proves 235.20).
+#[test]
+fn hybrid_solves_the_accel_levels_tree_exactly() {
+    use crate::planner::{Planner, SolveStatus, SolverStats};
+    let mut p = Scenario::preset("paper")
+        .unwrap()
+        .with_horizon(12)
+        .unwrap()
+        .problem;
+    p.discrete.as_mut().unwrap().accels = vec![-5.0, 0.0, 5.0];
+    let tree = ActionTree::new(&p).unwrap();
+    let exact = exact::solve(&tree, &ExactSettings::default()).unwrap();
+    assert_eq!(exact.status, SolveStatus::Optimal);
+    assert!(
+        (exact.objective - 235.1988623978).abs() < 1e-6,
+        "{}",
+        exact.objective
+    );
+    let out = super::hybrid::HybridPlanner::default()
+        .plan(&p, None)
+        .unwrap();
+    let SolverStats::Hybrid(h) = &out.stats else {
+        panic!("hybrid statistics")
+    };
+    assert_eq!(h.discrete_status, SolveStatus::Optimal);
+    assert_eq!(h.discrete.method, "bnb");
+    assert!(out.objective <= exact.objective);
+}

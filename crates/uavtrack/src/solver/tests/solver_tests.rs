@@ -534,3 +534,116 @@ fn panoc_guard_rejects_points_far_outside_the_domain() {
         assert!(!guard.inside(&y), "{i} = {v}");
     }
 }
+
+/// `pqn` stops with `stalled`, apart from `numerical_trouble`, when no
+/// decrease is possible: here the reported gradient claims descent but `J`
+/// grows along every step (finite values throughout).
+#[test]
+fn no_possible_decrease_is_stalled_not_numerical_trouble() {
+    use crate::solver::projection::ControlBox;
+    use crate::solver::qn::{QnLimits, QnWorkspace};
+    let p = problem("paper");
+    let n = p.dim();
+    let set = ControlBox::new(&p);
+    let mut eval = |x: &[f64], g: &mut [f64]| {
+        g.iter_mut().for_each(|v| *v = 1.0);
+        if x.iter().all(|v| *v == 0.0) {
+            1.0
+        } else {
+            2.0
+        }
+    };
+    let mut x = vec![0.0; n];
+    let limits = QnLimits {
+        tolerance: 1e-8,
+        max_iter: 100,
+        deadline: crate::planner::Deadline::NONE,
+    };
+    let rep = QnWorkspace::new(n).solve(&set, &mut eval, &mut x, limits);
+    assert_eq!(rep.status, SolveStatus::Stalled);
+    assert_eq!(rep.status.name(), "stalled");
+    assert!(x.iter().all(|v| *v == 0.0), "the start is kept");
+    // Non-finite values are numerical trouble.
+    let mut nan = |_: &[f64], g: &mut [f64]| {
+        g.iter_mut().for_each(|v| *v = 1.0);
+        f64::NAN
+    };
+    let rep = QnWorkspace::new(n).solve(&set, &mut nan, &mut x, limits);
+    assert_eq!(rep.status, SolveStatus::NumericalTrouble);
+}
+
+/// Starts are drawn lazily in batches: more starts than a batch give the
+/// same result on one and two threads, the per-start records are capped,
+/// and the best is the minimum over every start.
+#[test]
+fn lazy_starts_are_thread_independent_and_records_capped() {
+    use crate::limits::MAX_START_RECORDS;
+    let p = Scenario::preset("paper")
+        .unwrap()
+        .with_horizon(4)
+        .unwrap()
+        .problem;
+    let ms = MultistartSettings {
+        starts: MAX_START_RECORDS + 300,
+        seed: 3,
+        ..Default::default()
+    };
+    let solve = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| multistart(&p, &ms, None))
+    };
+    let (a, b) = (solve(1), solve(2));
+    assert_eq!(a.best, b.best);
+    assert_eq!(a.best_result().x, b.best_result().x);
+    assert_eq!(a.total_evaluations, b.total_evaluations);
+    assert_eq!(a.starts_run, ms.starts);
+    assert_eq!(a.starts.len(), MAX_START_RECORDS);
+    assert!(!a.timed_out);
+    // The streamed starts are the ones `start_points` lists.
+    let all = start_points(&p, &ms, None);
+    for s in &a.starts {
+        assert_eq!(s.initial, all[s.index]);
+    }
+    // The best over every start (records cover only the first ones).
+    let mut solver = LocalSolver::new(&p, ms.local.clone());
+    let best = all
+        .iter()
+        .map(|x| solver.solve(x).objective)
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(a.best_result().objective, best);
+}
+
+/// With a time limit the multi-start stops between and inside starts and
+/// still returns start 0's solve at least, with the J of its plan.
+#[test]
+fn multistart_time_limit_returns_the_best_so_far() {
+    let p = problem("paper");
+    let ms = MultistartSettings {
+        starts: crate::limits::MAX_STARTS,
+        time_limit: Some(Duration::from_millis(50)),
+        ..Default::default()
+    };
+    let t0 = std::time::Instant::now();
+    let r = multistart(&p, &ms, None);
+    assert!(t0.elapsed() < Duration::from_secs(5));
+    assert!(r.timed_out);
+    assert_eq!(r.status(), SolveStatus::TimeLimit);
+    assert!(r.starts_run >= 1 && r.starts_run < ms.starts);
+    check_result(&p, r.best_result());
+    let mut obj = NboObjective::new(&p);
+    assert_eq!(
+        r.best_result().objective,
+        obj.value(&r.best_result().x, Parametrization::Controls)
+    );
+    // An expired deadline still evaluates the start.
+    let mut solver = LocalSolver::new(&p, ms.local.clone());
+    let x0 = vec![0.0; p.dim()];
+    let expired = crate::planner::Deadline::at(std::time::Instant::now());
+    let r = solver.solve_until(&x0, expired);
+    assert_eq!(r.status, SolveStatus::TimeLimit);
+    assert_eq!(r.x, x0);
+    assert_eq!(r.objective, obj.value(&x0, Parametrization::Controls));
+}
