@@ -537,7 +537,7 @@ fn panoc_guard_rejects_points_far_outside_the_domain() {
 
 /// `pqn` stops with `stalled`, apart from `numerical_trouble`, when no
 /// decrease is possible: here the reported gradient claims descent but `J`
-/// grows along every step (finite values throughout).
+/// jumps up at any move (finite values throughout).
 #[test]
 fn no_possible_decrease_is_stalled_not_numerical_trouble() {
     use crate::solver::projection::ControlBox;
