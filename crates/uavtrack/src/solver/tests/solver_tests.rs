@@ -3,7 +3,7 @@
 use crate::objective::{NboObjective, Parametrization};
 use crate::plan::Plan;
 use crate::planner::SolveStatus;
-use crate::planners::{PlannerConfig, build};
+use crate::planner::{PlannerSettings, SolverStats};
 use crate::problem::Problem;
 use crate::scenario::Scenario;
 use crate::solver::projection::SpeedsSet;
@@ -188,6 +188,7 @@ fn algorithms_reach_the_same_best_value_on_paper() {
             starts: 10,
             seed: 1,
             threads: 0,
+            time_limit: None,
         };
         let res = multistart(&p, &ms, None);
         bests.push(res.best_result().objective);
@@ -351,7 +352,7 @@ fn limits_and_bad_starts_are_statuses_not_panics() {
         let r = LocalSolver::new(
             &p,
             LocalSettings {
-                max_time: Some(Duration::from_nanos(1)),
+                time_limit: Some(Duration::from_nanos(1)),
                 ..settings(*alg)
             },
         )
@@ -389,7 +390,7 @@ fn settings_are_validated() {
             ..Default::default()
         },
         LocalSettings {
-            max_time: Some(Duration::ZERO),
+            time_limit: Some(Duration::ZERO),
             ..Default::default()
         },
     ];
@@ -398,7 +399,7 @@ fn settings_are_validated() {
         "tolerance",
         "max_iter",
         "lbfgs_memory",
-        "max_time",
+        "time_limit",
     ];
     for (s, key) in bad.iter().zip(keys) {
         assert_eq!(s.validate().unwrap_err().key, key);
@@ -421,14 +422,12 @@ fn settings_are_validated() {
 #[test]
 fn planners_report_plans_and_per_start_details() {
     let p = problem("paper");
-    let cfg = PlannerConfig {
-        solver: "multistart".into(),
-        algorithm: "pqn".into(),
-        starts: 4,
-        seed: 5,
-        ..Default::default()
-    };
-    let planner = build(&cfg).unwrap();
+    let cfg = PlannerSettings::default_for("multistart")
+        .unwrap()
+        .with_algorithm(Algorithm::Pqn)
+        .with_starts(4)
+        .with_seed(5);
+    let mut planner = cfg.build().unwrap();
     assert_eq!(planner.name(), "multistart");
     let out = planner.plan(&p, None).unwrap();
     out.plan.validate(&p).unwrap();
@@ -437,54 +436,55 @@ fn planners_report_plans_and_per_start_details() {
         out.objective,
         obj.value(&out.plan.to_flat(), Parametrization::Controls)
     );
-    let starts = out.details["starts"].as_array().unwrap();
+    let SolverStats::Multistart(ms) = &out.stats else {
+        panic!("multistart statistics")
+    };
+    let starts = &ms.records;
     assert_eq!(starts.len(), 4);
-    let best = out.details["best_start"].as_u64().unwrap() as usize;
-    assert_eq!(starts[best]["objective"].as_f64().unwrap(), out.objective);
+    assert_eq!((ms.starts_requested, ms.starts_run, ms.seed), (4, 4, 5));
+    let best = ms.best_start;
+    assert_eq!(starts[best].objective, out.objective);
+    assert_eq!(
+        ms.iterations,
+        starts.iter().map(|s| s.iterations as u64).sum::<u64>()
+    );
     for (i, s) in starts.iter().enumerate() {
-        assert_eq!(s["index"].as_u64().unwrap() as usize, i);
-        for key in [
-            "objective",
-            "status",
-            "iterations",
-            "evaluations",
-            "solve_time_s",
-        ] {
-            assert!(s.get(key).is_some(), "missing {key}");
-        }
-        // The initial controls are a plan's "controls" array.
-        let plan =
-            Plan::from_json_value(&serde_json::json!({"controls": s["initial_controls"]})).unwrap();
-        plan.validate(&p).unwrap();
+        assert_eq!(s.index, i);
+        assert!(s.objective.is_finite() && s.evaluations >= s.iterations);
+        s.initial.validate(&p).unwrap();
     }
-    assert_eq!(out.details["algorithm"], "pqn");
+    assert_eq!(ms.local.algorithm, Algorithm::Pqn);
+    // The same planner again (its workspace reused) gives the same answer.
+    let again = planner.plan(&p, None).unwrap();
+    assert_eq!(again.plan, out.plan);
+    assert_eq!(again.objective, out.objective);
 
     // The local planner starts from the warm plan.
-    let local = build(&PlannerConfig {
-        solver: "local".into(),
-        algorithm: "panoc".into(),
-        ..Default::default()
-    })
-    .unwrap();
-    let warm =
-        Plan::from_json_value(&serde_json::json!({"controls": starts[2]["initial_controls"]}))
-            .unwrap();
+    let mut local = PlannerSettings::default_for("local")
+        .unwrap()
+        .with_algorithm(Algorithm::Panoc)
+        .build()
+        .unwrap();
+    let warm = starts[2].initial.clone();
     let out = local.plan(&p, Some(&warm)).unwrap();
-    assert_eq!(out.details["algorithm"], "panoc");
+    let SolverStats::Local(ls) = &out.stats else {
+        panic!("local statistics")
+    };
+    assert_eq!(ls.algorithm, Algorithm::Panoc);
     let direct = LocalSolver::new(&p, settings(Algorithm::Panoc)).solve(&warm.to_flat());
     assert_eq!(out.plan.to_flat(), direct.x);
     // A warm plan of the wrong shape is bad input.
     let wrong = Plan::zeros(&problem("team"));
     assert!(local.plan(&p, Some(&wrong)).is_err());
-    // Unknown algorithms are rejected when the planner is built.
-    let e = build(&PlannerConfig {
-        solver: "local".into(),
-        algorithm: "sqp".into(),
-        ..Default::default()
-    })
-    .err()
-    .unwrap();
-    assert_eq!(e.key, "algorithm");
+    // A problem of another shape rebuilds the workspace: same answer as a
+    // fresh planner.
+    let team = problem("team");
+    let a = local.plan(&team, None).unwrap();
+    let b = local.fresh().plan(&team, None).unwrap();
+    assert_eq!(a.plan, b.plan);
+    // Unknown solvers are rejected by the registry.
+    let e = PlannerSettings::default_for("sqp").err().unwrap();
+    assert_eq!(e.key, "solver");
 }
 
 #[test]
@@ -533,4 +533,117 @@ fn panoc_guard_rejects_points_far_outside_the_domain() {
         y[i] = v;
         assert!(!guard.inside(&y), "{i} = {v}");
     }
+}
+
+/// `pqn` stops with `stalled`, apart from `numerical_trouble`, when no
+/// decrease is possible: here the reported gradient claims descent but `J`
+/// jumps up at any move (finite values throughout).
+#[test]
+fn no_possible_decrease_is_stalled_not_numerical_trouble() {
+    use crate::solver::projection::ControlBox;
+    use crate::solver::qn::{QnLimits, QnWorkspace};
+    let p = problem("paper");
+    let n = p.dim();
+    let set = ControlBox::new(&p);
+    let mut eval = |x: &[f64], g: &mut [f64]| {
+        g.iter_mut().for_each(|v| *v = 1.0);
+        if x.iter().all(|v| *v == 0.0) {
+            1.0
+        } else {
+            2.0
+        }
+    };
+    let mut x = vec![0.0; n];
+    let limits = QnLimits {
+        tolerance: 1e-8,
+        max_iter: 100,
+        deadline: crate::planner::Deadline::NONE,
+    };
+    let rep = QnWorkspace::new(n).solve(&set, &mut eval, &mut x, limits);
+    assert_eq!(rep.status, SolveStatus::Stalled);
+    assert_eq!(rep.status.name(), "stalled");
+    assert!(x.iter().all(|v| *v == 0.0), "the start is kept");
+    // Non-finite values are numerical trouble.
+    let mut nan = |_: &[f64], g: &mut [f64]| {
+        g.iter_mut().for_each(|v| *v = 1.0);
+        f64::NAN
+    };
+    let rep = QnWorkspace::new(n).solve(&set, &mut nan, &mut x, limits);
+    assert_eq!(rep.status, SolveStatus::NumericalTrouble);
+}
+
+/// Starts are drawn lazily in batches: more starts than a batch give the
+/// same result on one and two threads, the per-start records are capped,
+/// and the best is the minimum over every start.
+#[test]
+fn lazy_starts_are_thread_independent_and_records_capped() {
+    use crate::limits::MAX_START_RECORDS;
+    let p = Scenario::preset("paper")
+        .unwrap()
+        .with_horizon(4)
+        .unwrap()
+        .problem;
+    let ms = MultistartSettings {
+        starts: MAX_START_RECORDS + 300,
+        seed: 3,
+        ..Default::default()
+    };
+    let solve = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| multistart(&p, &ms, None))
+    };
+    let (a, b) = (solve(1), solve(2));
+    assert_eq!(a.best, b.best);
+    assert_eq!(a.best_result().x, b.best_result().x);
+    assert_eq!(a.total_evaluations, b.total_evaluations);
+    assert_eq!(a.starts_run, ms.starts);
+    assert_eq!(a.starts.len(), MAX_START_RECORDS);
+    assert!(!a.timed_out);
+    // The streamed starts are the ones `start_points` lists.
+    let all = start_points(&p, &ms, None);
+    for s in &a.starts {
+        assert_eq!(s.initial, all[s.index]);
+    }
+    // The best over every start (records cover only the first ones).
+    let mut solver = LocalSolver::new(&p, ms.local.clone());
+    let best = all
+        .iter()
+        .map(|x| solver.solve(x).objective)
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(a.best_result().objective, best);
+}
+
+/// With a time limit the multi-start stops between and inside starts and
+/// still returns start 0's solve at least, with the J of its plan.
+#[test]
+fn multistart_time_limit_returns_the_best_so_far() {
+    let p = problem("paper");
+    let ms = MultistartSettings {
+        starts: crate::limits::MAX_STARTS,
+        time_limit: Some(Duration::from_millis(50)),
+        ..Default::default()
+    };
+    let t0 = std::time::Instant::now();
+    let r = multistart(&p, &ms, None);
+    assert!(t0.elapsed() < Duration::from_secs(5));
+    assert!(r.timed_out);
+    assert_eq!(r.status(), SolveStatus::TimeLimit);
+    assert!(r.starts_run >= 1 && r.starts_run < ms.starts);
+    check_result(&p, r.best_result());
+    let mut obj = NboObjective::new(&p);
+    assert_eq!(
+        r.best_result().objective,
+        obj.value(&r.best_result().x, Parametrization::Controls)
+    );
+    // An expired deadline still evaluates the start.
+    let mut solver = LocalSolver::new(&p, ms.local.clone());
+    let x0 = vec![0.0; p.dim()];
+    let expired = crate::planner::Deadline::at(std::time::Instant::now());
+    let r = solver.solve_until(&x0, expired);
+    assert_eq!(r.status, SolveStatus::TimeLimit);
+    assert_eq!(r.x, x0);
+    assert_eq!(r.objective, obj.value(&x0, Parametrization::Controls));
 }
