@@ -4,6 +4,8 @@
 //!
 //! * [`table`] — value grids as CSV or Markdown;
 //! * [`plot`] — line/point charts to PNG and SVG (embedded font);
+//! * [`resume`] — output-directory lock, argument manifest and the
+//!   append-only journal that lets interrupted studies resume;
 //! * [`sim`] — CSV files and plots of closed-loop runs and Monte Carlo studies;
 //! * [`experiments`] — the seed paper's experiments and the resolution
 //!   study, each written as CSV + PNG + SVG, and the Markdown report.
@@ -12,6 +14,7 @@
 
 pub mod experiments;
 pub mod plot;
+pub mod resume;
 pub mod sim;
 pub mod table;
 pub mod write;

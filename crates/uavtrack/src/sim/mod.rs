@@ -18,7 +18,9 @@ pub use closed_loop::{
     ClosedLoop, Decision, RunResult, SimSettings, StepRecord, TargetRecord, shift, simulate,
     simulate_seeded,
 };
-pub use monte_carlo::{MonteCarloResult, MonteCarloSettings, RunSummary, monte_carlo};
+pub use monte_carlo::{
+    MonteCarloResult, MonteCarloSettings, RunSummary, monte_carlo, monte_carlo_runs,
+};
 pub use noise::{StepNoise, run_seed, splitmix64};
 
 #[cfg(test)]

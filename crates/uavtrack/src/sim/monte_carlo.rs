@@ -120,34 +120,60 @@ pub fn monte_carlo(
     settings: &MonteCarloSettings,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<MonteCarloResult> {
-    settings.validate()?;
     let t0 = Instant::now();
+    let all: Vec<usize> = (0..settings.runs).collect();
     let done = AtomicUsize::new(0);
-    let work = || -> Result<Vec<RunSummary>> {
-        (0..settings.runs)
-            .into_par_iter()
-            .map(|r| {
-                let res = simulate(initial, planner, &settings.sim, settings.seed, r)?;
-                progress(done.fetch_add(1, Ordering::SeqCst) + 1);
-                Ok(RunSummary::from(&res))
-            })
-            .collect()
-    };
-    let runs = if settings.threads > 0 {
-        match rayon::ThreadPoolBuilder::new()
-            .num_threads(settings.threads)
-            .build()
-        {
-            Ok(pool) => pool.install(work)?,
-            // No pool could be made: the current one gives the same numbers.
-            Err(_) => work()?,
-        }
-    } else {
-        work()?
-    };
+    let runs = monte_carlo_runs(initial, planner, settings, &all, &|_| {
+        progress(done.fetch_add(1, Ordering::SeqCst) + 1)
+    })?;
     Ok(MonteCarloResult {
         planner: planner.name(),
         runs,
         wall_time: t0.elapsed(),
     })
+}
+
+/// Runs only the runs `runs` (indices below `settings.runs`) of a study and
+/// returns their summaries in the order of `runs`. `on_run` is called with
+/// each run's summary as soon as that run finishes (from worker threads, in
+/// completion order) — the hook that lets a caller record finished runs
+/// and later resume a study by running only the missing ones. Run `r` gives
+/// the same numbers whichever other runs are run with it.
+pub fn monte_carlo_runs(
+    initial: &Problem,
+    planner: &dyn Planner,
+    settings: &MonteCarloSettings,
+    runs: &[usize],
+    on_run: &(dyn Fn(&RunSummary) + Sync),
+) -> Result<Vec<RunSummary>> {
+    settings.validate()?;
+    if let Some(&r) = runs.iter().find(|&&r| r >= settings.runs) {
+        return Err(InputError::new(
+            "runs",
+            format!("run {r} is outside the study's {} runs", settings.runs),
+        )
+        .into());
+    }
+    let work = || -> Result<Vec<RunSummary>> {
+        runs.par_iter()
+            .map(|&r| {
+                let res = simulate(initial, planner, &settings.sim, settings.seed, r)?;
+                let summary = RunSummary::from(&res);
+                on_run(&summary);
+                Ok(summary)
+            })
+            .collect()
+    };
+    if settings.threads > 0 {
+        match rayon::ThreadPoolBuilder::new()
+            .num_threads(settings.threads)
+            .build()
+        {
+            Ok(pool) => pool.install(work),
+            // No pool could be made: the current one gives the same numbers.
+            Err(_) => work(),
+        }
+    } else {
+        work()
+    }
 }
