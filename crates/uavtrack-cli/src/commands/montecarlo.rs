@@ -6,15 +6,30 @@
 //! `DIR/cdf.png` / `.svg` (CDF of the runs' mean target-location errors),
 //! then prints a summary per planner. A progress bar is drawn on stderr
 //! when it is a terminal (never with `--quiet`).
+//!
+//! Resume: `DIR` is locked for the whole study (a second process on the
+//! same `DIR` is refused, exit 2); the arguments are recorded in
+//! `DIR/manifest.json` and every finished run is appended at once to
+//! `DIR/runs.jsonl` ([`uavtrack_report::resume`]). After an interruption,
+//! `--resume` with the same arguments runs only the missing runs; with
+//! other arguments it is refused (exit 2) naming them; with no records it
+//! starts afresh. Without `--resume`, a directory holding an unfinished
+//! study is refused (exit 2) and a finished one is replaced.
 
 use super::simulate::lift;
 use crate::args::{BadInput, PlannerArgs, ScenarioArgs};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
+use std::collections::HashMap;
 use std::io::IsTerminal;
 use std::path::PathBuf;
+use std::time::Instant;
 use uavtrack::planners;
-use uavtrack::sim::{MonteCarloResult, MonteCarloSettings, SimSettings, monte_carlo};
+use uavtrack::sim::{
+    MonteCarloResult, MonteCarloSettings, RunSummary, SimSettings, monte_carlo_runs,
+};
+use uavtrack::{Planner, Scenario};
+use uavtrack_report::resume::{self, DirLock, Manifest, Mode, RunRecord};
 use uavtrack_report::sim as report;
 
 /// Arguments of `montecarlo`.
@@ -40,6 +55,10 @@ pub struct Args {
     /// Output directory.
     #[arg(long, default_value = "results/montecarlo", value_name = "DIR")]
     pub out: PathBuf,
+    /// Continue the study recorded in --out: run only the runs not yet
+    /// recorded there (the arguments must be the same).
+    #[arg(long)]
+    pub resume: bool,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -96,14 +115,52 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         seed: base.seed,
         threads: 0,
     };
+    let _lock = DirLock::acquire(&args.out).map_err(lift)?;
+    let manifest = manifest(args, &scenario, &base, &planners);
+    let mode = if args.resume {
+        Mode::Resume
+    } else {
+        Mode::Fresh
+    };
+    let study =
+        resume::open_study(&args.out, &manifest, args.runs * planners.len(), mode).map_err(lift)?;
+    let mut done: HashMap<(String, usize), RunSummary> = study
+        .done
+        .into_iter()
+        .map(|r| ((r.planner, r.summary.run), r.summary))
+        .collect();
+    let resumed = done.len();
     let bar = progress_bar((args.runs * planners.len()) as u64, args.quiet);
+    bar.inc(resumed as u64);
     let mut results: Vec<(String, MonteCarloResult)> = Vec::new();
     for p in &planners {
-        bar.set_message(p.name());
-        let tick = |_done: usize| bar.inc(1);
-        let mc = monte_carlo(&scenario.problem, p.as_ref(), &settings, &tick)?;
-        results.push((p.name(), mc));
+        let name = p.name();
+        bar.set_message(name.clone());
+        let t0 = Instant::now();
+        let missing: Vec<usize> = (0..args.runs)
+            .filter(|r| !done.contains_key(&(name.clone(), *r)))
+            .collect();
+        let record = |s: &RunSummary| {
+            study.journal.append(&RunRecord {
+                planner: name.clone(),
+                summary: *s,
+            });
+            bar.inc(1);
+        };
+        for s in monte_carlo_runs(&scenario.problem, p.as_ref(), &settings, &missing, &record)? {
+            done.insert((name.clone(), s.run), s);
+        }
+        let runs = (0..args.runs).map(|r| done[&(name.clone(), r)]).collect();
+        results.push((
+            name.clone(),
+            MonteCarloResult {
+                planner: name,
+                runs,
+                wall_time: t0.elapsed(),
+            },
+        ));
     }
+    study.journal.finish().map_err(lift)?;
     bar.finish_and_clear();
     let refs: Vec<(&str, &MonteCarloResult)> =
         results.iter().map(|(n, m)| (n.as_str(), m)).collect();
@@ -140,6 +197,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             "runs": args.runs,
             "steps": args.steps,
             "seed": base.seed,
+            "resumed_runs": resumed,
             "planners": rows,
             "files": [csv, png, svg],
         });
@@ -149,6 +207,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             "scenario {} (H = {}), {} runs × {} steps, seed {}",
             scenario.name, scenario.problem.horizon, args.runs, args.steps, base.seed
         );
+        if resumed > 0 {
+            println!(
+                "resumed: {resumed} runs taken from {}",
+                args.out.join(resume::JOURNAL_FILE).display()
+            );
+        }
         println!(
             "{:<14} {:>12} {:>12} {:>12} {:>14} {:>10}",
             "solver", "mean err m", "median m", "p90 m", "plan ms/step", "wall s"
@@ -173,4 +237,30 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+/// The arguments that fix the study's numbers: the scenario's content
+/// (SHA-256 of its parsed form, after `--horizon`), the planners and every
+/// planner setting, runs, steps, warm start and seed.
+fn manifest(
+    args: &Args,
+    scenario: &Scenario,
+    base: &planners::PlannerConfig,
+    planners: &[Box<dyn Planner>],
+) -> Manifest {
+    let names: Vec<String> = planners.iter().map(|p| p.name()).collect();
+    Manifest::new()
+        .with("command", "montecarlo")
+        .with(
+            "scenario_sha256",
+            resume::sha256_hex(format!("{scenario:?}").as_bytes()),
+        )
+        .with("scenario", &scenario.name)
+        .with("planners", names.join(","))
+        .with_fields("planner", base)
+        .without("planner.solver")
+        .with("runs", args.runs)
+        .with("steps", args.steps)
+        .with("warm_start", !args.no_warm_start)
+        .with("seed", base.seed)
 }
