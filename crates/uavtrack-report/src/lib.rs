@@ -7,6 +7,7 @@
 //! * [`resume`] — output-directory lock, argument manifest and the
 //!   append-only journal that lets interrupted studies resume;
 //! * [`sim`] — CSV files and plots of closed-loop runs and Monte Carlo studies;
+//! * [`soak`] — long closed-loop runs that keep summaries, not records;
 //! * [`experiments`] — the seed paper's experiments and the resolution
 //!   study, each written as CSV + PNG + SVG, and the Markdown report.
 
@@ -16,6 +17,7 @@ pub mod experiments;
 pub mod plot;
 pub mod resume;
 pub mod sim;
+pub mod soak;
 pub mod table;
 pub mod write;
 
