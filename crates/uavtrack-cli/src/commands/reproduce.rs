@@ -1,6 +1,13 @@
 //! `uavtrack reproduce`: every experiment of the seed paper, and the
 //! resolution study it proposes, written as CSV + PNG + SVG with a
 //! self-contained `DIR/report.md`.
+//!
+//! `DIR` is locked while the command runs (a second process on it is
+//! refused, exit 2). Each finished experiment leaves a checkpoint in
+//! `DIR/.resume/`; `--resume` skips the experiments whose checkpoint has the
+//! same arguments and whose files are unchanged, and refuses (exit 2) a
+//! checkpoint made with other arguments. Without `--resume` every selected
+//! experiment runs and earlier checkpoints are removed.
 
 use super::montecarlo::progress_bar;
 use super::simulate::lift;
@@ -32,6 +39,10 @@ pub struct Args {
     /// discrete, resolution).
     #[arg(long, value_delimiter = ',', value_name = "NAMES")]
     pub only: Vec<String>,
+    /// Skip the experiments an earlier, interrupted run into --out finished
+    /// with the same arguments (their files must be unchanged).
+    #[arg(long)]
+    pub resume: bool,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -81,8 +92,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     cfg.validate()?;
     let bar = Bar(progress_bar(1, args.quiet));
-    let rep = experiments::reproduce(&cfg, &args.out, &bar).map_err(lift)?;
+    let rep = experiments::reproduce_with(&cfg, &args.out, &bar, args.resume).map_err(lift)?;
     bar.0.finish_and_clear();
+    if !rep.resumed.is_empty() {
+        println!(
+            "resumed: {} (finished by an earlier run)",
+            rep.resumed.join(", ")
+        );
+    }
     println!(
         "wrote {} files to {} in {:.1} s; report: {}",
         rep.files.len(),

@@ -20,6 +20,8 @@ pub mod report;
 pub mod resolution;
 
 use crate::ReportError;
+use crate::resume::{DirLock, Manifest, sha256_hex};
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 use uavtrack::planners::{self, PlannerConfig};
@@ -387,39 +389,162 @@ pub struct Reproduction {
     pub wall_time: Duration,
     /// The README sample: the headline table of the report (Markdown).
     pub headline: String,
+    /// Experiments taken from an earlier, interrupted reproduction
+    /// (`--resume`) instead of being run again.
+    pub resumed: Vec<String>,
+}
+
+/// Folder of the per-experiment checkpoints inside the output directory.
+pub const CHECKPOINT_DIR: &str = ".resume";
+
+/// What a finished experiment leaves for a resumed reproduction: the
+/// arguments it ran with, its rendered part of the report and the SHA-256
+/// of each file it wrote.
+#[derive(Debug, Serialize, Deserialize)]
+struct Checkpoint {
+    manifest: Manifest,
+    part: report::Part,
+    files: Vec<(PathBuf, String)>,
+}
+
+/// The arguments of experiment `name`: every size of `cfg` (the selection
+/// `only` aside, which does not change an experiment's numbers).
+fn experiment_manifest(cfg: &ReproduceConfig, name: &str) -> Manifest {
+    Manifest::new()
+        .with("experiment", name)
+        .with_fields("config", cfg)
+        .without("config.only")
+}
+
+fn file_sha(path: &Path) -> Option<String> {
+    std::fs::read(path).ok().map(|b| sha256_hex(&b))
+}
+
+/// The checkpoint of `name` if it matches `manifest` and every file it
+/// lists is still there unchanged; `None` when the experiment has to run
+/// (no checkpoint, or files missing or changed). A checkpoint recorded with
+/// other arguments is refused.
+fn load_checkpoint(
+    out: &Path,
+    name: &str,
+    manifest: &Manifest,
+) -> Result<Option<Checkpoint>, ReportError> {
+    let path = out.join(CHECKPOINT_DIR).join(format!("{name}.json"));
+    let Ok(text) = std::fs::read_to_string(&path) else {
+        return Ok(None);
+    };
+    let Ok(ck) = serde_json::from_str::<Checkpoint>(&text) else {
+        return Ok(None);
+    };
+    if let Some(e) = ck.manifest.refusal(manifest, out) {
+        return Err(e.into());
+    }
+    let intact = ck
+        .files
+        .iter()
+        .all(|(f, sha)| file_sha(&out.join(f)).as_deref() == Some(sha.as_str()));
+    Ok(intact.then_some(ck))
+}
+
+fn save_checkpoint(
+    out: &Path,
+    name: &str,
+    manifest: Manifest,
+    part: &report::Part,
+    files: &[PathBuf],
+) -> Result<(), ReportError> {
+    let files = files
+        .iter()
+        .map(|f| {
+            let p = out.join(f);
+            file_sha(&p)
+                .map(|sha| (f.clone(), sha))
+                .ok_or_else(|| ReportError::io(&p, std::io::Error::other("cannot read back")))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let ck = Checkpoint {
+        manifest,
+        part: part.clone(),
+        files,
+    };
+    let text = serde_json::to_string_pretty(&ck).map_err(|e| ReportError::Csv(e.to_string()))?;
+    crate::write::atomic_write(
+        &out.join(CHECKPOINT_DIR).join(format!("{name}.json")),
+        text.as_bytes(),
+    )
 }
 
 /// Runs every experiment selected by `cfg`, writing CSV + PNG + SVG files
-/// and `report.md` into `out`.
+/// and `report.md` into `out` (see [`reproduce_with`]; never resumes).
 pub fn reproduce(
     cfg: &ReproduceConfig,
     out: &Path,
     progress: &dyn Progress,
 ) -> Result<Reproduction, ReportError> {
+    reproduce_with(cfg, out, progress, false)
+}
+
+/// Runs every experiment selected by `cfg`, writing CSV + PNG + SVG files
+/// and `report.md` into `out`.
+///
+/// `out` is locked for the whole run ([`DirLock`]; a second process is
+/// refused). After each experiment, its rendered part of the report and
+/// the hashes of its files are saved in `out/.resume/<name>.json`. With
+/// `resume`, an experiment whose checkpoint has the same arguments and
+/// whose files are unchanged is not run again; one recorded with other
+/// arguments is refused (an [`InputError`] naming them). Without `resume`,
+/// earlier checkpoints are removed first and everything runs.
+pub fn reproduce_with(
+    cfg: &ReproduceConfig,
+    out: &Path,
+    progress: &dyn Progress,
+    resume: bool,
+) -> Result<Reproduction, ReportError> {
     cfg.validate()?;
+    let _lock = DirLock::acquire(out)?;
+    let ckdir = out.join(CHECKPOINT_DIR);
+    if !resume && ckdir.exists() {
+        std::fs::remove_dir_all(&ckdir).map_err(|e| ReportError::io(&ckdir, e))?;
+    }
     let t0 = Instant::now();
     let mut outputs = Outputs::new(out);
     let mut rep = report::Report::new(cfg);
-    if cfg.runs_experiment("local") {
+    let mut resumed = Vec::new();
+    let mut closed_result: Option<closed::ClosedResult> = None;
+    for &name in EXPERIMENTS.iter().filter(|n| cfg.runs_experiment(n)) {
+        let manifest = experiment_manifest(cfg, name);
+        if resume {
+            if let Some(ck) = load_checkpoint(out, name, &manifest)? {
+                outputs.files.extend(ck.files.into_iter().map(|(f, _)| f));
+                rep.parts.push(ck.part);
+                resumed.push(name.to_string());
+                continue;
+            }
+        }
+        let before = outputs.files.len();
         let t = Instant::now();
-        let r = local::run(cfg, &mut outputs, progress)?;
-        rep.local = Some((r, t.elapsed()));
-    }
-    if cfg.runs_experiment("closed") {
-        let t = Instant::now();
-        let r = closed::run(cfg, &mut outputs, progress)?;
-        rep.closed = Some((r, t.elapsed()));
-    }
-    if cfg.runs_experiment("discrete") {
-        let t = Instant::now();
-        let r = discrete::run(cfg, &mut outputs, progress)?;
-        rep.discrete = Some((r, t.elapsed()));
-    }
-    if cfg.runs_experiment("resolution") {
-        let t = Instant::now();
-        let closed = rep.closed.as_ref().map(|(c, _)| c);
-        let r = resolution::run(cfg, closed, &mut outputs, progress)?;
-        rep.resolution = Some((r, t.elapsed()));
+        let part = match name {
+            "local" => {
+                let r = local::run(cfg, &mut outputs, progress)?;
+                rep.local(&r, t.elapsed())
+            }
+            "closed" => {
+                let r = closed::run(cfg, &mut outputs, progress)?;
+                let p = rep.closed(&r, t.elapsed());
+                closed_result = Some(r);
+                p
+            }
+            "discrete" => {
+                let r = discrete::run(cfg, &mut outputs, progress)?;
+                rep.discrete(&r, t.elapsed())
+            }
+            _ => {
+                let r = resolution::run(cfg, closed_result.as_ref(), &mut outputs, progress)?;
+                rep.resolution(&r, t.elapsed())
+            }
+        };
+        save_checkpoint(out, name, manifest, &part, &outputs.files[before..])?;
+        rep.parts.push(part);
     }
     let wall_time = t0.elapsed();
     let headline = rep.headline_table();
@@ -430,6 +555,7 @@ pub fn reproduce(
         files: outputs.files,
         wall_time,
         headline,
+        resumed,
     })
 }
 

@@ -23,22 +23,33 @@ use super::local::{HIT_TOLERANCE, LocalResult};
 use super::resolution::ResolutionResult;
 use crate::sim::Stats;
 use crate::table::Table;
+use serde::{Deserialize, Serialize};
 use std::fmt::Write;
 use std::path::PathBuf;
 use std::time::Duration;
 
-/// Results collected for the report.
+/// One experiment's part of the report, rendered when the experiment
+/// finishes: its rows of the headline table and its section. Parts can be
+/// stored and reused by a resumed reproduction (`reproduce --resume`).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Part {
+    /// Experiment name (one of [`super::EXPERIMENTS`]).
+    pub experiment: String,
+    /// Rows of the headline table.
+    pub headline: Vec<Vec<String>>,
+    /// The Markdown section(s).
+    pub section: String,
+}
+
+/// The report being assembled, one [`Part`] per experiment in run order.
 pub struct Report<'a> {
     cfg: &'a ReproduceConfig,
-    /// Figs. 1–3 and Table I, with the time they took.
-    pub local: Option<(LocalResult, Duration)>,
-    /// Figs. 4–5.
-    pub closed: Option<(ClosedResult, Duration)>,
-    /// Figs. 7–8.
-    pub discrete: Option<(DiscreteResult, Duration)>,
-    /// The resolution study.
-    pub resolution: Option<(ResolutionResult, Duration)>,
+    /// The rendered experiments.
+    pub parts: Vec<Part>,
 }
+
+/// Columns of the headline table.
+const HEADLINE: [&str; 3] = ["Experiment", "Seed paper", "This run"];
 
 /// Embeds chart `file` (PNG) with links to its SVG and to the CSV `data`.
 fn img(out: &mut String, file: &str, data: &str, alt: &str) {
@@ -101,27 +112,57 @@ impl<'a> Report<'a> {
     pub fn new(cfg: &'a ReproduceConfig) -> Self {
         Self {
             cfg,
-            local: None,
-            closed: None,
-            discrete: None,
-            resolution: None,
+            parts: Vec::new(),
         }
+    }
+
+    fn part(experiment: &str, t: Table, section: String) -> Part {
+        Part {
+            experiment: experiment.into(),
+            headline: t.rows,
+            section,
+        }
+    }
+
+    /// Renders Figs. 1–3 and Table I (`took`: the experiment's time).
+    pub fn local(&self, l: &LocalResult, took: Duration) -> Part {
+        let (mut t, mut s) = (Table::new(&HEADLINE), String::new());
+        local::headline(self.cfg, l, &mut t);
+        local::sections(self.cfg, &mut s, l, took);
+        Self::part("local", t, s)
+    }
+
+    /// Renders Figs. 4–5.
+    pub fn closed(&self, c: &ClosedResult, took: Duration) -> Part {
+        let (mut t, mut s) = (Table::new(&HEADLINE), String::new());
+        closed::headline(c, &mut t);
+        closed::section(&mut s, c, took);
+        Self::part("closed", t, s)
+    }
+
+    /// Renders Figs. 7–8.
+    pub fn discrete(&self, d: &DiscreteResult, took: Duration) -> Part {
+        let (mut t, mut s) = (Table::new(&HEADLINE), String::new());
+        discrete::headline(d, &mut t);
+        discrete::section(self.cfg, &mut s, d, took);
+        Self::part("discrete", t, s)
+    }
+
+    /// Renders the resolution study.
+    pub fn resolution(&self, r: &ResolutionResult, took: Duration) -> Part {
+        let (mut t, mut s) = (Table::new(&HEADLINE), String::new());
+        resolution::headline(r, &mut t);
+        resolution::section(self.cfg, &mut s, r, took);
+        Self::part("resolution", t, s)
     }
 
     /// The headline table (paper vs this run), also the README sample.
     pub fn headline_table(&self) -> String {
-        let mut t = Table::new(&["Experiment", "Seed paper", "This run"]);
-        if let Some((l, _)) = &self.local {
-            local::headline(self.cfg, l, &mut t);
-        }
-        if let Some((c, _)) = &self.closed {
-            closed::headline(c, &mut t);
-        }
-        if let Some((d, _)) = &self.discrete {
-            discrete::headline(d, &mut t);
-        }
-        if let Some((r, _)) = &self.resolution {
-            resolution::headline(r, &mut t);
+        let mut t = Table::new(&HEADLINE);
+        for p in &self.parts {
+            for row in &p.headline {
+                t.push(row.clone());
+            }
         }
         t.to_markdown()
     }
@@ -167,17 +208,8 @@ impl<'a> Report<'a> {
             cfg.local_algorithms.join(", ")
         );
         let _ = writeln!(s, "## Summary\n\n{}", self.headline_table());
-        if let Some((l, t)) = &self.local {
-            local::sections(cfg, &mut s, l, *t);
-        }
-        if let Some((c, t)) = &self.closed {
-            closed::section(&mut s, c, *t);
-        }
-        if let Some((d, t)) = &self.discrete {
-            discrete::section(cfg, &mut s, d, *t);
-        }
-        if let Some((r, t)) = &self.resolution {
-            resolution::section(cfg, &mut s, r, *t);
+        for p in &self.parts {
+            s.push_str(&p.section);
         }
         let _ = writeln!(s, "## Method notes\n");
         let _ = writeln!(
