@@ -6,10 +6,10 @@
 //! One file per experiment renders its headline row and its section;
 //! this file assembles `report.md`:
 //!
-//! * [`local`] — Figs. 1–3 and Table I;
-//! * [`closed`] — Figs. 4–5;
-//! * [`discrete`] — Figs. 7–8;
-//! * [`resolution`] — the resolution study and its verdict.
+//! * `local.rs` — Figs. 1–3 and Table I;
+//! * `closed.rs` — Figs. 4–5;
+//! * `discrete.rs` — Figs. 7–8;
+//! * `resolution.rs` — the resolution study and its verdict.
 
 mod closed;
 mod discrete;
