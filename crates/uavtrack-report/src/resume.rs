@@ -506,6 +506,39 @@ mod tests {
     }
 
     #[test]
+    fn a_subset_of_runs_gives_the_study_s_rows() {
+        use uavtrack::sim::{MonteCarloSettings, SimSettings, monte_carlo, monte_carlo_runs};
+        let problem = crate::experiments::paper_problem(4).unwrap();
+        let planner = uavtrack::planners::build(&crate::experiments::config("prune-a", 1)).unwrap();
+        let settings = MonteCarloSettings {
+            runs: 6,
+            sim: SimSettings {
+                steps: 8,
+                warm_start: true,
+            },
+            ..MonteCarloSettings::default()
+        };
+        let all = monte_carlo(&problem, planner.as_ref(), &settings, &|_| {}).unwrap();
+        let seen = Mutex::new(Vec::new());
+        let part = monte_carlo_runs(&problem, planner.as_ref(), &settings, &[4, 1], &|s| {
+            seen.lock().unwrap().push(s.run)
+        })
+        .unwrap();
+        assert_eq!(part.len(), 2);
+        for s in &part {
+            let a = &all.runs[s.run];
+            assert_eq!(
+                (a.seed, a.mean_error.to_bits()),
+                (s.seed, s.mean_error.to_bits())
+            );
+        }
+        let mut seen = seen.into_inner().unwrap();
+        seen.sort();
+        assert_eq!(seen, [1, 4]);
+        assert!(monte_carlo_runs(&problem, planner.as_ref(), &settings, &[6], &|_| {}).is_err());
+    }
+
+    #[test]
     fn records_round_trip_exactly() {
         let r = RunRecord {
             planner: "local\t\"x\"".into(),

@@ -5,6 +5,8 @@
 //! nothing else, so the results are identical whatever the number of
 //! threads. Runs execute in parallel on a rayon pool; the planner is shared
 //! by every run (planners are `Sync` and deterministic for a given problem).
+//! [`monte_carlo_runs`] runs any subset of a study's runs and hands each
+//! finished run to a hook, which is what a resumable study records.
 
 use super::closed_loop::{RunResult, SimSettings, simulate};
 use crate::error::{InputError, Result};
