@@ -10,7 +10,21 @@
 use crate::error::InputError;
 use crate::model::Control;
 use crate::problem::Problem;
+use crate::scenario::limits::{MAX_ACCEL, MAX_HORIZON, MAX_PAIR_STEPS, MAX_PLAN_BYTES, MAX_UAVS};
 use serde_json::Value;
+
+/// Name of a JSON value's type, for messages (never the value itself,
+/// which may be arbitrarily long).
+fn json_type(v: &Value) -> &'static str {
+    match v {
+        Value::Null => "null",
+        Value::Bool(_) => "a boolean",
+        Value::Number(_) => "a number",
+        Value::String(_) => "a string",
+        Value::Array(_) => "an array",
+        Value::Object(_) => "an object",
+    }
+}
 
 /// A plan: `controls[j][k]` is UAV `j`'s control at step `k`.
 #[derive(Debug, Clone, PartialEq)]
@@ -102,9 +116,20 @@ impl Plan {
         Ok(())
     }
 
-    /// Parses plan JSON text. Shape and bounds are checked separately by
-    /// [`Plan::validate`].
+    /// Parses plan JSON text. Shape and bounds against a problem are
+    /// checked separately by [`Plan::validate`]; here the sizes and
+    /// magnitudes of [`crate::scenario::limits`] (text length, number of
+    /// lists and steps, `|accel| <= MAX_ACCEL`, `|bank_deg| < 90`).
     pub fn from_json_str(text: &str) -> Result<Self, InputError> {
+        if text.len() > MAX_PLAN_BYTES {
+            return Err(InputError::new(
+                "plan",
+                format!(
+                    "the text is {} bytes, more than the {MAX_PLAN_BYTES} accepted (scenario::limits::MAX_PLAN_BYTES)",
+                    text.len()
+                ),
+            ));
+        }
         let v: Value = serde_json::from_str(text)
             .map_err(|e| InputError::new("plan", format!("invalid JSON: {e}")))?;
         Self::from_json_value(&v)
@@ -120,40 +145,96 @@ impl Plan {
             .ok_or_else(|| InputError::new("controls", "missing key"))?
             .as_array()
             .ok_or_else(|| InputError::new("controls", "expected an array of arrays"))?;
+        if rows.len() > MAX_UAVS {
+            return Err(InputError::new(
+                "controls",
+                format!(
+                    "at most {MAX_UAVS} lists (one per UAV, scenario::limits::MAX_UAVS) are accepted, got {}",
+                    rows.len()
+                ),
+            ));
+        }
+        let mut total = 0usize;
         let mut controls = Vec::with_capacity(rows.len());
         for (j, row) in rows.iter().enumerate() {
-            let row = row
-                .as_array()
-                .ok_or_else(|| InputError::new(format!("controls[{j}]"), "expected an array"))?;
+            let row = row.as_array().ok_or_else(|| {
+                InputError::new(
+                    format!("controls[{j}]"),
+                    format!("expected an array, got {}", json_type(row)),
+                )
+            })?;
+            if row.len() > MAX_HORIZON {
+                return Err(InputError::new(
+                    format!("controls[{j}]"),
+                    format!(
+                        "at most {MAX_HORIZON} steps (scenario::limits::MAX_HORIZON) are accepted, got {}",
+                        row.len()
+                    ),
+                ));
+            }
+            total += row.len();
+            if total > MAX_PAIR_STEPS {
+                return Err(InputError::new(
+                    format!("controls[{j}]"),
+                    format!(
+                        "more than {MAX_PAIR_STEPS} controls in all (scenario::limits::MAX_PAIR_STEPS)"
+                    ),
+                ));
+            }
             let mut out = Vec::with_capacity(row.len());
             for (k, item) in row.iter().enumerate() {
                 let key = format!("controls[{j}][{k}]");
                 let item = item.as_object().ok_or_else(|| {
-                    InputError::new(&key, "expected an object {\"accel\", \"bank_deg\"}")
+                    InputError::new(
+                        &key,
+                        format!(
+                            "expected an object {{\"accel\", \"bank_deg\"}}, got {}",
+                            json_type(item)
+                        ),
+                    )
                 })?;
                 for name in item.keys() {
                     if name != "accel" && name != "bank_deg" {
-                        return Err(InputError::new(format!("{key}.{name}"), "unknown key"));
+                        let shown: String = name.chars().take(40).collect();
+                        let more = if shown.len() < name.len() { "..." } else { "" };
+                        return Err(InputError::new(
+                            format!("{key}.{shown}{more}"),
+                            "unknown key",
+                        ));
                     }
                 }
-                let num = |name: &str| -> Result<f64, InputError> {
+                let num = |name: &str, max: f64| -> Result<f64, InputError> {
                     let v = item
                         .get(name)
                         .ok_or_else(|| InputError::new(format!("{key}.{name}"), "missing key"))?;
                     let x = v.as_f64().ok_or_else(|| {
                         InputError::new(
                             format!("{key}.{name}"),
-                            format!("expected a number, got {v}"),
+                            format!("expected a number, got {}", json_type(v)),
                         )
                     })?;
                     if !x.is_finite() {
                         return Err(InputError::new(format!("{key}.{name}"), "must be finite"));
                     }
+                    if x.abs() > max {
+                        return Err(InputError::new(
+                            format!("{key}.{name}"),
+                            format!("must be within ±{max:e}, got {x:e}"),
+                        ));
+                    }
                     Ok(x)
                 };
+                let accel = num("accel", MAX_ACCEL)?;
+                let bank_deg = num("bank_deg", 90.0)?;
+                if bank_deg.abs() == 90.0 {
+                    return Err(InputError::new(
+                        format!("{key}.bank_deg"),
+                        "must be strictly within ±90",
+                    ));
+                }
                 out.push(Control {
-                    accel: num("accel")?,
-                    bank: num("bank_deg")?.to_radians(),
+                    accel,
+                    bank: bank_deg.to_radians(),
                 });
             }
             controls.push(out);

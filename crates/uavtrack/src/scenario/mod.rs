@@ -6,6 +6,7 @@
 //! `uav[0].speed_min: must be > 0, got 0`. Angles are degrees in the file,
 //! radians in the returned [`Problem`].
 
+pub mod limits;
 mod parse;
 pub mod presets;
 
@@ -41,11 +42,17 @@ impl Scenario {
         Self::from_toml_str(text)
     }
 
-    /// Replaces the horizon (the `--horizon` override).
+    /// Replaces the horizon (the `--horizon` override), checked against
+    /// the same limits as the file's `horizon` ([`limits::MAX_HORIZON`],
+    /// [`limits::MAX_PAIR_STEPS`]).
     pub fn with_horizon(mut self, horizon: usize) -> Result<Self, InputError> {
         if horizon == 0 {
             return Err(InputError::new("horizon", "must be >= 1, got 0"));
         }
+        if horizon > limits::MAX_HORIZON {
+            return Err(InputError::new("horizon", parse::horizon_message(horizon)));
+        }
+        parse::check_pair_steps(horizon, self.problem.uavs.len(), self.problem.targets.len())?;
         self.problem.horizon = horizon;
         Ok(self)
     }

@@ -1,6 +1,7 @@
 //! TOML → validated [`Scenario`], with errors that name the key.
 
 use super::Scenario;
+use super::limits::{self, *};
 use crate::error::InputError;
 use crate::filter::ObjectiveKind;
 use crate::model::{SensorParams, UavLimits, UavState};
@@ -92,6 +93,33 @@ impl<'a> Section<'a> {
         }
     }
 
+    /// Checks `lo <= x <= hi`, a limit of [`limits`] (named `what` in the
+    /// message, with the reason `why`).
+    fn within(
+        &self,
+        name: &str,
+        x: f64,
+        (lo, hi): (f64, f64),
+        why: &str,
+    ) -> Result<f64, InputError> {
+        if x < lo {
+            Err(self.err(name, format!("must be >= {lo:e} ({why}), got {x:e}")))
+        } else if x > hi {
+            Err(self.err(name, format!("must be <= {hi:e} ({why}), got {x:e}")))
+        } else {
+            Ok(x)
+        }
+    }
+
+    /// Checks `|x| <= max`, a limit of [`limits`].
+    fn magnitude(&self, name: &str, x: f64, max: f64, why: &str) -> Result<f64, InputError> {
+        if x.abs() <= max {
+            Ok(x)
+        } else {
+            Err(self.err(name, format!("must be within ±{max:e} ({why}), got {x:e}")))
+        }
+    }
+
     fn opt_table(&mut self, name: &'static str) -> Result<Option<&'a Table>, InputError> {
         match self.get(name) {
             None => Ok(None),
@@ -114,6 +142,15 @@ impl<'a> Section<'a> {
         })?;
         if arr.is_empty() {
             return Err(self.err(name, "must not be empty"));
+        }
+        if arr.len() > MAX_LEVELS {
+            return Err(self.err(
+                name,
+                format!(
+                    "at most {MAX_LEVELS} levels are accepted (scenario::limits::MAX_LEVELS), got {}",
+                    arr.len()
+                ),
+            ));
         }
         arr.iter()
             .enumerate()
@@ -175,6 +212,8 @@ fn type_name(v: &Value) -> &'static str {
 fn array_of_tables<'a>(
     top: &mut Section<'a>,
     name: &'static str,
+    max: usize,
+    max_name: &str,
 ) -> Result<Vec<&'a Table>, InputError> {
     let v = top.get(name).ok_or_else(|| {
         top.err(
@@ -194,6 +233,15 @@ fn array_of_tables<'a>(
     if arr.is_empty() {
         return Err(top.err(name, format!("at least one [[{name}]] is required")));
     }
+    if arr.len() > max {
+        return Err(top.err(
+            name,
+            format!(
+                "at most {max} [[{name}]] tables are accepted (scenario::limits::{max_name}), got {}",
+                arr.len()
+            ),
+        ));
+    }
     arr.iter()
         .enumerate()
         .map(|(i, v)| {
@@ -210,7 +258,25 @@ fn array_of_tables<'a>(
 const POS: &str = "> 0";
 const NONNEG: &str = ">= 0";
 
+/// Why positions are bounded (the message of [`MAX_POSITION`]).
+const WHY_POSITION: &str =
+    "scenario::limits::MAX_POSITION; larger positions overflow the sensor model";
+/// Why speeds are bounded.
+const WHY_SPEED: &str =
+    "scenario::limits::MAX_SPEED; the distance flown over the horizon must stay bounded";
+/// Why noises and standard deviations are bounded.
+const WHY_NOISE: &str = "their squares and products over the horizon must stay finite";
+
 pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
+    if text.len() > MAX_SCENARIO_BYTES {
+        return Err(InputError::new(
+            "scenario",
+            format!(
+                "the text is {} bytes, more than the {MAX_SCENARIO_BYTES} accepted (scenario::limits::MAX_SCENARIO_BYTES)",
+                text.len()
+            ),
+        ));
+    }
     let table: Table = text.parse().map_err(|e: toml::de::Error| {
         let msg = e.message().to_string();
         InputError::new("scenario", format!("invalid TOML: {msg}"))
@@ -229,7 +295,24 @@ pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
 
     let name = match top.get("name") {
         None => "scenario".to_string(),
-        Some(Value::String(s)) => s.clone(),
+        Some(Value::String(s)) => {
+            if s.len() > MAX_NAME_BYTES {
+                return Err(top.err(
+                    "name",
+                    format!(
+                        "at most {MAX_NAME_BYTES} bytes are accepted (scenario::limits::MAX_NAME_BYTES), got {}",
+                        s.len()
+                    ),
+                ));
+            }
+            if s.chars().any(char::is_control) {
+                return Err(top.err(
+                    "name",
+                    "must not contain control characters (newlines, tabs, ...)",
+                ));
+            }
+            s.clone()
+        }
         Some(other) => {
             return Err(top.err(
                 "name",
@@ -238,8 +321,17 @@ pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
         }
     };
     let dt = top.f64_where("dt", |x| x > 0.0, POS)?;
+    let dt = top.within(
+        "dt",
+        dt,
+        (MIN_DT, MAX_DT),
+        "scenario::limits::MIN_DT, MAX_DT",
+    )?;
     let horizon = match top.get("horizon") {
         None => return Err(top.err("horizon", "missing required key")),
+        Some(Value::Integer(h)) if *h > MAX_HORIZON as i64 => {
+            return Err(top.err("horizon", horizon_message(*h)));
+        }
         Some(Value::Integer(h)) if *h >= 1 => *h as usize,
         Some(Value::Integer(h)) => return Err(top.err("horizon", format!("must be >= 1, got {h}"))),
         Some(other) => {
@@ -251,7 +343,15 @@ pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
     };
     let gravity = match top.opt_f64("gravity")? {
         None => 9.81,
-        Some(g) => top.check("gravity", g, |x| x > 0.0, POS)?,
+        Some(g) => {
+            let g = top.check("gravity", g, |x| x > 0.0, POS)?;
+            top.within(
+                "gravity",
+                g,
+                (0.0, MAX_GRAVITY),
+                "scenario::limits::MAX_GRAVITY",
+            )?
+        }
     };
 
     let objective = match top.opt_table("objective")? {
@@ -282,9 +382,10 @@ pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
     };
 
     let discrete_table = top.opt_table("discrete")?;
-    let uav_tables = array_of_tables(&mut top, "uav")?;
-    let target_tables = array_of_tables(&mut top, "target")?;
+    let uav_tables = array_of_tables(&mut top, "uav", MAX_UAVS, "MAX_UAVS")?;
+    let target_tables = array_of_tables(&mut top, "target", MAX_TARGETS, "MAX_TARGETS")?;
     top.finish()?;
+    check_pair_steps(horizon, uav_tables.len(), target_tables.len())?;
 
     let mut uavs = Vec::with_capacity(uav_tables.len());
     for (j, t) in uav_tables.iter().enumerate() {
@@ -302,23 +403,58 @@ pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
             "sensor",
         ])?;
         let x = s.f64("x")?;
+        let x = s.magnitude("x", x, MAX_POSITION, WHY_POSITION)?;
         let y = s.f64("y")?;
+        let y = s.magnitude("y", y, MAX_POSITION, WHY_POSITION)?;
         let speed_min = s.f64_where("speed_min", |v| v > 0.0, POS)?;
+        let speed_min = s.within(
+            "speed_min",
+            speed_min,
+            (MIN_SPEED, MAX_SPEED),
+            "scenario::limits::MIN_SPEED, MAX_SPEED; the turn rate g T tan(bank) / speed must stay finite",
+        )?;
         let speed_max = s.f64_where(
             "speed_max",
             |v| v >= speed_min,
             &format!(">= speed_min ({speed_min})"),
         )?;
+        let speed_max = s.within("speed_max", speed_max, (0.0, MAX_SPEED), WHY_SPEED)?;
         let speed = s.f64_where(
             "speed",
             |v| v >= speed_min && v <= speed_max,
             &format!("within [speed_min, speed_max] = [{speed_min}, {speed_max}]"),
         )?;
-        let heading = s.f64("heading_deg")?.to_radians();
+        let heading_deg = s.f64("heading_deg")?;
+        let heading = s
+            .magnitude(
+                "heading_deg",
+                heading_deg,
+                MAX_HEADING_DEG,
+                "scenario::limits::MAX_HEADING_DEG",
+            )?
+            .to_radians();
         let altitude = s.f64_where("altitude", |v| v > 0.0, POS)?;
+        let altitude = s.within(
+            "altitude",
+            altitude,
+            (MIN_ALTITUDE, MAX_ALTITUDE),
+            "scenario::limits::MIN_ALTITUDE, MAX_ALTITUDE; the slant range and its powers must stay finite",
+        )?;
         let accel_max = s.f64_where("accel_max", |v| v >= 0.0, NONNEG)?;
+        let accel_max = s.within(
+            "accel_max",
+            accel_max,
+            (0.0, MAX_ACCEL),
+            "scenario::limits::MAX_ACCEL",
+        )?;
         let bank_max_deg =
             s.f64_where("bank_max_deg", |v| (0.0..90.0).contains(&v), "in [0, 90)")?;
+        let bank_max_deg = s.within(
+            "bank_max_deg",
+            bank_max_deg,
+            (0.0, MAX_BANK_DEG),
+            "scenario::limits::MAX_BANK_DEG; tan(bank) must stay bounded",
+        )?;
         let sensor = match s.opt_table("sensor")? {
             None => SensorParams::default(),
             Some(st) => {
@@ -331,7 +467,15 @@ pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
                  -> Result<f64, InputError> {
                     match ss.opt_f64(name)? {
                         None => Ok(default),
-                        Some(v) => ss.check(name, v, |v| v >= 0.0, NONNEG),
+                        Some(v) => {
+                            let v = ss.check(name, v, |v| v >= 0.0, NONNEG)?;
+                            ss.within(
+                                name,
+                                v,
+                                (0.0, MAX_NOISE),
+                                &format!("scenario::limits::MAX_NOISE; {WHY_NOISE}"),
+                            )
+                        }
                     }
                 };
                 let range_noise = read(&mut ss, "range_noise", d.range_noise)?;
@@ -341,6 +485,15 @@ pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
                     return Err(ss.err(
                         "floor",
                         "must be > 0 when range_noise or bearing_noise is 0 (the measurement covariance would be singular)",
+                    ));
+                }
+                let sigma_min = floor + range_noise.min(bearing_noise) * altitude;
+                if sigma_min < MIN_SENSOR_STD {
+                    return Err(ss.err(
+                        "floor",
+                        format!(
+                            "the smallest measurement std, floor + min(range_noise, bearing_noise) * altitude = {sigma_min:e} m, must be >= {MIN_SENSOR_STD:e} m (scenario::limits::MIN_SENSOR_STD; the measurement covariance must stay invertible)"
+                        ),
                     ));
                 }
                 ss.finish()?;
@@ -375,12 +528,25 @@ pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
         let mut s = Section::new(format!("target[{i}]"), t);
         s.known(&["x", "y", "vx", "vy", "process_noise", "pos_std", "vel_std"])?;
         let x = s.f64("x")?;
+        let x = s.magnitude("x", x, MAX_POSITION, WHY_POSITION)?;
         let y = s.f64("y")?;
+        let y = s.magnitude("y", y, MAX_POSITION, WHY_POSITION)?;
         let vx = s.f64("vx")?;
+        let vx = s.magnitude("vx", vx, MAX_SPEED, WHY_SPEED)?;
         let vy = s.f64("vy")?;
+        let vy = s.magnitude("vy", vy, MAX_SPEED, WHY_SPEED)?;
         let process_noise = s.f64_where("process_noise", |v| v >= 0.0, NONNEG)?;
+        let process_noise = s.within(
+            "process_noise",
+            process_noise,
+            (0.0, MAX_NOISE),
+            &format!("scenario::limits::MAX_NOISE; {WHY_NOISE}"),
+        )?;
+        let std_why = format!("scenario::limits::MIN_STD, MAX_STD; {WHY_NOISE}");
         let pos_std = s.f64_where("pos_std", |v| v > 0.0, POS)?;
+        let pos_std = s.within("pos_std", pos_std, (MIN_STD, MAX_STD), &std_why)?;
         let vel_std = s.f64_where("vel_std", |v| v > 0.0, POS)?;
+        let vel_std = s.within("vel_std", vel_std, (MIN_STD, MAX_STD), &std_why)?;
         s.finish()?;
         targets.push(TargetBelief {
             mean: Vector4::new(x, y, vx, vy),
@@ -438,4 +604,25 @@ pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
             targets,
         },
     })
+}
+
+/// The message for a horizon above [`MAX_HORIZON`].
+pub(super) fn horizon_message(h: impl std::fmt::Display) -> String {
+    format!("must be <= {MAX_HORIZON} (scenario::limits::MAX_HORIZON), got {h}")
+}
+
+/// Checks `H · n_uav · n_target <= MAX_PAIR_STEPS` (the objective's
+/// workspace); the error names `horizon`.
+pub(super) fn check_pair_steps(h: usize, n_uav: usize, n_target: usize) -> Result<(), InputError> {
+    let pairs = h.saturating_mul(n_uav).saturating_mul(n_target);
+    if pairs > limits::MAX_PAIR_STEPS {
+        return Err(InputError::new(
+            "horizon",
+            format!(
+                "horizon x UAVs x targets = {h} x {n_uav} x {n_target} = {pairs} exceeds {} (scenario::limits::MAX_PAIR_STEPS, the objective's workspace); use a shorter horizon or fewer UAVs or targets",
+                limits::MAX_PAIR_STEPS
+            ),
+        ));
+    }
+    Ok(())
 }
