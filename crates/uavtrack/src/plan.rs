@@ -219,7 +219,11 @@ impl Plan {
                     if x.abs() > max {
                         return Err(InputError::new(
                             format!("{key}.{name}"),
-                            format!("must be within ±{max:e}, got {x:e}"),
+                            format!(
+                                "must be within ±{}, got {}",
+                                crate::scenario::parse_num(max),
+                                crate::scenario::parse_num(x)
+                            ),
                         ));
                     }
                     Ok(x)

@@ -10,6 +10,8 @@ pub mod limits;
 mod parse;
 pub mod presets;
 
+pub(crate) use parse::num as parse_num;
+
 use crate::error::InputError;
 use crate::problem::Problem;
 

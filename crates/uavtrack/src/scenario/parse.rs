@@ -103,9 +103,15 @@ impl<'a> Section<'a> {
         why: &str,
     ) -> Result<f64, InputError> {
         if x < lo {
-            Err(self.err(name, format!("must be >= {lo:e} ({why}), got {x:e}")))
+            Err(self.err(
+                name,
+                format!("must be >= {} ({why}), got {}", num(lo), num(x)),
+            ))
         } else if x > hi {
-            Err(self.err(name, format!("must be <= {hi:e} ({why}), got {x:e}")))
+            Err(self.err(
+                name,
+                format!("must be <= {} ({why}), got {}", num(hi), num(x)),
+            ))
         } else {
             Ok(x)
         }
@@ -116,7 +122,10 @@ impl<'a> Section<'a> {
         if x.abs() <= max {
             Ok(x)
         } else {
-            Err(self.err(name, format!("must be within ±{max:e} ({why}), got {x:e}")))
+            Err(self.err(
+                name,
+                format!("must be within ±{} ({why}), got {}", num(max), num(x)),
+            ))
         }
     }
 
@@ -180,7 +189,7 @@ impl<'a> Section<'a> {
     fn known(&self, known: &[&str]) -> Result<(), InputError> {
         for k in self.table.keys() {
             if !known.contains(&k.as_str()) {
-                return Err(InputError::new(self.key(k), "unknown key"));
+                return Err(InputError::new(self.key(&shown(k)), "unknown key"));
             }
         }
         Ok(())
@@ -190,7 +199,7 @@ impl<'a> Section<'a> {
     fn finish(self) -> Result<(), InputError> {
         for k in self.table.keys() {
             if !self.used.iter().any(|u| u == k) {
-                return Err(InputError::new(self.key(k), "unknown key"));
+                return Err(InputError::new(self.key(&shown(k)), "unknown key"));
             }
         }
         Ok(())
@@ -492,7 +501,9 @@ pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
                     return Err(ss.err(
                         "floor",
                         format!(
-                            "the smallest measurement std, floor + min(range_noise, bearing_noise) * altitude = {sigma_min:e} m, must be >= {MIN_SENSOR_STD:e} m (scenario::limits::MIN_SENSOR_STD; the measurement covariance must stay invertible)"
+                            "the smallest measurement std, floor + min(range_noise, bearing_noise) * altitude = {} m, must be >= {} m (scenario::limits::MIN_SENSOR_STD; the measurement covariance must stay invertible)",
+                            num(sigma_min),
+                            num(MIN_SENSOR_STD)
                         ),
                     ));
                 }
@@ -625,4 +636,23 @@ pub(super) fn check_pair_steps(h: usize, n_uav: usize, n_target: usize) -> Resul
         ));
     }
     Ok(())
+}
+
+/// A user's key as shown in a message: at most 64 characters.
+fn shown(key: &str) -> String {
+    if key.chars().count() <= 64 {
+        key.to_string()
+    } else {
+        format!("{}...", key.chars().take(64).collect::<String>())
+    }
+}
+
+/// A number in a message: plain when readable, in exponent form when very
+/// large or small (`1e12`, not `1000000000000`).
+pub(crate) fn num(x: f64) -> String {
+    if x == 0.0 || (1e-3..1e6).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
 }

@@ -83,3 +83,183 @@ fn errors_name_the_key() {
         "uav[1].sensor.range: unknown key"
     );
 }
+
+#[test]
+fn every_limit_is_an_error_naming_the_key_and_the_limit() {
+    let base = presets::toml("team").unwrap();
+    let cases: &[(&str, &str, &str, &str)] = &[
+        ("horizon = 10", "horizon = 100001", "horizon", "<= 100000"),
+        ("dt = 1.0", "dt = 1e-7", "dt", ">= 1e-6"),
+        ("dt = 1.0", "dt = 1e5", "dt", "<= 10000"),
+        ("gravity = 9.81", "gravity = 1e4", "gravity", "<= 1000"),
+        ("x = 0.0", "x = -2e9", "uav[0].x", "±1e9"),
+        ("y = 150.0", "y = 1e300", "uav[1].y", "±1e9"),
+        (
+            "speed_min = 5.0",
+            "speed_min = 1e-4",
+            "uav[0].speed_min",
+            ">= 0.001",
+        ),
+        (
+            "speed_max = 15.0",
+            "speed_max = 2e4",
+            "uav[0].speed_max",
+            "<= 10000",
+        ),
+        (
+            "heading_deg = 0.0",
+            "heading_deg = 2e6",
+            "uav[0].heading_deg",
+            "±1e6",
+        ),
+        (
+            "altitude = 50.0",
+            "altitude = 1e-7",
+            "uav[0].altitude",
+            ">= 1e-6",
+        ),
+        (
+            "altitude = 50.0",
+            "altitude = 2e9",
+            "uav[0].altitude",
+            "<= 1e9",
+        ),
+        (
+            "accel_max = 5.0",
+            "accel_max = 1e5",
+            "uav[0].accel_max",
+            "<= 10000",
+        ),
+        (
+            "bank_max_deg = 5.0",
+            "bank_max_deg = 89.995",
+            "uav[0].bank_max_deg",
+            "<= 89.99",
+        ),
+        ("x = 40.0", "x = 1e10", "target[0].x", "±1e9"),
+        ("vx = 1.0", "vx = 1e5", "target[0].vx", "±10000"),
+        ("vy = 0.5", "vy = -1e5", "target[0].vy", "±10000"),
+        (
+            "process_noise = 0.5",
+            "process_noise = 1e13",
+            "target[0].process_noise",
+            "<= 1e12",
+        ),
+        (
+            "pos_std = 10.0",
+            "pos_std = 1e300",
+            "target[0].pos_std",
+            "<= 1e12",
+        ),
+        (
+            "pos_std = 10.0",
+            "pos_std = 1e-13",
+            "target[0].pos_std",
+            ">= 1e-12",
+        ),
+        (
+            "vel_std = 2.0",
+            "vel_std = 1e13",
+            "target[0].vel_std",
+            "<= 1e12",
+        ),
+        (
+            "bank_max_deg = 5.0",
+            "bank_max_deg = 5.0\n[uav.sensor]\nrange_noise = 1e13",
+            "uav[0].sensor.range_noise",
+            "<= 1e12",
+        ),
+        (
+            "bank_max_deg = 5.0",
+            "bank_max_deg = 5.0\n[uav.sensor]\nrange_noise = 0\nfloor = 1e-300",
+            "uav[0].sensor.floor",
+            "MIN_SENSOR_STD",
+        ),
+        (
+            "name = \"team\"",
+            "name = \"a\\nb\"",
+            "name",
+            "control characters",
+        ),
+    ];
+    for (from, to, key, needle) in cases {
+        assert!(base.contains(from), "{from}");
+        let e = Scenario::from_toml_str(&base.replacen(from, to, 1)).unwrap_err();
+        assert_eq!(&e.key, key, "{to}: {e}");
+        assert!(e.message.contains(needle), "{to}: {e}");
+    }
+    // The values at the limits are accepted.
+    for (from, to) in [
+        ("horizon = 10", "horizon = 100000"),
+        ("dt = 1.0", "dt = 1e4"),
+        ("x = 0.0", "x = -1e9"),
+        ("bank_max_deg = 5.0", "bank_max_deg = 89.99"),
+        ("pos_std = 10.0", "pos_std = 1e-12"),
+    ] {
+        let text = base.replacen(from, to, 1);
+        if let Err(e) = Scenario::from_toml_str(&text) {
+            panic!("{to}: {e}");
+        }
+    }
+}
+
+#[test]
+fn sizes_are_limited_before_the_work_starts() {
+    let paper = presets::toml("paper").unwrap();
+    let (head, uav_and_target) = paper.split_at(paper.find("[[uav]]").unwrap());
+    let (uav, target) = uav_and_target.split_at(uav_and_target.find("[[target]]").unwrap());
+    // 1001 UAVs.
+    let text = format!("{head}{}{target}", uav.repeat(limits::MAX_UAVS + 1));
+    let e = Scenario::from_toml_str(&text).unwrap_err();
+    assert_eq!(e.key, "uav");
+    assert!(e.message.contains("at most 1000"), "{e}");
+    // 1001 targets.
+    let text = format!("{head}{uav}{}", target.repeat(limits::MAX_TARGETS + 1));
+    let e = Scenario::from_toml_str(&text).unwrap_err();
+    assert_eq!(e.key, "target");
+    // H x UAVs x targets over MAX_PAIR_STEPS, in the file and through with_horizon.
+    let text = format!("{head}{}{}", uav.repeat(10), target.repeat(10))
+        .replace("horizon = 10", "horizon = 10001");
+    let e = Scenario::from_toml_str(&text).unwrap_err();
+    assert_eq!(e.key, "horizon");
+    assert!(e.message.contains("MAX_PAIR_STEPS"), "{e}");
+    let ok = Scenario::from_toml_str(&text.replace("horizon = 10001", "horizon = 10000")).unwrap();
+    let e = ok.clone().with_horizon(10001).unwrap_err();
+    assert!(e.message.contains("MAX_PAIR_STEPS"), "{e}");
+    assert_eq!(ok.with_horizon(10000).unwrap().problem.horizon, 10000);
+    // 1025 levels.
+    let levels = vec!["0.0"; limits::MAX_LEVELS + 1].join(", ");
+    let text = paper.replace("accels = [0.0]", &format!("accels = [{levels}]"));
+    let e = Scenario::from_toml_str(&text).unwrap_err();
+    assert_eq!(e.key, "discrete.accels");
+    assert!(e.message.contains("1024"), "{e}");
+    // The name and the text.
+    let text = paper.replace(
+        "name = \"paper\"",
+        &format!("name = \"{}\"", "n".repeat(257)),
+    );
+    assert_eq!(Scenario::from_toml_str(&text).unwrap_err().key, "name");
+    let text = format!("{paper}\n#{}", "x".repeat(limits::MAX_SCENARIO_BYTES));
+    assert_eq!(Scenario::from_toml_str(&text).unwrap_err().key, "scenario");
+    // A long unknown key is shown shortened.
+    let text = format!("{paper}\n{} = 1", "k".repeat(5000));
+    let e = Scenario::from_toml_str(&text).unwrap_err();
+    assert_eq!(e.message, "unknown key");
+    assert!(e.key.len() < 80, "{}", e.key);
+}
+
+#[test]
+fn deep_nesting_is_an_input_error() {
+    let paper = presets::toml("paper").unwrap();
+    for extra in [
+        format!("a = {}1{}", "[".repeat(100_000), "]".repeat(100_000)),
+        format!("a = {}1{}", "{b = ".repeat(100_000), "}".repeat(100_000)),
+        format!("{} = 1", vec!["a"; 100_000].join(".")),
+        format!("[{}]", vec!["a"; 100_000].join(".")),
+    ] {
+        let text = format!("{paper}\n{extra}\n");
+        let e = Scenario::from_toml_str(&text[..text.len().min(limits::MAX_SCENARIO_BYTES)])
+            .unwrap_err();
+        assert!(!e.key.is_empty(), "{e}");
+    }
+}
