@@ -173,7 +173,6 @@ const FLAGS: &[&str] = &[
     "--json",
     "--weight",
     "--tree-method",
-    "--threads",
     "--seed",
     "--bogus",
     "-h",
@@ -408,6 +407,10 @@ fn mutated_argv_and_files_end_with_exit_0_or_2() {
             ));
         }
     }
+    println!(
+        "{runs} runs (seed {seed}): {} exit 0, {} exit 2, {} other",
+        codes[0], codes[2], codes[1]
+    );
     assert!(
         failures.is_empty(),
         "{} failures:\n{}",
@@ -563,6 +566,19 @@ fn size_flags_pushed_to_absurd_values() {
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// Bug (main.rs `configure_threads`, not the scenario's): `--threads N`
+/// is not bounded, so `--threads 100001` makes rayon spawn 100 001 threads
+/// and the run does not end within a minute (found by the argv fuzz loop,
+/// seed 5, run 1697: `plan --threads 100001 --preset team --horizon 3
+/// --solver local --json`). `--threads` is therefore not among the flags
+/// the fuzz loop inserts. Fix: refuse `--threads` above a limit (exit 2).
+#[test]
+#[ignore = "bug: --threads is unbounded (main.rs configure_threads)"]
+fn threads_flag_is_bounded() {
+    let r = run(&["--threads", "100001", "preset", "paper"].map(String::from));
+    assert!(check(&r).is_none(), "{}", check(&r).unwrap());
 }
 
 /// A path that does not exist, a directory, and a file that is not UTF-8

@@ -328,7 +328,7 @@ fn mutated_and_generated_inputs_parse_or_name_the_key() {
 
 /// The million-input run recorded in BENCHMARKS.md.
 #[test]
-#[ignore = "long run (about a minute in release); see BENCHMARKS.md"]
+#[ignore = "long run (3 to 11 minutes in release on 2 cores); see BENCHMARKS.md"]
 fn long_run() {
     let seed = env_u64("UAVTRACK_FUZZ_SEED", 1);
     let n = env_u64("UAVTRACK_FUZZ_ITERS", 1_000_000);
