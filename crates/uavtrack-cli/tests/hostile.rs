@@ -329,3 +329,34 @@ fn no_acceleration_and_no_bank_allowed() {
         &[],
     );
 }
+
+#[test]
+fn anisotropic_sensors() {
+    // Along-LOS std 1e-3 m next to an across-LOS std of metres: valid.
+    every_solver(
+        "aniso-valid",
+        &[(
+            "bank_max_deg = 5.0",
+            "bank_max_deg = 5.0\n[uav.sensor]\nrange_noise = 0\nbearing_noise = 0.0314\nfloor = 1e-3",
+        )],
+        &[],
+    );
+    // A ratio of 1e25 would lose R's smaller eigenvalue to rounding: exit 2
+    // naming uav[0].sensor (checked by `check` for every solver).
+    let path = scenario(
+        "aniso-refused",
+        &[(
+            "bank_max_deg = 5.0",
+            "bank_max_deg = 5.0\n[uav.sensor]\nrange_noise = 0\nbearing_noise = 1e12\nfloor = 1e-12",
+        )],
+    );
+    let o = run(&[
+        "plan",
+        "--scenario",
+        path.to_str().unwrap(),
+        "--solver",
+        "local",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("uav[0].sensor: the ratio"));
+}

@@ -47,10 +47,14 @@
 //! 1e9 m are 2.6 times the Earth–Moon distance); they exist to turn
 //! overflow into an input error, not to judge what is plausible.
 //!
-//! Ill-conditioning is a different matter: with a noise of 1e-12 next to a
-//! prior of 1e12 the Kalman update loses every digit. Such scenarios are
-//! valid input; a solver that meets a non-finite number there reports a
-//! numerical error, not an input error.
+//! One conditioning limit is checked too: the ratio of a sensor's two
+//! standard deviations over the slant ranges the horizon can reach
+//! ([`MAX_SENSOR_ANISOTROPY`]), because `R` is formed and inverted with a
+//! cancellation that would otherwise return a zero or negative eigenvalue.
+//! Other ill-conditioning is valid input: a prior of 1e12 next to a sensor
+//! noise of 1e-12 loses digits in the Kalman update but stays finite (the
+//! CLI's `tests/hostile.rs` runs every solver on it); a solver that meets a
+//! non-finite number reports a numerical error, not an input error.
 
 /// Largest horizon `H` (steps), from the scenario's `horizon` or an override
 /// ([`crate::Scenario::with_horizon`], the CLI's `--horizon`).
@@ -127,6 +131,15 @@ pub const MAX_STD: f64 = 1e12;
 /// Largest `process_noise`, `range_noise`, `bearing_noise` and `floor`
 /// (each may be 0).
 pub const MAX_NOISE: f64 = 1e12;
+
+/// Largest ratio of a sensor's two standard deviations, `max(σ_a/σ_c,
+/// σ_c/σ_a)`, over every slant range the horizon can reach (from the
+/// altitude to the farthest target the UAV can be from after `H` steps at
+/// `speed_max`). `R = σ_c² I + (σ_a² − σ_c²) d dᵀ/ρ²` and its determinant
+/// are computed with a cancellation whose relative error is about
+/// `ε (σ_a/σ_c)²`; at 1e6 the smaller eigenvalue keeps about four digits,
+/// beyond 1e8 it may come out zero or negative.
+pub const MAX_SENSOR_ANISOTROPY: f64 = 1e6;
 
 /// Smallest measurement standard deviation a sensor may reach,
 /// `floor + min(range_noise, bearing_noise) · altitude` (m): `R` stays

@@ -46,7 +46,8 @@ impl Scenario {
 
     /// Replaces the horizon (the `--horizon` override), checked against
     /// the same limits as the file's `horizon` ([`limits::MAX_HORIZON`],
-    /// [`limits::MAX_PAIR_STEPS`]).
+    /// [`limits::MAX_PAIR_STEPS`], and [`limits::MAX_SENSOR_ANISOTROPY`]
+    /// over the ranges the longer horizon reaches).
     pub fn with_horizon(mut self, horizon: usize) -> Result<Self, InputError> {
         if horizon == 0 {
             return Err(InputError::new("horizon", "must be >= 1, got 0"));
@@ -55,7 +56,11 @@ impl Scenario {
             return Err(InputError::new("horizon", parse::horizon_message(horizon)));
         }
         parse::check_pair_steps(horizon, self.problem.uavs.len(), self.problem.targets.len())?;
-        self.problem.horizon = horizon;
+        let old = std::mem::replace(&mut self.problem.horizon, horizon);
+        if let Err(e) = parse::check_sensor_conditioning(&self.problem) {
+            self.problem.horizon = old;
+            return Err(e);
+        }
         Ok(self)
     }
 }

@@ -603,18 +603,51 @@ pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
         }
     };
 
-    Ok(Scenario {
-        name,
-        problem: Problem {
-            dt,
-            horizon,
-            gravity,
-            objective,
-            discrete,
-            uavs,
-            targets,
-        },
-    })
+    let problem = Problem {
+        dt,
+        horizon,
+        gravity,
+        objective,
+        discrete,
+        uavs,
+        targets,
+    };
+    check_sensor_conditioning(&problem)?;
+    Ok(Scenario { name, problem })
+}
+
+/// Checks every sensor's std ratio against [`MAX_SENSOR_ANISOTROPY`] at
+/// the nearest (the altitude) and the farthest slant range the horizon can
+/// reach; the ratio is monotone in between. The error names `uav[j].sensor`.
+pub(super) fn check_sensor_conditioning(p: &Problem) -> Result<(), InputError> {
+    let reach = p.dt * p.horizon as f64;
+    for (j, u) in p.uavs.iter().enumerate() {
+        let far = p
+            .targets
+            .iter()
+            .map(|t| {
+                let d = ((t.mean[0] - u.state.x).powi(2) + (t.mean[1] - u.state.y).powi(2)).sqrt();
+                d + (u.limits.speed_max + t.mean[2].hypot(t.mean[3])) * reach
+            })
+            .fold(0.0, f64::max);
+        let h = u.altitude;
+        for rho in [h, far.hypot(h)] {
+            let (sa, sc) = u.sensor.sigmas(rho);
+            let ratio = (sa / sc).max(sc / sa);
+            if ratio > MAX_SENSOR_ANISOTROPY {
+                return Err(InputError::new(
+                    format!("uav[{j}].sensor"),
+                    format!(
+                        "the ratio of the along- and across-line-of-sight stds reaches {} at a slant range of {} m; it must be <= {} (scenario::limits::MAX_SENSOR_ANISOTROPY) so that the measurement covariance keeps its smaller eigenvalue (raise floor or bring range_noise and bearing_noise closer)",
+                        num(ratio),
+                        num(rho),
+                        num(MAX_SENSOR_ANISOTROPY)
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The message for a horizon above [`MAX_HORIZON`].

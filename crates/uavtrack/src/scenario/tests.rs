@@ -181,6 +181,12 @@ fn every_limit_is_an_error_naming_the_key_and_the_limit() {
             "name",
             "control characters",
         ),
+        (
+            "bank_max_deg = 5.0",
+            "bank_max_deg = 5.0\n[uav.sensor]\nrange_noise = 0\nbearing_noise = 1e12\nfloor = 1e-12",
+            "uav[0].sensor",
+            "MAX_SENSOR_ANISOTROPY",
+        ),
     ];
     for (from, to, key, needle) in cases {
         assert!(base.contains(from), "{from}");
