@@ -6,8 +6,11 @@
 //! `uav[0].speed_min: must be > 0, got 0`. Angles are degrees in the file,
 //! radians in the returned [`Problem`].
 
+pub mod limits;
 mod parse;
 pub mod presets;
+
+pub(crate) use parse::num as parse_num;
 
 use crate::error::InputError;
 use crate::problem::Problem;
@@ -41,12 +44,23 @@ impl Scenario {
         Self::from_toml_str(text)
     }
 
-    /// Replaces the horizon (the `--horizon` override).
+    /// Replaces the horizon (the `--horizon` override), checked against
+    /// the same limits as the file's `horizon` ([`limits::MAX_HORIZON`],
+    /// [`limits::MAX_PAIR_STEPS`], and [`limits::MAX_SENSOR_ANISOTROPY`]
+    /// over the ranges the longer horizon reaches).
     pub fn with_horizon(mut self, horizon: usize) -> Result<Self, InputError> {
         if horizon == 0 {
             return Err(InputError::new("horizon", "must be >= 1, got 0"));
         }
-        self.problem.horizon = horizon;
+        if horizon > limits::MAX_HORIZON {
+            return Err(InputError::new("horizon", parse::horizon_message(horizon)));
+        }
+        parse::check_pair_steps(horizon, self.problem.uavs.len(), self.problem.targets.len())?;
+        let old = std::mem::replace(&mut self.problem.horizon, horizon);
+        if let Err(e) = parse::check_sensor_conditioning(&self.problem) {
+            self.problem.horizon = old;
+            return Err(e);
+        }
         Ok(self)
     }
 }
