@@ -56,11 +56,8 @@ impl Scenario {
             return Err(InputError::new("horizon", parse::horizon_message(horizon)));
         }
         parse::check_pair_steps(horizon, self.problem.uavs.len(), self.problem.targets.len())?;
-        let old = std::mem::replace(&mut self.problem.horizon, horizon);
-        if let Err(e) = parse::check_sensor_conditioning(&self.problem) {
-            self.problem.horizon = old;
-            return Err(e);
-        }
+        self.problem.horizon = horizon;
+        parse::check_sensor_conditioning(&self.problem)?;
         Ok(self)
     }
 }
