@@ -448,33 +448,45 @@ fn huge_horizon_flag_is_refused() {
             "--solver",
             "local",
         ],
-        "horizon: must be <= 100000",
+        "horizon: must be <= 1000",
     );
-    assert_refused(&["evaluate", "--horizon", "100001"], "MAX_HORIZON");
-    // The largest horizon is served by the objective (here 6e5 pair-steps).
+    assert_refused(&["evaluate", "--horizon", "1001"], "MAX_HORIZON");
+    // The largest horizon is served by the objective.
     let r = run(&[
         "evaluate",
         "--preset",
         "team",
         "--horizon",
-        "100000",
+        "1000",
         "--json",
     ]
     .map(String::from));
     assert!(check(&r).is_none() && r.code == Some(0), "{}", r.stderr);
 }
 
-/// Bug (solver/qn.rs, not the scenario's): the `pqn` local algorithm keeps
-/// two dense `n × n` matrices (`n = 2 H n_uav`); at the largest horizon,
-/// `plan --horizon 100000 --solver local` asks for 1.28e12 bytes and aborts
-/// ("memory allocation failed", SIGABRT) instead of refusing the size with
-/// exit 2 naming `--algorithm` or `horizon`. (A horizon of a few thousand
-/// allocates gigabytes without aborting.)
+/// Regression: the `pqn` local algorithm keeps two dense `n × n` matrices
+/// (`n = 2 H n_uav`); at a horizon of 100000 `plan --solver local` asked for
+/// 1.28e12 bytes and aborted. The one horizon limit (`limits::MAX_HORIZON`)
+/// keeps the model within a few hundred MB, and the largest horizon is
+/// served within its time limit.
 #[test]
-#[ignore = "bug: pqn allocates 16 n^2 bytes without a size check (solver/qn.rs)"]
-fn pqn_refuses_a_horizon_it_cannot_serve() {
+fn pqn_serves_the_largest_horizon() {
     let r = run(&["plan", "--horizon", "100000", "--solver", "local", "--json"].map(String::from));
-    assert!(check(&r).is_none(), "{}", check(&r).unwrap());
+    assert!(check(&r).is_none() && r.code == Some(2), "{}", r.stderr);
+    let r = run(&[
+        "plan",
+        "--preset",
+        "team",
+        "--horizon",
+        "1000",
+        "--solver",
+        "local",
+        "--time-limit",
+        "1",
+        "--json",
+    ]
+    .map(String::from));
+    assert!(check(&r).is_none() && r.code == Some(0), "{}", r.stderr);
 }
 
 /// Regression: a scenario with `pos_std = 1e300` passed parsing and

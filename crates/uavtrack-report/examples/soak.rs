@@ -6,7 +6,6 @@
 //! (defaults 1000000, 100000, prune-a, 6).
 
 use uavtrack::Scenario;
-use uavtrack::planners;
 use uavtrack_report::experiments::config;
 use uavtrack_report::soak::{SoakSettings, soak};
 
@@ -17,7 +16,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let solver = a.get(2).cloned().unwrap_or_else(|| "prune-a".into());
     let h: usize = a.get(3).map_or(Ok(6), |s| s.parse())?;
     let problem = Scenario::preset("paper")?.with_horizon(h)?.problem;
-    let planner = planners::build(&config(&solver, 1))?;
+    let mut planner = config(&solver, 1).build()?;
     let settings = SoakSettings {
         steps,
         every,
@@ -31,7 +30,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "| step | elapsed s | µs / step (interval) | RSS KiB | max abs(P − Pᵀ) | min eig P | mean error m | error m | finite |"
     );
     println!("|---|---|---|---|---|---|---|---|---|");
-    let res = soak(&problem, planner.as_ref(), &settings, &mut |c| {
+    let res = soak(&problem, planner.as_mut(), &settings, &mut |c| {
         println!(
             "| {} | {:.1} | {:.1} | {} | {:.3e} | {:.4e} | {:.3} | {:.3} | {} |",
             c.step,

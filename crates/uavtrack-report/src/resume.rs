@@ -509,7 +509,7 @@ mod tests {
     fn a_subset_of_runs_gives_the_study_s_rows() {
         use uavtrack::sim::{MonteCarloSettings, SimSettings, monte_carlo, monte_carlo_runs};
         let problem = crate::experiments::paper_problem(4).unwrap();
-        let planner = uavtrack::planners::build(&crate::experiments::config("prune-a", 1)).unwrap();
+        let planner = crate::experiments::config("prune-a", 1).build().unwrap();
         let settings = MonteCarloSettings {
             runs: 6,
             sim: SimSettings {

@@ -140,7 +140,7 @@ impl Acc {
 /// taken (for progress).
 pub fn soak(
     initial: &Problem,
-    planner: &dyn Planner,
+    planner: &mut dyn Planner,
     settings: &SoakSettings,
     on_checkpoint: &mut dyn FnMut(&Checkpoint),
 ) -> Result<SoakResult, ReportError> {
@@ -193,25 +193,24 @@ pub fn soak(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use uavtrack::planners;
-    use uavtrack::sim::{SimSettings, simulate_seeded};
+        use uavtrack::sim::{SimSettings, simulate_seeded};
 
     #[test]
     fn the_soak_loop_is_the_simulation_loop() {
         let problem = crate::experiments::paper_problem(4).unwrap();
-        let planner = planners::build(&crate::experiments::config("prune-a", 1)).unwrap();
+        let mut planner = crate::experiments::config("prune-a", 1).build().unwrap();
         let sim = SimSettings {
             steps: 25,
             warm_start: true,
         };
-        let run = simulate_seeded(&problem, planner.as_ref(), &sim, 7).unwrap();
+        let run = simulate_seeded(&problem, planner.as_mut(), &sim, 7).unwrap();
         let s = SoakSettings {
             steps: 25,
             every: 5,
             seed: 7,
             warm_start: true,
         };
-        let res = soak(&problem, planner.as_ref(), &s, &mut |_| {}).unwrap();
+        let res = soak(&problem, planner.as_mut(), &s, &mut |_| {}).unwrap();
         assert_eq!(res.checkpoints.len(), 5);
         let last = res.last().unwrap();
         assert_eq!(last.step, 25);

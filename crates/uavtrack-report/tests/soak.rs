@@ -4,20 +4,19 @@
 //! loop keeps summaries, not step records). The 10⁶-step run is in
 //! BENCHMARKS.md (`cargo run --release -p uavtrack-report --example soak`).
 
-use uavtrack::planners;
 use uavtrack_report::experiments::{config, paper_problem};
 use uavtrack_report::soak::{SoakSettings, soak};
 
 #[test]
 fn ten_thousand_steps_stay_finite_spd_and_flat() {
     let problem = paper_problem(6).unwrap();
-    let planner = planners::build(&config("prune-a", 1)).unwrap();
+    let mut planner = config("prune-a", 1).build().unwrap();
     let settings = SoakSettings {
         steps: 10_000,
         every: 1_000,
         ..SoakSettings::default()
     };
-    let res = soak(&problem, planner.as_ref(), &settings, &mut |_| {}).unwrap();
+    let res = soak(&problem, planner.as_mut(), &settings, &mut |_| {}).unwrap();
     assert_eq!(res.checkpoints.len(), 10);
     for c in &res.checkpoints {
         assert!(c.finite, "step {}: a non-finite state", c.step);

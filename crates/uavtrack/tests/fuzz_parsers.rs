@@ -457,7 +457,7 @@ fn the_issue_examples_are_input_errors() {
             .unwrap_err();
     assert_eq!(
         e.to_string(),
-        "horizon: must be <= 100000 (scenario::limits::MAX_HORIZON), got 4611686018427387904"
+        "horizon: must be <= 1000 (scenario::limits::MAX_HORIZON), got 4611686018427387904"
     );
     let e = Scenario::preset("paper")
         .unwrap()

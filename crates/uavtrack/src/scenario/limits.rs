@@ -3,7 +3,7 @@
 //! The parser ([`crate::Scenario::from_toml_str`]) and the plan parser
 //! ([`crate::Plan::from_json_str`]) check these before any work starts; a
 //! value outside them is an [`crate::InputError`] naming the key and the
-//! limit, e.g. `horizon: must be <= 100000, got 4611686018427387904`.
+//! limit, e.g. `horizon: must be <= 1000, got 4611686018427387904`.
 //!
 //! # Sizes
 //!
@@ -22,7 +22,7 @@
 //! compute:
 //!
 //! - ground positions start within `|x|, |y| <= MAX_POSITION` (1e9 m) and move
-//!   at most `MAX_SPEED · MAX_DT · MAX_HORIZON` = 1e13 m, so every offset and
+//!   at most `MAX_SPEED · MAX_DT · MAX_HORIZON` = 1e11 m, so every offset and
 //!   slant range `ρ` is below 3e13 m;
 //! - measurement standard deviations `σ = floor + noise · ρ` are then below
 //!   `1e12 + 1e12 · 3e13 ≈ 3e25` m, so `R` entries stay below 1e51 and
@@ -57,8 +57,9 @@
 //! non-finite number reports a numerical error, not an input error.
 
 /// Largest horizon `H` (steps), from the scenario's `horizon` or an override
-/// ([`crate::Scenario::with_horizon`], the CLI's `--horizon`).
-pub const MAX_HORIZON: usize = 100_000;
+/// ([`crate::Scenario::with_horizon`], the CLI's `--horizon`): the one limit
+/// of [`crate::limits::MAX_HORIZON`] (the local solver's dense model).
+pub const MAX_HORIZON: usize = crate::limits::MAX_HORIZON;
 
 /// Largest number of `[[uav]]` tables.
 pub const MAX_UAVS: usize = 1_000;

@@ -88,7 +88,7 @@ fn errors_name_the_key() {
 fn every_limit_is_an_error_naming_the_key_and_the_limit() {
     let base = presets::toml("team").unwrap();
     let cases: &[(&str, &str, &str, &str)] = &[
-        ("horizon = 10", "horizon = 100001", "horizon", "<= 100000"),
+        ("horizon = 10", "horizon = 1001", "horizon", "<= 1000"),
         ("dt = 1.0", "dt = 1e-7", "dt", ">= 1e-6"),
         ("dt = 1.0", "dt = 1e5", "dt", "<= 10000"),
         ("gravity = 9.81", "gravity = 1e4", "gravity", "<= 1000"),
@@ -196,7 +196,7 @@ fn every_limit_is_an_error_naming_the_key_and_the_limit() {
     }
     // The values at the limits are accepted.
     for (from, to) in [
-        ("horizon = 10", "horizon = 100000"),
+        ("horizon = 10", "horizon = 1000"),
         ("dt = 1.0", "dt = 1e4"),
         ("x = 0.0", "x = -1e9"),
         ("bank_max_deg = 5.0", "bank_max_deg = 89.99"),
