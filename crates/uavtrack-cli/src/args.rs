@@ -89,7 +89,7 @@ pub fn load_plan(path: &std::path::Path, scenario: &Scenario) -> anyhow::Result<
 /// Solver selection and options (shared by `plan`, `simulate`, `montecarlo`).
 #[derive(Debug, Clone, clap::Args)]
 pub struct PlannerArgs {
-    /// Solver: local, multistart, tree, prune-a, prune-b, beam, hybrid.
+    /// Solver: local, multistart, tree, prune-a, prune-b, beam, hybrid, global.
     #[arg(long, default_value = "multistart", value_name = "NAME")]
     pub solver: String,
     /// Local algorithm of the continuous solvers: pqn (projected quasi-Newton),
@@ -117,6 +117,12 @@ pub struct PlannerArgs {
     /// Discrete leaves refined by `hybrid`.
     #[arg(long, default_value_t = 5, value_name = "L")]
     pub seeds: usize,
+    /// Target relative gap of `global` ((objective - lower_bound) / objective).
+    #[arg(long, default_value_t = 1e-4, value_name = "G")]
+    pub gap: f64,
+    /// Wall-clock limit of one planning call (s); honoured by `global`.
+    #[arg(long, value_name = "SECONDS")]
+    pub time_limit: Option<f64>,
 }
 
 impl PlannerArgs {
@@ -136,6 +142,18 @@ impl PlannerArgs {
                 BadInput::new(format!("--weight: must be in [0, 1], got {}", self.weight)).into(),
             );
         }
+        if !(self.gap.is_finite() && (0.0..1.0).contains(&self.gap)) {
+            return Err(
+                BadInput::new(format!("--gap: must be in [0, 1), got {}", self.gap)).into(),
+            );
+        }
+        if let Some(t) = self.time_limit {
+            if !(t.is_finite() && t > 0.0) {
+                return Err(
+                    BadInput::new(format!("--time-limit: must be > 0 seconds, got {t}")).into(),
+                );
+            }
+        }
         let mut cfg = PlannerConfig {
             solver: self.solver.clone(),
             algorithm: self.algorithm.clone(),
@@ -145,6 +163,8 @@ impl PlannerArgs {
             weight: self.weight,
             tree_method: self.tree_method.clone(),
             hybrid_seeds: self.seeds,
+            gap: self.gap,
+            time_limit: self.time_limit,
             ..PlannerConfig::default()
         };
         if let Some(b) = self.node_budget {

@@ -168,6 +168,15 @@ impl PlanReport<'_> {
             o.iterations,
             o.evaluations
         );
+        if let (Some(lb), Some(gap)) = (
+            o.details.get("lower_bound").and_then(Value::as_f64),
+            o.details.get("gap").and_then(Value::as_f64),
+        ) {
+            let _ = writeln!(
+                s,
+                "bound      {lb:.6}  (proven lower bound over all continuous controls; gap {gap:.3e})"
+            );
+        }
         s.push('\n');
         s.push_str(&step_table(&o.plan, &self.step_costs));
         if let Some(Value::Array(starts)) = o.details.get("starts") {

@@ -8,7 +8,7 @@ use crate::planner::Planner;
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlannerConfig {
     /// Solver name: `local`, `multistart`, `tree`, `prune-a`, `prune-b`,
-    /// `beam`, `hybrid`.
+    /// `beam`, `hybrid`, `global`.
     pub solver: String,
     /// Local algorithm name (`panoc`, ...).
     pub algorithm: String,
@@ -29,6 +29,10 @@ pub struct PlannerConfig {
     pub tree_method: String,
     /// Discrete leaves refined by the `hybrid` solver (its `L`).
     pub hybrid_seeds: usize,
+    /// Target relative gap of the `global` solver.
+    pub gap: f64,
+    /// Wall-clock limit (s) of the `global` solver's search.
+    pub time_limit: Option<f64>,
 }
 
 impl Default for PlannerConfig {
@@ -43,6 +47,8 @@ impl Default for PlannerConfig {
             node_budget: 50_000_000,
             tree_method: "bnb".into(),
             hybrid_seeds: 5,
+            gap: 1e-4,
+            time_limit: None,
         }
     }
 }
@@ -56,6 +62,7 @@ pub const SOLVERS: &[&str] = &[
     "prune-b",
     "beam",
     "hybrid",
+    "global",
 ];
 
 /// Builds the planner named by `cfg.solver`.
@@ -137,6 +144,31 @@ pub fn build(cfg: &PlannerConfig) -> Result<Box<dyn Planner>, InputError> {
             Ok(Box::new(crate::search::planners::HybridPlanner {
                 settings,
             }))
+        }
+        "global" => {
+            let time_limit = match cfg.time_limit {
+                Some(t) if t.is_finite() && t > 0.0 => Some(std::time::Duration::from_secs_f64(t)),
+                Some(t) => {
+                    return Err(InputError::new(
+                        "time_limit",
+                        format!("must be finite and > 0, got {t}"),
+                    ));
+                }
+                None => None,
+            };
+            let settings = crate::solver::global::GlobalSettings {
+                gap: cfg.gap,
+                time_limit,
+                seed: cfg.seed,
+                root_starts: cfg.starts,
+                local: crate::solver::LocalSettings {
+                    algorithm: cfg.algorithm.parse()?,
+                    ..Default::default()
+                },
+                ..Default::default()
+            };
+            settings.validate()?;
+            Ok(Box::new(crate::solver::global::GlobalPlanner { settings }))
         }
         other => Err(InputError::new(
             "solver",

@@ -8,6 +8,11 @@ pub const PRESETS: &[(&str, &str, &str)] = &[
         include_str!("presets/paper.toml"),
     ),
     (
+        "paper-hard",
+        "1 UAV, 1 target behind it, 30 deg bank limit: local optima far apart",
+        include_str!("presets/paper-hard.toml"),
+    ),
+    (
         "team",
         "2 UAVs, 3 targets, H = 10: fusion across UAVs",
         include_str!("presets/team.toml"),

@@ -17,6 +17,7 @@
 //!   starts, in parallel, deterministic whatever the thread count;
 //! * [`planner`] — the `local` and `multistart` [`crate::Planner`]s.
 
+pub mod global;
 pub mod local;
 pub mod multistart;
 pub mod panoc;

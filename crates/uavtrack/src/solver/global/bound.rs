@@ -1,0 +1,398 @@
+//! Lower bounds of `J` over a box of controls, valid in floating point.
+//!
+//! A node of the search is a box `[ℓ, υ]` of the flat control vector
+//! (accelerations and banks of every UAV and step). Its bound is built from
+//! three components, each tested on its own in `tests.rs`:
+//!
+//! **1. Reachable sets of positions.** Per UAV, interval arithmetic on the
+//! kinematics (spec §1): the speed interval `[V⁻_k, V⁺_k]` is exact
+//! (`V_{k+1} = clamp(V_k + a_k T)` is monotone in both arguments), the
+//! heading interval follows
+//! `θ_{k+1} ∈ θ_k + g T [tan φ⁻_k, tan φ⁺_k] ⊗ [1/V⁺_k, 1/V⁻_k]`, and every
+//! step's displacement `V_k T u(θ_k)` (`u(θ) = (cos θ, sin θ)`) lies in the
+//! disc of centre `V̂ T u(θ̂)` and radius `T (ΔV + V̂ · 2 sin(min(w, π)/2))`
+//! (`V̂, ΔV` the mid-point and half-width of the speed interval, `θ̂, w`
+//! those of the heading interval): `|V u(θ) − V̂ u(θ̂)| ≤ |V − V̂| + V̂
+//! |u(θ) − u(θ̂)|`. The position at step `k` lies in the Minkowski sum of
+//! these discs — a disc `(c_k, r_k)`. At step 1 the disc is a point.
+//!
+//! **2. Information bound.** Over a disc at ground distance at least
+//! `D⁻ = |p − c| − r` from the target's nominal position `p`, every
+//! `R⁻¹` is dominated in Loewner order by the matrix `U` of
+//! [`info_bound`] (the derivation is the one of `search::bound`: the two
+//! eigenvalues of `R⁻¹` are largest at the smallest distance, and the
+//! direction UAV → target lies in a cone of half-angle `asin(r / |p − c|)`).
+//! The fused information of all UAVs is at most `Σ_j U_j`.
+//!
+//! **3. Monotone covariance recursion.** `Φ(P, W) = ((F P Fᵀ + Q)⁻¹ +
+//! Gᵀ W G)⁻¹` is monotone in `P` and antitone in `W`, and `c` is monotone:
+//! with `P̲_0 = P_0` and `P̲_k = Φ(P̲_{k−1}, Σ_j U_{j,k})`, every plan in
+//! the box has `c(P_k) ≥ c(P̲_k)` at every step, so `Σ_k c(P̲_k) ≤ J`.
+//!
+//! # Floating point
+//!
+//! Every component is made valid for the exact (real-number) `J` by a
+//! margin that dominates the rounding of its own computation:
+//!
+//! * positions: each disc radius is enlarged by `10⁻⁹ (1 + |c_k| + r_k)`
+//!   per step (the accumulated rounding of the centre, of `sin_cos` and of
+//!   the interval end-points is below `10⁻¹²` m for any position below
+//!   `10⁶` m), and the distance to the target by a further
+//!   `10⁻⁹ (1 + |p − c|)`;
+//! * information: `U` is enlarged by `10⁻¹² tr(U) I` (its entries are
+//!   computed to a few ulps of `tr U`);
+//! * `R = W⁻¹` is computed and scaled by `1 − 64 ε κ²` (`κ = tr² / det ≥`
+//!   the condition number of `W`, `ε` the machine epsilon) — a first-order
+//!   bound of the error of the adjugate inverse with a factor ≥ 8 to
+//!   spare — or replaced by the always smaller `I / tr(W)` when that
+//!   factor would not be positive;
+//! * each Kalman step's result is lowered by `δ I`,
+//!   `δ = ε m (256 + 16 (1 + T)² + 128 κ_S²)` with `m` the largest
+//!   diagonal entry of the prior and `κ_S = tr² / det` of the innovation
+//!   covariance `S`: a first-order bound of the error of the packed
+//!   update (the gain carries the relative error `≈ κ_S ε` of `S⁻¹`, times
+//!   `|P Gᵀ| |S⁻¹| |G P| ≤ 2 κ_S m` per entry; the prediction adds at
+//!   most `16 (1 + T)² ε m`), times 4 for the spectral norm, with a
+//!   factor ≥ 4 to spare; since the recursion is monotone, lowering every
+//!   step keeps every later step a lower bound;
+//! * the sum of the per-step costs is scaled by `1 − 4 n ε` (`n` terms).
+//!
+//! Where a value would be non-finite or a prior not positive definite, the
+//! bound of that step falls back to 0 (trivially valid).
+
+use crate::filter::{ObjectiveKind, Sym4};
+use crate::model::{SensorParams, UavLimits, UavState};
+use crate::problem::Problem;
+use nalgebra::Vector2;
+
+const EPS: f64 = f64::EPSILON;
+
+/// Relative enlargement of every position disc per step (module docs).
+const POSITION_MARGIN: f64 = 1e-9;
+
+/// Relative enlargement of every information bound (module docs).
+const INFO_MARGIN: f64 = 1e-12;
+
+/// A disc of UAV positions: centre and radius (m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Disc {
+    /// Centre.
+    pub centre: Vector2<f64>,
+    /// Radius (≥ 0), margins included.
+    pub radius: f64,
+}
+
+#[derive(Debug, Clone)]
+struct UavData {
+    init: UavState,
+    limits: UavLimits,
+    altitude: f64,
+    sensor: SensorParams,
+}
+
+#[derive(Debug, Clone)]
+struct TargetData {
+    q: Sym4,
+    p0: Sym4,
+    positions: Vec<Vector2<f64>>,
+}
+
+/// A deliberately wrong bound component, for the tests that check that the
+/// soundness tests can fail.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(not(test), allow(dead_code))]
+pub(crate) enum Fault {
+    /// Multiply every information bound by this factor (< 1: too little
+    /// information, so too high a bound).
+    InfoScale(f64),
+    /// Shrink every reachable disc to its centre.
+    PointDiscs,
+}
+
+/// Evaluator of node bounds for one problem (data copied once).
+#[derive(Debug, Clone)]
+pub struct BoxBound {
+    h: usize,
+    dt: f64,
+    g: f64,
+    kind: ObjectiveKind,
+    uavs: Vec<UavData>,
+    targets: Vec<TargetData>,
+    fault: Option<Fault>,
+    // --- workspace ---
+    discs: Vec<Disc>,
+    info: Vec<[f64; 3]>,
+}
+
+impl BoxBound {
+    /// The evaluator of `problem`.
+    pub fn new(problem: &Problem) -> Self {
+        let h = problem.horizon;
+        let nu = problem.uavs.len();
+        let nt = problem.targets.len();
+        Self {
+            h,
+            dt: problem.dt,
+            g: problem.gravity,
+            kind: problem.objective,
+            uavs: problem
+                .uavs
+                .iter()
+                .map(|u| UavData {
+                    init: u.state,
+                    limits: u.limits,
+                    altitude: u.altitude,
+                    sensor: u.sensor,
+                })
+                .collect(),
+            targets: (0..nt)
+                .map(|i| {
+                    let m = problem.target_model(i);
+                    TargetData {
+                        q: Sym4::from_matrix(&m.q),
+                        p0: Sym4::from_matrix(&problem.targets[i].cov),
+                        positions: problem.nominal_positions(i),
+                    }
+                })
+                .collect(),
+            fault: None,
+            discs: vec![
+                Disc {
+                    centre: Vector2::zeros(),
+                    radius: 0.0
+                };
+                nu * h
+            ],
+            info: vec![[0.0; 3]; nt * h],
+        }
+    }
+
+    #[cfg_attr(not(test), allow(dead_code))]
+    pub(crate) fn with_fault(mut self, fault: Fault) -> Self {
+        self.fault = Some(fault);
+        self
+    }
+
+    /// Horizon `H`.
+    pub fn horizon(&self) -> usize {
+        self.h
+    }
+
+    /// Number of per-step terms of a bound (`H · n_targets`).
+    pub fn n_terms(&self) -> usize {
+        self.h * self.targets.len()
+    }
+
+    /// The reachable discs of UAV `j` at steps `1..=H` (index `k − 1`) for
+    /// the box `[lo, hi]` (flat control layout), margins included.
+    pub fn discs(&mut self, j: usize, lo: &[f64], hi: &[f64]) -> &[Disc] {
+        self.propagate(j, lo, hi);
+        &self.discs[j * self.h..(j + 1) * self.h]
+    }
+
+    /// Interval propagation of UAV `j` into `self.discs`.
+    fn propagate(&mut self, j: usize, lo: &[f64], hi: &[f64]) {
+        let (h, dt, g) = (self.h, self.dt, self.g);
+        let u = &self.uavs[j];
+        let lim = &u.limits;
+        let (mut vlo, mut vhi) = (u.init.speed, u.init.speed);
+        let (mut tlo, mut thi) = (u.init.heading, u.init.heading);
+        let mut c = Vector2::new(u.init.x, u.init.y);
+        let mut r = 0.0f64;
+        let point = self.fault == Some(Fault::PointDiscs);
+        for k in 0..h {
+            let i = (j * h + k) * 2;
+            // Position at step k + 1 from speed and heading at step k.
+            let th = 0.5 * (tlo + thi);
+            let w = (0.5 * (thi - tlo)).min(std::f64::consts::PI);
+            let (vh, dv) = (0.5 * (vlo + vhi), 0.5 * (vhi - vlo));
+            let (sn, cs) = th.sin_cos();
+            c += Vector2::new(cs, sn) * (vh * dt);
+            r += dt * (dv + vh * 2.0 * (0.5 * w).sin());
+            r += POSITION_MARGIN * (1.0 + c.norm() + r);
+            self.discs[j * h + k] = Disc {
+                centre: c,
+                radius: if point { 0.0 } else { r },
+            };
+            // Speed and heading at step k + 1.
+            let (tan_lo, tan_hi) = (lo[i + 1].tan(), hi[i + 1].tan());
+            let inc_lo = if tan_lo >= 0.0 {
+                tan_lo / vhi
+            } else {
+                tan_lo / vlo
+            };
+            let inc_hi = if tan_hi >= 0.0 {
+                tan_hi / vlo
+            } else {
+                tan_hi / vhi
+            };
+            tlo += g * dt * inc_lo;
+            thi += g * dt * inc_hi;
+            vlo = (vlo + lo[i] * dt).clamp(lim.speed_min, lim.speed_max);
+            vhi = (vhi + hi[i] * dt).clamp(lim.speed_min, lim.speed_max);
+        }
+    }
+
+    /// Lower bounds of `c(P_{i,k})` over the box `[lo, hi]`, written into
+    /// `terms[(k − 1) n_t + i]`; returns their sum, scaled for rounding
+    /// (module docs). Where `floor` is given (a parent's terms, valid for
+    /// every sub-box), each term is the larger of the two.
+    pub fn bound(
+        &mut self,
+        lo: &[f64],
+        hi: &[f64],
+        floor: Option<&[f64]>,
+        terms: &mut [f64],
+    ) -> f64 {
+        let (h, nt) = (self.h, self.targets.len());
+        debug_assert_eq!(terms.len(), h * nt);
+        for j in 0..self.uavs.len() {
+            self.propagate(j, lo, hi);
+        }
+        // Fused information bounds per (step, target).
+        self.info.iter_mut().for_each(|w| *w = [0.0; 3]);
+        for (j, u) in self.uavs.iter().enumerate() {
+            let h2 = u.altitude * u.altitude;
+            for k in 0..h {
+                let d = self.discs[j * h + k];
+                for (i, t) in self.targets.iter().enumerate() {
+                    let b = info_bound(&u.sensor, h2, t.positions[k] - d.centre, d.radius);
+                    let w = &mut self.info[k * nt + i];
+                    for (x, y) in w.iter_mut().zip(b) {
+                        *x += y;
+                    }
+                }
+            }
+        }
+        let scale = match self.fault {
+            Some(Fault::InfoScale(s)) => s,
+            _ => 1.0,
+        };
+        for (i, t) in self.targets.iter().enumerate() {
+            let mut p = t.p0;
+            let mut ok = true;
+            for k in 0..h {
+                let idx = k * nt + i;
+                let val = if ok {
+                    let mut w = self.info[idx];
+                    let tr = w[0] + w[2];
+                    w[0] += INFO_MARGIN * tr;
+                    w[2] += INFO_MARGIN * tr;
+                    for x in &mut w {
+                        *x *= scale;
+                    }
+                    match safe_step(&p, &w, self.dt, &t.q) {
+                        Some(next) => {
+                            p = next;
+                            p.cost(self.kind)
+                        }
+                        None => {
+                            ok = false;
+                            0.0
+                        }
+                    }
+                } else {
+                    0.0
+                };
+                let val = if val.is_finite() { val.max(0.0) } else { 0.0 };
+                terms[idx] = match floor {
+                    Some(f) => val.max(f[idx]),
+                    None => val,
+                };
+            }
+        }
+        let n = terms.len() as f64;
+        terms.iter().sum::<f64>() * (1.0 - 4.0 * (n + 1.0) * EPS)
+    }
+}
+
+/// One Kalman step `P̲' = Φ(P̲, W) − δ I` (module docs), or `None` when the
+/// prior is not positive definite or a value is non-finite.
+fn safe_step(p: &Sym4, w: &[f64; 3], dt: f64, q: &Sym4) -> Option<Sym4> {
+    let pp = p.predict(dt, q);
+    let m = [pp.0[0], pp.0[4], pp.0[7], pp.0[9]]
+        .iter()
+        .fold(0.0f64, |a, &b| a.max(b));
+    if !(pp.0[0] > 0.0 && pp.0[4] > 0.0 && pp.0[7] > 0.0 && pp.0[9] > 0.0) || !m.is_finite() {
+        return None;
+    }
+    // R = W⁻¹, made smaller than the exact inverse.
+    let tr = w[0] + w[2];
+    let det = w[0] * w[2] - w[1] * w[1];
+    if !(tr > 0.0 && det > 0.0 && tr.is_finite()) {
+        return None;
+    }
+    let kappa = tr * tr / det;
+    let shrink = 1.0 - 64.0 * EPS * kappa * kappa;
+    let r = if shrink > 0.5 && shrink.is_finite() {
+        let inv = shrink / det;
+        [w[2] * inv, -w[1] * inv, w[0] * inv]
+    } else {
+        let s = 1.0 / (tr * (1.0 + 1e-12));
+        [s, 0.0, s]
+    };
+    let s00 = pp.0[0] + r[0];
+    let s11 = pp.0[4] + r[2];
+    let s01 = pp.0[1] + r[1];
+    let sdet = s00 * s11 - s01 * s01;
+    if !(sdet > 0.0) {
+        return None;
+    }
+    let ks = (s00 + s11) * (s00 + s11) / sdet;
+    let delta = EPS * m * (256.0 + 16.0 * (1.0 + dt) * (1.0 + dt) + 128.0 * ks * ks);
+    let mut post = pp.update(r);
+    for d in [0, 4, 7, 9] {
+        post.0[d] -= delta;
+    }
+    if post.0.iter().all(|x| x.is_finite()) && delta.is_finite() {
+        Some(post)
+    } else {
+        None
+    }
+}
+
+/// Upper bound (packed `(w00, w01, w11)`, Loewner order) of `R⁻¹` of a
+/// sensor at altitude² `h2` over the UAV positions of a disc of radius `r`
+/// whose centre lies at offset `v = p_target − centre`.
+///
+/// With `d̂` the direction UAV → target, `R⁻¹ = a (I − d̂d̂ᵀ) + b d̂d̂ᵀ`,
+/// `a = 1/σ_c²`, `b = 1/λ_∥`, `λ_∥ = (σ_c² h² + σ_a² |d|²)/ρ²`. Both are
+/// largest at the smallest distance `D⁻ = max(|v| − r, 0)` (for `b` when
+/// `range_noise ≥ bearing_noise`; otherwise `λ_∥ ≥ σ_a²` is used). With
+/// the cone half-angle `γ = asin(r / |v|) < π/4`, `G₀ = (a⁺ + b⁺)/2`,
+/// `G₁ = (a⁺ − b⁺)/2` the bound is
+/// `U = u₁ v̂v̂ᵀ + u₂ (I − v̂v̂ᵀ)`, `u₁,₂ = G₀ + |G₁| sin 2γ ∓ G₁ cos 2γ`; for
+/// `γ ≥ π/4` it is `max(a⁺, b⁺) I`. The distance is lowered by
+/// `10⁻⁹ (1 + |v|)` against rounding, and the result is not yet enlarged
+/// by the information margin (see [`BoxBound::bound`]).
+pub fn info_bound(sensor: &SensorParams, h2: f64, v: Vector2<f64>, r: f64) -> [f64; 3] {
+    let dist2 = v.norm_squared();
+    let dist = dist2.sqrt();
+    let r = r + POSITION_MARGIN * (1.0 + dist);
+    let dmin = (dist - r).max(0.0);
+    let rho2 = dmin * dmin + h2;
+    let rho = rho2.sqrt();
+    let sc = sensor.floor + sensor.bearing_noise * rho;
+    let sa = sensor.floor + sensor.range_noise * rho;
+    let a = 1.0 / (sc * sc);
+    let b = if sensor.range_noise >= sensor.bearing_noise {
+        rho2 / (sc * sc * h2 + sa * sa * dmin * dmin)
+    } else {
+        1.0 / (sa * sa)
+    };
+    let r2 = r * r;
+    if 2.0 * r2 >= dist2 {
+        let m = a.max(b);
+        return [m, 0.0, m];
+    }
+    let sin_g2 = r2 / dist2;
+    let s2 = 2.0 * (sin_g2 * (1.0 - sin_g2)).sqrt();
+    let c2 = 1.0 - 2.0 * sin_g2;
+    let (g0, g1) = (0.5 * (a + b), 0.5 * (a - b));
+    let h0 = g0 + g1.abs() * s2;
+    let h1 = -g1 * c2;
+    let (u1, u2) = (h0 + h1, h0 - h1);
+    let (dx, dy) = (v.x / dist, v.y / dist);
+    let du = u1 - u2;
+    [u2 + du * dx * dx, du * dx * dy, u2 + du * dy * dy]
+}

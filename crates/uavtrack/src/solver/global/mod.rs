@@ -1,0 +1,730 @@
+//! A certified global optimum of the continuous problem: spatial
+//! branch-and-bound over the controls (`--solver global`).
+//!
+//! The problem is `min J(u)` over the box of controls (spec §3). The search
+//! keeps a set of open boxes that together cover every plan not yet
+//! excluded; each box carries a lower bound of `J` over it, valid in
+//! floating point ([`bound`]): reachable discs of positions from interval
+//! arithmetic on the kinematics, an information bound over each disc, and
+//! the monotone covariance recursion. The best incumbent plan comes from
+//!
+//! * the warm start (the closed loop's shifted plan) and the all-zero plan,
+//! * a multi-start of the local solver at the root
+//!   ([`GlobalSettings::root_starts`]),
+//! * the centre of every child box (one evaluation of `J` each), and
+//! * a local solve started at the centre of every
+//!   [`GlobalSettings::local_every`]-th expanded box.
+//!
+//! **Search.** Best bound first: the box with the smallest bound is split
+//! into [`GlobalSettings::children`] equal parts along the variable the
+//! [`Branching`] rule picks; a child whose bound reaches the incumbent is
+//! pruned. The proven lower bound is the smallest bound of the open boxes
+//! (or the incumbent, when none is left); the search stops with
+//! [`GlobalStatus::Optimal`] when the relative gap
+//! `(J_inc − lb) / J_inc` is at most [`GlobalSettings::gap`].
+//!
+//! **Parallelism and determinism.** Boxes are expanded in batches of
+//! [`GlobalSettings::batch`] best boxes; a batch's expansions run in
+//! parallel and depend only on their box, and their results are merged in
+//! order. The batch size, not the thread count, fixes the sequence of
+//! boxes, so the result is bit-identical for any number of threads unless
+//! a time limit stops the search.
+//!
+//! **Memory.** Every open box costs [`GlobalResult::bytes_per_node`]
+//! bytes; before each batch the search checks that the open set plus the
+//! batch's children stays within [`GlobalSettings::node_budget`] boxes and
+//! otherwise stops with [`GlobalStatus::NodeLimit`], returning its bound.
+
+pub mod bound;
+mod node;
+pub mod planner;
+
+pub use bound::{BoxBound, Disc, info_bound};
+pub use node::Branching;
+pub use planner::GlobalPlanner;
+
+use crate::error::{InputError, Result};
+use crate::objective::{NboObjective, Parametrization};
+use crate::problem::Problem;
+use crate::solver::local::{LocalSettings, LocalSolver};
+use crate::solver::multistart::{MultistartSettings, multistart};
+use node::Node;
+use rayon::prelude::*;
+use std::collections::BinaryHeap;
+use std::time::{Duration, Instant};
+
+/// Settings of the global solver. Every field has a documented default.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GlobalSettings {
+    /// Target relative gap `(J_inc − lb) / J_inc`. Default `1e-4`.
+    pub gap: f64,
+    /// Wall-clock limit of the search (checked before every box is
+    /// expanded); `None` (the default) for none.
+    pub time_limit: Option<Duration>,
+    /// Worker threads; `0` (the default) runs on the current rayon pool.
+    /// The result does not depend on it.
+    pub threads: usize,
+    /// Largest number of open boxes (the memory guard; a box takes
+    /// [`GlobalResult::bytes_per_node`] bytes). Default `1_000_000`.
+    pub node_budget: u64,
+    /// Largest number of boxes expanded; `None` (the default) for none.
+    pub max_nodes: Option<u64>,
+    /// Branching rule. Default [`Branching::Widest`].
+    pub branching: Branching,
+    /// Parts a box is split into (≥ 2). Default `2` (bisection).
+    pub children: usize,
+    /// Boxes expanded per batch (≥ 1; fixes the search order, see the
+    /// module docs). Default `16`.
+    pub batch: usize,
+    /// Starts of the root multi-start (0: none). Default `10`.
+    pub root_starts: usize,
+    /// Seed of the root multi-start. Default `1`.
+    pub seed: u64,
+    /// A local solve from the centre of every `local_every`-th expanded
+    /// box (0: never). Default `512`.
+    pub local_every: u64,
+    /// Settings of every local solve. Default [`LocalSettings::default`].
+    pub local: LocalSettings,
+}
+
+impl Default for GlobalSettings {
+    fn default() -> Self {
+        Self {
+            gap: 1e-4,
+            time_limit: None,
+            threads: 0,
+            node_budget: 1_000_000,
+            max_nodes: None,
+            branching: Branching::Widest,
+            children: 2,
+            batch: 16,
+            root_starts: 10,
+            seed: 1,
+            local_every: 512,
+            local: LocalSettings::default(),
+        }
+    }
+}
+
+impl GlobalSettings {
+    /// Checks every field.
+    pub fn validate(&self) -> Result<(), InputError> {
+        if !(self.gap.is_finite() && self.gap >= 0.0 && self.gap < 1.0) {
+            return Err(InputError::new(
+                "gap",
+                format!("must be finite and in [0, 1), got {}", self.gap),
+            ));
+        }
+        if self.time_limit.is_some_and(|t| t.is_zero()) {
+            return Err(InputError::new("time_limit", "must be > 0"));
+        }
+        if self.node_budget == 0 {
+            return Err(InputError::new("node_budget", "must be >= 1, got 0"));
+        }
+        if self.max_nodes == Some(0) {
+            return Err(InputError::new("max_nodes", "must be >= 1, got 0"));
+        }
+        if !(2..=64).contains(&self.children) {
+            return Err(InputError::new(
+                "children",
+                format!("must be in 2..=64, got {}", self.children),
+            ));
+        }
+        if self.batch == 0 {
+            return Err(InputError::new("batch", "must be >= 1, got 0"));
+        }
+        self.local.validate()
+    }
+}
+
+/// How the global search ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GlobalStatus {
+    /// The gap target was reached: the plan is certified within it.
+    Optimal,
+    /// The time limit (or deadline) stopped the search.
+    TimeLimit,
+    /// The node budget (open boxes) or the expansion limit stopped it.
+    NodeLimit,
+}
+
+impl GlobalStatus {
+    /// Name in JSON: `optimal`, `time_limit`, `node_limit`.
+    pub fn name(self) -> &'static str {
+        match self {
+            GlobalStatus::Optimal => "optimal",
+            GlobalStatus::TimeLimit => "time_limit",
+            GlobalStatus::NodeLimit => "node_limit",
+        }
+    }
+
+    /// The planner status ([`crate::SolveStatus`]); `NodeLimit` becomes
+    /// `IterationLimit`.
+    pub fn solve_status(self) -> crate::SolveStatus {
+        match self {
+            GlobalStatus::Optimal => crate::SolveStatus::Optimal,
+            GlobalStatus::TimeLimit => crate::SolveStatus::TimeLimit,
+            GlobalStatus::NodeLimit => crate::SolveStatus::IterationLimit,
+        }
+    }
+}
+
+/// One point of the bound history (the gap-against-time curve).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoundPoint {
+    /// Seconds since the start of the solve.
+    pub time_s: f64,
+    /// Boxes expanded so far.
+    pub nodes: u64,
+    /// Proven lower bound.
+    pub lower_bound: f64,
+    /// Incumbent `J`.
+    pub objective: f64,
+}
+
+impl BoundPoint {
+    /// Relative gap `(objective − lower_bound) / objective`.
+    pub fn gap(&self) -> f64 {
+        relative_gap(self.objective, self.lower_bound)
+    }
+}
+
+/// Statistics of a global solve.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct GlobalStats {
+    /// Boxes expanded (split).
+    pub nodes_expanded: u64,
+    /// Boxes created (children).
+    pub nodes_created: u64,
+    /// Children pruned (bound at or above the incumbent, or within the gap
+    /// target of it).
+    pub nodes_pruned: u64,
+    /// Largest number of open boxes.
+    pub max_open: u64,
+    /// Deepest box.
+    pub max_depth: u32,
+    /// Local solves (root multi-start included).
+    pub local_solves: u64,
+    /// Best `J` of the root multi-start (`NaN` without one).
+    pub root_objective: f64,
+    /// Bound of the root box.
+    pub root_bound: f64,
+    /// Time to the first incumbent.
+    pub time_to_first_incumbent: Duration,
+    /// Time to the final incumbent.
+    pub time_to_best_incumbent: Duration,
+    /// Wall-clock time of the solve.
+    pub time: Duration,
+    /// Bound and incumbent over time: a point at the start, at every
+    /// improvement of the incumbent, whenever the gap has shrunk by 5 %
+    /// since the last point, and at the end.
+    pub history: Vec<BoundPoint>,
+}
+
+/// Result of a global solve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GlobalResult {
+    /// The incumbent: flat controls inside the box.
+    pub x: Vec<f64>,
+    /// `J(x)`.
+    pub objective: f64,
+    /// Proven lower bound of `J` over every plan in the control box.
+    pub lower_bound: f64,
+    /// `(objective − lower_bound) / objective`.
+    pub gap: f64,
+    /// How the search ended.
+    pub status: GlobalStatus,
+    /// Node statistics and the bound history.
+    pub stats: GlobalStats,
+    /// Bytes of one open box (the unit of the node budget).
+    pub bytes_per_node: usize,
+}
+
+/// `(ub − lb) / ub` (absolute when `ub ≤ 0`, never negative).
+pub fn relative_gap(ub: f64, lb: f64) -> f64 {
+    let d = (ub - lb).max(0.0);
+    if ub > 0.0 { d / ub } else { d }
+}
+
+/// Per-thread workspace.
+struct Worker {
+    bound: BoxBound,
+    obj: NboObjective,
+    local: Option<LocalSolver>,
+    problem: Problem,
+    local_settings: LocalSettings,
+    scores: Vec<f64>,
+    x: Vec<f64>,
+}
+
+impl Worker {
+    fn new(problem: &Problem, local: &LocalSettings) -> Self {
+        Self {
+            bound: BoxBound::new(problem),
+            obj: NboObjective::new(problem),
+            local: None,
+            problem: problem.clone(),
+            local_settings: local.clone(),
+            scores: vec![0.0; problem.dim()],
+            x: vec![0.0; problem.dim()],
+        }
+    }
+}
+
+/// What one expansion produced.
+enum Expansion {
+    /// The deadline had passed: the box is returned unexpanded.
+    Unexpanded(Node),
+    /// The box is below the resolution of the bound: its bound is final.
+    Leaf(f64),
+    /// Children `(lb, data)` and candidate incumbents `(J, x)` below the
+    /// batch's incumbent.
+    Split {
+        children: Vec<(f64, Box<[f64]>)>,
+        candidates: Vec<(f64, Vec<f64>)>,
+        local: bool,
+    },
+}
+
+/// Shared, read-only context of an expansion.
+struct Ctx<'a> {
+    dim: usize,
+    h: usize,
+    dt: f64,
+    g: f64,
+    settings: &'a GlobalSettings,
+    deadline: Option<Instant>,
+    ub: f64,
+}
+
+/// Radius contribution (m) below which a variable is not split.
+const RESOLUTION: f64 = 1e-10;
+
+fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
+    if ctx.deadline.is_some_and(|d| Instant::now() >= d) {
+        return Expansion::Unexpanded(node);
+    }
+    let dim = ctx.dim;
+    let (lo, hi, terms) = (node.lo(dim), node.hi(dim), node.terms(dim));
+    node::scores(lo, hi, ctx.h, ctx.dt, ctx.g, &mut w.scores);
+    let best = argmax(&w.scores);
+    if w.scores[best] <= RESOLUTION {
+        return Expansion::Leaf(node.lb);
+    }
+    let parts = ctx.settings.children;
+    let mut candidates = Vec::new();
+    let var = match ctx.settings.branching {
+        node::Branching::Widest => best,
+        node::Branching::Earliest => {
+            let top = w.scores[best];
+            let mut pick = best;
+            for k in 0..ctx.h {
+                let (mut bi, mut bs) = (usize::MAX, 0.0);
+                for j in 0..dim / (2 * ctx.h) {
+                    for v in 0..2 {
+                        let i = (j * ctx.h + k) * 2 + v;
+                        if w.scores[i] > bs {
+                            (bi, bs) = (i, w.scores[i]);
+                        }
+                    }
+                }
+                if bi != usize::MAX && bs >= 0.1 * top {
+                    pick = bi;
+                    break;
+                }
+            }
+            pick
+        }
+        node::Branching::Strong => {
+            let mut order: Vec<usize> = (0..dim).filter(|&i| w.scores[i] > RESOLUTION).collect();
+            order.sort_by(|&a, &b| w.scores[b].total_cmp(&w.scores[a]).then(a.cmp(&b)));
+            order.truncate(3);
+            let mut pick = (best, f64::NEG_INFINITY);
+            let mut scratch = vec![0.0; terms.len()];
+            for &v in &order {
+                let mut worst = f64::INFINITY;
+                for p in 0..parts {
+                    let (clo, chi) = split(lo, hi, v, p, parts);
+                    let lb = w.bound.bound(&clo, &chi, Some(terms), &mut scratch);
+                    worst = worst.min(lb);
+                }
+                if worst > pick.1 {
+                    pick = (v, worst);
+                }
+            }
+            pick.0
+        }
+    };
+    let mut children = Vec::with_capacity(parts);
+    for p in 0..parts {
+        let (clo, chi) = split(lo, hi, var, p, parts);
+        let mut data = vec![0.0; node.data.len()].into_boxed_slice();
+        let lb = {
+            let (a, rest) = data.split_at_mut(dim);
+            let (b, t) = rest.split_at_mut(dim);
+            a.copy_from_slice(&clo);
+            b.copy_from_slice(&chi);
+            w.bound.bound(&clo, &chi, Some(terms), t)
+        };
+        // The child's centre as a candidate incumbent.
+        for ((x, l), u) in w.x.iter_mut().zip(&clo).zip(&chi) {
+            *x = 0.5 * (l + u);
+        }
+        let j = w.obj.value(&w.x, Parametrization::Controls);
+        if j.is_finite() && j < ctx.ub {
+            candidates.push((j, w.x.clone()));
+        }
+        children.push((lb, data));
+    }
+    let every = ctx.settings.local_every;
+    let local = every > 0 && index % every == 0 && index > 0;
+    if local {
+        for ((x, l), u) in w.x.iter_mut().zip(lo).zip(hi) {
+            *x = 0.5 * (l + u);
+        }
+        let solver = w
+            .local
+            .get_or_insert_with(|| LocalSolver::new(&w.problem, w.local_settings.clone()));
+        let r = solver.solve(&w.x);
+        if r.objective.is_finite() && r.objective < ctx.ub {
+            candidates.push((r.objective, r.x));
+        }
+    }
+    Expansion::Split {
+        children,
+        candidates,
+        local,
+    }
+}
+
+/// The box `[lo, hi]` with variable `v` restricted to part `p` of `parts`.
+fn split(lo: &[f64], hi: &[f64], v: usize, p: usize, parts: usize) -> (Vec<f64>, Vec<f64>) {
+    let (mut a, mut b) = (lo.to_vec(), hi.to_vec());
+    let (l, u) = (lo[v], hi[v]);
+    let at = |q: usize| {
+        if q == 0 {
+            l
+        } else if q == parts {
+            u
+        } else {
+            l + (u - l) * (q as f64 / parts as f64)
+        }
+    };
+    a[v] = at(p);
+    b[v] = at(p + 1);
+    (a, b)
+}
+
+fn argmax(v: &[f64]) -> usize {
+    let mut best = 0;
+    for (i, x) in v.iter().enumerate() {
+        if *x > v[best] {
+            best = i;
+        }
+    }
+    best
+}
+
+/// Checks the problem's shape for the global solver.
+fn check_problem(problem: &Problem) -> Result<(), InputError> {
+    if problem.horizon == 0 {
+        return Err(InputError::new("horizon", "must be >= 1, got 0"));
+    }
+    if problem.uavs.is_empty() {
+        return Err(InputError::new("uav", "at least one UAV is needed"));
+    }
+    if problem.targets.is_empty() {
+        return Err(InputError::new("target", "at least one target is needed"));
+    }
+    Ok(())
+}
+
+/// Solves `problem` to the gap target (see the module docs).
+///
+/// `incumbent` (flat controls, e.g. the closed loop's shifted plan) is
+/// clamped into the box and used as the first incumbent; `deadline` stops
+/// the search like [`GlobalSettings::time_limit`] (the earlier of the two
+/// applies). Errors only on bad input (settings, problem shape, the
+/// incumbent's length); running out of time or nodes is a status.
+pub fn solve(
+    problem: &Problem,
+    settings: &GlobalSettings,
+    incumbent: Option<&[f64]>,
+    deadline: Option<Instant>,
+) -> Result<GlobalResult> {
+    settings.validate()?;
+    check_problem(problem)?;
+    let t0 = Instant::now();
+    let deadline = match (deadline, settings.time_limit.map(|d| t0 + d)) {
+        (Some(a), Some(b)) => Some(a.min(b)),
+        (a, b) => a.or(b),
+    };
+    let dim = problem.dim();
+    let (h, dt, g) = (problem.horizon, problem.dt, problem.gravity);
+    let (blo, bhi) = problem.control_bounds();
+    let mut stats = GlobalStats {
+        root_objective: f64::NAN,
+        ..Default::default()
+    };
+    let mut obj = NboObjective::new(problem);
+
+    // Incumbents: the warm start, the zero plan, the root multi-start.
+    let mut ub = f64::INFINITY;
+    let mut xbest = vec![0.0; dim];
+    let mut first_inc: Option<Duration> = None;
+    let mut offer = |j: f64, x: &[f64], ub: &mut f64, xbest: &mut Vec<f64>| {
+        if j.is_finite() && j < *ub {
+            *ub = j;
+            xbest.copy_from_slice(x);
+            first_inc.get_or_insert(t0.elapsed());
+            true
+        } else {
+            false
+        }
+    };
+    let mut warm = None;
+    if let Some(x) = incumbent {
+        if x.len() != dim {
+            return Err(InputError::new(
+                "incumbent",
+                format!("expected {dim} values (2 H per UAV), got {}", x.len()),
+            )
+            .into());
+        }
+        let xc: Vec<f64> = x
+            .iter()
+            .zip(blo.iter().zip(&bhi))
+            .map(|(v, (l, u))| if v.is_finite() { v.clamp(*l, *u) } else { 0.0 })
+            .collect();
+        let j = obj.value(&xc, Parametrization::Controls);
+        offer(j, &xc, &mut ub, &mut xbest);
+        warm = Some(xc);
+    }
+    let zero = vec![0.0; dim];
+    let j0 = obj.value(&zero, Parametrization::Controls);
+    offer(j0, &zero, &mut ub, &mut xbest);
+    if settings.root_starts > 0 {
+        let ms = MultistartSettings {
+            local: settings.local.clone(),
+            starts: settings.root_starts,
+            seed: settings.seed,
+            threads: settings.threads,
+        };
+        let res = multistart(problem, &ms, warm.as_deref());
+        stats.local_solves += res.starts.len() as u64;
+        let best = res.best_result();
+        stats.root_objective = best.objective;
+        offer(best.objective, &best.x, &mut ub, &mut xbest);
+    }
+    let mut best_time = t0.elapsed();
+
+    // Root box.
+    let mut worker0 = Worker::new(problem, &settings.local);
+    let nterms = worker0.bound.n_terms();
+    let len = 2 * dim + nterms;
+    let bytes_per_node = Node::bytes(len);
+    let mut data = vec![0.0; len].into_boxed_slice();
+    data[..dim].copy_from_slice(&blo);
+    data[dim..2 * dim].copy_from_slice(&bhi);
+    let root_lb = {
+        let (_, t) = data.split_at_mut(2 * dim);
+        worker0.bound.bound(&blo, &bhi, None, t)
+    };
+    stats.root_bound = root_lb;
+    let mut heap = BinaryHeap::new();
+    heap.push(Node {
+        lb: root_lb,
+        id: 0,
+        depth: 0,
+        data,
+    });
+    let mut next_id = 1u64;
+    let mut closed_lb = f64::INFINITY;
+    let gap = settings.gap;
+    let threads = if settings.threads == 0 {
+        rayon::current_num_threads()
+    } else {
+        settings.threads
+    };
+    let pool = if settings.threads > 0 {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(settings.threads)
+            .build()
+            .ok()
+    } else {
+        None
+    };
+    let nworkers = threads.clamp(1, settings.batch);
+    let mut workers: Vec<Worker> = std::iter::once(worker0)
+        .chain((1..nworkers).map(|_| Worker::new(problem, &settings.local)))
+        .collect();
+    let global_lb = |heap: &BinaryHeap<Node>, closed: f64, ub: f64| {
+        heap.peek()
+            .map_or(f64::INFINITY, |n| n.lb)
+            .min(closed)
+            .min(ub)
+    };
+    let record = |hist: &mut Vec<BoundPoint>, nodes: u64, lb: f64, ub: f64, force: bool| {
+        let p = BoundPoint {
+            time_s: t0.elapsed().as_secs_f64(),
+            nodes,
+            lower_bound: lb,
+            objective: ub,
+        };
+        let keep = force
+            || hist
+                .last()
+                .is_none_or(|q| p.objective < q.objective || p.gap() < 0.95 * q.gap());
+        if keep {
+            hist.push(p);
+        }
+    };
+    let mut history = Vec::new();
+    record(&mut history, 0, global_lb(&heap, closed_lb, ub), ub, true);
+
+    let status = loop {
+        let lb = global_lb(&heap, closed_lb, ub);
+        record(&mut history, stats.nodes_expanded, lb, ub, false);
+        if heap.is_empty() || relative_gap(ub, lb) <= gap {
+            break GlobalStatus::Optimal;
+        }
+        if deadline.is_some_and(|d| Instant::now() >= d) {
+            break GlobalStatus::TimeLimit;
+        }
+        if settings
+            .max_nodes
+            .is_some_and(|m| stats.nodes_expanded >= m)
+        {
+            break GlobalStatus::NodeLimit;
+        }
+        let room = (settings.batch * settings.children) as u64;
+        if heap.len() as u64 + room > settings.node_budget.max(room + 1) {
+            break GlobalStatus::NodeLimit;
+        }
+        // The batch: the best boxes not yet within the gap target.
+        let threshold = ub - gap * ub.abs();
+        let mut batch = Vec::with_capacity(settings.batch);
+        while batch.len() < settings.batch {
+            match heap.peek() {
+                Some(n) if n.lb < threshold => batch.push(heap.pop().expect("peeked")),
+                _ => break,
+            }
+        }
+        if batch.is_empty() {
+            // Every open box is within the gap target (checked above).
+            break GlobalStatus::Optimal;
+        }
+        let base = stats.nodes_expanded;
+        let ctx = Ctx {
+            dim,
+            h,
+            dt,
+            g,
+            settings,
+            deadline,
+            ub,
+        };
+        let depths: Vec<u32> = batch.iter().map(|n| n.depth).collect();
+        let results: Vec<Expansion> = if workers.len() == 1 {
+            let w = &mut workers[0];
+            batch
+                .into_iter()
+                .enumerate()
+                .map(|(i, n)| expand(&ctx, w, n, base + i as u64))
+                .collect()
+        } else {
+            let chunk = batch.len().div_ceil(workers.len());
+            let mut items: Vec<Vec<(usize, Node)>> = Vec::new();
+            let mut it = batch.into_iter().enumerate().peekable();
+            while it.peek().is_some() {
+                items.push(it.by_ref().take(chunk).collect());
+            }
+            let run = |workers: &mut [Worker]| -> Vec<Vec<Expansion>> {
+                workers
+                    .par_iter_mut()
+                    .zip(items.into_par_iter())
+                    .map(|(w, part)| {
+                        part.into_iter()
+                            .map(|(i, n)| expand(&ctx, w, n, base + i as u64))
+                            .collect()
+                    })
+                    .collect()
+            };
+            let out = match &pool {
+                Some(p) => p.install(|| run(&mut workers)),
+                None => run(&mut workers),
+            };
+            out.into_iter().flatten().collect()
+        };
+        // Merge in order.
+        for (res, depth) in results.into_iter().zip(depths) {
+            match res {
+                Expansion::Unexpanded(n) => heap.push(n),
+                Expansion::Leaf(lb) => {
+                    stats.nodes_expanded += 1;
+                    closed_lb = closed_lb.min(lb);
+                }
+                Expansion::Split {
+                    children,
+                    candidates,
+                    local,
+                } => {
+                    stats.nodes_expanded += 1;
+                    stats.local_solves += local as u64;
+                    for (j, x) in candidates {
+                        if offer(j, &x, &mut ub, &mut xbest) {
+                            best_time = t0.elapsed();
+                        }
+                    }
+                    let threshold = ub - gap * ub.abs();
+                    for (lb, data) in children {
+                        stats.nodes_created += 1;
+                        if lb >= threshold {
+                            // Within the gap target of the incumbent: its
+                            // bound still counts towards the proven bound.
+                            stats.nodes_pruned += 1;
+                            if lb < ub {
+                                closed_lb = closed_lb.min(lb);
+                            }
+                            continue;
+                        }
+                        stats.max_depth = stats.max_depth.max(depth + 1);
+                        heap.push(Node {
+                            lb,
+                            id: next_id,
+                            depth: depth + 1,
+                            data,
+                        });
+                        next_id += 1;
+                    }
+                }
+            }
+        }
+        stats.max_open = stats.max_open.max(heap.len() as u64);
+    };
+    let objective = obj.value(&xbest, Parametrization::Controls);
+    let lower_bound = global_lb(&heap, closed_lb, objective);
+    record(
+        &mut history,
+        stats.nodes_expanded,
+        lower_bound,
+        objective,
+        true,
+    );
+    stats.time_to_first_incumbent = first_inc.unwrap_or_default();
+    stats.time_to_best_incumbent = best_time;
+    stats.time = t0.elapsed();
+    stats.history = history;
+    Ok(GlobalResult {
+        gap: relative_gap(objective, lower_bound),
+        x: xbest,
+        objective,
+        lower_bound,
+        status,
+        stats,
+        bytes_per_node,
+    })
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,489 @@
+//! Soundness first: every bound component against sampled truth, the whole
+//! bound against brute force and the exact tree, the search against the
+//! multi-start; then a deliberately wrong component must make these checks
+//! fail.
+
+use super::bound::{BoxBound, Fault, info_bound};
+use super::*;
+use crate::model::{Control, SensorParams};
+use crate::objective::{NboObjective, Parametrization};
+use crate::scenario::Scenario;
+use nalgebra::{Matrix2, Vector2};
+use proptest::prelude::*;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn preset(name: &str, h: usize) -> Problem {
+    Scenario::preset(name)
+        .expect("preset")
+        .with_horizon(h)
+        .expect("horizon")
+        .problem
+}
+
+/// Whether `a − b` is positive semidefinite up to `tol · (|a| + |b|)`.
+fn dominates(a: [f64; 3], b: Matrix2<f64>, tol: f64) -> bool {
+    let d = [a[0] - b[(0, 0)], a[1] - b[(0, 1)], a[2] - b[(1, 1)]];
+    let scale = a[0].abs() + a[2].abs() + b.abs().max();
+    let t = tol * scale;
+    d[0] >= -t && d[2] >= -t && d[0] * d[2] - d[1] * d[1] >= -t * scale
+}
+
+/// A random sub-box of the control box of `p`.
+fn random_box(p: &Problem, rng: &mut ChaCha8Rng, max_frac: f64) -> (Vec<f64>, Vec<f64>) {
+    let (lo, hi) = p.control_bounds();
+    let mut a = lo.clone();
+    let mut b = hi.clone();
+    for i in 0..lo.len() {
+        let w = (hi[i] - lo[i]) * rng.random_range(0.0..=max_frac);
+        let l = rng.random_range(lo[i]..=hi[i] - w);
+        a[i] = l;
+        b[i] = l + w;
+    }
+    (a, b)
+}
+
+fn sample_in(lo: &[f64], hi: &[f64], rng: &mut ChaCha8Rng, corner: bool) -> Vec<f64> {
+    lo.iter()
+        .zip(hi)
+        .map(|(l, u)| {
+            if corner {
+                if rng.random_bool(0.5) { *l } else { *u }
+            } else {
+                rng.random_range(*l..=*u)
+            }
+        })
+        .collect()
+}
+
+// ---------------------------------------------------------------- components
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+
+    /// The information bound dominates `R⁻¹` at every sampled position of
+    /// its disc (Loewner order).
+    #[test]
+    fn info_bound_dominates_sampled_information(
+        cx in -300.0..300.0f64, cy in -300.0..300.0f64,
+        r in 0.0..150.0f64, alt in 5.0..200.0f64,
+        rn in 0.0..0.3f64, bn in 0.0..0.1f64, floor in 0.1..3.0f64,
+        seed in 0u64..1000,
+    ) {
+        let sensor = SensorParams { range_noise: rn, bearing_noise: bn, floor };
+        let target = Vector2::new(10.0, -20.0);
+        let centre = Vector2::new(cx, cy);
+        let u = info_bound(&sensor, alt * alt, target - centre, r);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        for s in 0..64 {
+            // Points inside the disc, on its rim and at its centre.
+            let (rad, ang) = match s {
+                0 => (0.0, 0.0),
+                1..=16 => (r, rng.random_range(0.0..std::f64::consts::TAU)),
+                _ => (r * rng.random_range(0.0f64..=1.0).sqrt(), rng.random_range(0.0..std::f64::consts::TAU)),
+            };
+            let pos = centre + Vector2::new(ang.cos(), ang.sin()) * rad;
+            let info = sensor.measurement(target - pos, alt).info;
+            prop_assert!(dominates(u, info, 1e-12), "U = {u:?} does not dominate {info} at {pos}");
+        }
+    }
+
+    /// The reachable discs contain every sampled trajectory of the box.
+    #[test]
+    fn reachable_discs_contain_sampled_trajectories(
+        seed in 0u64..10_000, team in any::<bool>(), h in 1usize..9, frac in 0.0..1.0f64,
+    ) {
+        let p = preset(if team { "team" } else { "paper" }, h);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let (lo, hi) = random_box(&p, &mut rng, frac);
+        let mut bb = BoxBound::new(&p);
+        for (j, u) in p.uavs.iter().enumerate() {
+            let discs = bb.discs(j, &lo, &hi).to_vec();
+            for s in 0..40 {
+                let x = sample_in(&lo, &hi, &mut rng, s % 4 == 0);
+                let mut st = u.state;
+                for (k, d) in discs.iter().enumerate() {
+                    let i = (j * h + k) * 2;
+                    st = st.step(Control { accel: x[i], bank: x[i + 1] }, &u.limits, p.dt, p.gravity);
+                    let dist = (Vector2::new(st.x, st.y) - d.centre).norm();
+                    prop_assert!(dist <= d.radius, "step {}: distance {dist} > radius {}", k + 1, d.radius);
+                }
+            }
+        }
+    }
+
+    /// The whole bound of a random box is at most `J` of every sampled plan
+    /// in it (corners included).
+    #[test]
+    fn box_bound_below_sampled_objective(
+        seed in 0u64..10_000, team in any::<bool>(), h in 1usize..9, frac in 0.0..1.0f64,
+    ) {
+        let p = preset(if team { "team" } else { "paper" }, h);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let (lo, hi) = random_box(&p, &mut rng, frac);
+        let mut bb = BoxBound::new(&p);
+        let mut terms = vec![0.0; bb.n_terms()];
+        let lb = bb.bound(&lo, &hi, None, &mut terms);
+        let mut obj = NboObjective::new(&p);
+        for s in 0..40 {
+            let x = sample_in(&lo, &hi, &mut rng, s % 4 == 0);
+            let j = obj.value(&x, Parametrization::Controls);
+            prop_assert!(lb <= j, "bound {lb} > J {j}");
+            // Per step and target too.
+            for k in 1..=h {
+                for i in 0..p.targets.len() {
+                    let c = p.objective.cost(&obj.posterior(i, k));
+                    prop_assert!(terms[(k - 1) * p.targets.len() + i] <= c);
+                }
+            }
+        }
+    }
+}
+
+/// On a box of zero width the bound is the objective, to the margins.
+#[test]
+fn point_box_bound_is_tight() {
+    for (name, h) in [("paper", 10), ("team", 6)] {
+        let p = preset(name, h);
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut obj = NboObjective::new(&p);
+        let mut bb = BoxBound::new(&p);
+        let mut terms = vec![0.0; bb.n_terms()];
+        let (lo, hi) = p.control_bounds();
+        for _ in 0..20 {
+            let x = sample_in(&lo, &hi, &mut rng, false);
+            let j = obj.value(&x, Parametrization::Controls);
+            let lb = bb.bound(&x, &x, None, &mut terms);
+            assert!(lb <= j, "{name}: {lb} > {j}");
+            assert!(lb >= j * (1.0 - 1e-7), "{name}: {lb} far below {j}");
+        }
+    }
+}
+
+// ------------------------------------------------------- brute force, tree
+
+/// `J` at every point of a grid over the controls of the first `H − 1`
+/// steps (the last step's controls do not change `J`).
+fn grid_min(p: &Problem, per_axis: usize) -> f64 {
+    let h = p.horizon;
+    let (lo, hi) = p.control_bounds();
+    let vars: Vec<usize> = (0..p.dim()).filter(|i| (i / 2) % h + 1 < h).collect();
+    let mut obj = NboObjective::new(p);
+    let mut x = vec![0.0; p.dim()];
+    let mut idx = vec![0usize; vars.len()];
+    let mut best = f64::INFINITY;
+    loop {
+        for (v, &i) in vars.iter().zip(&idx) {
+            x[*v] = lo[*v] + (hi[*v] - lo[*v]) * i as f64 / (per_axis - 1) as f64;
+        }
+        best = best.min(obj.value(&x, Parametrization::Controls));
+        let mut d = 0;
+        loop {
+            if d == idx.len() {
+                return best;
+            }
+            idx[d] += 1;
+            if idx[d] < per_axis {
+                break;
+            }
+            idx[d] = 0;
+            d += 1;
+        }
+    }
+}
+
+fn tight(gap: f64) -> GlobalSettings {
+    GlobalSettings {
+        gap,
+        threads: 1,
+        ..Default::default()
+    }
+}
+
+#[test]
+fn brute_force_grids_h1_to_h3() {
+    for (name, h, n) in [
+        ("paper", 1, 2),
+        ("paper", 2, 201),
+        ("paper", 3, 25),
+        ("paper-hard", 2, 201),
+        ("paper-hard", 3, 25),
+        ("team", 2, 15),
+    ] {
+        let p = preset(name, h);
+        let gmin = grid_min(&p, n);
+        let gap = 1e-6;
+        let r = solve(&p, &tight(gap), None, None).expect("solve");
+        assert_eq!(r.status, GlobalStatus::Optimal, "{name} H={h}");
+        assert!(
+            r.lower_bound <= gmin,
+            "{name} H={h}: bound {} > grid min {gmin}",
+            r.lower_bound
+        );
+        // The grid's minimum is at least the true minimum, so this check is
+        // conclusive whatever the grid.
+        assert!(
+            r.objective <= gmin * (1.0 + 2.0 * gap) + 1e-9,
+            "{name} H={h}: incumbent {} above grid min {gmin}",
+            r.objective
+        );
+        assert!(r.gap <= gap);
+        let mut obj = NboObjective::new(&p);
+        assert_eq!(r.objective, obj.value(&r.x, Parametrization::Controls));
+    }
+}
+
+#[test]
+fn bound_below_exact_tree_with_fine_levels() {
+    use crate::problem::DiscreteActions;
+    use crate::search::ActionTree;
+    use crate::search::exact::{ExactSettings, solve as solve_exact};
+    for (name, h) in [("paper", 3), ("paper", 4), ("paper-hard", 4)] {
+        let mut p = preset(name, h);
+        let u = &p.uavs[0].limits;
+        let levels = |m: f64, n: usize| -> Vec<f64> {
+            (0..n)
+                .map(|i| -m + 2.0 * m * i as f64 / (n - 1) as f64)
+                .collect()
+        };
+        p.discrete = Some(DiscreteActions {
+            accels: levels(u.accel_max, 5),
+            banks: levels(u.bank_max, 9),
+        });
+        let tree = ActionTree::new(&p).expect("tree");
+        let tree = solve_exact(&tree, &ExactSettings::default()).expect("tree");
+        let r = solve(&p, &tight(1e-6), None, None).expect("solve");
+        assert!(
+            r.lower_bound <= tree.objective,
+            "{name} H={h}: {} > {}",
+            r.lower_bound,
+            tree.objective
+        );
+        assert!(r.objective <= tree.objective * (1.0 + 2e-6), "{name} H={h}");
+    }
+}
+
+#[test]
+fn bound_never_above_any_multistart_plan_on_random_scenarios() {
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    for case in 0..12 {
+        let mut p = preset(if case % 3 == 2 { "team" } else { "paper" }, 3 + case % 3);
+        for u in &mut p.uavs {
+            u.state.x = rng.random_range(-150.0..150.0);
+            u.state.y = rng.random_range(-150.0..150.0);
+            u.state.heading = rng.random_range(-3.0..3.0);
+            u.limits.bank_max = rng.random_range(2.0f64..40.0).to_radians();
+        }
+        for t in &mut p.targets {
+            t.mean[0] = rng.random_range(-100.0..100.0);
+            t.mean[1] = rng.random_range(-100.0..100.0);
+        }
+        let ms = crate::solver::multistart(
+            &p,
+            &MultistartSettings {
+                starts: 20,
+                seed: case as u64,
+                ..Default::default()
+            },
+            None,
+        );
+        let settings = GlobalSettings {
+            gap: 1e-5,
+            max_nodes: Some(20_000),
+            threads: 1,
+            ..Default::default()
+        };
+        let r = solve(&p, &settings, None, None).expect("solve");
+        for s in &ms.starts {
+            assert!(r.lower_bound <= s.result.objective, "case {case}");
+        }
+        assert!(r.objective <= ms.best_result().objective * (1.0 + 1e-12));
+        assert!(r.lower_bound <= r.objective);
+    }
+}
+
+// ----------------------------------------------------- the tests can fail
+
+/// A too-high information component is caught by the sampled check.
+#[test]
+fn wrong_info_component_is_detected() {
+    let p = preset("paper", 6);
+    let mut bb = BoxBound::new(&p).with_fault(Fault::InfoScale(0.9));
+    let mut obj = NboObjective::new(&p);
+    let mut terms = vec![0.0; bb.n_terms()];
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let (lo, hi) = p.control_bounds();
+    let mut caught = false;
+    for _ in 0..50 {
+        let x = sample_in(&lo, &hi, &mut rng, false);
+        let lb = bb.bound(&x, &x, None, &mut terms);
+        caught |= lb > obj.value(&x, Parametrization::Controls);
+    }
+    assert!(
+        caught,
+        "a bound with 10 % too little information went unnoticed"
+    );
+}
+
+/// Reachable sets shrunk to points are caught by the brute-force check.
+#[test]
+fn wrong_reachable_set_is_detected() {
+    let p = preset("paper-hard", 3);
+    let gmin = grid_min(&p, 25);
+    let mut bb = BoxBound::new(&p).with_fault(Fault::PointDiscs);
+    let mut terms = vec![0.0; bb.n_terms()];
+    let (lo, hi) = p.control_bounds();
+    let lb = bb.bound(&lo, &hi, None, &mut terms);
+    assert!(
+        lb > gmin,
+        "point discs gave {lb} <= grid min {gmin}: the check would not fail"
+    );
+}
+
+// ------------------------------------------------------ driver behaviour
+
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    let p = preset("paper", 6);
+    let base = GlobalSettings {
+        gap: 1e-5,
+        max_nodes: Some(5_000),
+        ..Default::default()
+    };
+    let r1 = solve(
+        &p,
+        &GlobalSettings {
+            threads: 1,
+            ..base.clone()
+        },
+        None,
+        None,
+    )
+    .expect("1");
+    let r2 = solve(&p, &GlobalSettings { threads: 2, ..base }, None, None).expect("2");
+    assert_eq!(r1.x, r2.x);
+    assert_eq!(r1.lower_bound, r2.lower_bound);
+    assert_eq!(r1.stats.nodes_expanded, r2.stats.nodes_expanded);
+    assert_eq!(r1.stats.nodes_created, r2.stats.nodes_created);
+}
+
+#[test]
+fn time_limit_returns_the_incumbent_with_a_valid_bound() {
+    let p = preset("team", 8);
+    let settings = GlobalSettings {
+        gap: 1e-9,
+        time_limit: Some(Duration::from_millis(200)),
+        ..Default::default()
+    };
+    let t = Instant::now();
+    let r = solve(&p, &settings, None, None).expect("solve");
+    assert!(t.elapsed() < Duration::from_secs(5));
+    assert_eq!(r.status, GlobalStatus::TimeLimit);
+    let mut obj = NboObjective::new(&p);
+    assert_eq!(r.objective, obj.value(&r.x, Parametrization::Controls));
+    assert!(r.lower_bound <= r.objective);
+    assert!(r.gap > 0.0);
+    let last = r.stats.history.last().expect("history");
+    assert_eq!(last.lower_bound, r.lower_bound);
+    // The bound never decreases along the history.
+    for w in r.stats.history.windows(2) {
+        assert!(w[1].lower_bound >= w[0].lower_bound);
+        assert!(w[1].objective <= w[0].objective);
+    }
+}
+
+#[test]
+fn node_budget_stops_without_aborting() {
+    let p = preset("paper", 10);
+    let settings = GlobalSettings {
+        gap: 1e-9,
+        node_budget: 200,
+        threads: 1,
+        ..Default::default()
+    };
+    let r = solve(&p, &settings, None, None).expect("solve");
+    assert_eq!(r.status, GlobalStatus::NodeLimit);
+    assert!(r.stats.max_open <= 200 + 32);
+    assert!(r.lower_bound <= r.objective);
+}
+
+#[test]
+fn warm_start_is_used_and_checked() {
+    let p = preset("paper", 5);
+    let ms = crate::solver::multistart(&p, &MultistartSettings::default(), None);
+    let x = ms.best_result().x.clone();
+    let settings = GlobalSettings {
+        root_starts: 0,
+        local_every: 0,
+        max_nodes: Some(1),
+        threads: 1,
+        ..Default::default()
+    };
+    let r = solve(&p, &settings, Some(&x), None).expect("solve");
+    assert!(r.objective <= ms.best_result().objective);
+    let err = solve(&p, &settings, Some(&x[1..]), None).unwrap_err();
+    assert!(err.to_string().contains("incumbent"), "{err}");
+}
+
+#[test]
+fn misuse_is_an_input_error() {
+    let bad = [
+        GlobalSettings {
+            gap: -1.0,
+            ..Default::default()
+        },
+        GlobalSettings {
+            gap: f64::NAN,
+            ..Default::default()
+        },
+        GlobalSettings {
+            gap: 1.0,
+            ..Default::default()
+        },
+        GlobalSettings {
+            children: 1,
+            ..Default::default()
+        },
+        GlobalSettings {
+            batch: 0,
+            ..Default::default()
+        },
+        GlobalSettings {
+            node_budget: 0,
+            ..Default::default()
+        },
+        GlobalSettings {
+            max_nodes: Some(0),
+            ..Default::default()
+        },
+        GlobalSettings {
+            time_limit: Some(Duration::ZERO),
+            ..Default::default()
+        },
+    ];
+    let p = preset("paper", 3);
+    for s in bad {
+        assert!(s.validate().is_err(), "{s:?}");
+        assert!(solve(&p, &s, None, None).is_err());
+    }
+    assert!(GlobalSettings::default().validate().is_ok());
+}
+
+#[test]
+fn every_branching_rule_and_split_certifies() {
+    let p = preset("paper", 3);
+    let reference = solve(&p, &tight(1e-5), None, None).expect("reference");
+    for &branching in Branching::ALL {
+        for children in [2, 3] {
+            let s = GlobalSettings {
+                branching,
+                children,
+                ..tight(1e-5)
+            };
+            let r = solve(&p, &s, None, None).expect("solve");
+            assert_eq!(r.status, GlobalStatus::Optimal, "{branching:?}/{children}");
+            assert!(r.lower_bound <= reference.objective);
+            assert!(reference.lower_bound <= r.objective);
+        }
+    }
+}
