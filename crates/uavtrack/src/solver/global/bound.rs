@@ -121,7 +121,43 @@ pub struct BoxBound {
     fault: Option<Fault>,
     // --- workspace ---
     discs: Vec<Disc>,
+    sectors: Vec<Sector>,
     info: Vec<[f64; 3]>,
+}
+
+/// The displacement set `{T V u(θ) : V ∈ [v_lo, v_hi], θ ∈ [t_lo, t_hi]}`
+/// of one step (an annular sector), with the unit vectors of its end
+/// headings.
+#[derive(Debug, Clone, Copy, Default)]
+struct Sector {
+    v_lo: f64,
+    v_hi: f64,
+    t_lo: f64,
+    t_hi: f64,
+    u_lo: [f64; 2],
+    u_hi: [f64; 2],
+}
+
+impl Sector {
+    /// Support function `max V n·u(θ)` over the sector (without `T`),
+    /// for the unit vector `n` at angle `psi`.
+    #[inline]
+    fn support(&self, n: [f64; 2], psi: f64) -> f64 {
+        use std::f64::consts::TAU;
+        let a = self.t_lo - psi;
+        let j = (a / TAU).ceil();
+        let c = if j * TAU <= self.t_hi - psi {
+            1.0
+        } else {
+            (n[0] * self.u_lo[0] + n[1] * self.u_lo[1])
+                .max(n[0] * self.u_hi[0] + n[1] * self.u_hi[1])
+        };
+        if c >= 0.0 {
+            self.v_hi * c
+        } else {
+            self.v_lo * c
+        }
+    }
 }
 
 impl BoxBound {
@@ -163,6 +199,7 @@ impl BoxBound {
                 };
                 nu * h
             ],
+            sectors: vec![Sector::default(); nu * h],
             info: vec![[0.0; 3]; nt * h],
         }
     }
@@ -207,6 +244,16 @@ impl BoxBound {
             let w = (0.5 * (thi - tlo)).min(std::f64::consts::PI);
             let (vh, dv) = (0.5 * (vlo + vhi), 0.5 * (vhi - vlo));
             let (sn, cs) = th.sin_cos();
+            let (s_lo, c_lo) = tlo.sin_cos();
+            let (s_hi, c_hi) = thi.sin_cos();
+            self.sectors[j * h + k] = Sector {
+                v_lo: vlo,
+                v_hi: vhi,
+                t_lo: tlo,
+                t_hi: thi,
+                u_lo: [c_lo, s_lo],
+                u_hi: [c_hi, s_hi],
+            };
             c += Vector2::new(cs, sn) * (vh * dt);
             r += dt * (dv + vh * 2.0 * (0.5 * w).sin());
             r += POSITION_MARGIN * (1.0 + c.norm() + r);
@@ -246,17 +293,55 @@ impl BoxBound {
     ) -> f64 {
         let (h, nt) = (self.h, self.targets.len());
         debug_assert_eq!(terms.len(), h * nt);
+        self.fill_info(lo, hi);
+        self.recursion(floor, terms)
+    }
+
+    /// The fused information bounds `Σ_j U_{ij,k}` over the box, packed,
+    /// at `[(k − 1) n_t + i]` (before the information margin).
+    pub fn information(&mut self, lo: &[f64], hi: &[f64]) -> &[[f64; 3]] {
+        self.fill_info(lo, hi);
+        &self.info
+    }
+
+    fn fill_info(&mut self, lo: &[f64], hi: &[f64]) {
+        let (h, nt) = (self.h, self.targets.len());
         for j in 0..self.uavs.len() {
             self.propagate(j, lo, hi);
         }
         // Fused information bounds per (step, target).
         self.info.iter_mut().for_each(|w| *w = [0.0; 3]);
+        let support = self.fault != Some(Fault::PointDiscs);
         for (j, u) in self.uavs.iter().enumerate() {
             let h2 = u.altitude * u.altitude;
+            let p0 = Vector2::new(u.init.x, u.init.y);
+            let sectors = &self.sectors[j * h..(j + 1) * h];
+            let mut reach = 0.0;
             for k in 0..h {
                 let d = self.discs[j * h + k];
+                reach += self.dt * sectors[k].v_hi;
                 for (i, t) in self.targets.iter().enumerate() {
-                    let b = info_bound(&u.sensor, h2, t.positions[k] - d.centre, d.radius);
+                    let v = t.positions[k] - d.centre;
+                    let mut b = info_bound(&u.sensor, h2, v, d.radius);
+                    if support && k > 0 && d.radius > 0.0 {
+                        let margin = POSITION_MARGIN
+                            * (1.0 + t.positions[k].norm() + p0.norm() + reach)
+                            * (k + 1) as f64;
+                        if let Some(c) = sector_bound(
+                            &u.sensor,
+                            h2,
+                            &sectors[..=k],
+                            self.dt,
+                            p0,
+                            t.positions[k],
+                            v,
+                            margin,
+                        ) {
+                            if c[0] + c[2] < b[0] + b[2] {
+                                b = c;
+                            }
+                        }
+                    }
                     let w = &mut self.info[k * nt + i];
                     for (x, y) in w.iter_mut().zip(b) {
                         *x += y;
@@ -264,6 +349,10 @@ impl BoxBound {
                 }
             }
         }
+    }
+
+    fn recursion(&mut self, floor: Option<&[f64]>, terms: &mut [f64]) -> f64 {
+        let (h, nt) = (self.h, self.targets.len());
         let scale = match self.fault {
             Some(Fault::InfoScale(s)) => s,
             _ => 1.0,
@@ -304,6 +393,89 @@ impl BoxBound {
         let n = terms.len() as f64;
         terms.iter().sum::<f64>() * (1.0 - 4.0 * (n + 1.0) * EPS)
     }
+}
+
+/// Information bound over the Minkowski sum of the sectors (the exact
+/// reachable set of the interval model, tighter than its disc): with `n`
+/// the direction of `v` (disc centre → target) and `n⊥` its normal, every
+/// position `z` has `n·(t − z) ≥ D = n·t − h(n)` and
+/// `|n⊥·(t − z)| ≤ s = max(|n⊥·t − h(n⊥)|, |n⊥·t + h(−n⊥)|)`, `h` the
+/// support function (a sum over the steps). So the distance is at least
+/// `D` and the direction to the target lies within `atan(s / D)` of `n`.
+/// `None` when `D ≤ 0` (the disc bound is used).
+#[allow(clippy::too_many_arguments)]
+fn sector_bound(
+    sensor: &SensorParams,
+    h2: f64,
+    sectors: &[Sector],
+    dt: f64,
+    p0: Vector2<f64>,
+    t: Vector2<f64>,
+    v: Vector2<f64>,
+    margin: f64,
+) -> Option<[f64; 3]> {
+    let norm = v.norm();
+    if !(norm > 0.0) {
+        return None;
+    }
+    let n = [v.x / norm, v.y / norm];
+    let np = [-n[1], n[0]];
+    let psi = n[1].atan2(n[0]);
+    let psi_p = psi + std::f64::consts::FRAC_PI_2;
+    let psi_m = psi - std::f64::consts::FRAC_PI_2;
+    let (mut hn, mut hp, mut hm) = (0.0, 0.0, 0.0);
+    for s in sectors {
+        hn += s.support(n, psi);
+        hp += s.support(np, psi_p);
+        hm += s.support([-np[0], -np[1]], psi_m);
+    }
+    let dot = |a: [f64; 2], b: Vector2<f64>| a[0] * b.x + a[1] * b.y;
+    let dpar = dot(n, t) - (dot(n, p0) + dt * hn) - margin;
+    if !(dpar > 0.0) {
+        return None;
+    }
+    let lo = dot(np, t) - (dot(np, p0) + dt * hp);
+    let hi = dot(np, t) + (-dot(np, p0) + dt * hm);
+    let sp = lo.abs().max(hi.abs()) + margin;
+    Some(cone_bound(
+        sensor,
+        h2,
+        n,
+        dpar,
+        sp * sp / (dpar * dpar + sp * sp),
+    ))
+}
+
+/// The information bound for distances at least `dmin` and directions
+/// within a cone of `sin² γ = sin_g2` around the unit vector `n` (see
+/// [`info_bound`]).
+fn cone_bound(sensor: &SensorParams, h2: f64, n: [f64; 2], dmin: f64, sin_g2: f64) -> [f64; 3] {
+    let rho2 = dmin * dmin + h2;
+    let rho = rho2.sqrt();
+    let sc = sensor.floor + sensor.bearing_noise * rho;
+    let sa = sensor.floor + sensor.range_noise * rho;
+    let a = 1.0 / (sc * sc);
+    let b = if sensor.range_noise >= sensor.bearing_noise {
+        rho2 / (sc * sc * h2 + sa * sa * dmin * dmin)
+    } else {
+        1.0 / (sa * sa)
+    };
+    if !(sin_g2 < 0.5) {
+        let m = a.max(b);
+        return [m, 0.0, m];
+    }
+    let s2 = 2.0 * (sin_g2 * (1.0 - sin_g2)).sqrt();
+    let c2 = 1.0 - 2.0 * sin_g2;
+    let (g0, g1) = (0.5 * (a + b), 0.5 * (a - b));
+    let h0 = g0 + g1.abs() * s2;
+    let h1 = -g1 * c2;
+    let (u1, u2) = (h0 + h1, h0 - h1);
+    let du = u1 - u2;
+    [
+        u2 + du * n[0] * n[0],
+        du * n[0] * n[1],
+        u2 + du * n[1] * n[1],
+    ]
 }
 
 /// One Kalman step `P̲' = Φ(P̲, W) − δ I` (module docs), or `None` when the

@@ -335,25 +335,6 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
             }
             pick
         }
-        node::Branching::Strong => {
-            let mut order: Vec<usize> = (0..dim).filter(|&i| w.scores[i] > RESOLUTION).collect();
-            order.sort_by(|&a, &b| w.scores[b].total_cmp(&w.scores[a]).then(a.cmp(&b)));
-            order.truncate(3);
-            let mut pick = (best, f64::NEG_INFINITY);
-            let mut scratch = vec![0.0; terms.len()];
-            for &v in &order {
-                let mut worst = f64::INFINITY;
-                for p in 0..parts {
-                    let (clo, chi) = split(lo, hi, v, p, parts);
-                    let lb = w.bound.bound(&clo, &chi, Some(terms), &mut scratch);
-                    worst = worst.min(lb);
-                }
-                if worst > pick.1 {
-                    pick = (v, worst);
-                }
-            }
-            pick.0
-        }
     };
     let mut children = Vec::with_capacity(parts);
     for p in 0..parts {

@@ -72,23 +72,17 @@ pub enum Branching {
     /// `widest`) is at least a tenth of the largest; of its two variables
     /// the one with the larger score.
     Earliest,
-    /// `strong`: evaluates the bounds of both halves of the three best
-    /// candidates of `widest` and splits the one whose smaller child bound
-    /// is largest.
-    Strong,
 }
 
 impl Branching {
     /// Every rule.
-    pub const ALL: &'static [Branching] =
-        &[Branching::Widest, Branching::Earliest, Branching::Strong];
+    pub const ALL: &'static [Branching] = &[Branching::Widest, Branching::Earliest];
 
     /// Name in settings and JSON.
     pub fn name(self) -> &'static str {
         match self {
             Branching::Widest => "widest",
             Branching::Earliest => "earliest",
-            Branching::Strong => "strong",
         }
     }
 }

@@ -112,6 +112,39 @@ proptest! {
         }
     }
 
+    /// The fused information bound of every step dominates the fused
+    /// `Σ_j R_j⁻¹` of every sampled plan in the box (discs and sectors).
+    #[test]
+    fn node_information_dominates_sampled_information(
+        seed in 0u64..10_000, team in any::<bool>(), h in 1usize..9, frac in 0.0..1.0f64,
+    ) {
+        let p = preset(if team { "team" } else { "paper-hard" }, h);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let (lo, hi) = random_box(&p, &mut rng, frac);
+        let mut bb = BoxBound::new(&p);
+        let info = bb.information(&lo, &hi).to_vec();
+        let nt = p.targets.len();
+        let pos: Vec<Vec<Vector2<f64>>> = (0..nt).map(|i| p.nominal_positions(i)).collect();
+        for s in 0..30 {
+            let x = sample_in(&lo, &hi, &mut rng, s % 3 == 0);
+            let mut fused = vec![Matrix2::zeros(); h * nt];
+            for (j, u) in p.uavs.iter().enumerate() {
+                let mut st = u.state;
+                for k in 0..h {
+                    let i = (j * h + k) * 2;
+                    st = st.step(Control { accel: x[i], bank: x[i + 1] }, &u.limits, p.dt, p.gravity);
+                    for t in 0..nt {
+                        let d = pos[t][k] - Vector2::new(st.x, st.y);
+                        fused[k * nt + t] += u.sensor.measurement(d, u.altitude).info;
+                    }
+                }
+            }
+            for (w, r) in info.iter().zip(&fused) {
+                prop_assert!(dominates(*w, *r, 1e-12), "{w:?} does not dominate {r}");
+            }
+        }
+    }
+
     /// The whole bound of a random box is at most `J` of every sampled plan
     /// in it (corners included).
     #[test]

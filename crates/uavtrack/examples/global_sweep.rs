@@ -1,0 +1,66 @@
+//! Measured runs of the global solver: one CSV row per (preset, H) with
+//! the gap reached at given times, from the bound history.
+//!
+//! `cargo run --release -p uavtrack --example global_sweep -- PRESET H_FROM H_TO GAP LIMIT_S [BRANCHING] [CHILDREN] [THREADS]`
+
+use std::time::Duration;
+use uavtrack::Scenario;
+use uavtrack::solver::global::{Branching, GlobalSettings, solve};
+
+fn main() {
+    let a: Vec<String> = std::env::args().collect();
+    let preset = a.get(1).map_or("paper", |s| s.as_str());
+    let h0: usize = a.get(2).and_then(|s| s.parse().ok()).unwrap_or(4);
+    let h1: usize = a.get(3).and_then(|s| s.parse().ok()).unwrap_or(h0);
+    let gap: f64 = a.get(4).and_then(|s| s.parse().ok()).unwrap_or(1e-4);
+    let limit: f64 = a.get(5).and_then(|s| s.parse().ok()).unwrap_or(10.0);
+    let branching = match a.get(6).map(|s| s.as_str()) {
+        Some("earliest") => Branching::Earliest,
+        _ => Branching::Widest,
+    };
+    let children: usize = a.get(7).and_then(|s| s.parse().ok()).unwrap_or(2);
+    let threads: usize = a.get(8).and_then(|s| s.parse().ok()).unwrap_or(0);
+    println!(
+        "preset,H,branching,children,threads,status,objective,lower_bound,gap,nodes,max_open,time_s,root_objective,gap_at_0.1s,gap_at_1s,gap_at_10s,gap_at_60s"
+    );
+    for h in h0..=h1 {
+        let p = Scenario::preset(preset)
+            .expect("preset")
+            .with_horizon(h)
+            .expect("horizon")
+            .problem;
+        let s = GlobalSettings {
+            gap,
+            time_limit: Some(Duration::from_secs_f64(limit)),
+            branching,
+            children,
+            threads,
+            ..Default::default()
+        };
+        let r = solve(&p, &s, None, None).expect("solve");
+        let at = |t: f64| {
+            r.stats
+                .history
+                .iter()
+                .take_while(|q| q.time_s <= t)
+                .last()
+                .map_or(f64::NAN, |q| q.gap())
+        };
+        println!(
+            "{preset},{h},{},{children},{threads},{},{:.9},{:.9},{:.3e},{},{},{:.3},{:.9},{:.3e},{:.3e},{:.3e},{:.3e}",
+            branching.name(),
+            r.status.name(),
+            r.objective,
+            r.lower_bound,
+            r.gap,
+            r.stats.nodes_expanded,
+            r.stats.max_open,
+            r.stats.time.as_secs_f64(),
+            r.stats.root_objective,
+            at(0.1),
+            at(1.0),
+            at(10.0),
+            at(60.0),
+        );
+    }
+}
