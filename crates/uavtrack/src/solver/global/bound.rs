@@ -60,6 +60,10 @@
 //! Where a value would be non-finite or a prior not positive definite, the
 //! bound of that step falls back to 0 (trivially valid).
 
+// `!(x > 0.0)` is meant: it is also true for NaN, which must take the safe
+// branch.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use crate::filter::{ObjectiveKind, Sym4};
 use crate::model::{SensorParams, UavLimits, UavState};
 use crate::problem::Problem;
@@ -122,7 +126,57 @@ pub struct BoxBound {
     // --- workspace ---
     discs: Vec<Disc>,
     sectors: Vec<Sector>,
+    geos: Vec<Geo>,
     info: Vec<[f64; 3]>,
+}
+
+/// The shapes `t` of the information bound tried at every step (0: the
+/// isotropic `max(a⁺, b⁺) I`); see [`Geo::matrix`].
+const SHAPES: [f64; 5] = [1.0, 0.3, 0.1, 0.03, 0.0];
+
+/// What the information bound of one (UAV, target, step) needs: the
+/// largest eigenvalues `a⁺` (across the line of sight) and `b⁺` (along
+/// it) over the set, the cone of directions (`sin² γ` around the unit
+/// vector `n`).
+#[derive(Debug, Clone, Copy, Default)]
+struct Geo {
+    n: [f64; 2],
+    a: f64,
+    b: f64,
+    sin2: f64,
+}
+
+impl Geo {
+    /// An upper bound (Loewner order) of `R⁻¹` over the set, one of a
+    /// family with parameter `t > 0`. In the frame `(n, n⊥)`, with
+    /// `Δ = a⁺ − b⁺` and `ψ ∈ [−γ, γ]` the angle of the direction,
+    /// `R⁻¹ ⪯ M(ψ) = [[b⁺ + Δ sin²ψ, −(Δ/2) sin 2ψ], [·, a⁺ − Δ sin²ψ]]`;
+    /// `U = diag(b⁺ + Δ⁺ sin²γ + t e, a⁺ + Δ⁻ sin²γ + e / t)`,
+    /// `e = (|Δ|/2) sin 2γ`, dominates every `M(ψ)`: its diagonal
+    /// differences are at least `t e` and `e / t`, whose product `e²`
+    /// bounds the squared off-diagonal. `t = 1` is the bound of
+    /// `search::bound`; small `t` adds less information along the line of
+    /// sight (where the sensor is weak) and more across. `t = 0` gives
+    /// `max(a⁺, b⁺) I`.
+    #[inline]
+    fn matrix(&self, t: f64) -> [f64; 3] {
+        if t <= 0.0 || self.sin2 >= 1.0 {
+            let m = self.a.max(self.b);
+            return [m, 0.0, m];
+        }
+        let d = self.a - self.b;
+        let s2 = 2.0 * (self.sin2 * (1.0 - self.sin2)).max(0.0).sqrt();
+        let e = 0.5 * d.abs() * s2;
+        let u1 = self.b + d.max(0.0) * self.sin2 + t * e;
+        let u2 = self.a + (-d).max(0.0) * self.sin2 + e / t;
+        let du = u1 - u2;
+        let n = self.n;
+        [
+            u2 + du * n[0] * n[0],
+            du * n[0] * n[1],
+            u2 + du * n[1] * n[1],
+        ]
+    }
 }
 
 /// The displacement set `{T V u(θ) : V ∈ [v_lo, v_hi], θ ∈ [t_lo, t_hi]}`
@@ -200,6 +254,7 @@ impl BoxBound {
                 nu * h
             ],
             sectors: vec![Sector::default(); nu * h],
+            geos: vec![Geo::default(); nu * nt * h],
             info: vec![[0.0; 3]; nt * h],
         }
     }
@@ -297,20 +352,23 @@ impl BoxBound {
         self.recursion(floor, terms)
     }
 
-    /// The fused information bounds `Σ_j U_{ij,k}` over the box, packed,
-    /// at `[(k − 1) n_t + i]` (before the information margin).
-    pub fn information(&mut self, lo: &[f64], hi: &[f64]) -> &[[f64; 3]] {
+    /// The fused information bounds `Σ_j U_{ij,k}` over the box for the
+    /// shape `t` (one of those the bound tries: 1, 0.3, 0.1, 0.03, 0 for
+    /// isotropic), packed, at `[(k − 1) n_t + i]` (before the margin).
+    pub fn information(&mut self, lo: &[f64], hi: &[f64], t: f64) -> &[[f64; 3]] {
         self.fill_info(lo, hi);
+        let nu = self.uavs.len();
+        for (w, g) in self.info.iter_mut().zip(self.geos.chunks(nu)) {
+            *w = fuse(g, t);
+        }
         &self.info
     }
 
     fn fill_info(&mut self, lo: &[f64], hi: &[f64]) {
-        let (h, nt) = (self.h, self.targets.len());
-        for j in 0..self.uavs.len() {
+        let (h, nt, nu) = (self.h, self.targets.len(), self.uavs.len());
+        for j in 0..nu {
             self.propagate(j, lo, hi);
         }
-        // Fused information bounds per (step, target).
-        self.info.iter_mut().for_each(|w| *w = [0.0; 3]);
         let support = self.fault != Some(Fault::PointDiscs);
         for (j, u) in self.uavs.iter().enumerate() {
             let h2 = u.altitude * u.altitude;
@@ -322,12 +380,12 @@ impl BoxBound {
                 reach += self.dt * sectors[k].v_hi;
                 for (i, t) in self.targets.iter().enumerate() {
                     let v = t.positions[k] - d.centre;
-                    let mut b = info_bound(&u.sensor, h2, v, d.radius);
+                    let mut g = disc_geo(&u.sensor, h2, v, d.radius);
                     if support && k > 0 && d.radius > 0.0 {
                         let margin = POSITION_MARGIN
                             * (1.0 + t.positions[k].norm() + p0.norm() + reach)
                             * (k + 1) as f64;
-                        if let Some(c) = sector_bound(
+                        if let Some(c) = sector_geo(
                             &u.sensor,
                             h2,
                             &sectors[..=k],
@@ -337,15 +395,13 @@ impl BoxBound {
                             v,
                             margin,
                         ) {
-                            if c[0] + c[2] < b[0] + b[2] {
-                                b = c;
+                            let (mc, mg) = (c.matrix(1.0), g.matrix(1.0));
+                            if mc[0] + mc[2] < mg[0] + mg[2] {
+                                g = c;
                             }
                         }
                     }
-                    let w = &mut self.info[k * nt + i];
-                    for (x, y) in w.iter_mut().zip(b) {
-                        *x += y;
-                    }
+                    self.geos[(k * nt + i) * nu + j] = g;
                 }
             }
         }
@@ -362,27 +418,36 @@ impl BoxBound {
             let mut ok = true;
             for k in 0..h {
                 let idx = k * nt + i;
-                let val = if ok {
-                    let mut w = self.info[idx];
-                    let tr = w[0] + w[2];
-                    w[0] += INFO_MARGIN * tr;
-                    w[2] += INFO_MARGIN * tr;
-                    for x in &mut w {
-                        *x *= scale;
-                    }
-                    match safe_step(&p, &w, self.dt, &t.q) {
-                        Some(next) => {
-                            p = next;
-                            p.cost(self.kind)
+                let nu = self.uavs.len();
+                let geos = &self.geos[idx * nu..(idx + 1) * nu];
+                // Every shape gives a valid bound; the largest cost is kept.
+                let mut best: Option<Sym4> = None;
+                let mut val = 0.0f64;
+                if ok {
+                    for &shape in &SHAPES {
+                        let mut w = fuse(geos, shape);
+                        let tr = w[0] + w[2];
+                        w[0] += INFO_MARGIN * tr;
+                        w[2] += INFO_MARGIN * tr;
+                        for x in &mut w {
+                            *x *= scale;
                         }
-                        None => {
-                            ok = false;
-                            0.0
+                        if let Some(next) = safe_step(&p, &w, self.dt, &t.q) {
+                            let c = next.cost(self.kind);
+                            if c.is_finite() && (best.is_none() || c > val) {
+                                best = Some(next);
+                                val = c;
+                            }
                         }
                     }
-                } else {
-                    0.0
-                };
+                }
+                match best {
+                    Some(next) => p = next,
+                    None => {
+                        ok = false;
+                        val = 0.0;
+                    }
+                }
                 let val = if val.is_finite() { val.max(0.0) } else { 0.0 };
                 terms[idx] = match floor {
                     Some(f) => val.max(f[idx]),
@@ -404,7 +469,7 @@ impl BoxBound {
 /// `D` and the direction to the target lies within `atan(s / D)` of `n`.
 /// `None` when `D ≤ 0` (the disc bound is used).
 #[allow(clippy::too_many_arguments)]
-fn sector_bound(
+fn sector_geo(
     sensor: &SensorParams,
     h2: f64,
     sectors: &[Sector],
@@ -413,7 +478,7 @@ fn sector_bound(
     t: Vector2<f64>,
     v: Vector2<f64>,
     margin: f64,
-) -> Option<[f64; 3]> {
+) -> Option<Geo> {
     let norm = v.norm();
     if !(norm > 0.0) {
         return None;
@@ -437,19 +502,18 @@ fn sector_bound(
     let lo = dot(np, t) - (dot(np, p0) + dt * hp);
     let hi = dot(np, t) + (-dot(np, p0) + dt * hm);
     let sp = lo.abs().max(hi.abs()) + margin;
-    Some(cone_bound(
-        sensor,
-        h2,
+    let (a, b) = eigen_bounds(sensor, h2, dpar);
+    Some(Geo {
         n,
-        dpar,
-        sp * sp / (dpar * dpar + sp * sp),
-    ))
+        a,
+        b,
+        sin2: sp * sp / (dpar * dpar + sp * sp),
+    })
 }
 
-/// The information bound for distances at least `dmin` and directions
-/// within a cone of `sin² γ = sin_g2` around the unit vector `n` (see
-/// [`info_bound`]).
-fn cone_bound(sensor: &SensorParams, h2: f64, n: [f64; 2], dmin: f64, sin_g2: f64) -> [f64; 3] {
+/// The largest eigenvalues `(a⁺, b⁺)` of `R⁻¹` (across and along the line
+/// of sight) at ground distances at least `dmin`.
+fn eigen_bounds(sensor: &SensorParams, h2: f64, dmin: f64) -> (f64, f64) {
     let rho2 = dmin * dmin + h2;
     let rho = rho2.sqrt();
     let sc = sensor.floor + sensor.bearing_noise * rho;
@@ -460,22 +524,45 @@ fn cone_bound(sensor: &SensorParams, h2: f64, n: [f64; 2], dmin: f64, sin_g2: f6
     } else {
         1.0 / (sa * sa)
     };
-    if !(sin_g2 < 0.5) {
-        let m = a.max(b);
-        return [m, 0.0, m];
+    (a, b)
+}
+
+/// `Σ_j U_j` of the shape `t`.
+#[inline]
+fn fuse(geos: &[Geo], t: f64) -> [f64; 3] {
+    let mut w = [0.0; 3];
+    for g in geos {
+        let m = g.matrix(t);
+        for (x, y) in w.iter_mut().zip(m) {
+            *x += y;
+        }
     }
-    let s2 = 2.0 * (sin_g2 * (1.0 - sin_g2)).sqrt();
-    let c2 = 1.0 - 2.0 * sin_g2;
-    let (g0, g1) = (0.5 * (a + b), 0.5 * (a - b));
-    let h0 = g0 + g1.abs() * s2;
-    let h1 = -g1 * c2;
-    let (u1, u2) = (h0 + h1, h0 - h1);
-    let du = u1 - u2;
-    [
-        u2 + du * n[0] * n[0],
-        du * n[0] * n[1],
-        u2 + du * n[1] * n[1],
-    ]
+    w
+}
+
+/// The bound's inputs over a disc of radius `r` whose centre lies at
+/// offset `v` from the target (see [`info_bound`]).
+fn disc_geo(sensor: &SensorParams, h2: f64, v: Vector2<f64>, r: f64) -> Geo {
+    let dist2 = v.norm_squared();
+    let dist = dist2.sqrt();
+    let r = r + POSITION_MARGIN * (1.0 + dist);
+    let dmin = (dist - r).max(0.0);
+    let (a, b) = eigen_bounds(sensor, h2, dmin);
+    let r2 = r * r;
+    if r2 >= dist2 || !(dist > 0.0) {
+        return Geo {
+            n: [1.0, 0.0],
+            a,
+            b,
+            sin2: 1.0,
+        };
+    }
+    Geo {
+        n: [v.x / dist, v.y / dist],
+        a,
+        b,
+        sin2: r2 / dist2,
+    }
 }
 
 /// One Kalman step `P̲' = Φ(P̲, W) − δ I` (module docs), or `None` when the
@@ -485,7 +572,7 @@ fn safe_step(p: &Sym4, w: &[f64; 3], dt: f64, q: &Sym4) -> Option<Sym4> {
     let m = [pp.0[0], pp.0[4], pp.0[7], pp.0[9]]
         .iter()
         .fold(0.0f64, |a, &b| a.max(b));
-    if !(pp.0[0] > 0.0 && pp.0[4] > 0.0 && pp.0[7] > 0.0 && pp.0[9] > 0.0) || !m.is_finite() {
+    if !(pp.0[0] > 0.0 && pp.0[4] > 0.0 && pp.0[7] > 0.0 && pp.0[9] > 0.0 && m.is_finite()) {
         return None;
     }
     // R = W⁻¹, made smaller than the exact inverse.
@@ -538,33 +625,10 @@ fn safe_step(p: &Sym4, w: &[f64; 3], dt: f64, q: &Sym4) -> Option<Sym4> {
 /// `10⁻⁹ (1 + |v|)` against rounding, and the result is not yet enlarged
 /// by the information margin (see [`BoxBound::bound`]).
 pub fn info_bound(sensor: &SensorParams, h2: f64, v: Vector2<f64>, r: f64) -> [f64; 3] {
-    let dist2 = v.norm_squared();
-    let dist = dist2.sqrt();
-    let r = r + POSITION_MARGIN * (1.0 + dist);
-    let dmin = (dist - r).max(0.0);
-    let rho2 = dmin * dmin + h2;
-    let rho = rho2.sqrt();
-    let sc = sensor.floor + sensor.bearing_noise * rho;
-    let sa = sensor.floor + sensor.range_noise * rho;
-    let a = 1.0 / (sc * sc);
-    let b = if sensor.range_noise >= sensor.bearing_noise {
-        rho2 / (sc * sc * h2 + sa * sa * dmin * dmin)
+    let g = disc_geo(sensor, h2, v, r);
+    if g.sin2 >= 0.5 {
+        g.matrix(0.0)
     } else {
-        1.0 / (sa * sa)
-    };
-    let r2 = r * r;
-    if 2.0 * r2 >= dist2 {
-        let m = a.max(b);
-        return [m, 0.0, m];
+        g.matrix(1.0)
     }
-    let sin_g2 = r2 / dist2;
-    let s2 = 2.0 * (sin_g2 * (1.0 - sin_g2)).sqrt();
-    let c2 = 1.0 - 2.0 * sin_g2;
-    let (g0, g1) = (0.5 * (a + b), 0.5 * (a - b));
-    let h0 = g0 + g1.abs() * s2;
-    let h1 = -g1 * c2;
-    let (u1, u2) = (h0 + h1, h0 - h1);
-    let (dx, dy) = (v.x / dist, v.y / dist);
-    let du = u1 - u2;
-    [u2 + du * dx * dx, du * dx * dy, u2 + du * dy * dy]
 }

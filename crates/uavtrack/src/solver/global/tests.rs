@@ -122,7 +122,8 @@ proptest! {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let (lo, hi) = random_box(&p, &mut rng, frac);
         let mut bb = BoxBound::new(&p);
-        let info = bb.information(&lo, &hi).to_vec();
+        let shapes = [1.0, 0.3, 0.1, 0.03, 0.0];
+        let infos: Vec<Vec<[f64; 3]>> = shapes.iter().map(|&t| bb.information(&lo, &hi, t).to_vec()).collect();
         let nt = p.targets.len();
         let pos: Vec<Vec<Vector2<f64>>> = (0..nt).map(|i| p.nominal_positions(i)).collect();
         for s in 0..30 {
@@ -139,8 +140,10 @@ proptest! {
                     }
                 }
             }
-            for (w, r) in info.iter().zip(&fused) {
-                prop_assert!(dominates(*w, *r, 1e-12), "{w:?} does not dominate {r}");
+            for (info, t) in infos.iter().zip(shapes) {
+                for (w, r) in info.iter().zip(&fused) {
+                    prop_assert!(dominates(*w, *r, 1e-12), "shape {t}: {w:?} does not dominate {r}");
+                }
             }
         }
     }
