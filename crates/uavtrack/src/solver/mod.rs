@@ -15,7 +15,9 @@
 //!   naive formulation on the control box, a baseline);
 //! * [`multistart`](mod@multistart) — many local solves from seeded random
 //!   starts, in parallel, deterministic whatever the thread count;
-//! * [`planner`] — the `local` and `multistart` [`crate::Planner`]s.
+//! * [`planner`] — the `local` and `multistart` [`crate::Planner`]s;
+//! * [`global`] — spatial branch-and-bound over the controls with a proven
+//!   lower bound (`--solver global`, [`global::GlobalPlanner`]).
 
 pub mod global;
 pub mod local;
