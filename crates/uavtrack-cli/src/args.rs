@@ -158,6 +158,10 @@ pub struct PlannerArgs {
     /// `--seeds` is an old name of this flag.
     #[arg(long = "hybrid-leaves", alias = "seeds", value_name = "L")]
     pub hybrid_leaves: Option<u64>,
+    /// Target relative gap of `global`, (objective - lower_bound) /
+    /// objective, in [0, 1) (default 1e-4).
+    #[arg(long, value_name = "G")]
+    pub gap: Option<f64>,
     /// Wall-clock limit of each planning call, in seconds (finite, > 0).
     /// On expiry the solver returns its best plan so far with status
     /// time_limit.
@@ -206,6 +210,11 @@ impl PlannerArgs {
         {
             return Err(BadInput::new(format!("--weight: must be in [0, 1], got {w}")).into());
         }
+        if let Some(g) = self.gap
+            && !(g.is_finite() && (0.0..1.0).contains(&g))
+        {
+            return Err(BadInput::new(format!("--gap: must be in [0, 1), got {g}")).into());
+        }
         let time_limit = self.time_limit()?;
         let algorithm: Algorithm = self.algorithm.parse().context("--algorithm")?;
         let method = ExactMethod::from_name(&self.tree_method).ok_or_else(|| {
@@ -230,6 +239,9 @@ impl PlannerArgs {
         }
         if let Some(b) = self.node_budget {
             s = s.with_node_budget(b);
+        }
+        if let Some(g) = self.gap {
+            s = s.with_gap(g);
         }
         match &mut s {
             PlannerSettings::Tree(t) => t.method = method,

@@ -178,6 +178,18 @@ impl PlanReport<'_> {
             o.iterations(),
             o.evaluations()
         );
+        if let SolverStats::Global(g) = &o.stats {
+            let _ = writeln!(
+                s,
+                "bound      {:.6}  (proven lower bound over all continuous controls)",
+                g.lower_bound
+            );
+            let _ = writeln!(
+                s,
+                "gap        {:.3e}  (target {:.1e}; {} boxes expanded, {} pruned)",
+                g.gap, g.gap_target, g.search.nodes_expanded, g.search.nodes_pruned
+            );
+        }
         s.push('\n');
         s.push_str(&step_table(&o.plan, &self.step_costs));
         if let SolverStats::Multistart(ms) = &o.stats {
@@ -300,6 +312,47 @@ pub fn stats_json(stats: &SolverStats) -> Map<String, Value> {
                 .collect();
             m.insert("seeds".into(), Value::Array(seeds));
             m.insert("refine_time_s".into(), json!(h.refine_time.as_secs_f64()));
+        }
+        SolverStats::Global(g) => {
+            let st = &g.search;
+            m.insert("lower_bound".into(), json!(g.lower_bound));
+            m.insert("gap".into(), json!(g.gap));
+            m.insert("gap_target".into(), json!(g.gap_target));
+            m.insert("global_status".into(), json!(g.global_status));
+            m.insert("branching".into(), json!(g.branching));
+            m.insert("nodes_expanded".into(), json!(st.nodes_expanded));
+            m.insert("nodes_created".into(), json!(st.nodes_created));
+            m.insert("nodes_pruned".into(), json!(st.nodes_pruned));
+            m.insert("max_open".into(), json!(st.max_open));
+            m.insert("max_depth".into(), json!(st.max_depth));
+            m.insert("local_solves".into(), json!(st.local_solves));
+            m.insert("root_bound".into(), json!(st.root_bound));
+            if st.root_objective.is_finite() {
+                m.insert("root_objective".into(), json!(st.root_objective));
+            }
+            m.insert(
+                "time_to_first_incumbent_s".into(),
+                json!(st.time_to_first_incumbent.as_secs_f64()),
+            );
+            m.insert(
+                "time_to_best_incumbent_s".into(),
+                json!(st.time_to_best_incumbent.as_secs_f64()),
+            );
+            m.insert("bytes_per_node".into(), json!(g.bytes_per_node));
+            let history: Vec<Value> = st
+                .history
+                .iter()
+                .map(|p| {
+                    json!({
+                        "time_s": p.time_s,
+                        "nodes": p.nodes,
+                        "lower_bound": p.lower_bound,
+                        "objective": p.objective,
+                        "gap": p.gap(),
+                    })
+                })
+                .collect();
+            m.insert("bound_history".into(), Value::Array(history));
         }
     }
     m

@@ -33,7 +33,7 @@ mod stats;
 pub use deadline::{Deadline, check_time_limit};
 pub use settings::{PlannerSettings, SOLVERS};
 pub use stats::{
-    HybridStats, LocalStats, MultistartStats, SeedRecord, SolverStats, StartRecord, TreeStats,
+    GlobalOutcomeStats, HybridStats, LocalStats, MultistartStats, SeedRecord, SolverStats, StartRecord, TreeStats,
 };
 
 use crate::error::Result;

@@ -6,6 +6,7 @@ use crate::search::beam::{BeamPlanner, BeamSettings};
 use crate::search::exact::{ExactSettings, TreePlanner};
 use crate::search::hybrid::{HybridPlanner, HybridSettings};
 use crate::search::prune::{PrunePlanner, PruneRule, PruneSettings};
+use crate::solver::global::{GlobalPlanner, GlobalSettings};
 use crate::solver::{
     Algorithm, LocalPlanner, LocalSettings, MultistartPlanner, MultistartSettings,
 };
@@ -21,6 +22,7 @@ pub const SOLVERS: &[&str] = &[
     "prune-b",
     "beam",
     "hybrid",
+    "global",
 ];
 
 /// The settings of one planner: one variant per solver, each holding that
@@ -45,6 +47,8 @@ pub enum PlannerSettings {
     Beam(BeamSettings),
     /// `hybrid`: discrete search, then local refinement of its best leaves.
     Hybrid(HybridSettings),
+    /// `global`: certified global optimum of the continuous problem.
+    Global(GlobalSettings),
 }
 
 impl PlannerSettings {
@@ -63,6 +67,7 @@ impl PlannerSettings {
             }),
             "beam" => PlannerSettings::Beam(BeamSettings::default()),
             "hybrid" => PlannerSettings::Hybrid(HybridSettings::default()),
+            "global" => PlannerSettings::Global(GlobalSettings::default()),
             other => {
                 return Err(InputError::new(
                     "solver",
@@ -84,6 +89,7 @@ impl PlannerSettings {
             PlannerSettings::Prune(s) => s.rule.name(),
             PlannerSettings::Beam(_) => "beam",
             PlannerSettings::Hybrid(_) => "hybrid",
+            PlannerSettings::Global(_) => "global",
         }
     }
 
@@ -96,6 +102,7 @@ impl PlannerSettings {
             PlannerSettings::Prune(s) => s.validate(),
             PlannerSettings::Beam(s) => s.validate(),
             PlannerSettings::Hybrid(s) => s.validate(),
+            PlannerSettings::Global(s) => s.validate(),
         }
     }
 
@@ -109,6 +116,7 @@ impl PlannerSettings {
             PlannerSettings::Prune(s) => Box::new(PrunePlanner::new(s.clone())),
             PlannerSettings::Beam(s) => Box::new(BeamPlanner::new(s.clone())),
             PlannerSettings::Hybrid(s) => Box::new(HybridPlanner::new(s.clone())),
+            PlannerSettings::Global(s) => Box::new(GlobalPlanner::new(s.clone())),
         })
     }
 
@@ -121,6 +129,7 @@ impl PlannerSettings {
             PlannerSettings::Prune(s) => s.time_limit,
             PlannerSettings::Beam(s) => s.time_limit,
             PlannerSettings::Hybrid(s) => s.time_limit,
+            PlannerSettings::Global(s) => s.time_limit,
         }
     }
 
@@ -133,6 +142,7 @@ impl PlannerSettings {
             PlannerSettings::Prune(s) => s.time_limit = limit,
             PlannerSettings::Beam(s) => s.time_limit = limit,
             PlannerSettings::Hybrid(s) => s.time_limit = limit,
+            PlannerSettings::Global(s) => s.time_limit = limit,
         }
         self
     }
@@ -146,23 +156,38 @@ impl PlannerSettings {
             PlannerSettings::Local(s) => s.algorithm = algorithm,
             PlannerSettings::Multistart(s) => s.local.algorithm = algorithm,
             PlannerSettings::Hybrid(s) => s.local.algorithm = algorithm,
+            PlannerSettings::Global(s) => s.local.algorithm = algorithm,
             _ => {}
         }
         self
     }
 
-    /// Sets the seed of the random starts (`multistart`).
+    /// Sets the seed of the random starts (`multistart`, the root
+    /// multi-start of `global`).
     pub fn with_seed(mut self, seed: u64) -> Self {
-        if let PlannerSettings::Multistart(s) = &mut self {
-            s.seed = seed;
+        match &mut self {
+            PlannerSettings::Multistart(s) => s.seed = seed,
+            PlannerSettings::Global(s) => s.seed = seed,
+            _ => {}
         }
         self
     }
 
-    /// Sets the number of starts (`multistart`).
+    /// Sets the number of starts (`multistart`, the root multi-start of
+    /// `global`).
     pub fn with_starts(mut self, starts: usize) -> Self {
-        if let PlannerSettings::Multistart(s) = &mut self {
-            s.starts = starts;
+        match &mut self {
+            PlannerSettings::Multistart(s) => s.starts = starts,
+            PlannerSettings::Global(s) => s.root_starts = starts,
+            _ => {}
+        }
+        self
+    }
+
+    /// Sets the relative gap target (`global`).
+    pub fn with_gap(mut self, gap: f64) -> Self {
+        if let PlannerSettings::Global(s) = &mut self {
+            s.gap = gap;
         }
         self
     }
@@ -195,6 +220,7 @@ impl PlannerSettings {
             PlannerSettings::Prune(s) => s.node_budget = budget,
             PlannerSettings::Beam(s) => s.node_budget = budget,
             PlannerSettings::Hybrid(s) => s.exact.node_budget = budget,
+            PlannerSettings::Global(s) => s.node_budget = budget,
             _ => {}
         }
         self

@@ -21,6 +21,8 @@ pub enum SolverStats {
     Tree(TreeStats),
     /// `hybrid`.
     Hybrid(HybridStats),
+    /// `global`.
+    Global(Box<GlobalOutcomeStats>),
 }
 
 impl SolverStats {
@@ -32,6 +34,7 @@ impl SolverStats {
             SolverStats::Multistart(s) => s.iterations,
             SolverStats::Tree(s) => s.counts.nodes_expanded,
             SolverStats::Hybrid(s) => s.iterations,
+            SolverStats::Global(s) => s.search.nodes_expanded,
         }
     }
 
@@ -43,8 +46,28 @@ impl SolverStats {
             SolverStats::Multistart(s) => s.evaluations,
             SolverStats::Tree(s) => s.counts.leaves,
             SolverStats::Hybrid(s) => s.evaluations.saturating_add(s.discrete.counts.leaves),
+            SolverStats::Global(s) => s.search.nodes_created,
         }
     }
+}
+
+/// Statistics of a `global` solve: the certificate and the search.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GlobalOutcomeStats {
+    /// Proven lower bound of `J` over every plan in the control box.
+    pub lower_bound: f64,
+    /// `(objective − lower_bound) / objective` of the returned plan.
+    pub gap: f64,
+    /// The gap target of the settings.
+    pub gap_target: f64,
+    /// How the search ended (`optimal`, `time_limit`, `node_limit`).
+    pub global_status: &'static str,
+    /// Branching rule.
+    pub branching: &'static str,
+    /// Bytes of one open box (the unit of the node budget).
+    pub bytes_per_node: usize,
+    /// Node counts, times and the bound history.
+    pub search: crate::solver::global::GlobalStats,
 }
 
 /// Statistics of one local solve.

@@ -224,15 +224,16 @@ fn sizes_are_limited_before_the_work_starts() {
     let e = Scenario::from_toml_str(&text).unwrap_err();
     assert_eq!(e.key, "target");
     // H x UAVs x targets over MAX_PAIR_STEPS, in the file and through with_horizon.
-    let text = format!("{head}{}{}", uav.repeat(10), target.repeat(10))
-        .replace("horizon = 10", "horizon = 10001");
+    // 40 x 40 pairs: 625 steps are 1e6 pair-steps, the limit.
+    let text = format!("{head}{}{}", uav.repeat(40), target.repeat(40))
+        .replace("horizon = 10", "horizon = 626");
     let e = Scenario::from_toml_str(&text).unwrap_err();
     assert_eq!(e.key, "horizon");
     assert!(e.message.contains("MAX_PAIR_STEPS"), "{e}");
-    let ok = Scenario::from_toml_str(&text.replace("horizon = 10001", "horizon = 10000")).unwrap();
-    let e = ok.clone().with_horizon(10001).unwrap_err();
+    let ok = Scenario::from_toml_str(&text.replace("horizon = 626", "horizon = 625")).unwrap();
+    let e = ok.clone().with_horizon(626).unwrap_err();
     assert!(e.message.contains("MAX_PAIR_STEPS"), "{e}");
-    assert_eq!(ok.with_horizon(10000).unwrap().problem.horizon, 10000);
+    assert_eq!(ok.with_horizon(625).unwrap().problem.horizon, 625);
     // 1025 levels.
     let levels = vec!["0.0"; limits::MAX_LEVELS + 1].join(", ");
     let text = paper.replace("accels = [0.0]", &format!("accels = [{levels}]"));

@@ -503,10 +503,8 @@ mod tests {
         let e = check_node_memory(MAX_NODE_MEMORY, 2, "x").unwrap_err();
         assert_eq!(e.key, "node_budget");
         // The search buffers of a long horizon overflow nothing either.
-        let s = Scenario::preset("team")
-            .unwrap()
-            .with_horizon(1 << 40)
-            .unwrap();
+        let mut s = Scenario::preset("team").unwrap();
+        s.problem.horizon = 1 << 40;
         let t = ActionTree::new(&s.problem);
         if let Ok(t) = t {
             assert!(crate::search::expand::check_buffers(&t, t.horizon() - 1).is_err());

@@ -15,11 +15,14 @@
 //!   naive formulation on the control box, a baseline);
 //! * [`multistart`](mod@multistart) — many local solves from seeded random
 //!   starts drawn lazily, in parallel, deterministic whatever the thread
-//!   count.
+//!   count;
+//! * [`global`] — spatial branch-and-bound over the controls with a proven
+//!   lower bound (`--solver global`, [`global::GlobalPlanner`]).
 //!
 //! The `local` and `multistart` [`crate::Planner`]s are
 //! [`LocalPlanner`] and [`MultistartPlanner`].
 
+pub mod global;
 pub mod local;
 pub mod multistart;
 pub mod panoc;
