@@ -1,13 +1,25 @@
 # Type stubs of the native module `uavtrack._uavtrack` (checked against the
 # built module by `mypy.stubtest` in the tests). The documented public API
 # is in `uavtrack/_api.py`; this module is private.
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Any, Dict, List, Optional, Tuple, final
 
 import numpy as np
 import numpy.typing as npt
 
 __version__: str
+__all__ = [
+    "NativeScenario",
+    "plan",
+    "evaluate",
+    "simulate",
+    "montecarlo_runs",
+    "check_options",
+    "run_seed",
+    "_panic_for_test",
+    "__version__",
+]
 
+@final
 class NativeScenario:
     @staticmethod
     def from_toml(text: str) -> NativeScenario: ...
@@ -39,7 +51,7 @@ class NativeScenario:
     def n_uavs(self) -> int: ...
     @property
     def n_targets(self) -> int: ...
-    def __eq__(self, other: object) -> bool: ...
+    def __eq__(self, value: object, /) -> bool: ...
 
 def plan(
     scenario: NativeScenario,

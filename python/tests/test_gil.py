@@ -1,0 +1,116 @@
+"""The GIL is released during every solve, simulation and Monte Carlo, and
+Ctrl-C interrupts a long call with KeyboardInterrupt."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import threading
+import time
+
+import uavtrack
+
+# A single-threaded planning call of roughly half a second (paper, H = 10).
+LONG = dict(solver="multistart", starts=1000, threads=1)
+
+
+def test_python_runs_while_a_plan_is_solved(paper):
+    """While one thread plans, the main thread keeps executing Python code:
+    the native call does not hold the GIL. Robust under load: it counts
+    progress, not time."""
+    done = threading.Event()
+    out = {}
+
+    def work():
+        out["r"] = uavtrack.plan(paper, **LONG)
+        done.set()
+
+    t = threading.Thread(target=work)
+    t.start()
+    ticks = 0
+    while not done.is_set():
+        ticks += 1
+        time.sleep(0.001)
+    t.join()
+    assert out["r"].objective > 0
+    # With the GIL held for the whole solve, the loop could not run at all.
+    assert ticks > 20
+
+
+def _cpu_and_wall(fn):
+    c0, w0 = time.process_time(), time.perf_counter()
+    fn()
+    return time.process_time() - c0, time.perf_counter() - w0
+
+
+def test_two_threads_plan_in_parallel(paper):
+    """Two threads planning at once use two cores: the process's CPU time
+    over the concurrent section exceeds its wall time clearly (a held GIL
+    would keep the ratio at or below 1), or the pair finishes well before
+    two sequential calls. Several attempts, since the machine is shared."""
+
+    def one():
+        uavtrack.plan(paper, **LONG)
+
+    def two():
+        ts = [threading.Thread(target=one) for _ in range(2)]
+        for t in ts:
+            t.start()
+        for t in ts:
+            t.join()
+
+    best_ratio, best_speedup = 0.0, 0.0
+    for _ in range(4):
+        _, seq = _cpu_and_wall(lambda: (one(), one()))
+        cpu, wall = _cpu_and_wall(two)
+        best_ratio = max(best_ratio, cpu / wall)
+        best_speedup = max(best_speedup, seq / wall)
+        if best_ratio > 1.3 or best_speedup > 1.3:
+            break
+    assert best_ratio > 1.3 or best_speedup > 1.3, (best_ratio, best_speedup)
+
+
+SCRIPT = textwrap.dedent(
+    """
+    import sys, time, uavtrack
+    s = uavtrack.Scenario.preset("paper")
+    print("ready", flush=True)
+    t0 = time.perf_counter()
+    try:
+        uavtrack.{call}
+    except KeyboardInterrupt:
+        print("interrupted after %.2f s" % (time.perf_counter() - t0), flush=True)
+        sys.exit(3)
+    print("finished", flush=True)
+    """
+)
+
+
+def _interrupt(call: str) -> None:
+    p = subprocess.Popen(
+        [sys.executable, "-c", SCRIPT.format(call=call)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    assert p.stdout is not None
+    assert p.stdout.readline().strip() == "ready"
+    time.sleep(1.0)
+    t0 = time.perf_counter()
+    os.kill(p.pid, signal.SIGINT)
+    out, err = p.communicate(timeout=60)
+    assert p.returncode == 3, (out, err)
+    assert "interrupted" in out
+    # It reacts at once (the worker keeps polling for signals).
+    assert time.perf_counter() - t0 < 10.0
+
+
+def test_ctrl_c_interrupts_a_monte_carlo():
+    _interrupt('montecarlo(s, "multistart", runs=100000, steps=100, threads=1)')
+
+
+def test_ctrl_c_interrupts_a_plan():
+    _interrupt('plan(s, "multistart", starts=200000, threads=1)')
