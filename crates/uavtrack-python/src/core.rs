@@ -148,6 +148,9 @@ pub struct ScenarioFacts {
     pub targets: Vec<([f64; 4], [f64; 16], f64)>,
     /// Gravity (m/s²).
     pub gravity: f64,
+    /// Discrete action levels `(accels, banks_deg)`, if the scenario has
+    /// them.
+    pub discrete: Option<(Vec<f64>, Vec<f64>)>,
 }
 
 /// The read-only facts of `s`.
@@ -208,6 +211,12 @@ pub fn scenario_facts(s: &ScenarioData) -> ScenarioFacts {
             })
             .collect(),
         gravity: p.gravity,
+        discrete: p.discrete.as_ref().map(|d| {
+            (
+                d.accels.clone(),
+                d.banks.iter().map(|b| b.to_degrees()).collect(),
+            )
+        }),
     }
 }
 

@@ -401,6 +401,16 @@ impl NativeScenario {
                 &[nu, 3],
             )?,
         )?;
+        match &f.discrete {
+            Some((a, b)) => {
+                d.set_item("discrete_accels", PyArray1::from_vec(py, a.clone()))?;
+                d.set_item("discrete_banks_deg", PyArray1::from_vec(py, b.clone()))?;
+            }
+            None => {
+                d.set_item("discrete_accels", py.None())?;
+                d.set_item("discrete_banks_deg", py.None())?;
+            }
+        }
         d.set_item(
             "process_noise",
             array(py, f.targets.iter().map(|t| t.2).collect(), &[nt])?,
