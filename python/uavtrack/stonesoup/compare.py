@@ -206,7 +206,7 @@ def cdf_plot(result: Dict[str, Any], path: str, title: str) -> str:
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Command-line entry point; exit status 2 on bad input."""
     ap = argparse.ArgumentParser(prog="python -m uavtrack.stonesoup.compare",
-                                 description=__doc__.split("\n\n")[0])
+                                 description=(__doc__ or "").split("\n\n")[0])
     ap.add_argument("--runs", type=int, default=20, help="runs per manager (default 20)")
     ap.add_argument("--steps", type=int, default=50, help="steps per run (default 50)")
     ap.add_argument("--seed", type=int, default=1, help="master seed")
