@@ -47,14 +47,17 @@ class _ControlGenerator(RealNumberActionGenerator):
 
     @property
     def initial_value(self) -> float:
+        """The control's current value."""
         return float(self.current_value)
 
     @property
     def min(self) -> float:
+        """Lower bound, ``-limit``."""
         return -float(self.limit)
 
     @property
     def max(self) -> float:
+        """Upper bound, ``limit``."""
         return float(self.limit)
 
     @property
@@ -71,6 +74,7 @@ class _ControlGenerator(RealNumberActionGenerator):
         return [0.0]
 
     def __contains__(self, item: Any) -> bool:
+        """Whether an action or a value lies within the bounds."""
         value = item.target_value if isinstance(item, ControlAction) else item
         try:
             v = float(value)
@@ -79,6 +83,7 @@ class _ControlGenerator(RealNumberActionGenerator):
         return math.isfinite(v) and abs(v) <= float(self.limit) * (1 + _EPS) + _EPS
 
     def __iter__(self) -> Iterator[ControlAction]:
+        """One action per discrete level."""
         for v in self._levels():
             yield ControlAction(generator=self, end_time=self.end_time, target_value=v)
 
@@ -135,6 +140,7 @@ class FixedWingMovable(Movable):
         super().__init__(*args, **kwargs)
 
     def validate_timestamp(self) -> bool:
+        """Always valid: the time is that of the last state."""
         return True
 
     @property
@@ -149,15 +155,18 @@ class FixedWingMovable(Movable):
 
     @property
     def velocity(self) -> StateVector:
+        """Ground velocity ``[V cos(heading), V sin(heading)]`` (m/s)."""
         v, th = self.speed, self.heading
         return StateVector([v * math.cos(th), v * math.sin(th)])
 
     @property
     def orientation(self) -> StateVector:
+        """``[roll, pitch, yaw] = [0, 0, heading]`` (rad)."""
         return StateVector([0.0, 0.0, self.heading])
 
     @property
     def is_moving(self) -> bool:
+        """A fixed-wing UAV always moves (speed >= speed_min > 0)."""
         return True
 
     def _set_position(self, value: StateVector) -> None:
