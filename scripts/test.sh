@@ -11,14 +11,20 @@
 #
 # Needs the Rust toolchain and CPython >= 3.9 with pip ($PYTHON, default
 # python3); everything else comes from crates.io and PyPI.
+# `scripts/test.sh --python` skips step 1 (the CLI binary is still built).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 t0=$(date +%s)
-echo "== Rust: cargo test --release --workspace"
-cargo test --release --workspace
-# The binary the Python agreement tests compare with.
-cargo build --release -p uavtrack-cli
+# `cargo test` also builds the CLI binary (target/release/uavtrack) that the
+# Python agreement tests compare with, with the tests' features (a separate
+# `cargo build` would rebuild the workspace with other features).
+if [ "${1:-}" = "--python" ]; then
+    cargo test --release --workspace --no-run
+else
+    echo "== Rust: cargo test --release --workspace"
+    cargo test --release --workspace
+fi
 t1=$(date +%s)
 
 echo "== Python: virtual environment, package build, pytest"
@@ -31,7 +37,10 @@ if [ ! -x "$VENV/bin/python" ]; then
         "$PY" -m virtualenv "$VENV"
     fi
 fi
+VENV="$(cd "$VENV" && pwd)"
 VPY="$VENV/bin/python"
+# maturin's build hook runs the `maturin` of the environment.
+export PATH="$VENV/bin:$PATH"
 "$VPY" -m pip install --quiet --disable-pip-version-check -r python/requirements-test.txt
 # Build and install the package from this checkout (maturin, release).
 "$VPY" -m pip install --quiet --disable-pip-version-check --no-build-isolation \
