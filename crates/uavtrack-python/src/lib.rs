@@ -4,7 +4,7 @@
 //! its Python inputs into owned Rust values, runs the library call on a
 //! worker thread with the GIL released (`Python::detach`), polls for Ctrl-C
 //! while it waits, and converts the result back into numpy arrays and plain
-//! dicts. Every call into the library goes through [`core`]. The public,
+//! dicts. Every call into the library goes through `core.rs`. The public,
 //! documented Python API is in `python/uavtrack/` (this module is private).
 
 mod core;
