@@ -56,6 +56,7 @@ PLANNER_DEFAULTS: Dict[str, Any] = {
     "tree_method": "bnb",
     "leaves": 5,
     "time_limit": None,
+    "gap": None,
     "threads": None,
 }
 
@@ -334,6 +335,7 @@ def plan(
     node_budget: Optional[int] = None,
     tree_method: str = "bnb",
     leaves: int = 5,
+    gap: Optional[float] = None,
     initial: Optional[Any] = None,
 ) -> PlanResult:
     """Solves the NBO planning problem of ``scenario`` (the command-line
@@ -345,7 +347,9 @@ def plan(
         A :class:`Scenario` or the name of a preset.
     solver:
         ``local``, ``multistart``, ``tree`` (exact optimum of the discretised
-        problem), ``prune-a``, ``prune-b``, ``beam`` or ``hybrid``.
+        problem), ``prune-a``, ``prune-b``, ``beam``, ``hybrid`` or ``global``
+        (certified global optimum: ``info`` carries ``lower_bound`` and
+        ``gap``).
     starts, seed:
         Starts of the multi-start and the master seed of every random number.
     algorithm:
@@ -356,11 +360,7 @@ def plan(
         weight ``w`` of PrunMethod-B.
     time_limit:
         Wall-clock limit in seconds; the solver returns its best plan with
-        status ``time_limit`` when it trips. Today it bounds every local
-        solve (``local``, each start of ``multistart``, the refinements of
-        ``hybrid``) and the exact tree search (``tree``, ``hybrid``); it
-        will bound every solver's whole call once the library's deadline
-        covers them all.
+        status ``time_limit`` when it trips; every solver honours it.
     threads:
         Worker threads (default: all cores). Results do not depend on it.
     node_budget, tree_method:
@@ -368,7 +368,9 @@ def plan(
         (``bnb``, ``best-first``, ``enumerate``).
     leaves:
         Discrete leaves refined by ``hybrid`` (the command-line tool's
-        ``--seeds``).
+        ``--hybrid-leaves``).
+    gap:
+        Relative gap target of ``global`` (default 1e-4).
     initial:
         Optional initial plan, shape ``(n_uavs, H, 2)`` (accel, bank in
         degrees): the local solver's start and the multi-start's first.
@@ -395,6 +397,7 @@ def plan(
         k=k,
         weight=weight,
         time_limit=time_limit,
+        gap=gap,
         threads=threads,
         node_budget=node_budget,
         tree_method=tree_method,

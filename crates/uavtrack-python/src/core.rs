@@ -13,8 +13,11 @@ use serde_json::{Map, Value};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 use uavtrack::model::{Control, UavState};
-use uavtrack::planner::Planner;
-use uavtrack::planners::{self, PlannerConfig};
+use std::sync::Mutex;
+use uavtrack::limits;
+use uavtrack::planner::{Planner, PlannerSettings};
+use uavtrack::search::exact::ExactMethod;
+use uavtrack::solver::Algorithm;
 use uavtrack::sim::{self, RunSummary, SimSettings};
 use uavtrack::{NboObjective, Parametrization, Plan, Problem, Scenario};
 
@@ -329,6 +332,8 @@ pub struct Options {
     pub leaves: usize,
     /// Wall-clock limit per planning call (s).
     pub time_limit: Option<f64>,
+    /// Relative gap target of `global` (`None`: the library's default).
+    pub gap: Option<f64>,
     /// Worker threads (`None`: all cores).
     pub threads: Option<usize>,
 }
@@ -362,83 +367,64 @@ impl Options {
         Ok(())
     }
 
-    fn config(&self) -> PlannerConfig {
-        let mut cfg = PlannerConfig {
-            solver: self.solver.clone(),
-            algorithm: self.algorithm.clone(),
-            starts: self.starts,
-            seed: self.seed,
-            k: self.k,
-            weight: self.weight,
-            tree_method: self.tree_method.clone(),
-            hybrid_seeds: self.leaves,
-            ..PlannerConfig::default()
+    /// The typed settings, as the CLI's `settings_for` builds them.
+    fn settings(&self) -> CoreResult<PlannerSettings> {
+        let size = |key: &str, v: u64, max: u64| -> CoreResult<()> {
+            limits::check_size(key, v, max).map_err(CoreError::from)
         };
+        size("starts", self.starts as u64, limits::MAX_STARTS as u64)?;
+        size("k", self.k as u64, limits::MAX_K as u64)?;
+        size("leaves", self.leaves as u64, limits::MAX_HYBRID_LEAVES as u64)?;
         if let Some(b) = self.node_budget {
-            cfg.node_budget = b;
+            size("node_budget", b, limits::MAX_NODE_BUDGET)?;
         }
-        cfg
+        if let Some(n) = self.threads {
+            size("threads", n as u64, limits::MAX_THREADS as u64)?;
+        }
+        if let Some(g) = self.gap
+            && !(g.is_finite() && (0.0..1.0).contains(&g))
+        {
+            return Err(input("gap", format!("must be in [0, 1), got {g}")));
+        }
+        let algorithm: Algorithm = self.algorithm.parse()?;
+        let method = ExactMethod::from_name(&self.tree_method).ok_or_else(|| {
+            input(
+                "tree_method",
+                format!(
+                    "unknown tree method '{}'; available: bnb, best-first, enumerate",
+                    self.tree_method
+                ),
+            )
+        })?;
+        let time_limit = self.time_limit.map(Duration::from_secs_f64);
+        let mut s = PlannerSettings::default_for(self.solver.trim())?
+            .with_algorithm(algorithm)
+            .with_seed(self.seed)
+            .with_time_limit(time_limit)
+            .with_starts(self.starts)
+            .with_k(self.k)
+            .with_weight(self.weight);
+        if let Some(b) = self.node_budget {
+            s = s.with_node_budget(b);
+        }
+        if let Some(g) = self.gap {
+            s = s.with_gap(g);
+        }
+        match &mut s {
+            PlannerSettings::Tree(t) => t.method = method,
+            PlannerSettings::Hybrid(h) => h.leaves = self.leaves,
+            _ => {}
+        }
+        s.validate()?;
+        Ok(s)
     }
 }
 
-/// Builds the planner of `opts`, as the CLI does. With a `time_limit`, the
-/// limit goes where today's library takes one: every local solve (`local`,
-/// each start of `multistart`, the refinements of `hybrid`) and the exact
-/// search (`tree`, the discrete stage of `hybrid`); `prune-a`, `prune-b` and
-/// `beam` have no limit yet.
+/// Builds the planner of `opts`, as the CLI does (every solver honours
+/// `time_limit`).
 pub fn build_planner(opts: &Options) -> CoreResult<Box<dyn Planner>> {
     opts.check()?;
-    let cfg = opts.config();
-    // Validates every name and option, as the CLI does.
-    let default = planners::build(&cfg)?;
-    let Some(t) = opts.time_limit else {
-        return Ok(default);
-    };
-    let limit = Duration::from_secs_f64(t);
-    use uavtrack::search::{exact, hybrid, planners as sp};
-    use uavtrack::solver::{LocalPlanner, LocalSettings, MultistartPlanner, MultistartSettings};
-    let local = || -> CoreResult<LocalSettings> {
-        Ok(LocalSettings {
-            algorithm: cfg.algorithm.parse()?,
-            max_time: Some(limit),
-            ..Default::default()
-        })
-    };
-    Ok(match cfg.solver.as_str() {
-        "local" => Box::new(LocalPlanner { settings: local()? }),
-        "multistart" => Box::new(MultistartPlanner {
-            settings: MultistartSettings {
-                local: local()?,
-                starts: cfg.starts,
-                seed: cfg.seed,
-                threads: 0,
-            },
-        }),
-        "tree" => Box::new(sp::TreePlanner {
-            settings: exact::ExactSettings {
-                method: exact::ExactMethod::from_name(&cfg.tree_method)
-                    .ok_or_else(|| input("tree_method", "unknown tree method"))?,
-                node_budget: cfg.node_budget,
-                time_limit: Some(limit),
-                ..Default::default()
-            },
-        }),
-        "hybrid" => {
-            let d = hybrid::HybridSettings::default();
-            Box::new(sp::HybridPlanner {
-                settings: hybrid::HybridSettings {
-                    seeds: cfg.hybrid_seeds,
-                    local: local()?,
-                    exact: exact::ExactSettings {
-                        time_limit: Some(limit),
-                        ..d.exact.clone()
-                    },
-                    ..d
-                },
-            })
-        }
-        _ => default,
-    })
+    Ok(opts.settings()?.build()?)
 }
 
 /// Runs `f` on a pool of `threads` workers (`None`: the global pool, all
@@ -537,18 +523,18 @@ pub fn evaluate(problem: &Problem, plan: &Plan) -> CoreResult<(f64, Vec<f64>)> {
 
 /// One planning call (the CLI's `plan`), `warm` the initial plan.
 pub fn plan(problem: &Problem, opts: &Options, warm: Option<&Plan>) -> CoreResult<PlanData> {
-    let planner = build_planner(opts)?;
+    let mut planner = build_planner(opts)?;
     let outcome = with_threads(opts.threads, || planner.plan(problem, warm))?;
     let (_, step_costs) = evaluate(problem, &outcome.plan)?;
     let (controls, shape) = plan_to_array(&outcome.plan);
     let mut info = Map::new();
-    info.insert("iterations".into(), outcome.iterations.into());
-    info.insert("evaluations".into(), outcome.evaluations.into());
+    info.insert("iterations".into(), outcome.iterations().into());
+    info.insert("evaluations".into(), outcome.evaluations().into());
     info.insert(
         "precompute_time_s".into(),
         outcome.precompute_time.as_secs_f64().into(),
     );
-    for (k, v) in outcome.details {
+    for (k, v) in uavtrack_report::json::stats_json(&outcome.stats) {
         info.entry(k).or_insert(v);
     }
     Ok(PlanData {
@@ -636,9 +622,9 @@ pub fn simulate(
     run: usize,
 ) -> CoreResult<SimData> {
     let settings = lo.settings()?;
-    let planner = build_planner(opts)?;
+    let mut planner = build_planner(opts)?;
     let r = with_threads(opts.threads, || {
-        sim::simulate(problem, planner.as_ref(), &settings, opts.seed, run)
+        sim::simulate(problem, planner.as_mut(), &settings, opts.seed, run)
     })?;
     let (nt, nu) = (problem.targets.len(), problem.uavs.len());
     let n = r.records.len() - 1;
@@ -727,14 +713,20 @@ pub fn monte_carlo_runs(
     cancel: &AtomicBool,
 ) -> CoreResult<Vec<RunRow>> {
     let settings = lo.settings()?;
-    let planner = build_planner(opts)?;
+    // Planners are not `Sync`: each worker makes its own from this one.
+    let prototype = Mutex::new(build_planner(opts)?);
     with_threads(opts.threads, || {
         runs.par_iter()
-            .map(|&r| {
+            .map_init(
+                || match prototype.lock() {
+                    Ok(p) => p.fresh(),
+                    Err(poisoned) => poisoned.into_inner().fresh(),
+                },
+                |planner, &r| {
                 if cancel.load(Ordering::Relaxed) {
                     return Err(CoreError::Cancelled);
                 }
-                let res = sim::simulate(problem, planner.as_ref(), &settings, opts.seed, r)?;
+                let res = sim::simulate(problem, planner.as_mut(), &settings, opts.seed, r)?;
                 let s = RunSummary::from(&res);
                 Ok(RunRow {
                     run: s.run,
@@ -746,7 +738,8 @@ pub fn monte_carlo_runs(
                     max_plan_time_s: s.max_plan_time.as_secs_f64(),
                     wall_time_s: s.wall_time.as_secs_f64(),
                 })
-            })
+            },
+            )
             .collect()
     })
 }

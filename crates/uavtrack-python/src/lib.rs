@@ -171,6 +171,7 @@ fn options(py: Python<'_>, d: &Bound<'_, PyDict>) -> PyResult<Options> {
         "tree_method",
         "leaves",
         "time_limit",
+        "gap",
         "threads",
     ];
     for k in d.keys() {
@@ -198,6 +199,14 @@ fn options(py: Python<'_>, d: &Bound<'_, PyDict>) -> PyResult<Options> {
                 .map_err(|_| PyTypeError::new_err("time_limit: expected a number of seconds"))?,
         ),
     };
+    // `gap` is optional in the dict (older callers do not pass it).
+    let gap = match d.get_item("gap")? {
+        Some(v) if !v.is_none() => Some(
+            v.extract::<f64>()
+                .map_err(|_| PyTypeError::new_err("gap: expected a number"))?,
+        ),
+        _ => None,
+    };
     let threads = match get(d, "threads")? {
         v if v.is_none() => None,
         _ => Some(count(py, d, "threads")?),
@@ -218,6 +227,7 @@ fn options(py: Python<'_>, d: &Bound<'_, PyDict>) -> PyResult<Options> {
         tree_method: text("tree_method")?,
         leaves: count(py, d, "leaves")?,
         time_limit,
+        gap,
         threads,
     })
 }

@@ -14,6 +14,7 @@
 #![deny(missing_docs)]
 
 pub mod experiments;
+pub mod json;
 pub mod plot;
 pub mod resume;
 pub mod sim;

@@ -239,7 +239,7 @@ impl BoxBound {
                 .map(|i| {
                     let m = problem.target_model(i);
                     TargetData {
-                        q: Sym4::from_matrix(&m.q),
+                        q: *m.q(),
                         p0: Sym4::from_matrix(&problem.targets[i].cov),
                         positions: problem.nominal_positions(i),
                     }
@@ -599,7 +599,7 @@ fn safe_step(p: &Sym4, w: &[f64; 3], dt: f64, q: &Sym4) -> Option<Sym4> {
     }
     let ks = (s00 + s11) * (s00 + s11) / sdet;
     let delta = EPS * m * (256.0 + 16.0 * (1.0 + dt) * (1.0 + dt) + 128.0 * ks * ks);
-    let mut post = pp.update(r);
+    let mut post = pp.update(Some(r));
     for d in [0, 4, 7, 9] {
         post.0[d] -= delta;
     }

@@ -83,7 +83,7 @@ proptest! {
                 _ => (r * rng.random_range(0.0f64..=1.0).sqrt(), rng.random_range(0.0..std::f64::consts::TAU)),
             };
             let pos = centre + Vector2::new(ang.cos(), ang.sin()) * rad;
-            let info = sensor.measurement(target - pos, alt).info;
+            let info = sym2_matrix(sensor.information(target - pos, alt));
             prop_assert!(dominates(u, info, 1e-12), "U = {u:?} does not dominate {info} at {pos}");
         }
     }
@@ -104,7 +104,7 @@ proptest! {
                 let mut st = u.state;
                 for (k, d) in discs.iter().enumerate() {
                     let i = (j * h + k) * 2;
-                    st = st.step(Control { accel: x[i], bank: x[i + 1] }, &u.limits, p.dt, p.gravity);
+                    st = p.physics().step_control(&st, Control { accel: x[i], bank: x[i + 1] }, &u.limits);
                     let dist = (Vector2::new(st.x, st.y) - d.centre).norm();
                     prop_assert!(dist <= d.radius, "step {}: distance {dist} > radius {}", k + 1, d.radius);
                 }
@@ -133,10 +133,10 @@ proptest! {
                 let mut st = u.state;
                 for k in 0..h {
                     let i = (j * h + k) * 2;
-                    st = st.step(Control { accel: x[i], bank: x[i + 1] }, &u.limits, p.dt, p.gravity);
+                    st = p.physics().step_control(&st, Control { accel: x[i], bank: x[i + 1] }, &u.limits);
                     for t in 0..nt {
                         let d = pos[t][k] - Vector2::new(st.x, st.y);
-                        fused[k * nt + t] += u.sensor.measurement(d, u.altitude).info;
+                        fused[k * nt + t] += sym2_matrix(u.sensor.information(d, u.altitude));
                     }
                 }
             }
@@ -168,7 +168,7 @@ proptest! {
             // Per step and target too.
             for k in 1..=h {
                 for i in 0..p.targets.len() {
-                    let c = p.objective.cost(&obj.posterior(i, k));
+                    let c = crate::filter::Sym4::from_matrix(&obj.posterior(i, k)).cost(p.objective);
                     prop_assert!(terms[(k - 1) * p.targets.len() + i] <= c);
                 }
             }
@@ -522,4 +522,9 @@ fn every_branching_rule_and_split_certifies() {
             assert!(reference.lower_bound <= r.objective);
         }
     }
+}
+
+/// A packed symmetric 2×2 matrix `(m00, m01, m11)` as a matrix.
+fn sym2_matrix(a: [f64; 3]) -> nalgebra::Matrix2<f64> {
+    nalgebra::Matrix2::new(a[0], a[1], a[1], a[2])
 }
