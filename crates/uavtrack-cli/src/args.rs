@@ -79,7 +79,22 @@ impl ScenarioArgs {
 }
 
 /// Reads a text file; failure is bad input naming the file.
+///
+/// A file larger than the largest input the parsers accept
+/// (`scenario::limits::MAX_PLAN_BYTES`) is refused before it is read.
 pub fn read_text(path: &std::path::Path, what: &str) -> anyhow::Result<String> {
+    let max = uavtrack::scenario::limits::MAX_PLAN_BYTES as u64;
+    if let Ok(meta) = std::fs::metadata(path)
+        && meta.is_file()
+        && meta.len() > max
+    {
+        return Err(BadInput::new(format!(
+            "{what} file {}: {} bytes, more than the {max} bytes any input may have",
+            path.display(),
+            meta.len()
+        ))
+        .into());
+    }
     std::fs::read_to_string(path).map_err(|e| {
         BadInput::new(format!("cannot read {what} file {}: {e}", path.display())).into()
     })

@@ -3,8 +3,8 @@
 use serde_json::{Map, Value, json};
 use std::fmt::Write;
 use uavtrack::model::UavState;
-use uavtrack_report::json::stats_json;
 use uavtrack::{NboObjective, Plan, PlanOutcome, Scenario, SolverStats};
+use uavtrack_report::json::stats_json;
 
 /// What `evaluate` reports: J, its per-step terms and the UAV trajectories.
 pub struct Evaluation<'a> {

@@ -448,7 +448,7 @@ fn huge_horizon_flag_is_refused() {
             "--solver",
             "local",
         ],
-        "horizon: must be <= 1000",
+        "--horizon: must be at most 1000",
     );
     assert_refused(&["evaluate", "--horizon", "1001"], "MAX_HORIZON");
     // The largest horizon is served by the objective.
@@ -521,15 +521,10 @@ fn overflowing_scenario_values_are_refused() {
 
 /// Every size flag of the planner settings pushed to absurd values (the
 /// commands of issue 8 §2 and more): exit 2 naming the flag, or a normal
-/// end, within the timeout.
-///
-/// Ignored: today `--starts`, `--seeds` and `--steps` abort (memory
-/// allocation failed, exit 134) and `--solver tree --horizon 40` does not
-/// end; their limits and `--time-limit` belong to the planner settings
-/// (`args.rs`, `planners.rs`), which are being reworked. Un-ignore once
-/// they are merged.
+/// end, within the timeout. Regression: `--starts`, `--seeds` and
+/// `--steps` aborted (memory allocation failed, exit 134) and `--solver
+/// tree --horizon 40` had no way to be bounded (now `--time-limit`).
 #[test]
-#[ignore = "known bugs in the planner settings' size limits (see the doc comment)"]
 fn size_flags_pushed_to_absurd_values() {
     let huge = "10000000000000";
     let cases: &[&[&str]] = &[
@@ -545,7 +540,16 @@ fn size_flags_pushed_to_absurd_values() {
             "18446744073709551615",
             "--json",
         ],
-        &["plan", "--solver", "tree", "--horizon", "40", "--json"],
+        &[
+            "plan",
+            "--solver",
+            "tree",
+            "--horizon",
+            "40",
+            "--time-limit",
+            "1",
+            "--json",
+        ],
         &[
             "simulate",
             "--solver",
@@ -580,14 +584,12 @@ fn size_flags_pushed_to_absurd_values() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
-/// Bug (main.rs `configure_threads`, not the scenario's): `--threads N`
-/// is not bounded, so `--threads 100001` makes rayon spawn 100 001 threads
-/// and the run does not end within a minute (found by the argv fuzz loop,
-/// seed 5, run 1697: `plan --threads 100001 --preset team --horizon 3
-/// --solver local --json`). `--threads` is therefore not among the flags
-/// the fuzz loop inserts. Fix: refuse `--threads` above a limit (exit 2).
+/// Regression: `--threads N` was not bounded, so `--threads 100001` made
+/// rayon spawn 100 001 threads and the run did not end within a minute
+/// (found by the argv fuzz loop, seed 5, run 1697: `plan --threads 100001
+/// --preset team --horizon 3 --solver local --json`). It is now refused
+/// above `limits::MAX_THREADS` (exit 2).
 #[test]
-#[ignore = "bug: --threads is unbounded (main.rs configure_threads)"]
 fn threads_flag_is_bounded() {
     let r = run(&["--threads", "100001", "preset", "paper"].map(String::from));
     assert!(check(&r).is_none(), "{}", check(&r).unwrap());

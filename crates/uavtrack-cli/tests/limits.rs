@@ -180,8 +180,8 @@ fn every_solver_stops_at_its_time_limit() {
             "--node-budget",
             "1000000000000",
         ],
-        &["--solver", "prune-a", "--k", "30000", "--horizon", "40"],
-        &["--solver", "prune-b", "--k", "30000", "--horizon", "40"],
+        &["--solver", "prune-a", "--k", "100000", "--horizon", "40"],
+        &["--solver", "prune-b", "--k", "100000", "--horizon", "40"],
         &["--solver", "beam", "--k", "100000", "--horizon", "40"],
         &["--solver", "hybrid", "--horizon", "40"],
     ];

@@ -10,15 +10,15 @@
 
 use rayon::prelude::*;
 use serde_json::{Map, Value};
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
-use uavtrack::model::{Control, UavState};
-use std::sync::Mutex;
 use uavtrack::limits;
+use uavtrack::model::{Control, UavState};
 use uavtrack::planner::{Planner, PlannerSettings};
 use uavtrack::search::exact::ExactMethod;
-use uavtrack::solver::Algorithm;
 use uavtrack::sim::{self, RunSummary, SimSettings};
+use uavtrack::solver::Algorithm;
 use uavtrack::{NboObjective, Parametrization, Plan, Problem, Scenario};
 
 /// Why a call failed.
@@ -374,7 +374,11 @@ impl Options {
         };
         size("starts", self.starts as u64, limits::MAX_STARTS as u64)?;
         size("k", self.k as u64, limits::MAX_K as u64)?;
-        size("leaves", self.leaves as u64, limits::MAX_HYBRID_LEAVES as u64)?;
+        size(
+            "leaves",
+            self.leaves as u64,
+            limits::MAX_HYBRID_LEAVES as u64,
+        )?;
         if let Some(b) = self.node_budget {
             size("node_budget", b, limits::MAX_NODE_BUDGET)?;
         }
@@ -723,22 +727,22 @@ pub fn monte_carlo_runs(
                     Err(poisoned) => poisoned.into_inner().fresh(),
                 },
                 |planner, &r| {
-                if cancel.load(Ordering::Relaxed) {
-                    return Err(CoreError::Cancelled);
-                }
-                let res = sim::simulate(problem, planner.as_mut(), &settings, opts.seed, r)?;
-                let s = RunSummary::from(&res);
-                Ok(RunRow {
-                    run: s.run,
-                    seed: s.seed,
-                    mean_error_m: s.mean_error,
-                    final_error_m: s.final_error,
-                    mean_cov_trace: s.mean_cov_trace,
-                    mean_plan_time_s: s.mean_plan_time.as_secs_f64(),
-                    max_plan_time_s: s.max_plan_time.as_secs_f64(),
-                    wall_time_s: s.wall_time.as_secs_f64(),
-                })
-            },
+                    if cancel.load(Ordering::Relaxed) {
+                        return Err(CoreError::Cancelled);
+                    }
+                    let res = sim::simulate(problem, planner.as_mut(), &settings, opts.seed, r)?;
+                    let s = RunSummary::from(&res);
+                    Ok(RunRow {
+                        run: s.run,
+                        seed: s.seed,
+                        mean_error_m: s.mean_error,
+                        final_error_m: s.final_error,
+                        mean_cov_trace: s.mean_cov_trace,
+                        mean_plan_time_s: s.mean_plan_time.as_secs_f64(),
+                        max_plan_time_s: s.max_plan_time.as_secs_f64(),
+                        wall_time_s: s.wall_time.as_secs_f64(),
+                    })
+                },
             )
             .collect()
     })

@@ -193,7 +193,7 @@ pub fn soak(
 #[cfg(test)]
 mod tests {
     use super::*;
-        use uavtrack::sim::{SimSettings, simulate_seeded};
+    use uavtrack::sim::{SimSettings, simulate_seeded};
 
     #[test]
     fn the_soak_loop_is_the_simulation_loop() {

@@ -464,7 +464,7 @@ fn the_issue_examples_are_input_errors() {
         .with_horizon(4611686018427387904)
         .unwrap_err();
     assert_eq!(e.key, "horizon");
-    assert!(e.message.contains("100000"), "{e}");
+    assert!(e.message.contains("1000"), "{e}");
     let e =
         Scenario::from_toml_str(&paper.replace("pos_std = 10.0", "pos_std = 1e300")).unwrap_err();
     assert_eq!(e.key, "target[0].pos_std");

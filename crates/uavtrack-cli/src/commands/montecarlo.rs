@@ -235,11 +235,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 /// The arguments that fix the study's numbers: the scenario's content
 /// (SHA-256 of its parsed form, after `--horizon`), the planners and every
 /// planner setting, runs, steps, warm start and seed.
-fn manifest(
-    args: &Args,
-    scenario: &Scenario,
-    planners: &[Box<dyn Planner>],
-) -> Manifest {
+fn manifest(args: &Args, scenario: &Scenario, planners: &[Box<dyn Planner>]) -> Manifest {
     let names: Vec<String> = planners.iter().map(|p| p.name()).collect();
     Manifest::new()
         .with("command", "montecarlo")

@@ -33,7 +33,8 @@ mod stats;
 pub use deadline::{Deadline, check_time_limit};
 pub use settings::{PlannerSettings, SOLVERS};
 pub use stats::{
-    GlobalOutcomeStats, HybridStats, LocalStats, MultistartStats, SeedRecord, SolverStats, StartRecord, TreeStats,
+    GlobalOutcomeStats, HybridStats, LocalStats, MultistartStats, SeedRecord, SolverStats,
+    StartRecord, TreeStats,
 };
 
 use crate::error::Result;

@@ -45,9 +45,9 @@ pub use planner::GlobalPlanner;
 
 use crate::error::{InputError, Result};
 use crate::objective::{NboObjective, Parametrization};
+use crate::planner::Deadline;
 use crate::problem::Problem;
 use crate::solver::local::{LocalSettings, LocalSolver};
-use crate::planner::Deadline;
 use crate::solver::multistart::{MultistartSettings, multistart};
 use node::Node;
 use rayon::prelude::*;
