@@ -2,9 +2,11 @@
 //!
 //! * [`uav`] — the UAV's coordinated-turn kinematics with a speed clamp;
 //! * [`target`] — the nearly-constant-velocity target model `χ' = F χ + v`;
+//! * [`environment`] — wind, occluding and no-fly discs, separation (spec §9);
 //! * [`sensor`] — the range/bearing position sensor whose covariance `R`
 //!   grows with slant range.
 
+pub mod environment;
 pub mod sensor;
 pub mod target;
 pub mod uav;

@@ -1,0 +1,285 @@
+//! The environment around the UAVs (spec §9): constant wind, ground discs
+//! that block the line of sight or forbid airspace, and a minimum separation
+//! between UAVs.
+//!
+//! * **Wind** `w = (w_x, w_y)` (m/s) drifts the UAVs: the ground position
+//!   moves with air velocity plus wind, `p' = p + (V (cos θ, sin θ) + w) T`.
+//! * **Occlusion.** UAV `j` at ground position `a` sees a target at `b` when
+//!   the segment `[a, b]` keeps at least the radius `r` away from the centre
+//!   `c` of every occluding disc: `dist(c, [a, b]) ≥ r`
+//!   ([`Environment::sees`]). A blocked pair adds no information.
+//! * **Constraints.** A position `p` is clear of a no-fly disc when
+//!   `|p − c| ≥ r`; two UAVs keep `|p_j − p_l| ≥ d_min`. The *violation* of a
+//!   set of positions is the largest shortfall `r − |p − c|` or
+//!   `d_min − |p_j − p_l|`, or 0 when every constraint holds
+//!   ([`Environment::violation`]).
+//!
+//! The comparisons are the spec's, in plain floating point: a line of sight
+//! that grazes a disc (distance equal to the radius) is clear.
+
+use nalgebra::Vector2;
+
+/// One disc on the ground.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Obstacle {
+    /// Centre (m).
+    pub center: Vector2<f64>,
+    /// Radius (m), > 0.
+    pub radius: f64,
+    /// UAVs must stay outside (`|p − c| ≥ radius`).
+    pub no_fly: bool,
+    /// It blocks the line of sight.
+    pub occludes: bool,
+}
+
+/// Wind, obstacles and separation of a scenario. The default is the empty
+/// environment of spec §1–8: no wind, no obstacle, no separation.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Environment {
+    /// Constant wind (m/s).
+    pub wind: Vector2<f64>,
+    /// Obstacles, in scenario order.
+    pub obstacles: Vec<Obstacle>,
+    /// Minimum distance between every pair of UAVs (m); 0: none.
+    pub min_separation: f64,
+}
+
+/// Distance from `c` to the segment `[a, b]`.
+#[inline]
+pub fn segment_distance(a: Vector2<f64>, b: Vector2<f64>, c: Vector2<f64>) -> f64 {
+    let ab = b - a;
+    let len2 = ab.norm_squared();
+    let t = if len2 > 0.0 {
+        ((c - a).dot(&ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (a + ab * t - c).norm()
+}
+
+impl Environment {
+    /// Whether there is no wind, no obstacle and no separation.
+    pub fn is_empty(&self) -> bool {
+        self.wind == Vector2::zeros() && self.obstacles.is_empty() && self.min_separation == 0.0
+    }
+
+    /// Whether any obstacle occludes.
+    pub fn has_occluders(&self) -> bool {
+        self.obstacles.iter().any(|o| o.occludes)
+    }
+
+    /// Whether the scenario constrains positions (a no-fly disc or a
+    /// separation).
+    pub fn has_constraints(&self) -> bool {
+        self.min_separation > 0.0 || self.obstacles.iter().any(|o| o.no_fly)
+    }
+
+    /// Whether a UAV at `uav` sees a target at `target`.
+    #[inline]
+    pub fn sees(&self, uav: Vector2<f64>, target: Vector2<f64>) -> bool {
+        self.obstacles
+            .iter()
+            .filter(|o| o.occludes)
+            .all(|o| segment_distance(uav, target, o.center) >= o.radius)
+    }
+
+    /// Line-of-sight clearance `min_o dist(c_o, [uav, target]) − r_o` over
+    /// the occluders (m; negative when blocked), or `None` without
+    /// occluders.
+    pub fn sight_clearance(&self, uav: Vector2<f64>, target: Vector2<f64>) -> Option<f64> {
+        self.obstacles
+            .iter()
+            .filter(|o| o.occludes)
+            .map(|o| segment_distance(uav, target, o.center) - o.radius)
+            .reduce(f64::min)
+    }
+
+    /// Clearance `min over no-fly discs of |p − c| − r` (m; negative inside
+    /// a disc), or `None` without no-fly discs.
+    pub fn clearance(&self, p: Vector2<f64>) -> Option<f64> {
+        self.obstacles
+            .iter()
+            .filter(|o| o.no_fly)
+            .map(|o| (p - o.center).norm() - o.radius)
+            .reduce(f64::min)
+    }
+
+    /// Separation margin `min over pairs of |p_j − p_l| − min_separation`
+    /// (m), or `None` without a separation constraint or with one UAV.
+    pub fn separation_margin(&self, uavs: &[Vector2<f64>]) -> Option<f64> {
+        if self.min_separation <= 0.0 || uavs.len() < 2 {
+            return None;
+        }
+        let mut m = f64::INFINITY;
+        for j in 0..uavs.len() {
+            for l in j + 1..uavs.len() {
+                m = m.min((uavs[j] - uavs[l]).norm() - self.min_separation);
+            }
+        }
+        Some(m)
+    }
+
+    /// Violation of the UAV positions of one step: the largest of
+    /// `r − |p − c|` (no-fly discs) and `d_min − |p_j − p_l|` (pairs), or 0
+    /// when every constraint holds.
+    pub fn violation(&self, uavs: &[Vector2<f64>]) -> f64 {
+        let mut v: f64 = 0.0;
+        for p in uavs {
+            if let Some(c) = self.clearance(*p) {
+                v = v.max(-c);
+            }
+        }
+        if let Some(m) = self.separation_margin(uavs) {
+            v = v.max(-m);
+        }
+        v
+    }
+
+    /// The first constraint the positions violate, as `(uav, what)` for a
+    /// message: `what` names the obstacle (`obstacle[i]`) or the other UAV
+    /// of the pair (`uav[l]`).
+    pub fn first_violation(&self, uavs: &[Vector2<f64>]) -> Option<(usize, String)> {
+        for (j, p) in uavs.iter().enumerate() {
+            for (i, o) in self.obstacles.iter().enumerate() {
+                if o.no_fly && (p - o.center).norm() < o.radius {
+                    return Some((j, format!("obstacle[{i}]")));
+                }
+            }
+        }
+        if self.min_separation > 0.0 {
+            for j in 0..uavs.len() {
+                for l in j + 1..uavs.len() {
+                    if (uavs[j] - uavs[l]).norm() < self.min_separation {
+                        return Some((j, format!("uav[{l}]")));
+                    }
+                }
+            }
+        }
+        None
+    }
+}
+
+/// Smoothed visibility of a line of sight with clearance `s` (m):
+/// `σ(β s) = 1 / (1 + e^{−β s})` and its derivative `β σ (1 − σ)`.
+///
+/// The gradient-based solvers weight each measurement's information by it
+/// so that they can find detours around an occluder; `β` (1/m) sharpens
+/// towards the exact 0/1 visibility of [`Environment::sees`]. Every
+/// reported objective uses the exact visibility.
+#[inline]
+pub fn smooth_visibility(s: f64, beta: f64) -> (f64, f64) {
+    let z = beta * s;
+    // Both branches are exact; each avoids overflow of exp for large |z|.
+    let sig = if z >= 0.0 {
+        1.0 / (1.0 + (-z).exp())
+    } else {
+        let e = z.exp();
+        e / (1.0 + e)
+    };
+    (sig, beta * sig * (1.0 - sig))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn v(x: f64, y: f64) -> Vector2<f64> {
+        Vector2::new(x, y)
+    }
+
+    fn disc(x: f64, y: f64, r: f64, no_fly: bool, occludes: bool) -> Obstacle {
+        Obstacle {
+            center: v(x, y),
+            radius: r,
+            no_fly,
+            occludes,
+        }
+    }
+
+    #[test]
+    fn segment_distance_cases() {
+        // Perpendicular foot inside the segment.
+        assert_eq!(
+            segment_distance(v(0.0, 0.0), v(10.0, 0.0), v(5.0, 3.0)),
+            3.0
+        );
+        // Foot beyond the ends: distance to the nearer end.
+        assert_eq!(
+            segment_distance(v(0.0, 0.0), v(10.0, 0.0), v(13.0, 4.0)),
+            5.0
+        );
+        assert_eq!(
+            segment_distance(v(0.0, 0.0), v(10.0, 0.0), v(-3.0, -4.0)),
+            5.0
+        );
+        // Degenerate segment (UAV over the target).
+        assert_eq!(segment_distance(v(1.0, 1.0), v(1.0, 1.0), v(4.0, 5.0)), 5.0);
+    }
+
+    #[test]
+    fn occlusion_follows_the_spec() {
+        let env = Environment {
+            obstacles: vec![
+                disc(50.0, 0.0, 10.0, false, true),
+                disc(0.0, 80.0, 10.0, true, false),
+            ],
+            ..Default::default()
+        };
+        assert!(!env.sees(v(0.0, 0.0), v(100.0, 0.0)));
+        assert!(env.sees(v(0.0, 0.0), v(100.0, 30.0)));
+        // Grazing (distance = radius) is clear.
+        assert!(env.sees(v(0.0, 10.0), v(100.0, 10.0)));
+        // Target short of the disc: the segment ends before it.
+        assert!(env.sees(v(0.0, 0.0), v(35.0, 0.0)));
+        // A no-fly disc that does not occlude never blocks.
+        assert!(env.sees(v(0.0, 0.0), v(0.0, 160.0)));
+        assert_eq!(env.sight_clearance(v(0.0, 0.0), v(100.0, 0.0)), Some(-10.0));
+    }
+
+    #[test]
+    fn clearance_separation_and_violation() {
+        let env = Environment {
+            obstacles: vec![
+                disc(0.0, 0.0, 10.0, true, true),
+                disc(100.0, 0.0, 5.0, false, true),
+            ],
+            min_separation: 30.0,
+            ..Default::default()
+        };
+        // Only no-fly discs count for clearance.
+        assert_eq!(env.clearance(v(96.0, 0.0)), Some(86.0));
+        assert_eq!(env.clearance(v(6.0, 8.0)), Some(0.0));
+        let ps = [v(6.0, 0.0), v(6.0, 20.0)];
+        assert_eq!(env.separation_margin(&ps), Some(-10.0));
+        // max(10 − 6, 30 − 20) = 10.
+        assert_eq!(env.violation(&ps), 10.0);
+        assert_eq!(env.first_violation(&ps), Some((0, "obstacle[0]".into())));
+        let ok = [v(50.0, 0.0), v(50.0, 40.0)];
+        assert_eq!(env.violation(&ok), 0.0);
+        assert_eq!(env.first_violation(&ok), None);
+        assert!(Environment::default().is_empty());
+        assert_eq!(Environment::default().violation(&ps), 0.0);
+    }
+
+    #[test]
+    fn smooth_visibility_matches_its_derivative() {
+        for &(s, beta) in &[
+            (0.0, 1.0),
+            (2.0, 0.5),
+            (-3.0, 2.0),
+            (800.0, 1.0),
+            (-800.0, 1.0),
+        ] {
+            let (f, df) = smooth_visibility(s, beta);
+            assert!((0.0..=1.0).contains(&f) && df.is_finite());
+            let h = 1e-6;
+            let fd =
+                (smooth_visibility(s + h, beta).0 - smooth_visibility(s - h, beta).0) / (2.0 * h);
+            assert!(
+                (fd - df).abs() <= 1e-7 * (1.0 + df.abs()),
+                "s = {s}: {fd} vs {df}"
+            );
+        }
+        assert_eq!(smooth_visibility(0.0, 3.0).0, 0.5);
+    }
+}
