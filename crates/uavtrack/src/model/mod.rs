@@ -4,9 +4,11 @@
 //!   the environment (step length, gravity);
 //! * [`uav`] — the UAV's state, control and limits;
 //! * [`target`] — the nearly-constant-velocity target model `χ' = F χ + v`;
+//! * [`environment`] — wind, occluding and no-fly discs, separation (spec §9);
 //! * [`sensor`] — the range/bearing position sensor whose covariance `R`
 //!   grows with slant range.
 
+pub mod environment;
 pub mod physics;
 pub mod sensor;
 pub mod target;
