@@ -238,8 +238,8 @@ impl PlannerArgs {
                 self.tree_method
             ))
         })?;
-        let mut s = PlannerSettings::default_for(name.trim())
-            .context("--solver")?
+        // The library's message names the key `solver` and the choices.
+        let mut s = PlannerSettings::default_for(name.trim())?
             .with_algorithm(algorithm)
             .with_seed(self.seed)
             .with_time_limit(time_limit);

@@ -541,6 +541,10 @@ pub fn plan(problem: &Problem, opts: &Options, warm: Option<&Plan>) -> CoreResul
     for (k, v) in uavtrack_report::json::stats_json(&outcome.stats) {
         info.entry(k).or_insert(v);
     }
+    if matches!(outcome.stats, uavtrack::SolverStats::Hybrid(_)) {
+        // As the CLI's JSON: the objective after refinement.
+        info.insert("refined_objective".into(), outcome.objective.into());
+    }
     Ok(PlanData {
         solver: outcome.solver,
         status: outcome.status.name(),
