@@ -3,11 +3,8 @@
 use anyhow::Context;
 use std::path::PathBuf;
 use std::time::Duration;
-use uavtrack::limits::{
-    MAX_HORIZON, MAX_HYBRID_LEAVES, MAX_K, MAX_NODE_BUDGET, MAX_RUNS, MAX_STARTS, MAX_STEPS,
-};
-use uavtrack::search::exact::ExactMethod;
-use uavtrack::solver::Algorithm;
+use uavtrack::limits::{MAX_HORIZON, MAX_RUNS, MAX_STEPS};
+use uavtrack::planner::PlannerOptions;
 use uavtrack::{InputError, Plan, PlannerSettings, Scenario};
 
 /// Bad input found by the CLI itself (unreadable file, bad flag value).
@@ -133,9 +130,6 @@ pub fn check_runs(runs: u64) -> anyhow::Result<usize> {
     Ok(runs as usize)
 }
 
-/// Largest `--time-limit` (seconds).
-pub const MAX_TIME_LIMIT_S: f64 = 1e9;
-
 /// Solver selection and options (shared by `plan`, `simulate`, `montecarlo`).
 ///
 /// The defaults of the per-solver options are the library's (each
@@ -185,18 +179,25 @@ pub struct PlannerArgs {
 }
 
 impl PlannerArgs {
+    /// The options as the library's [`PlannerOptions`].
+    pub fn options(&self) -> PlannerOptions {
+        PlannerOptions {
+            algorithm: Some(self.algorithm.clone()),
+            starts: self.starts,
+            seed: Some(self.seed),
+            k: self.k,
+            weight: self.weight,
+            node_budget: self.node_budget,
+            tree_method: Some(self.tree_method.clone()),
+            hybrid_leaves: self.hybrid_leaves,
+            gap: self.gap,
+            time_limit: self.time_limit,
+        }
+    }
+
     /// The checked `--time-limit`.
     pub fn time_limit(&self) -> anyhow::Result<Option<Duration>> {
-        let Some(t) = self.time_limit else {
-            return Ok(None);
-        };
-        if !(t.is_finite() && t > 0.0 && t <= MAX_TIME_LIMIT_S) {
-            return Err(BadInput::new(format!(
-                "--time-limit: must be finite, > 0 and at most {MAX_TIME_LIMIT_S:e} s, got {t}"
-            ))
-            .into());
-        }
-        Ok(Some(Duration::from_secs_f64(t)))
+        Ok(self.options().checked_time_limit_with(&flag_name)?)
     }
 
     /// The checked settings of the solver of `--solver`.
@@ -205,69 +206,13 @@ impl PlannerArgs {
     }
 
     /// The checked settings of the solver `name` with the other options of
-    /// these arguments.
+    /// these arguments (errors name the flag).
     pub fn settings_for(&self, name: &str) -> anyhow::Result<PlannerSettings> {
-        // Sizes first, before anything is built.
-        if let Some(n) = self.starts {
-            check_flag("--starts", n, MAX_STARTS as u64)?;
-        }
-        if let Some(k) = self.k {
-            check_flag("--k", k, MAX_K as u64)?;
-        }
-        if let Some(b) = self.node_budget {
-            check_flag("--node-budget", b, MAX_NODE_BUDGET)?;
-        }
-        if let Some(l) = self.hybrid_leaves {
-            check_flag("--hybrid-leaves", l, MAX_HYBRID_LEAVES as u64)?;
-        }
-        if let Some(w) = self.weight
-            && !(0.0..=1.0).contains(&w)
-        {
-            return Err(BadInput::new(format!("--weight: must be in [0, 1], got {w}")).into());
-        }
-        if let Some(g) = self.gap
-            && !(g.is_finite() && (0.0..1.0).contains(&g))
-        {
-            return Err(BadInput::new(format!("--gap: must be in [0, 1), got {g}")).into());
-        }
-        let time_limit = self.time_limit()?;
-        let algorithm: Algorithm = self.algorithm.parse().context("--algorithm")?;
-        let method = ExactMethod::from_name(&self.tree_method).ok_or_else(|| {
-            BadInput::new(format!(
-                "--tree-method: unknown tree method '{}'; available: bnb, best-first, enumerate",
-                self.tree_method
-            ))
-        })?;
-        // The library's message names the key `solver` and the choices.
-        let mut s = PlannerSettings::default_for(name.trim())?
-            .with_algorithm(algorithm)
-            .with_seed(self.seed)
-            .with_time_limit(time_limit);
-        if let Some(n) = self.starts {
-            s = s.with_starts(n as usize);
-        }
-        if let Some(k) = self.k {
-            s = s.with_k(k as usize);
-        }
-        if let Some(w) = self.weight {
-            s = s.with_weight(w);
-        }
-        if let Some(b) = self.node_budget {
-            s = s.with_node_budget(b);
-        }
-        if let Some(g) = self.gap {
-            s = s.with_gap(g);
-        }
-        match &mut s {
-            PlannerSettings::Tree(t) => t.method = method,
-            PlannerSettings::Hybrid(h) => {
-                if let Some(l) = self.hybrid_leaves {
-                    h.leaves = l as usize;
-                }
-            }
-            _ => {}
-        }
-        s.validate()?;
-        Ok(s)
+        Ok(self.options().settings_with(name, &flag_name)?)
     }
+}
+
+/// The flag of a library option name (`node_budget` → `--node-budget`).
+fn flag_name(option: &str) -> String {
+    format!("--{}", option.replace('_', "-"))
 }

@@ -12,13 +12,10 @@ use rayon::prelude::*;
 use serde_json::{Map, Value};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Duration;
 use uavtrack::limits;
 use uavtrack::model::{Control, UavState};
-use uavtrack::planner::{Planner, PlannerSettings};
-use uavtrack::search::exact::ExactMethod;
+use uavtrack::planner::{Planner, PlannerOptions, PlannerSettings};
 use uavtrack::sim::{self, RunSummary, SimSettings};
-use uavtrack::solver::Algorithm;
 use uavtrack::{NboObjective, Parametrization, Plan, Problem, Scenario};
 
 /// Why a call failed.
@@ -339,88 +336,38 @@ pub struct Options {
 }
 
 impl Options {
-    /// The CLI's checks of its flags, naming the Python keyword.
+    /// Checks of the options the library does not see (`threads`).
     pub fn check(&self) -> CoreResult<()> {
-        if self.starts == 0 {
-            return Err(input("starts", "must be >= 1, got 0"));
-        }
-        if self.leaves == 0 {
-            return Err(input("leaves", "must be >= 1, got 0"));
-        }
-        if self.k == 0 {
-            return Err(input("k", "must be >= 1, got 0"));
-        }
-        if !(0.0..=1.0).contains(&self.weight) {
-            return Err(input(
-                "weight",
-                format!("must be in [0, 1], got {}", self.weight),
-            ));
-        }
-        if let Some(t) = self.time_limit
-            && !(t.is_finite() && t > 0.0)
-        {
-            return Err(input("time_limit", format!("must be > 0 seconds, got {t}")));
-        }
+        // Every other option is checked by the library's `PlannerOptions`.
         if self.threads == Some(0) {
             return Err(input("threads", "must be >= 1, got 0"));
         }
         Ok(())
     }
 
-    /// The typed settings, as the CLI's `settings_for` builds them.
+    /// The typed settings, checked as the CLI checks its flags (through the
+    /// library's [`PlannerOptions`]); errors name the Python keyword.
     fn settings(&self) -> CoreResult<PlannerSettings> {
-        let size = |key: &str, v: u64, max: u64| -> CoreResult<()> {
-            limits::check_size(key, v, max).map_err(CoreError::from)
-        };
-        size("starts", self.starts as u64, limits::MAX_STARTS as u64)?;
-        size("k", self.k as u64, limits::MAX_K as u64)?;
-        size(
-            "leaves",
-            self.leaves as u64,
-            limits::MAX_HYBRID_LEAVES as u64,
-        )?;
-        if let Some(b) = self.node_budget {
-            size("node_budget", b, limits::MAX_NODE_BUDGET)?;
-        }
         if let Some(n) = self.threads {
-            size("threads", n as u64, limits::MAX_THREADS as u64)?;
+            limits::check_size("threads", n as u64, limits::MAX_THREADS as u64)?;
         }
-        if let Some(g) = self.gap
-            && !(g.is_finite() && (0.0..1.0).contains(&g))
-        {
-            return Err(input("gap", format!("must be in [0, 1), got {g}")));
-        }
-        let algorithm: Algorithm = self.algorithm.parse()?;
-        let method = ExactMethod::from_name(&self.tree_method).ok_or_else(|| {
-            input(
-                "tree_method",
-                format!(
-                    "unknown tree method '{}'; available: bnb, best-first, enumerate",
-                    self.tree_method
-                ),
-            )
-        })?;
-        let time_limit = self.time_limit.map(Duration::from_secs_f64);
-        let mut s = PlannerSettings::default_for(self.solver.trim())?
-            .with_algorithm(algorithm)
-            .with_seed(self.seed)
-            .with_time_limit(time_limit)
-            .with_starts(self.starts)
-            .with_k(self.k)
-            .with_weight(self.weight);
-        if let Some(b) = self.node_budget {
-            s = s.with_node_budget(b);
-        }
-        if let Some(g) = self.gap {
-            s = s.with_gap(g);
-        }
-        match &mut s {
-            PlannerSettings::Tree(t) => t.method = method,
-            PlannerSettings::Hybrid(h) => h.leaves = self.leaves,
-            _ => {}
-        }
-        s.validate()?;
-        Ok(s)
+        let options = PlannerOptions {
+            algorithm: Some(self.algorithm.clone()),
+            starts: Some(self.starts as u64),
+            seed: Some(self.seed),
+            k: Some(self.k as u64),
+            weight: Some(self.weight),
+            node_budget: self.node_budget,
+            tree_method: Some(self.tree_method.clone()),
+            hybrid_leaves: Some(self.leaves as u64),
+            gap: self.gap,
+            time_limit: self.time_limit,
+        };
+        let keyword = |option: &str| match option {
+            "hybrid_leaves" => "leaves".to_string(),
+            other => other.to_string(),
+        };
+        Ok(options.settings_with(&self.solver, &keyword)?)
     }
 }
 

@@ -42,6 +42,9 @@ pub const MAX_STEPS: usize = 100_000;
 /// Largest number of Monte Carlo runs of a study (one summary per run).
 pub const MAX_RUNS: usize = 1_000_000;
 
+/// Largest time limit of one planning call (s).
+pub const MAX_TIME_LIMIT_S: f64 = 1e9;
+
 /// Checks `1 <= value <= max` for the size called `key`.
 pub fn check_size(key: &str, value: u64, max: u64) -> Result<(), InputError> {
     if value == 0 {

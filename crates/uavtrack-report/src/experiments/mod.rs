@@ -27,7 +27,7 @@ use std::time::{Duration, Instant};
 use uavtrack::PlannerSettings;
 use uavtrack::planner::SOLVERS;
 use uavtrack::search::DEFAULT_NODE_BUDGET;
-use uavtrack::solver::{Algorithm, MultistartSettings};
+use uavtrack::solver::MultistartSettings;
 use uavtrack::{
     InputError, NboObjective, Parametrization, Plan, Planner, Problem, Scenario, SolveStatus,
 };
@@ -359,16 +359,16 @@ impl Default for PlannerConfig {
 impl PlannerConfig {
     /// The typed settings (bad input for an unknown solver or algorithm).
     pub fn settings(&self) -> Result<PlannerSettings, InputError> {
-        let algorithm: Algorithm = self.algorithm.parse()?;
-        let s = PlannerSettings::default_for(&self.solver)?
-            .with_algorithm(algorithm)
-            .with_starts(self.starts)
-            .with_seed(self.seed)
-            .with_k(self.k)
-            .with_weight(self.weight)
-            .with_node_budget(self.node_budget);
-        s.validate()?;
-        Ok(s)
+        uavtrack::planner::PlannerOptions {
+            algorithm: Some(self.algorithm.clone()),
+            starts: Some(self.starts as u64),
+            seed: Some(self.seed),
+            k: Some(self.k as u64),
+            weight: Some(self.weight),
+            node_budget: Some(self.node_budget),
+            ..Default::default()
+        }
+        .settings(&self.solver)
     }
 
     /// The planner.

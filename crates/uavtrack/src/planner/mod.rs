@@ -27,10 +27,12 @@
 //! solvers by name through [`PlannerSettings::default_for`].
 
 mod deadline;
+mod options;
 mod settings;
 mod stats;
 
 pub use deadline::{Deadline, check_time_limit};
+pub use options::PlannerOptions;
 pub use settings::{PlannerSettings, SOLVERS};
 pub use stats::{
     GlobalOutcomeStats, HybridStats, LocalStats, MultistartStats, SeedRecord, SolverStats,
