@@ -93,6 +93,26 @@ impl SensorParams {
         let s = (rbar.trace() * da + d.dot(&rd) * dm) / rho;
         d * s + rd * (2.0 * m)
     }
+
+    /// Upper bounds `(a⁺, b⁺)` of the eigenvalues of `R⁻¹` across and
+    /// along the line of sight over every ground distance `|d| ≥ dmin`, at
+    /// altitude² `h2`: `a⁺ = 1 / σ_c²` and `b⁺ = ρ² / (σ_c² h² + σ_a² d²)`
+    /// when `range_noise ≥ bearing_noise` (else `1 / σ_a²`), at
+    /// `ρ² = dmin² + h²` (both decrease with the distance). The bounds of
+    /// the tree search and of the global solver are built on them.
+    #[inline]
+    pub fn information_eigen_bounds(&self, h2: f64, dmin: f64) -> (f64, f64) {
+        let rho2 = dmin * dmin + h2;
+        let rho = rho2.sqrt();
+        let (sa, sc) = self.sigmas(rho);
+        let a = 1.0 / (sc * sc);
+        let b = if self.range_noise >= self.bearing_noise {
+            rho2 / (sc * sc * h2 + sa * sa * dmin * dmin)
+        } else {
+            1.0 / (sa * sa)
+        };
+        (a, b)
+    }
 }
 
 /// Inverse of a packed symmetric positive definite 2×2 matrix by the

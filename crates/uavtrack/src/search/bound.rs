@@ -152,16 +152,7 @@ pub(crate) fn info_bound(sensor: &SensorParams, h2: f64, v: Vector2<f64>, r: f64
     let dist2 = v.norm_squared();
     let dist = dist2.sqrt();
     let dmin = (dist - r).max(0.0);
-    let rho2 = dmin * dmin + h2;
-    let rho = rho2.sqrt();
-    let sc = sensor.floor + sensor.bearing_noise * rho;
-    let sa = sensor.floor + sensor.range_noise * rho;
-    let a = 1.0 / (sc * sc);
-    let b = if sensor.range_noise >= sensor.bearing_noise {
-        rho2 / (sc * sc * h2 + sa * sa * dmin * dmin)
-    } else {
-        1.0 / (sa * sa)
-    };
+    let (a, b) = sensor.information_eigen_bounds(h2, dmin);
     // Cone of directions: sin γ = r / D; γ < π/4 ⇔ 2 r² < D².
     let r2 = r * r;
     if 2.0 * r2 >= dist2 {

@@ -502,29 +502,13 @@ fn sector_geo(
     let lo = dot(np, t) - (dot(np, p0) + dt * hp);
     let hi = dot(np, t) + (-dot(np, p0) + dt * hm);
     let sp = lo.abs().max(hi.abs()) + margin;
-    let (a, b) = eigen_bounds(sensor, h2, dpar);
+    let (a, b) = sensor.information_eigen_bounds(h2, dpar);
     Some(Geo {
         n,
         a,
         b,
         sin2: sp * sp / (dpar * dpar + sp * sp),
     })
-}
-
-/// The largest eigenvalues `(a⁺, b⁺)` of `R⁻¹` (across and along the line
-/// of sight) at ground distances at least `dmin`.
-fn eigen_bounds(sensor: &SensorParams, h2: f64, dmin: f64) -> (f64, f64) {
-    let rho2 = dmin * dmin + h2;
-    let rho = rho2.sqrt();
-    let sc = sensor.floor + sensor.bearing_noise * rho;
-    let sa = sensor.floor + sensor.range_noise * rho;
-    let a = 1.0 / (sc * sc);
-    let b = if sensor.range_noise >= sensor.bearing_noise {
-        rho2 / (sc * sc * h2 + sa * sa * dmin * dmin)
-    } else {
-        1.0 / (sa * sa)
-    };
-    (a, b)
 }
 
 /// `Σ_j U_j` of the shape `t`.
@@ -547,7 +531,7 @@ fn disc_geo(sensor: &SensorParams, h2: f64, v: Vector2<f64>, r: f64) -> Geo {
     let dist = dist2.sqrt();
     let r = r + POSITION_MARGIN * (1.0 + dist);
     let dmin = (dist - r).max(0.0);
-    let (a, b) = eigen_bounds(sensor, h2, dmin);
+    let (a, b) = sensor.information_eigen_bounds(h2, dmin);
     let r2 = r * r;
     if r2 >= dist2 || !(dist > 0.0) {
         return Geo {
