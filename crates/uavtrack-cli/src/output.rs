@@ -13,6 +13,7 @@ pub struct Evaluation<'a> {
     objective: f64,
     step_costs: Vec<f64>,
     trajectories: Vec<Vec<UavState>>,
+    violation: f64,
 }
 
 impl<'a> Evaluation<'a> {
@@ -27,6 +28,7 @@ impl<'a> Evaluation<'a> {
             trajectories: (0..scenario.problem.uavs.len())
                 .map(|j| obj.trajectory(j).to_vec())
                 .collect(),
+            violation: scenario.problem.violation(plan),
         }
     }
 
@@ -38,6 +40,8 @@ impl<'a> Evaluation<'a> {
             "horizon": p.horizon,
             "objective_kind": p.objective.name(),
             "objective": self.objective,
+            "feasible": self.violation == 0.0,
+            "violation": self.violation,
             "step_costs": self.step_costs,
             "controls": self.plan.to_json_value(),
             "uav_states": self.trajectories.iter().map(|t| t.iter().map(state_json).collect::<Vec<_>>()).collect::<Vec<_>>(),
@@ -53,9 +57,23 @@ impl<'a> Evaluation<'a> {
             self.objective,
             cost_name(self.scenario)
         );
+        s.push_str(&feasibility_line(self.scenario, self.violation));
         s.push('\n');
         s.push_str(&step_table(self.plan, &self.step_costs));
         s
+    }
+}
+
+/// The feasibility line of a table (spec §9), only for a scenario with
+/// constraints (no-fly discs or a separation).
+fn feasibility_line(scenario: &Scenario, violation: f64) -> String {
+    if !scenario.problem.environment.has_constraints() {
+        return String::new();
+    }
+    if violation == 0.0 {
+        "feasible   yes (every no-fly disc and the separation respected at steps 1..H)\n".into()
+    } else {
+        format!("feasible   NO (violation {violation:.6} m)\n")
     }
 }
 
@@ -132,6 +150,9 @@ impl PlanReport<'_> {
         m.insert("solver".into(), json!(o.solver));
         m.insert("status".into(), json!(o.status.name()));
         m.insert("objective".into(), json!(o.objective));
+        let violation = p.violation(&o.plan);
+        m.insert("feasible".into(), json!(violation == 0.0));
+        m.insert("violation".into(), json!(violation));
         m.insert("step_costs".into(), json!(self.step_costs));
         m.insert("controls".into(), o.plan.to_json_value());
         m.insert("iterations".into(), json!(o.iterations()));
@@ -169,6 +190,10 @@ impl PlanReport<'_> {
             o.objective,
             cost_name(self.scenario)
         );
+        s.push_str(&feasibility_line(
+            self.scenario,
+            self.scenario.problem.violation(&o.plan),
+        ));
         let _ = writeln!(
             s,
             "time       {} solve + {} pre-computation; {} iterations, {} evaluations",

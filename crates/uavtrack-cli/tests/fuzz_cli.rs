@@ -450,7 +450,10 @@ fn huge_horizon_flag_is_refused() {
         ],
         "--horizon: must be at most 1000",
     );
-    assert_refused(&["evaluate", "--horizon", "1001"], "--horizon: must be at most 1000");
+    assert_refused(
+        &["evaluate", "--horizon", "1001"],
+        "--horizon: must be at most 1000",
+    );
     // The largest horizon is served by the objective.
     let r = run(&[
         "evaluate",

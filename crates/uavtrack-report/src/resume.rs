@@ -252,6 +252,12 @@ struct Line {
     mean_plan_time_ns: u64,
     max_plan_time_ns: u64,
     wall_time_ns: u64,
+    /// Absent in journals of scenarios without no-fly discs.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    min_clearance: Option<String>,
+    /// Absent in journals of scenarios without a separation.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    min_separation_margin: Option<String>,
 }
 
 fn nanos(d: Duration) -> u64 {
@@ -273,6 +279,8 @@ impl RunRecord {
             mean_plan_time_ns: nanos(s.mean_plan_time),
             max_plan_time_ns: nanos(s.max_plan_time),
             wall_time_ns: nanos(s.wall_time),
+            min_clearance: s.min_clearance.map(|v| format!("{v}")),
+            min_separation_margin: s.min_separation_margin.map(|v| format!("{v}")),
         };
         let json = serde_json::to_string(&line).unwrap_or_default();
         let crc = crc32fast::hash(json.as_bytes());
@@ -299,6 +307,14 @@ impl RunRecord {
                 mean_plan_time: Duration::from_nanos(l.mean_plan_time_ns),
                 max_plan_time: Duration::from_nanos(l.max_plan_time_ns),
                 wall_time: Duration::from_nanos(l.wall_time_ns),
+                min_clearance: match l.min_clearance {
+                    Some(v) => Some(v.parse().ok()?),
+                    None => None,
+                },
+                min_separation_margin: match l.min_separation_margin {
+                    Some(v) => Some(v.parse().ok()?),
+                    None => None,
+                },
             },
         })
     }
@@ -495,6 +511,8 @@ mod tests {
             mean_plan_time: Duration::from_nanos(123_456_789),
             max_plan_time: Duration::from_secs(2),
             wall_time: Duration::from_nanos(1),
+            min_clearance: (run % 2 == 1).then_some(-0.25 * run as f64),
+            min_separation_margin: None,
         }
     }
 

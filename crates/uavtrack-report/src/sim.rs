@@ -45,6 +45,15 @@ pub fn run_table(run: &RunResult, dt: f64) -> Table {
         }
     }
     header.extend(["mean_error_m", "planned_objective", "status", "plan_time_s"].map(String::from));
+    // Spec §9: only for a scenario with the constraint.
+    let clearance = first.clearance.is_some();
+    let separation = first.separation_margin.is_some();
+    if clearance {
+        header.push("clearance_m".into());
+    }
+    if separation {
+        header.push("separation_margin_m".into());
+    }
     let mut t = Table {
         header,
         rows: Vec::with_capacity(run.records.len()),
@@ -80,6 +89,12 @@ pub fn run_table(run: &RunResult, dt: f64) -> Table {
                 num(d.plan_time.as_secs_f64()),
             ]),
             None => row.extend([String::new(), String::new(), String::new()]),
+        }
+        if clearance {
+            row.push(rec.clearance.map(num).unwrap_or_default());
+        }
+        if separation {
+            row.push(rec.separation_margin.map(num).unwrap_or_default());
         }
         t.push(row);
     }
@@ -154,6 +169,8 @@ pub fn monte_carlo_table(results: &[(&str, &MonteCarloResult)]) -> Table {
         "mean_plan_time_s",
         "max_plan_time_s",
         "wall_time_s",
+        "min_clearance_m",
+        "min_separation_margin_m",
     ]);
     for (name, mc) in results {
         for r in &mc.runs {
@@ -167,6 +184,8 @@ pub fn monte_carlo_table(results: &[(&str, &MonteCarloResult)]) -> Table {
                 num(r.mean_plan_time.as_secs_f64()),
                 num(r.max_plan_time.as_secs_f64()),
                 num(r.wall_time.as_secs_f64()),
+                r.min_clearance.map(num).unwrap_or_default(),
+                r.min_separation_margin.map(num).unwrap_or_default(),
             ]);
         }
     }

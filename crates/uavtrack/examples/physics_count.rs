@@ -4,7 +4,9 @@
 //! `physics_count MODE N`: evaluates `N` times, on the `paper` preset at
 //! H = 10 with the plan of `benches/core.rs`, one of
 //! `j` (J), `grad` (J + ∇J), `bnb` (branch-and-bound of the tree, H = 8);
-//! `team-j`, `team-grad`, `team-bnb` (H = 6) do the same on `team`.
+//! `team-j`, `team-grad`, `team-bnb` (H = 6) do the same on `team`;
+//! `env-j`, `env-grad`, `env-bnb` on `paper` in an environment (wind, two
+//! occluding discs, one of them no-fly, a third disc only no-fly).
 //! The per-call count is the difference of two runs with different `N`
 //! divided by the difference of the `N`.
 
@@ -29,11 +31,22 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let mode = args.get(1).map_or("j", String::as_str);
     let n: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(1000);
-    let (preset, mode, bnb_h) = match mode.strip_prefix("team-") {
-        Some(m) => ("team", m, 6),
-        None => ("paper", mode, 8),
+    let (preset, mode, bnb_h, env) = match (mode.strip_prefix("team-"), mode.strip_prefix("env-")) {
+        (Some(m), _) => ("team", m, 6, false),
+        (_, Some(m)) => ("paper", m, 8, true),
+        _ => ("paper", mode, 8, false),
     };
-    let s = Scenario::preset(preset).unwrap();
+    let mut s = Scenario::preset(preset).unwrap();
+    if env {
+        let text = format!(
+            "{}\n[wind]\nvx = 2.0\nvy = -1.0\n\
+             [[obstacle]]\nx = 30.0\ny = 20.0\nradius = 6.0\nno_fly = false\n\
+             [[obstacle]]\nx = 60.0\ny = 30.0\nradius = 5.0\n\
+             [[obstacle]]\nx = 80.0\ny = -20.0\nradius = 10.0\noccludes = false\n",
+            uavtrack::scenario::presets::toml(preset).unwrap()
+        );
+        s = Scenario::from_toml_str(&text).unwrap();
+    }
     let mut acc = 0.0;
     match mode {
         "j" | "grad" => {

@@ -17,6 +17,7 @@
 
 use crate::error::InputError;
 use crate::filter::ObjectiveKind;
+use crate::model::environment::Environment;
 use crate::model::{Physics, SensorParams, TargetModel, UavLimits, UavState};
 use nalgebra::{Matrix4, Vector4};
 
@@ -91,6 +92,8 @@ pub struct Problem {
     pub uavs: Vec<Uav>,
     /// Targets (at least one).
     pub targets: Vec<TargetBelief>,
+    /// Wind, obstacles and separation (spec §9); empty by default.
+    pub environment: Environment,
 }
 
 impl Problem {
@@ -114,9 +117,21 @@ impl Problem {
             discrete,
             uavs,
             targets,
+            environment: Environment::default(),
         };
         p.validate()?;
         Ok(p)
+    }
+
+    /// The problem in the environment `env` (spec §9), with the invariants
+    /// re-checked: the environment's values finite, radii `> 0`,
+    /// `min_separation >= 0`, and the initial UAV positions clear of every
+    /// no-fly disc and the separation (the error names the UAV and the
+    /// obstacle or the other UAV of the pair).
+    pub fn with_environment(mut self, env: Environment) -> Result<Self, InputError> {
+        self.environment = env;
+        self.validate()?;
+        Ok(self)
     }
 
     /// Checks the invariants of the module documentation.
@@ -233,6 +248,7 @@ impl Problem {
                 );
             }
         }
+        self.validate_environment()?;
         if let Some(d) = &self.discrete {
             if d.accels.is_empty() {
                 return bad("discrete.accels".into(), "must not be empty".into());
@@ -266,6 +282,68 @@ impl Problem {
         Ok(())
     }
 
+    fn validate_environment(&self) -> Result<(), InputError> {
+        let env = &self.environment;
+        let bad = |key: String, msg: String| Err(InputError::new(key, msg));
+        for (k, v) in [("wind.vx", env.wind.x), ("wind.vy", env.wind.y)] {
+            if !v.is_finite() {
+                return bad(k.into(), format!("must be finite, got {v}"));
+            }
+        }
+        if !(env.min_separation.is_finite() && env.min_separation >= 0.0) {
+            return bad(
+                "constraints.min_separation".into(),
+                format!("must be finite and >= 0, got {}", env.min_separation),
+            );
+        }
+        for (i, o) in env.obstacles.iter().enumerate() {
+            if !(o.center.x.is_finite() && o.center.y.is_finite()) {
+                return bad(
+                    format!("obstacle[{i}].x"),
+                    "the centre must be finite".into(),
+                );
+            }
+            if !(o.radius.is_finite() && o.radius > 0.0) {
+                return bad(
+                    format!("obstacle[{i}].radius"),
+                    format!("must be finite and > 0, got {}", o.radius),
+                );
+            }
+        }
+        let starts: Vec<_> = self
+            .uavs
+            .iter()
+            .map(|u| nalgebra::Vector2::new(u.state.x, u.state.y))
+            .collect();
+        if let Some((j, what)) = env.first_violation(&starts) {
+            let detail = if let Some(i) = what
+                .strip_prefix("obstacle[")
+                .and_then(|r| r.strip_suffix(']'))
+                .and_then(|r| r.parse::<usize>().ok())
+            {
+                let o = &env.obstacles[i];
+                format!(
+                    "the initial position is inside the no-fly disc {what} (distance {} m to its centre, radius {} m)",
+                    (starts[j] - o.center).norm(),
+                    o.radius
+                )
+            } else {
+                let l: usize = what
+                    .strip_prefix("uav[")
+                    .and_then(|r| r.strip_suffix(']'))
+                    .and_then(|r| r.parse().ok())
+                    .unwrap_or(j);
+                format!(
+                    "the initial position is {} m from {what}, less than constraints.min_separation = {} m",
+                    (starts[j] - starts[l]).norm(),
+                    env.min_separation
+                )
+            };
+            return bad(format!("uav[{j}]"), detail);
+        }
+        Ok(())
+    }
+
     /// Number of decision variables of the continuous problem
     /// (`2 H` per UAV: acceleration and bank per step).
     pub fn dim(&self) -> usize {
@@ -276,7 +354,40 @@ impl Problem {
     /// one UAV step and sensor observation every solver and the closed loop
     /// use.
     pub fn physics(&self) -> Physics {
-        Physics::new(self.dt, self.gravity)
+        Physics::new(self.dt, self.gravity).with_environment(&self.environment)
+    }
+
+    /// UAV positions at steps `1..=H` of `plan` (controls, spec §1), by
+    /// step: `positions[k − 1][j]` is UAV `j` after `k` steps, through the
+    /// one physics (wind included).
+    pub fn plan_positions(&self, plan: &crate::plan::Plan) -> Vec<Vec<nalgebra::Vector2<f64>>> {
+        let physics = self.physics();
+        let mut states: Vec<UavState> = self.uavs.iter().map(|u| u.state).collect();
+        (0..self.horizon)
+            .map(|k| {
+                for (j, u) in self.uavs.iter().enumerate() {
+                    states[j] = physics.step_control(&states[j], plan.controls[j][k], &u.limits);
+                }
+                states
+                    .iter()
+                    .map(|s| nalgebra::Vector2::new(s.x, s.y))
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// Violation of `plan` (spec §9): the largest of `r − |p_jk − c|` over
+    /// no-fly discs and `d_min − |p_jk − p_lk|` over pairs, at steps
+    /// `k = 1..H`, or 0 when the plan is feasible. `plan` must have this
+    /// problem's shape ([`crate::plan::Plan::validate`]).
+    pub fn violation(&self, plan: &crate::plan::Plan) -> f64 {
+        if !self.environment.has_constraints() {
+            return 0.0;
+        }
+        self.plan_positions(plan)
+            .iter()
+            .map(|ps| self.environment.violation(ps))
+            .fold(0.0, f64::max)
     }
 
     /// The motion model of target `i`.

@@ -6,11 +6,12 @@
 //! the next speed `V'` with bank `φ`:
 //!
 //! ```text
-//! (x', y') = (x, y) + Δ(V, θ),   Δ(V, θ) = V T (cos θ, sin θ)
+//! (x', y') = (x, y) + Δ(V, θ),   Δ(V, θ) = V T (cos θ, sin θ) + w T
 //! θ'       = θ + τ(φ) / V,        τ(φ)    = g T tan φ
 //! ```
 //!
-//! (position and heading use the speed *before* the step). The two
+//! (position and heading use the speed *before* the step; `w` is the
+//! constant wind of spec §9, `θ` the air-relative heading). The two
 //! parametrisations of the speed both end here: the clamped controls give
 //! `V' = clamp(V + a T, V_min, V_max)` ([`UavLimits::speed_after`]), the
 //! speeds formulation gives `V'` directly.
@@ -25,18 +26,29 @@
 //! displacement, a line-of-sight test in the observation) enters there and
 //! nowhere else.
 
+use super::environment::{Environment, Obstacle, segment_distance};
 use super::sensor::{SensorParams, Sym2};
 use super::uav::{Control, UavLimits, UavState};
 use nalgebra::Vector2;
+use std::sync::Arc;
 
 /// Step length, gravity and the environment: everything the motion and
 /// sensing of every UAV share.
-#[derive(Debug, Clone, Copy, PartialEq)]
+///
+/// The environment part is cheap when empty: the wind enters as the
+/// precomputed drift `w T` (zero by default; adding `+0.0` leaves every
+/// position bit-identical), the occluders as a shared slice that
+/// [`Physics::observe`] skips when empty. Cloning shares the slice.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Physics {
     /// Step length `T` (s), > 0.
     pub dt: f64,
     /// Gravity `g` (m/s²).
     pub gravity: f64,
+    /// Drift of one step, `w T` (m).
+    drift: Vector2<f64>,
+    /// The occluding obstacles (the others never block a line of sight).
+    occluders: Arc<[Obstacle]>,
 }
 
 /// The trigonometry of the heading *before* a step, kept for the adjoint
@@ -51,16 +63,47 @@ pub struct StepTrig {
 
 impl Physics {
     /// Physics of step `dt` (s) under gravity `gravity` (m/s²).
+    /// (No wind, no obstacle.)
     pub fn new(dt: f64, gravity: f64) -> Self {
-        Self { dt, gravity }
+        Self {
+            dt,
+            gravity,
+            drift: Vector2::zeros(),
+            occluders: Arc::from(Vec::new()),
+        }
+    }
+
+    /// The same physics in the environment `env`: its wind drifts every
+    /// position update, its occluding discs block observations.
+    pub fn with_environment(mut self, env: &Environment) -> Self {
+        self.drift = env.wind * self.dt;
+        let occ: Vec<Obstacle> = env
+            .obstacles
+            .iter()
+            .filter(|o| o.occludes)
+            .copied()
+            .collect();
+        self.occluders = Arc::from(occ);
+        self
+    }
+
+    /// The wind drift of one step, `w T` (m).
+    pub fn drift(&self) -> Vector2<f64> {
+        self.drift
+    }
+
+    /// Whether some obstacle blocks lines of sight.
+    pub fn has_occluders(&self) -> bool {
+        !self.occluders.is_empty()
     }
 
     /// Ground displacement over one step at speed `speed` (m/s) and heading
-    /// with sine `sin` and cosine `cos`: `Δ = V T (cos θ, sin θ)` (m).
+    /// with sine `sin` and cosine `cos`: `Δ = V T (cos θ, sin θ) + w T` (m).
+    /// The wind is a constant: `∂Δ/∂V`, `∂Δ/∂θ` do not depend on it.
     #[inline]
     pub fn displacement(&self, speed: f64, sin: f64, cos: f64) -> Vector2<f64> {
         let vt = speed * self.dt;
-        Vector2::new(vt * cos, vt * sin)
+        Vector2::new(vt * cos + self.drift.x, vt * sin + self.drift.y)
     }
 
     /// Heading-change numerator `τ = g T tan φ` of a bank with tangent
@@ -125,8 +168,10 @@ impl Physics {
 
     /// What a sensor at ground position `uav` (altitude `altitude`) observes
     /// of a target at ground position `target`: its measurement covariance
-    /// `R` (packed), or `None` when it does not see the target (never, in
-    /// an environment without obstacles).
+    /// `R` (packed), or `None` when it does not see the target: the ground
+    /// segment from `uav` to `target` passes through an occluding disc,
+    /// `dist(c, [uav, target]) < r` (spec §9; a grazing line of sight is
+    /// clear). Never `None` without occluders.
     #[inline]
     pub fn observe(
         &self,
@@ -135,7 +180,34 @@ impl Physics {
         uav: Vector2<f64>,
         target: Vector2<f64>,
     ) -> Option<Sym2> {
-        Some(sensor.noise(target - uav, altitude))
+        if !self.occluders.is_empty() && !self.sees(uav, target) {
+            return None;
+        }
+        Some(self.noise(sensor, altitude, uav, target))
+    }
+
+    /// The measurement covariance `R` (packed) of a sensor at `uav` for a
+    /// target at `target`, without the line-of-sight test: what a tracker
+    /// fuses for a measurement it did receive ([`Self::observe`] decided
+    /// that at the target's true position).
+    #[inline]
+    pub fn noise(
+        &self,
+        sensor: &SensorParams,
+        altitude: f64,
+        uav: Vector2<f64>,
+        target: Vector2<f64>,
+    ) -> Sym2 {
+        sensor.noise(target - uav, altitude)
+    }
+
+    /// Whether a UAV at `uav` sees a target at `target` (the line-of-sight
+    /// test of [`Environment::sees`]).
+    #[inline]
+    pub fn sees(&self, uav: Vector2<f64>, target: Vector2<f64>) -> bool {
+        self.occluders
+            .iter()
+            .all(|o| segment_distance(uav, target, o.center) >= o.radius)
     }
 }
 

@@ -22,6 +22,16 @@
 //! then through the sensor model to the UAV positions and back through the
 //! kinematics to the controls. It costs about three evaluations of `J`.
 //!
+//! **Environment (spec §9).** The wind enters every position update as the
+//! constant drift `w T` ([`crate::model::Physics::displacement`]); it does
+//! not depend on the controls, so the adjoint is unchanged. With occluders,
+//! a blocked pair `(i, j, k)` has no `R_{ij,k}⁻¹` term: `J` is the exact,
+//! piecewise-smooth objective of the spec, discontinuous where a line of
+//! sight touches a disc. The gradient returned is that of the smooth piece
+//! the plan lies in: visibility is held constant (a pair blocked at `u`
+//! contributes nothing to `∇J`), which is exact away from the switching
+//! surfaces and does not see them.
+//!
 //! Two parametrisations of the decision vector are supported
 //! ([`Parametrization`]): the controls `(a_k, φ_k)` of the spec, where the
 //! speed clamp makes `J` non-smooth where the clamp starts to bind, and the

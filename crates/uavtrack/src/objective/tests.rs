@@ -110,6 +110,57 @@ proptest! {
         }
     }
 
+    /// The same with wind, and with an occluder that hides target 0 from
+    /// every UAV at every step (visibility constant, so the exact J is
+    /// smooth there): the wind is a constant drift, the adjoint unchanged;
+    /// the blocked target contributes no sensor term to ∇J.
+    #[test]
+    fn gradient_matches_finite_differences_with_wind_and_occlusion(
+        nu in 1usize..=2, nt in 1usize..=3, h in 1usize..=8, occlude in any::<bool>(),
+        r in proptest::collection::vec(0.0f64..1.0, 40),
+        xs in proptest::collection::vec(-1.0f64..1.0, 48),
+        speeds in any::<bool>(),
+    ) {
+        let p = random_problem(nu, nt, h, "trace", &r);
+        let mut env = crate::model::environment::Environment {
+            wind: nalgebra::Vector2::new(8.0 * r[38] - 4.0, 8.0 * r[39] - 4.0),
+            ..Default::default()
+        };
+        if occlude {
+            let t = &p.targets[0].mean;
+            env.obstacles.push(crate::model::environment::Obstacle {
+                center: nalgebra::Vector2::new(t[0], t[1]),
+                radius: 60.0,
+                no_fly: false,
+                occludes: true,
+            });
+        }
+        let p = p.with_environment(env).unwrap();
+        let mut obj = NboObjective::new(&p);
+        let n = obj.dim();
+        let mut x: Vec<f64> = (0..n).map(|i| if i % 2 == 0 { 0.3 * xs[i] } else { 0.45 * xs[i] }).collect();
+        let param = if speeds {
+            let u = x.clone();
+            obj.controls_to_speeds(&u, &mut x);
+            Parametrization::Speeds
+        } else {
+            Parametrization::Controls
+        };
+        let mut g = vec![0.0; n];
+        let j = obj.value_and_gradient(&x, param, &mut g);
+        prop_assert!(j.is_finite());
+        // The wind moves the UAVs: J differs from the calm problem's.
+        let mut calm = NboObjective::new(&random_problem(nu, nt, h, "trace", &r));
+        let windless = r[38] == 0.5 && r[39] == 0.5;
+        prop_assert!(calm.value(&x, param) != j || windless);
+        let scale = g.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-8);
+        for (i, &gi) in g.iter().enumerate() {
+            let fd = central_diff(&mut obj, &x, param, i, 1e-6);
+            prop_assert!((fd - gi).abs() <= 1e-5 * scale + 1e-7 * j,
+                "component {i}: adjoint {gi} vs fd {fd} (scale {scale})");
+        }
+    }
+
     /// Posterior covariances stay symmetric positive definite over long
     /// horizons.
     #[test]

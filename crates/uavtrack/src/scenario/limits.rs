@@ -22,7 +22,8 @@
 //! compute:
 //!
 //! - ground positions start within `|x|, |y| <= MAX_POSITION` (1e9 m) and move
-//!   at most `MAX_SPEED · MAX_DT · MAX_HORIZON` = 1e11 m, so every offset and
+//!   at most `MAX_SPEED · MAX_DT · MAX_HORIZON` = 1e11 m, plus as much
+//!   again with a wind of `|vx|, |vy| <= MAX_SPEED`, so every offset and
 //!   slant range `ρ` is below 3e13 m;
 //! - measurement standard deviations `σ = floor + noise · ρ` are then below
 //!   `1e12 + 1e12 · 3e13 ≈ 3e25` m, so `R` entries stay below 1e51 and
@@ -70,6 +71,14 @@ pub const MAX_TARGETS: usize = 1_000;
 /// Largest `H · n_uav · n_target`: the objective's workspace grows with it
 /// (about 265 bytes each at worst, so at most about 265 MB).
 pub const MAX_PAIR_STEPS: usize = 1_000_000;
+
+/// Largest number of `[[obstacle]]` tables (every line-of-sight test
+/// visits each occluder; every constraint check each no-fly disc).
+pub const MAX_OBSTACLES: usize = 1_000;
+
+/// Bound on an obstacle's `radius` and on `constraints.min_separation` (m),
+/// the scale of [`MAX_POSITION`].
+pub const MAX_DISTANCE: f64 = 1e9;
 
 /// Largest number of levels in each `[discrete]` list (`accels`,
 /// `banks_deg`); the tree searches bound the joint branching separately.

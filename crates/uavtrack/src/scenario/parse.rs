@@ -4,9 +4,10 @@ use super::Scenario;
 use super::limits::{self, *};
 use crate::error::InputError;
 use crate::filter::ObjectiveKind;
+use crate::model::environment::{Environment, Obstacle};
 use crate::model::{SensorParams, UavLimits, UavState};
 use crate::problem::{DiscreteActions, Problem, TargetBelief, Uav, initial_cov};
-use nalgebra::Vector4;
+use nalgebra::{Vector2, Vector4};
 use toml::{Table, Value};
 
 /// Reads keys of one TOML table, remembering which were used so unknown keys
@@ -126,6 +127,17 @@ impl<'a> Section<'a> {
                 name,
                 format!("must be within ±{} ({why}), got {}", num(max), num(x)),
             ))
+        }
+    }
+
+    fn opt_bool(&mut self, name: &'static str) -> Result<Option<bool>, InputError> {
+        match self.get(name) {
+            None => Ok(None),
+            Some(Value::Boolean(b)) => Ok(Some(*b)),
+            Some(other) => Err(self.err(
+                name,
+                format!("expected a boolean, got {}", type_name(other)),
+            )),
         }
     }
 
@@ -300,6 +312,9 @@ pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
         "discrete",
         "uav",
         "target",
+        "wind",
+        "constraints",
+        "obstacle",
     ])?;
 
     let name = match top.get("name") {
@@ -393,6 +408,13 @@ pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
     let discrete_table = top.opt_table("discrete")?;
     let uav_tables = array_of_tables(&mut top, "uav", MAX_UAVS, "MAX_UAVS")?;
     let target_tables = array_of_tables(&mut top, "target", MAX_TARGETS, "MAX_TARGETS")?;
+    let wind_table = top.opt_table("wind")?;
+    let constraints_table = top.opt_table("constraints")?;
+    let obstacle_tables = if table.contains_key("obstacle") {
+        array_of_tables(&mut top, "obstacle", MAX_OBSTACLES, "MAX_OBSTACLES")?
+    } else {
+        Vec::new()
+    };
     top.finish()?;
     check_pair_steps(horizon, uav_tables.len(), target_tables.len())?;
 
@@ -603,9 +625,68 @@ pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
         }
     };
 
-    let problem = Problem::new(dt, horizon, gravity, objective, discrete, uavs, targets)?;
+    let environment = parse_environment(wind_table, constraints_table, &obstacle_tables)?;
+    let problem = Problem::new(dt, horizon, gravity, objective, discrete, uavs, targets)?
+        .with_environment(environment)?;
     check_sensor_conditioning(&problem)?;
     Ok(Scenario { name, problem })
+}
+
+/// The `[wind]`, `[constraints]` and `[[obstacle]]` sections (spec §9).
+fn parse_environment(
+    wind: Option<&Table>,
+    constraints: Option<&Table>,
+    obstacles: &[&Table],
+) -> Result<Environment, InputError> {
+    let mut env = Environment::default();
+    if let Some(t) = wind {
+        let mut s = Section::new("wind", t);
+        s.known(&["vx", "vy"])?;
+        let vx = s.opt_f64("vx")?.unwrap_or(0.0);
+        let vx = s.magnitude("vx", vx, MAX_SPEED, WHY_SPEED)?;
+        let vy = s.opt_f64("vy")?.unwrap_or(0.0);
+        let vy = s.magnitude("vy", vy, MAX_SPEED, WHY_SPEED)?;
+        s.finish()?;
+        env.wind = Vector2::new(vx, vy);
+    }
+    if let Some(t) = constraints {
+        let mut s = Section::new("constraints", t);
+        s.known(&["min_separation"])?;
+        let d = s.opt_f64("min_separation")?.unwrap_or(0.0);
+        let d = s.check("min_separation", d, |v| v >= 0.0, NONNEG)?;
+        env.min_separation = s.within(
+            "min_separation",
+            d,
+            (0.0, MAX_DISTANCE),
+            "scenario::limits::MAX_DISTANCE",
+        )?;
+        s.finish()?;
+    }
+    for (i, t) in obstacles.iter().enumerate() {
+        let mut s = Section::new(format!("obstacle[{i}]"), t);
+        s.known(&["x", "y", "radius", "no_fly", "occludes"])?;
+        let x = s.f64("x")?;
+        let x = s.magnitude("x", x, MAX_POSITION, WHY_POSITION)?;
+        let y = s.f64("y")?;
+        let y = s.magnitude("y", y, MAX_POSITION, WHY_POSITION)?;
+        let radius = s.f64_where("radius", |v| v > 0.0, POS)?;
+        let radius = s.within(
+            "radius",
+            radius,
+            (0.0, MAX_DISTANCE),
+            "scenario::limits::MAX_DISTANCE",
+        )?;
+        let no_fly = s.opt_bool("no_fly")?.unwrap_or(true);
+        let occludes = s.opt_bool("occludes")?.unwrap_or(true);
+        s.finish()?;
+        env.obstacles.push(Obstacle {
+            center: Vector2::new(x, y),
+            radius,
+            no_fly,
+            occludes,
+        });
+    }
+    Ok(env)
 }
 
 /// Checks every sensor's std ratio against [`MAX_SENSOR_ANISOTROPY`] at
@@ -619,7 +700,8 @@ pub(super) fn check_sensor_conditioning(p: &Problem) -> Result<(), InputError> {
             .iter()
             .map(|t| {
                 let d = ((t.mean[0] - u.state.x).powi(2) + (t.mean[1] - u.state.y).powi(2)).sqrt();
-                d + (u.limits.speed_max + t.mean[2].hypot(t.mean[3])) * reach
+                let wind = p.environment.wind.norm();
+                d + (u.limits.speed_max + wind + t.mean[2].hypot(t.mean[3])) * reach
             })
             .fold(0.0, f64::max);
         let h = u.altitude;

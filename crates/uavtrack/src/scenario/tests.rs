@@ -270,3 +270,111 @@ fn deep_nesting_is_an_input_error() {
         assert!(!e.key.is_empty(), "{e}");
     }
 }
+
+/// The team preset with `extra` TOML appended.
+fn team_with(extra: &str) -> Result<Scenario, InputError> {
+    Scenario::from_toml_str(&format!("{}\n{extra}", presets::toml("team").unwrap()))
+}
+
+#[test]
+fn environment_sections_parse_with_their_defaults() {
+    let s = team_with(
+        "[wind]\nvx = 2.0\n[constraints]\nmin_separation = 30\n[[obstacle]]\nx = 120\ny = 60\nradius = 25\n[[obstacle]]\nx = -50\ny = 0\nradius = 5\nno_fly = false\n[[obstacle]]\nx = 0\ny = -80\nradius = 1\noccludes = false\n",
+    )
+    .unwrap();
+    let env = &s.problem.environment;
+    assert_eq!((env.wind.x, env.wind.y), (2.0, 0.0));
+    assert_eq!(env.min_separation, 30.0);
+    assert_eq!(env.obstacles.len(), 3);
+    let o = &env.obstacles;
+    assert_eq!(
+        (o[0].center.x, o[0].center.y, o[0].radius),
+        (120.0, 60.0, 25.0)
+    );
+    assert!(o[0].no_fly && o[0].occludes);
+    assert!(!o[1].no_fly && o[1].occludes);
+    assert!(o[2].no_fly && !o[2].occludes);
+    // Without the sections: the empty environment, the problem unchanged.
+    let plain = Scenario::preset("team").unwrap();
+    assert!(plain.problem.environment.is_empty());
+    let empty = team_with("[wind]\n[constraints]\n").unwrap();
+    assert_eq!(empty.problem, plain.problem);
+}
+
+#[test]
+fn environment_errors_name_the_key() {
+    let err = |extra: &str| team_with(extra).unwrap_err();
+    let cases = [
+        ("[wind]\nvz = 1\n", "wind.vz"),
+        ("[wind]\nvx = \"fast\"\n", "wind.vx"),
+        ("[wind]\nvx = 1e5\n", "wind.vx"),
+        ("[wind]\nvy = nan\n", "wind.vy"),
+        (
+            "[constraints]\nmin_separation = -1\n",
+            "constraints.min_separation",
+        ),
+        (
+            "[constraints]\nmin_separation = 1e10\n",
+            "constraints.min_separation",
+        ),
+        ("[constraints]\nmax_speed = 1\n", "constraints.max_speed"),
+        ("[[obstacle]]\nx = 500\ny = 0\n", "obstacle[0].radius"),
+        (
+            "[[obstacle]]\nx = 500\ny = 0\nradius = 0\n",
+            "obstacle[0].radius",
+        ),
+        (
+            "[[obstacle]]\nx = 500\ny = 0\nradius = inf\n",
+            "obstacle[0].radius",
+        ),
+        (
+            "[[obstacle]]\nx = 2e9\ny = 0\nradius = 1\n",
+            "obstacle[0].x",
+        ),
+        ("[[obstacle]]\nx = 500\nradius = 1\n", "obstacle[0].y"),
+        (
+            "[[obstacle]]\nx = 500\ny = 0\nradius = 1\nno_fly = 1\n",
+            "obstacle[0].no_fly",
+        ),
+        (
+            "[[obstacle]]\nx = 500\ny = 0\nradius = 1\nocludes = true\n",
+            "obstacle[0].ocludes",
+        ),
+        (
+            "[[obstacle]]\nx = 500\ny = 0\nradius = 1\n[[obstacle]]\nx = 500\ny = 0\nradius = -1\n",
+            "obstacle[1].radius",
+        ),
+    ];
+    for (extra, key) in cases {
+        let e = err(extra);
+        assert_eq!(e.key, key, "{extra}: {e}");
+    }
+    for (top, key) in [("wind = 3\n", "wind"), ("obstacle = 1\n", "obstacle")] {
+        let text = format!("{top}{}", presets::toml("team").unwrap());
+        assert_eq!(Scenario::from_toml_str(&text).unwrap_err().key, key);
+    }
+    let many: String = (0..=limits::MAX_OBSTACLES)
+        .map(|i| format!("[[obstacle]]\nx = {}\ny = 1000\nradius = 1\n", i * 10))
+        .collect();
+    let e = err(&many);
+    assert_eq!(e.key, "obstacle");
+    assert!(e.to_string().contains("MAX_OBSTACLES"), "{e}");
+}
+
+#[test]
+fn an_infeasible_start_names_the_uav_and_the_obstacle_or_pair() {
+    // uav[1] starts at (200, 150): inside a no-fly disc of radius 10 there.
+    let e = team_with(
+        "[[obstacle]]\nx = 500\ny = 0\nradius = 5\n[[obstacle]]\nx = 195\ny = 150\nradius = 10\n",
+    )
+    .unwrap_err();
+    assert_eq!(e.key, "uav[1]");
+    assert!(e.to_string().contains("obstacle[1]"), "{e}");
+    // The same disc, only occluding: fine.
+    assert!(team_with("[[obstacle]]\nx = 195\ny = 150\nradius = 10\nno_fly = false\n").is_ok());
+    // The UAVs start 250 m apart.
+    let e = team_with("[constraints]\nmin_separation = 300\n").unwrap_err();
+    assert_eq!(e.key, "uav[0]");
+    assert!(e.to_string().contains("uav[1]"), "{e}");
+    assert!(team_with("[constraints]\nmin_separation = 250\n").is_ok());
+}

@@ -274,6 +274,60 @@ proptest! {
         }
     }
 
+    /// With wind and an occluder between the first UAV and the first
+    /// target: enumeration is the brute-force optimum of the NBO objective
+    /// (which sees the same occlusion), branch-and-bound returns it, and
+    /// every bound stays admissible (an occluded pair only loses
+    /// information, so bounds built from information upper bounds still
+    /// hold).
+    #[test]
+    fn exact_search_is_exact_with_wind_and_occlusion(
+        nu in 1usize..=2, nt in 1usize..=2, h in 2usize..=5, na in 0usize..=2, nb in 2usize..=3,
+        r in proptest::collection::vec(0.0f64..1.0, 48),
+    ) {
+        let p = random_problem(nu, nt, h, na, nb, &r);
+        let (u, t) = (&p.uavs[0].state, &p.targets[0].mean);
+        let env = crate::model::environment::Environment {
+            wind: nalgebra::Vector2::new(6.0 * r[44] - 3.0, 6.0 * r[45] - 3.0),
+            obstacles: vec![crate::model::environment::Obstacle {
+                center: nalgebra::Vector2::new(0.5 * (u.x + t[0]), 0.5 * (u.y + t[1])),
+                radius: 5.0 + 25.0 * r[46],
+                no_fly: false,
+                occludes: true,
+            }],
+            min_separation: 0.0,
+        };
+        let p = p.with_environment(env).unwrap();
+        let tree = ActionTree::new(&p).unwrap();
+        prop_assume!(tree.total_leaves() <= 3000);
+        let leaves = all_leaves(&tree);
+        let mut obj = NboObjective::new(&p);
+        for (s, j) in &leaves {
+            let jn = obj.value(&tree.plan_of(s).to_flat(), Parametrization::Controls);
+            prop_assert!((jn - j).abs() <= 1e-12 * jn, "{:?}: tree {} vs NBO {}", s, j, jn);
+        }
+        let (seq, j) = argmin(&leaves);
+        let reference = enumerate(&tree);
+        prop_assert_eq!(&reference.actions, &seq);
+        prop_assert_eq!(reference.objective, j);
+        for order in [ChildOrder::Lexicographic, ChildOrder::PartialCost, ChildOrder::Bound] {
+            let s = ExactSettings { method: ExactMethod::BranchAndBound, order, warm_beam: 1, ..ExactSettings::default() };
+            let res = exact::solve(&tree, &s).unwrap();
+            prop_assert_eq!(&res.actions, &reference.actions, "{:?}", order);
+            prop_assert_eq!(res.objective, reference.objective);
+        }
+        let root = super::bound::RootBound::new(&tree);
+        let b = tree.branching();
+        for d in 0..h {
+            for chunk in leaves.chunks(b.pow((h - d) as u32)) {
+                let best = chunk.iter().map(|l| l.1).fold(f64::INFINITY, f64::min);
+                let node = node_of(&tree, &chunk[0].0[..d]);
+                prop_assert!(tree.node_bound(&node, &root) <= best * (1.0 + 1e-13));
+                prop_assert!(node.g + root.rest[d] <= best * (1.0 + 1e-13));
+            }
+        }
+    }
+
     /// PrunMethod-A and -B agree with a direct implementation of the
     /// seed's Algorithms 1 and 2 on the model primitives.
     #[test]

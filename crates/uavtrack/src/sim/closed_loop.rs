@@ -128,6 +128,12 @@ pub struct StepRecord {
     pub uavs: Vec<UavState>,
     /// The decision made at step `k − 1` (`None` at step 0).
     pub decision: Option<Decision>,
+    /// Clearance `min over no-fly discs of |p − c| − r` over the UAVs (m,
+    /// negative inside a disc; spec §9), `None` without no-fly discs.
+    pub clearance: Option<f64>,
+    /// Separation margin `smallest pairwise distance − min_separation` (m),
+    /// `None` without a separation constraint (or with one UAV).
+    pub separation_margin: Option<f64>,
 }
 
 impl StepRecord {
@@ -190,6 +196,25 @@ impl RunResult {
     /// Longest planning time of a step.
     pub fn max_plan_time(&self) -> Duration {
         self.plan_times().max().unwrap_or_default()
+    }
+
+    /// The run's smallest clearance to a no-fly disc over steps `0..=N`
+    /// (m; negative: a UAV entered a disc), `None` without no-fly discs.
+    pub fn min_clearance(&self) -> Option<f64> {
+        self.records
+            .iter()
+            .filter_map(|r| r.clearance)
+            .reduce(f64::min)
+    }
+
+    /// The run's smallest separation margin over steps `0..=N` (m;
+    /// negative: two UAVs came closer than `min_separation`), `None`
+    /// without a separation constraint.
+    pub fn min_separation_margin(&self) -> Option<f64> {
+        self.records
+            .iter()
+            .filter_map(|r| r.separation_margin)
+            .reduce(f64::min)
     }
 }
 
@@ -290,6 +315,13 @@ impl ClosedLoop {
 
     /// The current state as a record (no decision attached).
     pub fn record(&self) -> StepRecord {
+        let env = &self.problem.environment;
+        let positions: Vec<Vector2<f64>> = self
+            .problem
+            .uavs
+            .iter()
+            .map(|u| Vector2::new(u.state.x, u.state.y))
+            .collect();
         StepRecord {
             step: self.step,
             targets: self
@@ -305,6 +337,11 @@ impl ClosedLoop {
                 .collect(),
             uavs: self.problem.uavs.iter().map(|u| u.state).collect(),
             decision: None,
+            clearance: positions
+                .iter()
+                .filter_map(|p| env.clearance(*p))
+                .reduce(f64::min),
+            separation_margin: env.separation_margin(&positions),
         }
     }
 
@@ -428,13 +465,17 @@ impl ClosedLoop {
                 .enumerate()
                 .map(|(j, uav)| {
                     let pos = Vector2::new(uav.state.x, uav.state.y);
+                    // Visibility at the true position (spec §9): an
+                    // occluded UAV gets no measurement.
                     let z = physics
                         .observe(&uav.sensor, uav.altitude, pos, p_true)
                         .map(|r| p_true + cholesky2(&unpack2(r)) * noise.measurement[i * nu + j]);
-                    let term = fusion.term(physics.observe(&uav.sensor, uav.altitude, pos, p_pred));
                     match z {
-                        Some(z) => (term, z),
-                        // No measurement: the tracker has nothing to fuse.
+                        Some(z) => {
+                            let r = physics.noise(&uav.sensor, uav.altitude, pos, p_pred);
+                            (fusion.term(Some(r)), z)
+                        }
+                        // No measurement: the tracker skips this update.
                         None => (None, Vector2::zeros()),
                     }
                 })

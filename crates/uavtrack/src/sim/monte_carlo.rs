@@ -81,6 +81,12 @@ pub struct RunSummary {
     pub max_plan_time: Duration,
     /// Wall-clock time of the run.
     pub wall_time: Duration,
+    /// Smallest clearance to a no-fly disc (m; spec §9), `None` without
+    /// no-fly discs ([`RunResult::min_clearance`]).
+    pub min_clearance: Option<f64>,
+    /// Smallest separation margin (m), `None` without a separation
+    /// constraint ([`RunResult::min_separation_margin`]).
+    pub min_separation_margin: Option<f64>,
 }
 
 impl From<&RunResult> for RunSummary {
@@ -94,6 +100,8 @@ impl From<&RunResult> for RunSummary {
             mean_plan_time: r.mean_plan_time(),
             max_plan_time: r.max_plan_time(),
             wall_time: r.wall_time,
+            min_clearance: r.min_clearance(),
+            min_separation_margin: r.min_separation_margin(),
         }
     }
 }

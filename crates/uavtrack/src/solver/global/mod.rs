@@ -419,6 +419,26 @@ fn check_problem(problem: &Problem) -> Result<(), InputError> {
     if problem.targets.is_empty() {
         return Err(InputError::new("target", "at least one target is needed"));
     }
+    // The interval bounds above model neither wind, occlusion nor the
+    // constraints of spec §9: a certificate would not be one.
+    let env = &problem.environment;
+    let refuse = |key: &str, what: &str| {
+        Err(InputError::new(
+            key,
+            format!(
+                "the certified global solver does not support {what} yet (spec §9); use another solver"
+            ),
+        ))
+    };
+    if env.wind != nalgebra::Vector2::zeros() {
+        return refuse("wind", "wind");
+    }
+    if !env.obstacles.is_empty() {
+        return refuse("obstacle", "obstacles (occlusion, no-fly discs)");
+    }
+    if env.min_separation > 0.0 {
+        return refuse("constraints.min_separation", "a minimum separation");
+    }
     Ok(())
 }
 
