@@ -309,3 +309,66 @@ fn evaluate_matches_an_independent_recomputation_in_every_environment() {
     assert!(infeasible > 0 && infeasible < 16, "{infeasible} infeasible");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn plan_reports_feasibility_and_global_refuses_environments() {
+    let dir = std::env::temp_dir().join(format!("uavtrack-env-plan-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (text, _) = scenario(true, true, true, true);
+    let path = dir.join("s.toml");
+    std::fs::write(&path, text).unwrap();
+    let run = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_uavtrack"))
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    let o = run(&[
+        "plan",
+        "--scenario",
+        path.to_str().unwrap(),
+        "--solver",
+        "local",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let violation = v["violation"].as_f64().unwrap();
+    assert!(violation >= 0.0);
+    assert_eq!(v["feasible"].as_bool(), Some(violation == 0.0));
+    // `evaluate` of the returned plan reports the same.
+    let plan = dir.join("p.json");
+    std::fs::write(
+        &plan,
+        serde_json::json!({"controls": v["controls"]}).to_string(),
+    )
+    .unwrap();
+    let o = run(&["evaluate", "--scenario", path.to_str().unwrap()]
+        .into_iter()
+        .chain(["--plan", plan.to_str().unwrap(), "--json"])
+        .collect::<Vec<_>>());
+    let e: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(e["violation"], v["violation"]);
+    assert_eq!(e["objective"], v["objective"]);
+    // The table prints the feasibility line.
+    let o = run(&["evaluate", "--scenario", path.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("feasible"));
+    // The certified solver refuses: exit 2, naming the section, nothing on stdout.
+    let o = run(&[
+        "plan",
+        "--scenario",
+        path.to_str().unwrap(),
+        "--solver",
+        "global",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(o.stdout.is_empty());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("wind"));
+    // A plain scenario has the keys too: feasible, violation 0.
+    let o = run(&["evaluate", "--json"]);
+    let e: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(e["feasible"].as_bool(), Some(true));
+    assert_eq!(e["violation"].as_f64(), Some(0.0));
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -270,6 +270,18 @@ impl NboObjective {
     /// Forward Kalman recursion; `adjoint` also stores the gains for the
     /// backward pass.
     fn filter_forward(&mut self, adjoint: bool) -> f64 {
+        // Two instances: without occluders every pair observes, and the
+        // compiler drops the fusion's `None` paths.
+        if self.physics.has_occluders() {
+            self.filter_forward_in::<true>(adjoint)
+        } else {
+            self.filter_forward_in::<false>(adjoint)
+        }
+    }
+
+    /// [`Self::filter_forward`]; `OCCLUSION`: some obstacle may block a
+    /// line of sight.
+    fn filter_forward_in<const OCCLUSION: bool>(&mut self, adjoint: bool) -> f64 {
         let (h, nu) = (self.h, self.uavs.len());
         self.step_costs.iter_mut().for_each(|c| *c = 0.0);
         let mut total = 0.0;
@@ -288,7 +300,11 @@ impl NboObjective {
                     let fusion = Fusion::SINGLE;
                     let (u, s) = (&self.uavs[0], &self.states[k + 1]);
                     let pos = Vector2::new(s.x, s.y);
-                    let term = fusion.term(self.physics.observe(&u.sensor, u.altitude, pos, tp));
+                    let term = fusion.term(if OCCLUSION {
+                        self.physics.observe(&u.sensor, u.altitude, pos, tp)
+                    } else {
+                        Some(self.physics.noise(&u.sensor, u.altitude, pos, tp))
+                    });
                     if adjoint {
                         self.offsets[base] = tp - pos;
                         self.terms[base] = term;
@@ -301,7 +317,11 @@ impl NboObjective {
                     fusion.r_eff(self.uavs.iter().enumerate().map(|(j, u)| {
                         let s = &states[j * (h + 1) + k + 1];
                         let pos = Vector2::new(s.x, s.y);
-                        let term = fusion.term(physics.observe(&u.sensor, u.altitude, pos, tp));
+                        let term = fusion.term(if OCCLUSION {
+                            physics.observe(&u.sensor, u.altitude, pos, tp)
+                        } else {
+                            Some(physics.noise(&u.sensor, u.altitude, pos, tp))
+                        });
                         offsets[base + j] = tp - pos;
                         terms[base + j] = term;
                         term

@@ -361,3 +361,74 @@ fn closed_loop_agreement_detects_a_perturbed_sensor_or_motion_model() {
         }
     }
 }
+
+/// Spec §9 in the closed loop: the occlusion test uses the target's *true*
+/// position (an occluded UAV gets no measurement and the tracker only
+/// predicts), and every record carries the clearance and separation margin.
+#[test]
+fn occlusion_uses_the_truth_and_margins_are_recorded() {
+    use crate::model::environment::{Environment, Obstacle};
+    let mut p = paper();
+    p.uavs[0].state = crate::model::UavState {
+        x: 31.0,
+        y: 40.5,
+        speed: 10.0,
+        heading: 0.0,
+    };
+    // As in `hand_computed_step`, the UAV reaches (41, 40.5) and the truth
+    // (51, 40.5); the predicted position is (41, 40.5), right below it. A
+    // disc at (47, 40.5) of radius 2 blocks the view of the truth only.
+    let disc = |no_fly| Obstacle {
+        center: Vector2::new(47.0, 40.5),
+        radius: 2.0,
+        no_fly,
+        occludes: true,
+    };
+    let draws = [Vector4::new(1.0, 0.0, 0.0, 0.0)];
+    let mut noise = StepNoise::zeros(1, 1);
+    noise.measurement[0] = Vector2::new(1.0, 0.0);
+    let run = |env: Environment| {
+        let q = p.clone().with_environment(env).unwrap();
+        let mut cl = ClosedLoop::new(&q, &draws, true).unwrap();
+        let first = cl.record();
+        let rec = cl
+            .advance(&mut FixedPlanner(Control::default()), &noise)
+            .unwrap();
+        (first, rec)
+    };
+    let (_, seen) = run(Environment::default());
+    let (first, blocked) = run(Environment {
+        obstacles: vec![disc(true)],
+        ..Default::default()
+    });
+    assert_eq!(seen.uavs, blocked.uavs);
+    assert_eq!(seen.targets[0].truth, blocked.targets[0].truth);
+    // No update: the estimate is the prediction ξ0 propagated.
+    let xi = p.targets[0].mean;
+    let pred = Vector4::new(xi[0] + xi[2], xi[1] + xi[3], xi[2], xi[3]);
+    assert_eq!(blocked.targets[0].estimate, pred);
+    assert_ne!(seen.targets[0].estimate, pred);
+    // P⁻ = F P0 Fᵀ + Q: pp = 104 + 1/6 per axis, untouched by an update.
+    assert!((blocked.targets[0].cov[(0, 0)] - (104.0 + 0.5 / 3.0)).abs() < 1e-12);
+    assert!(seen.targets[0].cov[(0, 0)] < 50.0);
+    // Clearance |p − c| − r: 16 − 2 at the start, 6 − 2 after the step.
+    assert_eq!(first.clearance, Some(14.0));
+    assert_eq!(blocked.clearance, Some(4.0));
+    assert_eq!(blocked.separation_margin, None);
+    assert_eq!(seen.clearance, None);
+    // An occluder that is not no-fly has no clearance.
+    let (_, only_occ) = run(Environment {
+        obstacles: vec![disc(false)],
+        ..Default::default()
+    });
+    assert_eq!(only_occ.clearance, None);
+    assert_eq!(only_occ.targets[0].estimate, pred);
+    let result = RunResult {
+        run: 0,
+        seed: 0,
+        records: vec![first, blocked],
+        wall_time: Duration::ZERO,
+    };
+    assert_eq!(result.min_clearance(), Some(4.0));
+    assert_eq!(result.min_separation_margin(), None);
+}
