@@ -11,7 +11,10 @@
 //! `a_max ≥ 0`, `0 ≤ φ_max < π/2`; sensor noises `≥ 0` with a non-singular
 //! `R`; every value finite; every target covariance symmetric positive
 //! definite and every process noise `≥ 0`; the discrete levels, if any,
-//! non-empty and inside every UAV's control bounds. The fields are public
+//! non-empty and inside every UAV's control bounds; the environment
+//! ([`Problem::with_environment`], spec §9) finite, with radii `> 0`,
+//! `min_separation >= 0` and the initial UAV positions clear of every
+//! no-fly disc and the separation. The fields are public
 //! for the solvers that read them; code that changes them re-checks with
 //! [`Problem::validate`].
 
