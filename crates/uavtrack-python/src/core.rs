@@ -488,6 +488,10 @@ pub fn plan(problem: &Problem, opts: &Options, warm: Option<&Plan>) -> CoreResul
     for (k, v) in uavtrack_report::json::stats_json(&outcome.stats) {
         info.entry(k).or_insert(v);
     }
+    // As the CLI's JSON (spec §9): feasibility of the returned plan.
+    let violation = problem.violation(&outcome.plan);
+    info.insert("feasible".into(), (violation == 0.0).into());
+    info.insert("violation".into(), violation.into());
     if matches!(outcome.stats, uavtrack::SolverStats::Hybrid(_)) {
         // As the CLI's JSON: the objective after refinement.
         info.insert("refined_objective".into(), outcome.objective.into());
