@@ -15,6 +15,7 @@
 
 pub mod closed;
 pub mod discrete;
+pub mod global;
 pub mod local;
 pub mod report;
 pub mod resolution;
@@ -33,7 +34,7 @@ use uavtrack::{
 };
 
 /// Names of the experiments, in report order.
-pub const EXPERIMENTS: &[&str] = &["local", "closed", "discrete", "resolution"];
+pub const EXPERIMENTS: &[&str] = &["local", "closed", "discrete", "resolution", "global"];
 
 /// Sizes of every experiment. [`ReproduceConfig::full`] are the paper's
 /// sizes; [`ReproduceConfig::quick`] shrinks them to run in well under a
@@ -96,6 +97,10 @@ pub struct ReproduceConfig {
     /// Time limit of each exact solve of the open-loop grid (s); a solve
     /// stopped by it reports its incumbent with status `time_limit`.
     pub exact_time_limit: f64,
+    /// Horizons of the global-optimality experiment (default 5..=10).
+    pub global_horizons: Vec<usize>,
+    /// Time limit of each certified global solve (s).
+    pub global_time_limit: f64,
     /// Run only these experiments (names of [`EXPERIMENTS`]); `None` = all.
     pub only: Option<Vec<String>>,
 }
@@ -127,6 +132,8 @@ impl ReproduceConfig {
             exact_closed: vec![(1, 6), (3, 6)],
             exact_runs: 30,
             exact_time_limit: 30.0,
+            global_horizons: (5..=10).collect(),
+            global_time_limit: 10.0,
             only: None,
         }
     }
@@ -150,6 +157,8 @@ impl ReproduceConfig {
             closed_grid: vec![(1, 6), (1, 12), (3, 6)],
             exact_runs: 4,
             exact_time_limit: 2.0,
+            global_horizons: vec![3, 4, 5],
+            global_time_limit: 0.5,
             ..Self::full()
         }
     }
@@ -197,6 +206,18 @@ impl ReproduceConfig {
             return Err(InputError::new(
                 "exact_time_limit",
                 "must be finite and > 0",
+            ));
+        }
+        if !(self.global_time_limit.is_finite() && self.global_time_limit > 0.0) {
+            return Err(InputError::new(
+                "global_time_limit",
+                "must be finite and > 0",
+            ));
+        }
+        if self.global_horizons.iter().any(|&h| h == 0 || h > 30) {
+            return Err(InputError::new(
+                "global_horizons",
+                "every horizon must be in 1..=30",
             ));
         }
         if self
@@ -596,6 +617,10 @@ pub fn reproduce_with(
             "discrete" => {
                 let r = discrete::run(cfg, &mut outputs, progress)?;
                 rep.discrete(&r, t.elapsed())
+            }
+            "global" => {
+                let r = global::run(cfg, &mut outputs, progress)?;
+                rep.global(&r, t.elapsed())
             }
             _ => {
                 let r = resolution::run(cfg, closed_result.as_ref(), &mut outputs, progress)?;

@@ -13,6 +13,7 @@
 
 mod closed;
 mod discrete;
+mod global;
 mod local;
 mod resolution;
 
@@ -130,6 +131,14 @@ impl<'a> Report<'a> {
         local::headline(self.cfg, l, &mut t);
         local::sections(self.cfg, &mut s, l, took);
         Self::part("local", t, s)
+    }
+
+    /// Renders the global-optimality section.
+    pub fn global(&self, g: &crate::experiments::global::GlobalResult, took: Duration) -> Part {
+        let (mut t, mut s) = (Table::new(&HEADLINE), String::new());
+        global::headline(g, &mut t);
+        global::section(&mut s, g, took);
+        Self::part("global", t, s)
     }
 
     /// Renders Figs. 4–5.

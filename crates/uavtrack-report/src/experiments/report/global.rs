@@ -1,0 +1,95 @@
+//! Report section "Global optimality": the certified lower bound of the
+//! continuous problem against the multi-start (Table I with a certificate).
+
+use super::img;
+use crate::experiments::global::GlobalResult;
+use crate::table::{Table, secs, sig};
+use std::fmt::Write;
+use std::time::Duration;
+
+/// Row of the headline table.
+pub(super) fn headline(g: &GlobalResult, t: &mut Table) {
+    let certified: Vec<String> = g
+        .rows
+        .iter()
+        .filter(|r| r.gap <= g.gap_target)
+        .map(|r| format!("H = {}", r.horizon))
+        .collect();
+    let worst = g.rows.iter().map(|r| r.gap).fold(0.0, f64::max);
+    t.push(vec![
+        "Global optimality of the continuous problem (paper)".into(),
+        "the aim of the paper; no certificate in it".into(),
+        format!(
+            "certified to {:.0e}: {}; largest gap reached {:.2e}",
+            g.gap_target,
+            if certified.is_empty() {
+                "none".to_string()
+            } else {
+                certified.join(", ")
+            },
+            worst
+        ),
+    ]);
+}
+
+pub(super) fn section(s: &mut String, g: &GlobalResult, took: Duration) {
+    let _ = writeln!(s, "## Global optimality (`--solver global`)\n");
+    let _ = writeln!(
+        s,
+        "The seed paper asks for the global optimum of the continuous NBO problem but can only compare local \
+         solvers. Here a spatial branch-and-bound over the controls proves a lower bound on J over every plan \
+         within the bounds (valid in floating point), with a time limit of {} per horizon and a gap target of \
+         {:.0e}. A multi-start *reaches* the certified optimum when its J is at most the certified incumbent's; \
+         its proven gap is (J − lower bound) / J.\n",
+        secs(g.time_limit.as_secs_f64()),
+        g.gap_target
+    );
+    let mut header = vec![
+        "H".to_string(),
+        "lower bound".into(),
+        "certified J".into(),
+        "gap".into(),
+        "status".into(),
+        "time".into(),
+    ];
+    if let Some(r) = g.rows.first() {
+        for m in &r.multistarts {
+            header.push(format!("multi-start({})", m.starts));
+        }
+    }
+    let mut t = Table::new(&header);
+    for r in &g.rows {
+        let mut row = vec![
+            r.horizon.to_string(),
+            sig(r.lower_bound),
+            sig(r.objective),
+            format!("{:.2e}", r.gap),
+            r.status.to_string(),
+            secs(r.time.as_secs_f64()),
+        ];
+        for m in &r.multistarts {
+            row.push(format!(
+                "{} ({}; gap ≤ {:.1e})",
+                sig(m.objective),
+                if m.reaches { "reaches" } else { "short" },
+                m.proven_gap
+            ));
+        }
+        t.push(row);
+    }
+    s.push_str(&t.to_markdown());
+    s.push('\n');
+    img(
+        s,
+        "global_gap_vs_time",
+        "global_optimality",
+        "Certified gap against time, one curve per horizon",
+    );
+    let _ = writeln!(
+        s,
+        "Where the status is `optimal`, the certified J is the global optimum within the gap, so a multi-start \
+         marked *reaches* found the global optimum. Where it is `time_limit`, the bound proves how far from \
+         optimal any plan can be at most. (Experiment time {}.)\n",
+        secs(took.as_secs_f64())
+    );
+}
