@@ -372,3 +372,54 @@ fn plan_reports_feasibility_and_global_refuses_environments() {
     assert_eq!(e["violation"].as_f64(), Some(0.0));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Every leaf infeasible (the position at step 1, fixed by the initial
+/// state, is inside a no-fly disc): every discrete solver still returns a
+/// plan, exit 0, with `"feasible": false` and its violation; with the disc
+/// out of the way the same solvers return a feasible plan.
+#[test]
+fn discrete_solvers_return_an_honest_plan_when_no_leaf_is_feasible() {
+    let dir = std::env::temp_dir().join(format!("uavtrack-env-infeasible-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = |disc_x: f64| {
+        format!(
+            "name = \"blocked\"\ndt = 1.0\nhorizon = 3\n\
+             [discrete]\naccels = [-1.0, 0.0, 1.0]\nbanks_deg = [-15.0, 0.0, 15.0]\n\
+             [[uav]]\nx = 0.0\ny = 0.0\nspeed = 10.0\nheading_deg = 0.0\naltitude = 30.0\nspeed_min = 5.0\nspeed_max = 15.0\naccel_max = 2.0\nbank_max_deg = 20.0\n\
+             [[target]]\nx = 60.0\ny = 20.0\nvx = 0.5\nvy = 0.0\nprocess_noise = 0.1\npos_std = 10.0\nvel_std = 2.0\n\
+             [[obstacle]]\nx = {disc_x}\ny = 0.0\nradius = 5.0\n"
+        )
+    };
+    for (disc_x, feasible) in [(12.0, false), (-30.0, true)] {
+        let path = dir.join(format!("s{feasible}.toml"));
+        std::fs::write(&path, text(disc_x)).unwrap();
+        for solver in ["tree", "prune-a", "prune-b", "beam", "hybrid"] {
+            let o = Command::new(env!("CARGO_BIN_EXE_uavtrack"))
+                .args([
+                    "plan",
+                    "--scenario",
+                    path.to_str().unwrap(),
+                    "--solver",
+                    solver,
+                    "--json",
+                ])
+                .output()
+                .unwrap();
+            assert!(
+                o.status.success(),
+                "{solver}: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+            let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+            assert_eq!(v["feasible"].as_bool(), Some(feasible), "{solver}: {v}");
+            let violation = v["violation"].as_f64().unwrap();
+            if feasible {
+                assert_eq!(violation, 0.0, "{solver}");
+            } else {
+                // Step 1 is at (10, 0), 2 m from the centre: 3 m inside.
+                assert!(violation >= 3.0 - 1e-9, "{solver}: {violation}");
+            }
+            assert!(v["objective"].as_f64().unwrap().is_finite());
+        }
+    }
+}

@@ -185,7 +185,15 @@ pub fn minlp_lp_with_summary(
             options.node_budget
         ),
     )?;
-    let et = prune::build(&tree, rule, k);
+    let mut et = prune::build(&tree, rule, k);
+    // Only feasible nodes are exported (spec §9).
+    if tree.is_constrained() && !prune::keep_feasible(&mut et) {
+        return Err(InputError::new(
+            "constraints",
+            "no leaf of the exported tree keeps outside the no-fly discs and the minimum separation at every step: there is no feasible node path to export",
+        )
+        .into());
+    }
     let (best, optimum) = prune::evaluate(&tree, &et);
     let actions = et.path(tree.horizon(), best);
     let mut out = String::new();

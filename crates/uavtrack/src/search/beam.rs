@@ -84,6 +84,10 @@ pub fn solve(tree: &ActionTree, settings: &BeamSettings) -> Result<SearchResult,
 /// joint action).
 #[derive(Debug, Clone, Copy)]
 struct Cand {
+    /// Violation of the path (0: feasible); ranked first, so infeasible
+    /// nodes are kept only when fewer than `K` feasible ones exist, and
+    /// their (infeasible) subtrees never displace a feasible node.
+    viol: f64,
     score: f64,
     parent: u32,
     action: u32,
@@ -102,8 +106,9 @@ impl PartialOrd for Cand {
 }
 impl Ord for Cand {
     fn cmp(&self, other: &Self) -> Ordering {
-        self.score
-            .total_cmp(&other.score)
+        self.viol
+            .total_cmp(&other.viol)
+            .then(self.score.total_cmp(&other.score))
             .then(self.parent.cmp(&other.parent))
             .then(self.action.cmp(&other.action))
     }
@@ -160,9 +165,14 @@ pub fn solve_top_until(
     let (level, stats, exact, timed_out) = run(tree, k, deadline);
     let mut order: Vec<usize> = (0..level.nodes.len()).collect();
     // Stable: equal objectives stay in lexicographic order.
-    order.sort_by(|&x, &y| level.nodes[x].g.total_cmp(&level.nodes[y].g));
+    // Feasible leaves first (violations are all 0 without constraints).
+    let key = |t: usize| (level.nodes[t].viol, level.nodes[t].g);
+    order.sort_by(|&x, &y| {
+        let (a, b) = (key(x), key(y));
+        a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1))
+    });
     // Distinct objective values (the first, lexicographically, of each).
-    order.dedup_by(|x, y| level.nodes[*x].g == level.nodes[*y].g);
+    order.dedup_by(|x, y| key(*x) == key(*y));
     let top: Leaves = order
         .iter()
         .take(keep)
@@ -237,6 +247,7 @@ pub(crate) fn run(
                 let score = tree.child_bound(&mut ch, b, &root, f64::INFINITY);
                 stats.bound_evaluations += 1;
                 let c = Cand {
+                    viol: ch.viol[b],
                     score,
                     parent: p as u32,
                     action: b as u32,

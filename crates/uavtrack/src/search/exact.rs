@@ -234,7 +234,10 @@ pub fn solve_top_until(
     let mut warm_stats = None;
     if dfs.use_bound && settings.warm_beam > 0 && h >= 2 {
         let w = beam::search(tree, settings.warm_beam, deadline)?;
-        dfs.top.push((w.objective, w.actions));
+        // Only a feasible leaf is an incumbent.
+        if tree.violation_of(&w.actions) == 0.0 {
+            dfs.top.push((w.objective, w.actions));
+        }
         warm_stats = Some(w.stats);
     }
     let precompute_time = t0.elapsed();
@@ -256,8 +259,23 @@ pub fn solve_top_until(
             dfs.visit(0);
         }
     }
+    let mut status = dfs.stop.unwrap_or(SolveStatus::Optimal);
+    if h == 1 && dfs.node.viol > 0.0 {
+        // The one position (step 1) is fixed by the initial state and
+        // infeasible: every leaf is.
+        status = SolveStatus::Heuristic;
+    }
+    if dfs.top.is_empty() {
+        // No feasible leaf (or none found before a limit): the greedy
+        // least-violating leaf, reported as a heuristic plan (its
+        // `feasible: false` tells the rest).
+        let (actions, j, _) = tree.least_violating();
+        dfs.top.push((j, actions));
+        if status == SolveStatus::Optimal {
+            status = SolveStatus::Heuristic;
+        }
+    }
     let solve_time = t1.elapsed();
-    let status = dfs.stop.unwrap_or(SolveStatus::Optimal);
     let top: Leaves = dfs.top.into_iter().map(|(j, p)| (p, j)).collect();
     Ok((
         SearchResult {
@@ -432,6 +450,11 @@ impl Dfs<'_> {
             self.stats.nodes_generated += bn as u64;
             self.path[..d].copy_from_slice(&prefix);
             for b in 0..bn {
+                if tree.constrained && self.levels[0].viol[b] > 0.0 {
+                    // Infeasible: removed with its subtree.
+                    self.stats.nodes_discarded += 1;
+                    continue;
+                }
                 let g = self.levels[0].g[b];
                 self.path[d] = b;
                 if d + 1 == h - 1 {
@@ -498,8 +521,20 @@ impl Dfs<'_> {
             tree.expand(&node, &mut self.levels[0]);
             self.stats.nodes_expanded += 1;
             self.stats.nodes_generated += bn as u64;
-            let g = &self.levels[0].g;
-            let b = (0..bn).fold(0, |m, b| if g[b] < g[m] { b } else { m });
+            let (g, v) = (&self.levels[0].g, &self.levels[0].viol);
+            // Feasible children first (all violations are 0 without
+            // constraints).
+            let b = (0..bn).fold(0, |m, b| {
+                if v[b] < v[m] || (v[b] == v[m] && g[b] < g[m]) {
+                    b
+                } else {
+                    m
+                }
+            });
+            if v[b] > 0.0 {
+                // No feasible child: no incumbent from this dive.
+                return;
+            }
             self.path[d] = b;
             if d + 1 == h - 1 {
                 self.stats.nodes_expanded += 1;
@@ -557,6 +592,11 @@ impl Dfs<'_> {
         }
         for t in 0..bn {
             let b = self.levels[e].order[t] as usize;
+            if tree.constrained && self.levels[e].viol[b] > 0.0 {
+                // Infeasible: removed with its subtree.
+                self.stats.nodes_discarded += 1;
+                continue;
+            }
             let g = self.levels[e].g[b];
             if d == h - 1 {
                 // A depth H − 1 node: J of its B leaves is g (its first

@@ -43,6 +43,13 @@ pub(crate) struct Children {
     scratch: Vec<Sym4>,
     /// Visiting order (joint action indices).
     pub order: Vec<u32>,
+    /// Violation (spec §9) of the path to each joint child, its positions
+    /// at step `depth + 1` included: the parent's violation or more; all 0
+    /// without constraints. A child with a violation `> 0` is infeasible,
+    /// and so is its subtree.
+    pub viol: Vec<f64>,
+    /// Scratch positions of one joint child.
+    pos: Vec<Vector2<f64>>,
 }
 
 /// Largest memory the per-depth child buffers of a search may take (1 GiB).
@@ -121,6 +128,8 @@ impl Children {
             lb_complete: vec![false; b],
             scratch: vec![Sym4::default(); nt],
             order: (0..b as u32).collect(),
+            viol: vec![0.0; b],
+            pos: vec![Vector2::zeros(); n],
         }
     }
 
@@ -135,6 +144,7 @@ impl Children {
         node.posts
             .copy_from_slice(&self.posts[b * nt..(b + 1) * nt]);
         node.g = self.g[b];
+        node.viol = self.viol[b];
         node.depth = self.depth;
     }
 }
@@ -152,6 +162,9 @@ pub(crate) struct Node {
     pub posts: Vec<Sym4>,
     /// `g = Σ_{k=1..d+1} c(P_k)`.
     pub g: f64,
+    /// Violation (spec §9) of the positions at steps `1..=d+1`; 0 when
+    /// feasible or without constraints.
+    pub viol: f64,
 }
 
 impl ActionTree {
@@ -171,12 +184,14 @@ impl ActionTree {
                 p
             })
             .collect();
+        let viol = self.step_violation(&next);
         Node {
             depth: 0,
             states,
             next,
             posts,
             g,
+            viol,
         }
     }
 
@@ -220,6 +235,48 @@ impl ActionTree {
             out.g[b] = g;
             out.lb[b] = f64::NAN;
         }
+        if self.constrained {
+            for b in 0..self.branching {
+                let joint = &self.joint[b * n..(b + 1) * n];
+                for (j, &aj) in joint.iter().enumerate() {
+                    out.pos[j] = out.unext[j * a + aj as usize];
+                }
+                out.viol[b] = node.viol.max(self.env.violation(&out.pos));
+            }
+        }
+    }
+
+    /// The least-violating leaf found greedily: from the root, the child of
+    /// smallest violation, then smallest `g` (ties: the lowest joint
+    /// action), down to depth `H − 1`; returns its actions (last action 0),
+    /// `J` and violation. What a search returns when it found no feasible
+    /// leaf.
+    pub(crate) fn least_violating(&self) -> (Vec<usize>, f64, f64) {
+        let mut node = self.root();
+        let mut path = Vec::with_capacity(self.h);
+        if self.h >= 2 {
+            let mut ch = Children::new(self);
+            loop {
+                let d = node.depth;
+                self.expand(&node, &mut ch);
+                let key = |b: usize| (ch.viol[b], ch.g[b]);
+                let best = (0..self.branching).fold(0, |m, b| {
+                    let (x, y) = (key(b), key(m));
+                    if x.0 < y.0 || (x.0 == y.0 && x.1 < y.1) {
+                        b
+                    } else {
+                        m
+                    }
+                });
+                path.push(best);
+                ch.node(self, best, &mut node);
+                if d + 1 == self.h - 1 {
+                    break;
+                }
+            }
+        }
+        path.push(0);
+        (path, node.g, node.viol)
     }
 
     /// Lower bound of `J` over the leaves below child `b` of `ch` (see

@@ -196,7 +196,14 @@ impl Planner for HybridPlanner {
         }
         let discrete_flat = starts[0].1.clone();
         let discrete_j = obj.value(&discrete_flat, Parametrization::Controls);
-        let mut best: Option<(f64, Vec<f64>, SolveStatus, usize)> = None;
+        // Violation of a flat plan (spec §9; 0 without constraints, where
+        // this costs nothing). A refined plan is ranked by (violation, J):
+        // it never replaces a feasible discrete plan by an infeasible one.
+        let n_uav = problem.uavs.len();
+        let violation = |x: &[f64]| problem.violation(&Plan::from_flat(x, n_uav));
+        let discrete_v = violation(&discrete_flat);
+        let better = |a: (f64, f64), b: (f64, f64)| a.0 < b.0 || (a.0 == b.0 && a.1 < b.1);
+        let mut best: Option<(f64, Vec<f64>, SolveStatus, usize, f64)> = None;
         let (mut iterations, mut evaluations) = (0u64, 0u64);
         let mut per_seed = Vec::with_capacity(starts.len());
         for (t, (label, x0)) in starts.iter().enumerate() {
@@ -217,13 +224,16 @@ impl Planner for HybridPlanner {
                 status: r.status,
                 iterations: r.iterations,
             });
-            if j.is_finite() && best.as_ref().is_none_or(|b| j < b.0) {
-                best = Some((j, r.x, r.status, t));
+            let v = violation(&r.x);
+            if j.is_finite() && best.as_ref().is_none_or(|b| better((v, j), (b.4, b.0))) {
+                best = Some((j, r.x, r.status, t, v));
             }
         }
         let refine_time = t1.elapsed();
         let (objective, x, status, chosen) = match best {
-            Some((j, x, st, t)) if j < discrete_j => (j, x, st, starts[t].0.clone()),
+            Some((j, x, st, t, v)) if better((v, j), (discrete_v, discrete_j)) => {
+                (j, x, st, starts[t].0.clone())
+            }
             _ => (
                 discrete_j,
                 discrete_flat,

@@ -31,6 +31,16 @@
 //! statistics ([`SearchStats`]) and the pre-computation and solve times
 //! are reported separately.
 //!
+//! **Feasibility** (spec §9). With no-fly discs or a minimum separation, a
+//! node whose UAV positions violate one is removed with its subtree:
+//! enumeration and branch-and-bound skip it, pruning and beam rank by the
+//! path's violation first (so the feasible nodes kept are those of the
+//! rules applied to the feasible children alone), and the MINLP export
+//! keeps only feasible nodes. Without a feasible leaf, the exact search
+//! returns [`ActionTree`]'s greedy least-violating leaf (status
+//! `heuristic`) and pruning and beam their least-violating kept leaf; the
+//! caller reports `feasible: false`. Without constraints no test is made.
+//!
 //! Ties between leaves of equal `J` — every node at depth `H − 1` has `B`
 //! leaves of equal `J`, since the last action moves a UAV only after the
 //! last measurement — are broken by the lexicographic joint action sequence

@@ -124,6 +124,9 @@ pub(crate) struct PNode {
     pub r_eff: Vec<Option<[f64; 3]>>,
     /// Whether the node lies on a root-to-leaf path of length `H`.
     pub survives: bool,
+    /// Violation (spec §9) of its positions at steps `1..=depth`; 0 when
+    /// feasible (always without constraints).
+    pub viol: f64,
 }
 
 /// An explicit tree: `levels[k − 1]` holds the kept nodes at depth `k`, in
@@ -194,24 +197,27 @@ pub(crate) fn build_until(
     let mut levels: Vec<Vec<PNode>> = Vec::with_capacity(h);
     let mut generated = 0u64;
     let mut discarded = 0u64;
-    // Candidates of one depth: (score, parent, action).
+    // Candidates of one depth: (score, parent, action); `pviol` holds the
+    // violation per parent index of the depth.
     let mut cands: Vec<(f64, u32, u32)> = Vec::new();
+    let mut pviol: Vec<f64> = Vec::new();
     let mut next: Vec<Vec<Vector2<f64>>> = Vec::new();
     let mut tr: Vec<f64> = Vec::new();
     for depth in 1..=h {
-        let parents: Vec<(&[UavState], f64)> = if depth == 1 {
-            vec![(&root_states[..], 0.0)]
+        let parents: Vec<(&[UavState], f64, f64)> = if depth == 1 {
+            vec![(&root_states[..], 0.0, 0.0)]
         } else {
             levels[depth - 2]
                 .iter()
-                .map(|p| (&p.states[..], p.branch_cost))
+                .map(|p| (&p.states[..], p.branch_cost, p.viol))
                 .collect()
         };
         // Per parent: the children's positions (shared) and Σ tr(R) there.
         next.clear();
         tr.clear();
         cands.clear();
-        for (p, (states, bc)) in parents.iter().enumerate() {
+        pviol.clear();
+        for (p, (states, bc, pv)) in parents.iter().enumerate() {
             if p > 0 && (timed_out || deadline.expired()) {
                 // Out of time: close the depth with the children so far.
                 timed_out = true;
@@ -223,6 +229,11 @@ pub(crate) fn build_until(
                 None | Some(PruneRule::A) => t,
                 Some(PruneRule::B { weight }) => weight * t + (1.0 - weight) * bc,
             };
+            // The children's positions at this depth decide their
+            // feasibility; infeasible children rank after every feasible
+            // one, so the rule ranks the feasible children only and keeps
+            // infeasible ones only when fewer than K feasible exist.
+            pviol.push(pv.max(tree.step_violation(&pos)));
             for b in 0..bn {
                 cands.push((score, p as u32, b as u32));
             }
@@ -237,8 +248,13 @@ pub(crate) fn build_until(
         // candidates are generated in lexicographic order.
         let keep = k.min(cands.len());
         if keep < cands.len() {
+            let pv = &pviol;
             cands.select_nth_unstable_by(keep - 1, |x, y| {
-                x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2))
+                pv[x.1 as usize]
+                    .total_cmp(&pv[y.1 as usize])
+                    .then(x.0.total_cmp(&y.0))
+                    .then(x.1.cmp(&y.1))
+                    .then(x.2.cmp(&y.2))
             });
             discarded += (cands.len() - keep) as u64;
             cands.truncate(keep);
@@ -246,7 +262,7 @@ pub(crate) fn build_until(
         }
         let mut level = Vec::with_capacity(cands.len());
         for &(_, p, b) in &cands {
-            let (pstates, pbc) = parents[p as usize];
+            let (pstates, pbc, _) = parents[p as usize];
             let pos = &next[p as usize];
             let states: Vec<UavState> = (0..n)
                 .map(|j| tree.step(&pstates[j], pos[j], j, tree.uav_action(b as usize, j)))
@@ -261,6 +277,7 @@ pub(crate) fn build_until(
                 branch_cost: pbc + tr[p as usize],
                 r_eff,
                 survives: depth == h,
+                viol: pviol[p as usize],
             });
         }
         levels.push(level);
@@ -279,6 +296,28 @@ pub(crate) fn build_until(
         discarded,
         timed_out,
     }
+}
+
+/// Keeps only the feasible part of `et` (spec §9): a node survives when it
+/// lies on a root-to-leaf path of length `H` whose leaf is feasible (then
+/// every node on it is). Returns whether any leaf survives.
+pub(crate) fn keep_feasible(et: &mut ExplicitTree) -> bool {
+    let h = et.levels.len();
+    for (d, level) in et.levels.iter_mut().enumerate() {
+        for n in level.iter_mut() {
+            n.survives = d + 1 == h && n.viol == 0.0;
+        }
+    }
+    for depth in (2..=h).rev() {
+        let (above, below) = et.levels.split_at_mut(depth - 1);
+        let parents = &mut above[depth - 2];
+        for c in below[0].iter().filter(|c| c.survives) {
+            parents[c.parent as usize].survives = true;
+        }
+    }
+    et.levels
+        .last()
+        .is_some_and(|l| l.iter().any(|n| n.survives))
 }
 
 /// Evaluates `J` of every surviving leaf (covariance recursion along the
@@ -309,9 +348,16 @@ pub(crate) fn evaluate(tree: &ActionTree, et: &ExplicitTree) -> (usize, f64) {
         prev_post = post;
         prev_cum = cum;
     }
+    // Feasible leaves first (violations are all 0 without constraints).
+    let last = et.levels.last().map(|l| &l[..]).unwrap_or(&[]);
+    let viol = |idx: usize| last.get(idx).map_or(0.0, |n| n.viol);
     let mut best = 0;
     for (idx, &c) in prev_cum.iter().enumerate() {
-        if c < prev_cum[best] {
+        if c.is_nan() {
+            continue;
+        }
+        let (v, vb) = (viol(idx), viol(best));
+        if prev_cum[best].is_nan() || v < vb || (v == vb && c < prev_cum[best]) {
             best = idx;
         }
     }

@@ -1171,3 +1171,154 @@ fn hybrid_solves_the_accel_levels_tree_exactly() {
     assert_eq!(h.discrete.method, "bnb");
     assert!(out.objective <= exact.objective);
 }
+
+/// `p` with a no-fly disc ahead of UAV 0 (and, with two UAVs, a minimum
+/// separation below their initial distance), from `r[40..48]`; `None` when
+/// the initial positions are not clear.
+fn constrained_problem(p: Problem, r: &[f64]) -> Option<Problem> {
+    use crate::model::environment::{Environment, Obstacle};
+    let u = p.uavs[0].state;
+    let ahead = u.speed * p.dt * (1.0 + 3.0 * r[40]);
+    let c = nalgebra::Vector2::new(
+        u.x + ahead * (u.heading + r[41] - 0.5).cos(),
+        u.y + ahead * (u.heading + r[41] - 0.5).sin(),
+    );
+    let min_separation = if p.uavs.len() == 2 && r[43] < 0.7 {
+        let v = &p.uavs[1].state;
+        let d = ((u.x - v.x).powi(2) + (u.y - v.y).powi(2)).sqrt();
+        d * (0.3 + 0.69 * r[44])
+    } else {
+        0.0
+    };
+    let env = Environment {
+        wind: nalgebra::Vector2::zeros(),
+        obstacles: vec![Obstacle {
+            center: c,
+            radius: 3.0 + 0.9 * ahead * r[42],
+            no_fly: true,
+            occludes: r[45] < 0.3,
+        }],
+        min_separation,
+    };
+    p.with_environment(env).ok()
+}
+
+/// Brute force over the full tree: the feasible leaves (violation by
+/// [`Problem::violation`], the model's own rollout) with their `J`.
+fn feasible_leaves(p: &Problem, tree: &ActionTree) -> Vec<(Vec<usize>, f64)> {
+    all_leaves(tree)
+        .into_iter()
+        .filter(|(s, _)| p.violation(&tree.plan_of(s)) == 0.0)
+        .collect()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    /// With no-fly discs and a separation, enumeration and
+    /// branch-and-bound (depth-first in every child order, best-first)
+    /// return the best feasible leaf of the brute force; without a feasible
+    /// leaf they return a plan (the least-violating greedy leaf) with
+    /// status `heuristic`, never panicking. Full-width pruning and beam are
+    /// exact on the feasible tree too, and the MINLP export holds exactly
+    /// the feasible nodes.
+    #[test]
+    fn exact_tree_equals_brute_force_over_feasible_leaves(
+        nu in 1usize..=2, nt in 1usize..=2, h in 2usize..=4, na in 0usize..=2, nb in 2usize..=3,
+        r in proptest::collection::vec(0.0f64..1.0, 48),
+    ) {
+        let p = random_problem(nu, nt, h, na, nb, &r);
+        let p = constrained_problem(p, &r);
+        prop_assume!(p.is_some());
+        let p = p.unwrap();
+        let tree = ActionTree::new(&p).unwrap();
+        prop_assume!(tree.total_leaves() <= 3000);
+        let feasible = feasible_leaves(&p, &tree);
+        let mut results = vec![enumerate(&tree)];
+        for order in [ChildOrder::Lexicographic, ChildOrder::PartialCost, ChildOrder::Bound] {
+            for warm_beam in [0, 2] {
+                let s = ExactSettings { method: ExactMethod::BranchAndBound, order, warm_beam, ..ExactSettings::default() };
+                results.push(exact::solve(&tree, &s).unwrap());
+            }
+        }
+        let s = ExactSettings { method: ExactMethod::BestFirst, ..ExactSettings::default() };
+        results.push(exact::solve(&tree, &s).unwrap());
+        let k = tree.total_leaves() as usize;
+        for rule in [PruneRule::A, PruneRule::B { weight: 0.5 }] {
+            results.push(prune::solve(&tree, &PruneSettings { rule, k, ..PruneSettings::default() }).unwrap());
+        }
+        results.push(beam::solve(&tree, &BeamSettings { k, ..BeamSettings::default() }).unwrap());
+        if feasible.is_empty() {
+            for res in &results {
+                prop_assert!(p.violation(&tree.plan_of(&res.actions)) > 0.0);
+                prop_assert_eq!(res.objective, tree.objective_of(&res.actions));
+            }
+            for res in &results[..8] {
+                prop_assert_eq!(res.status, crate::planner::SolveStatus::Heuristic, "{}", res.method);
+            }
+            let e = crate::minlp::minlp_lp(&p, &crate::minlp::ExportOptions::default());
+            prop_assert!(e.is_err());
+        } else {
+            let (seq, j) = argmin(&feasible);
+            for res in &results {
+                prop_assert_eq!(&res.actions, &seq, "{}", res.method);
+                prop_assert_eq!(res.objective, j);
+            }
+            // Feasible nodes: the distinct prefixes of feasible leaves.
+            let mut prefixes = std::collections::HashSet::new();
+            for (s, _) in &feasible {
+                for d in 1..=h {
+                    prefixes.insert(s[..d].to_vec());
+                }
+            }
+            let free = Problem { environment: Default::default(), ..p.clone() };
+            let opts = crate::minlp::ExportOptions::default();
+            let (_, all) = crate::minlp::minlp_lp_with_summary(&free, &opts).unwrap();
+            let (_, kept) = crate::minlp::minlp_lp_with_summary(&p, &opts).unwrap();
+            prop_assert_eq!(all.binaries - tree.total_nodes() as usize, kept.binaries - prefixes.len());
+            prop_assert_eq!(kept.tree_optimum, j);
+            prop_assert_eq!(&kept.actions, &seq);
+        }
+    }
+
+    /// Pruning (any K) and beam never return an infeasible plan when a
+    /// feasible leaf survives in the tree they keep: checked against the
+    /// pruned tree itself, whose kept leaves are re-tested by the model's
+    /// rollout.
+    #[test]
+    fn pruning_and_beam_return_feasible_plans_when_they_keep_one(
+        nu in 1usize..=2, nt in 1usize..=2, h in 2usize..=5, na in 0usize..=2, nb in 2usize..=3,
+        k in 1usize..=8,
+        r in proptest::collection::vec(0.0f64..1.0, 48),
+    ) {
+        let p = random_problem(nu, nt, h, na, nb, &r);
+        let p = constrained_problem(p, &r);
+        prop_assume!(p.is_some());
+        let p = p.unwrap();
+        let tree = ActionTree::new(&p).unwrap();
+        prop_assume!(tree.branching() <= 36);
+        for rule in [PruneRule::A, PruneRule::B { weight: 0.5 }] {
+            let et = prune::build(&tree, Some(rule), k);
+            let kept_feasible = et.levels[h - 1]
+                .iter()
+                .enumerate()
+                .any(|(idx, _)| p.violation(&tree.plan_of(&et.path(h, idx))) == 0.0);
+            let res = prune::solve(&tree, &PruneSettings { rule, k, ..PruneSettings::default() }).unwrap();
+            let v = p.violation(&tree.plan_of(&res.actions));
+            prop_assert!(!kept_feasible || v == 0.0, "{:?}: violation {}", rule, v);
+            prop_assert_eq!(res.objective, tree.objective_of(&res.actions));
+        }
+        let (level, _, _, _) = beam::run(&tree, k, crate::planner::Deadline::NONE);
+        let kept_feasible = level
+            .paths
+            .iter()
+            .any(|s| {
+                let mut s = s.clone();
+                s.push(0);
+                p.violation(&tree.plan_of(&s)) == 0.0
+            });
+        let res = beam::solve(&tree, &BeamSettings { k, ..BeamSettings::default() }).unwrap();
+        let v = p.violation(&tree.plan_of(&res.actions));
+        prop_assert!(!kept_feasible || v == 0.0, "beam: violation {}", v);
+    }
+}

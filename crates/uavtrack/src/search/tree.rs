@@ -91,6 +91,11 @@ pub struct ActionTree {
     pub(crate) targets: Vec<TreeTarget>,
     /// Per joint action, the per-UAV action indices (`B × n`).
     pub(crate) joint: Vec<u32>,
+    /// No-fly discs and separation (spec §9).
+    pub(crate) env: crate::model::environment::Environment,
+    /// Whether `env` constrains positions; when not, no feasibility test is
+    /// made anywhere (the searches run as without an environment).
+    pub(crate) constrained: bool,
 }
 
 /// Largest number of joint actions per node the searches accept (their
@@ -261,6 +266,8 @@ impl ActionTree {
             uavs,
             targets,
             joint,
+            env: problem.environment.clone(),
+            constrained: problem.environment.has_constraints(),
         })
     }
 
@@ -293,6 +300,41 @@ impl ActionTree {
             .saturating_add(nt.saturating_mul(80))
             .saturating_add(h.saturating_mul(8))
             .saturating_add(3 * 24 + 8 + 8 + 40)
+    }
+
+    /// Whether the positions violate a no-fly disc or the separation.
+    pub fn is_constrained(&self) -> bool {
+        self.constrained
+    }
+
+    /// Violation of UAV positions of one step (0 when feasible, always 0
+    /// without constraints).
+    #[inline]
+    pub(crate) fn step_violation(&self, pos: &[Vector2<f64>]) -> f64 {
+        if self.constrained {
+            self.env.violation(pos)
+        } else {
+            0.0
+        }
+    }
+
+    /// Violation (spec §9) of a joint action sequence: the largest over the
+    /// steps `1..=H` of [`Self::step_violation`].
+    pub fn violation_of(&self, actions: &[usize]) -> f64 {
+        if !self.constrained {
+            return 0.0;
+        }
+        let n = self.uavs.len();
+        let mut states: Vec<UavState> = self.uavs.iter().map(|u| u.init).collect();
+        let mut v: f64 = 0.0;
+        for &b in actions.iter().take(self.h) {
+            let next: Vec<Vector2<f64>> = states.iter().map(|s| self.next_position(s)).collect();
+            v = v.max(self.env.violation(&next));
+            for j in 0..n {
+                states[j] = self.step(&states[j], next[j], j, self.uav_action(b, j));
+            }
+        }
+        v
     }
 
     /// Nodes at depth `k`, `B^k` (saturating at `u64::MAX`).
