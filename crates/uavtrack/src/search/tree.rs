@@ -302,7 +302,8 @@ impl ActionTree {
             .saturating_add(3 * 24 + 8 + 8 + 40)
     }
 
-    /// Whether the positions violate a no-fly disc or the separation.
+    /// Whether the scenario has a no-fly disc or a separation (then the
+    /// searches test every node's feasibility).
     pub fn is_constrained(&self) -> bool {
         self.constrained
     }
@@ -319,7 +320,8 @@ impl ActionTree {
     }
 
     /// Violation (spec §9) of a joint action sequence: the largest over the
-    /// steps `1..=H` of [`Self::step_violation`].
+    /// steps `1..=H` of the violation of the UAV positions of each step (0
+    /// without constraints).
     pub fn violation_of(&self, actions: &[usize]) -> f64 {
         if !self.constrained {
             return 0.0;
