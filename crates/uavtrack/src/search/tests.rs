@@ -1178,7 +1178,7 @@ fn hybrid_solves_the_accel_levels_tree_exactly() {
 fn constrained_problem(p: Problem, r: &[f64]) -> Option<Problem> {
     use crate::model::environment::{Environment, Obstacle};
     let u = p.uavs[0].state;
-    let ahead = u.speed * p.dt * (1.0 + 3.0 * r[40]);
+    let ahead = u.speed * p.dt * (2.0 + 3.0 * r[40]);
     let c = nalgebra::Vector2::new(
         u.x + ahead * (u.heading + r[41] - 0.5).cos(),
         u.y + ahead * (u.heading + r[41] - 0.5).sin(),
@@ -1186,7 +1186,7 @@ fn constrained_problem(p: Problem, r: &[f64]) -> Option<Problem> {
     let min_separation = if p.uavs.len() == 2 && r[43] < 0.7 {
         let v = &p.uavs[1].state;
         let d = ((u.x - v.x).powi(2) + (u.y - v.y).powi(2)).sqrt();
-        d * (0.3 + 0.69 * r[44])
+        d * (0.2 + 0.6 * r[44])
     } else {
         0.0
     };
@@ -1194,7 +1194,7 @@ fn constrained_problem(p: Problem, r: &[f64]) -> Option<Problem> {
         wind: nalgebra::Vector2::zeros(),
         obstacles: vec![Obstacle {
             center: c,
-            radius: 3.0 + 0.9 * ahead * r[42],
+            radius: 3.0 + 0.6 * ahead * r[42],
             no_fly: true,
             occludes: r[45] < 0.3,
         }],
@@ -1213,7 +1213,7 @@ fn feasible_leaves(p: &Problem, tree: &ActionTree) -> Vec<(Vec<usize>, f64)> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(48))]
+    #![proptest_config(ProptestConfig::with_cases(96))]
 
     /// With no-fly discs and a separation, enumeration and
     /// branch-and-bound (depth-first in every child order, best-first)
