@@ -40,8 +40,8 @@
 
 use crate::filter::{Fusion, Gain, ObjectiveKind, Sym4};
 use crate::model::sensor::{inverse_sym2, unpack2};
-use crate::model::{Physics, SensorParams, Sym2, TargetModel, UavLimits, UavState};
-use crate::problem::Problem;
+use crate::model::{Physics, Sym2, TargetModel, UavState};
+use crate::problem::{Problem, Uav};
 use nalgebra::{Matrix4, Matrix4x2, Vector2};
 
 /// Meaning of the flat decision vector `x` (pairs per UAV `j` and step `k`,
@@ -54,14 +54,6 @@ pub enum Parametrization {
     /// `x = (V_{k+1}, φ_k)`: the speed after step `k` (m/s) and bank (rad);
     /// the dynamics use the speeds as given (no clamp).
     Speeds,
-}
-
-#[derive(Debug, Clone)]
-struct UavData {
-    init: UavState,
-    limits: UavLimits,
-    altitude: f64,
-    sensor: SensorParams,
 }
 
 #[derive(Debug, Clone)]
@@ -83,7 +75,7 @@ pub struct NboObjective {
     fusion: Fusion,
     kind: ObjectiveKind,
     weight: Matrix4<f64>,
-    uavs: Vec<UavData>,
+    uavs: Vec<Uav>,
     targets: Vec<TargetData>,
     // --- workspace ---
     /// UAV states, `(H+1)` per UAV.
@@ -111,16 +103,7 @@ impl NboObjective {
     pub fn new(problem: &Problem) -> Self {
         let h = problem.horizon;
         let (nu, nt) = (problem.uavs.len(), problem.targets.len());
-        let uavs = problem
-            .uavs
-            .iter()
-            .map(|u| UavData {
-                init: u.state,
-                limits: u.limits,
-                altitude: u.altitude,
-                sensor: u.sensor,
-            })
-            .collect();
+        let uavs = problem.uavs.clone();
         let targets = (0..nt)
             .map(|i| {
                 let model = problem.target_model(i);
@@ -210,7 +193,7 @@ impl NboObjective {
     pub fn controls_to_speeds(&self, u: &[f64], z: &mut [f64]) {
         let h = self.h;
         for (j, uav) in self.uavs.iter().enumerate() {
-            let mut v = uav.init.speed;
+            let mut v = uav.state.speed;
             for k in 0..h {
                 let i = (j * h + k) * 2;
                 v = uav.limits.speed_after(v, u[i], self.physics.dt).0;
@@ -225,7 +208,7 @@ impl NboObjective {
     pub fn speeds_to_controls(&self, z: &[f64], u: &mut [f64]) {
         let h = self.h;
         for (j, uav) in self.uavs.iter().enumerate() {
-            let mut v = uav.init.speed;
+            let mut v = uav.state.speed;
             let amax = uav.limits.accel_max;
             for k in 0..h {
                 let i = (j * h + k) * 2;
@@ -242,7 +225,7 @@ impl NboObjective {
         let (h, dt) = (self.h, self.physics.dt);
         for (j, uav) in self.uavs.iter().enumerate() {
             let base = j * (h + 1);
-            let mut s = uav.init;
+            let mut s = uav.state;
             self.states[base] = s;
             for k in 0..h {
                 let i = (j * h + k) * 2;

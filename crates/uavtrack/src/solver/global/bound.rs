@@ -65,8 +65,8 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use crate::filter::{ObjectiveKind, Sym4};
-use crate::model::{SensorParams, UavLimits, UavState};
-use crate::problem::Problem;
+use crate::model::SensorParams;
+use crate::problem::{Problem, Uav};
 use nalgebra::Vector2;
 
 const EPS: f64 = f64::EPSILON;
@@ -84,14 +84,6 @@ pub struct Disc {
     pub centre: Vector2<f64>,
     /// Radius (≥ 0), margins included.
     pub radius: f64,
-}
-
-#[derive(Debug, Clone)]
-struct UavData {
-    init: UavState,
-    limits: UavLimits,
-    altitude: f64,
-    sensor: SensorParams,
 }
 
 #[derive(Debug, Clone)]
@@ -120,7 +112,7 @@ pub struct BoxBound {
     dt: f64,
     g: f64,
     kind: ObjectiveKind,
-    uavs: Vec<UavData>,
+    uavs: Vec<Uav>,
     targets: Vec<TargetData>,
     fault: Option<Fault>,
     // --- workspace ---
@@ -225,16 +217,7 @@ impl BoxBound {
             dt: problem.dt,
             g: problem.gravity,
             kind: problem.objective,
-            uavs: problem
-                .uavs
-                .iter()
-                .map(|u| UavData {
-                    init: u.state,
-                    limits: u.limits,
-                    altitude: u.altitude,
-                    sensor: u.sensor,
-                })
-                .collect(),
+            uavs: problem.uavs.clone(),
             targets: (0..nt)
                 .map(|i| {
                     let m = problem.target_model(i);
@@ -287,9 +270,9 @@ impl BoxBound {
         let (h, dt, g) = (self.h, self.dt, self.g);
         let u = &self.uavs[j];
         let lim = &u.limits;
-        let (mut vlo, mut vhi) = (u.init.speed, u.init.speed);
-        let (mut tlo, mut thi) = (u.init.heading, u.init.heading);
-        let mut c = Vector2::new(u.init.x, u.init.y);
+        let (mut vlo, mut vhi) = (u.state.speed, u.state.speed);
+        let (mut tlo, mut thi) = (u.state.heading, u.state.heading);
+        let mut c = Vector2::new(u.state.x, u.state.y);
         let mut r = 0.0f64;
         let point = self.fault == Some(Fault::PointDiscs);
         for k in 0..h {
@@ -372,7 +355,7 @@ impl BoxBound {
         let support = self.fault != Some(Fault::PointDiscs);
         for (j, u) in self.uavs.iter().enumerate() {
             let h2 = u.altitude * u.altitude;
-            let p0 = Vector2::new(u.init.x, u.init.y);
+            let p0 = Vector2::new(u.state.x, u.state.y);
             let sectors = &self.sectors[j * h..(j + 1) * h];
             let mut reach = 0.0;
             for k in 0..h {
