@@ -94,6 +94,19 @@ impl Fusion {
         if self.single { r } else { r.map(inverse_sym2) }
     }
 
+    /// The term of a UAV whose measurement covariance is `r` and whose
+    /// information is weighted by `weight > 0` (the smoothed visibility of
+    /// [`crate::model::Physics::observe_smoothed`]): `R / weight` with one
+    /// UAV, `weight R⁻¹` with several.
+    #[inline]
+    pub fn weighted_term(self, r: Sym2, weight: f64) -> Sym2 {
+        if self.single {
+            r.map(|e| e / weight)
+        } else {
+            inverse_sym2(r).map(|e| e * weight)
+        }
+    }
+
     /// The one fusion of the planning model: `R_eff` of the terms (from
     /// [`Self::term`]) of the UAVs; `None` when no UAV sees the target.
     #[inline]

@@ -57,6 +57,35 @@ pub fn segment_distance(a: Vector2<f64>, b: Vector2<f64>, c: Vector2<f64>) -> f6
     (a + ab * t - c).norm()
 }
 
+/// Distance `d` from `c` to the segment `[a, b]` and its gradient with
+/// respect to the end `a`, `∂d/∂a = (1 − t) (q − c) / d`, where
+/// `q = a + t (b − a)` is the point of the segment nearest to `c`
+/// (`t ∈ [0, 1]`). (Moving `a` by `δ` moves the point of parameter `t` by
+/// `(1 − t) δ`; the nearest point's own motion is of second order.) The
+/// gradient is taken as zero where `d = 0`, where it does not exist.
+#[inline]
+pub fn segment_distance_grad(
+    a: Vector2<f64>,
+    b: Vector2<f64>,
+    c: Vector2<f64>,
+) -> (f64, Vector2<f64>) {
+    let ab = b - a;
+    let len2 = ab.norm_squared();
+    let t = if len2 > 0.0 {
+        ((c - a).dot(&ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let qc = a + ab * t - c;
+    let d = qc.norm();
+    let grad = if d > 0.0 {
+        qc * ((1.0 - t) / d)
+    } else {
+        Vector2::zeros()
+    };
+    (d, grad)
+}
+
 impl Environment {
     /// Whether there is no wind, no obstacle and no separation.
     pub fn is_empty(&self) -> bool {

@@ -26,7 +26,9 @@
 //! displacement, a line-of-sight test in the observation) enters there and
 //! nowhere else.
 
-use super::environment::{Environment, Obstacle, segment_distance};
+use super::environment::{
+    Environment, Obstacle, segment_distance, segment_distance_grad, smooth_visibility,
+};
 use super::sensor::{SensorParams, Sym2};
 use super::uav::{Control, UavLimits, UavState};
 use nalgebra::Vector2;
@@ -199,6 +201,37 @@ impl Physics {
         target: Vector2<f64>,
     ) -> Sym2 {
         sensor.noise(target - uav, altitude)
+    }
+
+    /// The smoothed observation of the gradient-based solvers: the
+    /// measurement covariance `R` (packed) of a sensor at `uav` for a
+    /// target at `target`, the smoothed visibility
+    /// `v = Π_o σ(β (dist(c_o, [uav, target]) − r_o))` over the occluders
+    /// (1 without occluders; `σ` of [`smooth_visibility`]) and its gradient
+    /// `∂v/∂uav`. The information of the measurement is weighted by `v`
+    /// (`v R⁻¹`); as `β → ∞`, `v` tends to the exact 0/1 visibility of
+    /// [`Self::observe`] away from grazing lines of sight.
+    #[inline]
+    pub fn observe_smoothed(
+        &self,
+        sensor: &SensorParams,
+        altitude: f64,
+        uav: Vector2<f64>,
+        target: Vector2<f64>,
+        beta: f64,
+    ) -> (Sym2, f64, Vector2<f64>) {
+        let mut v = 1.0;
+        // Σ_o σ'(z_o)/σ(z_o) ∂d_o/∂uav; ∂v/∂uav = v times it.
+        let mut dlog = Vector2::zeros();
+        for o in self.occluders.iter() {
+            let (d, dd) = segment_distance_grad(uav, target, o.center);
+            let (sig, dsig) = smooth_visibility(d - o.radius, beta);
+            v *= sig;
+            if sig > 0.0 {
+                dlog += dd * (dsig / sig);
+            }
+        }
+        (self.noise(sensor, altitude, uav, target), v, dlog * v)
     }
 
     /// Whether a UAV at `uav` sees a target at `target` (the line-of-sight

@@ -32,16 +32,37 @@
 //! contributes nothing to `∇J`), which is exact away from the switching
 //! surfaces and does not see them.
 //!
+//! **Working objective of the continuous solvers.** Two optional
+//! augmentations turn `J` into the objective the gradient-based solvers
+//! iterate on ([`NboObjective::set_smoothing`],
+//! [`NboObjective::set_penalty`]); with neither set (the default) `value`
+//! and `value_and_gradient` are the exact `J`, and
+//! [`NboObjective::exact_value`] always is:
+//!
+//! * *smoothed occlusion*: the information `R_{ij,k}⁻¹` of every pair is
+//!   weighted by the smoothed visibility `v_{ij,k} = Π_o σ(β (d_o − r_o))`
+//!   ([`crate::model::Physics::observe_smoothed`]) instead of the exact 0/1,
+//!   so that `J_β` is smooth and its gradient sees the occluders (a detour
+//!   that clears a line of sight lowers `J_β`); with `W = v R⁻¹` and
+//!   `S̄ = ∂J/∂W`, the adjoint gains `R̄ = −W S̄ W / v` and
+//!   `∂J/∂v = ⟨S̄, W⟩ / v`;
+//! * *constraint penalty*: the augmented-Lagrangian term of the no-fly
+//!   discs and the separation ([`constraints`]), added to `J` with its
+//!   gradient through the same position adjoints.
+//!
 //! Two parametrisations of the decision vector are supported
 //! ([`Parametrization`]): the controls `(a_k, φ_k)` of the spec, where the
 //! speed clamp makes `J` non-smooth where the clamp starts to bind, and the
 //! speeds `(V_{k+1}, φ_k)`, in which `J` is smooth and the speed envelope
 //! becomes linear constraints (see [`crate::solver`]).
 
+pub mod constraints;
+
 use crate::filter::{Fusion, Gain, ObjectiveKind, Sym4};
 use crate::model::sensor::{inverse_sym2, unpack2};
 use crate::model::{Physics, Sym2, TargetModel, UavState};
 use crate::problem::{Problem, Uav};
+use constraints::{Penalty, PositionConstraints};
 use nalgebra::{Matrix4, Matrix4x2, Vector2};
 
 /// Meaning of the flat decision vector `x` (pairs per UAV `j` and step `k`,
@@ -96,7 +117,20 @@ pub struct NboObjective {
     step_costs: Vec<f64>,
     /// `∂J/∂(x, y)` per UAV and step 1..=H (index k-1).
     pos_bar: Vec<Vector2<f64>>,
+    // --- working objective (module docs) ---
+    /// Sharpness `β` (1/m) of the smoothed occlusion; `None`: exact.
+    smoothing: Option<f64>,
+    /// The no-fly discs and separation.
+    constraints: PositionConstraints,
+    /// The augmented-Lagrangian penalty of the constraints; `None`: none.
+    penalty: Option<Penalty>,
+    /// Smoothed visibility `v` and `∂v/∂p_uav` per (target, step, UAV).
+    vis: Vec<(f64, Vector2<f64>)>,
 }
+
+/// Smoothed visibilities below this are taken as no measurement (the
+/// information `v R⁻¹` is then negligible against any prior).
+const MIN_VISIBILITY: f64 = 1e-12;
 
 impl NboObjective {
     /// Objective of `problem`; allocates the workspace once.
@@ -132,6 +166,97 @@ impl NboObjective {
             gains: vec![Gain::zeros(); nt * h],
             step_costs: vec![0.0; h],
             pos_bar: vec![Vector2::zeros(); nu * h],
+            smoothing: None,
+            constraints: PositionConstraints::new(problem),
+            penalty: None,
+            vis: Vec::new(),
+        }
+    }
+
+    /// The position constraints of the problem (spec §9).
+    pub fn constraints(&self) -> &PositionConstraints {
+        &self.constraints
+    }
+
+    /// Whether some obstacle occludes.
+    pub fn has_occluders(&self) -> bool {
+        self.physics.has_occluders()
+    }
+
+    /// Sets the smoothed occlusion of the working objective (module docs):
+    /// sharpness `β` (1/m, finite and > 0), or `None` for the exact
+    /// visibility. Without occluders it changes nothing.
+    pub fn set_smoothing(&mut self, beta: Option<f64>) {
+        debug_assert!(beta.is_none_or(|b| b.is_finite() && b > 0.0));
+        self.smoothing = beta;
+        if beta.is_some() && self.vis.is_empty() {
+            self.vis = vec![(1.0, Vector2::zeros()); self.terms.len()];
+        }
+    }
+
+    /// Sets the constraint penalty of the working objective (module docs);
+    /// `None` for none.
+    ///
+    /// # Panics
+    /// If the multipliers are not one per constraint.
+    pub fn set_penalty(&mut self, penalty: Option<Penalty>) {
+        if let Some(p) = &penalty {
+            assert_eq!(
+                p.lambda.len(),
+                self.constraints.len(),
+                "one multiplier per constraint"
+            );
+        }
+        self.penalty = penalty;
+    }
+
+    /// The constraint penalty, if set.
+    pub fn penalty(&self) -> Option<&Penalty> {
+        self.penalty.as_ref()
+    }
+
+    /// The constraint penalty, if set, for the multiplier update.
+    pub fn penalty_mut(&mut self) -> Option<&mut Penalty> {
+        self.penalty.as_mut()
+    }
+
+    /// The exact `J(x)` of spec §3 and §9, whatever augmentation is set.
+    pub fn exact_value(&mut self, x: &[f64], param: Parametrization) -> f64 {
+        let (beta, pen) = (self.smoothing.take(), self.penalty.take());
+        let j = self.value(x, param);
+        (self.smoothing, self.penalty) = (beta, pen);
+        j
+    }
+
+    /// The violation (m) of the constraints at the trajectories of the last
+    /// evaluation (spec §9; 0 when feasible).
+    pub fn last_violation(&self) -> f64 {
+        self.constraints.violation(&self.states)
+    }
+
+    /// The multiplier update of the penalty at the trajectories of the last
+    /// evaluation ([`PositionConstraints::update_multipliers`]); returns
+    /// the largest tightened constraint value (m), or `None` without a
+    /// penalty.
+    pub fn update_multipliers(&mut self) -> Option<f64> {
+        let pen = self.penalty.as_mut()?;
+        Some(self.constraints.update_multipliers(&self.states, pen))
+    }
+
+    fn smoothed(&self) -> Option<f64> {
+        self.smoothing.filter(|_| self.physics.has_occluders())
+    }
+
+    /// The penalty at the last rollout, adding its position gradient into
+    /// `pos_bar` when `adjoint`.
+    fn penalty_term(&mut self, adjoint: bool) -> f64 {
+        match &self.penalty {
+            None => 0.0,
+            Some(pen) => self.constraints.penalty(
+                &self.states,
+                pen,
+                adjoint.then_some(&mut self.pos_bar[..]),
+            ),
         }
     }
 
@@ -161,14 +286,17 @@ impl NboObjective {
         self.posts[i * self.h + k - 1].to_matrix()
     }
 
-    /// `J(x)`.
+    /// `J(x)` (the working objective when an augmentation is set; module
+    /// docs).
     pub fn value(&mut self, x: &[f64], param: Parametrization) -> f64 {
         debug_assert_eq!(x.len(), self.dim());
         self.rollout(x, param, false);
-        self.filter_forward(false)
+        let j = self.filter_forward(false);
+        j + self.penalty_term(false)
     }
 
-    /// `J(x)`, writing `∇J(x)` into `grad`.
+    /// `J(x)`, writing `∇J(x)` into `grad` (the working objective when an
+    /// augmentation is set; module docs).
     ///
     /// Where the speed clamp binds (controls parametrisation) the gradient
     /// is the one-sided derivative with the clamp's derivative taken as 1
@@ -184,6 +312,7 @@ impl NboObjective {
         self.rollout(x, param, true);
         let j = self.filter_forward(true);
         self.filter_backward();
+        let j = j + self.penalty_term(true);
         self.kinematics_backward(param, grad);
         j
     }
@@ -255,16 +384,23 @@ impl NboObjective {
     fn filter_forward(&mut self, adjoint: bool) -> f64 {
         // Two instances: without occluders every pair observes, and the
         // compiler drops the fusion's `None` paths.
-        if self.physics.has_occluders() {
-            self.filter_forward_in::<true>(adjoint)
+        if let Some(beta) = self.smoothed() {
+            self.filter_forward_in::<true, true>(adjoint, beta)
+        } else if self.physics.has_occluders() {
+            self.filter_forward_in::<true, false>(adjoint, 0.0)
         } else {
-            self.filter_forward_in::<false>(adjoint)
+            self.filter_forward_in::<false, false>(adjoint, 0.0)
         }
     }
 
     /// [`Self::filter_forward`]; `OCCLUSION`: some obstacle may block a
-    /// line of sight.
-    fn filter_forward_in<const OCCLUSION: bool>(&mut self, adjoint: bool) -> f64 {
+    /// line of sight; `SMOOTH`: with the smoothed visibility of sharpness
+    /// `beta` (module docs).
+    fn filter_forward_in<const OCCLUSION: bool, const SMOOTH: bool>(
+        &mut self,
+        adjoint: bool,
+        beta: f64,
+    ) -> f64 {
         let (h, nu) = (self.h, self.uavs.len());
         self.step_costs.iter_mut().for_each(|c| *c = 0.0);
         let mut total = 0.0;
@@ -283,11 +419,19 @@ impl NboObjective {
                     let fusion = Fusion::SINGLE;
                     let (u, s) = (&self.uavs[0], &self.states[k + 1]);
                     let pos = Vector2::new(s.x, s.y);
-                    let term = fusion.term(if OCCLUSION {
-                        self.physics.observe(&u.sensor, u.altitude, pos, tp)
+                    let term = if SMOOTH {
+                        let (r, v, dv) = self
+                            .physics
+                            .observe_smoothed(&u.sensor, u.altitude, pos, tp, beta);
+                        self.vis[base] = (v, dv);
+                        (v >= MIN_VISIBILITY).then(|| fusion.weighted_term(r, v))
                     } else {
-                        Some(self.physics.noise(&u.sensor, u.altitude, pos, tp))
-                    });
+                        fusion.term(if OCCLUSION {
+                            self.physics.observe(&u.sensor, u.altitude, pos, tp)
+                        } else {
+                            Some(self.physics.noise(&u.sensor, u.altitude, pos, tp))
+                        })
+                    };
                     if adjoint {
                         self.offsets[base] = tp - pos;
                         self.terms[base] = term;
@@ -295,16 +439,27 @@ impl NboObjective {
                     fusion.r_eff(std::iter::once(term))
                 } else {
                     let (physics, fusion) = (&self.physics, self.fusion);
-                    let (states, offsets, terms) =
-                        (&self.states, &mut self.offsets, &mut self.terms);
+                    let (states, offsets, terms, vis) = (
+                        &self.states,
+                        &mut self.offsets,
+                        &mut self.terms,
+                        &mut self.vis,
+                    );
                     fusion.r_eff(self.uavs.iter().enumerate().map(|(j, u)| {
                         let s = &states[j * (h + 1) + k + 1];
                         let pos = Vector2::new(s.x, s.y);
-                        let term = fusion.term(if OCCLUSION {
-                            physics.observe(&u.sensor, u.altitude, pos, tp)
+                        let term = if SMOOTH {
+                            let (r, v, dv) =
+                                physics.observe_smoothed(&u.sensor, u.altitude, pos, tp, beta);
+                            vis[base + j] = (v, dv);
+                            (v >= MIN_VISIBILITY).then(|| fusion.weighted_term(r, v))
                         } else {
-                            Some(physics.noise(&u.sensor, u.altitude, pos, tp))
-                        });
+                            fusion.term(if OCCLUSION {
+                                physics.observe(&u.sensor, u.altitude, pos, tp)
+                            } else {
+                                Some(physics.noise(&u.sensor, u.altitude, pos, tp))
+                            })
+                        };
                         offsets[base + j] = tp - pos;
                         terms[base + j] = term;
                         term
@@ -326,6 +481,7 @@ impl NboObjective {
 
     fn filter_backward(&mut self) {
         let (h, nu) = (self.h, self.uavs.len());
+        let smooth = self.smoothed().is_some();
         self.pos_bar.iter_mut().for_each(|v| *v = Vector2::zeros());
         for (ti, t) in self.targets.iter().enumerate() {
             let f = &t.f;
@@ -348,13 +504,25 @@ impl NboObjective {
                     } else {
                         term
                     });
-                    let rbar = -(rinv * sbar * rinv);
                     let u = &self.uavs[j];
-                    let gd = u
-                        .sensor
-                        .covariance_adjoint(self.offsets[idx], u.altitude, &rbar);
-                    // d = p_target − p_uav
-                    self.pos_bar[j * h + k] -= gd;
+                    if smooth {
+                        // W = v R⁻¹ (`rinv` here): R̄ = −W S̄ W / v and
+                        // ∂J/∂v = ⟨S̄, W⟩ / v (module docs).
+                        let (v, dv) = self.vis[idx];
+                        let rbar = -(rinv * sbar * rinv) / v;
+                        let gd = u
+                            .sensor
+                            .covariance_adjoint(self.offsets[idx], u.altitude, &rbar);
+                        let vbar = sbar.component_mul(&rinv).sum() / v;
+                        self.pos_bar[j * h + k] += dv * vbar - gd;
+                    } else {
+                        let rbar = -(rinv * sbar * rinv);
+                        let gd = u
+                            .sensor
+                            .covariance_adjoint(self.offsets[idx], u.altitude, &rbar);
+                        // d = p_target − p_uav
+                        self.pos_bar[j * h + k] -= gd;
+                    }
                 }
                 // P̄p = Lᵀ P̄ L, L = I − K G
                 let mut l = Matrix4::identity();

@@ -210,3 +210,140 @@ fn gradient_where_the_clamp_binds() {
         assert!((fd - g[2 * k + 1]).abs() <= 1e-5 * fd.abs().max(1.0));
     }
 }
+
+/// `random_problem` in an environment with two occluding discs near the
+/// targets' and UAVs' paths (one also no-fly), a third no-fly disc and a
+/// separation, all drawn from `r`; `None` when the start is infeasible.
+fn environment_problem(nu: usize, nt: usize, h: usize, r: &[f64]) -> Option<Problem> {
+    use crate::model::environment::{Environment, Obstacle};
+    let p = random_problem(nu, nt, h, "trace", r);
+    let t = p.targets[0].mean;
+    let u = p.uavs[0].state;
+    let disc = |x: f64, y: f64, radius: f64, no_fly: bool, occludes: bool| Obstacle {
+        center: nalgebra::Vector2::new(x, y),
+        radius,
+        no_fly,
+        occludes,
+    };
+    let env = Environment {
+        wind: nalgebra::Vector2::new(4.0 * r[30] - 2.0, 4.0 * r[31] - 2.0),
+        obstacles: vec![
+            // Midway between UAV 0 and target 0: often blocks, sometimes not.
+            disc(
+                0.5 * (t[0] + u.x) + 20.0 * r[32],
+                0.5 * (t[1] + u.y) + 20.0 * r[33],
+                5.0 + 20.0 * r[34],
+                false,
+                true,
+            ),
+            disc(
+                t[0] + 40.0 * r[35] - 20.0,
+                t[1] + 40.0,
+                10.0 + 10.0 * r[36],
+                true,
+                true,
+            ),
+            disc(u.x + 60.0, u.y - 60.0 * r[37], 8.0, true, false),
+        ],
+        min_separation: if nu > 1 { 1.0 + 5.0 * r[38] } else { 0.0 },
+    };
+    p.with_environment(env).ok()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    /// The working objective of the continuous solvers — smoothed
+    /// occlusion and the augmented-Lagrangian penalty of the no-fly discs
+    /// and the separation, with wind — has the adjoint gradient of central
+    /// finite differences.
+    #[test]
+    fn working_objective_gradient_matches_finite_differences(
+        nu in 1usize..=3, nt in 1usize..=2, h in 1usize..=8,
+        r in proptest::collection::vec(0.0f64..1.0, 40),
+        xs in proptest::collection::vec(-1.0f64..1.0, 48),
+        lam in proptest::collection::vec(0.0f64..3.0, 64),
+        width in 2.0f64..30.0, rho in 0.01f64..10.0, speeds in any::<bool>(),
+    ) {
+        let p = environment_problem(nu, nt, h, &r);
+        prop_assume!(p.is_some());
+        let p = p.unwrap();
+        let mut obj = NboObjective::new(&p);
+        let n = obj.dim();
+        let nc = obj.constraints().len();
+        obj.set_smoothing(Some(1.0 / width));
+        obj.set_penalty(Some(constraints::Penalty {
+            rho,
+            margin: 0.5,
+            lambda: (0..nc).map(|c| lam[c % lam.len()]).collect(),
+        }));
+        let mut x: Vec<f64> = (0..n).map(|i| if i % 2 == 0 { 0.3 * xs[i] } else { 0.45 * xs[i] }).collect();
+        let param = if speeds {
+            let u = x.clone();
+            obj.controls_to_speeds(&u, &mut x);
+            Parametrization::Speeds
+        } else {
+            Parametrization::Controls
+        };
+        let mut g = vec![0.0; n];
+        let j = obj.value_and_gradient(&x, param, &mut g);
+        prop_assert!(j.is_finite());
+        // The working objective is not the exact J (unless nothing binds).
+        let exact = obj.exact_value(&x, param);
+        prop_assert!(exact.is_finite());
+        let scale = g.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-8);
+        for (i, &gi) in g.iter().enumerate() {
+            let fd = central_diff(&mut obj, &x, param, i, 1e-6);
+            prop_assert!((fd - gi).abs() <= 2e-5 * scale + 1e-7 * j.abs(),
+                "component {i}: adjoint {gi} vs fd {fd} (scale {scale})");
+        }
+    }
+
+    /// Sharpening the smoothing recovers the exact J wherever no line of
+    /// sight grazes an occluder, and the penalty vanishes at a feasible
+    /// plan with zero multipliers (beyond the margin).
+    #[test]
+    fn smoothed_objective_tends_to_the_exact_one(
+        nu in 1usize..=2, nt in 1usize..=2, h in 1usize..=6,
+        r in proptest::collection::vec(0.0f64..1.0, 40),
+        xs in proptest::collection::vec(-1.0f64..1.0, 24),
+    ) {
+        let p = environment_problem(nu, nt, h, &r);
+        prop_assume!(p.is_some());
+        let p = p.unwrap();
+        let mut obj = NboObjective::new(&p);
+        let n = obj.dim();
+        let x: Vec<f64> = (0..n).map(|i| 0.3 * xs[i]).collect();
+        let exact = obj.value(&x, Parametrization::Controls);
+        let env = &p.environment;
+        // The smallest line-of-sight clearance |dist − r| over every pair.
+        let mut min_graze = f64::INFINITY;
+        for j in 0..p.uavs.len() {
+            let tr = obj.trajectory(j).to_vec();
+            for i in 0..p.targets.len() {
+                let tp = p.nominal_positions(i);
+                for k in 0..h {
+                    let a = nalgebra::Vector2::new(tr[k + 1].x, tr[k + 1].y);
+                    for o in env.obstacles.iter().filter(|o| o.occludes) {
+                        let d = crate::model::environment::segment_distance(a, tp[k], o.center);
+                        min_graze = min_graze.min((d - o.radius).abs());
+                    }
+                }
+            }
+        }
+        prop_assume!(min_graze > 0.5);
+        obj.set_smoothing(Some(200.0));
+        let smooth = obj.value(&x, Parametrization::Controls);
+        prop_assert!((smooth - exact).abs() <= 1e-9 * exact, "{smooth} vs {exact}");
+        prop_assert_eq!(obj.exact_value(&x, Parametrization::Controls), exact);
+        obj.set_smoothing(None);
+        let nc = obj.constraints().len();
+        obj.set_penalty(Some(constraints::Penalty { rho: 10.0, margin: 0.0, lambda: vec![0.0; nc] }));
+        let with_pen = obj.value(&x, Parametrization::Controls);
+        if obj.last_violation() == 0.0 {
+            prop_assert_eq!(with_pen, exact);
+        } else {
+            prop_assert!(with_pen > exact);
+        }
+    }
+}
