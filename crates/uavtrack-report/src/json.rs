@@ -12,6 +12,7 @@ fn local_json(m: &mut Map<String, Value>, l: &LocalStats) {
     m.insert("tolerance".into(), json!(l.tolerance));
     m.insert("max_iter".into(), json!(l.max_iter));
     m.insert("stationarity".into(), json!(l.stationarity));
+    m.insert("stages".into(), json!(l.stages));
 }
 
 fn counts_json(c: &SearchStats) -> Map<String, Value> {
@@ -68,6 +69,8 @@ pub fn stats_json(stats: &SolverStats) -> Map<String, Value> {
                         "evaluations": s.evaluations,
                         "stationarity": s.stationarity,
                         "solve_time_s": s.time.as_secs_f64(),
+                        "feasible": s.violation == 0.0,
+                        "violation": s.violation,
                     })
                 })
                 .collect();

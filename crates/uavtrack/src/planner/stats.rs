@@ -85,6 +85,8 @@ pub struct LocalStats {
     pub evaluations: usize,
     /// Final stationarity (see [`crate::solver::LocalResult::stationarity`]).
     pub stationarity: f64,
+    /// Stages of the solve (see [`crate::solver::LocalResult::stages`]).
+    pub stages: usize,
 }
 
 /// One start of a multi-start solve.
@@ -106,6 +108,8 @@ pub struct StartRecord {
     pub stationarity: f64,
     /// Time of its local solve.
     pub time: Duration,
+    /// Violation (m) of its plan (spec §9; 0: feasible).
+    pub violation: f64,
 }
 
 /// Statistics of a multi-start solve.

@@ -10,6 +10,42 @@
 //! mapped back with `a_k = (V_{k+1} − V_k) / T`, clamped into `±a_max`
 //! against rounding, and `J` is re-evaluated on the returned controls.
 //!
+//! # Environment: occluders, no-fly discs, separation (spec §9)
+//!
+//! Without them a solve is one run of the algorithm on `J`. With them it is
+//! a sequence of *stages* ([`LocalSolver::solve_until`]), each a run of the
+//! algorithm from the previous stage's point on the working objective of
+//! [`crate::objective`]:
+//!
+//! * **continuation on the occlusion.** With occluders, the first
+//!   [`LocalSettings::smoothing_stages`] stages use the smoothed visibility
+//!   `σ((d − r)/w)` of widths `w = w₀, w₀/4, w₀/16, …`
+//!   ([`LocalSettings::occlusion_smoothing`] `= w₀`), so that the gradient
+//!   sees the occluders from afar and a detour that clears a line of sight
+//!   can be found; the later stages use the exact visibility;
+//! * **augmented Lagrangian on the constraints.** With no-fly discs or a
+//!   separation, every stage minimises `J + Ψ(p; λ, ρ)`
+//!   ([`crate::objective::constraints`]) on the constraints tightened by
+//!   [`LocalSettings::constraint_margin`] `δ`; after each stage the
+//!   multipliers are updated, `λ ← max(0, λ + ρ ĝ)`, and `ρ` grows tenfold
+//!   when the largest tightened violation has not fallen to a quarter.
+//!
+//! The solve ends at the first stage on the exact visibility after which
+//! `max_c |Δλ_c| / ρ ≤ δ/2` (the tightened constraints hold to `δ/2`: that
+//! stage's plan keeps a margin of at least `δ/2` from every constraint),
+//! with that run's status — `converged` when it converged; on the exact,
+//! piecewise-smooth `J` of an occluded scenario a run (limited to
+//! [`LocalSettings::polish_iter`] iterations) polishes within one piece and
+//! often ends at its limit, `iteration_limit` — or after
+//! [`LocalSettings::max_stages`] stages with status `iteration_limit`.
+//!
+//! After every stage the plan is checked against the exact model: its exact
+//! `J` and its violation (spec §9). The result is the best plan met —
+//! the start and every stage's — ranked feasible first, then by exact `J`
+//! (infeasible ones by violation), so a penalty method that stops with the
+//! constraints still violated is reported as such
+//! ([`LocalResult::violation`]), never as feasible.
+//!
 //! # Scaling
 //!
 //! The algorithms iterate in scaled variables `w = d ∘ z`: speeds (or
@@ -30,6 +66,7 @@ use super::projection::{ControlBox, FeasibleSet, SpeedsSet, projected_gradient_n
 use super::qn::{QnLimits, QnWorkspace};
 use crate::error::InputError;
 use crate::error::Result as LibResult;
+use crate::objective::constraints::Penalty;
 use crate::objective::{NboObjective, Parametrization};
 use crate::plan::Plan;
 use crate::planner::{
@@ -153,6 +190,27 @@ pub struct LocalSettings {
     pub time_limit: Option<Duration>,
     /// L-BFGS memory of `panoc`. Default `10`.
     pub lbfgs_memory: usize,
+    /// Width `w₀` (m) of the first smoothed-occlusion stage (module docs):
+    /// finite, > 0. Default `10`.
+    pub occlusion_smoothing: f64,
+    /// Smoothed-occlusion stages before the exact ones (widths `w₀`,
+    /// `w₀/4`, …); `0` solves on the exact visibility only. Default `3`.
+    pub smoothing_stages: usize,
+    /// Margin `δ` (m) by which the solver tightens the no-fly discs and the
+    /// separation: finite, ≥ 0. A converged solve keeps at least `δ/2`
+    /// from every constraint. Default `1e-3`.
+    pub constraint_margin: f64,
+    /// Initial penalty parameter `ρ` of the augmented Lagrangian (per m² of
+    /// violation): finite, > 0. Default `1`.
+    pub penalty_initial: f64,
+    /// Iteration limit of the runs on the exact visibility after the
+    /// smoothing stages (occluded scenarios; the smaller of it and
+    /// [`Self::max_iter`]): there `J` is piecewise smooth and a run polishes
+    /// within one piece. At least `1`. Default `100`.
+    pub polish_iter: usize,
+    /// Stages at most (smoothing stages and multiplier updates) with an
+    /// environment: at least `1`. Default `20`.
+    pub max_stages: usize,
 }
 
 impl Default for LocalSettings {
@@ -163,6 +221,12 @@ impl Default for LocalSettings {
             max_iter: 1000,
             time_limit: None,
             lbfgs_memory: 10,
+            occlusion_smoothing: 10.0,
+            smoothing_stages: 3,
+            constraint_margin: 1e-3,
+            penalty_initial: 1.0,
+            polish_iter: 100,
+            max_stages: 20,
         }
     }
 }
@@ -183,9 +247,53 @@ impl LocalSettings {
         if self.lbfgs_memory == 0 {
             return Err(InputError::new("lbfgs_memory", "must be >= 1, got 0"));
         }
+        if !(self.occlusion_smoothing.is_finite() && self.occlusion_smoothing > 0.0) {
+            return Err(InputError::new(
+                "occlusion_smoothing",
+                format!("must be finite and > 0 m, got {}", self.occlusion_smoothing),
+            ));
+        }
+        if self.smoothing_stages > MAX_SMOOTHING_STAGES {
+            return Err(InputError::new(
+                "smoothing_stages",
+                format!(
+                    "must be at most {MAX_SMOOTHING_STAGES}, got {}",
+                    self.smoothing_stages
+                ),
+            ));
+        }
+        if !(self.constraint_margin.is_finite() && self.constraint_margin >= 0.0) {
+            return Err(InputError::new(
+                "constraint_margin",
+                format!("must be finite and >= 0 m, got {}", self.constraint_margin),
+            ));
+        }
+        if !(self.penalty_initial.is_finite() && self.penalty_initial > 0.0) {
+            return Err(InputError::new(
+                "penalty_initial",
+                format!("must be finite and > 0, got {}", self.penalty_initial),
+            ));
+        }
+        if self.polish_iter == 0 {
+            return Err(InputError::new("polish_iter", "must be >= 1, got 0"));
+        }
+        if self.max_stages == 0 {
+            return Err(InputError::new("max_stages", "must be >= 1, got 0"));
+        }
         Ok(())
     }
 }
+
+/// Smoothing stages at most (the width shrinks fourfold per stage; beyond
+/// this it would underflow any scenario's scale).
+pub const MAX_SMOOTHING_STAGES: usize = 30;
+
+/// Growth of the penalty parameter when the violation has not fallen to a
+/// quarter.
+const PENALTY_GROWTH: f64 = 10.0;
+
+/// Largest penalty parameter.
+const PENALTY_MAX: f64 = 1e10;
 
 /// Result of one local solve.
 #[derive(Debug, Clone, PartialEq)]
@@ -211,6 +319,41 @@ pub struct LocalResult {
     pub stationarity: f64,
     /// Wall-clock time of the solve.
     pub time: Duration,
+    /// Violation (m) of the no-fly discs and the separation at `x`
+    /// (spec §9): 0 when the plan is feasible.
+    pub violation: f64,
+    /// Stages run (module docs): 1 without an environment.
+    pub stages: usize,
+}
+
+impl LocalResult {
+    /// Whether the plan keeps every constraint (spec §9).
+    pub fn feasible(&self) -> bool {
+        self.violation == 0.0
+    }
+
+    /// Whether this result is better than `other`: feasible before
+    /// infeasible, then the smaller objective (infeasible ones: the smaller
+    /// violation, then objective); a finite objective beats a non-finite
+    /// one. Ties are not better.
+    pub fn better_than(&self, other: &LocalResult) -> bool {
+        better(
+            (self.objective, self.violation),
+            (other.objective, other.violation),
+        )
+    }
+}
+
+/// [`LocalResult::better_than`] on `(objective, violation)` pairs.
+fn better((ja, va): (f64, f64), (jb, vb): (f64, f64)) -> bool {
+    let (fa, fb) = (va == 0.0, vb == 0.0);
+    if fa != fb {
+        return fa;
+    }
+    if !fa && va != vb {
+        return va < vb || vb.is_nan();
+    }
+    ja < jb || !jb.is_finite() && ja.is_finite()
 }
 
 /// A local solver for one problem: the objective and every algorithm's
@@ -350,8 +493,129 @@ impl LocalSolver {
     /// If `x0.len() != self.dim()`.
     pub fn solve_until(&mut self, x0: &[f64], deadline: Deadline) -> LocalResult {
         assert_eq!(x0.len(), self.dim(), "start has the wrong length");
-        let start = Instant::now();
         let deadline = deadline.min(Deadline::after(self.settings.time_limit));
+        if self.obj.has_occluders() || !self.obj.constraints().is_empty() {
+            self.solve_staged(x0, deadline)
+        } else {
+            self.solve_stage(x0, deadline, self.settings.max_iter)
+        }
+    }
+
+    /// The staged solve of a problem with an environment (module docs).
+    fn solve_staged(&mut self, x0: &[f64], deadline: Deadline) -> LocalResult {
+        let t0 = Instant::now();
+        let s = self.settings.clone();
+        let stages = if self.obj.has_occluders() {
+            s.smoothing_stages
+        } else {
+            0
+        };
+        let nc = self.obj.constraints().len();
+        self.obj.set_penalty((nc > 0).then(|| Penalty {
+            rho: s.penalty_initial,
+            margin: s.constraint_margin,
+            lambda: vec![0.0; nc],
+        }));
+        // The start as every stage sees it: finite, inside the box.
+        let mut x: Vec<f64> = x0
+            .iter()
+            .map(|v| if v.is_finite() { *v } else { 0.0 })
+            .collect();
+        self.control_box.project(&mut x);
+        let j0 = self.obj.exact_value(&x, Parametrization::Controls);
+        let mut best = (x.clone(), j0, self.obj.last_violation());
+        let (mut iterations, mut evaluations) = (0usize, 1usize);
+        let (mut status, mut stationarity) = (SolveStatus::IterationLimit, f64::NAN);
+        let mut prev_worst = f64::INFINITY;
+        let mut run = 0;
+        while run < s.max_stages {
+            let stage = run.min(stages);
+            run += 1;
+            self.obj.set_smoothing(
+                (stage < stages).then(|| 4f64.powi(stage as i32) / s.occlusion_smoothing),
+            );
+            // On the exact visibility of an occluded scenario `J` is only
+            // piecewise smooth: those runs polish within a budget.
+            let max_iter = if stage == stages && stages > 0 {
+                s.max_iter.min(s.polish_iter)
+            } else {
+                s.max_iter
+            };
+            let r = self.solve_stage(&x, deadline, max_iter);
+            iterations += r.iterations;
+            evaluations += r.evaluations + 1;
+            stationarity = r.stationarity;
+            x = r.x;
+            // The exact model at the stage's plan (its rollout also serves
+            // the multiplier update).
+            let j = self.obj.exact_value(&x, Parametrization::Controls);
+            let violation = self.obj.last_violation();
+            if better((j, violation), (best.1, best.2)) {
+                best = (x.clone(), j, violation);
+            }
+            if matches!(
+                r.status,
+                SolveStatus::TimeLimit | SolveStatus::NumericalTrouble
+            ) || deadline.expired()
+            {
+                status = if r.status == SolveStatus::NumericalTrouble {
+                    r.status
+                } else {
+                    SolveStatus::TimeLimit
+                };
+                break;
+            }
+            let (worst, residual) = match self.obj.penalty() {
+                Some(pen) => {
+                    let (rho, old) = (pen.rho, pen.lambda.clone());
+                    let worst = self.obj.update_multipliers().unwrap_or(f64::NEG_INFINITY);
+                    let pen = self.obj.penalty().expect("set above");
+                    let residual = pen
+                        .lambda
+                        .iter()
+                        .zip(&old)
+                        .map(|(n, o)| (n - o).abs() / rho)
+                        .fold(0.0, f64::max);
+                    (worst, residual)
+                }
+                None => (f64::NEG_INFINITY, 0.0),
+            };
+            let exact_stage = stage == stages;
+            // On the exact visibility with the multipliers settled the solve
+            // ends, with the run's own status: a run that could not converge
+            // on the piecewise-smooth J would not from the same point again.
+            if exact_stage && residual <= 0.5 * s.constraint_margin.max(f64::EPSILON) {
+                status = r.status;
+                break;
+            }
+            if worst > 0.0 && worst > 0.25 * prev_worst {
+                if let Some(pen) = self.obj.penalty_mut() {
+                    pen.rho = (pen.rho * PENALTY_GROWTH).min(PENALTY_MAX);
+                }
+            }
+            prev_worst = worst.max(0.0);
+        }
+        self.obj.set_smoothing(None);
+        self.obj.set_penalty(None);
+        let (x, objective, violation) = best;
+        LocalResult {
+            x,
+            objective,
+            status,
+            iterations,
+            evaluations,
+            stationarity,
+            time: t0.elapsed(),
+            violation,
+            stages: run,
+        }
+    }
+
+    /// One run of the algorithm on the current (working) objective from the
+    /// controls `x0` (module docs); `J` and the status are those of the
+    /// working objective.
+    fn solve_stage(&mut self, x0: &[f64], deadline: Deadline, max_iter: usize) -> LocalResult {
+        let start = Instant::now();
         let s = &self.settings;
         let param = s.algorithm.parametrization();
         // Start: the controls clamped into the box (non-finite → 0), then
@@ -384,7 +648,7 @@ impl LocalSolver {
                     &mut self.z,
                     &mut self.grad,
                     PANOC_TOLERANCE_FACTOR * s.tolerance,
-                    s.max_iter,
+                    max_iter,
                     deadline,
                 );
                 for ((z, w), d) in self.z.iter_mut().zip(&self.w).zip(&self.scale) {
@@ -401,7 +665,7 @@ impl LocalSolver {
             Algorithm::Pqn | Algorithm::Box => {
                 let limits = QnLimits {
                     tolerance: s.tolerance,
-                    max_iter: s.max_iter,
+                    max_iter,
                     deadline,
                 };
                 let mut evals = 0usize;
@@ -461,6 +725,8 @@ impl LocalSolver {
             evaluations,
             stationarity,
             time: start.elapsed(),
+            violation: 0.0,
+            stages: 1,
         }
     }
 }
@@ -504,6 +770,7 @@ pub fn local_stats(settings: &LocalSettings, r: &LocalResult) -> LocalStats {
         iterations: r.iterations,
         evaluations: r.evaluations,
         stationarity: r.stationarity,
+        stages: r.stages,
     }
 }
 

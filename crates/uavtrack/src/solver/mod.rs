@@ -30,7 +30,10 @@ pub mod projection;
 pub mod qn;
 
 pub use crate::planner::SolveStatus;
-pub use local::{Algorithm, LocalPlanner, LocalResult, LocalSettings, LocalSolver, local_stats};
+pub use local::{
+    Algorithm, LocalPlanner, LocalResult, LocalSettings, LocalSolver, MAX_SMOOTHING_STAGES,
+    local_stats,
+};
 pub use multistart::{
     MultistartPlanner, MultistartResult, MultistartSettings, StartResult, StartStream, multistart,
     start_points,

@@ -9,7 +9,9 @@
 //! [`LocalSolver`] workspace; only the best start and the first
 //! [`MAX_START_RECORDS`] per-start records are kept, so memory does not
 //! grow with `N`. The best is the smallest objective (ties: the lowest
-//! index). Each local solve depends only on its start, so the output is
+//! index); with no-fly discs or a separation, the best *feasible* plan
+//! ([`LocalResult::better_than`]: feasible first, then the objective; when
+//! no start ends feasible, the least-violating one). Each local solve depends only on its start, so the output is
 //! bit-identical whatever the number of threads, as long as no time limit
 //! is set.
 //!
@@ -319,10 +321,7 @@ fn run(
             }
             let better = match &best {
                 None => true,
-                Some(b) => {
-                    let (j, jb) = (start.result.objective, b.result.objective);
-                    j < jb || !jb.is_finite() && j.is_finite()
-                }
+                Some(b) => start.result.better_than(&b.result),
             };
             if better {
                 best = Some(start);
@@ -422,6 +421,7 @@ impl Planner for MultistartPlanner {
                     evaluations: st.result.evaluations,
                     stationarity: st.result.stationarity,
                     time: st.result.time,
+                    violation: st.result.violation,
                 })
                 .collect(),
         };

@@ -1,4 +1,5 @@
 //! Tests of the continuous solvers.
 
+mod environment_tests;
 mod projection_tests;
 mod solver_tests;

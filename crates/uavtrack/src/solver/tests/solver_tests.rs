@@ -66,7 +66,7 @@ pos_std = 8.0
 vel_std = 1.0
 "#;
 
-fn problem(name: &str) -> Problem {
+pub(crate) fn problem(name: &str) -> Problem {
     match name {
         "chase" => Scenario::from_toml_str(CHASE).unwrap().problem,
         "brake" => Scenario::from_toml_str(BRAKE).unwrap().problem,
@@ -393,6 +393,30 @@ fn settings_are_validated() {
             time_limit: Some(Duration::ZERO),
             ..Default::default()
         },
+        LocalSettings {
+            occlusion_smoothing: 0.0,
+            ..Default::default()
+        },
+        LocalSettings {
+            smoothing_stages: MAX_SMOOTHING_STAGES + 1,
+            ..Default::default()
+        },
+        LocalSettings {
+            constraint_margin: -1.0,
+            ..Default::default()
+        },
+        LocalSettings {
+            penalty_initial: f64::INFINITY,
+            ..Default::default()
+        },
+        LocalSettings {
+            polish_iter: 0,
+            ..Default::default()
+        },
+        LocalSettings {
+            max_stages: 0,
+            ..Default::default()
+        },
     ];
     let keys = [
         "tolerance",
@@ -400,6 +424,12 @@ fn settings_are_validated() {
         "max_iter",
         "lbfgs_memory",
         "time_limit",
+        "occlusion_smoothing",
+        "smoothing_stages",
+        "constraint_margin",
+        "penalty_initial",
+        "polish_iter",
+        "max_stages",
     ];
     for (s, key) in bad.iter().zip(keys) {
         assert_eq!(s.validate().unwrap_err().key, key);

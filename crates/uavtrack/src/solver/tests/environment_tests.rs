@@ -1,0 +1,195 @@
+//! The continuous solvers with occluders, no-fly discs and a separation
+//! (spec §9): every result is checked against the exact model.
+
+use super::solver_tests::problem;
+use crate::model::environment::{Environment, Obstacle};
+use crate::objective::{NboObjective, Parametrization};
+use crate::plan::Plan;
+use crate::problem::Problem;
+use crate::scenario::Scenario;
+use crate::solver::*;
+use nalgebra::Vector2;
+
+fn disc(x: f64, y: f64, radius: f64, no_fly: bool, occludes: bool) -> Obstacle {
+    Obstacle {
+        center: Vector2::new(x, y),
+        radius,
+        no_fly,
+        occludes,
+    }
+}
+
+fn with_env(p: &Problem, obstacles: Vec<Obstacle>, min_separation: f64) -> Problem {
+    p.clone()
+        .with_environment(Environment {
+            wind: Vector2::zeros(),
+            obstacles,
+            min_separation,
+        })
+        .unwrap()
+}
+
+/// The result's objective is the exact `J` of its plan, its violation the
+/// problem's own (spec §9), and a converged solve is feasible.
+fn check_exact(p: &Problem, r: &LocalResult) {
+    let plan = Plan::from_flat(&r.x, p.uavs.len());
+    plan.validate(p).unwrap();
+    let mut obj = NboObjective::new(p);
+    assert_eq!(r.objective, obj.value(&r.x, Parametrization::Controls));
+    assert_eq!(r.violation, p.violation(&plan));
+    assert_eq!(r.feasible(), p.violation(&plan) == 0.0);
+    if r.status == SolveStatus::Converged {
+        assert!(r.feasible(), "converged but violating by {} m", r.violation);
+    }
+}
+
+fn solve(p: &Problem, settings: &LocalSettings) -> LocalResult {
+    let mut s = LocalSolver::new(p, settings.clone());
+    s.solve(&vec![0.0; p.dim()])
+}
+
+/// A no-fly disc on the unconstrained optimum's path: the unconstrained
+/// plan violates it, the constrained solve goes around it (both
+/// algorithms), at a cost no smaller than the unconstrained optimum.
+#[test]
+fn the_local_solver_goes_around_a_no_fly_disc_on_the_free_optimum() {
+    let free = problem("paper");
+    for algorithm in [Algorithm::Pqn, Algorithm::Panoc] {
+        let settings = LocalSettings {
+            algorithm,
+            ..Default::default()
+        };
+        let r0 = solve(&free, &settings);
+        let mut obj = NboObjective::new(&free);
+        obj.value(&r0.x, Parametrization::Controls);
+        let mid = obj.trajectory(0)[5];
+        let p = with_env(&free, vec![disc(mid.x, mid.y + 2.0, 8.0, true, false)], 0.0);
+        assert!(p.violation(&Plan::from_flat(&r0.x, 1)) > 1.0);
+        let r = solve(&p, &settings);
+        check_exact(&p, &r);
+        assert!(r.feasible(), "{algorithm}: violation {}", r.violation);
+        // PANOC's own residual tolerance (0.1 × 1e-8) is not always met
+        // on the penalised objective within 1000 iterations.
+        if algorithm == Algorithm::Pqn {
+            assert_eq!(r.status, SolveStatus::Converged);
+        }
+        assert!(r.objective >= r0.objective * (1.0 - 1e-9));
+        assert!(r.stages > 1);
+    }
+}
+
+/// Two UAVs after one target: unconstrained they close in on it together;
+/// with a separation the multi-start keeps them apart, and its best start
+/// is the best feasible one.
+#[test]
+fn the_multistart_keeps_the_separation_and_returns_the_best_feasible_start() {
+    let text = r#"
+name = "pair"
+dt = 1.0
+horizon = 8
+[objective]
+kind = "trace"
+[[uav]]
+x = 0.0
+y = -40.0
+speed = 10.0
+heading_deg = 0.0
+altitude = 50.0
+speed_min = 5.0
+speed_max = 15.0
+accel_max = 3.0
+bank_max_deg = 25.0
+[[uav]]
+x = 0.0
+y = 40.0
+speed = 10.0
+heading_deg = 0.0
+altitude = 50.0
+speed_min = 5.0
+speed_max = 15.0
+accel_max = 3.0
+bank_max_deg = 25.0
+[[target]]
+x = 70.0
+y = 0.0
+vx = 0.5
+vy = 0.0
+process_noise = 0.5
+pos_std = 10.0
+vel_std = 2.0
+"#;
+    let free = Scenario::from_toml_str(text).unwrap().problem;
+    let ms = MultistartSettings {
+        starts: 6,
+        ..Default::default()
+    };
+    let r0 = multistart(&free, &ms, None);
+    let p = with_env(&free, vec![], 75.0);
+    assert!(p.violation(&Plan::from_flat(&r0.best_result().x, 2)) > 1.0);
+    let r = multistart(&p, &ms, None);
+    let best = r.best_result();
+    check_exact(&p, best);
+    assert!(best.feasible(), "violation {}", best.violation);
+    for st in &r.starts {
+        check_exact(&p, &st.result);
+        if st.result.feasible() {
+            assert!(best.objective <= st.result.objective);
+        }
+    }
+    assert!(best.objective >= r0.best_result().objective * (1.0 - 1e-9));
+}
+
+/// A target hidden behind an occluder: the smoothed stages find a detour
+/// that the exact, piecewise-constant visibility gives no gradient for.
+#[test]
+fn smoothed_occlusion_finds_a_better_plan_than_the_exact_visibility() {
+    let free = problem("paper");
+    let p = with_env(&free, vec![disc(25.0, 22.0, 12.0, false, true)], 0.0);
+    let exact = LocalSettings {
+        smoothing_stages: 0,
+        ..Default::default()
+    };
+    let smoothed = LocalSettings::default();
+    let r_exact = solve(&p, &exact);
+    let r_smooth = solve(&p, &smoothed);
+    check_exact(&p, &r_exact);
+    check_exact(&p, &r_smooth);
+    assert!(
+        r_smooth.objective < r_exact.objective * (1.0 - 1e-3),
+        "smoothed {} vs exact {}",
+        r_smooth.objective,
+        r_exact.objective
+    );
+}
+
+/// Every start of a multi-start on an environment of every kind returns
+/// its exact objective and honest feasibility; the results do not depend
+/// on the thread count.
+#[test]
+fn environment_results_are_exact_and_thread_independent() {
+    let mut p = problem("team");
+    p = p
+        .with_environment(Environment {
+            wind: Vector2::new(2.0, -1.0),
+            obstacles: vec![
+                disc(70.0, 5.0, 25.0, true, true),
+                disc(110.0, 120.0, 20.0, false, true),
+                disc(60.0, 110.0, 15.0, true, true),
+            ],
+            min_separation: 30.0,
+        })
+        .unwrap();
+    let ms = |threads| MultistartSettings {
+        starts: 4,
+        threads,
+        ..Default::default()
+    };
+    let a = multistart(&p, &ms(1), None);
+    let b = multistart(&p, &ms(2), None);
+    assert_eq!(a.best_result().x, b.best_result().x);
+    assert_eq!(a.best_result().objective, b.best_result().objective);
+    for st in &a.starts {
+        check_exact(&p, &st.result);
+    }
+    assert!(a.best_result().feasible());
+}
