@@ -333,9 +333,10 @@ fn plan_reports_feasibility_and_global_refuses_environments() {
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v: Value = serde_json::from_slice(&o.stdout).unwrap();
-    let violation = v["violation"].as_f64().unwrap();
-    assert!(violation >= 0.0);
-    assert_eq!(v["feasible"].as_bool(), Some(violation == 0.0));
+    // The local solver goes around the no-fly disc and keeps the
+    // separation (augmented Lagrangian, checked on the exact model).
+    assert_eq!(v["feasible"].as_bool(), Some(true), "{v}");
+    assert_eq!(v["violation"].as_f64(), Some(0.0));
     // `evaluate` of the returned plan reports the same.
     let plan = dir.join("p.json");
     std::fs::write(
@@ -373,10 +374,11 @@ fn plan_reports_feasibility_and_global_refuses_environments() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-/// Every leaf infeasible (the position at step 1, fixed by the initial
-/// state, is inside a no-fly disc): every discrete solver still returns a
-/// plan, exit 0, with `"feasible": false` and its violation; with the disc
-/// out of the way the same solvers return a feasible plan.
+/// Every plan infeasible (the position at step 1, fixed by the initial
+/// state, is inside a no-fly disc): every discrete and continuous solver
+/// still returns a plan, exit 0, with `"feasible": false` and its
+/// violation; with the disc out of the way the same solvers return a
+/// feasible plan.
 #[test]
 fn discrete_solvers_return_an_honest_plan_when_no_leaf_is_feasible() {
     let dir = std::env::temp_dir().join(format!("uavtrack-env-infeasible-{}", std::process::id()));
@@ -393,7 +395,15 @@ fn discrete_solvers_return_an_honest_plan_when_no_leaf_is_feasible() {
     for (disc_x, feasible) in [(12.0, false), (-30.0, true)] {
         let path = dir.join(format!("s{feasible}.toml"));
         std::fs::write(&path, text(disc_x)).unwrap();
-        for solver in ["tree", "prune-a", "prune-b", "beam", "hybrid"] {
+        for solver in [
+            "tree",
+            "prune-a",
+            "prune-b",
+            "beam",
+            "hybrid",
+            "local",
+            "multistart",
+        ] {
             let o = Command::new(env!("CARGO_BIN_EXE_uavtrack"))
                 .args([
                     "plan",
