@@ -30,7 +30,10 @@
 //!   multipliers are updated, `λ ← max(0, λ + ρ ĝ)`, and `ρ` grows tenfold
 //!   when the largest tightened violation has not fallen to a quarter.
 //!
-//! The solve ends at the first stage on the exact visibility after which
+//! The inner tolerance tightens tenfold per stage from `1e-4` to
+//! [`LocalSettings::tolerance`], as in OpEn's ALM: early stages need not be
+//! solved accurately. The solve ends at the first stage on the exact
+//! visibility and the final tolerance after which
 //! `max_c |Δλ_c| / ρ ≤ δ/2` (the tightened constraints hold to `δ/2`: that
 //! stage's plan keeps a margin of at least `δ/2` from every constraint),
 //! with that run's status — `converged` when it converged; on the exact,
@@ -288,6 +291,9 @@ impl LocalSettings {
 /// this it would underflow any scenario's scale).
 pub const MAX_SMOOTHING_STAGES: usize = 30;
 
+/// Inner tolerance of the first stage with an environment (module docs).
+const STAGE_TOLERANCE_START: f64 = 1e-4;
+
 /// Growth of the penalty parameter when the violation has not fallen to a
 /// quarter.
 const PENALTY_GROWTH: f64 = 10.0;
@@ -497,7 +503,9 @@ impl LocalSolver {
         if self.obj.has_occluders() || !self.obj.constraints().is_empty() {
             self.solve_staged(x0, deadline)
         } else {
-            self.solve_stage(x0, deadline, self.settings.max_iter)
+            let s = &self.settings;
+            let (tolerance, max_iter) = (s.tolerance, s.max_iter);
+            self.solve_stage(x0, deadline, tolerance, max_iter)
         }
     }
 
@@ -541,7 +549,11 @@ impl LocalSolver {
             } else {
                 s.max_iter
             };
-            let r = self.solve_stage(&x, deadline, max_iter);
+            // The inner tolerance tightens tenfold per stage from
+            // `STAGE_TOLERANCE_START` to the settings' one (as in OpEn's
+            // ALM): early stages need not be solved accurately.
+            let tolerance = (STAGE_TOLERANCE_START * 0.1f64.powi(run as i32 - 1)).max(s.tolerance);
+            let r = self.solve_stage(&x, deadline, tolerance, max_iter);
             iterations += r.iterations;
             evaluations += r.evaluations + 1;
             stationarity = r.stationarity;
@@ -584,7 +596,10 @@ impl LocalSolver {
             // On the exact visibility with the multipliers settled the solve
             // ends, with the run's own status: a run that could not converge
             // on the piecewise-smooth J would not from the same point again.
-            if exact_stage && residual <= 0.5 * s.constraint_margin.max(f64::EPSILON) {
+            if exact_stage
+                && tolerance == s.tolerance
+                && residual <= 0.5 * s.constraint_margin.max(f64::EPSILON)
+            {
                 status = r.status;
                 break;
             }
@@ -614,7 +629,13 @@ impl LocalSolver {
     /// One run of the algorithm on the current (working) objective from the
     /// controls `x0` (module docs); `J` and the status are those of the
     /// working objective.
-    fn solve_stage(&mut self, x0: &[f64], deadline: Deadline, max_iter: usize) -> LocalResult {
+    fn solve_stage(
+        &mut self,
+        x0: &[f64],
+        deadline: Deadline,
+        tolerance: f64,
+        max_iter: usize,
+    ) -> LocalResult {
         let start = Instant::now();
         let s = &self.settings;
         let param = s.algorithm.parametrization();
@@ -647,7 +668,7 @@ impl LocalSolver {
                     &mut self.w,
                     &mut self.z,
                     &mut self.grad,
-                    PANOC_TOLERANCE_FACTOR * s.tolerance,
+                    PANOC_TOLERANCE_FACTOR * tolerance,
                     max_iter,
                     deadline,
                 );
@@ -664,7 +685,7 @@ impl LocalSolver {
             }
             Algorithm::Pqn | Algorithm::Box => {
                 let limits = QnLimits {
-                    tolerance: s.tolerance,
+                    tolerance,
                     max_iter,
                     deadline,
                 };
