@@ -234,6 +234,38 @@ impl Physics {
         (self.noise(sensor, altitude, uav, target), v, dlog * v)
     }
 
+    /// Whether no position in the disc of centre `center` and radius
+    /// `radius` sees a target at `target`: some occluder (centre `c`, radius
+    /// `r`, `D = |c − target|`) contains the target, or the disc lies in its
+    /// shadow — inside the cone of half-angle `asin(r / D)` from the target
+    /// around `c`, and no nearer to the target than `D`. Every segment from
+    /// such a position to the target then passes at `D sin β < r` from `c`
+    /// (`β` its angle to the cone's axis; its nearest point to `c`, at
+    /// `D cos β ≤ D` from the target, lies on the segment). The tests keep
+    /// margins far above the rounding of their own computation, so `true`
+    /// is never returned for a disc with a visible point; `false` claims
+    /// nothing.
+    pub fn shadowed(&self, center: Vector2<f64>, radius: f64, target: Vector2<f64>) -> bool {
+        const MARGIN: f64 = 1e-9;
+        self.occluders.iter().any(|o| {
+            let axis = o.center - target;
+            let d = axis.norm();
+            if d < o.radius * (1.0 - MARGIN) - MARGIN {
+                return true;
+            }
+            if !(d > o.radius * (1.0 + MARGIN) + MARGIN) {
+                return false;
+            }
+            let v = center - target;
+            let l = v.norm();
+            if !(l - radius >= d * (1.0 + MARGIN) + MARGIN) {
+                return false;
+            }
+            let angle = (axis.x * v.y - axis.y * v.x).abs().atan2(axis.dot(&v));
+            angle + (radius / l).asin() <= (o.radius / d).asin() - MARGIN
+        })
+    }
+
     /// Whether a UAV at `uav` sees a target at `target` (the line-of-sight
     /// test of [`Environment::sees`]).
     #[inline]
@@ -261,6 +293,76 @@ impl UavLimits {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::environment::Environment;
+
+    /// No point of a disc `shadowed` reports sees the target (points on
+    /// the rim and inside, from discs drawn behind the occluder so that the
+    /// test holds often); and a disc around a visible point is never
+    /// reported.
+    #[test]
+    fn shadowed_discs_have_no_visible_point() {
+        let mut rng = 0x9e37_79b9_7f4a_7c15u64;
+        let mut uniform = move || {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            (rng >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut shadowed = 0;
+        for _ in 0..4000 {
+            let o = Obstacle {
+                center: Vector2::new(200.0 * uniform() - 100.0, 200.0 * uniform() - 100.0),
+                radius: 1.0 + 30.0 * uniform(),
+                no_fly: false,
+                occludes: true,
+            };
+            let env = Environment {
+                obstacles: vec![o],
+                ..Default::default()
+            };
+            let ph = Physics::new(1.0, 9.81).with_environment(&env);
+            let t = Vector2::new(200.0 * uniform() - 100.0, 200.0 * uniform() - 100.0);
+            let axis = o.center - t;
+            let turn = 0.4 * (uniform() - 0.5);
+            let (sn, cs) = turn.sin_cos();
+            let dir = Vector2::new(cs * axis.x - sn * axis.y, sn * axis.x + cs * axis.y);
+            let centre = t + dir * (1.0 + 2.0 * uniform());
+            let radius = 0.3 * o.radius * uniform();
+            if !ph.shadowed(centre, radius, t) {
+                continue;
+            }
+            shadowed += 1;
+            for m in 0..64 {
+                let a = std::f64::consts::TAU * m as f64 / 64.0;
+                let rim = centre + Vector2::new(a.cos(), a.sin()) * radius;
+                let inner = centre + Vector2::new(a.cos(), a.sin()) * radius * uniform();
+                assert!(!ph.sees(rim, t), "rim point {rim:?} sees {t:?}");
+                assert!(!ph.sees(inner, t), "inner point {inner:?} sees {t:?}");
+            }
+            // Without the occluder nothing is shadowed.
+            assert!(!Physics::new(1.0, 9.81).shadowed(centre, radius, t));
+        }
+        assert!(shadowed > 500, "only {shadowed} shadowed discs drawn");
+        // A disc at a visible point is never shadowed.
+        for _ in 0..4000 {
+            let o = Obstacle {
+                center: Vector2::new(200.0 * uniform() - 100.0, 200.0 * uniform() - 100.0),
+                radius: 1.0 + 30.0 * uniform(),
+                no_fly: false,
+                occludes: true,
+            };
+            let env = Environment {
+                obstacles: vec![o],
+                ..Default::default()
+            };
+            let ph = Physics::new(1.0, 9.81).with_environment(&env);
+            let t = Vector2::new(200.0 * uniform() - 100.0, 200.0 * uniform() - 100.0);
+            let p = Vector2::new(300.0 * uniform() - 150.0, 300.0 * uniform() - 150.0);
+            if ph.sees(p, t) {
+                assert!(!ph.shadowed(p, 0.0, t) && !ph.shadowed(p, 5.0 * uniform(), t));
+            }
+        }
+    }
 
     #[test]
     fn step_follows_the_spec_equations() {

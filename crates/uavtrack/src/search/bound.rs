@@ -43,6 +43,12 @@
 //! heading interval and `u(θ) = (cos θ, sin θ)`:
 //! `|V u(θ) − V̂ u(θ̂)| ≤ |V − V̂| + V̂ |u(θ) − u(θ̂)|`. The distance to a
 //! target's nominal position is at least `|p − c_k| − r_k`.
+//!
+//! **Occlusion.** A blocked pair adds no information, so the bound above,
+//! which assumes every pair sees, stays admissible with occluders. Where
+//! the whole reachable disc of a UAV lies in an occluder's shadow seen
+//! from a target ([`crate::model::Physics::shadowed`]) its bound is no
+//! information at all.
 
 use super::tree::{ActionTree, Sym4};
 use crate::model::sensor::inverse_sym2;
@@ -52,6 +58,10 @@ use nalgebra::Vector2;
 /// Safety margin subtracted from every distance bound (m): the positions
 /// of the tree are computed in floating point.
 const DISTANCE_MARGIN: f64 = 1e-9;
+
+/// The information bound of a pair no reachable position sees (and the
+/// fused bound when no UAV does): no update.
+pub(crate) const NO_INFORMATION: [f64; 3] = [0.0; 3];
 
 /// Relative margin of every bound test: a node is pruned only when its
 /// bound exceeds the incumbent by more than this (so rounding can never
@@ -81,6 +91,7 @@ impl ActionTree {
         let (mut l, mut up) = (0.0f64, 0.0f64);
         let mut c = next;
         let mut r = 0.0f64;
+        let occluded = self.physics.has_occluders();
         for m in (e + 1)..h {
             // Intervals of heading offset and speed at step m.
             l += tlo / if tlo >= 0.0 { hi } else { lo };
@@ -98,7 +109,14 @@ impl ActionTree {
             let rr = r + DISTANCE_MARGIN * (1.0 + c.norm());
             let row = &mut out[(k - e - 2) * nt..(k - e - 1) * nt];
             for (i, t) in self.targets.iter().enumerate() {
-                row[i] = info_bound(sensor, h2, t.positions[k - 1] - c, rr);
+                let tp = t.positions[k - 1];
+                // A reachable disc wholly in an occluder's shadow gets no
+                // information at all (`Physics::shadowed`).
+                row[i] = if occluded && self.physics.shadowed(c, rr, tp) {
+                    NO_INFORMATION
+                } else {
+                    info_bound(sensor, h2, tp - c, rr)
+                };
             }
         }
     }
@@ -129,9 +147,10 @@ impl ActionTree {
         let mut lb = g;
         for k in (e + 2)..=self.h {
             for (i, t) in self.targets.iter().enumerate() {
+                let w = info(k, i);
                 let p = scratch[i]
                     .predict(self.dt, &t.q)
-                    .update(Some(inverse_sym2(info(k, i))));
+                    .update((w != NO_INFORMATION).then(|| inverse_sym2(w)));
                 lb += p.cost(self.kind).max(root.step[k * nt + i]);
                 scratch[i] = p;
             }
@@ -210,9 +229,10 @@ impl RootBound {
             let r1 = tree.effective_r(|j| tree.sensor_term(j, roots[j].1, i, 1));
             let mut p = t.p0.predict(tree.dt, &t.q).update(r1);
             for k in 2..=h {
+                let w = iota[(k - 2) * nt + i];
                 p = p
                     .predict(tree.dt, &t.q)
-                    .update(Some(inverse_sym2(iota[(k - 2) * nt + i])));
+                    .update((w != NO_INFORMATION).then(|| inverse_sym2(w)));
                 step[k * nt + i] = p.cost(tree.kind);
             }
         }
