@@ -245,6 +245,8 @@ impl Physics {
     /// margins far above the rounding of their own computation, so `true`
     /// is never returned for a disc with a visible point; `false` claims
     /// nothing.
+    // `!(x > y)` is meant: a NaN must take the safe branch (not shadowed).
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
     pub fn shadowed(&self, center: Vector2<f64>, radius: f64, target: Vector2<f64>) -> bool {
         const MARGIN: f64 = 1e-9;
         self.occluders.iter().any(|o| {
