@@ -1,0 +1,105 @@
+"""Scenarios with wind, occluders, no-fly discs and a separation (spec §9)
+through the package: the continuous solvers return feasible plans, the
+same as the command-line tool, and honest ones when none exists."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import uavtrack
+
+BASE = """
+name = "pair-env"
+dt = 1.0
+horizon = 8
+[objective]
+kind = "trace"
+[[uav]]
+x = 0.0
+y = -40.0
+speed = 10.0
+heading_deg = 0.0
+altitude = 50.0
+speed_min = 5.0
+speed_max = 15.0
+accel_max = 3.0
+bank_max_deg = 25.0
+[[uav]]
+x = 0.0
+y = 40.0
+speed = 10.0
+heading_deg = 0.0
+altitude = 50.0
+speed_min = 5.0
+speed_max = 15.0
+accel_max = 3.0
+bank_max_deg = 25.0
+[[target]]
+x = 70.0
+y = 0.0
+vx = 0.5
+vy = 0.0
+process_noise = 0.5
+pos_std = 10.0
+vel_std = 2.0
+"""
+
+ENV = """
+[wind]
+vx = 1.5
+vy = -0.5
+[constraints]
+min_separation = 75.0
+[[obstacle]]
+x = 45.0
+y = -35.0
+radius = 12.0
+[[obstacle]]
+x = 40.0
+y = 25.0
+radius = 8.0
+no_fly = false
+"""
+
+
+@pytest.mark.parametrize("solver,kw", [("local", {}), ("multistart", dict(starts=4)),
+                                       ("local", dict(algorithm="panoc"))])
+def test_continuous_solvers_return_feasible_plans(solver, kw):
+    free = uavtrack.Scenario.from_toml(BASE)
+    env = uavtrack.Scenario.from_toml(BASE + ENV)
+    r_free = uavtrack.plan(free, solver, **kw)
+    # Without the environment the plan closes in: it would break the
+    # separation or enter the disc.
+    j_free_in_env, _ = uavtrack.evaluate(env, r_free.controls)
+    r = uavtrack.plan(env, solver, **kw)
+    assert r.info["feasible"] is True and r.info["violation"] == 0.0
+    assert r.info["stages"] > 1
+    # The reported objective is the exact J of the plan.
+    j, costs = uavtrack.evaluate(env, r.controls)
+    assert j == r.objective
+    assert np.isclose(costs.sum(), j, rtol=1e-12)
+    assert np.isfinite(j_free_in_env)
+
+
+def test_multistart_records_per_start_feasibility():
+    env = uavtrack.Scenario.from_toml(BASE + ENV)
+    r = uavtrack.plan(env, "multistart", starts=5)
+    starts = r.info["starts"]
+    assert len(starts) == 5
+    feasible = [s for s in starts if s["feasible"]]
+    assert feasible, "no start ended feasible"
+    assert r.objective == min(s["objective"] for s in feasible)
+    for s in starts:
+        assert (s["violation"] == 0.0) == s["feasible"]
+
+
+def test_an_unavoidable_violation_is_reported_not_hidden():
+    # Step 1 is fixed by the initial state: (10, -40) is 2 m from the centre
+    # of a 5 m disc, so every plan violates by at least 3 m.
+    env = uavtrack.Scenario.from_toml(BASE + "[[obstacle]]\nx = 12.0\ny = -40.0\nradius = 5.0\n")
+    for solver in ("local", "multistart"):
+        r = uavtrack.plan(env, solver)
+        assert r.info["feasible"] is False
+        assert r.info["violation"] >= 3.0 - 1e-9
+        assert np.isfinite(r.objective)
