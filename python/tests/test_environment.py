@@ -69,9 +69,6 @@ def test_continuous_solvers_return_feasible_plans(solver, kw):
     free = uavtrack.Scenario.from_toml(BASE)
     env = uavtrack.Scenario.from_toml(BASE + ENV)
     r_free = uavtrack.plan(free, solver, **kw)
-    # Without the environment the plan closes in: it would break the
-    # separation or enter the disc.
-    j_free_in_env, _ = uavtrack.evaluate(env, r_free.controls)
     r = uavtrack.plan(env, solver, **kw)
     assert r.info["feasible"] is True and r.info["violation"] == 0.0
     assert r.info["stages"] > 1
@@ -79,7 +76,8 @@ def test_continuous_solvers_return_feasible_plans(solver, kw):
     j, costs = uavtrack.evaluate(env, r.controls)
     assert j == r.objective
     assert np.isclose(costs.sum(), j, rtol=1e-12)
-    assert np.isfinite(j_free_in_env)
+    # The environment changes the plan.
+    assert not np.array_equal(r.controls, r_free.controls)
 
 
 def test_multistart_records_per_start_feasibility():
