@@ -5,6 +5,8 @@
 #   bash bench/peers/run.sh --quick      # fewer instances, for a quick look
 #   bash bench/peers/run.sh --help       # every option (--scip-time-limit S, ...)
 #   bash bench/peers/run.sh --setup-only # only create the Python environment
+#   bash bench/peers/run.sh --global     # SCIP vs `--solver global` on the continuous
+#                                        # problem (scip_global.py; --help for options)
 #
 # Creates bench/peers/.venv from requirements.txt when missing (or when the
 # requirements changed), builds uavtrack with `cargo build --release` and
@@ -24,5 +26,9 @@ if [[ ! -x "$venv/bin/python" || ! -f "$stamp" || "$(cat "$stamp")" != "$want" ]
 fi
 if [[ "${1:-}" == "--setup-only" ]]; then
     exit 0
+fi
+if [[ "${1:-}" == "--global" ]]; then
+    shift
+    exec "$venv/bin/python" "$here/scip_global.py" "$@"
 fi
 exec "$venv/bin/python" "$here/peers.py" "$@"
