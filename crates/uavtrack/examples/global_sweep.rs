@@ -1,7 +1,7 @@
 //! Measured runs of the global solver: one CSV row per (preset, H) with
 //! the gap reached at given times, from the bound history.
 //!
-//! `cargo run --release -p uavtrack --example global_sweep -- PRESET H_FROM H_TO GAP LIMIT_S [BRANCHING] [CHILDREN] [THREADS]`
+//! `cargo run --release -p uavtrack --example global_sweep -- PRESET H_FROM H_TO GAP LIMIT_S [BRANCHING] [CHILDREN] [THREADS] [DISCRETE_BEAM]`
 
 use std::time::Duration;
 use uavtrack::Scenario;
@@ -20,8 +20,9 @@ fn main() {
     };
     let children: usize = a.get(7).and_then(|s| s.parse().ok()).unwrap_or(2);
     let threads: usize = a.get(8).and_then(|s| s.parse().ok()).unwrap_or(0);
+    let discrete_beam: usize = a.get(9).and_then(|s| s.parse().ok()).unwrap_or(0);
     println!(
-        "preset,H,branching,children,threads,status,objective,lower_bound,gap,nodes,max_open,time_s,root_objective,gap_at_0.1s,gap_at_1s,gap_at_10s,gap_at_60s"
+        "preset,H,branching,children,threads,status,objective,lower_bound,gap,nodes,max_open,time_s,root_objective,time_to_best_incumbent_s,gap_at_0.1s,gap_at_1s,gap_at_10s,gap_at_60s"
     );
     for h in h0..=h1 {
         let p = Scenario::preset(preset)
@@ -35,6 +36,7 @@ fn main() {
             branching,
             children,
             threads,
+            discrete_beam,
             ..Default::default()
         };
         let r = solve(&p, &s, None, None).expect("solve");
@@ -47,7 +49,7 @@ fn main() {
                 .map_or(f64::NAN, |q| q.gap())
         };
         println!(
-            "{preset},{h},{},{children},{threads},{},{:.9},{:.9},{:.3e},{},{},{:.3},{:.9},{:.3e},{:.3e},{:.3e},{:.3e}",
+            "{preset},{h},{},{children},{threads},{},{:.9},{:.9},{:.3e},{},{},{:.3},{:.9},{:.4},{:.3e},{:.3e},{:.3e},{:.3e}",
             branching.name(),
             r.status.name(),
             r.objective,
@@ -57,6 +59,7 @@ fn main() {
             r.stats.max_open,
             r.stats.time.as_secs_f64(),
             r.stats.root_objective,
+            r.stats.time_to_best_incumbent.as_secs_f64(),
             at(0.1),
             at(1.0),
             at(10.0),

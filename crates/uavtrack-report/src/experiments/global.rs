@@ -1,15 +1,29 @@
-//! Global optimality on `paper`: for each horizon, the certified lower
-//! bound of the continuous problem (`--solver global`), its incumbent, and
-//! whether the multi-start with `n` starts reaches it (Table I with a
-//! certificate); the gap against time of every certified solve.
+//! Global optimality on `paper` and `paper-hard`: for each horizon, the
+//! certified lower bound of the continuous problem (`--solver global`), its
+//! incumbent, and whether the multi-start with `n` starts reaches it
+//! (Table I with a certificate); the gap against time of every certified
+//! solve. On `paper-hard` (where the local optima lie far apart, see
+//! [`super::local`]) the horizons are [`hard_horizons`]: one the solver
+//! certifies and the horizon of Table I.
 
-use super::{Outputs, Progress, ReproduceConfig, paper_problem};
+use super::{Outputs, Progress, ReproduceConfig};
 use crate::ReportError;
 use crate::plot::{Chart, Legend, Series, Style};
 use crate::table::Table;
 use std::time::Duration;
+use uavtrack::Scenario;
 use uavtrack::solver::global::{self, BoundPoint, GlobalSettings};
 use uavtrack::solver::{MultistartSettings, multistart};
+
+/// Horizons of the `paper-hard` rows: H = 4 (certified in well under a
+/// second) and, except with `--quick`, the horizon of Table I.
+pub fn hard_horizons(cfg: &ReproduceConfig) -> Vec<usize> {
+    if cfg.quick {
+        vec![4]
+    } else {
+        vec![4, super::local::HORIZON]
+    }
+}
 
 /// The multi-start with `starts` starts at one horizon.
 #[derive(Debug, Clone, PartialEq)]
@@ -25,9 +39,11 @@ pub struct MultistartRow {
     pub reaches: bool,
 }
 
-/// One horizon.
+/// One preset and horizon.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GlobalRow {
+    /// The preset.
+    pub preset: String,
     /// Horizon `H`.
     pub horizon: usize,
     /// Proven lower bound of `J` over all controls in the bounds.
@@ -55,7 +71,8 @@ pub struct GlobalResult {
     pub gap_target: f64,
     /// Time limit of each certified solve.
     pub time_limit: Duration,
-    /// One row per horizon.
+    /// One row per preset and horizon: `paper` at the configured horizons,
+    /// then `paper-hard` at [`hard_horizons`].
     pub rows: Vec<GlobalRow>,
 }
 
@@ -68,10 +85,16 @@ pub fn run(
 ) -> Result<GlobalResult, ReportError> {
     let time_limit = Duration::from_secs_f64(cfg.global_time_limit);
     let gap_target = 1e-4;
-    progress.stage("global optimality", cfg.global_horizons.len() as u64);
+    let cases: Vec<(&str, usize)> = cfg
+        .global_horizons
+        .iter()
+        .map(|&h| ("paper", h))
+        .chain(hard_horizons(cfg).into_iter().map(|h| ("paper-hard", h)))
+        .collect();
+    progress.stage("global optimality", cases.len() as u64);
     let mut rows = Vec::new();
-    for &h in &cfg.global_horizons {
-        let problem = paper_problem(h)?;
+    for &(preset, h) in &cases {
+        let problem = Scenario::preset(preset)?.with_horizon(h)?.problem;
         let settings = GlobalSettings {
             gap: gap_target,
             time_limit: Some(time_limit),
@@ -105,6 +128,7 @@ pub fn run(
             })
             .collect::<Result<Vec<_>, ReportError>>()?;
         rows.push(GlobalRow {
+            preset: preset.to_string(),
             horizon: h,
             lower_bound: g.lower_bound,
             objective: g.objective,
@@ -118,7 +142,8 @@ pub fn run(
         progress.inc(1);
     }
     let mut header = vec![
-        "horizon".to_string(),
+        "preset".to_string(),
+        "horizon".into(),
         "lower_bound".into(),
         "certified_objective".into(),
         "gap".into(),
@@ -133,6 +158,7 @@ pub fn run(
     let mut t = Table::new(&header);
     for r in &rows {
         let mut row = vec![
+            r.preset.clone(),
             r.horizon.to_string(),
             format!("{:.10}", r.lower_bound),
             format!("{:.10}", r.objective),
@@ -152,7 +178,7 @@ pub fn run(
         log_y: true,
         legend: Legend::UpperRight,
         ..Chart::new(
-            "Certified gap against time (paper)",
+            "Certified gap against time",
             "time (s)",
             "relative gap (J − lower bound) / J",
         )
@@ -164,9 +190,14 @@ pub fn run(
             .map(|p| (p.time_s.max(1e-6), p.gap().max(1e-9)))
             .collect();
         if !pts.is_empty() {
-            chart
-                .series
-                .push(Series::new(format!("H = {}", r.horizon), pts, Style::LinePoints).color(i));
+            chart.series.push(
+                Series::new(
+                    format!("{} H = {}", r.preset, r.horizon),
+                    pts,
+                    Style::LinePoints,
+                )
+                .color(i),
+            );
         }
     }
     out.chart("global_gap_vs_time", &chart)?;
@@ -175,4 +206,47 @@ pub fn run(
         time_limit,
         rows,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::NoProgress;
+    use super::*;
+
+    #[test]
+    fn rows_cover_both_presets_with_valid_bounds_and_consistent_verdicts() {
+        let cfg = ReproduceConfig {
+            global_horizons: vec![2],
+            global_time_limit: 5.0,
+            table_starts: vec![1, 3],
+            ..ReproduceConfig::quick()
+        };
+        assert_eq!(hard_horizons(&cfg), vec![4]);
+        assert_eq!(
+            hard_horizons(&ReproduceConfig::full()),
+            vec![4, super::super::local::HORIZON]
+        );
+        let dir = std::env::temp_dir().join(format!("uavtrack-global-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut out = Outputs::new(&dir);
+        let g = run(&cfg, &mut out, &NoProgress).expect("run");
+        let seen: Vec<(&str, usize)> = g
+            .rows
+            .iter()
+            .map(|r| (r.preset.as_str(), r.horizon))
+            .collect();
+        assert_eq!(seen, vec![("paper", 2), ("paper-hard", 4)]);
+        for r in &g.rows {
+            assert!(r.lower_bound <= r.objective, "{r:?}");
+            for m in &r.multistarts {
+                // No plan is below the proven bound.
+                assert!(m.objective >= r.lower_bound, "{m:?}");
+                assert_eq!(m.reaches, m.objective <= r.objective * (1.0 + 1e-9));
+            }
+        }
+        let csv = std::fs::read_to_string(dir.join("global_optimality.csv")).unwrap();
+        assert!(csv.starts_with("preset,horizon,"));
+        assert!(csv.contains("\npaper-hard,4,"));
+        std::fs::remove_dir_all(&dir).ok();
+    }
 }

@@ -1,10 +1,12 @@
 //! Figs. 1–3 and Table I of the seed paper (§III.A): the continuous NBO
-//! problem of the `paper` preset (one UAV, one target, H = 10) solved by two
-//! local algorithms from random initial plans and by the multi-start solver,
-//! and the best objective against the number of starts.
+//! problem (one UAV, one target, H = 10) solved by the local algorithms from
+//! random initial plans and by the multi-start solver, and the best
+//! objective against the number of starts — on the `paper` preset and on
+//! `paper-hard` (the same UAV and target with the target behind the UAV and
+//! a 30° bank limit, where the local optima lie far apart).
 
 use super::PlannerConfig;
-use super::{Outputs, Progress, Solve, config, paper_problem, timed_solve};
+use super::{Outputs, Progress, Solve, config, timed_solve};
 use crate::ReportError;
 use crate::plot::{Chart, Legend, Series, Style};
 use crate::table::{Table, num};
@@ -13,10 +15,25 @@ use rand_chacha::ChaCha8Rng;
 use std::time::Duration;
 use uavtrack::model::Control;
 use uavtrack::sim::run_seed;
-use uavtrack::{Plan, Problem};
+use uavtrack::{Plan, Problem, Scenario};
 
 /// Horizon of §III.A.
 pub const HORIZON: usize = 10;
+
+/// The presets the experiment runs on, in order; the first one's files keep
+/// the names `fig1_objective_vs_init`, …, the others get the suffix
+/// [`file_suffix`].
+pub const PRESETS: &[&str] = &["paper", "paper-hard"];
+
+/// Suffix of a preset's file names: empty for `paper`, `_paper_hard` for
+/// `paper-hard`.
+pub fn file_suffix(preset: &str) -> String {
+    if preset == PRESETS[0] {
+        String::new()
+    } else {
+        format!("_{}", preset.replace('-', "_"))
+    }
+}
 
 /// One method of Figs. 1–3.
 #[derive(Debug, Clone)]
@@ -46,9 +63,55 @@ pub struct StartsRow {
     pub mean_time: Duration,
 }
 
-/// Everything Figs. 1–3 and Table I need.
+/// Figs. 1–3 and Table I on every preset of [`PRESETS`].
 #[derive(Debug, Clone)]
 pub struct LocalResult {
+    /// One result per preset, in the order of [`PRESETS`].
+    pub presets: Vec<PresetResult>,
+}
+
+/// A group of final objectives within [`HIT_TOLERANCE`] of each other
+/// (one local optimum, up to the solver's tolerance).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Optimum {
+    /// The smallest `J` of the group.
+    pub objective: f64,
+    /// Solves ending in the group.
+    pub count: usize,
+}
+
+impl PresetResult {
+    /// Every final objective of Figs. 1–2 (every local algorithm and the
+    /// multi-start, all initial plans), grouped into local optima: sorted,
+    /// a new group starts where `J` exceeds the group's first value by more
+    /// than [`HIT_TOLERANCE`] relative. Best first.
+    pub fn optima(&self) -> Vec<Optimum> {
+        let mut js: Vec<f64> = self
+            .methods
+            .iter()
+            .flat_map(|m| m.solves.iter().map(|s| s.objective))
+            .filter(|j| j.is_finite())
+            .collect();
+        js.sort_by(f64::total_cmp);
+        let mut out: Vec<Optimum> = Vec::new();
+        for j in js {
+            match out.last_mut() {
+                Some(o) if j <= o.objective * (1.0 + HIT_TOLERANCE) => o.count += 1,
+                _ => out.push(Optimum {
+                    objective: j,
+                    count: 1,
+                }),
+            }
+        }
+        out
+    }
+}
+
+/// Everything Figs. 1–3 and Table I need on one preset.
+#[derive(Debug, Clone)]
+pub struct PresetResult {
+    /// The preset's name.
+    pub preset: String,
     /// Local algorithms actually run.
     pub algorithms: Vec<String>,
     /// Methods of Figs. 1–3 (local algorithms, then multi-start).
@@ -65,6 +128,8 @@ pub struct LocalResult {
     pub starts: usize,
     /// Planners or algorithms that were not available.
     pub missing: Vec<String>,
+    /// Wall-clock time of this preset's part of the experiment.
+    pub time: Duration,
 }
 
 /// Relative tolerance of a "hit" of the best known objective.
@@ -88,13 +153,28 @@ pub fn random_plan(problem: &Problem, rng: &mut ChaCha8Rng) -> Plan {
     }
 }
 
-/// Runs the experiment and writes `fig1`, `fig2`, `fig3` and `table1`.
+/// Runs the experiment on every preset of [`PRESETS`] and writes `fig1`,
+/// `fig2`, `fig3` and `table1` for each (see [`file_suffix`]).
 pub fn run(
     cfg: &super::ReproduceConfig,
     out: &mut Outputs,
     progress: &dyn Progress,
 ) -> Result<LocalResult, ReportError> {
-    let problem = paper_problem(HORIZON)?;
+    let presets = PRESETS
+        .iter()
+        .map(|p| run_preset(p, cfg, out, progress))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(LocalResult { presets })
+}
+
+fn run_preset(
+    preset: &str,
+    cfg: &super::ReproduceConfig,
+    out: &mut Outputs,
+    progress: &dyn Progress,
+) -> Result<PresetResult, ReportError> {
+    let t0 = std::time::Instant::now();
+    let problem = Scenario::preset(preset)?.with_horizon(HORIZON)?.problem;
     let mut missing = Vec::new();
     let mut algorithms = Vec::new();
     let mut locals = Vec::new();
@@ -129,7 +209,10 @@ pub fn run(
         .collect();
 
     let n_methods = locals.len() + usize::from(have_ms);
-    progress.stage("Figs. 1-3: local solvers", (cfg.inits * n_methods) as u64);
+    progress.stage(
+        &format!("Figs. 1-3 ({preset}): local solvers"),
+        (cfg.inits * n_methods) as u64,
+    );
     let mut methods: Vec<Method> = algorithms
         .iter()
         .map(|a| Method {
@@ -171,7 +254,7 @@ pub fn run(
     let mut reps: Vec<(usize, Vec<Solve>)> = Vec::new();
     if have_ms {
         progress.stage(
-            "Table I: multi-start",
+            &format!("Table I ({preset}): multi-start"),
             (cfg.table_starts.len() * cfg.table_repeats) as u64,
         );
         // Repetition r: start 0 is random plan r (drawn like the initial
@@ -217,7 +300,8 @@ pub fn run(
             }
         })
         .collect();
-    let res = LocalResult {
+    let res = PresetResult {
+        preset: preset.to_string(),
         algorithms,
         methods,
         zero_start,
@@ -226,17 +310,25 @@ pub fn run(
         best_known,
         starts: cfg.starts,
         missing,
+        time: t0.elapsed(),
     };
     write(&res, cfg, out)?;
     Ok(res)
 }
 
 fn write(
-    res: &LocalResult,
+    res: &PresetResult,
     cfg: &super::ReproduceConfig,
     out: &mut Outputs,
 ) -> Result<(), ReportError> {
     let n = cfg.inits;
+    let sfx = file_suffix(&res.preset);
+    let name = |stem: &str| format!("{stem}{sfx}");
+    let on = if sfx.is_empty() {
+        String::new()
+    } else {
+        format!(" ({})", res.preset)
+    };
     // Fig. 1: objective against initialisation index.
     let mut header = vec!["init".to_string()];
     header.extend(res.methods.iter().map(|m| format!("{} objective", m.label)));
@@ -249,7 +341,7 @@ fn write(
         row.extend(res.methods.iter().map(|m| num(m.solves[i].objective)));
         t1.push(row);
     }
-    out.csv("fig1_objective_vs_init", &t1)?;
+    out.csv(&name("fig1_objective_vs_init"), &t1)?;
     let all: Vec<f64> = res
         .methods
         .iter()
@@ -260,7 +352,7 @@ fn write(
     let mut c1 = Chart {
         log_y: spread > 20.0,
         ..Chart::new(
-            format!("Fig. 1: final objective vs initialisation (H = {HORIZON})"),
+            format!("Fig. 1{on}: final objective vs initialisation (H = {HORIZON})"),
             "initialisation index",
             "final objective J (sum of tr P)",
         )
@@ -281,7 +373,7 @@ fn write(
             style,
         ));
     }
-    out.chart("fig1_objective_vs_init", &c1)?;
+    out.chart(&name("fig1_objective_vs_init"), &c1)?;
 
     // Fig. 2: the same objectives sorted (distribution per method).
     let mut t2 = Table::new(&["rank"]);
@@ -304,12 +396,12 @@ fn write(
         row.extend(sorted.iter().map(|v| num(v[i])));
         t2.push(row);
     }
-    out.csv("fig2_objective_comparison", &t2)?;
+    out.csv(&name("fig2_objective_comparison"), &t2)?;
     let mut c2 = Chart {
         log_y: spread > 20.0,
         legend: Legend::UpperLeft,
         ..Chart::new(
-            "Fig. 2: final objectives of all initialisations, sorted",
+            format!("Fig. 2{on}: final objectives of all initialisations, sorted"),
             "rank of the initialisation (best first)",
             "final objective J (sum of tr P)",
         )
@@ -324,7 +416,7 @@ fn write(
             Style::LinePoints,
         ));
     }
-    out.chart("fig2_objective_comparison", &c2)?;
+    out.chart(&name("fig2_objective_comparison"), &c2)?;
 
     // Fig. 3: execution time.
     let mut t3 = Table::new(&["init"]);
@@ -339,11 +431,11 @@ fn write(
         );
         t3.push(row);
     }
-    out.csv("fig3_execution_time", &t3)?;
+    out.csv(&name("fig3_execution_time"), &t3)?;
     let mut c3 = Chart {
         log_y: true,
         ..Chart::new(
-            "Fig. 3: execution time per solve",
+            format!("Fig. 3{on}: execution time per solve"),
             "initialisation index",
             "wall-clock time (ms)",
         )
@@ -359,7 +451,7 @@ fn write(
             Style::LinePoints,
         ));
     }
-    out.chart("fig3_execution_time", &c3)?;
+    out.chart(&name("fig3_execution_time"), &c3)?;
 
     // Table I.
     let mut t = Table::new(&[
@@ -415,7 +507,7 @@ fn write(
             num(r.mean_time.as_secs_f64()),
         ]);
     }
-    out.csv("table1_starts", &t)?;
+    out.csv(&name("table1_starts"), &t)?;
     if !res.table.is_empty() {
         let pts = |f: fn(&StartsRow) -> f64| {
             res.table
@@ -431,7 +523,7 @@ fn write(
             log_x: true,
             x_ticks: Some(res.table.iter().map(|r| r.starts as f64).collect()),
             ..Chart::new(
-                "Table I: objective vs number of starts",
+                format!("Table I{on}: objective vs number of starts"),
                 "number of starts n",
                 "final objective J (sum of tr P)",
             )
@@ -459,7 +551,82 @@ fn write(
             )
             .color(6),
         );
-        out.chart("table1_starts", &c)?;
+        out.chart(&name("table1_starts"), &c)?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use uavtrack::SolveStatus;
+
+    fn solve(j: f64) -> Solve {
+        Solve {
+            solver: "local".into(),
+            objective: j,
+            time: Duration::ZERO,
+            status: SolveStatus::Converged,
+            iterations: 0,
+            plan: Plan { controls: vec![] },
+        }
+    }
+
+    fn result(js: &[&[f64]]) -> PresetResult {
+        PresetResult {
+            preset: "paper-hard".into(),
+            algorithms: vec!["a".into()],
+            methods: js
+                .iter()
+                .map(|v| Method {
+                    label: "m".into(),
+                    solves: v.iter().map(|j| solve(*j)).collect(),
+                })
+                .collect(),
+            zero_start: vec![],
+            table: vec![],
+            repeats: 0,
+            best_known: f64::NAN,
+            starts: 1,
+            missing: vec![],
+            time: Duration::ZERO,
+        }
+    }
+
+    #[test]
+    fn optima_group_within_the_hit_tolerance_across_methods() {
+        let best = 100.0;
+        let near = best * (1.0 + 0.5 * HIT_TOLERANCE);
+        let far = best * (1.0 + 2.0 * HIT_TOLERANCE);
+        let r = result(&[&[far, best, 150.0], &[near, f64::NAN, 150.0, best]]);
+        let o = r.optima();
+        assert_eq!(
+            o,
+            vec![
+                Optimum {
+                    objective: best,
+                    count: 3
+                },
+                Optimum {
+                    objective: far,
+                    count: 1
+                },
+                Optimum {
+                    objective: 150.0,
+                    count: 2
+                },
+            ]
+        );
+        assert!(result(&[&[]]).optima().is_empty());
+    }
+
+    #[test]
+    fn file_names_keep_the_paper_names() {
+        assert_eq!(file_suffix("paper"), "");
+        assert_eq!(file_suffix("paper-hard"), "_paper_hard");
+        assert_eq!(PRESETS[0], "paper");
+        for p in PRESETS {
+            Scenario::preset(p).expect("every preset of the experiment exists");
+        }
+    }
 }

@@ -13,11 +13,11 @@ pub(super) fn headline(g: &GlobalResult, t: &mut Table) {
         .rows
         .iter()
         .filter(|r| r.gap <= g.gap_target)
-        .map(|r| format!("H = {}", r.horizon))
+        .map(|r| format!("{} H = {}", r.preset, r.horizon))
         .collect();
     let worst = g.rows.iter().map(|r| r.gap).fold(0.0, f64::max);
     t.push(vec![
-        "Global optimality of the continuous problem (paper)".into(),
+        "Global optimality of the continuous problem (paper, paper-hard)".into(),
         "the aim of the paper; no certificate in it".into(),
         format!(
             "certified to {:.0e}: {}; largest gap reached {:.2e}",
@@ -45,7 +45,8 @@ pub(super) fn section(s: &mut String, g: &GlobalResult, took: Duration) {
         g.gap_target
     );
     let mut header = vec![
-        "H".to_string(),
+        "preset".to_string(),
+        "H".into(),
         "lower bound".into(),
         "certified J".into(),
         "gap".into(),
@@ -60,6 +61,7 @@ pub(super) fn section(s: &mut String, g: &GlobalResult, took: Duration) {
     let mut t = Table::new(&header);
     for r in &g.rows {
         let mut row = vec![
+            format!("`{}`", r.preset),
             r.horizon.to_string(),
             sig(r.lower_bound),
             sig(r.objective),
@@ -92,4 +94,77 @@ pub(super) fn section(s: &mut String, g: &GlobalResult, took: Duration) {
          optimal any plan can be at most. (Experiment time {}.)\n",
         secs(took.as_secs_f64())
     );
+    hard_verdict(s, g);
+}
+
+/// Which optimum of `paper-hard` is global, from its rows: a certified
+/// horizon names the global optimum; an uncertified one bounds how far the
+/// best plan found, and every multi-start's, can be from it.
+fn hard_verdict(s: &mut String, g: &GlobalResult) {
+    let rows: Vec<_> = g.rows.iter().filter(|r| r.preset == "paper-hard").collect();
+    if rows.is_empty() {
+        return;
+    }
+    let _ = write!(
+        s,
+        "**Which optimum is global on `paper-hard`.** Its local optima lie far apart (section *Figs. 1–2 on \
+         `paper-hard`*)."
+    );
+    for r in rows {
+        let reach: Vec<String> = r
+            .multistarts
+            .iter()
+            .map(|m| {
+                format!(
+                    "n = {} {}",
+                    m.starts,
+                    if m.reaches {
+                        "reaches it".to_string()
+                    } else {
+                        format!(
+                            "ends at {} ({:.1} % above)",
+                            sig(m.objective),
+                            100.0 * (m.objective / r.objective - 1.0)
+                        )
+                    }
+                )
+            })
+            .collect();
+        if r.gap <= g.gap_target {
+            let _ = write!(
+                s,
+                " At H = {} (a shorter horizon than the H = 10 of Figs. 1–2) the certificate proves the plan found, \
+                 J = {:.4}, globally optimal within {:.1e} (lower bound {:.4}, {} boxes, {}): at this horizon the \
+                 local optima at that J are the global one and every local optimum above {:.4} is not. Multi-start: {}.",
+                r.horizon,
+                r.objective,
+                r.gap,
+                r.lower_bound,
+                r.nodes,
+                secs(r.time.as_secs_f64()),
+                r.objective * (1.0 + g.gap_target),
+                reach.join(", ")
+            );
+        } else {
+            let _ = write!(
+                s,
+                " At H = {} the search stops at its limit ({}, {} boxes, status `{}`) with the lower bound {:.4} and the \
+                 incumbent {:.4} (gap {:.1} %): no plan has J below {:.4}, so the best plan found is within {:.1} % of \
+                 the global optimum and every local optimum more than {:.1} % above the lower bound is not global; \
+                 whether a better optimum lies below the incumbent the bound does not yet decide. Multi-start: {}.",
+                r.horizon,
+                secs(r.time.as_secs_f64()),
+                r.nodes,
+                r.status,
+                r.lower_bound,
+                r.objective,
+                100.0 * r.gap,
+                r.lower_bound,
+                100.0 * r.gap,
+                100.0 * (r.objective / r.lower_bound - 1.0),
+                reach.join(", ")
+            );
+        }
+    }
+    s.push_str("\n\n");
 }

@@ -1,9 +1,9 @@
 //! Report sections of Figs. 1–3 and Table I (local solvers, multi-start,
-//! objective against the number of starts).
+//! objective against the number of starts), on `paper` and on `paper-hard`.
 
 use super::{img, median, missing_note};
 use crate::experiments::ReproduceConfig;
-use crate::experiments::local::{HIT_TOLERANCE, LocalResult};
+use crate::experiments::local::{HIT_TOLERANCE, LocalResult, PresetResult, file_suffix};
 use crate::sim::Stats;
 use crate::table::{Table, secs, sig};
 use std::fmt::Write;
@@ -48,9 +48,58 @@ fn paper_table_sentence() -> String {
     format!("fmincon {PAPER_FMINCON}; knitro with {}", rows.join(", "))
 }
 
-/// Row of the headline table: mean final objectives of Figs. 1–2 and the
-/// Table I comparison.
+/// Rows of the headline table: mean final objectives of Figs. 1–2 and the
+/// Table I comparison on `paper`, and the spread of the local optima on the
+/// other presets.
 pub(super) fn headline(cfg: &ReproduceConfig, l: &LocalResult, t: &mut Table) {
+    for (i, p) in l.presets.iter().enumerate() {
+        if i == 0 {
+            headline_paper(cfg, p, t);
+        } else {
+            headline_spread(cfg, p, t);
+        }
+    }
+}
+
+/// The spread of the local optima of one preset (headline row).
+fn headline_spread(cfg: &ReproduceConfig, l: &PresetResult, t: &mut Table) {
+    let optima = l.optima();
+    let (Some(best), Some(worst)) = (optima.first(), optima.last()) else {
+        return;
+    };
+    let ms = l.table.last().map_or(String::new(), |r| {
+        format!(
+            "; multi-start n = {}: mean {}, {} / {} repetitions at the best",
+            r.starts,
+            sig(r.mean),
+            (r.hit_rate * l.repeats as f64).round() as usize,
+            l.repeats
+        )
+    });
+    t.push(vec![
+        format!(
+            "`{}`: local optima of {} random initial plans (H = {})",
+            l.preset,
+            cfg.inits,
+            crate::experiments::local::HORIZON
+        ),
+        format!(
+            "far apart (fmincon {PAPER_FMINCON} against knitro {})",
+            paper_j(5)
+        ),
+        format!(
+            "{} distinct final J from {} to {} ({:.1} % apart), {} of {} solves at the best{ms}",
+            optima.len(),
+            sig(best.objective),
+            sig(worst.objective),
+            100.0 * (worst.objective / best.objective - 1.0),
+            best.count,
+            optima.iter().map(|o| o.count).sum::<usize>()
+        ),
+    ]);
+}
+
+fn headline_paper(cfg: &ReproduceConfig, l: &PresetResult, t: &mut Table) {
     let mut parts = Vec::new();
     for m in &l.methods {
         let js: Vec<f64> = m.solves.iter().map(|s| s.objective).collect();
@@ -98,17 +147,46 @@ pub(super) fn headline(cfg: &ReproduceConfig, l: &LocalResult, t: &mut Table) {
     }
 }
 
-pub(super) fn sections(cfg: &ReproduceConfig, s: &mut String, l: &LocalResult, took: Duration) {
+pub(super) fn sections(cfg: &ReproduceConfig, s: &mut String, l: &LocalResult, _took: Duration) {
+    for (i, p) in l.presets.iter().enumerate() {
+        sections_preset(cfg, s, p, i == 0);
+    }
+}
+
+/// The sections of one preset; `paper` is the seed's set-up (with Fig. 3),
+/// the others get their own titles, the table of local optima and no
+/// Fig. 3 (its times are the same solves').
+fn sections_preset(cfg: &ReproduceConfig, s: &mut String, l: &PresetResult, paper: bool) {
+    let took = l.time;
+    let sfx = file_suffix(&l.preset);
+    let file = |stem: &str| format!("{stem}{sfx}");
+    let on = if paper {
+        String::new()
+    } else {
+        format!(" on `{}`", l.preset)
+    };
     let _ = writeln!(
         s,
-        "## Figs. 1–2 — local solvers from random initial plans (H = 10)\n"
+        "## Figs. 1–2{on} — local solvers from random initial plans (H = 10)\n"
     );
-    let _ = writeln!(
-        s,
-        "**Seed paper.** From 50 random initial plans (one UAV, one target, H = 10, a_max = 5, φ_max = 5), knitro \
-             outperforms fmincon \"by a clear margin\", suggesting fmincon does not reach the global optimum; knitro with \
-             multi-start (n_MS = 10) is best (Figs. 1–2).\n"
-    );
+    if paper {
+        let _ = writeln!(
+            s,
+            "**Seed paper.** From 50 random initial plans (one UAV, one target, H = 10, a_max = 5, φ_max = 5), knitro \
+                 outperforms fmincon \"by a clear margin\", suggesting fmincon does not reach the global optimum; knitro with \
+                 multi-start (n_MS = 10) is best (Figs. 1–2).\n"
+        );
+    } else {
+        let _ = writeln!(
+            s,
+            "**The preset.** `{}` is the seed's single UAV and target set up so that the local optima lie far apart, \
+                 as the paper's did (fmincon {PAPER_FMINCON} against knitro {}): the target starts behind the UAV, at \
+                 (−60, 10) m, and the bank limit is 30°, so the UAV may turn either way or loop. Which of its optima is \
+                 global is the question of the section *Global optimality* below.\n",
+            l.preset,
+            paper_j(5)
+        );
+    }
     missing_note(s, &l.missing);
     let mut t = Table::new(&[
         "method",
@@ -182,6 +260,18 @@ pub(super) fn sections(cfg: &ReproduceConfig, s: &mut String, l: &LocalResult, t
                     sig(worst.1),
                     worst.0,
                 );
+            } else if !paper {
+                let _ = write!(
+                    s,
+                    "The mean final objective is {} for {} against {} for {} ({:.1} % higher); the local optima \
+                         found lie up to {:.1} % above the best known objective (the table below).",
+                    sig(best.1),
+                    best.0,
+                    sig(worst.1),
+                    worst.0,
+                    100.0 * (ratio - 1.0),
+                    100.0 * (worst_local / l.best_known - 1.0)
+                );
             } else {
                 let _ = write!(
                     s,
@@ -213,19 +303,79 @@ pub(super) fn sections(cfg: &ReproduceConfig, s: &mut String, l: &LocalResult, t
         }
         s.push_str(".\n\n");
     }
+    if !paper {
+        optima_table(s, l);
+    }
     img(
         s,
-        "fig1_objective_vs_init",
-        "fig1_objective_vs_init",
-        "Fig. 1 — final objective vs initialisation index",
+        &file("fig1_objective_vs_init"),
+        &file("fig1_objective_vs_init"),
+        &format!("Fig. 1{on} — final objective vs initialisation index"),
     );
     img(
         s,
-        "fig2_objective_comparison",
-        "fig2_objective_comparison",
-        "Fig. 2 — final objectives, sorted, per method",
+        &file("fig2_objective_comparison"),
+        &file("fig2_objective_comparison"),
+        &format!("Fig. 2{on} — final objectives, sorted, per method"),
     );
+    if paper {
+        fig3_section(s, l);
+    }
+    table1_section(s, l, &on, &file("table1_starts"));
+}
 
+/// How far apart the local optima lie: every distinct final objective of
+/// Figs. 1–2 (grouped within the hit tolerance), with its share of solves.
+fn optima_table(s: &mut String, l: &PresetResult) {
+    let optima = l.optima();
+    let Some(best) = optima.first().map(|o| o.objective) else {
+        return;
+    };
+    let total: usize = optima.iter().map(|o| o.count).sum();
+    let mut t = Table::new(&[
+        "local optimum",
+        "J",
+        "above the best",
+        "solves ending there",
+    ]);
+    const SHOWN: usize = 12;
+    for (i, o) in optima.iter().enumerate().take(SHOWN) {
+        t.push(vec![
+            (i + 1).to_string(),
+            sig(o.objective),
+            format!("{:.1} %", 100.0 * (o.objective / best - 1.0)),
+            format!("{} / {total}", o.count),
+        ]);
+    }
+    if optima.len() > SHOWN {
+        let rest = &optima[SHOWN..];
+        let worst = rest[rest.len() - 1].objective;
+        t.push(vec![
+            format!("{}–{}", SHOWN + 1, optima.len()),
+            format!("{} – {}", sig(rest[0].objective), sig(worst)),
+            format!(
+                "{:.1} – {:.1} %",
+                100.0 * (rest[0].objective / best - 1.0),
+                100.0 * (worst / best - 1.0)
+            ),
+            format!("{} / {total}", rest.iter().map(|o| o.count).sum::<usize>()),
+        ]);
+    }
+    let worst = optima[optima.len() - 1].objective;
+    let _ = writeln!(
+        s,
+        "**How far apart the local optima lie.** The {total} final objectives above (every method, every initial plan), \
+         grouped within {} % of each other: {} distinct local optima from {} to {} ({:.1} % apart).\n\n{}",
+        HIT_TOLERANCE * 100.0,
+        optima.len(),
+        sig(best),
+        sig(worst),
+        100.0 * (worst / best - 1.0),
+        t.to_markdown()
+    );
+}
+
+fn fig3_section(s: &mut String, l: &PresetResult) {
     let _ = writeln!(s, "## Fig. 3 — execution time\n");
     let _ = writeln!(
         s,
@@ -272,8 +422,10 @@ pub(super) fn sections(cfg: &ReproduceConfig, s: &mut String, l: &LocalResult, t
         "fig3_execution_time",
         "Fig. 3 — execution time per solve",
     );
+}
 
-    let _ = writeln!(s, "## Table I — final objective vs number of starts\n");
+fn table1_section(s: &mut String, l: &PresetResult, on: &str, file: &str) {
+    let _ = writeln!(s, "## Table I{on} — final objective vs number of starts\n");
     let _ = writeln!(
         s,
         "**Seed paper.** {} — the objective saturates for n_MS ≥ 5, suggesting the global optimum is found with 5 \
@@ -357,8 +509,8 @@ pub(super) fn sections(cfg: &ReproduceConfig, s: &mut String, l: &LocalResult, t
     }
     img(
         s,
-        "table1_starts",
-        "table1_starts",
-        "Table I — objective vs number of starts",
+        file,
+        file,
+        &format!("Table I{on} — objective vs number of starts"),
     );
 }

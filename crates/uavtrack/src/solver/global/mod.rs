@@ -11,6 +11,10 @@
 //! * the warm start (the closed loop's shifted plan) and the all-zero plan,
 //! * a multi-start of the local solver at the root
 //!   ([`GlobalSettings::root_starts`]),
+//! * the discrete tree at the root ([`GlobalSettings::discrete_beam`]): a
+//!   beam search over the scenario's `[discrete]` bank levels with the
+//!   speed levels `{−a_max, 0, a_max}` added to its accelerations, and a
+//!   local solve from its best leaf,
 //! * the centre of every child box (one evaluation of `J` each), and
 //! * a local solve started at the centre of every
 //!   [`GlobalSettings::local_every`]-th expanded box.
@@ -81,6 +85,11 @@ pub struct GlobalSettings {
     pub root_starts: usize,
     /// Seed of the root multi-start. Default `1`.
     pub seed: u64,
+    /// Width `K` of the beam search over the discrete tree at the root (see
+    /// the module docs; 0: none, and none when the problem has no
+    /// `[discrete]` section). Default `0` (measured: on `paper` it never
+    /// improved on the multi-start, BENCHMARKS.md).
+    pub discrete_beam: usize,
     /// A local solve from the centre of every `local_every`-th expanded
     /// box (0: never). Default `512`.
     pub local_every: u64,
@@ -101,6 +110,7 @@ impl Default for GlobalSettings {
             batch: 16,
             root_starts: 10,
             seed: 1,
+            discrete_beam: 0,
             local_every: 512,
             local: LocalSettings::default(),
         }
@@ -442,6 +452,52 @@ fn check_problem(problem: &Problem) -> Result<(), InputError> {
     Ok(())
 }
 
+/// The discrete tree as a source of an incumbent: a beam of width
+/// [`GlobalSettings::discrete_beam`] over the scenario's `[discrete]` levels
+/// with the speed levels `{−a_max, 0, a_max}` (the smallest `a_max` of the
+/// UAVs) added to its accelerations, then a local solve from the beam's
+/// best leaf. Returns the better of the two `(J, x)`, or `None` without a
+/// `[discrete]` section.
+fn discrete_incumbent(
+    problem: &Problem,
+    settings: &GlobalSettings,
+    deadline: Option<Instant>,
+) -> Result<Option<(f64, Vec<f64>)>> {
+    let Some(disc) = &problem.discrete else {
+        return Ok(None);
+    };
+    let a = problem
+        .uavs
+        .iter()
+        .map(|u| u.limits.accel_max)
+        .fold(f64::INFINITY, f64::min);
+    let mut accels = disc.accels.clone();
+    for v in [-a, 0.0, a] {
+        if !accels.iter().any(|x| (x - v).abs() <= 1e-12 * a.max(1.0)) {
+            accels.push(v);
+        }
+    }
+    accels.sort_by(f64::total_cmp);
+    let mut p = problem.clone();
+    p.discrete = Some(crate::problem::DiscreteActions {
+        accels,
+        banks: disc.banks.clone(),
+    });
+    let tree = crate::search::ActionTree::new(&p)?;
+    let until = deadline.map_or(Deadline::NONE, Deadline::at);
+    let res = crate::search::beam::solve_top_until(&tree, settings.discrete_beam, 1, until)?.0;
+    let x = tree.plan_of(&res.actions).to_flat();
+    let mut obj = NboObjective::new(problem);
+    let j = obj.value(&x, Parametrization::Controls);
+    let mut solver = LocalSolver::new(problem, settings.local.clone());
+    let r = solver.solve_until(&x, until);
+    Ok(Some(if r.objective.is_finite() && r.objective < j {
+        (r.objective, r.x)
+    } else {
+        (j, x)
+    }))
+}
+
 /// Solves `problem` to the gap target (see the module docs).
 ///
 /// `incumbent` (flat controls, e.g. the closed loop's shifted plan) is
@@ -523,6 +579,12 @@ pub fn solve(
         let best = res.best_result();
         stats.root_objective = best.objective;
         offer(best.objective, &best.x, &mut ub, &mut xbest);
+    }
+    if settings.discrete_beam > 0 {
+        if let Some((j, x)) = discrete_incumbent(problem, settings, deadline)? {
+            stats.local_solves += 1;
+            offer(j, &x, &mut ub, &mut xbest);
+        }
     }
     let mut best_time = t0.elapsed();
 

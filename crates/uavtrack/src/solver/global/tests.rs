@@ -528,3 +528,50 @@ fn every_branching_rule_and_split_certifies() {
 fn sym2_matrix(a: [f64; 3]) -> nalgebra::Matrix2<f64> {
     nalgebra::Matrix2::new(a[0], a[1], a[1], a[2])
 }
+
+#[test]
+fn discrete_beam_incumbent_is_a_plan_of_the_problem_and_never_worse_than_its_leaf() {
+    // paper-hard: 6 bank levels, accelerations {0} plus the speed levels.
+    let p = preset("paper-hard", 4);
+    let beam_only = GlobalSettings {
+        root_starts: 0,
+        local_every: 0,
+        max_nodes: Some(1),
+        threads: 1,
+        discrete_beam: 8,
+        ..Default::default()
+    };
+    let (j, x) = discrete_incumbent(&p, &beam_only, None)
+        .expect("beam")
+        .expect("the preset has [discrete]");
+    let mut obj = NboObjective::new(&p);
+    assert_eq!(j, obj.value(&x, Parametrization::Controls));
+    let (lo, hi) = p.control_bounds();
+    assert!(
+        x.iter()
+            .zip(lo.iter().zip(&hi))
+            .all(|(v, (l, u))| l <= v && v <= u)
+    );
+    // The leaf itself: the same beam on the tree with the speed levels.
+    let mut q = p.clone();
+    let d = q.discrete.as_mut().expect("discrete");
+    let a = q.uavs[0].limits.accel_max;
+    d.accels = vec![-a, 0.0, a];
+    let tree = crate::search::ActionTree::new(&q).expect("tree");
+    let leaf = crate::search::beam::solve_top_until(&tree, 8, 1, Deadline::NONE)
+        .expect("beam")
+        .0;
+    assert!(j <= leaf.objective);
+    // The search keeps a valid bound and uses the incumbent.
+    let r = solve(&p, &beam_only, None, None).expect("solve");
+    assert!(r.objective <= j);
+    assert!(r.lower_bound <= r.objective);
+    // Without [discrete] there is no such incumbent.
+    let mut none = p.clone();
+    none.discrete = None;
+    assert!(
+        discrete_incumbent(&none, &beam_only, None)
+            .expect("ok")
+            .is_none()
+    );
+}
