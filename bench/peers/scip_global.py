@@ -298,8 +298,8 @@ def uavtrack_global(binary: Path, preset: str, horizon: int, time_limit: float,
     d = uavtrack_json(binary, "--threads", threads, "plan", "--preset", preset,
                       "--horizon", horizon, "--solver", "global", "--gap", GAP,
                       "--time-limit", time_limit, timeout=2 * time_limit + 120)
-    return {k: d.get(k) for k in ("objective", "lower_bound", "gap", "status", "nodes_expanded",
-                                  "max_open", "solve_time_s", "root_objective")}
+    return {k: d.get(k) for k in ("objective", "lower_bound", "gap", "status", "global_status",
+                                  "nodes_expanded", "max_open", "solve_time_s", "root_objective")}
 
 
 # ---------------------------------------------------------------------------
@@ -337,7 +337,7 @@ def render(meta: dict, rows: list) -> str:
     w = L.append
     w(f"Run {meta['started']} – {meta['finished']} UTC on {meta['machine']['cpu']} "
       f"({meta['machine']['cores']} cores, shared), load average {meta['load_before']} before, "
-      f"{meta['load_after']} after. uavtrack {meta['uavtrack']} (commit {meta['commit']}), "
+      f"{meta['load_after']} after. {meta['uavtrack']} (commit {meta['commit']}), "
       f"SCIP {meta['scip']} (PySCIPOpt {meta['pyscipopt']}, one thread), Python "
       f"{meta['machine']['python']}. Both with the relative gap target {GAP:g}; uavtrack with "
       f"`--threads {meta['threads']}`. Command: `{meta['command']}`.\n")
@@ -357,7 +357,7 @@ def render(meta: dict, rows: list) -> str:
         w(f"| {r['H']} | {r['limit']:g} s | {fmt(s.get('dual_bound'))} | {fmt(s.get('objective'))} "
           f"| {fmt(sg, '.1e')} | {s.get('status')} | {s.get('nodes', '—')} "
           f"| {fmt(u.get('lower_bound'))} | {fmt(u.get('objective'))} | {fmt(u.get('gap'), '.1e')} "
-          f"| {u.get('status')} | {u.get('nodes_expanded', '—')} | {evs} |")
+          f"| {u.get('global_status', u.get('status'))} | {u.get('nodes_expanded', '—')} | {evs} |")
     return "\n".join(L) + "\n"
 
 
