@@ -1,7 +1,7 @@
 //! Measured runs of the global solver: one CSV row per (preset, H) with
 //! the gap reached at given times, from the bound history.
 //!
-//! `cargo run --release -p uavtrack --example global_sweep -- PRESET H_FROM H_TO GAP LIMIT_S [BRANCHING] [CHILDREN] [THREADS] [DISCRETE_BEAM]`
+//! `cargo run --release -p uavtrack --example global_sweep -- PRESET H_FROM H_TO GAP LIMIT_S [BRANCHING] [CHILDREN] [THREADS] [DISCRETE_BEAM] [NODE_BUDGET]`
 
 use std::time::Duration;
 use uavtrack::Scenario;
@@ -21,6 +21,10 @@ fn main() {
     let children: usize = a.get(7).and_then(|s| s.parse().ok()).unwrap_or(2);
     let threads: usize = a.get(8).and_then(|s| s.parse().ok()).unwrap_or(0);
     let discrete_beam: usize = a.get(9).and_then(|s| s.parse().ok()).unwrap_or(0);
+    let node_budget: u64 = a
+        .get(10)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(GlobalSettings::default().node_budget);
     println!(
         "preset,H,branching,children,threads,status,objective,lower_bound,gap,nodes,max_open,time_s,root_objective,time_to_best_incumbent_s,gap_at_0.1s,gap_at_1s,gap_at_10s,gap_at_60s"
     );
@@ -37,6 +41,7 @@ fn main() {
             children,
             threads,
             discrete_beam,
+            node_budget,
             ..Default::default()
         };
         let r = solve(&p, &s, None, None).expect("solve");

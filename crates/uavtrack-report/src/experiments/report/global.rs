@@ -90,7 +90,7 @@ pub(super) fn section(s: &mut String, g: &GlobalResult, took: Duration) {
     let _ = writeln!(
         s,
         "Where the status is `optimal`, the certified J is the global optimum within the gap, so a multi-start \
-         marked *reaches* found the global optimum. Where it is `time_limit`, the bound proves how far from \
+         marked *reaches* found the global optimum. Where it is `time_limit` or `node_limit` (the memory guard), the bound proves how far from \
          optimal any plan can be at most. (Experiment time {}.)\n",
         secs(took.as_secs_f64())
     );
