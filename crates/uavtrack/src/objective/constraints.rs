@@ -157,7 +157,13 @@ impl PositionConstraints {
 
     /// The violation `max(0, max_c g_c)` (m) at `states` (spec §9).
     pub fn violation(&self, states: &[UavState]) -> f64 {
-        let mut v: f64 = 0.0;
+        self.worst(states).max(0.0)
+    }
+
+    /// The largest `g_c` (m) at `states`: `−∞` without constraints, ≤ 0
+    /// when every constraint holds (its negative is the smallest slack).
+    pub fn worst(&self, states: &[UavState]) -> f64 {
+        let mut v = f64::NEG_INFINITY;
         self.for_each(states, |_, g, _, _| v = v.max(g));
         v
     }

@@ -234,6 +234,13 @@ impl NboObjective {
         self.constraints.violation(&self.states)
     }
 
+    /// The smallest slack `min_c (−g_c)` (m) of the constraints at the
+    /// trajectories of the last evaluation: ≥ 0 when feasible, `+∞`
+    /// without constraints.
+    pub fn last_slack(&self) -> f64 {
+        -self.constraints.worst(&self.states)
+    }
+
     /// The multiplier update of the penalty at the trajectories of the last
     /// evaluation ([`PositionConstraints::update_multipliers`]); returns
     /// the largest tightened constraint value (m), or `None` without a

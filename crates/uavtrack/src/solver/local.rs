@@ -44,8 +44,9 @@
 //!
 //! After every stage the plan is checked against the exact model: its exact
 //! `J` and its violation (spec §9). The result is the best plan met —
-//! the start and every stage's — ranked feasible first, then by exact `J`
-//! (infeasible ones by violation), so a penalty method that stops with the
+//! the start and every stage's — ranked feasible first (those keeping
+//! `δ/2` from every constraint before those that only touch one), then by
+//! exact `J` (infeasible ones by violation), so a penalty method that stops with the
 //! constraints still violated is reported as such
 //! ([`LocalResult::violation`]), never as feasible.
 //!
@@ -330,6 +331,11 @@ pub struct LocalResult {
     pub violation: f64,
     /// Stages run (module docs): 1 without an environment.
     pub stages: usize,
+    /// Whether the plan keeps at least half the solver's
+    /// [`LocalSettings::constraint_margin`] from every constraint (always
+    /// without constraints): such plans rank before feasible plans that
+    /// only touch a constraint ([`LocalResult::better_than`]).
+    pub keeps_margin: bool,
 }
 
 impl LocalResult {
@@ -338,28 +344,55 @@ impl LocalResult {
         self.violation == 0.0
     }
 
-    /// Whether this result is better than `other`: feasible before
-    /// infeasible, then the smaller objective (infeasible ones: the smaller
-    /// violation, then objective); a finite objective beats a non-finite
-    /// one. Ties are not better.
+    /// Whether this result is better than `other`: feasible plans that
+    /// keep the margin ([`LocalResult::keeps_margin`]) first, then the
+    /// other feasible ones, then infeasible ones; within the first two by
+    /// the smaller objective, infeasible ones by the smaller violation,
+    /// then objective; a finite objective beats a non-finite one. Ties are
+    /// not better.
     pub fn better_than(&self, other: &LocalResult) -> bool {
         better(
-            (self.objective, self.violation),
-            (other.objective, other.violation),
+            Rank::of(self.objective, self.violation, self.keeps_margin),
+            Rank::of(other.objective, other.violation, other.keeps_margin),
         )
     }
 }
 
-/// [`LocalResult::better_than`] on `(objective, violation)` pairs.
-fn better((ja, va): (f64, f64), (jb, vb): (f64, f64)) -> bool {
-    let (fa, fb) = (va == 0.0, vb == 0.0);
-    if fa != fb {
-        return fa;
+/// What [`LocalResult::better_than`] compares.
+#[derive(Debug, Clone, Copy)]
+struct Rank {
+    /// 0: feasible with the margin, 1: feasible, 2: infeasible.
+    tier: u8,
+    violation: f64,
+    objective: f64,
+}
+
+impl Rank {
+    fn of(objective: f64, violation: f64, keeps_margin: bool) -> Self {
+        let tier = if violation != 0.0 {
+            2
+        } else if !keeps_margin {
+            1
+        } else {
+            0
+        };
+        Self {
+            tier,
+            violation,
+            objective,
+        }
     }
-    if !fa && va != vb {
-        return va < vb || vb.is_nan();
+}
+
+/// [`LocalResult::better_than`] on ranks.
+fn better(a: Rank, b: Rank) -> bool {
+    if a.tier != b.tier {
+        return a.tier < b.tier;
     }
-    ja < jb || !jb.is_finite() && ja.is_finite()
+    if a.tier == 2 && a.violation != b.violation {
+        return a.violation < b.violation || b.violation.is_nan();
+    }
+    a.objective < b.objective || !b.objective.is_finite() && a.objective.is_finite()
 }
 
 /// A local solver for one problem: the objective and every algorithm's
@@ -530,8 +563,12 @@ impl LocalSolver {
             .map(|v| if v.is_finite() { *v } else { 0.0 })
             .collect();
         self.control_box.project(&mut x);
+        let keeps = |obj: &NboObjective| obj.last_slack() >= 0.5 * s.constraint_margin;
         let j0 = self.obj.exact_value(&x, Parametrization::Controls);
-        let mut best = (x.clone(), j0, self.obj.last_violation());
+        let mut best = (
+            x.clone(),
+            Rank::of(j0, self.obj.last_violation(), keeps(&self.obj)),
+        );
         let (mut iterations, mut evaluations) = (0usize, 1usize);
         let (mut status, mut stationarity) = (SolveStatus::IterationLimit, f64::NAN);
         let mut prev_worst = f64::INFINITY;
@@ -561,9 +598,9 @@ impl LocalSolver {
             // The exact model at the stage's plan (its rollout also serves
             // the multiplier update).
             let j = self.obj.exact_value(&x, Parametrization::Controls);
-            let violation = self.obj.last_violation();
-            if better((j, violation), (best.1, best.2)) {
-                best = (x.clone(), j, violation);
+            let rank = Rank::of(j, self.obj.last_violation(), keeps(&self.obj));
+            if better(rank, best.1) {
+                best = (x.clone(), rank);
             }
             if matches!(
                 r.status,
@@ -612,16 +649,17 @@ impl LocalSolver {
         }
         self.obj.set_smoothing(None);
         self.obj.set_penalty(None);
-        let (x, objective, violation) = best;
+        let (x, rank) = best;
         LocalResult {
             x,
-            objective,
+            objective: rank.objective,
+            violation: rank.violation,
+            keeps_margin: rank.tier == 0,
             status,
             iterations,
             evaluations,
             stationarity,
             time: t0.elapsed(),
-            violation,
             stages: run,
         }
     }
@@ -748,6 +786,7 @@ impl LocalSolver {
             time: start.elapsed(),
             violation: 0.0,
             stages: 1,
+            keeps_margin: true,
         }
     }
 }

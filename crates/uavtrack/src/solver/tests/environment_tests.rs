@@ -30,7 +30,8 @@ fn with_env(p: &Problem, obstacles: Vec<Obstacle>, min_separation: f64) -> Probl
 }
 
 /// The result's objective is the exact `J` of its plan, its violation the
-/// problem's own (spec §9), and a converged solve is feasible.
+/// problem's own (spec §9), a converged solve is feasible, and a plan said
+/// to keep the margin keeps it (every test here uses the default margin).
 fn check_exact(p: &Problem, r: &LocalResult) {
     let plan = Plan::from_flat(&r.x, p.uavs.len());
     plan.validate(p).unwrap();
@@ -40,6 +41,29 @@ fn check_exact(p: &Problem, r: &LocalResult) {
     assert_eq!(r.feasible(), p.violation(&plan) == 0.0);
     if r.status == SolveStatus::Converged {
         assert!(r.feasible(), "converged but violating by {} m", r.violation);
+        // The converged stage keeps δ/2, so the plan returned does too
+        // (such plans rank first).
+        assert!(r.keeps_margin);
+    }
+    if r.keeps_margin {
+        let half = 0.5 * LocalSettings::default().constraint_margin;
+        let env = &p.environment;
+        for k in 1..=p.horizon {
+            let ps: Vec<_> = (0..p.uavs.len())
+                .map(|j| {
+                    let s = obj.trajectory(j)[k];
+                    Vector2::new(s.x, s.y)
+                })
+                .collect();
+            for q in &ps {
+                if let Some(c) = env.clearance(*q) {
+                    assert!(c >= half, "clearance {c}");
+                }
+            }
+            if let Some(m) = env.separation_margin(&ps) {
+                assert!(m >= half, "separation margin {m}");
+            }
+        }
     }
 }
 
