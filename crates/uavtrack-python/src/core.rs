@@ -568,6 +568,7 @@ impl LoopOptions {
         Ok(SimSettings {
             steps: self.steps,
             warm_start: self.warm_start,
+            ..SimSettings::default()
         })
     }
 }

@@ -28,6 +28,7 @@ fn bench(c: &mut Criterion) {
     let sim = SimSettings {
         steps: 100,
         warm_start: true,
+        ..SimSettings::default()
     };
     let mut g = c.benchmark_group("closed_loop");
     g.sample_size(10).measurement_time(Duration::from_secs(20));

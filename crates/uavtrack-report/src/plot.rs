@@ -33,6 +33,12 @@ pub enum Style {
     LinePoints,
     /// Dashed line (reference values).
     Dashed,
+    /// A closed polygon, filled with a light tint of the colour and
+    /// outlined (areas such as no-fly discs).
+    Filled,
+    /// Separate segments: points `2i` and `2i + 1` are joined, thin
+    /// (hatching, arrows).
+    Segments,
 }
 
 /// One named series of `(x, y)` points.
@@ -243,6 +249,24 @@ impl Chart {
                 Style::Points => chart
                     .draw_series(pts.iter().map(|p| Circle::new(*p, 4, color.filled())))
                     .map_err(err)?,
+                Style::Filled => {
+                    let mut ring = pts.clone();
+                    if let Some(&p0) = pts.first() {
+                        ring.push(p0);
+                    }
+                    chart
+                        .draw_series(std::iter::once(Polygon::new(pts, color.mix(0.3).filled())))
+                        .map_err(err)?;
+                    chart
+                        .draw_series(LineSeries::new(ring, line))
+                        .map_err(err)?
+                }
+                Style::Segments => chart
+                    .draw_series(
+                        pts.chunks_exact(2)
+                            .map(|c| PathElement::new(vec![c[0], c[1]], color.stroke_width(1))),
+                    )
+                    .map_err(err)?,
                 Style::LinePoints => {
                     chart
                         .draw_series(LineSeries::new(pts.clone(), line))
@@ -258,6 +282,11 @@ impl Chart {
                     .legend(move |(x, y)| -> DynElement<'static, DB, (i32, i32)> {
                         match style {
                             Style::Points => Circle::new((x + 10, y), 4, color.filled()).into_dyn(),
+                            Style::Filled => Rectangle::new(
+                                [(x, y - 5), (x + 20, y + 5)],
+                                color.mix(0.3).filled(),
+                            )
+                            .into_dyn(),
                             _ => PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
                                 .into_dyn(),
                         }

@@ -533,6 +533,7 @@ mod tests {
             sim: SimSettings {
                 steps: 8,
                 warm_start: true,
+                ..SimSettings::default()
             },
             ..MonteCarloSettings::default()
         };

@@ -202,6 +202,7 @@ mod tests {
         let sim = SimSettings {
             steps: 25,
             warm_start: true,
+            ..SimSettings::default()
         };
         let run = simulate_seeded(&problem, planner.as_mut(), &sim, 7).unwrap();
         let s = SoakSettings {

@@ -137,6 +137,16 @@ impl Problem {
         Ok(self)
     }
 
+    /// The same problem in the empty environment (no wind, obstacle or
+    /// separation; spec §1–8): what a planner blind to the environment
+    /// sees. Every invariant of `self` still holds.
+    pub fn without_environment(&self) -> Self {
+        Self {
+            environment: Environment::default(),
+            ..self.clone()
+        }
+    }
+
     /// Checks the invariants of the module documentation.
     pub fn validate(&self) -> Result<(), InputError> {
         let bad = |key: String, msg: String| Err(InputError::new(key, msg));

@@ -103,6 +103,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         sim: SimSettings {
             steps,
             warm_start: !args.no_warm_start,
+            ..SimSettings::default()
         },
         seed,
         threads: 0,

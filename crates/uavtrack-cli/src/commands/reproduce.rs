@@ -28,15 +28,16 @@ pub struct Args {
     /// Master seed of every random number.
     #[arg(long, default_value_t = 1, value_name = "S")]
     pub seed: u64,
-    /// Monte Carlo runs of Fig. 5 and the resolution study (default: 100, or
-    /// the quick size).
+    /// Monte Carlo runs of Fig. 5, the resolution study and the environment
+    /// study (default: 100, or the quick size).
     #[arg(long, value_name = "R")]
     pub runs: Option<usize>,
-    /// Closed-loop steps per run (default: 100, or the quick size).
+    /// Closed-loop steps per run of Fig. 5 and the environment study
+    /// (default: 100, or the quick size).
     #[arg(long, value_name = "N")]
     pub steps: Option<usize>,
     /// Run only these experiments (comma-separated: local, closed,
-    /// discrete, resolution).
+    /// discrete, resolution, global, environment).
     #[arg(long, value_delimiter = ',', value_name = "NAMES")]
     pub only: Vec<String>,
     /// Skip the experiments an earlier, interrupted run into --out finished
@@ -74,9 +75,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if let Some(r) = args.runs {
         cfg.runs = r;
         cfg.resolution_runs = r;
+        cfg.environment_runs = r;
     }
     if let Some(n) = args.steps {
         cfg.steps = n;
+        cfg.environment_steps = n;
     }
     if !args.only.is_empty() {
         for n in &args.only {

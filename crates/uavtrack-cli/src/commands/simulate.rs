@@ -54,6 +54,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let settings = SimSettings {
         steps,
         warm_start: !args.no_warm_start,
+        ..SimSettings::default()
     };
     let result = sim::simulate(
         &scenario.problem,

@@ -124,6 +124,7 @@ pub fn run(
     let sim = SimSettings {
         steps: cfg.steps,
         warm_start: true,
+        ..SimSettings::default()
     };
     let settings = MonteCarloSettings {
         runs: cfg.runs,

@@ -11,10 +11,14 @@
 //!   CDFs;
 //! * [`discrete`] — Figs. 7–8: the full tree and the two pruning methods;
 //! * [`resolution`] — beyond the paper: finer bank and acceleration levels
-//!   against the continuous solvers, open and closed loop.
+//!   against the continuous solvers, open and closed loop;
+//! * [`global`] — the certified global optimum against the multi-start;
+//! * [`environment`] — beyond the paper: obstacles, occlusion and wind on
+//!   `urban`, an environment-aware planner against the same planner blind.
 
 pub mod closed;
 pub mod discrete;
+pub mod environment;
 pub mod global;
 pub mod local;
 pub mod report;
@@ -34,7 +38,14 @@ use uavtrack::{
 };
 
 /// Names of the experiments, in report order.
-pub const EXPERIMENTS: &[&str] = &["local", "closed", "discrete", "resolution", "global"];
+pub const EXPERIMENTS: &[&str] = &[
+    "local",
+    "closed",
+    "discrete",
+    "resolution",
+    "global",
+    "environment",
+];
 
 /// Sizes of every experiment. [`ReproduceConfig::full`] are the paper's
 /// sizes; [`ReproduceConfig::quick`] shrinks them to run in well under a
@@ -101,6 +112,12 @@ pub struct ReproduceConfig {
     pub global_horizons: Vec<usize>,
     /// Time limit of each certified global solve (s).
     pub global_time_limit: f64,
+    /// Monte Carlo runs per planner of the environment experiment on
+    /// `urban` (default 100).
+    pub environment_runs: usize,
+    /// Steps of each closed-loop run of the environment experiment
+    /// (default 100, as the closed loop of Figs. 4–5).
+    pub environment_steps: usize,
     /// Run only these experiments (names of [`EXPERIMENTS`]); `None` = all.
     pub only: Option<Vec<String>>,
 }
@@ -134,6 +151,8 @@ impl ReproduceConfig {
             exact_time_limit: 30.0,
             global_horizons: (5..=10).collect(),
             global_time_limit: 10.0,
+            environment_runs: 100,
+            environment_steps: 100,
             only: None,
         }
     }
@@ -159,6 +178,8 @@ impl ReproduceConfig {
             exact_time_limit: 2.0,
             global_horizons: vec![3, 4, 5],
             global_time_limit: 0.5,
+            environment_runs: 4,
+            environment_steps: 20,
             ..Self::full()
         }
     }
@@ -181,6 +202,8 @@ impl ReproduceConfig {
         pos(self.discrete_horizon, "discrete_horizon")?;
         pos(self.timing_repeats, "timing_repeats")?;
         pos(self.resolution_runs, "resolution_runs")?;
+        pos(self.environment_runs, "environment_runs")?;
+        pos(self.environment_steps, "environment_steps")?;
         for (list, key) in [
             (&self.table_starts, "table_starts"),
             (&self.prune_ks, "prune_ks"),
@@ -621,6 +644,10 @@ pub fn reproduce_with(
             "global" => {
                 let r = global::run(cfg, &mut outputs, progress)?;
                 rep.global(&r, t.elapsed())
+            }
+            "environment" => {
+                let r = environment::run(cfg, &mut outputs, progress)?;
+                rep.environment(&r, t.elapsed())
             }
             _ => {
                 let r = resolution::run(cfg, closed_result.as_ref(), &mut outputs, progress)?;

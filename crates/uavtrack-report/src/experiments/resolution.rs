@@ -242,6 +242,7 @@ pub fn run(
         sim: SimSettings {
             steps: cfg.steps,
             warm_start: true,
+            ..SimSettings::default()
         },
         seed: cfg.seed,
         threads: 0,

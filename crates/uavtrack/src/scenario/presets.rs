@@ -17,6 +17,11 @@ pub const PRESETS: &[(&str, &str, &str)] = &[
         "2 UAVs, 3 targets, H = 10: fusion across UAVs",
         include_str!("presets/team.toml"),
     ),
+    (
+        "urban",
+        "2 UAVs, 2 targets, H = 6 in a town: wind, buildings, a no-fly park, 40 m separation",
+        include_str!("presets/urban.toml"),
+    ),
 ];
 
 /// The TOML text of preset `name`.

@@ -378,3 +378,48 @@ fn an_infeasible_start_names_the_uav_and_the_obstacle_or_pair() {
     assert!(e.to_string().contains("uav[1]"), "{e}");
     assert!(team_with("[constraints]\nmin_separation = 250\n").is_ok());
 }
+
+/// Issue 12: the `urban` preset has every part of the environment, starts
+/// feasible, and flying straight on is not an option.
+#[test]
+fn urban_preset_has_every_part_and_starts_feasible() {
+    use nalgebra::Vector2;
+    let s = Scenario::preset("urban").unwrap();
+    assert_eq!(s.name, "urban");
+    let p = &s.problem;
+    assert_eq!((p.uavs.len(), p.targets.len(), p.horizon), (2, 2, 6));
+    let env = &p.environment;
+    assert!(env.wind.norm() > 0.0);
+    assert!(env.min_separation > 0.0);
+    let o = &env.obstacles;
+    assert!(o.len() >= 3);
+    assert!(o.iter().filter(|o| o.no_fly && o.occludes).count() >= 2);
+    assert!(o.iter().any(|o| !o.no_fly && o.occludes));
+    assert!(o.iter().any(|o| o.no_fly && !o.occludes));
+    // Feasible at the start, with room to spare.
+    let starts: Vec<Vector2<f64>> = p
+        .uavs
+        .iter()
+        .map(|u| Vector2::new(u.state.x, u.state.y))
+        .collect();
+    assert_eq!(env.violation(&starts), 0.0);
+    assert!(starts.iter().all(|q| env.clearance(*q).unwrap() > 10.0));
+    assert!(env.separation_margin(&starts).unwrap() > 10.0);
+    // Building obstacle[0] hides target 0 from UAV 0 at the start.
+    let t0 = Vector2::new(p.targets[0].mean[0], p.targets[0].mean[1]);
+    assert!(!env.sees(starts[0], t0));
+    assert!(env.sees(starts[1], t0));
+    // Straight flight: UAV 0 enters obstacle[0] and, pushed by the wind,
+    // UAV 1 the restricted airspace obstacle[3] (no-fly, not occluding).
+    let straight = crate::plan::Plan {
+        controls: vec![vec![crate::model::Control::default(); p.horizon]; 2],
+    };
+    assert!(p.violation(&straight) > 10.0);
+    let at5 = &p.plan_positions(&straight)[4];
+    assert!((at5[0] - o[0].center).norm() < o[0].radius);
+    assert!((at5[1] - o[3].center).norm() < o[3].radius);
+    // The discrete levels fit both UAVs (checked by the parser) and the
+    // preset is listed.
+    assert!(p.discrete.is_some());
+    assert!(presets::names().contains(&"urban"));
+}

@@ -21,6 +21,17 @@
 //!    same sensor model, fusion ([`crate::filter::Fusion`]) and packed
 //!    Kalman step ([`crate::filter::Sym4`]).
 //!
+//! **What the planner sees** ([`PlannerView`]): by default the problem of
+//! step 1 carries the scenario's environment (wind, obstacles, separation;
+//! spec §9), so the planner avoids the no-fly discs and plans for the
+//! occlusion and the drift. With [`PlannerView::Blind`] the same planner is
+//! given that problem in the empty environment
+//! ([`Problem::without_environment`]): it plans as if there were no wind,
+//! obstacle or separation. The truth is the same either way: the UAVs fly
+//! in the wind, occlusion is decided at the true target positions and the
+//! clearance and separation margins are measured against the real
+//! environment.
+//!
 //! Steps 2–5 are [`ClosedLoop::apply`], which can also be driven with given
 //! controls: with zero noise and the truth at the beliefs' means it
 //! reproduces the objective's posterior covariances of those controls.
@@ -44,6 +55,28 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::time::{Duration, Instant};
 
+/// What the planner of the closed loop knows of the environment (spec §9).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PlannerView {
+    /// The planner solves the problem in the scenario's environment (the
+    /// default).
+    #[default]
+    Aware,
+    /// The planner solves the problem without wind, obstacles or separation
+    /// ([`Problem::without_environment`]); the truth still has them.
+    Blind,
+}
+
+impl PlannerView {
+    /// `"aware"` or `"blind"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Aware => "aware",
+            Self::Blind => "blind",
+        }
+    }
+}
+
 /// Settings of one closed-loop run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct SimSettings {
@@ -52,6 +85,9 @@ pub struct SimSettings {
     /// Warm-start each solve with the previous plan shifted by one step
     /// (default `true`); `false` passes no initial plan.
     pub warm_start: bool,
+    /// What the planner knows of the environment (default
+    /// [`PlannerView::Aware`]).
+    pub planner_view: PlannerView,
 }
 
 impl Default for SimSettings {
@@ -59,6 +95,7 @@ impl Default for SimSettings {
         Self {
             steps: 100,
             warm_start: true,
+            planner_view: PlannerView::Aware,
         }
     }
 }
@@ -109,7 +146,8 @@ impl TargetRecord {
 pub struct Decision {
     /// Control applied by each UAV.
     pub controls: Vec<Control>,
-    /// `J` of the plan, as the planner reported it.
+    /// `J` of the plan, as the planner reported it (for a blind planner:
+    /// `J` in the empty environment).
     pub objective: f64,
     /// How the solve ended.
     pub status: SolveStatus,
@@ -229,6 +267,7 @@ pub struct ClosedLoop {
     truth: Vec<Vector4<f64>>,
     warm: Option<Plan>,
     warm_start: bool,
+    view: PlannerView,
     step: usize,
 }
 
@@ -267,8 +306,21 @@ impl ClosedLoop {
             truth,
             warm: None,
             warm_start,
+            view: PlannerView::Aware,
             step: 0,
         })
+    }
+
+    /// The same loop with the planner seeing the problem as `view` says
+    /// (see the module documentation); the truth is unchanged.
+    pub fn with_planner_view(mut self, view: PlannerView) -> Self {
+        self.view = view;
+        self
+    }
+
+    /// What the planner knows of the environment.
+    pub fn planner_view(&self) -> PlannerView {
+        self.view
     }
 
     /// Starts a loop whose true initial target states are
@@ -298,7 +350,8 @@ impl ClosedLoop {
         Self::with_truth(initial, truth, warm_start)
     }
 
-    /// The current problem (UAV states and beliefs).
+    /// The current problem (UAV states and beliefs) in the real
+    /// environment.
     pub fn problem(&self) -> &Problem {
         &self.problem
     }
@@ -366,8 +419,16 @@ impl ClosedLoop {
         } else {
             None
         };
+        let blind;
+        let seen = match self.view {
+            PlannerView::Aware => &self.problem,
+            PlannerView::Blind => {
+                blind = self.problem.without_environment();
+                &blind
+            }
+        };
         let t0 = Instant::now();
-        let outcome = planner.plan(&self.problem, warm)?;
+        let outcome = planner.plan(seen, warm)?;
         let plan_time = t0.elapsed();
         let plan = outcome.plan;
         if plan.controls.len() != nu || plan.controls.iter().any(|row| row.is_empty()) {
@@ -533,7 +594,8 @@ pub fn simulate_seeded(
         .iter()
         .map(|_| standard_normal4(&mut rng))
         .collect();
-    let mut cl = ClosedLoop::new(initial, &draws, settings.warm_start)?;
+    let mut cl = ClosedLoop::new(initial, &draws, settings.warm_start)?
+        .with_planner_view(settings.planner_view);
     // (`settings.steps` is at most MAX_STEPS; grown as the run goes.)
     let mut records = Vec::with_capacity(settings.steps.min(4096) + 1);
     records.push(cl.record());

@@ -15,8 +15,8 @@ pub mod monte_carlo;
 pub mod noise;
 
 pub use closed_loop::{
-    ClosedLoop, Decision, RunResult, SimSettings, StepRecord, TargetRecord, shift, simulate,
-    simulate_seeded,
+    ClosedLoop, Decision, PlannerView, RunResult, SimSettings, StepRecord, TargetRecord, shift,
+    simulate, simulate_seeded,
 };
 pub use monte_carlo::{
     MonteCarloResult, MonteCarloSettings, RunSummary, monte_carlo, monte_carlo_runs,

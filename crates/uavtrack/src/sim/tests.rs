@@ -215,6 +215,7 @@ fn filter_is_consistent() {
     let s = SimSettings {
         steps: 40,
         warm_start: true,
+        ..SimSettings::default()
     };
     let (mut sum, mut n) = (0.0, 0.0);
     for run in 0..200 {
@@ -237,6 +238,7 @@ fn measurements_reduce_the_error() {
     let s = SimSettings {
         steps: 60,
         warm_start: true,
+        ..SimSettings::default()
     };
     let errs: Vec<f64> = (0..30)
         .map(|run| {
@@ -260,6 +262,7 @@ fn bad_settings_are_input_errors() {
     let s = SimSettings {
         steps: 0,
         warm_start: true,
+        ..SimSettings::default()
     };
     assert!(matches!(
         simulate(&p, &mut PursuitPlanner, &s, 1, 0),
@@ -431,4 +434,125 @@ fn occlusion_uses_the_truth_and_margins_are_recorded() {
     };
     assert_eq!(result.min_clearance(), Some(4.0));
     assert_eq!(result.min_separation_margin(), None);
+}
+
+/// The records of a run with the planning times (wall clock) set to zero.
+fn untimed(r: &RunResult) -> Vec<StepRecord> {
+    r.records
+        .iter()
+        .cloned()
+        .map(|mut rec| {
+            if let Some(d) = rec.decision.as_mut() {
+                d.plan_time = Duration::ZERO;
+            }
+            rec
+        })
+        .collect()
+}
+
+fn local_planner() -> Box<dyn Planner> {
+    crate::planner::PlannerSettings::default_for("local")
+        .unwrap()
+        .build()
+        .unwrap()
+}
+
+/// Issue 12: without wind, obstacles or separation the blind planner sees
+/// exactly the aware planner's problem, so the runs agree bit for bit.
+#[test]
+fn a_blind_planner_in_the_empty_environment_is_the_aware_one() {
+    let p = Scenario::preset("team")
+        .unwrap()
+        .with_horizon(4)
+        .unwrap()
+        .problem;
+    assert!(p.environment.is_empty());
+    let aware = SimSettings {
+        steps: 6,
+        ..SimSettings::default()
+    };
+    let blind = SimSettings {
+        planner_view: PlannerView::Blind,
+        ..aware
+    };
+    let a = simulate(&p, local_planner().as_mut(), &aware, 3, 1).unwrap();
+    let b = simulate(&p, local_planner().as_mut(), &blind, 3, 1).unwrap();
+    assert_eq!(untimed(&a), untimed(&b));
+    assert_eq!(a.mean_error().to_bits(), b.mean_error().to_bits());
+    assert_eq!(PlannerView::default(), PlannerView::Aware);
+    assert_eq!(PlannerView::Blind.name(), "blind");
+}
+
+/// Issue 12: a planner blind to the wind plans for the calm problem, but
+/// its UAV flies in the wind: every recorded state is the windy step of the
+/// applied control, `wind · T` away from the calm step.
+#[test]
+fn a_blind_planner_plans_without_wind_but_flies_in_it() {
+    use crate::model::environment::Environment;
+    let calm = paper();
+    let wind = Vector2::new(3.0, -2.0);
+    let p = calm
+        .clone()
+        .with_environment(Environment {
+            wind,
+            ..Default::default()
+        })
+        .unwrap();
+    let aware = SimSettings {
+        steps: 8,
+        ..SimSettings::default()
+    };
+    let blind = SimSettings {
+        planner_view: PlannerView::Blind,
+        ..aware
+    };
+    let a = simulate(&p, local_planner().as_mut(), &aware, 5, 0).unwrap();
+    let b = simulate(&p, local_planner().as_mut(), &blind, 5, 0).unwrap();
+    // The first blind decision is the plan for the calm problem (same
+    // beliefs and UAV state at step 0); the aware one differs.
+    let calm_plan = local_planner().plan(&calm, None).unwrap().plan;
+    let first = |r: &RunResult| r.records[1].decision.as_ref().unwrap().controls[0];
+    assert_eq!(first(&b), calm_plan.controls[0][0]);
+    assert_ne!(first(&a), first(&b));
+    assert_ne!(untimed(&a), untimed(&b));
+    let (windy, still) = (p.physics(), calm.physics());
+    let lim = &p.uavs[0].limits;
+    for run in [&a, &b] {
+        for k in 1..run.records.len() {
+            let s0 = run.records[k - 1].uavs[0];
+            let u = run.records[k].decision.as_ref().unwrap().controls[0];
+            let s1 = run.records[k].uavs[0];
+            assert_eq!(windy.step_control(&s0, u, lim), s1);
+            let c = still.step_control(&s0, u, lim);
+            let drift = Vector2::new(s1.x - c.x, s1.y - c.y);
+            assert!((drift - wind * p.dt).norm() < 1e-9, "step {k}: {drift}");
+        }
+    }
+}
+
+/// The blind loop's margins are those of the real environment: on `urban`
+/// the records carry the clearance and separation margin of the true UAV
+/// positions, whatever the planner saw.
+#[test]
+fn a_blind_loop_records_the_real_margins() {
+    let p = Scenario::preset("urban").unwrap().problem;
+    let s = SimSettings {
+        steps: 5,
+        planner_view: PlannerView::Blind,
+        ..SimSettings::default()
+    };
+    let r = simulate(&p, &mut FixedPlanner(Control::default()), &s, 2, 0).unwrap();
+    for rec in &r.records {
+        let ps: Vec<Vector2<f64>> = rec.uavs.iter().map(|u| Vector2::new(u.x, u.y)).collect();
+        let want = ps
+            .iter()
+            .filter_map(|q| p.environment.clearance(*q))
+            .reduce(f64::min);
+        assert_eq!(rec.clearance, want);
+        assert_eq!(rec.separation_margin, p.environment.separation_margin(&ps));
+    }
+    // Flying straight on, UAV 0 enters building obstacle[0] at step 4.
+    assert!(r.records[4].clearance.unwrap() < 0.0);
+    assert!(r.min_clearance().unwrap() < 0.0);
+    assert!(r.min_separation_margin().is_some());
 }

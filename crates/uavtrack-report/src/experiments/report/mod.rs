@@ -9,10 +9,13 @@
 //! * `local.rs` — Figs. 1–3 and Table I;
 //! * `closed.rs` — Figs. 4–5;
 //! * `discrete.rs` — Figs. 7–8;
-//! * `resolution.rs` — the resolution study and its verdict.
+//! * `resolution.rs` — the resolution study and its verdict;
+//! * `global.rs` — the certified global optimum;
+//! * `environment.rs` — obstacles, occlusion and wind on `urban`.
 
 mod closed;
 mod discrete;
+mod environment;
 mod global;
 mod local;
 mod resolution;
@@ -155,6 +158,18 @@ impl<'a> Report<'a> {
         discrete::headline(d, &mut t);
         discrete::section(self.cfg, &mut s, d, took);
         Self::part("discrete", t, s)
+    }
+
+    /// Renders the environment study on `urban`.
+    pub fn environment(
+        &self,
+        e: &crate::experiments::environment::EnvironmentResult,
+        took: Duration,
+    ) -> Part {
+        let (mut t, mut s) = (Table::new(&HEADLINE), String::new());
+        environment::headline(e, &mut t);
+        environment::section(&mut s, e, took);
+        Self::part("environment", t, s)
     }
 
     /// Renders the resolution study.
