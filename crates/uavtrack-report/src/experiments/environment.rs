@@ -302,6 +302,7 @@ fn hatching(c: Vector2<f64>, r: f64, gap: f64) -> Vec<(f64, f64)> {
 const BUILDING: usize = 9;
 const TREES: usize = 8;
 const TARGET: usize = 6;
+const WIND: usize = 11;
 
 /// The obstacles as chart series: no-fly occluders (buildings) filled,
 /// no-fly discs that do not occlude hatched, occluders that may be flown
@@ -405,7 +406,8 @@ fn extent(runs: &[(String, RunResult)], env: &Environment) -> ((f64, f64), (f64,
         add(o.center.x + o.radius, o.center.y + o.radius);
     }
     let (mx, my) = (0.05 * (x1 - x0).max(1.0), 0.05 * (y1 - y0).max(1.0));
-    ((x0 - mx, x1 + mx), (y0 - my, y1 + my))
+    // Room above the data for the legend and the wind arrow.
+    ((x0 - mx, x1 + mx), (y0 - my, y1 + my + 0.35 * (y1 - y0)))
 }
 
 /// Trajectory chart of one run in its environment: obstacles, the true
@@ -452,16 +454,25 @@ pub fn environment_chart(
     }
     let w = env.wind;
     if w.norm() > 0.0 {
-        let secs = 0.1 * (x1 - x0) / w.norm();
-        let at = Vector2::new(x0 + 0.04 * (x1 - x0), y0 + 0.06 * (y1 - y0));
-        chart.series.push(
-            Series::new(
-                format!("wind {:.1} m/s (arrow: {:.0} s of drift)", w.norm(), secs),
-                wind_arrow(w, at, secs),
-                Style::Segments,
-            )
-            .color(TARGET),
+        // Upper left, clear of the legend; the arrow's length is the drift
+        // over `secs` seconds.
+        let secs = (0.12 * (x1 - x0) / w.norm()).round().max(1.0);
+        let len = w.norm() * secs;
+        let at = Vector2::new(
+            x0 + 0.03 * (x1 - x0) + (-w.x).max(0.0) * secs,
+            y1 - 0.04 * (y1 - y0) - w.y.max(0.0) * secs,
         );
+        let arrow = wind_arrow(w, at, secs);
+        let name = format!(
+            "wind {:.1} m/s (arrow: {secs:.0} s of drift, {len:.0} m)",
+            w.norm()
+        );
+        for (i, seg) in arrow.chunks_exact(2).enumerate() {
+            let label = if i == 0 { name.clone() } else { String::new() };
+            chart
+                .series
+                .push(Series::new(label, seg.to_vec(), Style::Line).color(WIND));
+        }
     }
     chart
 }
