@@ -97,7 +97,7 @@ fn evaluate_reads_a_plan_and_horizon_override() {
 fn preset_lists_and_prints() {
     let o = run(&["preset"]);
     let s = String::from_utf8_lossy(&o.stdout);
-    assert!(s.contains("paper") && s.contains("team"));
+    assert!(s.contains("paper") && s.contains("team") && s.contains("urban"));
     assert!(paper_toml().contains("banks_deg = [-5.0, -3.0, -1.0, 1.0, 3.0, 5.0]"));
     assert_bad_input(&run(&["preset", "nope"]), "unknown preset 'nope'");
 }

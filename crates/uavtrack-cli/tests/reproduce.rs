@@ -142,6 +142,27 @@ fn quick_reproduce_writes_every_file_and_a_consistent_report() {
     ] {
         check_chart(&dir, name);
     }
+    // Environment on `urban`: aware and blind planner, per-run counts.
+    let (hs, sum) = csv_rows(&dir.join("environment_summary.csv"), 2);
+    for col in [
+        "runs_with_incursion",
+        "min_clearance_m",
+        "min_separation_margin_m",
+    ] {
+        assert!(hs.contains(&col.to_string()), "{col} missing: {hs:?}");
+    }
+    assert!(sum.iter().any(|r| r.get(0).unwrap().ends_with("blind")));
+    let (hr, runs) = csv_rows(&dir.join("environment_monte_carlo_runs.csv"), 2);
+    assert!(hr.contains(&"incursion_steps".to_string()));
+    assert!(runs.iter().all(|r| !r.get(9).unwrap().is_empty()));
+    csv_rows(&dir.join("environment_trajectories.csv"), 4);
+    for name in [
+        "environment_trajectories_aware",
+        "environment_trajectories_blind",
+        "environment_cdf",
+    ] {
+        check_chart(&dir, name);
+    }
     // The report: every section, the paper's Table I numbers, links to
     // files that exist, and no experiment left out for a missing planner.
     let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
@@ -153,6 +174,7 @@ fn quick_reproduce_writes_every_file_and_a_consistent_report() {
         "## Figs. 4–5",
         "## Figs. 7–8",
         "## Beyond the paper",
+        "## Beyond the paper: obstacles, occlusion and wind",
         "**Answer.**",
         "18.07",
         "15.08",

@@ -6,7 +6,10 @@
 //! `j` (J), `grad` (J + ∇J), `bnb` (branch-and-bound of the tree, H = 8);
 //! `team-j`, `team-grad`, `team-bnb` (H = 6) do the same on `team`;
 //! `env-j`, `env-grad`, `env-bnb` on `paper` in an environment (wind, two
-//! occluding discs, one of them no-fly, a third disc only no-fly).
+//! occluding discs, one of them no-fly, a third disc only no-fly);
+//! `urban-j`, `urban-grad`, `urban-viol` (the violation of the plan),
+//! `urban-bnb` on the `urban` preset (H = 6), and `blind-*` the same on
+//! `urban` without its environment.
 //! The per-call count is the difference of two runs with different `N`
 //! divided by the difference of the `N`.
 
@@ -31,12 +34,20 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let mode = args.get(1).map_or("j", String::as_str);
     let n: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(1000);
+    let urban = mode.strip_prefix("urban-");
+    let blind = mode.strip_prefix("blind-");
     let (preset, mode, bnb_h, env) = match (mode.strip_prefix("team-"), mode.strip_prefix("env-")) {
         (Some(m), _) => ("team", m, 6, false),
         (_, Some(m)) => ("paper", m, 8, true),
-        _ => ("paper", mode, 8, false),
+        _ => match urban.or(blind) {
+            Some(m) => ("urban", m, 6, false),
+            None => ("paper", mode, 8, false),
+        },
     };
     let mut s = Scenario::preset(preset).unwrap();
+    if blind.is_some() {
+        s.problem = s.problem.without_environment();
+    }
     if env {
         let text = format!(
             "{}\n[wind]\nvx = 2.0\nvy = -1.0\n\
@@ -59,6 +70,13 @@ fn main() {
                 } else {
                     obj.value_and_gradient(black_box(&x), Parametrization::Controls, &mut g)
                 };
+            }
+        }
+        "viol" => {
+            let x = plan(s.problem.dim());
+            let pl = uavtrack::Plan::from_flat(&x, s.problem.uavs.len());
+            for _ in 0..n {
+                acc += s.problem.violation(black_box(&pl));
             }
         }
         "bnb" => {
