@@ -48,6 +48,9 @@ const TOP_KEYS: &[&str] = &[
     "discrete",
     "uav",
     "target",
+    "wind",
+    "constraints",
+    "obstacle",
 ];
 
 /// First segment of a dotted key path (`uav[0].sensor.floor` → `uav`).
