@@ -168,7 +168,7 @@ pub fn urban_problem() -> Result<Problem, ReportError> {
     Ok(Scenario::preset(PRESET)?.problem)
 }
 
-/// Runs runs `0..settings` of a study of `planner` with `sim`, in parallel
+/// Runs runs `0..runs` of a study of `planner` with `sim`, in parallel
 /// (each worker owns a planner made by [`Planner::fresh`]; run `r` depends
 /// only on its seed, so the results do not depend on the threads), and
 /// keeps run 0's records.
