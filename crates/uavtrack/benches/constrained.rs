@@ -8,7 +8,6 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 use std::time::Duration;
-use uavtrack::model::environment::Environment;
 use uavtrack::objective::constraints::Penalty;
 use uavtrack::solver::{Algorithm, LocalSettings, LocalSolver, MultistartSettings, start_points};
 use uavtrack::{NboObjective, Parametrization, Scenario};
