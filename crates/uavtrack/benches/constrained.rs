@@ -50,10 +50,7 @@ fn staged_local(c: &mut Criterion) {
         .warm_up_time(Duration::from_secs(1))
         .sample_size(20);
     let urban = Scenario::preset("urban").unwrap().problem;
-    let calm = urban
-        .clone()
-        .with_environment(Environment::default())
-        .unwrap();
+    let calm = urban.without_environment();
     let x = start_points(&urban, &MultistartSettings::default(), None)[1].clone();
     for alg in [Algorithm::Pqn, Algorithm::Panoc] {
         for (name, problem) in [("environment", &urban), ("no-environment", &calm)] {
