@@ -241,7 +241,9 @@ impl Physics {
     /// around `c`, and no nearer to the target than `D`. Every segment from
     /// such a position to the target then passes at `D sin β < r` from `c`
     /// (`β` its angle to the cone's axis; its nearest point to `c`, at
-    /// `D cos β ≤ D` from the target, lies on the segment). The tests keep
+    /// `D cos β ≤ D` from the target, lies on the segment; with `β < α < π/2`
+    /// the distance of the disc's centre to the cone's edge is
+    /// `l sin(α − β)`, `l` its distance to the target). The tests keep
     /// margins far above the rounding of their own computation, so `true`
     /// is never returned for a disc with a visible point; `false` claims
     /// nothing.
@@ -263,8 +265,15 @@ impl Physics {
             if !(l - radius >= d * (1.0 + MARGIN) + MARGIN) {
                 return false;
             }
-            let angle = (axis.x * v.y - axis.y * v.x).abs().atan2(axis.dot(&v));
-            angle + (radius / l).asin() <= (o.radius / d).asin() - MARGIN
+            // The disc is inside the cone when its centre, at angle β from
+            // the axis, is at least `radius` from the cone's edge:
+            // `l sin(α − β) = sin α (v·â) − cos α |v × â| ≥ radius`
+            // (`sin α = r / D`; no trigonometric call).
+            let (sin_a, unit) = (o.radius / d, axis / d);
+            let cos_a = (1.0 - sin_a * sin_a).sqrt();
+            let along = v.dot(&unit);
+            let across = (v.x * unit.y - v.y * unit.x).abs();
+            sin_a * along - cos_a * across >= radius * (1.0 + MARGIN) + MARGIN * (1.0 + l)
         })
     }
 
