@@ -319,8 +319,8 @@ mod tests {
             rng ^= rng << 17;
             (rng >> 11) as f64 / (1u64 << 53) as f64
         };
-        let mut shadowed = 0;
-        for _ in 0..4000 {
+        // A random occluder, its physics and a random target.
+        let draw = |uniform: &mut dyn FnMut() -> f64| {
             let o = Obstacle {
                 center: Vector2::new(200.0 * uniform() - 100.0, 200.0 * uniform() - 100.0),
                 radius: 1.0 + 30.0 * uniform(),
@@ -331,8 +331,12 @@ mod tests {
                 obstacles: vec![o],
                 ..Default::default()
             };
-            let ph = Physics::new(1.0, 9.81).with_environment(&env);
             let t = Vector2::new(200.0 * uniform() - 100.0, 200.0 * uniform() - 100.0);
+            (o, Physics::new(1.0, 9.81).with_environment(&env), t)
+        };
+        let mut shadowed = 0;
+        for _ in 0..4000 {
+            let (o, ph, t) = draw(&mut uniform);
             let axis = o.center - t;
             let turn = 0.4 * (uniform() - 0.5);
             let (sn, cs) = turn.sin_cos();
@@ -356,18 +360,7 @@ mod tests {
         assert!(shadowed > 500, "only {shadowed} shadowed discs drawn");
         // A disc at a visible point is never shadowed.
         for _ in 0..4000 {
-            let o = Obstacle {
-                center: Vector2::new(200.0 * uniform() - 100.0, 200.0 * uniform() - 100.0),
-                radius: 1.0 + 30.0 * uniform(),
-                no_fly: false,
-                occludes: true,
-            };
-            let env = Environment {
-                obstacles: vec![o],
-                ..Default::default()
-            };
-            let ph = Physics::new(1.0, 9.81).with_environment(&env);
-            let t = Vector2::new(200.0 * uniform() - 100.0, 200.0 * uniform() - 100.0);
+            let (_, ph, t) = draw(&mut uniform);
             let p = Vector2::new(300.0 * uniform() - 150.0, 300.0 * uniform() - 150.0);
             if ph.sees(p, t) {
                 assert!(!ph.shadowed(p, 0.0, t) && !ph.shadowed(p, 5.0 * uniform(), t));
