@@ -556,3 +556,37 @@ fn a_blind_loop_records_the_real_margins() {
     assert!(r.min_clearance().unwrap() < 0.0);
     assert!(r.min_separation_margin().is_some());
 }
+
+/// Issue 12: on `urban` the environment-aware multi-start keeps out of
+/// every no-fly disc and keeps the separation in the closed loop (a short
+/// run here; the 100-run study is `reproduce --only environment`), where
+/// the same planner blind to the environment does not.
+#[test]
+fn the_aware_multistart_keeps_the_urban_constraints_in_the_closed_loop() {
+    let p = Scenario::preset("urban").unwrap().problem;
+    let planner = || {
+        crate::planner::PlannerSettings::default_for("multistart")
+            .unwrap()
+            .build()
+            .unwrap()
+    };
+    let aware = SimSettings {
+        steps: 30,
+        ..SimSettings::default()
+    };
+    let blind = SimSettings {
+        planner_view: PlannerView::Blind,
+        ..aware
+    };
+    for run in 0..2 {
+        let r = simulate(&p, planner().as_mut(), &aware, 7, run).unwrap();
+        assert!(
+            r.min_clearance().unwrap() >= 0.0,
+            "run {run}: {:?}",
+            r.min_clearance()
+        );
+        assert!(r.min_separation_margin().unwrap() >= 0.0, "run {run}");
+    }
+    let b = simulate(&p, planner().as_mut(), &blind, 7, 0).unwrap();
+    assert!(b.min_clearance().unwrap() < 0.0 || b.min_separation_margin().unwrap() < 0.0);
+}
