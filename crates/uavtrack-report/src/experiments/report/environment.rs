@@ -9,8 +9,20 @@ use std::fmt::Write;
 use std::time::Duration;
 use uavtrack::sim::PlannerView;
 
+/// A clearance or separation margin: in m to the centimetre, or in mm when
+/// it is below a centimetre (a margin the solver keeps on purpose, which
+/// `0.00 m` would hide; negative margins are breaches).
 fn margin(v: Option<f64>) -> String {
-    v.map_or_else(|| "–".into(), |m| format!("{} m", fixed(m, 2)))
+    v.map_or_else(
+        || "–".into(),
+        |m| {
+            if m.abs() < 0.01 && m != 0.0 {
+                format!("{} mm", fixed(1e3 * m, 2))
+            } else {
+                format!("{} m", fixed(m, 2))
+            }
+        },
+    )
 }
 
 fn brief(s: &EnvStudy, runs: usize) -> String {
@@ -160,4 +172,19 @@ pub(super) fn section(s: &mut String, e: &EnvironmentResult, took: Duration) {
         s,
         "Summary table: [`environment_summary.csv`](environment_summary.csv).\n"
     );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::margin;
+
+    #[test]
+    fn small_margins_are_shown_in_millimetres() {
+        assert_eq!(margin(Some(0.00052)), "0.52 mm");
+        assert_eq!(margin(Some(-0.004)), "-4.00 mm");
+        assert_eq!(margin(Some(0.0)), "0.00 m");
+        assert_eq!(margin(Some(33.054)), "33.05 m");
+        assert_eq!(margin(Some(-21.704)), "-21.70 m");
+        assert_eq!(margin(None), "–");
+    }
 }
