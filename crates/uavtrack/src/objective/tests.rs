@@ -74,6 +74,51 @@ fn random_problem(nu: usize, nt: usize, h: usize, kind: &str, r: &[f64]) -> Prob
     Scenario::from_toml_str(&text).unwrap().problem
 }
 
+/// Controls well inside the box from `xs` (the speed clamp kept away from
+/// its kinks by a small acceleration scale; the clamp is tested
+/// separately), in the speeds parametrisation when `speeds`.
+fn interior_point(obj: &NboObjective, xs: &[f64], speeds: bool) -> (Vec<f64>, Parametrization) {
+    let n = obj.dim();
+    let mut x: Vec<f64> = (0..n)
+        .map(|i| {
+            if i % 2 == 0 {
+                0.3 * xs[i]
+            } else {
+                0.45 * xs[i]
+            }
+        })
+        .collect();
+    if speeds {
+        let u = x.clone();
+        obj.controls_to_speeds(&u, &mut x);
+        (x, Parametrization::Speeds)
+    } else {
+        (x, Parametrization::Controls)
+    }
+}
+
+/// Every component of the adjoint gradient `g` (of value `j`) at `x`
+/// against central differences, to `rel` of the largest component plus
+/// `1e-7 |j|`.
+fn check_gradient(
+    obj: &mut NboObjective,
+    x: &[f64],
+    param: Parametrization,
+    g: &[f64],
+    j: f64,
+    rel: f64,
+) -> Result<(), TestCaseError> {
+    let scale = g.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-8);
+    for (i, &gi) in g.iter().enumerate() {
+        let fd = central_diff(obj, x, param, i, 1e-6);
+        prop_assert!(
+            (fd - gi).abs() <= rel * scale + 1e-7 * j.abs(),
+            "component {i}: adjoint {gi} vs fd {fd} (scale {scale})"
+        );
+    }
+    Ok(())
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(48))]
 
@@ -89,25 +134,11 @@ proptest! {
         let p = random_problem(nu, nt, h, if position { "position" } else { "trace" }, &r);
         let mut obj = NboObjective::new(&p);
         let n = obj.dim();
-        // Controls well inside the box; the speed clamp is kept away from its
-        // kinks by a small acceleration scale (the clamp is tested separately).
-        let mut x: Vec<f64> = (0..n).map(|i| if i % 2 == 0 { 0.3 * xs[i] } else { 0.45 * xs[i] }).collect();
-        let param = if speeds {
-            let u = x.clone();
-            obj.controls_to_speeds(&u, &mut x);
-            Parametrization::Speeds
-        } else {
-            Parametrization::Controls
-        };
+        let (x, param) = interior_point(&obj, &xs, speeds);
         let mut g = vec![0.0; n];
         let j = obj.value_and_gradient(&x, param, &mut g);
         prop_assert!(j.is_finite());
-        let scale = g.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-8);
-        for (i, &gi) in g.iter().enumerate() {
-            let fd = central_diff(&mut obj, &x, param, i, 1e-6);
-            prop_assert!((fd - gi).abs() <= 1e-5 * scale + 1e-7 * j,
-                "component {i}: adjoint {gi} vs fd {fd} (scale {scale})");
-        }
+        check_gradient(&mut obj, &x, param, &g, j, 1e-5)?;
     }
 
     /// The same with wind, and with an occluder that hides target 0 from
@@ -138,14 +169,7 @@ proptest! {
         let p = p.with_environment(env).unwrap();
         let mut obj = NboObjective::new(&p);
         let n = obj.dim();
-        let mut x: Vec<f64> = (0..n).map(|i| if i % 2 == 0 { 0.3 * xs[i] } else { 0.45 * xs[i] }).collect();
-        let param = if speeds {
-            let u = x.clone();
-            obj.controls_to_speeds(&u, &mut x);
-            Parametrization::Speeds
-        } else {
-            Parametrization::Controls
-        };
+        let (x, param) = interior_point(&obj, &xs, speeds);
         let mut g = vec![0.0; n];
         let j = obj.value_and_gradient(&x, param, &mut g);
         prop_assert!(j.is_finite());
@@ -153,12 +177,7 @@ proptest! {
         let mut calm = NboObjective::new(&random_problem(nu, nt, h, "trace", &r));
         let windless = r[38] == 0.5 && r[39] == 0.5;
         prop_assert!(calm.value(&x, param) != j || windless);
-        let scale = g.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-8);
-        for (i, &gi) in g.iter().enumerate() {
-            let fd = central_diff(&mut obj, &x, param, i, 1e-6);
-            prop_assert!((fd - gi).abs() <= 1e-5 * scale + 1e-7 * j,
-                "component {i}: adjoint {gi} vs fd {fd} (scale {scale})");
-        }
+        check_gradient(&mut obj, &x, param, &g, j, 1e-5)?;
     }
 
     /// Posterior covariances stay symmetric positive definite over long
@@ -277,26 +296,14 @@ proptest! {
             margin: 0.5,
             lambda: (0..nc).map(|c| lam[c % lam.len()]).collect(),
         }));
-        let mut x: Vec<f64> = (0..n).map(|i| if i % 2 == 0 { 0.3 * xs[i] } else { 0.45 * xs[i] }).collect();
-        let param = if speeds {
-            let u = x.clone();
-            obj.controls_to_speeds(&u, &mut x);
-            Parametrization::Speeds
-        } else {
-            Parametrization::Controls
-        };
+        let (x, param) = interior_point(&obj, &xs, speeds);
         let mut g = vec![0.0; n];
         let j = obj.value_and_gradient(&x, param, &mut g);
         prop_assert!(j.is_finite());
         // The working objective is not the exact J (unless nothing binds).
         let exact = obj.exact_value(&x, param);
         prop_assert!(exact.is_finite());
-        let scale = g.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-8);
-        for (i, &gi) in g.iter().enumerate() {
-            let fd = central_diff(&mut obj, &x, param, i, 1e-6);
-            prop_assert!((fd - gi).abs() <= 2e-5 * scale + 1e-7 * j.abs(),
-                "component {i}: adjoint {gi} vs fd {fd} (scale {scale})");
-        }
+        check_gradient(&mut obj, &x, param, &g, j, 2e-5)?;
     }
 
     /// Sharpening the smoothing recovers the exact J wherever no line of
