@@ -101,3 +101,31 @@ def test_an_unavoidable_violation_is_reported_not_hidden():
         assert r.info["feasible"] is False
         assert r.info["violation"] >= 3.0 - 1e-9
         assert np.isfinite(r.objective)
+
+
+def _urban_discs():
+    tomllib = pytest.importorskip("tomllib")
+    doc = tomllib.loads(uavtrack.Scenario.preset("urban").to_toml())
+    return [
+        (o["x"], o["y"], o["radius"]) for o in doc["obstacle"] if o.get("no_fly", True)
+    ]
+
+
+def _min_clearance(uav_states) -> float:
+    discs = _urban_discs()
+    pos = np.asarray(uav_states)[..., :2].reshape(-1, 2)
+    return min(
+        float(np.min(np.hypot(pos[:, 0] - x, pos[:, 1] - y) - r)) for x, y, r in discs
+    )
+
+
+def test_blind_simulation_flies_in_the_real_environment():
+    # The aware beam search keeps out of the no-fly discs of `urban`; the
+    # same planner blind to them flies into one (the truth keeps the
+    # environment), as the command-line tool's `simulate --blind` does.
+    aware = uavtrack.simulate("urban", "beam", steps=20)
+    blind = uavtrack.simulate("urban", "beam", steps=20, blind=True)
+    assert _min_clearance(aware.uav_states) >= 0.0
+    assert _min_clearance(blind.uav_states) < 0.0
+    t = uavtrack.montecarlo("urban", "beam", runs=2, steps=5, blind=True, as_frame=False)
+    assert list(t["run"]) == [0, 1]

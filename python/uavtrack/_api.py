@@ -433,6 +433,7 @@ def simulate(
     steps: int = 100,
     run: int = 0,
     warm_start: bool = True,
+    blind: bool = False,
     starts: int = 10,
     seed: int = 1,
     algorithm: str = "pqn",
@@ -453,7 +454,9 @@ def simulate(
     seed, and equals the command-line tool's ``simulate --run r``.
     ``time_limit`` applies to every planning call (see :func:`plan`); the
     planner keywords are those of :func:`plan`. ``warm_start=False`` is the
-    command-line tool's ``--no-warm-start``.
+    command-line tool's ``--no-warm-start``; ``blind=True`` its ``--blind``
+    (the planner is given the scenario without wind, obstacles or
+    separation, the truth keeps them).
     """
     sc = _scenario(scenario)
     opts = _options(
@@ -469,7 +472,7 @@ def simulate(
         tree_method=tree_method,
         leaves=leaves,
     )
-    d = _native.simulate(sc._native, opts, int(steps), int(run), bool(warm_start))
+    d = _native.simulate(sc._native, opts, int(steps), int(run), bool(warm_start), bool(blind))
     return SimResult(**d)
 
 
@@ -514,12 +517,15 @@ def _mc_chunk(
     steps: int,
     warm_start: bool,
     runs: List[int],
+    blind: bool = False,
 ) -> Dict[str, Any]:
     """Runs the given run indices of one Monte Carlo study (the unit of work
     sent to a Dask worker: every argument pickles — the scenario through its
     TOML text, the rest are plain Python values — and so does the result, a
     dict of numpy arrays)."""
-    name, cols = _native.montecarlo_runs(scenario._native, options, steps, warm_start, runs)
+    name, cols = _native.montecarlo_runs(
+        scenario._native, options, steps, warm_start, runs, bool(blind)
+    )
     out: Dict[str, Any] = {"planner": np.array([name] * len(runs), dtype=object)}
     out.update(cols)
     return out
@@ -560,6 +566,7 @@ def montecarlo(
     runs: int = 100,
     steps: int = 100,
     warm_start: bool = True,
+    blind: bool = False,
     starts: int = 10,
     seed: int = 1,
     algorithm: str = "pqn",
@@ -594,6 +601,8 @@ def montecarlo(
     Returns one row per planner and run with the columns of the command-line
     tool's ``runs.csv`` (:data:`RUN_COLUMNS`): a pandas DataFrame where
     pandas is installed (or ``as_frame=True``), else a dict of numpy arrays.
+    ``blind=True`` plans blind to the environment (the command-line tool's
+    ``--blind``).
     """
     sc = _scenario(scenario)
     _check_counts(runs, steps)
@@ -615,7 +624,9 @@ def montecarlo(
     for o in optss:
         _native.check_options(o)
     jobs = [(sc, o) for o in optss]
-    parts = _run_jobs(jobs, int(runs), int(steps), bool(warm_start), client, chunk_size)
+    parts = _run_jobs(
+        jobs, int(runs), int(steps), bool(warm_start), client, chunk_size, bool(blind)
+    )
     return _table(_concat(parts), as_frame)
 
 
@@ -626,9 +637,10 @@ def _run_jobs(
     warm_start: bool,
     client: Any,
     chunk_size: Optional[int],
+    blind: bool = False,
 ) -> List[Dict[str, Any]]:
     if client is None:
-        return [_mc_chunk(sc, o, steps, warm_start, list(range(runs))) for sc, o in jobs]
+        return [_mc_chunk(sc, o, steps, warm_start, list(range(runs)), blind) for sc, o in jobs]
     if chunk_size is None:
         per = 4 * _n_workers(client)
         chunk_size = max(1, math.ceil(runs * len(jobs) / per))
@@ -637,7 +649,9 @@ def _run_jobs(
     futures = []
     for sc, o in jobs:
         for idx in _chunks(runs, int(chunk_size)):
-            futures.append(client.submit(_mc_chunk, sc, o, steps, warm_start, idx, pure=False))
+            futures.append(
+                client.submit(_mc_chunk, sc, o, steps, warm_start, idx, blind, pure=False)
+            )
     results = client.gather(futures)
     # Back in order: per job, its chunks in run order.
     n_chunks = len(_chunks(runs, int(chunk_size)))

@@ -67,6 +67,7 @@ def simulate(
     steps: int,
     run: int,
     warm_start: bool,
+    blind: bool = False,
 ) -> Dict[str, Any]: ...
 def montecarlo_runs(
     scenario: NativeScenario,
@@ -74,6 +75,7 @@ def montecarlo_runs(
     steps: int,
     warm_start: bool,
     runs: List[int],
+    blind: bool = False,
 ) -> Tuple[str, Dict[str, Any]]: ...
 def check_options(options: Dict[str, Any]) -> str: ...
 def run_seed(master: int, run: int) -> int: ...

@@ -433,3 +433,85 @@ fn discrete_solvers_return_an_honest_plan_when_no_leaf_is_feasible() {
         }
     }
 }
+
+/// `simulate --blind` and `montecarlo --blind`: the planner is blind to the
+/// environment, the truth is not. On `urban` the aware beam search keeps out
+/// of the no-fly discs, the blind one enters one; a study made blind does
+/// not resume as an aware one.
+#[test]
+fn blind_closed_loops_fly_in_the_real_environment() {
+    let dir = std::env::temp_dir().join(format!("uavtrack-env-blind-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let run = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_uavtrack"))
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    let sim = |blind: bool| {
+        let out = dir.join(format!("sim-{blind}"));
+        let mut args = vec![
+            "simulate",
+            "--preset",
+            "urban",
+            "--solver",
+            "beam",
+            "--steps",
+            "20",
+            "--json",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        if blind {
+            args.push("--blind");
+        }
+        let o = run(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice::<Value>(&o.stdout).unwrap()
+    };
+    let aware = sim(false);
+    let blind = sim(true);
+    assert_eq!(aware["planner_view"], "aware");
+    assert_eq!(blind["planner_view"], "blind");
+    assert!(aware["min_clearance_m"].as_f64().unwrap() >= 0.0, "{aware}");
+    assert!(blind["min_clearance_m"].as_f64().unwrap() < 0.0, "{blind}");
+    let mc = dir.join("mc");
+    let mc_args = |extra: &[&'static str]| {
+        let mut a = vec![
+            "montecarlo",
+            "--preset",
+            "urban",
+            "--solver",
+            "beam",
+            "--runs",
+            "2",
+            "--steps",
+            "5",
+            "--quiet",
+            "--json",
+            "--out",
+            mc.to_str().unwrap(),
+        ];
+        a.extend_from_slice(extra);
+        a.into_iter().map(String::from).collect::<Vec<_>>()
+    };
+    let o = Command::new(env!("CARGO_BIN_EXE_uavtrack"))
+        .args(mc_args(&["--blind"]))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["planner_view"], "blind");
+    let o = Command::new(env!("CARGO_BIN_EXE_uavtrack"))
+        .args(mc_args(&["--resume"]))
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("planner_view"));
+    std::fs::remove_dir_all(&dir).ok();
+}

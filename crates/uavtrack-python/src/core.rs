@@ -558,6 +558,8 @@ pub struct LoopOptions {
     pub steps: usize,
     /// Warm-start each solve with the previous plan shifted.
     pub warm_start: bool,
+    /// Plan blind to the environment (the truth keeps it).
+    pub blind: bool,
 }
 
 impl LoopOptions {
@@ -568,7 +570,11 @@ impl LoopOptions {
         Ok(SimSettings {
             steps: self.steps,
             warm_start: self.warm_start,
-            ..SimSettings::default()
+            planner_view: if self.blind {
+                uavtrack::sim::PlannerView::Blind
+            } else {
+                uavtrack::sim::PlannerView::Aware
+            },
         })
     }
 }

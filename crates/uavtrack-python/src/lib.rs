@@ -512,6 +512,7 @@ fn evaluate<'py>(
 
 /// One closed-loop run; returns a dict of arrays and summary figures.
 #[pyfunction]
+#[pyo3(signature = (scenario, options, steps, run, warm_start, blind=false))]
 fn simulate<'py>(
     py: Python<'py>,
     scenario: &Bound<'py, NativeScenario>,
@@ -519,6 +520,7 @@ fn simulate<'py>(
     steps: i128,
     run: i128,
     warm_start: bool,
+    blind: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let opts = self::options(py, options)?;
     let steps = usize::try_from(steps)
@@ -526,7 +528,11 @@ fn simulate<'py>(
     let run = usize::try_from(run)
         .map_err(|_| input_err(py, "run", format!("must be >= 0, got {run}")))?;
     let problem = scenario.get().data.scenario.problem.clone();
-    let lo = LoopOptions { steps, warm_start };
+    let lo = LoopOptions {
+        steps,
+        warm_start,
+        blind,
+    };
     let r = run_detached(py, Arc::new(AtomicBool::new(false)), move || {
         core::simulate(&problem, &opts, lo, run)
     })?;
@@ -555,6 +561,7 @@ fn simulate<'py>(
 /// Runs the given run indices of a Monte Carlo study; returns the planner
 /// name and a dict of columns (the CLI's `runs.csv`).
 #[pyfunction]
+#[pyo3(signature = (scenario, options, steps, warm_start, runs, blind=false))]
 fn montecarlo_runs<'py>(
     py: Python<'py>,
     scenario: &Bound<'py, NativeScenario>,
@@ -562,6 +569,7 @@ fn montecarlo_runs<'py>(
     steps: i128,
     warm_start: bool,
     runs: Vec<i128>,
+    blind: bool,
 ) -> PyResult<(String, Bound<'py, PyDict>)> {
     let opts = self::options(py, options)?;
     let steps = usize::try_from(steps)
@@ -574,7 +582,11 @@ fn montecarlo_runs<'py>(
         .collect::<PyResult<Vec<usize>>>()?;
     let name = core::planner_name(&opts).map_err(|e| to_py(py, e))?;
     let problem = scenario.get().data.scenario.problem.clone();
-    let lo = LoopOptions { steps, warm_start };
+    let lo = LoopOptions {
+        steps,
+        warm_start,
+        blind,
+    };
     let cancel = Arc::new(AtomicBool::new(false));
     let flag = cancel.clone();
     let rows = run_detached(py, cancel, move || {

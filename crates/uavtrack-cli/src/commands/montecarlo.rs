@@ -51,6 +51,12 @@ pub struct Args {
     /// Do not warm-start each solve with the shifted previous plan.
     #[arg(long)]
     pub no_warm_start: bool,
+    /// Plan blind to the environment: the planner is given the scenario
+    /// without wind, obstacles or separation, while the truth (the UAVs'
+    /// motion in the wind, occlusion, clearance and separation margins)
+    /// keeps them.
+    #[arg(long)]
+    pub blind: bool,
     /// Output directory.
     #[arg(long, default_value = "results/montecarlo", value_name = "DIR")]
     pub out: PathBuf,
@@ -103,7 +109,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         sim: SimSettings {
             steps,
             warm_start: !args.no_warm_start,
-            ..SimSettings::default()
+            planner_view: super::simulate::view(args.blind),
         },
         seed,
         threads: 0,
@@ -190,6 +196,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             "runs": args.runs,
             "steps": args.steps,
             "seed": seed,
+            "planner_view": super::simulate::view(args.blind).name(),
             "time_limit_s": time_limit.map(|t| t.as_secs_f64()),
             "resumed_runs": resumed,
             "planners": rows,
@@ -235,10 +242,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 
 /// The arguments that fix the study's numbers: the scenario's content
 /// (SHA-256 of its parsed form, after `--horizon`), the planners and every
-/// planner setting, runs, steps, warm start and seed.
+/// planner setting, runs, steps, warm start, seed and `--blind`.
 fn manifest(args: &Args, scenario: &Scenario, planners: &[Box<dyn Planner>]) -> Manifest {
     let names: Vec<String> = planners.iter().map(|p| p.name()).collect();
-    Manifest::new()
+    let m = Manifest::new()
         .with("command", "montecarlo")
         .with(
             "scenario_sha256",
@@ -251,5 +258,11 @@ fn manifest(args: &Args, scenario: &Scenario, planners: &[Box<dyn Planner>]) -> 
         .with("runs", args.runs)
         .with("steps", args.steps)
         .with("warm_start", !args.no_warm_start)
-        .with("seed", args.planner.seed)
+        .with("seed", args.planner.seed);
+    // Recorded only when blind, so the studies of earlier versions resume.
+    if args.blind {
+        m.with("planner_view", "blind")
+    } else {
+        m
+    }
 }

@@ -7,7 +7,7 @@
 use crate::args::{PlannerArgs, ScenarioArgs, check_steps};
 use serde_json::json;
 use std::path::PathBuf;
-use uavtrack::sim::{self, SimSettings};
+use uavtrack::sim::{self, PlannerView, SimSettings};
 use uavtrack_report::{ReportError, sim as report};
 
 /// Arguments of `simulate`.
@@ -27,12 +27,27 @@ pub struct Args {
     /// Do not warm-start each solve with the shifted previous plan.
     #[arg(long)]
     pub no_warm_start: bool,
+    /// Plan blind to the environment: the planner is given the scenario
+    /// without wind, obstacles or separation, while the truth (the UAVs'
+    /// motion in the wind, occlusion, clearance and separation margins)
+    /// keeps them.
+    #[arg(long)]
+    pub blind: bool,
     /// Output directory.
     #[arg(long, default_value = "results/simulate", value_name = "DIR")]
     pub out: PathBuf,
     /// Print the summary as one JSON object.
     #[arg(long)]
     pub json: bool,
+}
+
+/// The closed loop's view of the environment of `--blind`.
+pub fn view(blind: bool) -> PlannerView {
+    if blind {
+        PlannerView::Blind
+    } else {
+        PlannerView::Aware
+    }
 }
 
 /// Maps a report-layer error to the CLI's error chain (library errors keep
@@ -54,7 +69,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let settings = SimSettings {
         steps,
         warm_start: !args.no_warm_start,
-        ..SimSettings::default()
+        planner_view: view(args.blind),
     };
     let result = sim::simulate(
         &scenario.problem,
@@ -86,6 +101,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         "steps_time_limit": result.records.iter().filter(|r| r.decision.as_ref().is_some_and(|d| d.status == uavtrack::SolveStatus::TimeLimit)).count(),
         "run": args.run,
         "run_seed": result.seed,
+        "planner_view": view(args.blind).name(),
+        "min_clearance_m": result.min_clearance(),
+        "min_separation_margin_m": result.min_separation_margin(),
         "mean_error_m": result.mean_error(),
         "final_error_m": result.final_error(),
         "mean_cov_trace": result.mean_cov_trace(),
