@@ -125,6 +125,23 @@ def test_montecarlo_matches_cli(cli_json, paper, tmp_path):
         assert math.isclose(float(np.mean(t["mean_error_m"][sel])), means[name], rel_tol=1e-12)
 
 
+def test_montecarlo_margins_match_cli(cli_json, tmp_path):
+    # The constraint columns: the CLI's values on `urban`, aware and blind;
+    # NaN where the CLI leaves the cell empty (no such constraint).
+    for blind in (False, True):
+        out_dir = tmp_path / f"mc-{blind}"
+        flags = ["--blind"] if blind else []
+        cli_json("montecarlo", "--preset", "urban", "--solver", "beam", "--runs", "3",
+                 "--steps", "6", "--out", str(out_dir), "--quiet", *flags)
+        t = uavtrack.montecarlo("urban", "beam", runs=3, steps=6, blind=blind, as_frame=False)
+        rows = read_csv(out_dir / "runs.csv")
+        for i, row in enumerate(rows):
+            for col in ("min_clearance_m", "min_separation_margin_m"):
+                assert float(row[col]) == t[col][i], col
+    t = uavtrack.montecarlo("paper", "local", runs=2, steps=3, as_frame=False)
+    assert np.isnan(t["min_clearance_m"]).all() and np.isnan(t["min_separation_margin_m"]).all()
+
+
 def test_threads_do_not_change_results(paper):
     a = uavtrack.montecarlo(paper, "multistart", starts=4, runs=4, steps=5, threads=1,
                             as_frame=False)

@@ -30,7 +30,9 @@ def assert_same_table(a, b):
         if col in TIMING_COLUMNS:
             assert len(a[col]) == len(b[col])
             continue
-        assert np.array_equal(np.asarray(a[col]), np.asarray(b[col])), col
+        x, y = np.asarray(a[col]), np.asarray(b[col])
+        # NaN: the scenario has no such constraint (an empty CSV cell).
+        assert np.array_equal(x, y, equal_nan=x.dtype.kind == "f"), col
 
 
 def test_montecarlo_on_dask_equals_in_process(client, paper):

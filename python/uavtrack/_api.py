@@ -71,6 +71,8 @@ RUN_COLUMNS: Tuple[str, ...] = (
     "mean_plan_time_s",
     "max_plan_time_s",
     "wall_time_s",
+    "min_clearance_m",
+    "min_separation_margin_m",
 )
 
 #: Columns that measure time: they differ from run to run of the same study;

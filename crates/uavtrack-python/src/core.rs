@@ -661,6 +661,11 @@ pub struct RunRow {
     pub max_plan_time_s: f64,
     /// Wall time of the run (s).
     pub wall_time_s: f64,
+    /// Smallest clearance to the no-fly discs (m); NaN without one (the
+    /// CLI's empty `min_clearance_m`).
+    pub min_clearance_m: f64,
+    /// Smallest separation margin (m); NaN without a separation.
+    pub min_separation_margin_m: f64,
 }
 
 /// The planner name of `opts` (as in the Monte Carlo table).
@@ -703,6 +708,8 @@ pub fn monte_carlo_runs(
                         mean_plan_time_s: s.mean_plan_time.as_secs_f64(),
                         max_plan_time_s: s.max_plan_time.as_secs_f64(),
                         wall_time_s: s.wall_time.as_secs_f64(),
+                        min_clearance_m: s.min_clearance.unwrap_or(f64::NAN),
+                        min_separation_margin_m: s.min_separation_margin.unwrap_or(f64::NAN),
                     })
                 },
             )

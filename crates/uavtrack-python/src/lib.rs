@@ -611,6 +611,11 @@ fn montecarlo_runs<'py>(
     d.set_item("mean_plan_time_s", col(|r| r.mean_plan_time_s)?)?;
     d.set_item("max_plan_time_s", col(|r| r.max_plan_time_s)?)?;
     d.set_item("wall_time_s", col(|r| r.wall_time_s)?)?;
+    d.set_item("min_clearance_m", col(|r| r.min_clearance_m)?)?;
+    d.set_item(
+        "min_separation_margin_m",
+        col(|r| r.min_separation_margin_m)?,
+    )?;
     Ok((name, d))
 }
 
