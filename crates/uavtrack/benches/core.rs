@@ -5,18 +5,9 @@ use std::hint::black_box;
 use std::time::Duration;
 use uavtrack::{NboObjective, Parametrization, Scenario};
 
-/// A fixed, non-trivial plan: gentle turns and speed changes.
-fn plan(n: usize) -> Vec<f64> {
-    (0..n)
-        .map(|i| {
-            if i % 2 == 0 {
-                0.5 * ((i as f64) * 0.7).sin()
-            } else {
-                0.04 * ((i as f64) * 0.3).cos()
-            }
-        })
-        .collect()
-}
+mod common;
+
+use common::plan;
 
 fn objective(c: &mut Criterion) {
     let mut group = c.benchmark_group("objective");

@@ -18,17 +18,10 @@ use uavtrack::search::ActionTree;
 use uavtrack::search::exact::{self, ExactSettings};
 use uavtrack::{NboObjective, Parametrization, Scenario};
 
-fn plan(n: usize) -> Vec<f64> {
-    (0..n)
-        .map(|i| {
-            if i % 2 == 0 {
-                0.5 * ((i as f64) * 0.7).sin()
-            } else {
-                0.04 * ((i as f64) * 0.3).cos()
-            }
-        })
-        .collect()
-}
+#[path = "../benches/common/mod.rs"]
+mod common;
+
+use common::plan;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
