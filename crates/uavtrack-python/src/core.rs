@@ -570,11 +570,7 @@ impl LoopOptions {
         Ok(SimSettings {
             steps: self.steps,
             warm_start: self.warm_start,
-            planner_view: if self.blind {
-                uavtrack::sim::PlannerView::Blind
-            } else {
-                uavtrack::sim::PlannerView::Aware
-            },
+            planner_view: uavtrack::sim::PlannerView::blind_if(self.blind),
         })
     }
 }

@@ -25,7 +25,7 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
 use uavtrack::sim::{
-    MonteCarloResult, MonteCarloSettings, RunSummary, SimSettings, monte_carlo_runs,
+    MonteCarloResult, MonteCarloSettings, PlannerView, RunSummary, SimSettings, monte_carlo_runs,
 };
 use uavtrack::{Planner, Scenario};
 use uavtrack_report::resume::{self, DirLock, Manifest, Mode, RunRecord};
@@ -109,7 +109,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         sim: SimSettings {
             steps,
             warm_start: !args.no_warm_start,
-            planner_view: super::simulate::view(args.blind),
+            planner_view: PlannerView::blind_if(args.blind),
         },
         seed,
         threads: 0,
@@ -196,7 +196,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             "runs": args.runs,
             "steps": args.steps,
             "seed": seed,
-            "planner_view": super::simulate::view(args.blind).name(),
+            "planner_view": PlannerView::blind_if(args.blind).name(),
             "time_limit_s": time_limit.map(|t| t.as_secs_f64()),
             "resumed_runs": resumed,
             "planners": rows,

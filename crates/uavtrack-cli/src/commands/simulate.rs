@@ -41,15 +41,6 @@ pub struct Args {
     pub json: bool,
 }
 
-/// The closed loop's view of the environment of `--blind`.
-pub fn view(blind: bool) -> PlannerView {
-    if blind {
-        PlannerView::Blind
-    } else {
-        PlannerView::Aware
-    }
-}
-
 /// Maps a report-layer error to the CLI's error chain (library errors keep
 /// their type, so bad input still exits with status 2).
 pub fn lift(e: ReportError) -> anyhow::Error {
@@ -69,7 +60,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let settings = SimSettings {
         steps,
         warm_start: !args.no_warm_start,
-        planner_view: view(args.blind),
+        planner_view: PlannerView::blind_if(args.blind),
     };
     let result = sim::simulate(
         &scenario.problem,
@@ -101,7 +92,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         "steps_time_limit": result.records.iter().filter(|r| r.decision.as_ref().is_some_and(|d| d.status == uavtrack::SolveStatus::TimeLimit)).count(),
         "run": args.run,
         "run_seed": result.seed,
-        "planner_view": view(args.blind).name(),
+        "planner_view": PlannerView::blind_if(args.blind).name(),
         "min_clearance_m": result.min_clearance(),
         "min_separation_margin_m": result.min_separation_margin(),
         "mean_error_m": result.mean_error(),

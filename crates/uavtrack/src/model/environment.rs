@@ -44,9 +44,10 @@ pub struct Environment {
     pub min_separation: f64,
 }
 
-/// Distance from `c` to the segment `[a, b]`.
+/// The point of the segment `[a, b]` nearest to `c`: its parameter
+/// `t ∈ [0, 1]` (`q = a + t (b − a)`) and the offset `q − c`.
 #[inline]
-pub fn segment_distance(a: Vector2<f64>, b: Vector2<f64>, c: Vector2<f64>) -> f64 {
+fn nearest_on_segment(a: Vector2<f64>, b: Vector2<f64>, c: Vector2<f64>) -> (f64, Vector2<f64>) {
     let ab = b - a;
     let len2 = ab.norm_squared();
     let t = if len2 > 0.0 {
@@ -54,7 +55,13 @@ pub fn segment_distance(a: Vector2<f64>, b: Vector2<f64>, c: Vector2<f64>) -> f6
     } else {
         0.0
     };
-    (a + ab * t - c).norm()
+    (t, a + ab * t - c)
+}
+
+/// Distance from `c` to the segment `[a, b]`.
+#[inline]
+pub fn segment_distance(a: Vector2<f64>, b: Vector2<f64>, c: Vector2<f64>) -> f64 {
+    nearest_on_segment(a, b, c).1.norm()
 }
 
 /// Distance `d` from `c` to the segment `[a, b]` and its gradient with
@@ -69,14 +76,7 @@ pub fn segment_distance_grad(
     b: Vector2<f64>,
     c: Vector2<f64>,
 ) -> (f64, Vector2<f64>) {
-    let ab = b - a;
-    let len2 = ab.norm_squared();
-    let t = if len2 > 0.0 {
-        ((c - a).dot(&ab) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    let qc = a + ab * t - c;
+    let (t, qc) = nearest_on_segment(a, b, c);
     let d = qc.norm();
     let grad = if d > 0.0 {
         qc * ((1.0 - t) / d)

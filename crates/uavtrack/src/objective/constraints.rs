@@ -197,16 +197,20 @@ impl PositionConstraints {
     }
 
     /// The multiplier update `λ_c ← max(0, λ_c + ρ ĝ_c)` at `states`;
-    /// returns `max_c ĝ_c` (m) (≤ 0: the tightened constraints hold).
-    pub fn update_multipliers(&self, states: &[UavState], pen: &mut Penalty) -> f64 {
-        let mut worst = f64::NEG_INFINITY;
+    /// returns `max_c ĝ_c` (m; ≤ 0: the tightened constraints hold) and the
+    /// ALM residual `max_c |Δλ_c| / ρ = max_c |max(ĝ_c, −λ_c/ρ)|` (m; 0
+    /// without constraints).
+    pub fn update_multipliers(&self, states: &[UavState], pen: &mut Penalty) -> (f64, f64) {
+        let (mut worst, mut residual) = (f64::NEG_INFINITY, 0.0f64);
         let (rho, margin) = (pen.rho, pen.margin);
         let lambda = &mut pen.lambda;
         self.for_each(states, |c, g, _, _| {
             let gh = g + margin;
             worst = worst.max(gh);
-            lambda[c] = (lambda[c] + rho * gh).max(0.0);
+            let new = (lambda[c] + rho * gh).max(0.0);
+            residual = residual.max((new - lambda[c]).abs() / rho);
+            lambda[c] = new;
         });
-        worst
+        (worst, residual)
     }
 }

@@ -243,9 +243,9 @@ impl NboObjective {
 
     /// The multiplier update of the penalty at the trajectories of the last
     /// evaluation ([`PositionConstraints::update_multipliers`]); returns
-    /// the largest tightened constraint value (m), or `None` without a
-    /// penalty.
-    pub fn update_multipliers(&mut self) -> Option<f64> {
+    /// the largest tightened constraint value and the residual (m), or
+    /// `None` without a penalty.
+    pub fn update_multipliers(&mut self) -> Option<(f64, f64)> {
         let pen = self.penalty.as_mut()?;
         Some(self.constraints.update_multipliers(&self.states, pen))
     }

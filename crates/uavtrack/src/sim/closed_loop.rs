@@ -68,6 +68,12 @@ pub enum PlannerView {
 }
 
 impl PlannerView {
+    /// [`PlannerView::Blind`] when `blind`, else [`PlannerView::Aware`]
+    /// (a front end's `--blind` / `blind=True`).
+    pub fn blind_if(blind: bool) -> Self {
+        if blind { Self::Blind } else { Self::Aware }
+    }
+
     /// `"aware"` or `"blind"`.
     pub fn name(self) -> &'static str {
         match self {

@@ -614,21 +614,10 @@ impl LocalSolver {
                 };
                 break;
             }
-            let (worst, residual) = match self.obj.penalty() {
-                Some(pen) => {
-                    let (rho, old) = (pen.rho, pen.lambda.clone());
-                    let worst = self.obj.update_multipliers().unwrap_or(f64::NEG_INFINITY);
-                    let pen = self.obj.penalty().expect("set above");
-                    let residual = pen
-                        .lambda
-                        .iter()
-                        .zip(&old)
-                        .map(|(n, o)| (n - o).abs() / rho)
-                        .fold(0.0, f64::max);
-                    (worst, residual)
-                }
-                None => (f64::NEG_INFINITY, 0.0),
-            };
+            let (worst, residual) = self
+                .obj
+                .update_multipliers()
+                .unwrap_or((f64::NEG_INFINITY, 0.0));
             let exact_stage = stage == stages;
             // On the exact visibility with the multipliers settled the solve
             // ends, with the run's own status: a run that could not converge
