@@ -132,6 +132,34 @@ pub struct NboObjective {
 /// information `v R⁻¹` is then negligible against any prior).
 const MIN_VISIBILITY: f64 = 1e-12;
 
+/// The sensor term ([`Fusion::term`]) of UAV `u` at `pos` for a target at
+/// `tp`: with `SMOOTH` the smoothed one of sharpness `beta` (module docs),
+/// writing the visibility `v` and `∂v/∂pos` into `vis[idx]` for the
+/// adjoint; else the exact one, with the line-of-sight test when
+/// `OCCLUSION` (`vis` untouched).
+#[inline(always)]
+fn sensor_term<const OCCLUSION: bool, const SMOOTH: bool>(
+    physics: &Physics,
+    fusion: Fusion,
+    u: &Uav,
+    (pos, tp): (Vector2<f64>, Vector2<f64>),
+    beta: f64,
+    vis: &mut [(f64, Vector2<f64>)],
+    idx: usize,
+) -> Option<Sym2> {
+    if SMOOTH {
+        let (r, v, dv) = physics.observe_smoothed(&u.sensor, u.altitude, pos, tp, beta);
+        vis[idx] = (v, dv);
+        (v >= MIN_VISIBILITY).then(|| fusion.weighted_term(r, v))
+    } else {
+        fusion.term(if OCCLUSION {
+            physics.observe(&u.sensor, u.altitude, pos, tp)
+        } else {
+            Some(physics.noise(&u.sensor, u.altitude, pos, tp))
+        })
+    }
+}
+
 impl NboObjective {
     /// Objective of `problem`; allocates the workspace once.
     pub fn new(problem: &Problem) -> Self {
@@ -426,19 +454,15 @@ impl NboObjective {
                     let fusion = Fusion::SINGLE;
                     let (u, s) = (&self.uavs[0], &self.states[k + 1]);
                     let pos = Vector2::new(s.x, s.y);
-                    let term = if SMOOTH {
-                        let (r, v, dv) = self
-                            .physics
-                            .observe_smoothed(&u.sensor, u.altitude, pos, tp, beta);
-                        self.vis[base] = (v, dv);
-                        (v >= MIN_VISIBILITY).then(|| fusion.weighted_term(r, v))
-                    } else {
-                        fusion.term(if OCCLUSION {
-                            self.physics.observe(&u.sensor, u.altitude, pos, tp)
-                        } else {
-                            Some(self.physics.noise(&u.sensor, u.altitude, pos, tp))
-                        })
-                    };
+                    let term = sensor_term::<OCCLUSION, SMOOTH>(
+                        &self.physics,
+                        fusion,
+                        u,
+                        (pos, tp),
+                        beta,
+                        &mut self.vis,
+                        base,
+                    );
                     if adjoint {
                         self.offsets[base] = tp - pos;
                         self.terms[base] = term;
@@ -455,18 +479,15 @@ impl NboObjective {
                     fusion.r_eff(self.uavs.iter().enumerate().map(|(j, u)| {
                         let s = &states[j * (h + 1) + k + 1];
                         let pos = Vector2::new(s.x, s.y);
-                        let term = if SMOOTH {
-                            let (r, v, dv) =
-                                physics.observe_smoothed(&u.sensor, u.altitude, pos, tp, beta);
-                            vis[base + j] = (v, dv);
-                            (v >= MIN_VISIBILITY).then(|| fusion.weighted_term(r, v))
-                        } else {
-                            fusion.term(if OCCLUSION {
-                                physics.observe(&u.sensor, u.altitude, pos, tp)
-                            } else {
-                                Some(physics.noise(&u.sensor, u.altitude, pos, tp))
-                            })
-                        };
+                        let term = sensor_term::<OCCLUSION, SMOOTH>(
+                            physics,
+                            fusion,
+                            u,
+                            (pos, tp),
+                            beta,
+                            vis,
+                            base + j,
+                        );
                         offsets[base + j] = tp - pos;
                         terms[base + j] = term;
                         term
