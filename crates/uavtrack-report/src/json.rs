@@ -110,6 +110,7 @@ pub fn stats_json(stats: &SolverStats) -> Map<String, Value> {
             m.insert("nodes_expanded".into(), json!(st.nodes_expanded));
             m.insert("nodes_created".into(), json!(st.nodes_created));
             m.insert("nodes_pruned".into(), json!(st.nodes_pruned));
+            m.insert("nodes_discarded".into(), json!(st.nodes_discarded));
             m.insert("max_open".into(), json!(st.max_open));
             m.insert("max_depth".into(), json!(st.max_depth));
             m.insert("local_solves".into(), json!(st.local_solves));

@@ -87,10 +87,10 @@ pub struct Disc {
 }
 
 #[derive(Debug, Clone)]
-struct TargetData {
-    q: Sym4,
-    p0: Sym4,
-    positions: Vec<Vector2<f64>>,
+pub(super) struct TargetData {
+    pub(super) q: Sym4,
+    pub(super) p0: Sym4,
+    pub(super) positions: Vec<Vector2<f64>>,
 }
 
 /// A deliberately wrong bound component, for the tests that check that the
@@ -112,19 +112,23 @@ pub struct BoxBound {
     dt: f64,
     g: f64,
     kind: ObjectiveKind,
-    uavs: Vec<Uav>,
-    targets: Vec<TargetData>,
+    pub(super) uavs: Vec<Uav>,
+    pub(super) targets: Vec<TargetData>,
     fault: Option<Fault>,
     // --- workspace ---
-    discs: Vec<Disc>,
+    pub(super) discs: Vec<Disc>,
     sectors: Vec<Sector>,
     geos: Vec<Geo>,
     info: Vec<[f64; 3]>,
+    /// The lower posteriors `P̲_k` of the last bound, at `[(k − 1) n_t + i]`,
+    /// and whether each is valid (a step that fell back to 0 is not).
+    pub(super) posts: Vec<Sym4>,
+    pub(super) post_ok: Vec<bool>,
 }
 
 /// The shapes `t` of the information bound tried at every step (0: the
 /// isotropic `max(a⁺, b⁺) I`); see [`Geo::matrix`].
-const SHAPES: [f64; 5] = [1.0, 0.3, 0.1, 0.03, 0.0];
+pub(super) const SHAPES: [f64; 5] = [1.0, 0.3, 0.1, 0.03, 0.0];
 
 /// What the information bound of one (UAV, target, step) needs: the
 /// largest eigenvalues `a⁺` (across the line of sight) and `b⁺` (along
@@ -239,6 +243,8 @@ impl BoxBound {
             sectors: vec![Sector::default(); nu * h],
             geos: vec![Geo::default(); nu * nt * h],
             info: vec![[0.0; 3]; nt * h],
+            posts: vec![Sym4::default(); nt * h],
+            post_ok: vec![false; nt * h],
         }
     }
 
@@ -390,6 +396,19 @@ impl BoxBound {
         }
     }
 
+    /// The upper bound `U ⪰ R⁻¹` (packed, margin included) of UAV `j`,
+    /// target `i`, step `k + 1` over the box of the last bound, of the shape
+    /// `t` (see [`Geo::matrix`]).
+    pub(super) fn upper_information(&self, k: usize, i: usize, j: usize, t: f64) -> [f64; 3] {
+        let nu = self.uavs.len();
+        let nt = self.targets.len();
+        let mut m = self.geos[(k * nt + i) * nu + j].matrix(t);
+        let tr = m[0] + m[2];
+        m[0] += INFO_MARGIN * tr;
+        m[2] += INFO_MARGIN * tr;
+        m
+    }
+
     fn recursion(&mut self, floor: Option<&[f64]>, terms: &mut [f64]) -> f64 {
         let (h, nt) = (self.h, self.targets.len());
         let scale = match self.fault {
@@ -415,7 +434,7 @@ impl BoxBound {
                         for x in &mut w {
                             *x *= scale;
                         }
-                        if let Some(next) = safe_step(&p, &w, self.dt, &t.q) {
+                        if let Some(next) = rounded_step(&p, Some(&w), self.dt, &t.q, false) {
                             let c = next.cost(self.kind);
                             if c.is_finite() && (best.is_none() || c > val) {
                                 best = Some(next);
@@ -431,6 +450,8 @@ impl BoxBound {
                         val = 0.0;
                     }
                 }
+                self.posts[idx] = p;
+                self.post_ok[idx] = ok;
                 let val = if val.is_finite() { val.max(0.0) } else { 0.0 };
                 terms[idx] = match floor {
                     Some(f) => val.max(f[idx]),
@@ -532,9 +553,19 @@ fn disc_geo(sensor: &SensorParams, h2: f64, v: Vector2<f64>, r: f64) -> Geo {
     }
 }
 
-/// One Kalman step `P̲' = Φ(P̲, W) − δ I` (module docs), or `None` when the
-/// prior is not positive definite or a value is non-finite.
-fn safe_step(p: &Sym4, w: &[f64; 3], dt: f64, q: &Sym4) -> Option<Sym4> {
+/// One Kalman step `P̲' = Φ(P̲, W) − δ I` (module docs), or, with `upward`,
+/// `P̄' = Φ(P̄, W) + δ I` with `R` made larger than `W⁻¹` (a step of an
+/// upper bound, for a `W` below the information); `None` for `W` is the
+/// prediction alone. `None` when the prior is not positive definite or a
+/// value is non-finite (and, upwards, when `W` is too ill-conditioned to be
+/// inverted safely: the caller then has no bound).
+pub(super) fn rounded_step(
+    p: &Sym4,
+    w: Option<&[f64; 3]>,
+    dt: f64,
+    q: &Sym4,
+    upward: bool,
+) -> Option<Sym4> {
     let pp = p.predict(dt, q);
     let m = [pp.0[0], pp.0[4], pp.0[7], pp.0[9]]
         .iter()
@@ -542,20 +573,32 @@ fn safe_step(p: &Sym4, w: &[f64; 3], dt: f64, q: &Sym4) -> Option<Sym4> {
     if !(pp.0[0] > 0.0 && pp.0[4] > 0.0 && pp.0[7] > 0.0 && pp.0[9] > 0.0 && m.is_finite()) {
         return None;
     }
-    // R = W⁻¹, made smaller than the exact inverse.
+    let sign = if upward { 1.0 } else { -1.0 };
+    let Some(w) = w else {
+        let delta = EPS * m * (256.0 + 16.0 * (1.0 + dt) * (1.0 + dt));
+        let mut post = pp;
+        for d in [0, 4, 7, 9] {
+            post.0[d] += sign * delta;
+        }
+        return post.0.iter().all(|x| x.is_finite()).then_some(post);
+    };
+    // R = W⁻¹, made smaller (downward) or larger (upward) than the exact
+    // inverse.
     let tr = w[0] + w[2];
     let det = w[0] * w[2] - w[1] * w[1];
     if !(tr > 0.0 && det > 0.0 && tr.is_finite()) {
         return None;
     }
     let kappa = tr * tr / det;
-    let shrink = 1.0 - 64.0 * EPS * kappa * kappa;
-    let r = if shrink > 0.5 && shrink.is_finite() {
-        let inv = shrink / det;
+    let factor = 1.0 + sign * 64.0 * EPS * kappa * kappa;
+    let r = if factor > 0.5 && factor < 1.5 && factor.is_finite() {
+        let inv = factor / det;
         [w[2] * inv, -w[1] * inv, w[0] * inv]
-    } else {
+    } else if !upward {
         let s = 1.0 / (tr * (1.0 + 1e-12));
         [s, 0.0, s]
+    } else {
+        return None;
     };
     let s00 = pp.0[0] + r[0];
     let s11 = pp.0[4] + r[2];
@@ -568,7 +611,7 @@ fn safe_step(p: &Sym4, w: &[f64; 3], dt: f64, q: &Sym4) -> Option<Sym4> {
     let delta = EPS * m * (256.0 + 16.0 * (1.0 + dt) * (1.0 + dt) + 128.0 * ks * ks);
     let mut post = pp.update(Some(r));
     for d in [0, 4, 7, 9] {
-        post.0[d] -= delta;
+        post.0[d] += sign * delta;
     }
     if post.0.iter().all(|x| x.is_finite()) && delta.is_finite() {
         Some(post)

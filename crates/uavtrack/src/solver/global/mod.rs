@@ -40,12 +40,15 @@
 //! otherwise stops with [`GlobalStatus::NodeLimit`], returning its bound.
 
 pub mod bound;
+mod interval;
 mod node;
 pub mod planner;
+pub mod slope;
 
 pub use bound::{BoxBound, Disc, info_bound};
 pub use node::Branching;
 pub use planner::GlobalPlanner;
+pub use slope::SlopeBound;
 
 use crate::error::{InputError, Result};
 use crate::objective::{NboObjective, Parametrization};
@@ -93,6 +96,9 @@ pub struct GlobalSettings {
     /// A local solve from the centre of every `local_every`-th expanded
     /// box (0: never). Default `512`.
     pub local_every: u64,
+    /// Also bound every box not pruned by the first-order bound with the
+    /// mean-value form ([`slope`]) and keep the larger. Default `true`.
+    pub mean_value: bool,
     /// Settings of every local solve. Default [`LocalSettings::default`].
     pub local: LocalSettings,
 }
@@ -112,6 +118,7 @@ impl Default for GlobalSettings {
             seed: 1,
             discrete_beam: 0,
             local_every: 512,
+            mean_value: true,
             local: LocalSettings::default(),
         }
     }
@@ -210,6 +217,9 @@ pub struct GlobalStats {
     /// Children pruned (bound at or above the incumbent, or within the gap
     /// target of it).
     pub nodes_pruned: u64,
+    /// Children dropped by the monotonicity test (no global minimiser in
+    /// them, [`slope`]).
+    pub nodes_discarded: u64,
     /// Largest number of open boxes.
     pub max_open: u64,
     /// Deepest box.
@@ -260,6 +270,7 @@ pub fn relative_gap(ub: f64, lb: f64) -> f64 {
 /// Per-thread workspace.
 struct Worker {
     bound: BoxBound,
+    slope: SlopeBound,
     obj: NboObjective,
     local: Option<LocalSolver>,
     problem: Problem,
@@ -272,6 +283,7 @@ impl Worker {
     fn new(problem: &Problem, local: &LocalSettings) -> Self {
         Self {
             bound: BoxBound::new(problem),
+            slope: SlopeBound::new(problem),
             obj: NboObjective::new(problem),
             local: None,
             problem: problem.clone(),
@@ -288,10 +300,12 @@ enum Expansion {
     Unexpanded(Node),
     /// The box is below the resolution of the bound: its bound is final.
     Leaf(f64),
-    /// Children `(lb, data)` and candidate incumbents `(J, x)` below the
-    /// batch's incumbent.
+    /// Children `(lb, data, hint)` and candidate incumbents `(J, x)` below
+    /// the batch's incumbent; `discarded` children the monotonicity test
+    /// removed.
     Split {
-        children: Vec<(f64, Box<[f64]>)>,
+        children: Vec<(f64, Box<[f64]>, u32)>,
+        discarded: u64,
         candidates: Vec<(f64, Vec<f64>)>,
         local: bool,
     },
@@ -306,6 +320,9 @@ struct Ctx<'a> {
     settings: &'a GlobalSettings,
     deadline: Option<Instant>,
     ub: f64,
+    /// The control box.
+    blo: &'a [f64],
+    bhi: &'a [f64],
 }
 
 /// Radius contribution (m) below which a variable is not split.
@@ -324,40 +341,67 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
     }
     let parts = ctx.settings.children;
     let mut candidates = Vec::new();
-    let var = match ctx.settings.branching {
-        node::Branching::Widest => best,
-        node::Branching::Earliest => {
-            let top = w.scores[best];
-            let mut pick = best;
-            for k in 0..ctx.h {
-                let (mut bi, mut bs) = (usize::MAX, 0.0);
-                for j in 0..dim / (2 * ctx.h) {
-                    for v in 0..2 {
-                        let i = (j * ctx.h + k) * 2 + v;
-                        if w.scores[i] > bs {
-                            (bi, bs) = (i, w.scores[i]);
+    let hinted = (node.hint as usize) < dim && hi[node.hint as usize] > lo[node.hint as usize];
+    let var = if hinted {
+        node.hint as usize
+    } else {
+        match ctx.settings.branching {
+            node::Branching::Widest => best,
+            node::Branching::Earliest => {
+                let top = w.scores[best];
+                let mut pick = best;
+                for k in 0..ctx.h {
+                    let (mut bi, mut bs) = (usize::MAX, 0.0);
+                    for j in 0..dim / (2 * ctx.h) {
+                        for v in 0..2 {
+                            let i = (j * ctx.h + k) * 2 + v;
+                            if w.scores[i] > bs {
+                                (bi, bs) = (i, w.scores[i]);
+                            }
                         }
                     }
+                    if bi != usize::MAX && bs >= 0.1 * top {
+                        pick = bi;
+                        break;
+                    }
                 }
-                if bi != usize::MAX && bs >= 0.1 * top {
-                    pick = bi;
-                    break;
-                }
+                pick
             }
-            pick
         }
     };
     let mut children = Vec::with_capacity(parts);
+    let mut discarded = 0u64;
+    let threshold = ctx.ub - ctx.settings.gap * ctx.ub.abs();
     for p in 0..parts {
-        let (clo, chi) = split(lo, hi, var, p, parts);
+        let (mut clo, mut chi) = split(lo, hi, var, p, parts);
         let mut data = vec![0.0; node.data.len()].into_boxed_slice();
-        let lb = {
-            let (a, rest) = data.split_at_mut(dim);
-            let (b, t) = rest.split_at_mut(dim);
-            a.copy_from_slice(&clo);
-            b.copy_from_slice(&chi);
-            w.bound.bound(&clo, &chi, Some(terms), t)
-        };
+        // The parent's bound holds for every sub-box.
+        let mut lb = w
+            .bound
+            .bound(&clo, &chi, Some(terms), &mut data[2 * dim..])
+            .max(node.lb);
+        let mut hint = u32::MAX;
+        if ctx.settings.mean_value && lb < threshold {
+            match mean_value(ctx, w, &mut clo, &mut chi, terms, &mut data[2 * dim..], lb) {
+                MeanValue::Discard => {
+                    discarded += 1;
+                    continue;
+                }
+                MeanValue::Bound {
+                    lb: m,
+                    hint: h,
+                    binding,
+                } => {
+                    lb = lb.max(m);
+                    if binding {
+                        hint = h;
+                    }
+                }
+                MeanValue::None { lb: m } => lb = lb.max(m),
+            }
+        }
+        data[..dim].copy_from_slice(&clo);
+        data[dim..2 * dim].copy_from_slice(&chi);
         // The child's centre as a candidate incumbent.
         for ((x, l), u) in w.x.iter_mut().zip(&clo).zip(&chi) {
             *x = 0.5 * (l + u);
@@ -366,7 +410,7 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
         if j.is_finite() && j < ctx.ub {
             candidates.push((j, w.x.clone()));
         }
-        children.push((lb, data));
+        children.push((lb, data, hint));
     }
     let every = ctx.settings.local_every;
     let local = every > 0 && index % every == 0 && index > 0;
@@ -385,8 +429,102 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
     }
     Expansion::Split {
         children,
+        discarded,
         candidates,
         local,
+    }
+}
+
+/// What the gradient enclosure of a box says.
+enum MeanValue {
+    /// `J` is strictly monotone in a variable towards a face inside the
+    /// control box: no global minimiser lies in the box.
+    Discard,
+    /// The mean-value bound (after any shrinking), the variable of the
+    /// largest smear to split next, and whether the mean-value bound is
+    /// above the first-order one.
+    Bound { lb: f64, hint: u32, binding: bool },
+    /// No finite enclosure; `lb` is the first-order bound (of the box as
+    /// shrunk, if it was).
+    None { lb: f64 },
+}
+
+/// The monotonicity test, the mean-value bound and the smear branching
+/// hint for the child box `[lo, hi]` (whose first-order bound and terms
+/// `t` were just computed; `floor` the parent's terms).
+///
+/// **Monotonicity** (the classical test of interval global optimisation):
+/// where `∂J/∂x_i > 0` over the whole box and its lower face `x_i = ℓ_i`
+/// lies inside the control box, every point of the box has a neighbour
+/// with smaller `J` in the control box, so no global minimiser is in the
+/// box and it is dropped; where the face is on the control box's
+/// boundary, the box shrinks to it (and likewise for `∂J/∂x_i < 0`). A
+/// global minimiser therefore always stays in some open or pruned box,
+/// and the proven bound remains one.
+///
+/// **Smear** (branching): the next split is along the variable with the
+/// largest `(υ_i − ℓ_i) max |G_i|`, the term that dominates the mean-value
+/// bound's error.
+fn mean_value(
+    ctx: &Ctx<'_>,
+    w: &mut Worker,
+    lo: &mut [f64],
+    hi: &mut [f64],
+    floor: &[f64],
+    t: &mut [f64],
+    first: f64,
+) -> MeanValue {
+    let mut lb = f64::NEG_INFINITY;
+    for round in 0..2 {
+        let Some(g) = w.slope.gradient(&w.bound, lo, hi) else {
+            return MeanValue::None { lb };
+        };
+        let mut shrunk = false;
+        for (i, gi) in g.iter().enumerate() {
+            if hi[i] <= lo[i] {
+                continue;
+            }
+            if gi.lo > 0.0 {
+                if lo[i] > ctx.blo[i] {
+                    return MeanValue::Discard;
+                }
+                hi[i] = lo[i];
+                shrunk = true;
+            } else if gi.hi < 0.0 {
+                if hi[i] < ctx.bhi[i] {
+                    return MeanValue::Discard;
+                }
+                lo[i] = hi[i];
+                shrunk = true;
+            }
+        }
+        if shrunk {
+            // The shrunken box's own bounds (the gradient above still
+            // encloses it: it is a sub-box).
+            lb = w.bound.bound(lo, hi, Some(floor), t);
+            if round == 0 {
+                continue;
+            }
+        }
+        break;
+    }
+    let g = w.slope.last_gradient();
+    let mut hint = u32::MAX;
+    let mut best = 0.0;
+    for (i, gi) in g.iter().enumerate() {
+        let s = (hi[i] - lo[i]) * gi.lo.abs().max(gi.hi.abs());
+        if s > best {
+            best = s;
+            hint = i as u32;
+        }
+    }
+    match w.slope.mean_value(lo, hi) {
+        Some(m) => MeanValue::Bound {
+            lb: m.max(lb),
+            hint,
+            binding: m > lb.max(first),
+        },
+        None => MeanValue::None { lb },
     }
 }
 
@@ -606,6 +744,7 @@ pub fn solve(
         lb: root_lb,
         id: 0,
         depth: 0,
+        hint: u32::MAX,
         data,
     });
     let mut next_id = 1u64;
@@ -693,6 +832,8 @@ pub fn solve(
             settings,
             deadline,
             ub,
+            blo: &blo,
+            bhi: &bhi,
         };
         let depths: Vec<u32> = batch.iter().map(|n| n.depth).collect();
         let results: Vec<Expansion> = if workers.len() == 1 {
@@ -736,10 +877,12 @@ pub fn solve(
                 }
                 Expansion::Split {
                     children,
+                    discarded,
                     candidates,
                     local,
                 } => {
                     stats.nodes_expanded += 1;
+                    stats.nodes_discarded += discarded;
                     stats.local_solves += local as u64;
                     for (j, x) in candidates {
                         if offer(j, &x, &mut ub, &mut xbest) {
@@ -747,7 +890,7 @@ pub fn solve(
                         }
                     }
                     let threshold = ub - gap * ub.abs();
-                    for (lb, data) in children {
+                    for (lb, data, hint) in children {
                         stats.nodes_created += 1;
                         if lb >= threshold {
                             // Within the gap target of the incumbent: its
@@ -763,6 +906,7 @@ pub fn solve(
                             lb,
                             id: next_id,
                             depth: depth + 1,
+                            hint,
                             data,
                         });
                         next_id += 1;

@@ -16,6 +16,9 @@ pub(crate) struct Node {
     pub id: u64,
     /// Depth in the search tree (root 0).
     pub depth: u32,
+    /// The variable to split next, chosen when the box was bounded
+    /// (`u32::MAX`: the [`Branching`] rule decides).
+    pub hint: u32,
     /// `[lo (dim), hi (dim), terms (H n_t)]`.
     pub data: Box<[f64]>,
 }

@@ -575,3 +575,117 @@ fn discrete_beam_incumbent_is_a_plan_of_the_problem_and_never_worse_than_its_lea
             .is_none()
     );
 }
+
+// ------------------------------------------------------ mean-value bound
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(128))]
+
+    /// The gradient enclosure of a random box contains the gradient of `J`
+    /// at every sampled plan in it.
+    #[test]
+    fn gradient_enclosure_contains_sampled_gradients(
+        seed in 0u64..10_000, team in any::<bool>(), h in 1usize..9, frac in 0.0..0.3f64,
+    ) {
+        let p = preset(if team { "team" } else { "paper" }, h);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let (lo, hi) = random_box(&p, &mut rng, frac);
+        let mut bb = BoxBound::new(&p);
+        let mut terms = vec![0.0; bb.n_terms()];
+        bb.bound(&lo, &hi, None, &mut terms);
+        let mut sb = SlopeBound::new(&p);
+        let Some(g) = sb.gradient(&bb, &lo, &hi).map(<[_]>::to_vec) else {
+            return Ok(());
+        };
+        let mut obj = NboObjective::new(&p);
+        let mut grad = vec![0.0; p.dim()];
+        for s in 0..20 {
+            let x = sample_in(&lo, &hi, &mut rng, s % 4 == 0);
+            obj.value_and_gradient(&x, Parametrization::Controls, &mut grad);
+            for (i, (gi, e)) in grad.iter().zip(&g).enumerate() {
+                let tol = 1e-9 * (1.0 + gi.abs());
+                prop_assert!(e.lo - tol <= *gi && *gi <= e.hi + tol,
+                    "var {i}: {gi} not in [{}, {}]", e.lo, e.hi);
+            }
+        }
+    }
+
+    /// The mean-value bound of a random box is at most `J` of every sampled
+    /// plan in it.
+    #[test]
+    fn mean_value_bound_below_sampled_objective(
+        seed in 0u64..10_000, team in any::<bool>(), h in 1usize..9, frac in 0.0..0.3f64,
+    ) {
+        let p = preset(if team { "team" } else { "paper" }, h);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let (lo, hi) = random_box(&p, &mut rng, frac);
+        let mut bb = BoxBound::new(&p);
+        let mut terms = vec![0.0; bb.n_terms()];
+        bb.bound(&lo, &hi, None, &mut terms);
+        let mut sb = SlopeBound::new(&p);
+        let Some(lb) = sb.bound(&bb, &lo, &hi) else {
+            return Ok(());
+        };
+        let mut obj = NboObjective::new(&p);
+        for s in 0..40 {
+            let x = sample_in(&lo, &hi, &mut rng, s % 4 == 0);
+            let j = obj.value(&x, Parametrization::Controls);
+            prop_assert!(lb <= j, "bound {lb} > J {j}");
+        }
+    }
+}
+
+/// A gradient enclosure shrunk to its midpoint (too narrow) makes the
+/// mean-value bound exceed `J` somewhere: the sampled check above can fail.
+#[test]
+fn wrong_gradient_enclosure_is_detected() {
+    let p = preset("paper", 5);
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mut obj = NboObjective::new(&p);
+    let mut bb = BoxBound::new(&p);
+    let mut terms = vec![0.0; bb.n_terms()];
+    let mut sb = SlopeBound::new(&p).with_fault(0.0);
+    let mut caught = false;
+    for _ in 0..200 {
+        let (lo, hi) = random_box(&p, &mut rng, 0.2);
+        bb.bound(&lo, &hi, None, &mut terms);
+        let Some(lb) = sb.bound(&bb, &lo, &hi) else {
+            continue;
+        };
+        for _ in 0..20 {
+            let x = sample_in(&lo, &hi, &mut rng, false);
+            if obj.value(&x, Parametrization::Controls) < lb {
+                caught = true;
+            }
+        }
+    }
+    assert!(caught, "a too-narrow gradient enclosure went unnoticed");
+}
+
+/// The mean-value form and the monotonicity test change the search, not
+/// its answer: with and without them the certified bounds agree with the
+/// incumbent within the gap, and the mean-value search needs fewer boxes.
+#[test]
+fn mean_value_search_certifies_with_fewer_boxes() {
+    let p = preset("paper", 3);
+    let with = solve(&p, &tight(1e-4), None, None).expect("solve");
+    let without = solve(
+        &p,
+        &GlobalSettings {
+            mean_value: false,
+            ..tight(1e-4)
+        },
+        None,
+        None,
+    )
+    .expect("solve");
+    assert_eq!(with.status, GlobalStatus::Optimal);
+    assert_eq!(without.status, GlobalStatus::Optimal);
+    assert!(with.lower_bound <= without.objective && without.lower_bound <= with.objective);
+    assert!(
+        with.stats.nodes_expanded < without.stats.nodes_expanded,
+        "{} vs {}",
+        with.stats.nodes_expanded,
+        without.stats.nodes_expanded
+    );
+}
