@@ -304,3 +304,60 @@ fn plan_output_follows_the_contract_and_evaluates_back() {
         "plan says {a}, evaluate says {b}"
     );
 }
+
+/// `--solver global` reports a certificate: the proven bound, the gap it
+/// reached, the node statistics (boxes dropped by the monotonicity test
+/// among them) and the bound history; its plan evaluates back to its J.
+#[test]
+fn global_solver_reports_its_certificate() {
+    let v = json(&run(&[
+        "--threads",
+        "1",
+        "plan",
+        "--horizon",
+        "3",
+        "--solver",
+        "global",
+        "--gap",
+        "1e-6",
+        "--json",
+    ]));
+    assert_eq!(v["solver"], "global");
+    assert_eq!(v["global_status"], "optimal");
+    let (j, lb, gap) = (
+        v["objective"].as_f64().unwrap(),
+        v["lower_bound"].as_f64().unwrap(),
+        v["gap"].as_f64().unwrap(),
+    );
+    assert!(lb <= j && gap <= 1e-6, "J {j}, bound {lb}, gap {gap}");
+    assert!(((j - lb) / j - gap).abs() < 1e-12);
+    for key in [
+        "nodes_expanded",
+        "nodes_pruned",
+        "nodes_discarded",
+        "max_open",
+    ] {
+        assert!(v[key].as_u64().is_some(), "{key} missing");
+    }
+    assert!(!v["bound_history"].as_array().unwrap().is_empty());
+    let dir = scratch("global");
+    let p = dir.join("plan.json");
+    std::fs::write(
+        &p,
+        serde_json::to_string(&serde_json::json!({"controls": v["controls"]})).unwrap(),
+    )
+    .unwrap();
+    let e = json(&run(&[
+        "evaluate",
+        "--horizon",
+        "3",
+        "--plan",
+        p.to_str().unwrap(),
+        "--json",
+    ]));
+    let b = e["objective"].as_f64().unwrap();
+    assert!(
+        ((j - b) / b).abs() < 1e-12,
+        "plan says {j}, evaluate says {b}"
+    );
+}

@@ -1,5 +1,7 @@
-//! Global solver benchmarks: one box bound (the kernel of the search) and
-//! whole certified solves on `paper` at small horizons. The long runs of
+//! Global solver benchmarks: one box bound (the kernel of the search: the
+//! first-order bound, and the mean-value bound with its gradient
+//! enclosure) and whole certified solves on `paper` at small horizons,
+//! with and without the mean-value bound. The long runs of
 //! BENCHMARKS.md ("Certified global optimum") are measured with
 //! `cargo run --release -p uavtrack --example global_sweep`.
 
@@ -7,7 +9,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 use std::time::Duration;
 use uavtrack::Scenario;
-use uavtrack::solver::global::{BoxBound, GlobalSettings, solve};
+use uavtrack::solver::global::{BoxBound, GlobalSettings, SlopeBound, solve};
 
 fn bound(c: &mut Criterion) {
     let mut group = c.benchmark_group("global-bound");
@@ -37,6 +39,13 @@ fn bound(c: &mut Criterion) {
         group.bench_function(format!("{name}/H{h}"), |b| {
             b.iter(|| bb.bound(black_box(&lo2), black_box(&hi2), None, &mut terms))
         });
+        // The mean-value bound of the same box (after its first-order bound,
+        // whose discs and covariances it uses).
+        let mut sb = SlopeBound::new(&p);
+        bb.bound(&lo2, &hi2, None, &mut terms);
+        group.bench_function(format!("{name}/H{h}/mean-value"), |b| {
+            b.iter(|| sb.bound(&bb, black_box(&lo2), black_box(&hi2)))
+        });
     }
     group.finish();
 }
@@ -47,7 +56,13 @@ fn certify(c: &mut Criterion) {
         .sample_size(10)
         .measurement_time(Duration::from_secs(5))
         .warm_up_time(Duration::from_secs(1));
-    for (h, gap) in [(3, 1e-6), (4, 1e-4)] {
+    for (h, gap, mean_value) in [
+        (3, 1e-6, true),
+        (3, 1e-6, false),
+        (4, 1e-4, true),
+        (4, 1e-4, false),
+        (4, 1e-6, true),
+    ] {
         let p = Scenario::preset("paper")
             .unwrap()
             .with_horizon(h)
@@ -56,9 +71,11 @@ fn certify(c: &mut Criterion) {
         let s = GlobalSettings {
             gap,
             threads: 1,
+            mean_value,
             ..Default::default()
         };
-        group.bench_function(format!("paper/H{h}/gap{gap:e}"), |b| {
+        let tag = if mean_value { "" } else { "/first-order" };
+        group.bench_function(format!("paper/H{h}/gap{gap:e}{tag}"), |b| {
             b.iter(|| solve(black_box(&p), &s, None, None).unwrap())
         });
     }

@@ -184,6 +184,76 @@ impl Iv {
     }
 }
 
+/// `a + b` rounded to nearest and the sign of its rounding error (TwoSum,
+/// exact for finite values without overflow).
+#[inline]
+fn two_sum(a: f64, b: f64) -> (f64, f64) {
+    let s = a + b;
+    let bb = s - a;
+    (s, (a - (s - bb)) + (b - bb))
+}
+
+/// `a · b` rounded to nearest and its rounding error (Dekker's TwoProduct
+/// with Veltkamp's splitting; exact for finite values far from overflow and
+/// underflow).
+#[inline]
+fn two_product(a: f64, b: f64) -> (f64, f64) {
+    let split = |x: f64| {
+        let c = 134_217_729.0 * x;
+        let h = c - (c - x);
+        (h, x - h)
+    };
+    let p = a * b;
+    let (ah, al) = split(a);
+    let (bh, bl) = split(b);
+    (p, ((ah * bh - p) + ah * bl + al * bh) + al * bl)
+}
+
+/// Rounds a result with known error `e` (exact value `x + e`) down.
+#[inline]
+fn lower(x: f64, e: f64) -> f64 {
+    if e < 0.0 || !e.is_finite() {
+        down(x)
+    } else {
+        x
+    }
+}
+
+/// Rounds a result with known error `e` up.
+#[inline]
+fn upper(x: f64, e: f64) -> f64 {
+    if e > 0.0 || !e.is_finite() { up(x) } else { x }
+}
+
+impl Iv {
+    /// `self + y` without widening where the sum is exact (error-free
+    /// transformations; for the few places where one ulp matters: the
+    /// speed `V + a T` meeting its limit exactly).
+    pub fn add_tight(self, y: Iv) -> Iv {
+        let (l, el) = two_sum(self.lo, y.lo);
+        let (h, eh) = two_sum(self.hi, y.hi);
+        Iv::new(lower(l, el), upper(h, eh))
+    }
+
+    /// `self · c` for a constant `c ≥ 0`, without widening where the
+    /// product is exact.
+    pub fn mul_tight_nonneg(self, c: f64) -> Iv {
+        if !(c >= 0.0) || !self.is_finite() {
+            return self * Iv::point(c);
+        }
+        let (l, el) = two_product(self.lo, c);
+        let (h, eh) = two_product(self.hi, c);
+        if l.abs() > 1e300
+            || h.abs() > 1e300
+            || (l != 0.0 && l.abs() < 1e-290)
+            || (h != 0.0 && h.abs() < 1e-290)
+        {
+            return self * Iv::point(c);
+        }
+        Iv::new(lower(l, el), upper(h, eh))
+    }
+}
+
 /// Whether `[a, b]` (width below π) may contain an angle `phi + 2πn`: a
 /// conservative test, true also when rounding leaves it in doubt.
 fn contains_angle(a: f64, b: f64, phi: f64) -> bool {
@@ -331,6 +401,31 @@ mod tests {
         assert!(s.lo < 3.5f64.sin() && s.hi > 3f64.sin());
         let (s, _) = Iv::new(-7.0, -4.0).sin_cos();
         assert_eq!(s.hi, 1.0); // −3π/2 ≈ −4.71
+    }
+
+    #[test]
+    fn tight_operations_are_exact_where_exact_and_contain_otherwise() {
+        let v = Iv::new(10.0, 10.0);
+        let a = Iv::new(-5.0, 5.0).mul_tight_nonneg(1.0);
+        assert_eq!(v.add_tight(a), Iv::new(5.0, 15.0));
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for _ in 0..10_000 {
+            let x = rand_iv(&mut rng, 100.0);
+            let y = rand_iv(&mut rng, 100.0);
+            let c = rng.random_range(0.0..10.0);
+            let (p, q) = (sample(&mut rng, x), sample(&mut rng, y));
+            // The exact sum lies in the tight sum's enclosure: compare with
+            // the outward one, which contains it.
+            let t = x.add_tight(y);
+            let o = x + y;
+            assert!(t.lo >= o.lo && t.hi <= o.hi && contains(t, p + q));
+            let t = x.mul_tight_nonneg(c);
+            let o = x * Iv::point(c);
+            assert!(t.lo >= o.lo && t.hi <= o.hi && contains(t, p * c));
+            // Rounded, not exact: the tight result is not a point.
+            let s = Iv::point(0.1).add_tight(Iv::point(0.2));
+            assert!(s.lo < s.hi);
+        }
     }
 
     #[test]

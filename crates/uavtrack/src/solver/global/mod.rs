@@ -96,9 +96,18 @@ pub struct GlobalSettings {
     /// A local solve from the centre of every `local_every`-th expanded
     /// box (0: never). Default `512`.
     pub local_every: u64,
-    /// Also bound every box not pruned by the first-order bound with the
-    /// mean-value form ([`slope`]) and keep the larger. Default `true`.
+    /// Also bound boxes the first-order bound does not prune with the
+    /// mean-value form ([`slope`]), keep the larger, and apply its
+    /// monotonicity test. Default `true`.
     pub mean_value: bool,
+    /// The mean-value form is tried on a box whose first-order bound lies
+    /// within this fraction of the incumbent below the pruning threshold
+    /// (`f64::INFINITY`: on every box). It costs about eight first-order
+    /// bounds and only pays on small boxes, where the first-order bound is
+    /// already close. Default `3e-3` (measured, BENCHMARKS.md: against
+    /// `1e-3` and `1e-2`, and against every box, which made `paper` at
+    /// H ≥ 5 slower).
+    pub mean_value_within: f64,
     /// Settings of every local solve. Default [`LocalSettings::default`].
     pub local: LocalSettings,
 }
@@ -119,6 +128,7 @@ impl Default for GlobalSettings {
             discrete_beam: 0,
             local_every: 512,
             mean_value: true,
+            mean_value_within: 3e-3,
             local: LocalSettings::default(),
         }
     }
@@ -150,6 +160,12 @@ impl GlobalSettings {
         }
         if self.batch == 0 {
             return Err(InputError::new("batch", "must be >= 1, got 0"));
+        }
+        if self.mean_value_within.is_nan() || self.mean_value_within < 0.0 {
+            return Err(InputError::new(
+                "mean_value_within",
+                format!("must be >= 0, got {}", self.mean_value_within),
+            ));
         }
         self.local.validate()
     }
@@ -381,7 +397,8 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
             .bound(&clo, &chi, Some(terms), &mut data[2 * dim..])
             .max(node.lb);
         let mut hint = u32::MAX;
-        if ctx.settings.mean_value && lb < threshold {
+        let within = ctx.settings.mean_value_within * threshold.abs();
+        if ctx.settings.mean_value && lb < threshold && threshold - lb <= within {
             match mean_value(ctx, w, &mut clo, &mut chi, terms, &mut data[2 * dim..], lb) {
                 MeanValue::Discard => {
                     discarded += 1;
@@ -476,10 +493,13 @@ fn mean_value(
 ) -> MeanValue {
     let mut lb = f64::NEG_INFINITY;
     for round in 0..2 {
-        let Some(g) = w.slope.gradient(&w.bound, lo, hi) else {
+        if w.slope.gradient(&w.bound, lo, hi).is_none() {
             return MeanValue::None { lb };
-        };
+        }
         let mut shrunk = false;
+        // The direct enclosure holds Clarke's generalised gradient over the
+        // closed box (the clamp's kink included).
+        let g = w.slope.last_gradient();
         for (i, gi) in g.iter().enumerate() {
             if hi[i] <= lo[i] {
                 continue;
@@ -508,6 +528,7 @@ fn mean_value(
         }
         break;
     }
+    let mv = w.slope.mean_value(lo, hi);
     let g = w.slope.last_gradient();
     let mut hint = u32::MAX;
     let mut best = 0.0;
@@ -518,7 +539,7 @@ fn mean_value(
             hint = i as u32;
         }
     }
-    match w.slope.mean_value(lo, hi) {
+    match mv {
         Some(m) => MeanValue::Bound {
             lb: m.max(lb),
             hint,

@@ -31,6 +31,11 @@
 //!   and `P̄_k` (the same recursion, rounded upwards, with a smallest
 //!   information `L ⪯ R⁻¹` over each disc); `0 ⪯ P − P̲ ⪯ P̄ − P̲ =: D`
 //!   gives `P_rc ∈ P̲_rc ± √(D_rr D_cc)`;
+//! * *information*: each `R⁻¹` is the intersection of three enclosures —
+//!   the sensor model evaluated on the interval offsets, its centred form
+//!   `R⁻¹(d_c) + ∂R⁻¹/∂d (D − d_c)` about the box centre's offset, and the
+//!   entries allowed by the Loewner bracket `L ⪯ R⁻¹ ⪯ U` (the upper bounds
+//!   of [`BoxBound`] of every shape);
 //! * *adjoint*: `∂J/∂W_k = −G P_k Λ_k P_k Gᵀ` with `Λ_H = C` (the weight of
 //!   the cost) and `Λ_k = C + Fᵀ A_{k+1}ᵀ Λ_{k+1} A_{k+1} F`,
 //!   `A = I − P Gᵀ W G`; each UAV's `R̄ = W_j (G P Λ P Gᵀ) W_j` goes through
@@ -39,6 +44,15 @@
 //! Where a value is not finite (a UAV that may pass over a target at
 //! altitude 0, a covariance that is not positive definite) the bound is
 //! `None` and the search keeps the first-order bound.
+//!
+//! Measured (BENCHMARKS.md): the enclosure is one to two orders of
+//! magnitude wider than the range of sampled gradients, because near the
+//! optimum the gradient is a sum of large terms that nearly cancel and the
+//! factors' widths add up. A centred form of the whole gradient
+//! (`∇J(c) + H(X)(X − c)` with an interval Hessian from forward-mode
+//! interval derivatives of this adjoint) was tried: 50× tighter on the
+//! smallest boxes, but six times slower per box than it saved in boxes,
+//! so it is not part of the search.
 
 // `!(x > y)` is meant: it is also true for NaN, which must take the safe
 // branch.
@@ -385,7 +399,7 @@ impl SlopeBound {
             }
             dth[ib] = rate * (Iv::ONE + tanp.sqr());
             th += rate * tanp;
-            let un = v + t * Iv::new(lo[flat_a], hi[flat_a]);
+            let un = v.add_tight(Iv::new(lo[flat_a], hi[flat_a]).mul_tight_nonneg(dt));
             let slope = if un.lo > lim.speed_min && un.hi < lim.speed_max {
                 Iv::ONE
             } else if un.lo > lim.speed_max || un.hi < lim.speed_min {

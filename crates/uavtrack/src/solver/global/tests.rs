@@ -485,6 +485,14 @@ fn misuse_is_an_input_error() {
             ..Default::default()
         },
         GlobalSettings {
+            mean_value_within: f64::NAN,
+            ..Default::default()
+        },
+        GlobalSettings {
+            mean_value_within: -1.0,
+            ..Default::default()
+        },
+        GlobalSettings {
             node_budget: 0,
             ..Default::default()
         },
@@ -668,7 +676,16 @@ fn wrong_gradient_enclosure_is_detected() {
 #[test]
 fn mean_value_search_certifies_with_fewer_boxes() {
     let p = preset("paper", 3);
-    let with = solve(&p, &tight(1e-4), None, None).expect("solve");
+    let with = solve(
+        &p,
+        &GlobalSettings {
+            mean_value_within: f64::INFINITY,
+            ..tight(1e-4)
+        },
+        None,
+        None,
+    )
+    .expect("solve");
     let without = solve(
         &p,
         &GlobalSettings {
