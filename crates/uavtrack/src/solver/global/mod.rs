@@ -102,7 +102,7 @@ pub struct GlobalSettings {
     pub mean_value: bool,
     /// The mean-value form is tried on a box whose first-order bound lies
     /// within this fraction of the incumbent below the pruning threshold
-    /// (`f64::INFINITY`: on every box). It costs about eight first-order
+    /// (`f64::INFINITY`: on every box). It costs about twenty first-order
     /// bounds and only pays on small boxes, where the first-order bound is
     /// already close. Default `3e-3` (measured, BENCHMARKS.md: against
     /// `1e-3` and `1e-2`, and against every box, which made `paper` at

@@ -712,19 +712,13 @@ fn lower_information(
 }
 
 impl SlopeBound {
-    /// Diagnostic: the gradient enclosure as `(lo, hi)` pairs.
-    #[doc(hidden)]
+    /// The gradient enclosure of the box `[lo, hi]` as `(lo, hi)` pairs
+    /// (NaN where it is not finite); `bb` must have just bounded the box.
+    /// For diagnostics (`examples/slope_probe.rs`).
     pub fn gradient_enclosure(&mut self, bb: &BoxBound, lo: &[f64], hi: &[f64]) -> Vec<(f64, f64)> {
         match self.gradient(bb, lo, hi) {
             Some(g) => g.iter().map(|x| (x.lo, x.hi)).collect(),
             None => vec![(f64::NAN, f64::NAN); lo.len()],
         }
-    }
-
-    /// Diagnostic: the largest width of the gradient enclosure.
-    #[doc(hidden)]
-    pub fn gradient_widths(&mut self, bb: &BoxBound, lo: &[f64], hi: &[f64]) -> Option<f64> {
-        let g = self.gradient(bb, lo, hi)?;
-        Some(g.iter().map(|x| x.hi - x.lo).fold(0.0, f64::max))
     }
 }
