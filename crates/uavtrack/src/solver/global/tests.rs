@@ -249,23 +249,32 @@ fn brute_force_grids_h1_to_h3() {
         let p = preset(name, h);
         let gmin = grid_min(&p, n);
         let gap = 1e-6;
-        let r = solve(&p, &tight(gap), None, None).expect("solve");
-        assert_eq!(r.status, GlobalStatus::Optimal, "{name} H={h}");
-        assert!(
-            r.lower_bound <= gmin,
-            "{name} H={h}: bound {} > grid min {gmin}",
-            r.lower_bound
-        );
-        // The grid's minimum is at least the true minimum, so this check is
-        // conclusive whatever the grid.
-        assert!(
-            r.objective <= gmin * (1.0 + 2.0 * gap) + 1e-9,
-            "{name} H={h}: incumbent {} above grid min {gmin}",
-            r.objective
-        );
-        assert!(r.gap <= gap);
-        let mut obj = NboObjective::new(&p);
-        assert_eq!(r.objective, obj.value(&r.x, Parametrization::Controls));
+        // The default search, then the mean-value bound and monotonicity
+        // test on every box, and without them.
+        for (within, mv) in [(3e-3, true), (f64::INFINITY, true), (0.0, false)] {
+            let settings = GlobalSettings {
+                mean_value: mv,
+                mean_value_within: within,
+                ..tight(gap)
+            };
+            let r = solve(&p, &settings, None, None).expect("solve");
+            assert_eq!(r.status, GlobalStatus::Optimal, "{name} H={h}");
+            assert!(
+                r.lower_bound <= gmin,
+                "{name} H={h}: bound {} > grid min {gmin}",
+                r.lower_bound
+            );
+            // The grid's minimum is at least the true minimum, so this check is
+            // conclusive whatever the grid.
+            assert!(
+                r.objective <= gmin * (1.0 + 2.0 * gap) + 1e-9,
+                "{name} H={h}: incumbent {} above grid min {gmin}",
+                r.objective
+            );
+            assert!(r.gap <= gap);
+            let mut obj = NboObjective::new(&p);
+            assert_eq!(r.objective, obj.value(&r.x, Parametrization::Controls));
+        }
     }
 }
 
@@ -327,6 +336,9 @@ fn bound_never_above_any_multistart_plan_on_random_scenarios() {
             gap: 1e-5,
             max_nodes: Some(20_000),
             threads: 1,
+            // Every other case: the mean-value bound and the monotonicity
+            // test on every box.
+            mean_value_within: if case % 2 == 1 { f64::INFINITY } else { 3e-3 },
             ..Default::default()
         };
         let r = solve(&p, &settings, None, None).expect("solve");
@@ -699,6 +711,9 @@ fn mean_value_search_certifies_with_fewer_boxes() {
     assert_eq!(with.status, GlobalStatus::Optimal);
     assert_eq!(without.status, GlobalStatus::Optimal);
     assert!(with.lower_bound <= without.objective && without.lower_bound <= with.objective);
+    // The monotonicity test acts, and only with the mean-value bound on.
+    assert!(with.stats.nodes_discarded > 0);
+    assert_eq!(without.stats.nodes_discarded, 0);
     assert!(
         with.stats.nodes_expanded < without.stats.nodes_expanded,
         "{} vs {}",
