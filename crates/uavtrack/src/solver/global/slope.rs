@@ -24,7 +24,7 @@
 //! `objective`), with every factor enclosed over the box:
 //!
 //! * *kinematics*: forward-mode derivatives of the positions with respect
-//!   to the controls, in interval arithmetic ([`Iv`], outward rounded), the
+//!   to the controls, in outward-rounded interval arithmetic, the
 //!   positions themselves intersected with the reachable discs;
 //! * *covariances*: the posterior `P_k` lies between the Loewner bounds
 //!   `P̲_k` (the recursion of [`BoxBound`] with the largest information)

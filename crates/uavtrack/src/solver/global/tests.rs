@@ -602,9 +602,10 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(128))]
 
     /// The gradient enclosure of a random box contains the gradient of `J`
-    /// at every sampled plan in it.
+    /// at every sampled plan in it, and the mean-value bound is at most `J`
+    /// of every sampled plan.
     #[test]
-    fn gradient_enclosure_contains_sampled_gradients(
+    fn gradient_enclosure_and_mean_value_bound_hold_at_sampled_plans(
         seed in 0u64..10_000, team in any::<bool>(), h in 1usize..9, frac in 0.0..0.3f64,
     ) {
         let p = preset(if team { "team" } else { "paper" }, h);
@@ -617,11 +618,13 @@ proptest! {
         let Some(g) = sb.gradient(&bb, &lo, &hi).map(<[_]>::to_vec) else {
             return Ok(());
         };
+        let lb = sb.bound(&bb, &lo, &hi).expect("a finite enclosure gives a bound");
         let mut obj = NboObjective::new(&p);
         let mut grad = vec![0.0; p.dim()];
-        for s in 0..20 {
+        for s in 0..40 {
             let x = sample_in(&lo, &hi, &mut rng, s % 4 == 0);
-            obj.value_and_gradient(&x, Parametrization::Controls, &mut grad);
+            let j = obj.value_and_gradient(&x, Parametrization::Controls, &mut grad);
+            prop_assert!(lb <= j, "bound {lb} > J {j}");
             for (i, (gi, e)) in grad.iter().zip(&g).enumerate() {
                 let tol = 1e-9 * (1.0 + gi.abs());
                 prop_assert!(e.lo - tol <= *gi && *gi <= e.hi + tol,
@@ -629,30 +632,23 @@ proptest! {
             }
         }
     }
+}
 
-    /// The mean-value bound of a random box is at most `J` of every sampled
-    /// plan in it.
-    #[test]
-    fn mean_value_bound_below_sampled_objective(
-        seed in 0u64..10_000, team in any::<bool>(), h in 1usize..9, frac in 0.0..0.3f64,
-    ) {
-        let p = preset(if team { "team" } else { "paper" }, h);
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let (lo, hi) = random_box(&p, &mut rng, frac);
+/// The check above is not vacuous: the enclosure is finite on almost every
+/// random box.
+#[test]
+fn gradient_enclosure_is_finite_on_random_boxes() {
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    let mut finite = 0;
+    for case in 0..100 {
+        let p = preset(if case % 2 == 0 { "team" } else { "paper" }, 1 + case % 8);
+        let (lo, hi) = random_box(&p, &mut rng, 0.3);
         let mut bb = BoxBound::new(&p);
         let mut terms = vec![0.0; bb.n_terms()];
         bb.bound(&lo, &hi, None, &mut terms);
-        let mut sb = SlopeBound::new(&p);
-        let Some(lb) = sb.bound(&bb, &lo, &hi) else {
-            return Ok(());
-        };
-        let mut obj = NboObjective::new(&p);
-        for s in 0..40 {
-            let x = sample_in(&lo, &hi, &mut rng, s % 4 == 0);
-            let j = obj.value(&x, Parametrization::Controls);
-            prop_assert!(lb <= j, "bound {lb} > J {j}");
-        }
+        finite += SlopeBound::new(&p).gradient(&bb, &lo, &hi).is_some() as usize;
     }
+    assert!(finite >= 90, "finite on {finite} of 100 boxes");
 }
 
 /// A gradient enclosure shrunk to its midpoint (too narrow) makes the
