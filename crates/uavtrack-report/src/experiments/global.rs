@@ -16,12 +16,13 @@ use uavtrack::solver::global::{self, BoundPoint, GlobalSettings};
 use uavtrack::solver::{MultistartSettings, multistart};
 
 /// Horizons of the `paper-hard` rows: H = 4 (certified in well under a
-/// second) and, except with `--quick`, the horizon of Table I.
+/// second) and, except with `--quick`, H = 5 (certified in about half a
+/// minute) and the horizon of Table I.
 pub fn hard_horizons(cfg: &ReproduceConfig) -> Vec<usize> {
     if cfg.quick {
         vec![4]
     } else {
-        vec![4, super::local::HORIZON]
+        vec![4, 5, super::local::HORIZON]
     }
 }
 
@@ -58,6 +59,8 @@ pub struct GlobalRow {
     pub nodes: u64,
     /// Wall time of the certified solve.
     pub time: Duration,
+    /// Its time limit.
+    pub time_limit: Duration,
     /// The bound history (gap against time).
     pub history: Vec<BoundPoint>,
     /// The multi-starts.
@@ -69,8 +72,10 @@ pub struct GlobalRow {
 pub struct GlobalResult {
     /// Gap target of the certified solves.
     pub gap_target: f64,
-    /// Time limit of each certified solve.
+    /// Time limit of each certified solve on `paper`.
     pub time_limit: Duration,
+    /// Time limit of each certified solve on `paper-hard`.
+    pub hard_time_limit: Duration,
     /// One row per preset and horizon: `paper` at the configured horizons,
     /// then `paper-hard` at [`hard_horizons`].
     pub rows: Vec<GlobalRow>,
@@ -84,6 +89,7 @@ pub fn run(
     progress: &dyn Progress,
 ) -> Result<GlobalResult, ReportError> {
     let time_limit = Duration::from_secs_f64(cfg.global_time_limit);
+    let hard_time_limit = Duration::from_secs_f64(cfg.global_hard_time_limit);
     let gap_target = 1e-4;
     let cases: Vec<(&str, usize)> = cfg
         .global_horizons
@@ -95,9 +101,14 @@ pub fn run(
     let mut rows = Vec::new();
     for &(preset, h) in &cases {
         let problem = Scenario::preset(preset)?.with_horizon(h)?.problem;
+        let limit = if preset == "paper-hard" {
+            hard_time_limit
+        } else {
+            time_limit
+        };
         let settings = GlobalSettings {
             gap: gap_target,
-            time_limit: Some(time_limit),
+            time_limit: Some(limit),
             seed: cfg.seed,
             root_starts: cfg.starts,
             threads: 1,
@@ -136,6 +147,7 @@ pub fn run(
             status: g.status.name(),
             nodes: g.stats.nodes_expanded,
             time: g.stats.time,
+            time_limit: limit,
             history: g.stats.history.clone(),
             multistarts,
         });
@@ -150,6 +162,7 @@ pub fn run(
         "status".into(),
         "boxes_expanded".into(),
         "time_s".into(),
+        "time_limit_s".into(),
     ];
     for n in &cfg.table_starts {
         header.push(format!("multistart{n}_objective"));
@@ -166,6 +179,7 @@ pub fn run(
             r.status.to_string(),
             r.nodes.to_string(),
             format!("{:.3}", r.time.as_secs_f64()),
+            format!("{:.3}", r.time_limit.as_secs_f64()),
         ];
         for m in &r.multistarts {
             row.push(format!("{:.10}", m.objective));
@@ -204,6 +218,7 @@ pub fn run(
     Ok(GlobalResult {
         gap_target,
         time_limit,
+        hard_time_limit,
         rows,
     })
 }
@@ -224,7 +239,7 @@ mod tests {
         assert_eq!(hard_horizons(&cfg), vec![4]);
         assert_eq!(
             hard_horizons(&ReproduceConfig::full()),
-            vec![4, super::super::local::HORIZON]
+            vec![4, 5, super::super::local::HORIZON]
         );
         let dir = std::env::temp_dir().join(format!("uavtrack-global-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
@@ -238,6 +253,12 @@ mod tests {
         assert_eq!(seen, vec![("paper", 2), ("paper-hard", 4)]);
         for r in &g.rows {
             assert!(r.lower_bound <= r.objective, "{r:?}");
+            let limit = if r.preset == "paper-hard" {
+                cfg.global_hard_time_limit
+            } else {
+                5.0
+            };
+            assert_eq!(r.time_limit, Duration::from_secs_f64(limit));
             for m in &r.multistarts {
                 // No plan is below the proven bound.
                 assert!(m.objective >= r.lower_bound, "{m:?}");

@@ -110,8 +110,11 @@ pub struct ReproduceConfig {
     pub exact_time_limit: f64,
     /// Horizons of the global-optimality experiment (default 5..=10).
     pub global_horizons: Vec<usize>,
-    /// Time limit of each certified global solve (s).
+    /// Time limit of each certified global solve on `paper` (s).
     pub global_time_limit: f64,
+    /// Time limit of each certified global solve on `paper-hard` (s;
+    /// longer: its H = 5 certifies in about half a minute).
+    pub global_hard_time_limit: f64,
     /// Monte Carlo runs per planner of the environment experiment on
     /// `urban` (default 100).
     pub environment_runs: usize,
@@ -151,6 +154,7 @@ impl ReproduceConfig {
             exact_time_limit: 30.0,
             global_horizons: (5..=10).collect(),
             global_time_limit: 10.0,
+            global_hard_time_limit: 60.0,
             environment_runs: 100,
             environment_steps: 100,
             only: None,
@@ -178,6 +182,7 @@ impl ReproduceConfig {
             exact_time_limit: 2.0,
             global_horizons: vec![3, 4, 5],
             global_time_limit: 0.5,
+            global_hard_time_limit: 0.5,
             environment_runs: 4,
             environment_steps: 20,
             ..Self::full()
@@ -234,6 +239,12 @@ impl ReproduceConfig {
         if !(self.global_time_limit.is_finite() && self.global_time_limit > 0.0) {
             return Err(InputError::new(
                 "global_time_limit",
+                "must be finite and > 0",
+            ));
+        }
+        if !(self.global_hard_time_limit.is_finite() && self.global_hard_time_limit > 0.0) {
+            return Err(InputError::new(
+                "global_hard_time_limit",
                 "must be finite and > 0",
             ));
         }
