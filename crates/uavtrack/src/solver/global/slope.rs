@@ -265,7 +265,7 @@ impl SlopeBound {
                 for j in 0..nu {
                     let s = &sens_all[k * nu + j];
                     let rbar = sandwich(&s.w, &b);
-                    let gd = offset_gradient(&bb.uavs[j].sensor, s, &rbar);
+                    let gd = offset_gradient(s, &rbar);
                     let e = &mut self.djdp[j * h + k];
                     // d = target − p: ∂J/∂p = −∂J/∂d.
                     e[0] = e[0] - gd[0];
@@ -637,7 +637,7 @@ fn sensor_iv(s: &crate::model::SensorParams, altitude: f64, d: [Iv; 2]) -> Senso
 
 /// `∂J/∂d = (tr(R̄) a′ + dᵀR̄d m′) d/ρ + 2 m R̄ d` (the derivation of
 /// [`crate::model::SensorParams::covariance_adjoint`]).
-fn offset_gradient(_s: &crate::model::SensorParams, e: &SensorIv, rbar: &Iv3) -> [Iv; 2] {
+fn offset_gradient(e: &SensorIv, rbar: &Iv3) -> [Iv; 2] {
     let d = e.d;
     let rd = [
         rbar[0] * d[0] + rbar[1] * d[1],
