@@ -102,14 +102,34 @@ impl SensorParams {
     /// the tree search and of the global solver are built on them.
     #[inline]
     pub fn information_eigen_bounds(&self, h2: f64, dmin: f64) -> (f64, f64) {
-        let rho2 = dmin * dmin + h2;
+        self.information_eigen_at(h2, dmin, true)
+    }
+
+    /// Lower bounds `(a⁻, b⁻)` of the same eigenvalues over every ground
+    /// distance `|d| ≤ dmax`: the expressions of
+    /// [`Self::information_eigen_bounds`] at `dmax`, except that for
+    /// `range_noise < bearing_noise` the along-sight one is `1 / σ_c²`
+    /// (`λ_∥` is a weighted mean of `σ_c²` and `σ_a²`, so at most `σ_c²`).
+    #[inline]
+    pub fn information_eigen_lower_bounds(&self, h2: f64, dmax: f64) -> (f64, f64) {
+        self.information_eigen_at(h2, dmax, false)
+    }
+
+    /// `(1/σ_c², 1/λ_∥)` at ground distance `d`, or, where
+    /// `range_noise < bearing_noise`, `1/σ_a²` (`upper`) or `1/σ_c²` in place
+    /// of the second.
+    #[inline]
+    fn information_eigen_at(&self, h2: f64, d: f64, upper: bool) -> (f64, f64) {
+        let rho2 = d * d + h2;
         let rho = rho2.sqrt();
         let (sa, sc) = self.sigmas(rho);
         let a = 1.0 / (sc * sc);
         let b = if self.range_noise >= self.bearing_noise {
-            rho2 / (sc * sc * h2 + sa * sa * dmin * dmin)
-        } else {
+            rho2 / (sc * sc * h2 + sa * sa * d * d)
+        } else if upper {
             1.0 / (sa * sa)
+        } else {
+            a
         };
         (a, b)
     }

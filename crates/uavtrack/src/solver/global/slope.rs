@@ -672,14 +672,7 @@ fn lower_information(
     let dist = v.norm();
     let r = r + POSITION_MARGIN * (1.0 + dist);
     let dmax = (dist + r) * (1.0 + 4.0 * EPS) + POSITION_MARGIN * (1.0 + dist);
-    let rho2 = dmax * dmax + h2;
-    let (sa, sc) = s.sigmas(rho2.sqrt());
-    let a = 1.0 / (sc * sc);
-    let b = if s.range_noise >= s.bearing_noise {
-        rho2 / (sc * sc * h2 + sa * sa * dmax * dmax)
-    } else {
-        1.0 / (sc * sc)
-    };
+    let (a, b) = s.information_eigen_lower_bounds(h2, dmax);
     let shrink = |m: [f64; 3]| -> Option<[f64; 3]> {
         let tr = m[0] + m[2];
         let e = 1e-12 * tr;
