@@ -492,7 +492,8 @@ fn mean_value(
     first: f64,
 ) -> MeanValue {
     let mut lb = f64::NEG_INFINITY;
-    for round in 0..2 {
+    // Test, shrink and bound the shrunken box again, at most twice.
+    for _ in 0..2 {
         if w.slope.gradient(&w.bound, lo, hi).is_none() {
             return MeanValue::None { lb };
         }
@@ -518,15 +519,12 @@ fn mean_value(
                 shrunk = true;
             }
         }
-        if shrunk {
-            // The shrunken box's own bounds (the gradient above still
-            // encloses it: it is a sub-box).
-            lb = w.bound.bound(lo, hi, Some(floor), t);
-            if round == 0 {
-                continue;
-            }
+        if !shrunk {
+            break;
         }
-        break;
+        // The shrunken box's own bounds (the gradient above still encloses
+        // it: it is a sub-box).
+        lb = w.bound.bound(lo, hi, Some(floor), t);
     }
     let mv = w.slope.mean_value(lo, hi);
     let g = w.slope.last_gradient();
