@@ -1,7 +1,10 @@
 //! Measured runs of the global solver: one CSV row per (preset, H) with
 //! the gap reached at given times, from the bound history.
 //!
-//! `cargo run --release -p uavtrack --example global_sweep -- PRESET H_FROM H_TO GAP LIMIT_S [BRANCHING] [CHILDREN] [THREADS] [DISCRETE_BEAM] [NODE_BUDGET]`
+//! `cargo run --release -p uavtrack --example global_sweep -- PRESET H_FROM H_TO GAP LIMIT_S [BRANCHING] [CHILDREN] [THREADS] [DISCRETE_BEAM] [NODE_BUDGET] [WITHIN] [TAYLOR]`
+//!
+//! `WITHIN` is [`GlobalSettings::mean_value_within`], `TAYLOR` (`0`/`1`)
+//! [`GlobalSettings::taylor`].
 
 use std::time::Duration;
 use uavtrack::Scenario;
@@ -25,6 +28,17 @@ fn main() {
         .get(10)
         .and_then(|s| s.parse().ok())
         .unwrap_or(GlobalSettings::default().node_budget);
+    let within: f64 = a
+        .get(11)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(GlobalSettings::default().mean_value_within);
+    let taylor = a
+        .get(12)
+        .map_or(GlobalSettings::default().taylor, |s| s != "0");
+    let taylor_within: f64 = a
+        .get(13)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(GlobalSettings::default().taylor_within);
     println!(
         "preset,H,branching,children,threads,status,objective,lower_bound,gap,nodes,max_open,time_s,root_objective,time_to_best_incumbent_s,gap_at_0.1s,gap_at_1s,gap_at_10s,gap_at_60s"
     );
@@ -42,6 +56,9 @@ fn main() {
             threads,
             discrete_beam,
             node_budget,
+            mean_value_within: within,
+            taylor,
+            taylor_within,
             ..Default::default()
         };
         let r = solve(&p, &s, None, None).expect("solve");

@@ -7,7 +7,7 @@
 
 use uavtrack::objective::{NboObjective, Parametrization};
 use uavtrack::scenario::Scenario;
-use uavtrack::solver::global::{BoxBound, SlopeBound};
+use uavtrack::solver::global::{BoxBound, SlopeBound, TaylorBound};
 use uavtrack::solver::multistart::multistart;
 
 fn main() {
@@ -24,11 +24,12 @@ fn main() {
     let (xs, js) = (best.best_result().x.clone(), best.best_result().objective);
     println!("{name} H = {h}: best multi-start J* = {js}");
     println!(
-        "f,first_order_gap,mean_value_gap,sampled_min_gap,max_enclosure_width,max_sampled_range"
+        "f,first_order_gap,mean_value_gap,taylor_gap,sampled_min_gap,max_enclosure_width,max_sampled_range"
     );
     let mut obj = NboObjective::new(&p);
     let mut bb = BoxBound::new(&p);
     let mut sb = SlopeBound::new(&p);
+    let tb = TaylorBound::new(&p);
     let mut terms = vec![0.0; bb.n_terms()];
     let mut grad = vec![0.0; p.dim()];
     // A fixed linear congruential sequence: the same samples every run.
@@ -50,6 +51,32 @@ fn main() {
         let first = bb.bound(&lo, &hi, None, &mut terms);
         let enclosure = sb.gradient_enclosure(&bb, &lo, &hi);
         let mv = sb.bound(&bb, &lo, &hi).unwrap_or(f64::NAN);
+        let tay = tb.bound(&lo, &hi).unwrap_or(f64::NAN);
+        if std::env::var("PROBE_TIME").is_ok() {
+            let n = 2000;
+            let t0 = std::time::Instant::now();
+            let mut acc = 0.0;
+            for _ in 0..n {
+                acc += tb.bound(&lo, &hi).unwrap_or(0.0);
+            }
+            let tt = t0.elapsed().as_secs_f64() / n as f64;
+            let t0 = std::time::Instant::now();
+            for _ in 0..n {
+                acc += sb.bound(&bb, &lo, &hi).unwrap_or(0.0);
+            }
+            let ts = t0.elapsed().as_secs_f64() / n as f64;
+            let t0 = std::time::Instant::now();
+            for _ in 0..n {
+                acc += bb.bound(&lo, &hi, None, &mut terms);
+            }
+            let tf = t0.elapsed().as_secs_f64() / n as f64;
+            eprintln!(
+                "f {f}: taylor {:.1} us, mean-value {:.1} us, first-order {:.1} us ({acc:.0})",
+                tt * 1e6,
+                ts * 1e6,
+                tf * 1e6
+            );
+        }
         let (mut gmin, mut gmax) = (
             vec![f64::INFINITY; p.dim()],
             vec![f64::NEG_INFINITY; p.dim()],
@@ -69,9 +96,10 @@ fn main() {
         let range = (0..p.dim()).map(|i| gmax[i] - gmin[i]).fold(0.0, f64::max);
         let gap = |lb: f64| (js - lb) / js;
         println!(
-            "{f},{:.3e},{:.3e},{:.3e},{width:.3e},{range:.3e}",
+            "{f},{:.3e},{:.3e},{:.3e},{:.3e},{width:.3e},{range:.3e}",
             gap(first),
             gap(mv),
+            gap(tay),
             gap(jmin)
         );
     }

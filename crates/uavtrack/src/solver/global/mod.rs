@@ -39,16 +39,19 @@
 //! batch's children stays within [`GlobalSettings::node_budget`] boxes and
 //! otherwise stops with [`GlobalStatus::NodeLimit`], returning its bound.
 
+mod affine;
 pub mod bound;
 mod interval;
 mod node;
 pub mod planner;
 pub mod slope;
+pub mod taylor;
 
 pub use bound::{BoxBound, Disc, info_bound};
 pub use node::Branching;
 pub use planner::GlobalPlanner;
 pub use slope::SlopeBound;
+pub use taylor::TaylorBound;
 
 use crate::error::{InputError, Result};
 use crate::objective::{NboObjective, Parametrization};
@@ -108,6 +111,16 @@ pub struct GlobalSettings {
     /// `1e-3` and `1e-2`, and against every box, which made `paper` at
     /// H ≥ 5 slower).
     pub mean_value_within: f64,
+    /// Also bound boxes the first-order bound does not prune with the
+    /// Taylor model of `J` ([`taylor`]), before the mean-value form (a box
+    /// it prunes needs no more), and keep the largest bound. Default
+    /// `true`.
+    pub taylor: bool,
+    /// The Taylor model is tried on a box whose first-order bound lies
+    /// within this fraction of the incumbent below the pruning threshold.
+    /// It costs about ten first-order bounds. Default `3e-3` (measured,
+    /// BENCHMARKS.md: against `1e-2`).
+    pub taylor_within: f64,
     /// Settings of every local solve. Default [`LocalSettings::default`].
     pub local: LocalSettings,
 }
@@ -129,6 +142,8 @@ impl Default for GlobalSettings {
             local_every: 512,
             mean_value: true,
             mean_value_within: 3e-3,
+            taylor: true,
+            taylor_within: 3e-3,
             local: LocalSettings::default(),
         }
     }
@@ -161,11 +176,13 @@ impl GlobalSettings {
         if self.batch == 0 {
             return Err(InputError::new("batch", "must be >= 1, got 0"));
         }
-        if self.mean_value_within.is_nan() || self.mean_value_within < 0.0 {
-            return Err(InputError::new(
-                "mean_value_within",
-                format!("must be >= 0, got {}", self.mean_value_within),
-            ));
+        for (key, v) in [
+            ("mean_value_within", self.mean_value_within),
+            ("taylor_within", self.taylor_within),
+        ] {
+            if v.is_nan() || v < 0.0 {
+                return Err(InputError::new(key, format!("must be >= 0, got {v}")));
+            }
         }
         self.local.validate()
     }
@@ -287,6 +304,7 @@ pub fn relative_gap(ub: f64, lb: f64) -> f64 {
 struct Worker {
     bound: BoxBound,
     slope: SlopeBound,
+    taylor: TaylorBound,
     obj: NboObjective,
     local: Option<LocalSolver>,
     problem: Problem,
@@ -300,6 +318,7 @@ impl Worker {
         Self {
             bound: BoxBound::new(problem),
             slope: SlopeBound::new(problem),
+            taylor: TaylorBound::new(problem),
             obj: NboObjective::new(problem),
             local: None,
             problem: problem.clone(),
@@ -397,6 +416,17 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
             .bound(&clo, &chi, Some(terms), &mut data[2 * dim..])
             .max(node.lb);
         let mut hint = u32::MAX;
+        // The Taylor model first: it costs less than the mean-value form,
+        // and a box it prunes needs no more. (It also holds for the box
+        // as the monotonicity test may shrink it.)
+        if ctx.settings.taylor
+            && lb < threshold
+            && threshold - lb <= ctx.settings.taylor_within * threshold.abs()
+        {
+            if let Some(t) = w.taylor.bound(&clo, &chi) {
+                lb = lb.max(t);
+            }
+        }
         let within = ctx.settings.mean_value_within * threshold.abs();
         if ctx.settings.mean_value && lb < threshold && threshold - lb <= within {
             match mean_value(ctx, w, &mut clo, &mut chi, terms, &mut data[2 * dim..], lb) {

@@ -249,12 +249,19 @@ fn brute_force_grids_h1_to_h3() {
         let p = preset(name, h);
         let gmin = grid_min(&p, n);
         let gap = 1e-6;
-        // The default search, then the mean-value bound and monotonicity
-        // test on every box, and without them.
-        for (within, mv) in [(3e-3, true), (f64::INFINITY, true), (0.0, false)] {
+        // The default search; the mean-value bound and monotonicity test
+        // on every box; the Taylor bound alone on every box; neither.
+        for (within, mv, taylor) in [
+            (3e-3, true, true),
+            (f64::INFINITY, true, false),
+            (f64::INFINITY, false, true),
+            (0.0, false, false),
+        ] {
             let settings = GlobalSettings {
                 mean_value: mv,
                 mean_value_within: within,
+                taylor,
+                taylor_within: within,
                 ..tight(gap)
             };
             let r = solve(&p, &settings, None, None).expect("solve");
@@ -336,9 +343,10 @@ fn bound_never_above_any_multistart_plan_on_random_scenarios() {
             gap: 1e-5,
             max_nodes: Some(20_000),
             threads: 1,
-            // Every other case: the mean-value bound and the monotonicity
-            // test on every box.
+            // Every other case: the mean-value bound, the monotonicity test
+            // and the Taylor bound on every box.
             mean_value_within: if case % 2 == 1 { f64::INFINITY } else { 3e-3 },
+            taylor_within: if case % 2 == 1 { f64::INFINITY } else { 3e-3 },
             ..Default::default()
         };
         let r = solve(&p, &settings, None, None).expect("solve");
@@ -502,6 +510,10 @@ fn misuse_is_an_input_error() {
         },
         GlobalSettings {
             mean_value_within: -1.0,
+            ..Default::default()
+        },
+        GlobalSettings {
+            taylor_within: f64::NAN,
             ..Default::default()
         },
         GlobalSettings {
@@ -679,8 +691,10 @@ fn wrong_gradient_enclosure_is_detected() {
 }
 
 /// The mean-value form and the monotonicity test change the search, not
-/// its answer: with and without them the certified bounds agree with the
-/// incumbent within the gap, and the mean-value search needs fewer boxes.
+/// its answer: with and without them (and without the Taylor bound, which
+/// would prune many of the boxes first) the certified bounds agree with
+/// the incumbent within the gap, and the mean-value search needs fewer
+/// boxes.
 #[test]
 fn mean_value_search_certifies_with_fewer_boxes() {
     let p = preset("paper", 3);
@@ -688,6 +702,7 @@ fn mean_value_search_certifies_with_fewer_boxes() {
         &p,
         &GlobalSettings {
             mean_value_within: f64::INFINITY,
+            taylor: false,
             ..tight(1e-4)
         },
         None,
@@ -698,6 +713,7 @@ fn mean_value_search_certifies_with_fewer_boxes() {
         &p,
         &GlobalSettings {
             mean_value: false,
+            taylor: false,
             ..tight(1e-4)
         },
         None,
@@ -710,6 +726,113 @@ fn mean_value_search_certifies_with_fewer_boxes() {
     // The monotonicity test acts, and only with the mean-value bound on.
     assert!(with.stats.nodes_discarded > 0);
     assert_eq!(without.stats.nodes_discarded, 0);
+    assert!(
+        with.stats.nodes_expanded < without.stats.nodes_expanded,
+        "{} vs {}",
+        with.stats.nodes_expanded,
+        without.stats.nodes_expanded
+    );
+}
+
+// --------------------------------------------------------- Taylor bound
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(128))]
+
+    /// The Taylor bound of a random box is at most `J` of every sampled
+    /// plan in it (corners included).
+    #[test]
+    fn taylor_bound_holds_at_sampled_plans(
+        seed in 0u64..10_000, which in 0usize..3, h in 1usize..9, frac in 0.0..0.3f64,
+    ) {
+        let p = preset(["paper", "paper-hard", "team"][which], h);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let (lo, hi) = random_box(&p, &mut rng, frac);
+        let Some(lb) = TaylorBound::new(&p).bound(&lo, &hi) else {
+            return Ok(());
+        };
+        let mut obj = NboObjective::new(&p);
+        for s in 0..40 {
+            let x = sample_in(&lo, &hi, &mut rng, s % 4 == 0);
+            let j = obj.value(&x, Parametrization::Controls);
+            prop_assert!(lb <= j, "bound {lb} > J {j}");
+        }
+    }
+}
+
+/// The check above is not vacuous: the Taylor bound is finite on most
+/// small random boxes, and on boxes of a hundredth of the control box it is
+/// closer to `J` than the first-order bound.
+#[test]
+fn taylor_bound_is_finite_and_tight_on_small_boxes() {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let (mut finite, mut tighter) = (0, 0);
+    for case in 0..100 {
+        let p = preset(if case % 2 == 0 { "team" } else { "paper" }, 2 + case % 6);
+        let (blo, bhi) = p.control_bounds();
+        let x = sample_in(&blo, &bhi, &mut rng, false);
+        let lo: Vec<f64> = (0..p.dim())
+            .map(|i| (x[i] - 0.005 * (bhi[i] - blo[i])).max(blo[i]))
+            .collect();
+        let hi: Vec<f64> = (0..p.dim())
+            .map(|i| (x[i] + 0.005 * (bhi[i] - blo[i])).min(bhi[i]))
+            .collect();
+        let Some(t) = TaylorBound::new(&p).bound(&lo, &hi) else {
+            continue;
+        };
+        finite += 1;
+        let mut bb = BoxBound::new(&p);
+        let mut terms = vec![0.0; bb.n_terms()];
+        tighter += (t > bb.bound(&lo, &hi, None, &mut terms)) as usize;
+    }
+    assert!(finite >= 90, "finite on {finite} of 100 boxes");
+    assert!(tighter >= 60, "tighter on {tighter} of {finite} boxes");
+}
+
+/// Without its remainders the Taylor bound exceeds `J` somewhere: the
+/// sampled check above can fail.
+#[test]
+fn taylor_bound_without_remainders_is_detected() {
+    let p = preset("paper", 5);
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let mut obj = NboObjective::new(&p);
+    let tb = TaylorBound::new(&p).with_dropped_remainders();
+    let mut caught = false;
+    for _ in 0..200 {
+        let (lo, hi) = random_box(&p, &mut rng, 0.2);
+        let Some(lb) = tb.bound(&lo, &hi) else {
+            continue;
+        };
+        for s in 0..20 {
+            let x = sample_in(&lo, &hi, &mut rng, s % 2 == 0);
+            if obj.value(&x, Parametrization::Controls) < lb {
+                caught = true;
+            }
+        }
+    }
+    assert!(caught, "a Taylor bound without remainders went unnoticed");
+}
+
+/// The Taylor bound changes the search, not its answer, and it saves boxes.
+#[test]
+fn taylor_search_certifies_with_fewer_boxes() {
+    let p = preset("paper", 4);
+    let run = |taylor: bool| {
+        solve(
+            &p,
+            &GlobalSettings {
+                taylor,
+                ..tight(1e-6)
+            },
+            None,
+            None,
+        )
+        .expect("solve")
+    };
+    let (with, without) = (run(true), run(false));
+    assert_eq!(with.status, GlobalStatus::Optimal);
+    assert_eq!(without.status, GlobalStatus::Optimal);
+    assert!(with.lower_bound <= without.objective && without.lower_bound <= with.objective);
     assert!(
         with.stats.nodes_expanded < without.stats.nodes_expanded,
         "{} vs {}",
