@@ -1,8 +1,8 @@
 //! A second-order-accurate lower bound of `J` over a box: `J` itself as a
-//! first-order Taylor model ([`super::affine`]) of the controls.
+//! first-order Taylor model (module `affine`) of the controls.
 //!
 //! The objective is evaluated once over the box in the arithmetic of
-//! [`Aff`]: every control `x_i ∈ [ℓ_i, υ_i]` is the model `m_i + r_i ε_i`,
+//! `Aff`: every control `x_i ∈ [ℓ_i, υ_i]` is the model `m_i + r_i ε_i`,
 //! and the kinematics (spec §1), the sensor's `R` (spec §2), the fusion of
 //! several UAVs and the Kalman steps of every target (spec §3) follow the
 //! objective's own formulas operation by operation. The result encloses
@@ -21,7 +21,7 @@
 //!
 //! The speed clamp `V' = clamp(V + a T)` is the identity or a constant where
 //! the speed's range lies on one side of a limit, and otherwise its chord
-//! with an interval offset ([`Aff::clamp`]): the model stays valid across
+//! with an interval offset (`Aff::clamp`): the model stays valid across
 //! the kink.
 //!
 //! Where a value is not finite (a range that contains 0 under a division,
