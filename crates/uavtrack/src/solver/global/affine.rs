@@ -52,16 +52,17 @@ pub(crate) struct Aff<const N: usize> {
     /// Centre `c`.
     pub c: f64,
     /// Linear coefficients `a_i`.
-    pub a: [f64; N],
+    a: [f64; N],
     /// Radius `e ≥ 0` of the remainder.
     pub e: f64,
+    /// `Σ |a_i|`, rounded upwards.
+    l: f64,
 }
 
-/// `Σ |x_i|` rounded upwards (non-negative terms: the float sum is within
-/// a relative `N u` of the exact one).
+/// `Σ |a_i|` from its float sum `s` (non-negative terms: the float sum is
+/// within a relative `N u` of the exact one).
 #[inline]
-fn abs_sum<const N: usize>(a: &[f64; N]) -> f64 {
-    let s: f64 = a.iter().map(|x| x.abs()).sum();
+fn up_sum<const N: usize>(s: f64) -> f64 {
     s * (1.0 + (N as f64 + 2.0) * EPS)
 }
 
@@ -86,6 +87,7 @@ impl<const N: usize> Aff<N> {
             c: x,
             a: [0.0; N],
             e: 0.0,
+            l: 0.0,
         }
     }
 
@@ -109,6 +111,7 @@ impl<const N: usize> Aff<N> {
             c,
             a: self.a,
             e: self.e + rest.lo.abs().max(rest.hi.abs()),
+            l: self.l,
         }
     }
 
@@ -123,32 +126,40 @@ impl<const N: usize> Aff<N> {
             .max(0.0);
         let mut a = [0.0; N];
         a[i] = r;
-        Self { c: m, a, e: 0.0 }
+        Self {
+            c: m,
+            a,
+            e: 0.0,
+            l: r,
+        }
     }
 
     /// `[−Σ|a_i|, Σ|a_i|]`: the range of the linear part.
     #[inline]
     pub fn linear_range(&self) -> Iv {
-        sym(abs_sum(&self.a))
+        sym(self.l)
     }
 
     /// An interval that contains the quantity for every `ε`.
     #[inline]
     pub fn range(&self) -> Iv {
-        Iv::point(self.c) + sym(upward(abs_sum(&self.a) + self.e))
+        Iv::point(self.c) + sym(upward(self.l + self.e))
     }
 
     /// Whether every number of the model is finite.
     #[inline]
     pub fn is_finite(&self) -> bool {
-        self.c.is_finite() && self.e.is_finite() && self.a.iter().all(|x| x.is_finite())
+        self.c.is_finite()
+            && self.e.is_finite()
+            && self.l.is_finite()
+            && self.a.iter().all(|x| x.is_finite())
     }
 
     /// `self + y`.
     #[inline]
     pub fn add(&self, y: &Self) -> Self {
         let c = self.c + y.c;
-        let mut s = c.abs();
+        let mut s = 0.0;
         let mut a = [0.0; N];
         for i in 0..N {
             a[i] = self.a[i] + y.a[i];
@@ -157,7 +168,8 @@ impl<const N: usize> Aff<N> {
         Self {
             c,
             a,
-            e: upward(self.e + y.e + EPS * s),
+            e: upward(self.e + y.e + EPS * (c.abs() + s)),
+            l: up_sum::<N>(s),
         }
     }
 
@@ -178,6 +190,7 @@ impl<const N: usize> Aff<N> {
             c: -self.c,
             a,
             e: self.e,
+            l: self.l,
         }
     }
 
@@ -189,6 +202,7 @@ impl<const N: usize> Aff<N> {
             c,
             a: self.a,
             e: upward(self.e + EPS * c.abs()),
+            l: self.l,
         }
     }
 
@@ -196,7 +210,7 @@ impl<const N: usize> Aff<N> {
     #[inline]
     pub fn scale(&self, k: f64) -> Self {
         let c = k * self.c;
-        let mut s = c.abs();
+        let mut s = 0.0;
         let mut a = [0.0; N];
         for i in 0..N {
             a[i] = k * self.a[i];
@@ -205,7 +219,8 @@ impl<const N: usize> Aff<N> {
         Self {
             c,
             a,
-            e: upward(k.abs() * self.e + EPS * s + (N as f64 + 1.0) * TINY),
+            e: upward(k.abs() * self.e + EPS * (c.abs() + s) + (N as f64 + 1.0) * TINY),
+            l: up_sum::<N>(s),
         }
     }
 
@@ -214,14 +229,16 @@ impl<const N: usize> Aff<N> {
     pub fn mul(&self, y: &Self) -> Self {
         let c = self.c * y.c;
         let mut s = c.abs();
+        let mut la = 0.0;
         let mut a = [0.0; N];
         for i in 0..N {
             let p = self.c * y.a[i];
             let q = y.c * self.a[i];
             a[i] = p + q;
             s += 2.0 * (p.abs() + q.abs());
+            la += a[i].abs();
         }
-        let (ax, ay) = (abs_sum(&self.a), abs_sum(&y.a));
+        let (ax, ay) = (self.l, y.l);
         let e = ax * ay
             + ax * y.e
             + ay * self.e
@@ -230,7 +247,12 @@ impl<const N: usize> Aff<N> {
             + y.c.abs() * self.e
             + EPS * s
             + (2.0 * N as f64 + 1.0) * TINY;
-        Self { c, a, e: upward(e) }
+        Self {
+            c,
+            a,
+            e: upward(e),
+            l: up_sum::<N>(la),
+        }
     }
 
     /// `self · k` for a constant known to lie in `k`.
@@ -243,16 +265,17 @@ impl<const N: usize> Aff<N> {
     /// quadratic term is non-negative).
     pub fn sqr(&self) -> Self {
         let c = self.c * self.c;
-        let mut s = c.abs();
+        let mut la = 0.0;
         let mut a = [0.0; N];
         let mut s2 = 0.0;
         for i in 0..N {
             // 2 c a_i: one rounding (the doubling is exact).
             a[i] = 2.0 * (self.c * self.a[i]);
-            s += a[i].abs();
+            la += a[i].abs();
             s2 += self.a[i] * self.a[i];
         }
-        let ax = abs_sum(&self.a);
+        let s = c.abs() + la;
+        let ax = self.l;
         // Σ_i a_i² ε_i² ∈ [0, S₂], the cross terms within ±(A² − S₂).
         let s2_lo = (s2 * (1.0 - (N as f64 + 2.0) * EPS) - N as f64 * TINY).max(0.0);
         let a2 = (Iv::point(ax) * Iv::point(ax)).hi;
@@ -263,7 +286,12 @@ impl<const N: usize> Aff<N> {
                 + EPS * s
                 + (N as f64 + 1.0) * TINY,
         );
-        let out = Self { c, a, e: 0.0 };
+        let out = Self {
+            c,
+            a,
+            e: 0.0,
+            l: up_sum::<N>(la),
+        };
         out.with_remainder(Iv::new(-cross, a2) + sym(rest))
     }
 
@@ -271,7 +299,7 @@ impl<const N: usize> Aff<N> {
     /// centre.
     #[inline]
     fn deviation(&self) -> Iv {
-        sym(upward(abs_sum(&self.a) + self.e))
+        sym(upward(self.l + self.e))
     }
 
     /// `f(self)` from enclosures of `f(c)`, `f′(c)` and of `½ f″` over the
@@ -291,7 +319,13 @@ impl<const N: usize> Aff<N> {
             + f1 * sym(self.e)
             + half_f2 * dev.sqr()
             + sym(upward(EPS * sum + N as f64 * TINY));
-        Self { c: 0.0, a, e: 0.0 }.with_remainder(r)
+        Self {
+            c: 0.0,
+            a,
+            e: 0.0,
+            l: up_sum::<N>(sum),
+        }
+        .with_remainder(r)
     }
 
     /// `1 / self` (not finite when the range contains 0).
@@ -397,7 +431,15 @@ impl<const N: usize> Aff<N> {
             c: c.lo,
             a: self.a,
             e: 0.0,
+            l: self.l,
         }
+    }
+
+    /// The linear part alone (for the fault of the tests that drops every
+    /// remainder).
+    #[cfg_attr(not(test), allow(dead_code))]
+    pub fn without_remainder(&self) -> Self {
+        Self { e: 0.0, ..*self }
     }
 
     /// A model that is not finite (the caller's bound is then unusable).
@@ -407,6 +449,7 @@ impl<const N: usize> Aff<N> {
             c: f64::NAN,
             a: [0.0; N],
             e: f64::NAN,
+            l: f64::NAN,
         }
     }
 }

@@ -111,15 +111,17 @@ pub struct GlobalSettings {
     /// `1e-3` and `1e-2`, and against every box, which made `paper` at
     /// H ≥ 5 slower).
     pub mean_value_within: f64,
-    /// Also bound boxes the first-order bound does not prune with the
-    /// Taylor model of `J` ([`taylor`]), before the mean-value form (a box
-    /// it prunes needs no more), and keep the largest bound. Default
-    /// `true`.
+    /// Also bound boxes with the Taylor model of `J` ([`taylor`]), and keep
+    /// the larger bound: a box that comes up for expansion is bounded
+    /// again first (if that raises its bound it goes back to the open set
+    /// unsplit), and so is every child the mean-value form is tried on
+    /// (before it: a box the model prunes needs no more). Default `true`.
     pub taylor: bool,
-    /// The Taylor model is tried on a box whose first-order bound lies
-    /// within this fraction of the incumbent below the pruning threshold.
-    /// It costs about ten first-order bounds. Default `3e-3` (measured,
-    /// BENCHMARKS.md: against `1e-2`).
+    /// A box that comes up for expansion is bounded with the Taylor model
+    /// when its bound lies within this fraction of the incumbent below the
+    /// pruning threshold. The model costs about ten first-order bounds and
+    /// pays only on boxes small enough for its quadratic error. Default
+    /// `1e-2` (measured, BENCHMARKS.md).
     pub taylor_within: f64,
     /// Settings of every local solve. Default [`LocalSettings::default`].
     pub local: LocalSettings,
@@ -143,7 +145,7 @@ impl Default for GlobalSettings {
             mean_value: true,
             mean_value_within: 3e-3,
             taylor: true,
-            taylor_within: 3e-3,
+            taylor_within: 1e-2,
             local: LocalSettings::default(),
         }
     }
@@ -253,6 +255,10 @@ pub struct GlobalStats {
     /// Children dropped by the monotonicity test (no global minimiser in
     /// them, [`slope`]).
     pub nodes_discarded: u64,
+    /// Boxes whose bound the Taylor model raised when they came up for
+    /// expansion ([`taylor`]); each went back to the open set unsplit, or
+    /// was pruned.
+    pub nodes_refined: u64,
     /// Largest number of open boxes.
     pub max_open: u64,
     /// Deepest box.
@@ -335,6 +341,9 @@ enum Expansion {
     Unexpanded(Node),
     /// The box is below the resolution of the bound: its bound is final.
     Leaf(f64),
+    /// The Taylor model raised the box's bound: it goes back to the open
+    /// set (or is pruned) unsplit.
+    Refined(Node),
     /// Children `(lb, data, hint)` and candidate incumbents `(J, x)` below
     /// the batch's incumbent; `discarded` children the monotonicity test
     /// removed.
@@ -368,6 +377,20 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
         return Expansion::Unexpanded(node);
     }
     let dim = ctx.dim;
+    let threshold = ctx.ub - ctx.settings.gap * ctx.ub.abs();
+    if ctx.settings.taylor
+        && !node.refined
+        && threshold - node.lb <= ctx.settings.taylor_within * threshold.abs()
+    {
+        let t = w.taylor.bound(node.lo(dim), node.hi(dim));
+        let mut node = node;
+        node.refined = true;
+        if let Some(t) = t.filter(|&t| t > node.lb) {
+            node.lb = t;
+            return Expansion::Refined(node);
+        }
+        return expand(ctx, w, node, index);
+    }
     let (lo, hi, terms) = (node.lo(dim), node.hi(dim), node.terms(dim));
     node::scores(lo, hi, ctx.h, ctx.dt, ctx.g, &mut w.scores);
     let best = argmax(&w.scores);
@@ -406,7 +429,6 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
     };
     let mut children = Vec::with_capacity(parts);
     let mut discarded = 0u64;
-    let threshold = ctx.ub - ctx.settings.gap * ctx.ub.abs();
     for p in 0..parts {
         let (mut clo, mut chi) = split(lo, hi, var, p, parts);
         let mut data = vec![0.0; node.data.len()].into_boxed_slice();
@@ -419,15 +441,12 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
         // The Taylor model first: it costs less than the mean-value form,
         // and a box it prunes needs no more. (It also holds for the box
         // as the monotonicity test may shrink it.)
-        if ctx.settings.taylor
-            && lb < threshold
-            && threshold - lb <= ctx.settings.taylor_within * threshold.abs()
-        {
+        let within = ctx.settings.mean_value_within * threshold.abs();
+        if ctx.settings.taylor && lb < threshold && threshold - lb <= within {
             if let Some(t) = w.taylor.bound(&clo, &chi) {
                 lb = lb.max(t);
             }
         }
-        let within = ctx.settings.mean_value_within * threshold.abs();
         if ctx.settings.mean_value && lb < threshold && threshold - lb <= within {
             match mean_value(ctx, w, &mut clo, &mut chi, terms, &mut data[2 * dim..], lb) {
                 MeanValue::Discard => {
@@ -794,6 +813,7 @@ pub fn solve(
         id: 0,
         depth: 0,
         hint: u32::MAX,
+        refined: false,
         data,
     });
     let mut next_id = 1u64;
@@ -920,6 +940,17 @@ pub fn solve(
         for (res, depth) in results.into_iter().zip(depths) {
             match res {
                 Expansion::Unexpanded(n) => heap.push(n),
+                Expansion::Refined(n) => {
+                    stats.nodes_refined += 1;
+                    if n.lb >= ub - gap * ub.abs() {
+                        stats.nodes_pruned += 1;
+                        if n.lb < ub {
+                            closed_lb = closed_lb.min(n.lb);
+                        }
+                    } else {
+                        heap.push(n);
+                    }
+                }
                 Expansion::Leaf(lb) => {
                     stats.nodes_expanded += 1;
                     closed_lb = closed_lb.min(lb);
@@ -956,6 +987,7 @@ pub fn solve(
                             id: next_id,
                             depth: depth + 1,
                             hint,
+                            refined: false,
                             data,
                         });
                         next_id += 1;

@@ -19,6 +19,9 @@ pub(crate) struct Node {
     /// The variable to split next, chosen when the box was bounded
     /// (`u32::MAX`: the [`Branching`] rule decides).
     pub hint: u32,
+    /// Whether the box was bounded again with the Taylor model when it
+    /// first came up for expansion.
+    pub refined: bool,
     /// `[lo (dim), hi (dim), terms (H n_t)]`.
     pub data: Box<[f64]>,
 }

@@ -136,7 +136,7 @@ impl TaylorBound {
                     inverse2(&w)
                 };
                 let r = if self.drop_remainders {
-                    r.map(|x| Aff { e: 0.0, ..x })
+                    r.map(|x| x.without_remainder())
                 } else {
                     lowered::<N, 2, 3>(&r)
                 };
@@ -147,7 +147,7 @@ impl TaylorBound {
                     }
                 }
                 p = if self.drop_remainders {
-                    p.map(|x| Aff { e: 0.0, ..x })
+                    p.map(|x| x.without_remainder())
                 } else {
                     lowered::<N, 4, 10>(&p)
                 };
@@ -157,7 +157,7 @@ impl TaylorBound {
             return None;
         }
         if self.drop_remainders {
-            total.e = 0.0;
+            total = total.without_remainder();
         }
         let lb = total.range().lo;
         lb.is_finite().then_some(lb)
