@@ -335,6 +335,7 @@ fn global_solver_reports_its_certificate() {
         "nodes_expanded",
         "nodes_pruned",
         "nodes_discarded",
+        "nodes_refined",
         "max_open",
     ] {
         assert!(v[key].as_u64().is_some(), "{key} missing");

@@ -111,6 +111,7 @@ pub fn stats_json(stats: &SolverStats) -> Map<String, Value> {
             m.insert("nodes_created".into(), json!(st.nodes_created));
             m.insert("nodes_pruned".into(), json!(st.nodes_pruned));
             m.insert("nodes_discarded".into(), json!(st.nodes_discarded));
+            m.insert("nodes_refined".into(), json!(st.nodes_refined));
             m.insert("max_open".into(), json!(st.max_open));
             m.insert("max_depth".into(), json!(st.max_depth));
             m.insert("local_solves".into(), json!(st.local_solves));
