@@ -51,13 +51,13 @@ fn main() {
         let first = bb.bound(&lo, &hi, None, &mut terms);
         let enclosure = sb.gradient_enclosure(&bb, &lo, &hi);
         let mv = sb.bound(&bb, &lo, &hi).unwrap_or(f64::NAN);
-        let tay = tb.bound(&lo, &hi).unwrap_or(f64::NAN);
+        let tay = tb.bound(&lo, &hi, None).unwrap_or(f64::NAN);
         if std::env::var("PROBE_TIME").is_ok() {
             let n = 2000;
             let t0 = std::time::Instant::now();
             let mut acc = 0.0;
             for _ in 0..n {
-                acc += tb.bound(&lo, &hi).unwrap_or(0.0);
+                acc += tb.bound(&lo, &hi, None).unwrap_or(0.0);
             }
             let tt = t0.elapsed().as_secs_f64() / n as f64;
             let t0 = std::time::Instant::now();

@@ -115,15 +115,34 @@ impl<const N: usize> Aff<N> {
         }
     }
 
-    /// Variable `i` over `[lo, hi]`: `m + r ε_i` with `m` the mid-point and
-    /// `r` rounded up so that `[m − r, m + r] ⊇ [lo, hi]`.
+    /// The mid-point `m` and radius `r` of [`Self::variable`].
     #[inline]
-    pub fn variable(lo: f64, hi: f64, i: usize) -> Self {
+    pub fn centre_radius(lo: f64, hi: f64) -> (f64, f64) {
         let m = 0.5 * lo + 0.5 * hi;
         let r = (Iv::point(hi) - Iv::point(m))
             .hi
             .max((Iv::point(m) - Iv::point(lo)).hi)
             .max(0.0);
+        (m, r)
+    }
+
+    /// Coefficient `a_i`.
+    #[inline]
+    pub fn coefficient(&self, i: usize) -> f64 {
+        self.a[i]
+    }
+
+    /// `Σ |a_i|`, rounded upwards.
+    #[inline]
+    pub fn abs_sum(&self) -> f64 {
+        self.l
+    }
+
+    /// Variable `i` over `[lo, hi]`: `m + r ε_i` with `m` the mid-point and
+    /// `r` rounded up so that `[m − r, m + r] ⊇ [lo, hi]`.
+    #[inline]
+    pub fn variable(lo: f64, hi: f64, i: usize) -> Self {
+        let (m, r) = Self::centre_radius(lo, hi);
         let mut a = [0.0; N];
         a[i] = r;
         Self {

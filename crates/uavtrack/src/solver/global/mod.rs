@@ -341,17 +341,20 @@ enum Expansion {
     Unexpanded(Node),
     /// The box is below the resolution of the bound: its bound is final.
     Leaf(f64),
-    /// The Taylor model raised the box's bound: it goes back to the open
-    /// set (or is pruned) unsplit.
-    Refined(Node),
+    /// The Taylor model raised the box's bound or cut the box down: it goes
+    /// back to the open set (or is pruned) unsplit; the threshold of the
+    /// cut, if any (`J` is at least that on the part cut away).
+    Refined(Node, Option<f64>),
     /// Children `(lb, data, hint)` and candidate incumbents `(J, x)` below
     /// the batch's incumbent; `discarded` children the monotonicity test
-    /// removed.
+    /// removed; `cut` the smallest threshold of a Taylor cut of a child
+    /// (`∞`: none), a bound of the parts cut away.
     Split {
         children: Vec<(f64, Box<[f64]>, u32)>,
         discarded: u64,
         candidates: Vec<(f64, Vec<f64>)>,
         local: bool,
+        cut: f64,
     },
 }
 
@@ -378,16 +381,24 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
     }
     let dim = ctx.dim;
     let threshold = ctx.ub - ctx.settings.gap * ctx.ub.abs();
+    // The Taylor cuts remove parts of boxes where `J` is at least this,
+    // a little above the pruning threshold so that the bound they leave
+    // behind stays strictly within the gap target after rounding.
+    let cut_at = ctx.ub - 0.99 * ctx.settings.gap * ctx.ub.abs();
     if ctx.settings.taylor
         && !node.refined
         && threshold - node.lb <= ctx.settings.taylor_within * threshold.abs()
     {
-        let t = w.taylor.bound(node.lo(dim), node.hi(dim));
         let mut node = node;
         node.refined = true;
-        if let Some(t) = t.filter(|&t| t > node.lb) {
-            node.lb = t;
-            return Expansion::Refined(node);
+        let (lo, rest) = node.data.split_at_mut(dim);
+        let (hi, terms) = rest.split_at_mut(dim);
+        let t = w.taylor.bound_and_cut(lo, hi, Some(terms), cut_at);
+        if let Some((t, shrunk)) = t {
+            if t > node.lb || shrunk {
+                node.lb = node.lb.max(t);
+                return Expansion::Refined(node, shrunk.then_some(cut_at));
+            }
         }
         return expand(ctx, w, node, index);
     }
@@ -429,6 +440,7 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
     };
     let mut children = Vec::with_capacity(parts);
     let mut discarded = 0u64;
+    let mut cut = f64::INFINITY;
     for p in 0..parts {
         let (mut clo, mut chi) = split(lo, hi, var, p, parts);
         let mut data = vec![0.0; node.data.len()].into_boxed_slice();
@@ -439,12 +451,19 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
             .max(node.lb);
         let mut hint = u32::MAX;
         // The Taylor model first: it costs less than the mean-value form,
-        // and a box it prunes needs no more. (It also holds for the box
-        // as the monotonicity test may shrink it.)
+        // and a box it prunes needs no more; it may also cut the box down.
+        // (Its bound holds for the box as cut, and as the monotonicity
+        // test may shrink it.)
         let within = ctx.settings.mean_value_within * threshold.abs();
         if ctx.settings.taylor && lb < threshold && threshold - lb <= within {
-            if let Some(t) = w.taylor.bound(&clo, &chi) {
+            if let Some((t, shrunk)) =
+                w.taylor
+                    .bound_and_cut(&mut clo, &mut chi, Some(&data[2 * dim..]), cut_at)
+            {
                 lb = lb.max(t);
+                if shrunk {
+                    cut = cut.min(cut_at);
+                }
             }
         }
         if ctx.settings.mean_value && lb < threshold && threshold - lb <= within {
@@ -498,6 +517,7 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
         discarded,
         candidates,
         local,
+        cut,
     }
 }
 
@@ -940,8 +960,11 @@ pub fn solve(
         for (res, depth) in results.into_iter().zip(depths) {
             match res {
                 Expansion::Unexpanded(n) => heap.push(n),
-                Expansion::Refined(n) => {
+                Expansion::Refined(n, cut) => {
                     stats.nodes_refined += 1;
+                    if let Some(c) = cut.filter(|&c| c < ub) {
+                        closed_lb = closed_lb.min(c);
+                    }
                     if n.lb >= ub - gap * ub.abs() {
                         stats.nodes_pruned += 1;
                         if n.lb < ub {
@@ -960,7 +983,11 @@ pub fn solve(
                     discarded,
                     candidates,
                     local,
+                    cut,
                 } => {
+                    if cut < ub {
+                        closed_lb = closed_lb.min(cut);
+                    }
                     stats.nodes_expanded += 1;
                     stats.nodes_discarded += discarded;
                     stats.local_solves += local as u64;

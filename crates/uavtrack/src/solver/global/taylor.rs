@@ -6,10 +6,10 @@
 //! and the kinematics (spec §1), the sensor's `R` (spec §2), the fusion of
 //! several UAVs and the Kalman steps of every target (spec §3) follow the
 //! objective's own formulas operation by operation. The result encloses
-//! `J(ε) ∈ c + Σ a_i ε_i + R` for every plan of the box, so
+//! `J(ε) ∈ c + Σ a_i ε_i + [−e, e]` for every plan of the box, so
 //!
 //! ```text
-//! J ≥ c − Σ_i |a_i| + min R
+//! J ≥ c − Σ_i |a_i| − e
 //! ```
 //!
 //! over the box. Unlike the mean-value bound of [`super::slope`], whose
@@ -17,7 +17,33 @@
 //! of the adjoint, the model keeps the first-order dependence of every
 //! covariance entry on every control: the large terms that cancel in the
 //! exact `J` cancel in the model. Its error is the remainder, quadratic in
-//! the box's width.
+//! the box's width (BENCHMARKS.md: at a hundredth of the control box
+//! around the optimum of `paper` at H = 5, 4.1e-5 of `J` against 3.7e-4
+//! for the mean-value bound and 2.0e-3 for the first-order one).
+//!
+//! **Loewner lowering.** A remainder carried from one Kalman step into the
+//! next would enter both terms of `Pp − K G Pp` and grow by about
+//! `(1 + |K|)²` per step, where the exact step contracts it. The update is
+//! monotone in the prior and in `R` (its derivatives are `A dP Aᵀ` and
+//! `K dR Kᵀ`, `A = I − K G`, wherever `S = G P Gᵀ + R` is positive
+//! definite), so every `R` and every posterior is replaced by a model
+//! below it in Loewner order that has no remainder (its diagonal lowered by
+//! the remainders of its row), and each step's result stays a lower
+//! bound. Positive definiteness of `S` is checked over the whole box.
+//!
+//! **Floors.** Each term `c(P_k)` of a target is bounded by the model or by
+//! the first-order bound of the same term (the box's `terms`), whichever
+//! is higher; where the model stops being finite (its `S` not provably
+//! positive definite on a wide box), the remaining terms of that target
+//! take the first-order bound. The bound is then never below the
+//! first-order one.
+//!
+//! **Cuts.** The linear minorant `c + Σ a_i ε_i − e` also says where `J`
+//! is at least a threshold `t` (the incumbent less the gap target): every
+//! point with `J < t` has `a_i ε_i < t − c + e + Σ_{j ≠ i} |a_j|`, which
+//! bounds each `ε_i` from one side ([`TaylorBound::bound_and_cut`]). The
+//! search cuts boxes down to that part and counts `t` as a bound of what
+//! it removed.
 //!
 //! The speed clamp `V' = clamp(V + a T)` is the identity or a constant where
 //! the speed's range lies on one side of a limit, and otherwise its chord
@@ -25,8 +51,12 @@
 //! the kink.
 //!
 //! Where a value is not finite (a range that contains 0 under a division,
-//! a bank range reaching 90°) the bound is `None` and the search keeps the
-//! others.
+//! a bank range reaching 90°) without a floor, the bound is `None` and the
+//! search keeps the others.
+
+// `!(x > y)` is meant: it is also true for NaN, which must take the safe
+// branch.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use super::affine::Aff;
 use super::bound::{BoxBound, TargetData};
@@ -71,25 +101,63 @@ impl TaylorBound {
         self
     }
 
-    /// The lower bound of `J` over the box `[lo, hi]` (module docs), or
-    /// `None` where the model is not finite or the problem has more than
-    /// 64 controls.
-    pub fn bound(&self, lo: &[f64], hi: &[f64]) -> Option<f64> {
+    /// The lower bound of `J` over the box `[lo, hi]` (module docs), with
+    /// the first-order bounds `floor` of its terms (`[k n_t + i]`, as
+    /// [`BoxBound::bound`] writes them) if given; `None` where the model is
+    /// not finite and there is no floor, or the problem has more than 64
+    /// controls.
+    pub fn bound(&self, lo: &[f64], hi: &[f64], floor: Option<&[f64]>) -> Option<f64> {
+        self.dispatch(lo, hi, floor, None).map(|(lb, _)| lb)
+    }
+
+    /// [`Self::bound`] of `[lo, hi]`, and the box cut down to the part
+    /// where the model's linear minorant `c + Σ a_i ε_i − e` stays below
+    /// `threshold`: everywhere else `J ≥ threshold`. For a variable with
+    /// `a_i > 0`, every kept point has
+    /// `a_i ε_i < threshold − c + e + Σ_{j ≠ i} |a_j|`, which bounds `ε_i`
+    /// from above (from below for `a_i < 0`); the new end-points are
+    /// rounded outwards. Returns the bound and whether the box shrank
+    /// (the caller must then count `threshold` as a bound of the part cut
+    /// away).
+    pub fn bound_and_cut(
+        &self,
+        lo: &mut [f64],
+        hi: &mut [f64],
+        floor: Option<&[f64]>,
+        threshold: f64,
+    ) -> Option<(f64, bool)> {
+        let (l0, h0) = (lo.to_vec(), hi.to_vec());
+        self.dispatch(&l0, &h0, floor, Some((threshold, lo, hi)))
+    }
+
+    fn dispatch(
+        &self,
+        lo: &[f64],
+        hi: &[f64],
+        floor: Option<&[f64]>,
+        cut: Cut<'_>,
+    ) -> Option<(f64, bool)> {
         match self.dim {
-            0..=4 => self.eval::<4>(lo, hi),
-            5..=8 => self.eval::<8>(lo, hi),
-            9..=12 => self.eval::<12>(lo, hi),
-            13..=16 => self.eval::<16>(lo, hi),
-            17..=20 => self.eval::<20>(lo, hi),
-            21..=24 => self.eval::<24>(lo, hi),
-            25..=32 => self.eval::<32>(lo, hi),
-            33..=48 => self.eval::<48>(lo, hi),
-            49..=64 => self.eval::<64>(lo, hi),
+            0..=4 => self.eval::<4>(lo, hi, floor, cut),
+            5..=8 => self.eval::<8>(lo, hi, floor, cut),
+            9..=12 => self.eval::<12>(lo, hi, floor, cut),
+            13..=16 => self.eval::<16>(lo, hi, floor, cut),
+            17..=20 => self.eval::<20>(lo, hi, floor, cut),
+            21..=24 => self.eval::<24>(lo, hi, floor, cut),
+            25..=32 => self.eval::<32>(lo, hi, floor, cut),
+            33..=48 => self.eval::<48>(lo, hi, floor, cut),
+            49..=64 => self.eval::<64>(lo, hi, floor, cut),
             _ => None,
         }
     }
 
-    fn eval<const N: usize>(&self, lo: &[f64], hi: &[f64]) -> Option<f64> {
+    fn eval<const N: usize>(
+        &self,
+        lo: &[f64],
+        hi: &[f64],
+        floor: Option<&[f64]>,
+        cut: Cut<'_>,
+    ) -> Option<(f64, bool)> {
         let (h, dt) = (self.h, self.dt);
         let nu = self.uavs.len();
         let gt = Iv::point(self.g) * Iv::point(dt);
@@ -117,40 +185,47 @@ impl TaylorBound {
             }
         }
         let t2 = Iv::point(dt) * Iv::point(dt);
+        let nt = self.targets.len();
         let mut total = Aff::<N>::constant(0.0);
-        for t in &self.targets {
-            let mut p: [Aff<N>; 10] = t.p0.0.map(Aff::constant);
+        for (i, t) in self.targets.iter().enumerate() {
+            let mut p: Option<[Aff<N>; 10]> = Some(t.p0.0.map(Aff::constant));
             for k in 0..h {
-                p = predict(&p, dt, t2, &t.q.0);
-                let tk = t.positions[k];
-                let r = if nu == 1 {
-                    noise(&self.uavs[0], &pos[k], [tk.x, tk.y])
-                } else {
-                    let mut w = [Aff::constant(0.0); 3];
-                    for (j, u) in self.uavs.iter().enumerate() {
-                        let wj = inverse2(&noise(u, &pos[j * h + k], [tk.x, tk.y]));
-                        for (a, b) in w.iter_mut().zip(&wj) {
-                            *a = a.add(b);
+                let floor = floor.map_or(f64::NEG_INFINITY, |f| f[k * nt + i]);
+                let post = p.as_ref().and_then(|prior| {
+                    let target = [t.positions[k].x, t.positions[k].y];
+                    self.step(prior, &pos, k, target, t2, &t.q.0)
+                });
+                let cost = post.as_ref().and_then(|post| {
+                    let mut c = Aff::<N>::constant(0.0);
+                    for (idx, wt) in [0, 4, 7, 9].into_iter().zip(self.weight) {
+                        if wt != 0.0 {
+                            c = c.add(&post[idx].scale(wt));
                         }
                     }
-                    inverse2(&w)
-                };
-                let r = if self.drop_remainders {
-                    r.map(|x| x.without_remainder())
-                } else {
-                    lowered::<N, 2, 3>(&r)
-                };
-                p = update(&p, &r)?;
-                for (idx, wt) in [0, 4, 7, 9].into_iter().zip(self.weight) {
-                    if wt != 0.0 {
-                        total = total.add(&p[idx].scale(wt));
+                    c.is_finite().then_some(c)
+                });
+                p = post.map(|post| {
+                    if self.drop_remainders {
+                        post.map(|x| x.without_remainder())
+                    } else {
+                        lowered::<N, 4, 10>(&post)
+                    }
+                });
+                match cost {
+                    // The model, unless the first-order bound of this term
+                    // is higher.
+                    Some(c) if !(floor > c.range().lo) => total = total.add(&c),
+                    _ => {
+                        if cost.is_none() {
+                            // No model from here on for this target.
+                            p = None;
+                        }
+                        if !(floor > f64::NEG_INFINITY) {
+                            return None;
+                        }
+                        total = total.add_const(floor.max(0.0));
                     }
                 }
-                p = if self.drop_remainders {
-                    p.map(|x| x.without_remainder())
-                } else {
-                    lowered::<N, 4, 10>(&p)
-                };
             }
         }
         if !total.is_finite() {
@@ -160,8 +235,94 @@ impl TaylorBound {
             total = total.without_remainder();
         }
         let lb = total.range().lo;
-        lb.is_finite().then_some(lb)
+        if !lb.is_finite() {
+            return None;
+        }
+        let shrunk = match cut {
+            Some((t, clo, chi)) if lb < t => cut_box(&total, lo, hi, t, clo, chi),
+            _ => false,
+        };
+        Some((lb, shrunk))
     }
+}
+
+impl TaylorBound {
+    /// One Kalman step of a target at `target` on the prior model `p`
+    /// (the lowered posterior of the step before): the posterior model at
+    /// step `k + 1`, or `None` where it is not finite.
+    fn step<const N: usize>(
+        &self,
+        p: &[Aff<N>; 10],
+        pos: &[[Aff<N>; 2]],
+        k: usize,
+        target: [f64; 2],
+        t2: Iv,
+        q: &[f64; 10],
+    ) -> Option<[Aff<N>; 10]> {
+        let h = self.h;
+        let p = predict(p, self.dt, t2, q);
+        let r = if self.uavs.len() == 1 {
+            noise(&self.uavs[0], &pos[k], target)
+        } else {
+            let mut w = [Aff::constant(0.0); 3];
+            for (j, u) in self.uavs.iter().enumerate() {
+                let wj = inverse2(&noise(u, &pos[j * h + k], target));
+                for (a, b) in w.iter_mut().zip(&wj) {
+                    *a = a.add(b);
+                }
+            }
+            inverse2(&w)
+        };
+        let r = if self.drop_remainders {
+            r.map(|x| x.without_remainder())
+        } else {
+            lowered::<N, 2, 3>(&r)
+        };
+        let post = update(&p, &r)?;
+        post.iter().all(Aff::is_finite).then_some(post)
+    }
+}
+
+/// What [`TaylorBound::bound_and_cut`] asks for: the threshold and the box
+/// to cut.
+type Cut<'a> = Option<(f64, &'a mut [f64], &'a mut [f64])>;
+
+/// The cut of [`TaylorBound::bound_and_cut`] of the box `[lo, hi]` (the
+/// model's variables) into `[clo, chi]`; whether anything was cut.
+fn cut_box<const N: usize>(
+    m: &Aff<N>,
+    lo: &[f64],
+    hi: &[f64],
+    t: f64,
+    clo: &mut [f64],
+    chi: &mut [f64],
+) -> bool {
+    // threshold − c + e + Σ|a_j|, rounded up.
+    let base = Iv::point(t) - Iv::point(m.c) + Iv::point(m.e) + Iv::point(m.abs_sum());
+    let mut shrunk = false;
+    for i in 0..lo.len() {
+        let a = m.coefficient(i);
+        if a == 0.0 || !(hi[i] > lo[i]) {
+            continue;
+        }
+        let slack = (base - Iv::point(a.abs())).hi;
+        let (mid, rad) = Aff::<N>::centre_radius(lo[i], hi[i]);
+        let e = Iv::point(slack) * Iv::point(a).recip();
+        if a > 0.0 && e.hi < 1.0 {
+            let x = (Iv::point(mid) + Iv::point(rad) * Iv::point(e.hi)).hi;
+            if x < chi[i] {
+                chi[i] = x.max(clo[i]);
+                shrunk = true;
+            }
+        } else if a < 0.0 && e.lo > -1.0 {
+            let x = (Iv::point(mid) + Iv::point(rad) * Iv::point(e.lo)).lo;
+            if x > clo[i] {
+                clo[i] = x.min(chi[i]);
+                shrunk = true;
+            }
+        }
+    }
+    shrunk
 }
 
 /// `F P Fᵀ + Q` on the packed entries (as [`crate::filter::Sym4::predict`]).
@@ -230,13 +391,7 @@ fn update<const N: usize>(p: &[Aff<N>; 10], r: &[Aff<N>; 3]) -> Option<[Aff<N>; 
 /// `e_rc` of the remainders of its row, `Σ_c e_rc` (the true matrix minus
 /// the model is then diagonally dominant with a non-negative diagonal,
 /// hence positive semidefinite).
-///
-/// The Kalman update is monotone in the prior and in `R` (its derivatives
-/// are `A dP Aᵀ` and `K dR Kᵀ`, `A = I − K G`, wherever `S` is positive
-/// definite), so a lowered input gives a lower posterior. Lowering every
-/// step keeps the remainders from compounding: a remainder carried into the
-/// next step would enter both terms of `Pp − K G Pp` and grow by
-/// `(1 + |K|)²` per step, where the exact step contracts it by `A`.
+/// (The Loewner lowering of the module docs.)
 fn lowered<const N: usize, const D: usize, const M: usize>(m: &[Aff<N>; M]) -> [Aff<N>; M] {
     // Row r of the packed upper triangle starts at r D − r (r − 1) / 2.
     let index = |r: usize, c: usize| {

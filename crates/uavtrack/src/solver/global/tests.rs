@@ -748,16 +748,79 @@ proptest! {
         let p = preset(["paper", "paper-hard", "team"][which], h);
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let (lo, hi) = random_box(&p, &mut rng, frac);
-        let Some(lb) = TaylorBound::new(&p).bound(&lo, &hi) else {
+        let tb = TaylorBound::new(&p);
+        // With and without the first-order terms as floors.
+        let mut bb = BoxBound::new(&p);
+        let mut terms = vec![0.0; bb.n_terms()];
+        bb.bound(&lo, &hi, None, &mut terms);
+        let mut obj = NboObjective::new(&p);
+        for floor in [None, Some(&terms[..])] {
+            let Some(lb) = tb.bound(&lo, &hi, floor) else {
+                prop_assert!(floor.is_none(), "no bound with a floor");
+                continue;
+            };
+            for s in 0..40 {
+                let x = sample_in(&lo, &hi, &mut rng, s % 4 == 0);
+                let j = obj.value(&x, Parametrization::Controls);
+                prop_assert!(lb <= j, "bound {lb} > J {j}");
+            }
+        }
+    }
+
+    /// The Taylor cut keeps every sampled plan whose `J` is below the
+    /// threshold: outside the cut box, `J` is at least the threshold.
+    #[test]
+    fn taylor_cut_keeps_every_plan_below_the_threshold(
+        seed in 0u64..10_000, team in any::<bool>(), h in 2usize..8, frac in 0.0..0.05f64,
+        above in 0.0..1.0f64,
+    ) {
+        let p = preset(if team { "team" } else { "paper" }, h);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let (lo, hi) = random_box(&p, &mut rng, frac);
+        let tb = TaylorBound::new(&p);
+        let Some(lb) = tb.bound(&lo, &hi, None) else {
             return Ok(());
         };
         let mut obj = NboObjective::new(&p);
-        for s in 0..40 {
+        let mid: Vec<f64> = lo.iter().zip(&hi).map(|(l, u)| 0.5 * (l + u)).collect();
+        // Between the bound and J at the centre, where cuts happen.
+        let threshold = lb + above * (obj.value(&mid, Parametrization::Controls) - lb);
+        let (mut clo, mut chi) = (lo.clone(), hi.clone());
+        tb.bound_and_cut(&mut clo, &mut chi, None, threshold).expect("bounded above");
+        for s in 0..60 {
             let x = sample_in(&lo, &hi, &mut rng, s % 4 == 0);
-            let j = obj.value(&x, Parametrization::Controls);
-            prop_assert!(lb <= j, "bound {lb} > J {j}");
+            let inside = x.iter().enumerate().all(|(i, v)| clo[i] <= *v && *v <= chi[i]);
+            if !inside {
+                let j = obj.value(&x, Parametrization::Controls);
+                prop_assert!(j >= threshold, "J {j} < threshold {threshold} outside the cut box");
+            }
         }
     }
+}
+
+/// The check above is not vacuous: on small boxes with a threshold a
+/// quarter of the way from the bound to `J` at the centre, the cut removes
+/// part of most boxes.
+#[test]
+fn taylor_cut_shrinks_small_boxes() {
+    let mut rng = ChaCha8Rng::seed_from_u64(8);
+    let mut shrunk = 0;
+    for case in 0..50 {
+        let p = preset(if case % 2 == 0 { "team" } else { "paper" }, 2 + case % 5);
+        let (lo, hi) = random_box(&p, &mut rng, 0.02);
+        let tb = TaylorBound::new(&p);
+        let Some(lb) = tb.bound(&lo, &hi, None) else {
+            continue;
+        };
+        let mid: Vec<f64> = lo.iter().zip(&hi).map(|(l, u)| 0.5 * (l + u)).collect();
+        let jc = NboObjective::new(&p).value(&mid, Parametrization::Controls);
+        let (mut clo, mut chi) = (lo.clone(), hi.clone());
+        let (_, s) = tb
+            .bound_and_cut(&mut clo, &mut chi, None, lb + 0.25 * (jc - lb))
+            .expect("bound");
+        shrunk += s as usize;
+    }
+    assert!(shrunk >= 25, "shrank {shrunk} of 50 boxes");
 }
 
 /// The check above is not vacuous: the Taylor bound is finite on most
@@ -777,7 +840,7 @@ fn taylor_bound_is_finite_and_tight_on_small_boxes() {
         let hi: Vec<f64> = (0..p.dim())
             .map(|i| (x[i] + 0.005 * (bhi[i] - blo[i])).min(bhi[i]))
             .collect();
-        let Some(t) = TaylorBound::new(&p).bound(&lo, &hi) else {
+        let Some(t) = TaylorBound::new(&p).bound(&lo, &hi, None) else {
             continue;
         };
         finite += 1;
@@ -800,7 +863,7 @@ fn taylor_bound_without_remainders_is_detected() {
     let mut caught = false;
     for _ in 0..200 {
         let (lo, hi) = random_box(&p, &mut rng, 0.2);
-        let Some(lb) = tb.bound(&lo, &hi) else {
+        let Some(lb) = tb.bound(&lo, &hi, None) else {
             continue;
         };
         for s in 0..20 {
