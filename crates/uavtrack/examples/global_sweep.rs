@@ -1,10 +1,12 @@
 //! Measured runs of the global solver: one CSV row per (preset, H) with
 //! the gap reached at given times, from the bound history.
 //!
-//! `cargo run --release -p uavtrack --example global_sweep -- PRESET H_FROM H_TO GAP LIMIT_S [BRANCHING] [CHILDREN] [THREADS] [DISCRETE_BEAM] [NODE_BUDGET] [WITHIN] [TAYLOR]`
+//! `cargo run --release -p uavtrack --example global_sweep -- PRESET H_FROM H_TO GAP LIMIT_S [BRANCHING] [CHILDREN] [THREADS] [DISCRETE_BEAM] [NODE_BUDGET] [WITHIN] [TAYLOR] [TAYLOR_WITHIN] [MEAN_VALUE]`
 //!
 //! `WITHIN` is [`GlobalSettings::mean_value_within`], `TAYLOR` (`0`/`1`)
-//! [`GlobalSettings::taylor`].
+//! [`GlobalSettings::taylor`], `TAYLOR_WITHIN`
+//! [`GlobalSettings::taylor_within`], `MEAN_VALUE` (`0`/`1`)
+//! [`GlobalSettings::mean_value`].
 
 use std::time::Duration;
 use uavtrack::Scenario;
@@ -39,6 +41,9 @@ fn main() {
         .get(13)
         .and_then(|s| s.parse().ok())
         .unwrap_or(GlobalSettings::default().taylor_within);
+    let mean_value = a
+        .get(14)
+        .map_or(GlobalSettings::default().mean_value, |s| s != "0");
     println!(
         "preset,H,branching,children,threads,status,objective,lower_bound,gap,nodes,max_open,time_s,root_objective,time_to_best_incumbent_s,gap_at_0.1s,gap_at_1s,gap_at_10s,gap_at_60s"
     );
@@ -56,6 +61,7 @@ fn main() {
             threads,
             discrete_beam,
             node_budget,
+            mean_value,
             mean_value_within: within,
             taylor,
             taylor_within,

@@ -397,6 +397,13 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
         if let Some((t, shrunk)) = t {
             if t > node.lb || shrunk {
                 node.lb = node.lb.max(t);
+                if shrunk {
+                    // The first-order bound of the box as cut (its terms at
+                    // least those of the whole box).
+                    let floor = terms.to_vec();
+                    let f = w.bound.bound(lo, hi, Some(&floor), terms);
+                    node.lb = node.lb.max(f);
+                }
                 return Expansion::Refined(node, shrunk.then_some(cut_at));
             }
         }
