@@ -1,7 +1,8 @@
 //! Global solver benchmarks: one box bound (the kernel of the search: the
-//! first-order bound, and the mean-value bound with its gradient
-//! enclosure) and whole certified solves on `paper` at small horizons,
-//! with and without the mean-value bound. The long runs of
+//! first-order bound, the mean-value bound with its gradient enclosure,
+//! the Taylor model) and whole certified solves on `paper` at small
+//! horizons, with every bound, without the Taylor model, and with the
+//! first-order bound alone. The long runs of
 //! BENCHMARKS.md ("Certified global optimum") are measured with
 //! `cargo run --release -p uavtrack --example global_sweep`.
 
@@ -9,7 +10,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 use std::time::Duration;
 use uavtrack::Scenario;
-use uavtrack::solver::global::{BoxBound, GlobalSettings, SlopeBound, solve};
+use uavtrack::solver::global::{BoxBound, GlobalSettings, SlopeBound, TaylorBound, solve};
 
 fn bound(c: &mut Criterion) {
     let mut group = c.benchmark_group("global-bound");
@@ -46,6 +47,12 @@ fn bound(c: &mut Criterion) {
         group.bench_function(format!("{name}/H{h}/mean-value"), |b| {
             b.iter(|| sb.bound(&bb, black_box(&lo2), black_box(&hi2)))
         });
+        // The Taylor model of the same box, with the first-order terms as
+        // floors (as the search calls it).
+        let tb = TaylorBound::new(&p);
+        group.bench_function(format!("{name}/H{h}/taylor"), |b| {
+            b.iter(|| tb.bound(black_box(&lo2), black_box(&hi2), Some(&terms)))
+        });
     }
     group.finish();
 }
@@ -56,12 +63,15 @@ fn certify(c: &mut Criterion) {
         .sample_size(10)
         .measurement_time(Duration::from_secs(5))
         .warm_up_time(Duration::from_secs(1));
-    for (h, gap, mean_value) in [
-        (3, 1e-6, true),
-        (3, 1e-6, false),
-        (4, 1e-4, true),
-        (4, 1e-4, false),
-        (4, 1e-6, true),
+    for (h, gap, variant) in [
+        (3, 1e-6, ""),
+        (3, 1e-6, "/no-taylor"),
+        (3, 1e-6, "/first-order"),
+        (4, 1e-4, ""),
+        (4, 1e-4, "/no-taylor"),
+        (4, 1e-4, "/first-order"),
+        (4, 1e-6, ""),
+        (4, 1e-6, "/no-taylor"),
     ] {
         let p = Scenario::preset("paper")
             .unwrap()
@@ -71,11 +81,11 @@ fn certify(c: &mut Criterion) {
         let s = GlobalSettings {
             gap,
             threads: 1,
-            mean_value,
+            mean_value: variant != "/first-order",
+            taylor: variant.is_empty(),
             ..Default::default()
         };
-        let tag = if mean_value { "" } else { "/first-order" };
-        group.bench_function(format!("paper/H{h}/gap{gap:e}{tag}"), |b| {
+        group.bench_function(format!("paper/H{h}/gap{gap:e}{variant}"), |b| {
             b.iter(|| solve(black_box(&p), &s, None, None).unwrap())
         });
     }

@@ -19,10 +19,20 @@
 //! * a local solve started at the centre of every
 //!   [`GlobalSettings::local_every`]-th expanded box.
 //!
+//! **Bounds.** Every box gets the first-order bound of [`bound`]. Near
+//! pruning, two second-order ones follow: the Taylor model of `J`
+//! ([`taylor`], which may also cut the box down to the part where `J` can
+//! lie below the pruning threshold) and the mean-value form with its
+//! monotonicity test ([`slope`]); the box keeps the largest bound, and a
+//! child's bound is at least its parent's.
+//!
 //! **Search.** Best bound first: the box with the smallest bound is split
 //! into [`GlobalSettings::children`] equal parts along the variable the
 //! [`Branching`] rule picks; a child whose bound reaches the incumbent is
-//! pruned. The proven lower bound is the smallest bound of the open boxes
+//! pruned. A box within [`GlobalSettings::taylor_within`] of pruning is
+//! first bounded (and cut) again by the Taylor model, and goes back to the
+//! open set unsplit when that changed it: the costly bound is spent only on
+//! the boxes that hold the proven bound down. The proven lower bound is the smallest bound of the open boxes
 //! (or the incumbent, when none is left); the search stops with
 //! [`GlobalStatus::Optimal`] when the relative gap
 //! `(J_inc − lb) / J_inc` is at most [`GlobalSettings::gap`].
@@ -343,8 +353,9 @@ enum Expansion {
     Leaf(f64),
     /// The Taylor model raised the box's bound or cut the box down: it goes
     /// back to the open set (or is pruned) unsplit; the threshold of the
-    /// cut, if any (`J` is at least that on the part cut away).
-    Refined(Node, Option<f64>),
+    /// cut, if any (`J` is at least that on the part cut away), and whether
+    /// the change was [`significant`].
+    Refined(Node, Option<f64>, bool),
     /// Children `(lb, data, hint)` and candidate incumbents `(J, x)` below
     /// the batch's incumbent; `discarded` children the monotonicity test
     /// removed; `cut` the smallest threshold of a Taylor cut of a child
@@ -355,6 +366,8 @@ enum Expansion {
         candidates: Vec<(f64, Vec<f64>)>,
         local: bool,
         cut: f64,
+        /// The Taylor model's tries and hits on this box and its children.
+        taylor: (u32, u32),
     },
 }
 
@@ -367,9 +380,31 @@ struct Ctx<'a> {
     settings: &'a GlobalSettings,
     deadline: Option<Instant>,
     ub: f64,
+    /// Whether the Taylor model is tried in this batch (it is switched off
+    /// where it rarely changes a box, see [`Taylor`]).
+    taylor: bool,
     /// The control box.
     blo: &'a [f64],
     bhi: &'a [f64],
+}
+
+/// The Taylor model's record: of the boxes it bounded, how many it changed
+/// [`significant`]ly. It costs about ten first-order bounds, and on some
+/// problems (`team`: none of its first 512 tries) it rarely beats them;
+/// after a first 512 tries it is used in a batch only while it changed at
+/// least one box in eight, and in every 64th batch to keep the record
+/// current. The record follows the merged results in order, so the search
+/// stays deterministic.
+#[derive(Debug, Default)]
+struct Taylor {
+    tries: u64,
+    hits: u64,
+}
+
+impl Taylor {
+    fn active(&self, batch: u64) -> bool {
+        self.tries < 512 || 8 * self.hits >= self.tries || batch % 64 == 0
+    }
 }
 
 /// Radius contribution (m) below which a variable is not split.
@@ -385,7 +420,9 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
     // a little above the pruning threshold so that the bound they leave
     // behind stays strictly within the gap target after rounding.
     let cut_at = ctx.ub - 0.99 * ctx.settings.gap * ctx.ub.abs();
-    if ctx.settings.taylor
+    let mut tries = 0u32;
+    let mut hits = 0u32;
+    if ctx.taylor
         && !node.refined
         && threshold - node.lb <= ctx.settings.taylor_within * threshold.abs()
     {
@@ -393,9 +430,11 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
         node.refined = true;
         let (lo, rest) = node.data.split_at_mut(dim);
         let (hi, terms) = rest.split_at_mut(dim);
+        let (lo0, hi0) = (lo.to_vec(), hi.to_vec());
         let t = w.taylor.bound_and_cut(lo, hi, Some(terms), cut_at);
         if let Some((t, shrunk)) = t {
             if t > node.lb || shrunk {
+                let hit = significant(node.lb, t, threshold, &lo0, &hi0, lo, hi);
                 node.lb = node.lb.max(t);
                 if shrunk {
                     // The first-order bound of the box as cut (its terms at
@@ -404,10 +443,27 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
                     let f = w.bound.bound(lo, hi, Some(&floor), terms);
                     node.lb = node.lb.max(f);
                 }
-                return Expansion::Refined(node, shrunk.then_some(cut_at));
+                return Expansion::Refined(node, shrunk.then_some(cut_at), hit);
             }
         }
-        return expand(ctx, w, node, index);
+        return match expand(ctx, w, node, index) {
+            Expansion::Split {
+                children,
+                discarded,
+                candidates,
+                local,
+                cut,
+                taylor: (t, h),
+            } => Expansion::Split {
+                children,
+                discarded,
+                candidates,
+                local,
+                cut,
+                taylor: (t + 1, h),
+            },
+            other => other,
+        };
     }
     let (lo, hi, terms) = (node.lo(dim), node.hi(dim), node.terms(dim));
     node::scores(lo, hi, ctx.h, ctx.dt, ctx.g, &mut w.scores);
@@ -462,11 +518,14 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
         // (Its bound holds for the box as cut, and as the monotonicity
         // test may shrink it.)
         let within = ctx.settings.mean_value_within * threshold.abs();
-        if ctx.settings.taylor && lb < threshold && threshold - lb <= within {
+        if ctx.taylor && lb < threshold && threshold - lb <= within {
+            tries += 1;
+            let (lo0, hi0) = (clo.clone(), chi.clone());
             if let Some((t, shrunk)) =
                 w.taylor
                     .bound_and_cut(&mut clo, &mut chi, Some(&data[2 * dim..]), cut_at)
             {
+                hits += significant(lb, t, threshold, &lo0, &hi0, &clo, &chi) as u32;
                 lb = lb.max(t);
                 if shrunk {
                     cut = cut.min(cut_at);
@@ -525,7 +584,27 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
         candidates,
         local,
         cut,
+        taylor: (tries, hits),
     }
+}
+
+/// Whether the Taylor model changed a box enough to count for its record
+/// ([`Taylor`]): its bound `t` covered a quarter of the way from the bound
+/// `lb` to the pruning threshold, or its cut took a tenth off some
+/// variable's interval `[lo0, hi0]`.
+fn significant(
+    lb: f64,
+    t: f64,
+    threshold: f64,
+    lo0: &[f64],
+    hi0: &[f64],
+    lo: &[f64],
+    hi: &[f64],
+) -> bool {
+    if t - lb >= 0.25 * (threshold - lb) {
+        return true;
+    }
+    (0..lo.len()).any(|i| hi[i] - lo[i] < 0.9 * (hi0[i] - lo0[i]))
 }
 
 /// What the gradient enclosure of a box says.
@@ -886,6 +965,8 @@ pub fn solve(
     };
     let mut history = Vec::new();
     record(&mut history, 0, global_lb(&heap, closed_lb, ub), ub, true);
+    let mut taylor = Taylor::default();
+    let mut batches = 0u64;
 
     let status = loop {
         let lb = global_lb(&heap, closed_lb, ub);
@@ -928,9 +1009,11 @@ pub fn solve(
             settings,
             deadline,
             ub,
+            taylor: settings.taylor && taylor.active(batches),
             blo: &blo,
             bhi: &bhi,
         };
+        batches += 1;
         let depths: Vec<u32> = batch.iter().map(|n| n.depth).collect();
         let results: Vec<Expansion> = if workers.len() == 1 {
             let w = &mut workers[0];
@@ -967,8 +1050,10 @@ pub fn solve(
         for (res, depth) in results.into_iter().zip(depths) {
             match res {
                 Expansion::Unexpanded(n) => heap.push(n),
-                Expansion::Refined(n, cut) => {
+                Expansion::Refined(n, cut, hit) => {
                     stats.nodes_refined += 1;
+                    taylor.tries += 1;
+                    taylor.hits += hit as u64;
                     if let Some(c) = cut.filter(|&c| c < ub) {
                         closed_lb = closed_lb.min(c);
                     }
@@ -991,7 +1076,10 @@ pub fn solve(
                     candidates,
                     local,
                     cut,
+                    taylor: (tries, hits),
                 } => {
+                    taylor.tries += tries as u64;
+                    taylor.hits += hits as u64;
                     if cut < ub {
                         closed_lb = closed_lb.min(cut);
                     }

@@ -52,7 +52,10 @@
 //! (`∇J(c) + H(X)(X − c)` with an interval Hessian from forward-mode
 //! interval derivatives of this adjoint) was tried: 50× tighter on the
 //! smallest boxes, but six times slower per box than it saved in boxes,
-//! so it is not part of the search.
+//! so it is not part of the search. The Taylor model of [`super::taylor`]
+//! keeps those correlations and is tighter on every box but the smallest
+//! ones at a speed kink; the search uses both (and this module's
+//! monotonicity test).
 
 // `!(x > y)` is meant: it is also true for NaN, which must take the safe
 // branch.
