@@ -446,24 +446,12 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
                 return Expansion::Refined(node, shrunk.then_some(cut_at), hit);
             }
         }
-        return match expand(ctx, w, node, index) {
-            Expansion::Split {
-                children,
-                discarded,
-                candidates,
-                local,
-                cut,
-                taylor: (t, h),
-            } => Expansion::Split {
-                children,
-                discarded,
-                candidates,
-                local,
-                cut,
-                taylor: (t + 1, h),
-            },
-            other => other,
-        };
+        // A try that changed nothing: the expansion proceeds as without it.
+        let mut e = expand(ctx, w, node, index);
+        if let Expansion::Split { taylor, .. } = &mut e {
+            taylor.0 += 1;
+        }
+        return e;
     }
     let (lo, hi, terms) = (node.lo(dim), node.hi(dim), node.terms(dim));
     node::scores(lo, hi, ctx.h, ctx.dt, ctx.g, &mut w.scores);
