@@ -162,7 +162,7 @@ impl<const N: usize> Aff<N> {
     /// An interval that contains the quantity for every `ε`.
     #[inline]
     pub fn range(&self) -> Iv {
-        Iv::point(self.c) + sym(upward(self.l + self.e))
+        Iv::point(self.c) + self.deviation()
     }
 
     /// Whether every number of the model is finite.
@@ -436,10 +436,9 @@ impl<const N: usize> Aff<N> {
         self.scale(alpha).with_remainder(Iv::new(dlo, dhi))
     }
 
-    /// `self` below `self` by at least its remainder: the linear part with
-    /// the centre lowered by `e + extra` and no remainder left but the
-    /// rounding of that centre (for the Loewner lowering of
-    /// [`super::taylor`]).
+    /// A model below `self` for every `ε`: the linear part with the centre
+    /// lowered by `e + extra` (rounded down) and no remainder (for the
+    /// Loewner lowering of [`super::taylor`]).
     #[inline]
     pub fn lowered_by(&self, extra: f64) -> Self {
         let shift = upward(self.e + extra);

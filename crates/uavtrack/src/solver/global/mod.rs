@@ -353,9 +353,9 @@ enum Expansion {
     Leaf(f64),
     /// The Taylor model raised the box's bound or cut the box down: it goes
     /// back to the open set (or is pruned) unsplit; the threshold of the
-    /// cut, if any (`J` is at least that on the part cut away), and whether
-    /// the change was [`significant`].
-    Refined(Node, Option<f64>, bool),
+    /// cut (`J` is at least that on the part cut away; `∞`: no cut), and
+    /// whether the change was [`significant`].
+    Refined(Node, f64, bool),
     /// Children `(lb, data, hint)` and candidate incumbents `(J, x)` below
     /// the batch's incumbent; `discarded` children the monotonicity test
     /// removed; `cut` the smallest threshold of a Taylor cut of a child
@@ -430,11 +430,10 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
         node.refined = true;
         let (lo, rest) = node.data.split_at_mut(dim);
         let (hi, terms) = rest.split_at_mut(dim);
-        let (lo0, hi0) = (lo.to_vec(), hi.to_vec());
         let t = w.taylor.bound_and_cut(lo, hi, Some(terms), cut_at);
-        if let Some((t, shrunk)) = t {
+        if let Some((t, shrunk, much)) = t {
             if t > node.lb || shrunk {
-                let hit = significant(node.lb, t, threshold, &lo0, &hi0, lo, hi);
+                let hit = significant(node.lb, t, threshold, much);
                 node.lb = node.lb.max(t);
                 if shrunk {
                     // The first-order bound of the box as cut (its terms at
@@ -443,7 +442,8 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
                     let f = w.bound.bound(lo, hi, Some(&floor), terms);
                     node.lb = node.lb.max(f);
                 }
-                return Expansion::Refined(node, shrunk.then_some(cut_at), hit);
+                let cut = if shrunk { cut_at } else { f64::INFINITY };
+                return Expansion::Refined(node, cut, hit);
             }
         }
         // A try that changed nothing: the expansion proceeds as without it.
@@ -508,12 +508,11 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
         let within = ctx.settings.mean_value_within * threshold.abs();
         if ctx.taylor && lb < threshold && threshold - lb <= within {
             tries += 1;
-            let (lo0, hi0) = (clo.clone(), chi.clone());
-            if let Some((t, shrunk)) =
+            if let Some((t, shrunk, much)) =
                 w.taylor
                     .bound_and_cut(&mut clo, &mut chi, Some(&data[2 * dim..]), cut_at)
             {
-                hits += significant(lb, t, threshold, &lo0, &hi0, &clo, &chi) as u32;
+                hits += significant(lb, t, threshold, much) as u32;
                 lb = lb.max(t);
                 if shrunk {
                     cut = cut.min(cut_at);
@@ -578,21 +577,18 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
 
 /// Whether the Taylor model changed a box enough to count for its record
 /// ([`Taylor`]): its bound `t` covered a quarter of the way from the bound
-/// `lb` to the pruning threshold, or its cut took a tenth off some
-/// variable's interval `[lo0, hi0]`.
-fn significant(
-    lb: f64,
-    t: f64,
-    threshold: f64,
-    lo0: &[f64],
-    hi0: &[f64],
-    lo: &[f64],
-    hi: &[f64],
-) -> bool {
-    if t - lb >= 0.25 * (threshold - lb) {
-        return true;
+/// `lb` to the pruning threshold, or its cut took more than a tenth off
+/// some variable's interval (`much`).
+fn significant(lb: f64, t: f64, threshold: f64, much: bool) -> bool {
+    much || t - lb >= 0.25 * (threshold - lb)
+}
+
+/// Counts the bound `lb` of a box (or of a part cut away) that leaves the
+/// open set towards the proven bound, unless it reaches the incumbent `ub`.
+fn close(closed_lb: &mut f64, lb: f64, ub: f64) {
+    if lb < ub {
+        *closed_lb = closed_lb.min(lb);
     }
-    (0..lo.len()).any(|i| hi[i] - lo[i] < 0.9 * (hi0[i] - lo0[i]))
 }
 
 /// What the gradient enclosure of a box says.
@@ -1042,14 +1038,10 @@ pub fn solve(
                     stats.nodes_refined += 1;
                     taylor.tries += 1;
                     taylor.hits += hit as u64;
-                    if let Some(c) = cut.filter(|&c| c < ub) {
-                        closed_lb = closed_lb.min(c);
-                    }
+                    close(&mut closed_lb, cut, ub);
                     if n.lb >= ub - gap * ub.abs() {
                         stats.nodes_pruned += 1;
-                        if n.lb < ub {
-                            closed_lb = closed_lb.min(n.lb);
-                        }
+                        close(&mut closed_lb, n.lb, ub);
                     } else {
                         heap.push(n);
                     }
@@ -1068,9 +1060,7 @@ pub fn solve(
                 } => {
                     taylor.tries += tries as u64;
                     taylor.hits += hits as u64;
-                    if cut < ub {
-                        closed_lb = closed_lb.min(cut);
-                    }
+                    close(&mut closed_lb, cut, ub);
                     stats.nodes_expanded += 1;
                     stats.nodes_discarded += discarded;
                     stats.local_solves += local as u64;
@@ -1086,9 +1076,7 @@ pub fn solve(
                             // Within the gap target of the incumbent: its
                             // bound still counts towards the proven bound.
                             stats.nodes_pruned += 1;
-                            if lb < ub {
-                                closed_lb = closed_lb.min(lb);
-                            }
+                            close(&mut closed_lb, lb, ub);
                             continue;
                         }
                         stats.max_depth = stats.max_depth.max(depth + 1);

@@ -116,18 +116,21 @@ impl TaylorBound {
     /// `a_i > 0`, every kept point has
     /// `a_i ε_i < threshold − c + e + Σ_{j ≠ i} |a_j|`, which bounds `ε_i`
     /// from above (from below for `a_i < 0`); the new end-points are
-    /// rounded outwards. Returns the bound and whether the box shrank
-    /// (the caller must then count `threshold` as a bound of the part cut
-    /// away).
+    /// rounded outwards. Returns the bound, whether the box shrank (the
+    /// caller must then count `threshold` as a bound of the part cut away)
+    /// and whether the cut took more than a tenth off some variable's
+    /// interval.
     pub fn bound_and_cut(
         &self,
         lo: &mut [f64],
         hi: &mut [f64],
         floor: Option<&[f64]>,
         threshold: f64,
-    ) -> Option<(f64, bool)> {
+    ) -> Option<(f64, bool, bool)> {
         let (l0, h0) = (lo.to_vec(), hi.to_vec());
-        self.dispatch(&l0, &h0, floor, Some((threshold, lo, hi)))
+        let (lb, shrunk) = self.dispatch(&l0, &h0, floor, Some((threshold, lo, hi)))?;
+        let much = (0..lo.len()).any(|i| hi[i] - lo[i] < 0.9 * (h0[i] - l0[i]));
+        Some((lb, shrunk, much))
     }
 
     fn dispatch(
@@ -190,7 +193,7 @@ impl TaylorBound {
         for (i, t) in self.targets.iter().enumerate() {
             let mut p: Option<[Aff<N>; 10]> = Some(t.p0.0.map(Aff::constant));
             for k in 0..h {
-                let floor = floor.map_or(f64::NEG_INFINITY, |f| f[k * nt + i]);
+                let term_floor = floor.map_or(f64::NEG_INFINITY, |f| f[k * nt + i]);
                 let post = p.as_ref().and_then(|prior| {
                     let target = [t.positions[k].x, t.positions[k].y];
                     self.step(prior, &pos, k, target, t2, &t.q.0)
@@ -214,16 +217,16 @@ impl TaylorBound {
                 match cost {
                     // The model, unless the first-order bound of this term
                     // is higher.
-                    Some(c) if !(floor > c.range().lo) => total = total.add(&c),
+                    Some(c) if !(term_floor > c.range().lo) => total = total.add(&c),
                     _ => {
                         if cost.is_none() {
                             // No model from here on for this target.
                             p = None;
                         }
-                        if !(floor > f64::NEG_INFINITY) {
+                        if !(term_floor > f64::NEG_INFINITY) {
                             return None;
                         }
-                        total = total.add_const(floor.max(0.0));
+                        total = total.add_const(term_floor.max(0.0));
                     }
                 }
             }

@@ -815,7 +815,7 @@ fn taylor_cut_shrinks_small_boxes() {
         let mid: Vec<f64> = lo.iter().zip(&hi).map(|(l, u)| 0.5 * (l + u)).collect();
         let jc = NboObjective::new(&p).value(&mid, Parametrization::Controls);
         let (mut clo, mut chi) = (lo.clone(), hi.clone());
-        let (_, s) = tb
+        let (_, s, _) = tb
             .bound_and_cut(&mut clo, &mut chi, None, lb + 0.25 * (jc - lb))
             .expect("bound");
         shrunk += s as usize;
