@@ -1,12 +1,13 @@
 //! Measured runs of the global solver: one CSV row per (preset, H) with
 //! the gap reached at given times, from the bound history.
 //!
-//! `cargo run --release -p uavtrack --example global_sweep -- PRESET H_FROM H_TO GAP LIMIT_S [BRANCHING] [CHILDREN] [THREADS] [DISCRETE_BEAM] [NODE_BUDGET] [WITHIN] [TAYLOR] [TAYLOR_WITHIN] [MEAN_VALUE]`
+//! `cargo run --release -p uavtrack --example global_sweep -- PRESET H_FROM H_TO GAP LIMIT_S [BRANCHING] [CHILDREN] [THREADS] [DISCRETE_BEAM] [NODE_BUDGET] [WITHIN] [TAYLOR] [TAYLOR_WITHIN] [MEAN_VALUE] [TAYLOR_DEGREE]`
 //!
 //! `WITHIN` is [`GlobalSettings::mean_value_within`], `TAYLOR` (`0`/`1`)
 //! [`GlobalSettings::taylor`], `TAYLOR_WITHIN`
 //! [`GlobalSettings::taylor_within`], `MEAN_VALUE` (`0`/`1`)
-//! [`GlobalSettings::mean_value`].
+//! [`GlobalSettings::mean_value`], `TAYLOR_DEGREE` (`1`/`2`)
+//! [`GlobalSettings::taylor_degree`].
 
 use std::time::Duration;
 use uavtrack::Scenario;
@@ -44,6 +45,10 @@ fn main() {
     let mean_value = a
         .get(14)
         .map_or(GlobalSettings::default().mean_value, |s| s != "0");
+    let taylor_degree: usize = a
+        .get(15)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(GlobalSettings::default().taylor_degree);
     println!(
         "preset,H,branching,children,threads,status,objective,lower_bound,gap,nodes,max_open,time_s,root_objective,time_to_best_incumbent_s,gap_at_0.1s,gap_at_1s,gap_at_10s,gap_at_60s"
     );
@@ -65,6 +70,7 @@ fn main() {
             mean_value_within: within,
             taylor,
             taylor_within,
+            taylor_degree,
             ..Default::default()
         };
         let r = solve(&p, &s, None, None).expect("solve");

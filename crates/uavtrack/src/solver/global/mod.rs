@@ -54,6 +54,7 @@ pub mod bound;
 mod interval;
 mod node;
 pub mod planner;
+mod quad;
 pub mod slope;
 pub mod taylor;
 
@@ -133,6 +134,9 @@ pub struct GlobalSettings {
     /// pays only on boxes small enough for its quadratic error. Default
     /// `1e-2` (measured, BENCHMARKS.md).
     pub taylor_within: f64,
+    /// Degree of the Taylor models: 1 (affine forms) or 2 (quadratic
+    /// polynomials, [`taylor::TaylorBound::with_degree`]). Default `2`.
+    pub taylor_degree: usize,
     /// Settings of every local solve. Default [`LocalSettings::default`].
     pub local: LocalSettings,
 }
@@ -156,6 +160,7 @@ impl Default for GlobalSettings {
             mean_value_within: 3e-3,
             taylor: true,
             taylor_within: 1e-2,
+            taylor_degree: 2,
             local: LocalSettings::default(),
         }
     }
@@ -187,6 +192,12 @@ impl GlobalSettings {
         }
         if self.batch == 0 {
             return Err(InputError::new("batch", "must be >= 1, got 0"));
+        }
+        if !(1..=2).contains(&self.taylor_degree) {
+            return Err(InputError::new(
+                "taylor_degree",
+                format!("must be 1 or 2, got {}", self.taylor_degree),
+            ));
         }
         for (key, v) in [
             ("mean_value_within", self.mean_value_within),
@@ -330,11 +341,12 @@ struct Worker {
 }
 
 impl Worker {
-    fn new(problem: &Problem, local: &LocalSettings) -> Self {
+    fn new(problem: &Problem, settings: &GlobalSettings) -> Self {
+        let local = &settings.local;
         Self {
             bound: BoxBound::new(problem),
             slope: SlopeBound::new(problem),
-            taylor: TaylorBound::new(problem),
+            taylor: TaylorBound::new(problem).with_degree(settings.taylor_degree),
             obj: NboObjective::new(problem),
             local: None,
             problem: problem.clone(),
@@ -885,7 +897,7 @@ pub fn solve(
     let mut best_time = t0.elapsed();
 
     // Root box.
-    let mut worker0 = Worker::new(problem, &settings.local);
+    let mut worker0 = Worker::new(problem, settings);
     let nterms = worker0.bound.n_terms();
     let len = 2 * dim + nterms;
     let bytes_per_node = Node::bytes(len);
@@ -924,7 +936,7 @@ pub fn solve(
     };
     let nworkers = threads.clamp(1, settings.batch);
     let mut workers: Vec<Worker> = std::iter::once(worker0)
-        .chain((1..nworkers).map(|_| Worker::new(problem, &settings.local)))
+        .chain((1..nworkers).map(|_| Worker::new(problem, settings)))
         .collect();
     let global_lb = |heap: &BinaryHeap<Node>, closed: f64, ub: f64| {
         heap.peek()

@@ -1,25 +1,40 @@
-//! A second-order-accurate lower bound of `J` over a box: `J` itself as a
-//! first-order Taylor model (module `affine`) of the controls.
+//! A lower bound of `J` over a box from a Taylor model of `J` in the
+//! controls: affine forms (degree 1, module `affine`) or quadratic
+//! polynomials (degree 2, module `quad`), each with a rigorous interval
+//! remainder.
 //!
-//! The objective is evaluated once over the box in the arithmetic of
-//! `Aff`: every control `x_i ∈ [ℓ_i, υ_i]` is the model `m_i + r_i ε_i`,
-//! and the kinematics (spec §1), the sensor's `R` (spec §2), the fusion of
-//! several UAVs and the Kalman steps of every target (spec §3) follow the
-//! objective's own formulas operation by operation. The result encloses
-//! `J(ε) ∈ c + Σ a_i ε_i + [−e, e]` for every plan of the box, so
+//! The objective is evaluated once over the box in the models' arithmetic:
+//! every control `x_i ∈ [ℓ_i, υ_i]` is the model `m_i + r_i ε_i`, and the
+//! kinematics (spec §1), the sensor's `R` (spec §2), the fusion of several
+//! UAVs and the Kalman steps of every target (spec §3) follow the
+//! objective's own formulas operation by operation. Of degree 1, the
+//! result encloses `J(ε) ∈ c + Σ a_i ε_i + [−e, e]` for every plan of the
+//! box, so
 //!
 //! ```text
 //! J ≥ c − Σ_i |a_i| − e
 //! ```
 //!
-//! over the box. Unlike the mean-value bound of [`super::slope`], whose
-//! enclosure of the gradient loses every correlation between the factors
-//! of the adjoint, the model keeps the first-order dependence of every
-//! covariance entry on every control: the large terms that cancel in the
-//! exact `J` cancel in the model. Its error is the remainder, quadratic in
-//! the box's width (BENCHMARKS.md: at a hundredth of the control box
-//! around the optimum of `paper` at H = 5, 4.1e-5 of `J` against 3.7e-4
-//! for the mean-value bound and 2.0e-3 for the first-order one).
+//! over the box; of degree 2 the model has the terms `Σ b_ij ε_i ε_j` too,
+//! bounded separably (module `quad`). Unlike the mean-value bound of
+//! [`super::slope`], whose enclosure of the gradient loses every
+//! correlation between the factors of the adjoint, the models keep the
+//! dependence of every covariance entry on every control: the large terms
+//! that cancel in the exact `J` cancel in the model. The error of degree 1
+//! is its remainder, quadratic in the box's width (BENCHMARKS.md: at a
+//! hundredth of the control box around the optimum of `paper` at H = 5,
+//! 4.1e-5 of `J` against 3.7e-4 for the mean-value bound and 2.0e-3 for
+//! the first-order one). On the wider boxes that hold a search's bound
+//! down, the affine remainders (second-order effects bounded by products
+//! of coefficient sums, through some sixty operations per Kalman step)
+//! overestimate the true curvature of `J` tens of times; degree 2 keeps
+//! those effects exact and leaves only third-order ones to its remainder
+//! (BENCHMARKS.md: on the lowest boxes of a `paper` H = 5 search, a bound
+//! within 1e-3 of the box's minimum where degree 1 is 9e-3 below it). The
+//! last step's controls do not enter `J` and are not model variables; the
+//! others are numbered step by step, every UAV's together, so that early
+//! steps' models have trailing zero coefficients that the quadratic
+//! operations skip.
 //!
 //! **Loewner lowering.** A remainder carried from one Kalman step into the
 //! next would enter both terms of `Pp − K G Pp` and grow by about
@@ -61,13 +76,157 @@
 use super::affine::Aff;
 use super::bound::{BoxBound, TargetData};
 use super::interval::Iv;
+use super::quad::Quad;
 use crate::problem::{Problem, Uav};
+
+/// The arithmetic the bound is evaluated in: the first-order models of
+/// [`super::affine`] or the second-order ones of [`super::quad`].
+trait Model: Copy {
+    fn constant(x: f64) -> Self;
+    fn from_iv(x: Iv) -> Self;
+    fn variable(lo: f64, hi: f64, i: usize) -> Self;
+    fn add(&self, y: &Self) -> Self;
+    fn sub(&self, y: &Self) -> Self;
+    fn neg(&self) -> Self;
+    fn add_const(&self, k: f64) -> Self;
+    fn scale(&self, k: f64) -> Self;
+    fn mul(&self, y: &Self) -> Self;
+    fn mul_iv(&self, k: Iv) -> Self;
+    fn sqr(&self) -> Self;
+    fn recip(&self) -> Self;
+    fn sqrt(&self) -> Self;
+    fn sin_cos(&self) -> (Self, Self);
+    fn tan(&self) -> Self;
+    fn clamp(&self, lo: f64, hi: f64) -> Self;
+    fn range(&self) -> Iv;
+    fn is_finite(&self) -> bool;
+    /// Radius of the remainder.
+    fn remainder(&self) -> f64;
+    fn lowered_by(&self, extra: f64) -> Self;
+    fn without_remainder(&self) -> Self;
+    /// The cut of [`TaylorBound::bound_and_cut`] of the box `[lo, hi]`
+    /// into `[clo, chi]` (`syms[v]` the model variable of box variable
+    /// `v`); whether anything was cut.
+    fn cut(
+        &self,
+        lo: &[f64],
+        hi: &[f64],
+        syms: &[usize],
+        t: f64,
+        clo: &mut [f64],
+        chi: &mut [f64],
+    ) -> bool;
+}
+
+/// Forwards the [`Model`] operations to a type's inherent methods.
+macro_rules! forward_model {
+    () => {
+        fn constant(x: f64) -> Self {
+            Self::constant(x)
+        }
+        fn from_iv(x: Iv) -> Self {
+            Self::from_iv(x)
+        }
+        fn variable(lo: f64, hi: f64, i: usize) -> Self {
+            Self::variable(lo, hi, i)
+        }
+        fn add(&self, y: &Self) -> Self {
+            Self::add(self, y)
+        }
+        fn sub(&self, y: &Self) -> Self {
+            Self::sub(self, y)
+        }
+        fn neg(&self) -> Self {
+            Self::neg(self)
+        }
+        fn add_const(&self, k: f64) -> Self {
+            Self::add_const(self, k)
+        }
+        fn scale(&self, k: f64) -> Self {
+            Self::scale(self, k)
+        }
+        fn mul(&self, y: &Self) -> Self {
+            Self::mul(self, y)
+        }
+        fn mul_iv(&self, k: Iv) -> Self {
+            Self::mul_iv(self, k)
+        }
+        fn sqr(&self) -> Self {
+            Self::sqr(self)
+        }
+        fn recip(&self) -> Self {
+            Self::recip(self)
+        }
+        fn sqrt(&self) -> Self {
+            Self::sqrt(self)
+        }
+        fn sin_cos(&self) -> (Self, Self) {
+            Self::sin_cos(self)
+        }
+        fn tan(&self) -> Self {
+            Self::tan(self)
+        }
+        fn clamp(&self, lo: f64, hi: f64) -> Self {
+            Self::clamp(self, lo, hi)
+        }
+        fn range(&self) -> Iv {
+            Self::range(self)
+        }
+        fn is_finite(&self) -> bool {
+            Self::is_finite(self)
+        }
+        fn remainder(&self) -> f64 {
+            self.e
+        }
+        fn lowered_by(&self, extra: f64) -> Self {
+            Self::lowered_by(self, extra)
+        }
+        fn without_remainder(&self) -> Self {
+            Self::without_remainder(self)
+        }
+    };
+}
+
+impl<const N: usize> Model for Aff<N> {
+    forward_model!();
+    fn cut(
+        &self,
+        lo: &[f64],
+        hi: &[f64],
+        syms: &[usize],
+        t: f64,
+        clo: &mut [f64],
+        chi: &mut [f64],
+    ) -> bool {
+        cut_box(self, lo, hi, syms, t, clo, chi)
+    }
+}
+
+impl<const N: usize, const M: usize> Model for Quad<N, M> {
+    forward_model!();
+    fn cut(
+        &self,
+        lo: &[f64],
+        hi: &[f64],
+        syms: &[usize],
+        t: f64,
+        clo: &mut [f64],
+        chi: &mut [f64],
+    ) -> bool {
+        Quad::cut(self, lo, hi, syms, t, clo, chi)
+    }
+}
 
 /// Evaluator of the Taylor bound for one problem.
 #[derive(Debug, Clone)]
 pub struct TaylorBound {
     h: usize,
-    dim: usize,
+    /// Degree of the models: 1 ([`super::affine`]) or 2 ([`super::quad`]).
+    degree: usize,
+    /// The model variable of every control (`usize::MAX` for the last
+    /// step's, which `J` does not depend on), and their number.
+    syms: Vec<usize>,
+    nsym: usize,
     dt: f64,
     g: f64,
     weight: [f64; 4],
@@ -83,9 +242,25 @@ impl TaylorBound {
     /// The evaluator of `problem`.
     pub fn new(problem: &Problem) -> Self {
         let bb = BoxBound::new(problem);
+        let h = problem.horizon;
+        let nu = problem.uavs.len();
+        // Step by step (every UAV's controls of a step together), so that
+        // the models of the early steps depend on leading variables only.
+        let syms: Vec<usize> = (0..problem.dim())
+            .map(|i| {
+                let (j, k, v) = (i / (2 * h), (i / 2) % h, i % 2);
+                if k + 1 < h {
+                    (k * nu + j) * 2 + v
+                } else {
+                    usize::MAX
+                }
+            })
+            .collect();
         Self {
-            h: problem.horizon,
-            dim: problem.dim(),
+            h,
+            degree: 1,
+            nsym: nu * 2 * h.saturating_sub(1),
+            syms,
             dt: problem.dt,
             g: problem.gravity,
             weight: problem.objective.weight(),
@@ -93,6 +268,20 @@ impl TaylorBound {
             targets: bb.targets.clone(),
             drop_remainders: false,
         }
+    }
+
+    /// The evaluator with models of degree `degree` (1: affine forms, the
+    /// default; 2: quadratic, whose remainder shrinks like the cube of the
+    /// box's width, at a cost that grows with the square of the number of
+    /// controls).
+    pub fn with_degree(mut self, degree: usize) -> Self {
+        self.degree = degree.clamp(1, 2);
+        self
+    }
+
+    /// Degree of the models.
+    pub fn degree(&self) -> usize {
+        self.degree
     }
 
     #[cfg_attr(not(test), allow(dead_code))]
@@ -105,7 +294,8 @@ impl TaylorBound {
     /// the first-order bounds `floor` of its terms (`[k n_t + i]`, as
     /// [`BoxBound::bound`] writes them) if given; `None` where the model is
     /// not finite and there is no floor, or the problem has more than 64
-    /// controls.
+    /// controls that `J` depends on (beyond 24, degree 2 falls back to
+    /// degree 1).
     pub fn bound(&self, lo: &[f64], hi: &[f64], floor: Option<&[f64]>) -> Option<f64> {
         self.dispatch(lo, hi, floor, None).map(|(lb, _)| lb)
     }
@@ -140,21 +330,47 @@ impl TaylorBound {
         floor: Option<&[f64]>,
         cut: Cut<'_>,
     ) -> Option<(f64, bool)> {
-        match self.dim {
-            0..=4 => self.eval::<4>(lo, hi, floor, cut),
-            5..=8 => self.eval::<8>(lo, hi, floor, cut),
-            9..=12 => self.eval::<12>(lo, hi, floor, cut),
-            13..=16 => self.eval::<16>(lo, hi, floor, cut),
-            17..=20 => self.eval::<20>(lo, hi, floor, cut),
-            21..=24 => self.eval::<24>(lo, hi, floor, cut),
-            25..=32 => self.eval::<32>(lo, hi, floor, cut),
-            33..=48 => self.eval::<48>(lo, hi, floor, cut),
-            49..=64 => self.eval::<64>(lo, hi, floor, cut),
+        if self.degree == 2 {
+            return match self.nsym {
+                0..=2 => self.eval::<Quad<2, 3>>(lo, hi, floor, cut),
+                3..=4 => self.eval::<Quad<4, 10>>(lo, hi, floor, cut),
+                5..=6 => self.eval::<Quad<6, 21>>(lo, hi, floor, cut),
+                7..=8 => self.eval::<Quad<8, 36>>(lo, hi, floor, cut),
+                9..=10 => self.eval::<Quad<10, 55>>(lo, hi, floor, cut),
+                11..=12 => self.eval::<Quad<12, 78>>(lo, hi, floor, cut),
+                13..=16 => self.eval::<Quad<16, 136>>(lo, hi, floor, cut),
+                17..=20 => self.eval::<Quad<20, 210>>(lo, hi, floor, cut),
+                21..=24 => self.eval::<Quad<24, 300>>(lo, hi, floor, cut),
+                // Beyond 24 variables the quadratic models cost too much:
+                // the affine ones stand in.
+                _ => self.affine(lo, hi, floor, cut),
+            };
+        }
+        self.affine(lo, hi, floor, cut)
+    }
+
+    fn affine(
+        &self,
+        lo: &[f64],
+        hi: &[f64],
+        floor: Option<&[f64]>,
+        cut: Cut<'_>,
+    ) -> Option<(f64, bool)> {
+        match self.nsym {
+            0..=4 => self.eval::<Aff<4>>(lo, hi, floor, cut),
+            5..=8 => self.eval::<Aff<8>>(lo, hi, floor, cut),
+            9..=12 => self.eval::<Aff<12>>(lo, hi, floor, cut),
+            13..=16 => self.eval::<Aff<16>>(lo, hi, floor, cut),
+            17..=20 => self.eval::<Aff<20>>(lo, hi, floor, cut),
+            21..=24 => self.eval::<Aff<24>>(lo, hi, floor, cut),
+            25..=32 => self.eval::<Aff<32>>(lo, hi, floor, cut),
+            33..=48 => self.eval::<Aff<48>>(lo, hi, floor, cut),
+            49..=64 => self.eval::<Aff<64>>(lo, hi, floor, cut),
             _ => None,
         }
     }
 
-    fn eval<const N: usize>(
+    fn eval<T: Model>(
         &self,
         lo: &[f64],
         hi: &[f64],
@@ -165,12 +381,12 @@ impl TaylorBound {
         let nu = self.uavs.len();
         let gt = Iv::point(self.g) * Iv::point(dt);
         // Positions at steps 1..=H of every UAV, at [j h + k].
-        let mut pos: Vec<[Aff<N>; 2]> = Vec::with_capacity(nu * h);
+        let mut pos: Vec<[T; 2]> = Vec::with_capacity(nu * h);
         for (j, u) in self.uavs.iter().enumerate() {
             let lim = &u.limits;
-            let mut v = Aff::<N>::constant(u.state.speed);
-            let mut th = Aff::<N>::constant(u.state.heading);
-            let mut x = [Aff::constant(u.state.x), Aff::constant(u.state.y)];
+            let mut v = T::constant(u.state.speed);
+            let mut th = T::constant(u.state.heading);
+            let mut x = [T::constant(u.state.x), T::constant(u.state.y)];
             for k in 0..h {
                 let (s, c) = th.sin_cos();
                 let vt = v.scale(dt);
@@ -181,17 +397,17 @@ impl TaylorBound {
                 }
                 let ia = (j * h + k) * 2;
                 let ib = ia + 1;
-                let tanp = Aff::<N>::variable(lo[ib], hi[ib], ib).tan();
+                let tanp = T::variable(lo[ib], hi[ib], self.syms[ib]).tan();
                 th = th.add(&tanp.mul_iv(gt).mul(&v.recip()));
-                let accel = Aff::<N>::variable(lo[ia], hi[ia], ia);
+                let accel = T::variable(lo[ia], hi[ia], self.syms[ia]);
                 v = v.add(&accel.scale(dt)).clamp(lim.speed_min, lim.speed_max);
             }
         }
         let t2 = Iv::point(dt) * Iv::point(dt);
         let nt = self.targets.len();
-        let mut total = Aff::<N>::constant(0.0);
+        let mut total = T::constant(0.0);
         for (i, t) in self.targets.iter().enumerate() {
-            let mut p: Option<[Aff<N>; 10]> = Some(t.p0.0.map(Aff::constant));
+            let mut p: Option<[T; 10]> = Some(t.p0.0.map(T::constant));
             for k in 0..h {
                 let term_floor = floor.map_or(f64::NEG_INFINITY, |f| f[k * nt + i]);
                 let post = p.as_ref().and_then(|prior| {
@@ -199,7 +415,7 @@ impl TaylorBound {
                     self.step(prior, &pos, k, target, t2, &t.q.0)
                 });
                 let cost = post.as_ref().and_then(|post| {
-                    let mut c = Aff::<N>::constant(0.0);
+                    let mut c = T::constant(0.0);
                     for (idx, wt) in [0, 4, 7, 9].into_iter().zip(self.weight) {
                         if wt != 0.0 {
                             c = c.add(&post[idx].scale(wt));
@@ -211,7 +427,7 @@ impl TaylorBound {
                     if self.drop_remainders {
                         post.map(|x| x.without_remainder())
                     } else {
-                        lowered::<N, 4, 10>(&post)
+                        lowered::<T, 4, 10>(&post)
                     }
                 });
                 match cost {
@@ -242,7 +458,7 @@ impl TaylorBound {
             return None;
         }
         let shrunk = match cut {
-            Some((t, clo, chi)) if lb < t => cut_box(&total, lo, hi, t, clo, chi),
+            Some((t, clo, chi)) if lb < t => total.cut(lo, hi, &self.syms, t, clo, chi),
             _ => false,
         };
         Some((lb, shrunk))
@@ -253,21 +469,21 @@ impl TaylorBound {
     /// One Kalman step of a target at `target` on the prior model `p`
     /// (the lowered posterior of the step before): the posterior model at
     /// step `k + 1`, or `None` where it is not finite.
-    fn step<const N: usize>(
+    fn step<T: Model>(
         &self,
-        p: &[Aff<N>; 10],
-        pos: &[[Aff<N>; 2]],
+        p: &[T; 10],
+        pos: &[[T; 2]],
         k: usize,
         target: [f64; 2],
         t2: Iv,
         q: &[f64; 10],
-    ) -> Option<[Aff<N>; 10]> {
+    ) -> Option<[T; 10]> {
         let h = self.h;
         let p = predict(p, self.dt, t2, q);
         let r = if self.uavs.len() == 1 {
             noise(&self.uavs[0], &pos[k], target)
         } else {
-            let mut w = [Aff::constant(0.0); 3];
+            let mut w = [T::constant(0.0); 3];
             for (j, u) in self.uavs.iter().enumerate() {
                 let wj = inverse2(&noise(u, &pos[j * h + k], target));
                 for (a, b) in w.iter_mut().zip(&wj) {
@@ -279,10 +495,10 @@ impl TaylorBound {
         let r = if self.drop_remainders {
             r.map(|x| x.without_remainder())
         } else {
-            lowered::<N, 2, 3>(&r)
+            lowered::<T, 2, 3>(&r)
         };
         let post = update(&p, &r)?;
-        post.iter().all(Aff::is_finite).then_some(post)
+        post.iter().all(T::is_finite).then_some(post)
     }
 }
 
@@ -296,6 +512,7 @@ fn cut_box<const N: usize>(
     m: &Aff<N>,
     lo: &[f64],
     hi: &[f64],
+    syms: &[usize],
     t: f64,
     clo: &mut [f64],
     chi: &mut [f64],
@@ -303,8 +520,11 @@ fn cut_box<const N: usize>(
     // threshold − c + e + Σ|a_j|, rounded up.
     let base = Iv::point(t) - Iv::point(m.c) + Iv::point(m.e) + Iv::point(m.abs_sum());
     let mut shrunk = false;
-    for i in 0..lo.len() {
-        let a = m.coefficient(i);
+    for (i, &sy) in syms.iter().enumerate() {
+        if sy >= N {
+            continue;
+        }
+        let a = m.coefficient(sy);
         if a == 0.0 || !(hi[i] > lo[i]) {
             continue;
         }
@@ -329,7 +549,7 @@ fn cut_box<const N: usize>(
 }
 
 /// `F P Fᵀ + Q` on the packed entries (as [`crate::filter::Sym4::predict`]).
-fn predict<const N: usize>(p: &[Aff<N>; 10], dt: f64, t2: Iv, q: &[f64; 10]) -> [Aff<N>; 10] {
+fn predict<T: Model>(p: &[T; 10], dt: f64, t2: Iv, q: &[f64; 10]) -> [T; 10] {
     let lin = |base: usize, terms: &[(usize, f64)], sq: Option<usize>, qi: usize| {
         let mut s = p[base];
         for &(i, k) in terms {
@@ -359,7 +579,7 @@ fn predict<const N: usize>(p: &[Aff<N>; 10], dt: f64, t2: Iv, q: &[f64; 10]) -> 
 /// [`crate::filter::Sym4::update`]: `P = Pp − K G Pp`; `None` unless the
 /// innovation covariance `S = G Pp Gᵀ + R` is positive definite for every
 /// plan of the box.
-fn update<const N: usize>(p: &[Aff<N>; 10], r: &[Aff<N>; 3]) -> Option<[Aff<N>; 10]> {
+fn update<T: Model>(p: &[T; 10], r: &[T; 3]) -> Option<[T; 10]> {
     let s00 = p[0].add(&r[0]);
     let s01 = p[1].add(&r[1]);
     let s11 = p[4].add(&r[2]);
@@ -371,9 +591,9 @@ fn update<const N: usize>(p: &[Aff<N>; 10], r: &[Aff<N>; 3]) -> Option<[Aff<N>; 
     let (i00, i01, i11) = (s11.mul(&inv), s01.mul(&inv).neg(), s00.mul(&inv));
     let c0 = [p[0], p[1], p[2], p[3]];
     let c1 = [p[1], p[4], p[5], p[6]];
-    let k0: [Aff<N>; 4] = std::array::from_fn(|r| c0[r].mul(&i00).add(&c1[r].mul(&i01)));
-    let k1: [Aff<N>; 4] = std::array::from_fn(|r| c0[r].mul(&i01).add(&c1[r].mul(&i11)));
-    let e = |r: usize, c: usize, v: &Aff<N>| v.sub(&k0[r].mul(&c0[c]).add(&k1[r].mul(&c1[c])));
+    let k0: [T; 4] = std::array::from_fn(|r| c0[r].mul(&i00).add(&c1[r].mul(&i01)));
+    let k1: [T; 4] = std::array::from_fn(|r| c0[r].mul(&i01).add(&c1[r].mul(&i11)));
+    let e = |r: usize, c: usize, v: &T| v.sub(&k0[r].mul(&c0[c]).add(&k1[r].mul(&c1[c])));
     Some([
         e(0, 0, &p[0]),
         e(0, 1, &p[1]),
@@ -395,21 +615,18 @@ fn update<const N: usize>(p: &[Aff<N>; 10], r: &[Aff<N>; 3]) -> Option<[Aff<N>; 
 /// the model is then diagonally dominant with a non-negative diagonal,
 /// hence positive semidefinite).
 /// (The Loewner lowering of the module docs.)
-fn lowered<const N: usize, const D: usize, const M: usize>(m: &[Aff<N>; M]) -> [Aff<N>; M] {
+fn lowered<T: Model, const D: usize, const M: usize>(m: &[T; M]) -> [T; M] {
     // Row r of the packed upper triangle starts at r D − r (r − 1) / 2.
     let index = |r: usize, c: usize| {
         let (r, c) = if r <= c { (r, c) } else { (c, r) };
         r * D - r * r.saturating_sub(1) / 2 + (c - r)
     };
-    let mut out = *m;
-    for x in &mut out {
-        x.e = 0.0;
-    }
+    let mut out = m.map(|x| x.without_remainder());
     for r in 0..D {
         let mut off = 0.0;
         for c in 0..D {
             if c != r {
-                off += m[index(r, c)].e;
+                off += m[index(r, c)].remainder();
             }
         }
         // A sum of non-negative terms, rounded upwards.
@@ -420,7 +637,7 @@ fn lowered<const N: usize, const D: usize, const M: usize>(m: &[Aff<N>; M]) -> [
 }
 
 /// The inverse of a packed symmetric 2×2 by the adjugate.
-fn inverse2<const N: usize>(w: &[Aff<N>; 3]) -> [Aff<N>; 3] {
+fn inverse2<T: Model>(w: &[T; 3]) -> [T; 3] {
     let inv = w[0].mul(&w[2]).sub(&w[1].sqr()).recip();
     [w[2].mul(&inv), w[1].mul(&inv).neg(), w[0].mul(&inv)]
 }
@@ -429,7 +646,7 @@ fn inverse2<const N: usize>(w: &[Aff<N>; 3]) -> [Aff<N>; 3] {
 /// for a target at `target`, written as in [`super::slope`]:
 /// `R = σ_c² I + m d dᵀ` with `m = (σ_a² − σ_c²)/ρ² =
 /// (range − bearing)(2 floor / ρ + range + bearing)`.
-fn noise<const N: usize>(u: &Uav, pos: &[Aff<N>; 2], target: [f64; 2]) -> [Aff<N>; 3] {
+fn noise<T: Model>(u: &Uav, pos: &[T; 2], target: [f64; 2]) -> [T; 3] {
     let s = &u.sensor;
     let d = [
         pos[0].neg().add_const(target[0]),
@@ -437,7 +654,7 @@ fn noise<const N: usize>(u: &Uav, pos: &[Aff<N>; 2], target: [f64; 2]) -> [Aff<N
     ];
     let (d0s, d1s) = (d[0].sqr(), d[1].sqr());
     let h2 = Iv::point(u.altitude) * Iv::point(u.altitude);
-    let rho = d0s.add(&d1s).add(&Aff::from_iv(h2)).sqrt();
+    let rho = d0s.add(&d1s).add(&T::from_iv(h2)).sqrt();
     let sc = rho.scale(s.bearing_noise).add_const(s.floor);
     let a = sc.sqr();
     let m = rho

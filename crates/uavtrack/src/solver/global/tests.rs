@@ -744,11 +744,12 @@ proptest! {
     #[test]
     fn taylor_bound_holds_at_sampled_plans(
         seed in 0u64..10_000, which in 0usize..3, h in 1usize..9, frac in 0.0..0.3f64,
+        degree in 1usize..3,
     ) {
         let p = preset(["paper", "paper-hard", "team"][which], h);
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let (lo, hi) = random_box(&p, &mut rng, frac);
-        let tb = TaylorBound::new(&p);
+        let tb = TaylorBound::new(&p).with_degree(degree);
         // With and without the first-order terms as floors.
         let mut bb = BoxBound::new(&p);
         let mut terms = vec![0.0; bb.n_terms()];
@@ -771,13 +772,13 @@ proptest! {
     /// threshold: outside the cut box, `J` is at least the threshold.
     #[test]
     fn taylor_cut_keeps_every_plan_below_the_threshold(
-        seed in 0u64..10_000, team in any::<bool>(), h in 2usize..8, frac in 0.0..0.05f64,
-        above in 0.0..1.0f64,
+        seed in 0u64..10_000, team in any::<bool>(), h in 2usize..8, frac in 0.0..0.2f64,
+        above in 0.0..1.0f64, degree in 1usize..3,
     ) {
         let p = preset(if team { "team" } else { "paper" }, h);
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let (lo, hi) = random_box(&p, &mut rng, frac);
-        let tb = TaylorBound::new(&p);
+        let tb = TaylorBound::new(&p).with_degree(degree);
         let Some(lb) = tb.bound(&lo, &hi, None) else {
             return Ok(());
         };
@@ -803,24 +804,26 @@ proptest! {
 /// part of most boxes.
 #[test]
 fn taylor_cut_shrinks_small_boxes() {
-    let mut rng = ChaCha8Rng::seed_from_u64(8);
-    let mut shrunk = 0;
-    for case in 0..50 {
-        let p = preset(if case % 2 == 0 { "team" } else { "paper" }, 2 + case % 5);
-        let (lo, hi) = random_box(&p, &mut rng, 0.02);
-        let tb = TaylorBound::new(&p);
-        let Some(lb) = tb.bound(&lo, &hi, None) else {
-            continue;
-        };
-        let mid: Vec<f64> = lo.iter().zip(&hi).map(|(l, u)| 0.5 * (l + u)).collect();
-        let jc = NboObjective::new(&p).value(&mid, Parametrization::Controls);
-        let (mut clo, mut chi) = (lo.clone(), hi.clone());
-        let (_, s, _) = tb
-            .bound_and_cut(&mut clo, &mut chi, None, lb + 0.25 * (jc - lb))
-            .expect("bound");
-        shrunk += s as usize;
+    for degree in [1, 2] {
+        let mut rng = ChaCha8Rng::seed_from_u64(8);
+        let mut shrunk = 0;
+        for case in 0..50 {
+            let p = preset(if case % 2 == 0 { "team" } else { "paper" }, 2 + case % 5);
+            let (lo, hi) = random_box(&p, &mut rng, 0.02);
+            let tb = TaylorBound::new(&p).with_degree(degree);
+            let Some(lb) = tb.bound(&lo, &hi, None) else {
+                continue;
+            };
+            let mid: Vec<f64> = lo.iter().zip(&hi).map(|(l, u)| 0.5 * (l + u)).collect();
+            let jc = NboObjective::new(&p).value(&mid, Parametrization::Controls);
+            let (mut clo, mut chi) = (lo.clone(), hi.clone());
+            let (_, s, _) = tb
+                .bound_and_cut(&mut clo, &mut chi, None, lb + 0.25 * (jc - lb))
+                .expect("bound");
+            shrunk += s as usize;
+        }
+        assert!(shrunk >= 25, "degree {degree}: shrank {shrunk} of 50 boxes");
     }
-    assert!(shrunk >= 25, "shrank {shrunk} of 50 boxes");
 }
 
 /// The check above is not vacuous: the Taylor bound is finite on most
@@ -852,28 +855,66 @@ fn taylor_bound_is_finite_and_tight_on_small_boxes() {
     assert!(tighter >= 60, "tighter on {tighter} of {finite} boxes");
 }
 
+/// The check above is not vacuous for the quadratic models either: on
+/// boxes of a twentieth of the control box they are finite and, on most,
+/// tighter than the affine ones.
+#[test]
+fn quadratic_taylor_bound_is_tighter_than_affine_on_mid_size_boxes() {
+    let mut rng = ChaCha8Rng::seed_from_u64(6);
+    let (mut finite, mut tighter) = (0, 0);
+    for case in 0..60 {
+        let p = preset(["paper", "paper-hard", "team"][case % 3], 3 + case % 4);
+        let (blo, bhi) = p.control_bounds();
+        let x = sample_in(&blo, &bhi, &mut rng, false);
+        let lo: Vec<f64> = (0..p.dim())
+            .map(|i| (x[i] - 0.025 * (bhi[i] - blo[i])).max(blo[i]))
+            .collect();
+        let hi: Vec<f64> = (0..p.dim())
+            .map(|i| (x[i] + 0.025 * (bhi[i] - blo[i])).min(bhi[i]))
+            .collect();
+        let one = TaylorBound::new(&p).bound(&lo, &hi, None);
+        let Some(two) = TaylorBound::new(&p).with_degree(2).bound(&lo, &hi, None) else {
+            continue;
+        };
+        finite += 1;
+        tighter += one.is_none_or(|one| two > one) as usize;
+    }
+    assert!(finite >= 54, "finite on {finite} of 60 boxes");
+    assert!(
+        tighter >= 2 * finite / 3,
+        "tighter on {tighter} of {finite} boxes"
+    );
+}
+
 /// Without its remainders the Taylor bound exceeds `J` somewhere: the
 /// sampled check above can fail.
 #[test]
 fn taylor_bound_without_remainders_is_detected() {
-    let p = preset("paper", 5);
-    let mut rng = ChaCha8Rng::seed_from_u64(3);
-    let mut obj = NboObjective::new(&p);
-    let tb = TaylorBound::new(&p).with_dropped_remainders();
-    let mut caught = false;
-    for _ in 0..200 {
-        let (lo, hi) = random_box(&p, &mut rng, 0.2);
-        let Some(lb) = tb.bound(&lo, &hi, None) else {
-            continue;
-        };
-        for s in 0..20 {
-            let x = sample_in(&lo, &hi, &mut rng, s % 2 == 0);
-            if obj.value(&x, Parametrization::Controls) < lb {
-                caught = true;
+    for degree in [1, 2] {
+        let p = preset("paper", 5);
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut obj = NboObjective::new(&p);
+        let tb = TaylorBound::new(&p)
+            .with_degree(degree)
+            .with_dropped_remainders();
+        let mut caught = false;
+        for _ in 0..200 {
+            let (lo, hi) = random_box(&p, &mut rng, 0.2);
+            let Some(lb) = tb.bound(&lo, &hi, None) else {
+                continue;
+            };
+            for s in 0..20 {
+                let x = sample_in(&lo, &hi, &mut rng, s % 2 == 0);
+                if obj.value(&x, Parametrization::Controls) < lb {
+                    caught = true;
+                }
             }
         }
+        assert!(
+            caught,
+            "a degree-{degree} Taylor bound without remainders went unnoticed"
+        );
     }
-    assert!(caught, "a Taylor bound without remainders went unnoticed");
 }
 
 /// The Taylor bound changes the search, not its answer, and it saves boxes.

@@ -1,0 +1,843 @@
+//! Second-order Taylor models over a box: quadratic polynomials with an
+//! interval remainder, rigorous in floating point, for the Taylor bound of
+//! [`super::taylor`].
+//!
+//! As in [`super::affine`], the box of `n ≤ N` variables is written
+//! `x_i = m_i + r_i ε_i`, `ε ∈ [−1, 1]^N`. A model [`Quad`] `(c, a, B, R)`
+//! encloses a quantity `f` when
+//!
+//! ```text
+//! f(ε) ∈ c + Σ_i a_i ε_i + Σ_{i ≤ j} b_ij ε_i ε_j + R
+//! ```
+//!
+//! for every `ε` of the unit box. Where the affine form of
+//! [`super::affine::Aff`] sends every second-order effect into `R`, bounded
+//! by products of the operands' `Σ |a_i|` (an overestimate that grows along
+//! a long computation such as the Kalman recursion), this model keeps the
+//! second-order terms exactly, so that they cancel where the exact
+//! computation cancels them; only third- and higher-order effects and
+//! rounding go into `R`, which shrinks like `w³` over a box of width `w`.
+//!
+//! **Range.** The polynomial part is enclosed separably: each
+//! `a_i t + b_ii t²` over `t ∈ [−1, 1]` exactly (its vertex or an
+//! end-point), and the cross terms by `±Σ_{i<j} |b_ij|`.
+//!
+//! **Rounding** follows [`super::affine`]: coefficients in round-to-nearest,
+//! and each operation adds `ε Σ |partial terms|` with a factor of at least
+//! two over the rounding bound (three for the coefficients of degree two,
+//! which take up to seven roundings) to `R` through outward-rounded
+//! interval arithmetic.
+//!
+//! **Nonlinear functions** `f(c + δ)`, `δ` the deviation of the argument
+//! from its centre, use Lagrange's form of degree three,
+//! `f(c) + f′(c) δ + ½ f″(c) δ² + ⅙ f‴(ξ) δ³` with `ξ` in the argument's
+//! range: `δ²` is the model's own square, and `⅙ f‴` is enclosed over the
+//! range.
+//!
+//! The packed index of `b_ij` (`i ≤ j`) is `j (j + 1) / 2 + i`;
+//! `M = N (N + 1) / 2`. A model also records the number `n` of leading
+//! variables it depends on, so that the coefficients of the others (the
+//! controls of later steps, in the kinematics and the first Kalman steps)
+//! form a tail of zeros the operations skip.
+
+// `!(x > y)` is meant: it is also true for NaN, which must take the safe
+// branch.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+// The coefficient loops run over several arrays at once.
+#![allow(clippy::needless_range_loop)]
+
+use super::interval::Iv;
+
+const EPS: f64 = f64::EPSILON;
+
+/// Absolute error allowance of one rounded product against underflow.
+const TINY: f64 = f64::MIN_POSITIVE;
+
+/// A quadratic polynomial with a symmetric remainder over `N` unit
+/// variables (module docs); `M = N (N + 1) / 2` packed coefficients of
+/// degree two.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Quad<const N: usize, const M: usize> {
+    /// Centre `c`.
+    pub c: f64,
+    /// Linear coefficients `a_i`.
+    a: [f64; N],
+    /// Coefficients `b_ij` of degree two, packed (module docs).
+    b: [f64; M],
+    /// Radius `e ≥ 0` of the remainder.
+    pub e: f64,
+    /// `Σ |a_i|`, rounded upwards.
+    la: f64,
+    /// `Σ |b_ij|`, rounded upwards.
+    lb: f64,
+    /// Every coefficient of a variable `≥ n` is zero (the loops stop
+    /// there).
+    n: usize,
+}
+
+/// A sum of `n` non-negative terms from its float sum `s`, rounded up.
+#[inline]
+fn up_sum(s: f64, n: usize) -> f64 {
+    s * (1.0 + (n as f64 + 2.0) * EPS)
+}
+
+/// A sum of a few non-negative rounded products and sums, rounded upwards
+/// (each of the at most 16 roundings on the way is below a relative `u`).
+#[inline]
+fn upward(x: f64) -> f64 {
+    x * (1.0 + 16.0 * EPS) + TINY
+}
+
+/// `[−e, e]`.
+#[inline]
+fn sym(e: f64) -> Iv {
+    Iv::new(-e, e)
+}
+
+/// The range of `a t + b t²` over `t ∈ [−1, 1]`, rounded outwards: the
+/// vertex where it lies inside (the comparisons are exact), else the
+/// end-points.
+#[inline]
+fn parabola(a: f64, b: f64) -> Iv {
+    let (ia, ib) = (Iv::point(a.abs()), Iv::point(b));
+    let ends = Iv::new((ib - ia).lo, (ib + ia).hi);
+    if b > 0.0 && a.abs() < 2.0 * b {
+        let v = Iv::point(a).sqr() * Iv::point(4.0 * b).recip();
+        Iv::new(-v.hi, ends.hi)
+    } else if b < 0.0 && a.abs() < -2.0 * b {
+        let v = Iv::point(a).sqr() * Iv::point(-4.0 * b).recip();
+        Iv::new(ends.lo, v.hi)
+    } else {
+        ends
+    }
+}
+
+impl<const N: usize, const M: usize> Quad<N, M> {
+    const SHAPE_OK: () = assert!(M == N * (N + 1) / 2, "M must be N (N + 1) / 2");
+
+    /// The constant `x` (exact).
+    #[inline]
+    pub fn constant(x: f64) -> Self {
+        #[allow(clippy::let_unit_value)]
+        let _ = Self::SHAPE_OK;
+        Self {
+            c: x,
+            a: [0.0; N],
+            b: [0.0; M],
+            e: 0.0,
+            la: 0.0,
+            lb: 0.0,
+            n: 0,
+        }
+    }
+
+    /// A constant known to lie in `x`.
+    #[inline]
+    pub fn from_iv(x: Iv) -> Self {
+        Self::constant(0.0).with_remainder(x)
+    }
+
+    /// `self` with the remainder `r` added: its mid-point moves into the
+    /// centre.
+    #[inline]
+    fn with_remainder(mut self, r: Iv) -> Self {
+        self.add_remainder(r);
+        self
+    }
+
+    /// Adds the remainder `r` in place (its mid-point into the centre).
+    #[inline]
+    fn add_remainder(&mut self, r: Iv) {
+        let m = 0.5 * r.lo + 0.5 * r.hi;
+        let m = if m.is_finite() { m } else { 0.0 };
+        let cm = Iv::point(self.c) + Iv::point(m);
+        let c = 0.5 * cm.lo + 0.5 * cm.hi;
+        let rest = (cm - Iv::point(c)) + (r - Iv::point(m));
+        self.c = c;
+        self.e += rest.lo.abs().max(rest.hi.abs());
+    }
+
+    /// Variable `i` over `[lo, hi]`: `m + r ε_i` with `m` the mid-point and
+    /// `r` rounded up so that `[m − r, m + r] ⊇ [lo, hi]`.
+    #[inline]
+    pub fn variable(lo: f64, hi: f64, i: usize) -> Self {
+        let (m, r) = super::affine::Aff::<1>::centre_radius(lo, hi);
+        let mut x = Self::constant(m);
+        x.a[i] = r;
+        x.la = r;
+        x.n = i + 1;
+        x
+    }
+
+    /// Index of the diagonal coefficient `b_ii`.
+    #[inline]
+    fn diag(i: usize) -> usize {
+        i * (i + 1) / 2 + i
+    }
+
+    /// Number of packed coefficients of degree two among the first `n`
+    /// variables.
+    #[inline]
+    fn packed(n: usize) -> usize {
+        n * (n + 1) / 2
+    }
+
+    /// `Σ_{i<j} |b_ij|`, rounded upwards.
+    pub fn cross_sum(&self) -> f64 {
+        let mut s = 0.0;
+        for j in 1..self.n {
+            let base = Self::packed(j);
+            for k in base..base + j {
+                s += self.b[k].abs();
+            }
+        }
+        up_sum(s, M)
+    }
+
+    /// An interval that contains the polynomial part (without `c` and the
+    /// remainder) for every `ε` (module docs).
+    pub fn poly_range(&self) -> Iv {
+        let mut r = Iv::ZERO;
+        for i in 0..self.n {
+            let (a, b) = (self.a[i], self.b[Self::diag(i)]);
+            if a != 0.0 || b != 0.0 {
+                r += parabola(a, b);
+            }
+        }
+        r + sym(self.cross_sum())
+    }
+
+    /// An interval that contains the quantity for every `ε`.
+    #[inline]
+    pub fn range(&self) -> Iv {
+        Iv::point(self.c) + self.deviation()
+    }
+
+    /// The range of the deviation from the centre.
+    #[inline]
+    fn deviation(&self) -> Iv {
+        self.poly_range() + sym(self.e)
+    }
+
+    /// Whether every number of the model is finite.
+    #[inline]
+    pub fn is_finite(&self) -> bool {
+        self.c.is_finite()
+            && self.e.is_finite()
+            && self.la.is_finite()
+            && self.lb.is_finite()
+            && self.a.iter().all(|x| x.is_finite())
+            && self.b.iter().all(|x| x.is_finite())
+    }
+
+    /// The sums `Σ|a|`, `Σ|b|` recomputed, rounded upwards.
+    #[inline]
+    fn fill_sums(&mut self) {
+        let n = self.n;
+        self.la = up_sum(self.a[..n].iter().map(|x| x.abs()).sum(), N);
+        self.lb = up_sum(self.b[..Self::packed(n)].iter().map(|x| x.abs()).sum(), M);
+    }
+
+    /// `self + y`.
+    pub fn add(&self, y: &Self) -> Self {
+        let mut out = *self;
+        out.add_mut(y);
+        out
+    }
+
+    /// `self += y`.
+    #[inline]
+    fn add_mut(&mut self, y: &Self) {
+        let e = self.e + y.e;
+        self.c += y.c;
+        let n = self.n.max(y.n);
+        self.n = n;
+        for i in 0..n {
+            self.a[i] += y.a[i];
+        }
+        for k in 0..Self::packed(n) {
+            self.b[k] += y.b[k];
+        }
+        self.fill_sums();
+        self.e = upward(e + EPS * (self.c.abs() + self.la + self.lb));
+    }
+
+    /// `self − y`.
+    #[inline]
+    pub fn sub(&self, y: &Self) -> Self {
+        let mut out = *self;
+        let e = self.e + y.e;
+        out.c -= y.c;
+        let n = self.n.max(y.n);
+        out.n = n;
+        for i in 0..n {
+            out.a[i] -= y.a[i];
+        }
+        for k in 0..Self::packed(n) {
+            out.b[k] -= y.b[k];
+        }
+        out.fill_sums();
+        out.e = upward(e + EPS * (out.c.abs() + out.la + out.lb));
+        out
+    }
+
+    /// `−self` (exact).
+    #[inline]
+    pub fn neg(&self) -> Self {
+        let mut out = *self;
+        out.c = -out.c;
+        for x in &mut out.a[..self.n] {
+            *x = -*x;
+        }
+        for x in &mut out.b[..Self::packed(self.n)] {
+            *x = -*x;
+        }
+        out
+    }
+
+    /// `self + k` for a constant `k`.
+    #[inline]
+    pub fn add_const(&self, k: f64) -> Self {
+        let c = self.c + k;
+        Self {
+            c,
+            e: upward(self.e + EPS * c.abs()),
+            ..*self
+        }
+    }
+
+    /// `k · self` for a constant `k`.
+    pub fn scale(&self, k: f64) -> Self {
+        let mut out = *self;
+        out.scale_mut(k);
+        out
+    }
+
+    /// `self *= k`.
+    #[inline]
+    fn scale_mut(&mut self, k: f64) {
+        let e = k.abs() * self.e;
+        self.c *= k;
+        let n = self.n;
+        for x in &mut self.a[..n] {
+            *x *= k;
+        }
+        for x in &mut self.b[..Self::packed(n)] {
+            *x *= k;
+        }
+        self.fill_sums();
+        self.e = upward(e + EPS * (self.c.abs() + self.la + self.lb) + (N + M + 1) as f64 * TINY);
+    }
+
+    /// `self · y`: the terms up to degree two exactly; the terms of degree
+    /// three and four (`A_x Q_y + A_y Q_x + Q_x Q_y`, `A` and `Q` the parts
+    /// of degree one and two) and the remainders' products bounded by the
+    /// coefficient sums.
+    pub fn mul(&self, y: &Self) -> Self {
+        let (cx, cy) = (self.c, y.c);
+        let (ax, ay, bx, by) = (self.la, y.la, self.lb, y.lb);
+        let c = cx * cy;
+        let n = self.n.max(y.n);
+        let mut a = [0.0; N];
+        for i in 0..n {
+            a[i] = cx * y.a[i] + cy * self.a[i];
+        }
+        let mut b = [0.0; M];
+        for k in 0..Self::packed(n) {
+            b[k] = cx * y.b[k] + cy * self.b[k];
+        }
+        for j in 0..n {
+            let base = Self::packed(j);
+            let (xj, yj) = (self.a[j], y.a[j]);
+            for i in 0..j {
+                b[base + i] += self.a[i] * yj + xj * y.a[i];
+            }
+            b[base + j] += xj * yj;
+        }
+        // Rounding: each linear coefficient takes three roundings of at
+        // most `u (|c_x b_i| + |c_y a_i|)`, each quadratic one at most
+        // `3 u` times the sum of its terms' magnitudes, whose sum over all
+        // coefficients is `|c_x| Σ|b_y| + |c_y| Σ|b_x| + Σ|a_x| Σ|a_y|`.
+        let (kx, ky) = (cx.abs(), cy.abs());
+        let s = c.abs() + 2.0 * (kx * ay + ky * ax) + 3.0 * (kx * by + ky * bx + ax * ay);
+        let e = ax * by
+            + ay * bx
+            + bx * by
+            + self.e * (ky + ay + by)
+            + y.e * (kx + ax + bx)
+            + self.e * y.e
+            + EPS * s
+            + (3 * (N + M) + 1) as f64 * TINY;
+        let mut out = Self {
+            c,
+            a,
+            b,
+            e: upward(e),
+            la: 0.0,
+            lb: 0.0,
+            n,
+        };
+        out.fill_sums();
+        out
+    }
+
+    /// `self · k` for a constant known to lie in `k`.
+    #[inline]
+    pub fn mul_iv(&self, k: Iv) -> Self {
+        // x k = x m + x (k − m), m the mid-point of k.
+        let m = 0.5 * k.lo + 0.5 * k.hi;
+        if !m.is_finite() {
+            return Self::poisoned();
+        }
+        let rest = self.range() * (k - Iv::point(m));
+        let mut out = self.scale(m);
+        out.add_remainder(rest);
+        out
+    }
+
+    /// `self²` (tighter than `self · self`: `Q²` is non-negative).
+    pub fn sqr(&self) -> Self {
+        let c = self.c * self.c;
+        let n = self.n;
+        let mut a = [0.0; N];
+        for i in 0..n {
+            a[i] = 2.0 * (self.c * self.a[i]);
+        }
+        let mut b = [0.0; M];
+        let c2 = 2.0 * self.c;
+        for k in 0..Self::packed(n) {
+            b[k] = c2 * self.b[k];
+        }
+        for j in 0..n {
+            let base = Self::packed(j);
+            let xj = self.a[j];
+            let x2 = 2.0 * xj;
+            for i in 0..j {
+                b[base + i] += self.a[i] * x2;
+            }
+            b[base + j] += xj * xj;
+        }
+        let (ax, bx) = (self.la, self.lb);
+        let k = self.c.abs();
+        // Rounding as in `mul`.
+        let s = c.abs() + 2.0 * k * ax + 3.0 * (2.0 * k * bx + ax * ax);
+        let cross = upward(2.0 * ax * bx);
+        let quartic = upward(bx * bx);
+        let rest = upward(
+            2.0 * (k + ax + bx) * self.e
+                + self.e * self.e
+                + EPS * s
+                + (2 * (N + M) + 1) as f64 * TINY,
+        );
+        let mut out = Self {
+            c,
+            a,
+            b,
+            e: 0.0,
+            la: 0.0,
+            lb: 0.0,
+            n,
+        };
+        out.fill_sums();
+        out.add_remainder(Iv::new(-cross, cross + quartic) + sym(rest));
+        out
+    }
+
+    /// `f(self)` from enclosures of `f(c)`, `f′(c)`, `½ f″(c)` and of
+    /// `⅙ f‴` over the range (module docs); `dr` the range of the
+    /// deviation, [`Self::deviation`].
+    fn compose(&self, dr: Iv, f0: Iv, f1: Iv, half_f2: Iv, sixth_f3: Iv) -> Self {
+        let mut d = *self;
+        d.c = 0.0;
+        let d2 = d.sqr();
+        self.compose_with(&d, &d2, dr, f0, f1, half_f2, sixth_f3)
+    }
+
+    /// [`Self::compose`] with the deviation `d` and its square `d2`.
+    #[allow(clippy::too_many_arguments)]
+    fn compose_with(
+        &self,
+        d: &Self,
+        d2: &Self,
+        dr: Iv,
+        f0: Iv,
+        f1: Iv,
+        half_f2: Iv,
+        sixth_f3: Iv,
+    ) -> Self {
+        let mid = |x: Iv| {
+            let m = 0.5 * x.lo + 0.5 * x.hi;
+            if m.is_finite() { m } else { 0.0 }
+        };
+        let (s0, s1, s2) = (mid(f0), mid(f1), mid(half_f2));
+        let r = (f0 - Iv::point(s0))
+            + (f1 - Iv::point(s1)) * dr
+            + (half_f2 - Iv::point(s2)) * dr.sqr().meet(d2.range())
+            + sixth_f3 * (dr * dr.sqr());
+        let mut out = *d;
+        out.scale_mut(s1);
+        let mut q = *d2;
+        q.scale_mut(s2);
+        out.add_mut(&q);
+        let mut out = out.add_const(s0);
+        out.add_remainder(r);
+        out
+    }
+
+    /// `1 / self` (not finite when the range contains 0).
+    pub fn recip(&self) -> Self {
+        let dr = self.deviation();
+        let x = Iv::point(self.c) + dr;
+        if !(x.lo > 0.0 || x.hi < 0.0) {
+            return Self::poisoned();
+        }
+        let f0 = Iv::point(self.c).recip();
+        let f1 = -f0.sqr();
+        let half_f2 = f0 * f0.sqr();
+        // ⅙ f‴ = −1/x⁴.
+        let sixth_f3 = -x.recip().sqr().sqr();
+        self.compose(dr, f0, f1, half_f2, sixth_f3)
+    }
+
+    /// `√self` (not finite unless the range is positive).
+    pub fn sqrt(&self) -> Self {
+        let dr = self.deviation();
+        let x = Iv::point(self.c) + dr;
+        if !(x.lo > 0.0) {
+            return Self::poisoned();
+        }
+        let p = Iv::point(self.c);
+        let f0 = p.sqrt();
+        let f1 = Iv::point(0.5) * f0.recip();
+        // ½ f″ = −1/(8 c^{3/2}), ⅙ f‴ = 1/(16 x^{5/2}).
+        let half_f2 = -(Iv::point(0.125) * (p * f0).recip());
+        let sixth_f3 = Iv::point(0.0625) * (x.sqr() * x.sqrt()).recip();
+        self.compose(dr, f0, f1, half_f2, sixth_f3)
+    }
+
+    /// `(sin self, cos self)`.
+    pub fn sin_cos(&self) -> (Self, Self) {
+        let dr = self.deviation();
+        let x = Iv::point(self.c) + dr;
+        let (s0, c0) = Iv::point(self.c).sin_cos();
+        let (sx, cx) = x.sin_cos();
+        let half = Iv::point(0.5);
+        let sixth = Iv::point(1.0 / 6.0) * Iv::new(1.0 - EPS, 1.0 + EPS);
+        let mut d = *self;
+        d.c = 0.0;
+        let d2 = d.sqr();
+        (
+            self.compose_with(&d, &d2, dr, s0, c0, -(half * s0), -(sixth * cx)),
+            self.compose_with(&d, &d2, dr, c0, -s0, -(half * c0), sixth * sx),
+        )
+    }
+
+    /// `tan self` over a range inside `(−π/2, π/2)` (not finite otherwise).
+    pub fn tan(&self) -> Self {
+        let dr = self.deviation();
+        let x = Iv::point(self.c) + dr;
+        let tx = x.tan();
+        if !tx.is_finite() {
+            return Self::poisoned();
+        }
+        let t0 = Iv::point(self.c).tan();
+        let f1 = Iv::ONE + t0.sqr();
+        let half_f2 = t0 * f1;
+        // ⅙ f‴ = (1 + t²)(1 + 3 t²)/3.
+        let t2 = tx.sqr();
+        let third = Iv::point(1.0 / 3.0) * Iv::new(1.0 - EPS, 1.0 + EPS);
+        let sixth_f3 = (Iv::ONE + t2) * (Iv::ONE + Iv::point(3.0) * t2) * third;
+        self.compose(dr, t0, f1, half_f2, sixth_f3)
+    }
+
+    /// `clamp(self, lo, hi)` (`lo ≤ hi`): the identity or a constant where
+    /// the range lies on one side of the limits, else the chord
+    /// `α x + [d⁻, d⁺]` (as [`super::affine::Aff::clamp`]).
+    pub fn clamp(&self, lo: f64, hi: f64) -> Self {
+        let x = self.range();
+        if !x.is_finite() {
+            return Self::poisoned();
+        }
+        if x.lo >= lo && x.hi <= hi {
+            return *self;
+        }
+        if x.hi <= lo {
+            return Self::constant(lo);
+        }
+        if x.lo >= hi {
+            return Self::constant(hi);
+        }
+        let g = |v: f64| v.clamp(lo, hi);
+        let alpha = ((g(x.hi) - g(x.lo)) / (x.hi - x.lo)).clamp(0.0, 1.0);
+        let alpha = if alpha.is_finite() { alpha } else { 0.0 };
+        let (mut dlo, mut dhi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for v in [x.lo, x.hi, lo, hi] {
+            if v < x.lo || v > x.hi {
+                continue;
+            }
+            let d = Iv::point(g(v)) - Iv::point(alpha) * Iv::point(v);
+            dlo = dlo.min(d.lo);
+            dhi = dhi.max(d.hi);
+        }
+        let mut out = self.scale(alpha);
+        out.add_remainder(Iv::new(dlo, dhi));
+        out
+    }
+
+    /// A model below `self` for every `ε`: the polynomial part with the
+    /// centre lowered by `e + extra` (rounded down) and no remainder.
+    #[inline]
+    pub fn lowered_by(&self, extra: f64) -> Self {
+        let shift = upward(self.e + extra);
+        let c = Iv::point(self.c) - Iv::point(shift);
+        Self {
+            c: c.lo,
+            e: 0.0,
+            ..*self
+        }
+    }
+
+    /// The polynomial part alone (for the fault of the tests).
+    #[cfg_attr(not(test), allow(dead_code))]
+    pub fn without_remainder(&self) -> Self {
+        Self { e: 0.0, ..*self }
+    }
+
+    /// A model that is not finite.
+    #[inline]
+    fn poisoned() -> Self {
+        Self {
+            c: f64::NAN,
+            e: f64::NAN,
+            ..Self::constant(0.0)
+        }
+    }
+
+    /// The cut of [`super::taylor::TaylorBound::bound_and_cut`]: every
+    /// point of the box with a value below `t` has, for each variable `i`,
+    /// `a_i ε_i + b_ii ε_i² < s_i = t − c + e + Σ_{j<k} |b_jk| − L_i`, `L_i`
+    /// the separable lower bound of the other variables' parts; for
+    /// `b_ii > 0` that confines `ε_i` between the roots, otherwise
+    /// (`b_ii ε_i² ≥ b_ii`) to one side of `(s_i − b_ii) / a_i`. `syms[i]`
+    /// is the model variable of box variable `i` (`usize::MAX`: none).
+    pub fn cut(
+        &self,
+        lo: &[f64],
+        hi: &[f64],
+        syms: &[usize],
+        t: f64,
+        clo: &mut [f64],
+        chi: &mut [f64],
+    ) -> bool {
+        let mut parts = [Iv::ZERO; N];
+        let mut total = Iv::ZERO;
+        for i in 0..self.n {
+            parts[i] = parabola(self.a[i], self.b[Self::diag(i)]);
+            total += parts[i];
+        }
+        let base =
+            Iv::point(t) - Iv::point(self.c) + Iv::point(self.e) + Iv::point(self.cross_sum());
+        let mut shrunk = false;
+        for (v, &i) in syms.iter().enumerate() {
+            if i >= self.n || !(hi[v] > lo[v]) {
+                continue;
+            }
+            let (a, b) = (self.a[i], self.b[Self::diag(i)]);
+            if a == 0.0 && b == 0.0 {
+                continue;
+            }
+            // The others' lower bound: the total's less this part's.
+            let others = Iv::point(total.lo) - Iv::point(parts[i].lo);
+            let s = (base - Iv::new(others.lo, others.lo)).hi;
+            let (tlo, thi) = if b > 0.0 {
+                let disc = Iv::point(a).sqr() + Iv::point(4.0 * b) * Iv::point(s);
+                if !(disc.hi >= 0.0) {
+                    continue;
+                }
+                let root = Iv::new(disc.lo.max(0.0), disc.hi).sqrt();
+                let inv = Iv::point(2.0 * b).recip();
+                (
+                    ((-Iv::point(a) - root) * inv).lo,
+                    ((-Iv::point(a) + root) * inv).hi,
+                )
+            } else {
+                let slack = (Iv::point(s) - Iv::point(b)).hi;
+                let q = Iv::point(slack) * Iv::point(a).recip();
+                if a > 0.0 {
+                    (-1.0, q.hi)
+                } else if a < 0.0 {
+                    (q.lo, 1.0)
+                } else {
+                    continue;
+                }
+            };
+            let (mid, rad) = super::affine::Aff::<1>::centre_radius(lo[v], hi[v]);
+            if thi < 1.0 {
+                let x = (Iv::point(mid) + Iv::point(rad) * Iv::point(thi)).hi;
+                if x < chi[v] {
+                    chi[v] = x.max(clo[v]);
+                    shrunk = true;
+                }
+            }
+            if tlo > -1.0 {
+                let x = (Iv::point(mid) + Iv::point(rad) * Iv::point(tlo)).lo;
+                if x > clo[v] {
+                    clo[v] = x.min(chi[v]);
+                    shrunk = true;
+                }
+            }
+        }
+        shrunk
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn uniform(state: &mut u64) -> f64 {
+        *state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (*state >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// The model's value at `ε` contains `exact`.
+    fn contains<const N: usize, const M: usize>(
+        m: &Quad<N, M>,
+        eps: &[f64; N],
+        exact: f64,
+    ) -> bool {
+        let mut v = Iv::point(m.c);
+        let mut k = 0;
+        for j in 0..N {
+            v += Iv::point(m.a[j]) * Iv::point(eps[j]);
+            for i in 0..=j {
+                v += Iv::point(m.b[k]) * Iv::point(eps[i]) * Iv::point(eps[j]);
+                k += 1;
+            }
+        }
+        let v = v + sym(m.e);
+        let tol = 1e-14 * exact.abs();
+        v.lo - tol <= exact && exact <= v.hi + tol && m.range().lo - tol <= exact
+    }
+
+    #[test]
+    fn operations_enclose_sampled_values() {
+        let mut s = 7u64;
+        let (lo, hi) = ([0.3, -1.2, 2.0], [0.5, -1.1, 2.3]);
+        type Q = Quad<3, 6>;
+        let x = |i: usize| Q::variable(lo[i], hi[i], i);
+        for _ in 0..2000 {
+            let e: [f64; 3] = std::array::from_fn(|_| 2.0 * uniform(&mut s) - 1.0);
+            let v: [f64; 3] = std::array::from_fn(|i| {
+                let m = x(i);
+                m.c + m.a[i] * e[i]
+            });
+            let (x0, x1, x2) = (x(0), x(1), x(2));
+            let checks = [
+                (x0.add(&x1), v[0] + v[1]),
+                (x0.sub(&x2), v[0] - v[2]),
+                (x0.mul(&x1), v[0] * v[1]),
+                (x1.sqr(), v[1] * v[1]),
+                (x2.recip(), 1.0 / v[2]),
+                (x2.sqrt(), v[2].sqrt()),
+                (x1.sin_cos().0, v[1].sin()),
+                (x1.sin_cos().1, v[1].cos()),
+                (x0.tan(), v[0].tan()),
+                (x2.scale(-3.5), -3.5 * v[2]),
+                (x0.add(&x2).clamp(2.5, 2.7), (v[0] + v[2]).clamp(2.5, 2.7)),
+                (
+                    x0.mul(&x1).add(&x2).recip().mul(&x0.sqr()),
+                    v[0] * v[0] / (v[0] * v[1] + v[2]),
+                ),
+                (
+                    x0.mul(&x1).mul(&x2).sqr().sqrt().sin_cos().1,
+                    (v[0] * v[1] * v[2]).abs().cos(),
+                ),
+                (x0.mul(&x1).tan().recip(), 1.0 / (v[0] * v[1]).tan()),
+            ];
+            for (k, (m, exact)) in checks.iter().enumerate() {
+                assert!(m.is_finite(), "check {k} not finite");
+                assert!(contains(m, &e, *exact), "check {k}: {m:?} misses {exact}");
+            }
+        }
+    }
+
+    #[test]
+    fn remainder_shrinks_cubically() {
+        // f = 1/(1 + x0 x1) over boxes of half-width w around (1, 2).
+        let rem = |w: f64| {
+            let x0 = Quad::<2, 3>::variable(1.0 - w, 1.0 + w, 0);
+            let x1 = Quad::<2, 3>::variable(2.0 - w, 2.0 + w, 1);
+            x0.mul(&x1).add_const(1.0).recip().e
+        };
+        let (a, b) = (rem(1e-2), rem(1e-3));
+        assert!(b < a / 500.0, "remainder {a} at 1e-2, {b} at 1e-3");
+    }
+
+    #[test]
+    fn parabola_is_exact_and_outward() {
+        let mut s = 3u64;
+        for _ in 0..2000 {
+            let (a, b) = (4.0 * uniform(&mut s) - 2.0, 4.0 * uniform(&mut s) - 2.0);
+            let r = parabola(a, b);
+            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+            for k in 0..=2000 {
+                let t = -1.0 + k as f64 / 1000.0;
+                let v = a * t + b * t * t;
+                lo = lo.min(v);
+                hi = hi.max(v);
+            }
+            assert!(r.lo <= lo + 1e-15 && r.hi >= hi - 1e-15);
+            // Tight: within the sampling resolution.
+            assert!(
+                lo - r.lo < 1e-5 && r.hi - hi < 1e-5,
+                "{a} {b}: {r:?} {lo} {hi}"
+            );
+        }
+    }
+
+    #[test]
+    fn cut_keeps_every_point_below_the_threshold() {
+        let mut s = 11u64;
+        type Q = Quad<2, 3>;
+        let (lo, hi) = ([0.0, -1.0], [2.0, 1.0]);
+        for _ in 0..200 {
+            let k = uniform(&mut s);
+            // f = (x0 − 1 − k/2)² + 0.3 x1 − 0.5 x0 x1 + 1.
+            let x0 = Q::variable(lo[0], hi[0], 0);
+            let x1 = Q::variable(lo[1], hi[1], 1);
+            let f = x0
+                .add_const(-1.0 - 0.5 * k)
+                .sqr()
+                .add(&x1.scale(0.3))
+                .sub(&x0.mul(&x1).scale(0.5))
+                .add_const(1.0);
+            let t = 1.0 + uniform(&mut s);
+            let (mut clo, mut chi) = (lo, hi);
+            f.cut(&lo, &hi, &[0, 1], t, &mut clo, &mut chi);
+            for _ in 0..2000 {
+                let p = [
+                    lo[0] + uniform(&mut s) * (hi[0] - lo[0]),
+                    lo[1] + uniform(&mut s) * (hi[1] - lo[1]),
+                ];
+                let v = (p[0] - 1.0 - 0.5 * k).powi(2) + 0.3 * p[1] - 0.5 * p[0] * p[1] + 1.0;
+                if v < t {
+                    assert!(
+                        (clo[0]..=chi[0]).contains(&p[0]) && (clo[1]..=chi[1]).contains(&p[1]),
+                        "{p:?} (f = {v} < {t}) cut away: {clo:?} {chi:?}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn outside_domain_is_not_finite() {
+        let x = Quad::<1, 1>::variable(-0.5, 0.5, 0);
+        assert!(!x.recip().is_finite());
+        assert!(!x.sqrt().is_finite());
+        assert!(!x.scale(4.0).tan().is_finite());
+    }
+}
