@@ -1,8 +1,9 @@
 //! Global solver benchmarks: one box bound (the kernel of the search: the
 //! first-order bound, the mean-value bound with its gradient enclosure,
-//! the Taylor model) and whole certified solves on `paper` at small
-//! horizons, with every bound, without the Taylor model, and with the
-//! first-order bound alone. The long runs of
+//! the Taylor models of degree 1 and 2) and whole certified solves on
+//! `paper` at small horizons, with every bound, with the Taylor models of
+//! degree 1, without the Taylor model, and with the first-order bound
+//! alone. The long runs of
 //! BENCHMARKS.md ("Certified global optimum") are measured with
 //! `cargo run --release -p uavtrack --example global_sweep`.
 
@@ -53,6 +54,11 @@ fn bound(c: &mut Criterion) {
         group.bench_function(format!("{name}/H{h}/taylor"), |b| {
             b.iter(|| tb.bound(black_box(&lo2), black_box(&hi2), Some(&terms)))
         });
+        // Of degree 2 (quadratic models).
+        let tb2 = TaylorBound::new(&p).with_degree(2);
+        group.bench_function(format!("{name}/H{h}/taylor2"), |b| {
+            b.iter(|| tb2.bound(black_box(&lo2), black_box(&hi2), Some(&terms)))
+        });
     }
     group.finish();
 }
@@ -65,12 +71,15 @@ fn certify(c: &mut Criterion) {
         .warm_up_time(Duration::from_secs(1));
     for (h, gap, variant) in [
         (3, 1e-6, ""),
+        (3, 1e-6, "/taylor1"),
         (3, 1e-6, "/no-taylor"),
         (3, 1e-6, "/first-order"),
         (4, 1e-4, ""),
+        (4, 1e-4, "/taylor1"),
         (4, 1e-4, "/no-taylor"),
         (4, 1e-4, "/first-order"),
         (4, 1e-6, ""),
+        (4, 1e-6, "/taylor1"),
         (4, 1e-6, "/no-taylor"),
     ] {
         let p = Scenario::preset("paper")
@@ -82,7 +91,8 @@ fn certify(c: &mut Criterion) {
             gap,
             threads: 1,
             mean_value: variant != "/first-order",
-            taylor: variant.is_empty(),
+            taylor: variant.is_empty() || variant == "/taylor1",
+            taylor_degree: if variant == "/taylor1" { 1 } else { 2 },
             ..Default::default()
         };
         group.bench_function(format!("paper/H{h}/gap{gap:e}{variant}"), |b| {

@@ -130,12 +130,15 @@ pub struct GlobalSettings {
     pub taylor: bool,
     /// A box that comes up for expansion is bounded with the Taylor model
     /// when its bound lies within this fraction of the incumbent below the
-    /// pruning threshold. The model costs about ten first-order bounds and
-    /// pays only on boxes small enough for its quadratic error. Default
-    /// `1e-2` (measured, BENCHMARKS.md).
+    /// pruning threshold. The model costs about ten first-order bounds
+    /// (degree 1) or thirty to sixty (degree 2) and pays only on boxes
+    /// small enough for its remainder. Default `1e-2` (measured,
+    /// BENCHMARKS.md).
     pub taylor_within: f64,
     /// Degree of the Taylor models: 1 (affine forms) or 2 (quadratic
-    /// polynomials, [`taylor::TaylorBound::with_degree`]). Default `2`.
+    /// polynomials, [`taylor::TaylorBound::with_degree`]). Default `2`
+    /// (measured, BENCHMARKS.md: `paper` at H = 5 certified in a third of
+    /// the time, with a sixth of the boxes).
     pub taylor_degree: usize,
     /// Settings of every local solve. Default [`LocalSettings::default`].
     pub local: LocalSettings,
@@ -366,7 +369,7 @@ enum Expansion {
     /// The Taylor model raised the box's bound or cut the box down: it goes
     /// back to the open set (or is pruned) unsplit; the threshold of the
     /// cut (`J` is at least that on the part cut away; `∞`: no cut), and
-    /// whether the change was [`significant`].
+    /// whether the change counts for the model's record ([`Taylor`]).
     Refined(Node, f64, bool),
     /// Children `(lb, data, hint)` and candidate incumbents `(J, x)` below
     /// the batch's incumbent; `discarded` children the monotonicity test
@@ -401,12 +404,16 @@ struct Ctx<'a> {
 }
 
 /// The Taylor model's record: of the boxes it bounded, how many it changed
-/// [`significant`]ly. It costs about ten first-order bounds, and on some
-/// problems (`team`: none of its first 512 tries) it rarely beats them;
-/// after a first 512 tries it is used in a batch only while it changed at
-/// least one box in eight, and in every 64th batch to keep the record
-/// current. The record follows the merged results in order, so the search
-/// stays deterministic.
+/// enough: a child [`significant`]ly, a box refined before its expansion
+/// by pruning it or cutting more than a tenth off an interval. (Where the
+/// open set is a plateau of boxes all within the refinement window, as on
+/// `team` at H = 4 with gap 1e-2, refinements that only raise bounds
+/// would be tried on every box in turn before any is split.) The model
+/// costs ten to fifty first-order bounds, and on some problems it rarely
+/// beats them; after a first 512 tries it is used in a batch only while
+/// it changed at least one box in eight, and in every 64th batch to keep
+/// the record current. The record follows the merged results in order, so
+/// the search stays deterministic.
 #[derive(Debug, Default)]
 struct Taylor {
     tries: u64,
@@ -445,7 +452,10 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
         let t = w.taylor.bound_and_cut(lo, hi, Some(terms), cut_at);
         if let Some((t, shrunk, much)) = t {
             if t > node.lb || shrunk {
-                let hit = significant(node.lb, t, threshold, much);
+                // A refinement counts when it prunes the box or cuts it by
+                // more than a tenth (raising a bound alone can cost a whole
+                // sweep of refinements over a flat open set, see `Taylor`).
+                let hit = much || t >= threshold;
                 node.lb = node.lb.max(t);
                 if shrunk {
                     // The first-order bound of the box as cut (its terms at

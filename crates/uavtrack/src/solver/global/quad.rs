@@ -32,7 +32,8 @@
 //! from its centre, use Lagrange's form of degree three,
 //! `f(c) + f′(c) δ + ½ f″(c) δ² + ⅙ f‴(ξ) δ³` with `ξ` in the argument's
 //! range: `δ²` is the model's own square, and `⅙ f‴` is enclosed over the
-//! range.
+//! range, here `c ± (Σ|a_i| + Σ|b_ij| + e)` (cheaper than the separable
+//! range, and as good for these remainders).
 //!
 //! The packed index of `b_ij` (`i ≤ j`) is `j (j + 1) / 2 + i`;
 //! `M = N (N + 1) / 2`. A model also records the number `n` of leading
@@ -219,6 +220,14 @@ impl<const N: usize, const M: usize> Quad<N, M> {
         self.poly_range() + sym(self.e)
     }
 
+    /// A cheaper, wider enclosure of the deviation: `±(Σ|a| + Σ|b| + e)`
+    /// (for the remainders of nonlinear functions, where the separable
+    /// range gains little: measured, BENCHMARKS.md).
+    #[inline]
+    fn rough_deviation(&self) -> Iv {
+        sym(upward(self.la + self.lb + self.e))
+    }
+
     /// Whether every number of the model is finite.
     #[inline]
     pub fn is_finite(&self) -> bool {
@@ -381,6 +390,49 @@ impl<const N: usize, const M: usize> Quad<N, M> {
         out
     }
 
+    /// `self − x y − u v` in one pass (the Kalman update's entries), with
+    /// the remainders of [`Self::mul`] for both products.
+    pub fn sub_products(&self, x: &Self, y: &Self, u: &Self, v: &Self) -> Self {
+        let mut out = *self;
+        let n = self.n.max(x.n).max(y.n).max(u.n).max(v.n);
+        out.n = n;
+        let mut e = self.e;
+        let mut s = self.c.abs() + self.la + self.lb;
+        for (p, q) in [(x, y), (u, v)] {
+            let (pc, qc) = (p.c, q.c);
+            out.c -= pc * qc;
+            for i in 0..n {
+                out.a[i] -= pc * q.a[i] + qc * p.a[i];
+            }
+            for k in 0..Self::packed(n) {
+                out.b[k] -= pc * q.b[k] + qc * p.b[k];
+            }
+            for j in 0..n {
+                let base = Self::packed(j);
+                let (pj, qj) = (p.a[j], q.a[j]);
+                for i in 0..j {
+                    out.b[base + i] -= p.a[i] * qj + pj * q.a[i];
+                }
+                out.b[base + j] -= pj * qj;
+            }
+            let (ap, aq, bp, bq) = (p.la, q.la, p.lb, q.lb);
+            let (kp, kq) = (pc.abs(), qc.abs());
+            e += ap * bq
+                + aq * bp
+                + bp * bq
+                + p.e * (kq + aq + bq)
+                + q.e * (kp + ap + bp)
+                + p.e * q.e;
+            s += (pc * qc).abs() + kp * aq + kq * ap + kp * bq + kq * bp + ap * aq;
+        }
+        out.fill_sums();
+        // Each coefficient takes at most sixteen roundings, each below `u`
+        // times the sum of its terms' magnitudes (whose total is `s`);
+        // twice that is allowed.
+        out.e = upward(e + 16.0 * EPS * s + (8 * (N + M) + 1) as f64 * TINY);
+        out
+    }
+
     /// `self · k` for a constant known to lie in `k`.
     #[inline]
     pub fn mul_iv(&self, k: Iv) -> Self {
@@ -486,7 +538,7 @@ impl<const N: usize, const M: usize> Quad<N, M> {
 
     /// `1 / self` (not finite when the range contains 0).
     pub fn recip(&self) -> Self {
-        let dr = self.deviation();
+        let dr = self.rough_deviation();
         let x = Iv::point(self.c) + dr;
         if !(x.lo > 0.0 || x.hi < 0.0) {
             return Self::poisoned();
@@ -501,7 +553,7 @@ impl<const N: usize, const M: usize> Quad<N, M> {
 
     /// `√self` (not finite unless the range is positive).
     pub fn sqrt(&self) -> Self {
-        let dr = self.deviation();
+        let dr = self.rough_deviation();
         let x = Iv::point(self.c) + dr;
         if !(x.lo > 0.0) {
             return Self::poisoned();
@@ -517,7 +569,7 @@ impl<const N: usize, const M: usize> Quad<N, M> {
 
     /// `(sin self, cos self)`.
     pub fn sin_cos(&self) -> (Self, Self) {
-        let dr = self.deviation();
+        let dr = self.rough_deviation();
         let x = Iv::point(self.c) + dr;
         let (s0, c0) = Iv::point(self.c).sin_cos();
         let (sx, cx) = x.sin_cos();
@@ -534,7 +586,7 @@ impl<const N: usize, const M: usize> Quad<N, M> {
 
     /// `tan self` over a range inside `(−π/2, π/2)` (not finite otherwise).
     pub fn tan(&self) -> Self {
-        let dr = self.deviation();
+        let dr = self.rough_deviation();
         let x = Iv::point(self.c) + dr;
         let tx = x.tan();
         if !tx.is_finite() {
@@ -756,6 +808,10 @@ mod tests {
                     (v[0] * v[1] * v[2]).abs().cos(),
                 ),
                 (x0.mul(&x1).tan().recip(), 1.0 / (v[0] * v[1]).tan()),
+                (
+                    x2.sub_products(&x0, &x1.sqr(), &x1.recip(), &x2),
+                    v[2] - v[0] * v[1] * v[1] - v[2] / v[1],
+                ),
             ];
             for (k, (m, exact)) in checks.iter().enumerate() {
                 assert!(m.is_finite(), "check {k} not finite");

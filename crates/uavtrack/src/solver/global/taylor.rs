@@ -104,6 +104,10 @@ trait Model: Copy {
     fn remainder(&self) -> f64;
     fn lowered_by(&self, extra: f64) -> Self;
     fn without_remainder(&self) -> Self;
+    /// `self − x y − u v`.
+    fn sub_products(&self, x: &Self, y: &Self, u: &Self, v: &Self) -> Self {
+        self.sub(&x.mul(y).add(&u.mul(v)))
+    }
     /// The cut of [`TaylorBound::bound_and_cut`] of the box `[lo, hi]`
     /// into `[clo, chi]` (`syms[v]` the model variable of box variable
     /// `v`); whether anything was cut.
@@ -204,6 +208,9 @@ impl<const N: usize> Model for Aff<N> {
 
 impl<const N: usize, const M: usize> Model for Quad<N, M> {
     forward_model!();
+    fn sub_products(&self, x: &Self, y: &Self, u: &Self, v: &Self) -> Self {
+        Quad::sub_products(self, x, y, u, v)
+    }
     fn cut(
         &self,
         lo: &[f64],
@@ -338,8 +345,10 @@ impl TaylorBound {
                 7..=8 => self.eval::<Quad<8, 36>>(lo, hi, floor, cut),
                 9..=10 => self.eval::<Quad<10, 55>>(lo, hi, floor, cut),
                 11..=12 => self.eval::<Quad<12, 78>>(lo, hi, floor, cut),
-                13..=16 => self.eval::<Quad<16, 136>>(lo, hi, floor, cut),
-                17..=20 => self.eval::<Quad<20, 210>>(lo, hi, floor, cut),
+                13..=14 => self.eval::<Quad<14, 105>>(lo, hi, floor, cut),
+                15..=16 => self.eval::<Quad<16, 136>>(lo, hi, floor, cut),
+                17..=18 => self.eval::<Quad<18, 171>>(lo, hi, floor, cut),
+                19..=20 => self.eval::<Quad<20, 210>>(lo, hi, floor, cut),
                 21..=24 => self.eval::<Quad<24, 300>>(lo, hi, floor, cut),
                 // Beyond 24 variables the quadratic models cost too much:
                 // the affine ones stand in.
@@ -593,7 +602,7 @@ fn update<T: Model>(p: &[T; 10], r: &[T; 3]) -> Option<[T; 10]> {
     let c1 = [p[1], p[4], p[5], p[6]];
     let k0: [T; 4] = std::array::from_fn(|r| c0[r].mul(&i00).add(&c1[r].mul(&i01)));
     let k1: [T; 4] = std::array::from_fn(|r| c0[r].mul(&i01).add(&c1[r].mul(&i11)));
-    let e = |r: usize, c: usize, v: &T| v.sub(&k0[r].mul(&c0[c]).add(&k1[r].mul(&c1[c])));
+    let e = |r: usize, c: usize, v: &T| v.sub_products(&k0[r], &c0[c], &k1[r], &c1[c]);
     Some([
         e(0, 0, &p[0]),
         e(0, 1, &p[1]),
