@@ -16,8 +16,8 @@ use uavtrack::solver::global::{self, BoundPoint, GlobalSettings};
 use uavtrack::solver::{MultistartSettings, multistart};
 
 /// Horizons of the `paper-hard` rows: H = 4 (certified in well under a
-/// second) and, except with `--quick`, H = 5 (certified in about half a
-/// minute) and the horizon of Table I.
+/// second) and, except with `--quick`, H = 5 (certified in a few seconds,
+/// BENCHMARKS.md) and the horizon of Table I.
 pub fn hard_horizons(cfg: &ReproduceConfig) -> Vec<usize> {
     if cfg.quick {
         vec![4]
