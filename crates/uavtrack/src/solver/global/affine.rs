@@ -38,7 +38,7 @@
 // The coefficient loops run over several arrays at once.
 #![allow(clippy::needless_range_loop)]
 
-use super::interval::Iv;
+use super::interval::{ClampShape, Iv, clamp_shape};
 
 const EPS: f64 = f64::EPSILON;
 
@@ -408,32 +408,12 @@ impl<const N: usize> Aff<N> {
     /// end-points and the limits inside it (`d` is piecewise linear with
     /// kinks only there).
     pub fn clamp(&self, lo: f64, hi: f64) -> Self {
-        let x = self.range();
-        if !x.is_finite() {
-            return Self::poisoned();
+        match clamp_shape(self.range(), lo, hi) {
+            ClampShape::Unknown => Self::poisoned(),
+            ClampShape::Identity => *self,
+            ClampShape::Constant(k) => Self::constant(k),
+            ClampShape::Chord(alpha, d) => self.scale(alpha).with_remainder(d),
         }
-        if x.lo >= lo && x.hi <= hi {
-            return *self;
-        }
-        if x.hi <= lo {
-            return Self::constant(lo);
-        }
-        if x.lo >= hi {
-            return Self::constant(hi);
-        }
-        let g = |v: f64| v.clamp(lo, hi);
-        let alpha = ((g(x.hi) - g(x.lo)) / (x.hi - x.lo)).clamp(0.0, 1.0);
-        let alpha = if alpha.is_finite() { alpha } else { 0.0 };
-        let (mut dlo, mut dhi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for v in [x.lo, x.hi, lo, hi] {
-            if v < x.lo || v > x.hi {
-                continue;
-            }
-            let d = Iv::point(g(v)) - Iv::point(alpha) * Iv::point(v);
-            dlo = dlo.min(d.lo);
-            dhi = dhi.max(d.hi);
-        }
-        self.scale(alpha).with_remainder(Iv::new(dlo, dhi))
     }
 
     /// A model below `self` for every `ε`: the linear part with the centre

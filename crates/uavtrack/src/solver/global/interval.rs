@@ -328,6 +328,52 @@ impl Mul for Iv {
     }
 }
 
+/// How `clamp(x, lo, hi)` acts on a quantity with range `x` (`lo ≤ hi`),
+/// for the Taylor models' speed clamp.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum ClampShape {
+    /// The range is not finite.
+    Unknown,
+    /// The range lies within the limits: the identity.
+    Identity,
+    /// The range lies on one side of the limits: a constant.
+    Constant(f64),
+    /// Otherwise the chord `α x + d`, `d` in the interval: `clamp(x) − α x`
+    /// is piecewise linear with kinks only at the limits, so its range is
+    /// that of its values at the range's end-points and at the limits
+    /// inside it.
+    Chord(f64, Iv),
+}
+
+/// The [`ClampShape`] of `clamp(·, lo, hi)` over the range `x`.
+pub(crate) fn clamp_shape(x: Iv, lo: f64, hi: f64) -> ClampShape {
+    if !x.is_finite() {
+        return ClampShape::Unknown;
+    }
+    if x.lo >= lo && x.hi <= hi {
+        return ClampShape::Identity;
+    }
+    if x.hi <= lo {
+        return ClampShape::Constant(lo);
+    }
+    if x.lo >= hi {
+        return ClampShape::Constant(hi);
+    }
+    let g = |v: f64| v.clamp(lo, hi);
+    let alpha = ((g(x.hi) - g(x.lo)) / (x.hi - x.lo)).clamp(0.0, 1.0);
+    let alpha = if alpha.is_finite() { alpha } else { 0.0 };
+    let (mut dlo, mut dhi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in [x.lo, x.hi, lo, hi] {
+        if v < x.lo || v > x.hi {
+            continue;
+        }
+        let d = Iv::point(g(v)) - Iv::point(alpha) * Iv::point(v);
+        dlo = dlo.min(d.lo);
+        dhi = dhi.max(d.hi);
+    }
+    ClampShape::Chord(alpha, Iv::new(dlo, dhi))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -47,7 +47,7 @@
 // The coefficient loops run over several arrays at once.
 #![allow(clippy::needless_range_loop)]
 
-use super::interval::Iv;
+use super::interval::{ClampShape, Iv, clamp_shape};
 
 const EPS: f64 = f64::EPSILON;
 
@@ -502,10 +502,40 @@ impl<const N: usize, const M: usize> Quad<N, M> {
         let mut d = *self;
         d.c = 0.0;
         let d2 = d.sqr();
-        self.compose_with(&d, &d2, dr, f0, f1, half_f2, sixth_f3)
+        let cubic = dr * dr.sqr();
+        self.compose_with(&d, &d2, dr, f0, f1, half_f2, sixth_f3 * cubic)
     }
 
-    /// [`Self::compose`] with the deviation `d` and its square `d2`.
+    /// `f(self)` by the quadratic that interpolates `f` at the Chebyshev
+    /// points `c + t (−√3/2, 0, √3/2)` of the deviation's range `c ± t`:
+    /// `f(c + δ) − q(δ) = ⅙ f‴(ξ) δ (δ² − τ²)` (`τ` the outer node), whose
+    /// factor `|δ (δ² − τ²)|` is at most a quarter of the `|δ|³` of
+    /// Lagrange's form. `f` encloses the function on an interval,
+    /// `sixth_f3` encloses `⅙ f‴` over the range `c + dr`.
+    fn interpolated(&self, dr: Iv, f: impl Fn(Iv) -> Iv, sixth_f3: Iv) -> Self {
+        let h = dr.hi;
+        let tau = h * 0.866_025_403_784_438_6;
+        if !(tau > 0.0 && tau < h) {
+            return Self::poisoned();
+        }
+        let (c, t) = (Iv::point(self.c), Iv::point(tau));
+        let (f0, f1, f2) = (f(c - t), f(c), f(c + t));
+        let two = Iv::point(2.0);
+        let slope = (f2 - f0) * (two * t).recip();
+        let curv = (f2 + f0 - two * f1) * (two * t.sqr()).recip();
+        // max |δ (δ² − τ²)| over |δ| ≤ h: at δ = h or at δ = τ/√3.
+        let hh = Iv::point(h);
+        let at_end = hh * (hh.sqr() - t.sqr());
+        let at_crit = two * t * t.sqr() * (Iv::point(3.0) * Iv::point(3.0).sqrt()).recip();
+        let w = at_end.hi.abs().max(at_end.lo.abs()).max(at_crit.hi);
+        let mut d = *self;
+        d.c = 0.0;
+        let d2 = d.sqr();
+        self.compose_with(&d, &d2, dr, f1, slope, curv, sixth_f3 * Iv::new(-w, w))
+    }
+
+    /// [`Self::compose`] with the deviation `d` and its square `d2`, and
+    /// the range `cubic` of the term of degree three.
     #[allow(clippy::too_many_arguments)]
     fn compose_with(
         &self,
@@ -515,7 +545,7 @@ impl<const N: usize, const M: usize> Quad<N, M> {
         f0: Iv,
         f1: Iv,
         half_f2: Iv,
-        sixth_f3: Iv,
+        cubic: Iv,
     ) -> Self {
         let mid = |x: Iv| {
             let m = 0.5 * x.lo + 0.5 * x.hi;
@@ -525,7 +555,7 @@ impl<const N: usize, const M: usize> Quad<N, M> {
         let r = (f0 - Iv::point(s0))
             + (f1 - Iv::point(s1)) * dr
             + (half_f2 - Iv::point(s2)) * dr.sqr().meet(d2.range())
-            + sixth_f3 * (dr * dr.sqr());
+            + cubic;
         let mut out = *d;
         out.scale_mut(s1);
         let mut q = *d2;
@@ -543,11 +573,16 @@ impl<const N: usize, const M: usize> Quad<N, M> {
         if !(x.lo > 0.0 || x.hi < 0.0) {
             return Self::poisoned();
         }
+        // ⅙ f‴ = −1/x⁴.
+        let sixth_f3 = -x.recip().sqr().sqr();
+        // (Interpolation only where the range is wide enough for its
+        // divided differences.)
+        if dr.hi > 1e-6 * self.c.abs() {
+            return self.interpolated(dr, Iv::recip, sixth_f3);
+        }
         let f0 = Iv::point(self.c).recip();
         let f1 = -f0.sqr();
         let half_f2 = f0 * f0.sqr();
-        // ⅙ f‴ = −1/x⁴.
-        let sixth_f3 = -x.recip().sqr().sqr();
         self.compose(dr, f0, f1, half_f2, sixth_f3)
     }
 
@@ -558,12 +593,16 @@ impl<const N: usize, const M: usize> Quad<N, M> {
         if !(x.lo > 0.0) {
             return Self::poisoned();
         }
+        // ⅙ f‴ = 1/(16 x^{5/2}).
+        let sixth_f3 = Iv::point(0.0625) * (x.sqr() * x.sqrt()).recip();
+        if dr.hi > 1e-6 * self.c.abs() {
+            return self.interpolated(dr, Iv::sqrt, sixth_f3);
+        }
         let p = Iv::point(self.c);
         let f0 = p.sqrt();
         let f1 = Iv::point(0.5) * f0.recip();
-        // ½ f″ = −1/(8 c^{3/2}), ⅙ f‴ = 1/(16 x^{5/2}).
+        // ½ f″ = −1/(8 c^{3/2}).
         let half_f2 = -(Iv::point(0.125) * (p * f0).recip());
-        let sixth_f3 = Iv::point(0.0625) * (x.sqr() * x.sqrt()).recip();
         self.compose(dr, f0, f1, half_f2, sixth_f3)
     }
 
@@ -578,9 +617,10 @@ impl<const N: usize, const M: usize> Quad<N, M> {
         let mut d = *self;
         d.c = 0.0;
         let d2 = d.sqr();
+        let cubic = dr * dr.sqr();
         (
-            self.compose_with(&d, &d2, dr, s0, c0, -(half * s0), -(sixth * cx)),
-            self.compose_with(&d, &d2, dr, c0, -s0, -(half * c0), sixth * sx),
+            self.compose_with(&d, &d2, dr, s0, c0, -(half * s0), -(sixth * cx) * cubic),
+            self.compose_with(&d, &d2, dr, c0, -s0, -(half * c0), sixth * sx * cubic),
         )
     }
 
@@ -606,34 +646,12 @@ impl<const N: usize, const M: usize> Quad<N, M> {
     /// the range lies on one side of the limits, else the chord
     /// `α x + [d⁻, d⁺]` (as [`super::affine::Aff::clamp`]).
     pub fn clamp(&self, lo: f64, hi: f64) -> Self {
-        let x = self.range();
-        if !x.is_finite() {
-            return Self::poisoned();
+        match clamp_shape(self.range(), lo, hi) {
+            ClampShape::Unknown => Self::poisoned(),
+            ClampShape::Identity => *self,
+            ClampShape::Constant(k) => Self::constant(k),
+            ClampShape::Chord(alpha, d) => self.scale(alpha).with_remainder(d),
         }
-        if x.lo >= lo && x.hi <= hi {
-            return *self;
-        }
-        if x.hi <= lo {
-            return Self::constant(lo);
-        }
-        if x.lo >= hi {
-            return Self::constant(hi);
-        }
-        let g = |v: f64| v.clamp(lo, hi);
-        let alpha = ((g(x.hi) - g(x.lo)) / (x.hi - x.lo)).clamp(0.0, 1.0);
-        let alpha = if alpha.is_finite() { alpha } else { 0.0 };
-        let (mut dlo, mut dhi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for v in [x.lo, x.hi, lo, hi] {
-            if v < x.lo || v > x.hi {
-                continue;
-            }
-            let d = Iv::point(g(v)) - Iv::point(alpha) * Iv::point(v);
-            dlo = dlo.min(d.lo);
-            dhi = dhi.max(d.hi);
-        }
-        let mut out = self.scale(alpha);
-        out.add_remainder(Iv::new(dlo, dhi));
-        out
     }
 
     /// A model below `self` for every `ε`: the polynomial part with the
@@ -816,6 +834,36 @@ mod tests {
             for (k, (m, exact)) in checks.iter().enumerate() {
                 assert!(m.is_finite(), "check {k} not finite");
                 assert!(contains(m, &e, *exact), "check {k}: {m:?} misses {exact}");
+            }
+        }
+    }
+
+    #[test]
+    fn wide_ranges_enclose_sampled_values() {
+        // Ranges of a factor of three and more, where the interpolated
+        // quadratics of `1/x` and `√x` differ most from Lagrange's form.
+        let mut s = 9u64;
+        type Q = Quad<2, 3>;
+        for (lo, hi) in [(1.0, 3.0), (0.2, 1.0), (650.0, 1170.0), (1e-3, 2e-3)] {
+            let x0 = Q::variable(lo, hi, 0);
+            let x1 = Q::variable(-1.0, 1.0, 1);
+            let y = x0.add(&x1.sqr().scale(0.1 * lo));
+            for _ in 0..2000 {
+                let e = [2.0 * uniform(&mut s) - 1.0, 2.0 * uniform(&mut s) - 1.0];
+                let v0 = x0.c + x0.a[0] * e[0];
+                let v = v0 + 0.1 * lo * e[1] * e[1];
+                for (m, exact) in [
+                    (x0.recip(), 1.0 / v0),
+                    (x0.sqrt(), v0.sqrt()),
+                    (y.recip(), 1.0 / v),
+                    (y.sqrt(), v.sqrt()),
+                ] {
+                    assert!(m.is_finite());
+                    assert!(
+                        contains(&m, &e, exact),
+                        "[{lo}, {hi}]: {m:?} misses {exact}"
+                    );
+                }
             }
         }
     }
