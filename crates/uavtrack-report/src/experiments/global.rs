@@ -26,6 +26,12 @@ pub fn hard_horizons(cfg: &ReproduceConfig) -> Vec<usize> {
     }
 }
 
+/// The largest horizon the global solver certifies to 1e-4 within a
+/// minute on both presets (BENCHMARKS.md: `paper` H = 5 in 7–13 s,
+/// `paper-hard` H = 5 in 2–4 s); rows up to it get the longer time limit
+/// ([`ReproduceConfig::global_hard_time_limit`]) on `paper` too.
+pub const CERTIFIED_HORIZON: usize = 5;
+
 /// The multi-start with `starts` starts at one horizon.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MultistartRow {
@@ -101,7 +107,7 @@ pub fn run(
     let mut rows = Vec::new();
     for &(preset, h) in &cases {
         let problem = Scenario::preset(preset)?.with_horizon(h)?.problem;
-        let limit = if preset == "paper-hard" {
+        let limit = if preset == "paper-hard" || h <= CERTIFIED_HORIZON {
             hard_time_limit
         } else {
             time_limit
@@ -253,7 +259,7 @@ mod tests {
         assert_eq!(seen, vec![("paper", 2), ("paper-hard", 4)]);
         for r in &g.rows {
             assert!(r.lower_bound <= r.objective, "{r:?}");
-            let limit = if r.preset == "paper-hard" {
+            let limit = if r.preset == "paper-hard" || r.horizon <= CERTIFIED_HORIZON {
                 cfg.global_hard_time_limit
             } else {
                 5.0

@@ -110,10 +110,12 @@ pub struct ReproduceConfig {
     pub exact_time_limit: f64,
     /// Horizons of the global-optimality experiment (default 5..=10).
     pub global_horizons: Vec<usize>,
-    /// Time limit of each certified global solve on `paper` (s).
+    /// Time limit of each certified global solve on `paper` above
+    /// [`global::CERTIFIED_HORIZON`] (s).
     pub global_time_limit: f64,
-    /// Time limit of each certified global solve on `paper-hard` (s;
-    /// longer: its H = 5 certifies in about half a minute).
+    /// Time limit of each certified global solve on `paper-hard`, and on
+    /// `paper` up to [`global::CERTIFIED_HORIZON`] (s; longer: those
+    /// solves end when certified, in a few seconds).
     pub global_hard_time_limit: f64,
     /// Monte Carlo runs per planner of the environment experiment on
     /// `urban` (default 100).

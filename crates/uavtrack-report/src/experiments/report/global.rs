@@ -38,11 +38,13 @@ pub(super) fn section(s: &mut String, g: &GlobalResult, took: Duration) {
         s,
         "The seed paper asks for the global optimum of the continuous NBO problem but can only compare local \
          solvers. Here a spatial branch-and-bound over the controls proves a lower bound on J over every plan \
-         within the bounds (valid in floating point), with a time limit of {} per horizon on `paper` and {} on \
-         `paper-hard`, and a gap target of {:.0e}. A multi-start *reaches* the certified optimum when its J is at most the certified incumbent's; \
+         within the bounds (valid in floating point), with a time limit of {} per horizon on `paper` (H ≥ {}) and \
+         {} on `paper-hard` and at the horizons it certifies (H ≤ {}), and a gap target of {:.0e}. A multi-start *reaches* the certified optimum when its J is at most the certified incumbent's; \
          its proven gap is (J − lower bound) / J.\n",
         secs(g.time_limit.as_secs_f64()),
+        crate::experiments::global::CERTIFIED_HORIZON + 1,
         secs(g.hard_time_limit.as_secs_f64()),
+        crate::experiments::global::CERTIFIED_HORIZON,
         g.gap_target
     );
     let mut header = vec![
