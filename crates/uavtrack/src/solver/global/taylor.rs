@@ -29,8 +29,9 @@
 //! of coefficient sums, through some sixty operations per Kalman step)
 //! overestimate the true curvature of `J` tens of times; degree 2 keeps
 //! those effects exact and leaves only third-order ones to its remainder
-//! (BENCHMARKS.md: on the lowest boxes of a `paper` H = 5 search, a bound
-//! within 1e-3 of the box's minimum where degree 1 is 9e-3 below it). The
+//! (BENCHMARKS.md: on the lowest boxes of a `paper` H = 5 search, bounds
+//! 2.0–4.4e-3 of `J` below the box's sampled minimum where degree 1 is
+//! 7.2–9.6e-3 below it, enough to prune half of them). The
 //! last step's controls do not enter `J` and are not model variables; the
 //! others are numbered step by step, every UAV's together, so that early
 //! steps' models have trailing zero coefficients that the quadratic
