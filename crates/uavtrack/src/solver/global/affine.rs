@@ -126,18 +126,6 @@ impl<const N: usize> Aff<N> {
         (m, r)
     }
 
-    /// Coefficient `a_i`.
-    #[inline]
-    pub fn coefficient(&self, i: usize) -> f64 {
-        self.a[i]
-    }
-
-    /// `Σ |a_i|`, rounded upwards.
-    #[inline]
-    pub fn abs_sum(&self) -> f64 {
-        self.l
-    }
-
     /// Variable `i` over `[lo, hi]`: `m + r ε_i` with `m` the mid-point and
     /// `r` rounded up so that `[m − r, m + r] ⊇ [lo, hi]`.
     #[inline]
@@ -440,6 +428,39 @@ impl<const N: usize> Aff<N> {
         Self { e: 0.0, ..*self }
     }
 
+    /// The cut of [`super::taylor::TaylorBound::bound_and_cut`]: every
+    /// point of the box with a value below `t` has, for each variable `i`,
+    /// `a_i ε_i < t − c + e + Σ_{j ≠ i} |a_j|`, which bounds `ε_i` from one
+    /// side. `syms[v]` is the model variable of box variable `v`
+    /// (`usize::MAX`: none); `[clo, chi]` is cut; whether anything was.
+    pub fn cut(
+        &self,
+        lo: &[f64],
+        hi: &[f64],
+        syms: &[usize],
+        t: f64,
+        clo: &mut [f64],
+        chi: &mut [f64],
+    ) -> bool {
+        // threshold − c + e + Σ|a_j|, rounded up.
+        let base = Iv::point(t) - Iv::point(self.c) + Iv::point(self.e) + Iv::point(self.l);
+        let mut shrunk = false;
+        for (v, &i) in syms.iter().enumerate() {
+            if i >= N {
+                continue;
+            }
+            let a = self.a[i];
+            if a == 0.0 || !(hi[v] > lo[v]) {
+                continue;
+            }
+            let slack = (base - Iv::point(a.abs())).hi;
+            let e = Iv::point(slack) * Iv::point(a).recip();
+            let (tlo, thi) = if a > 0.0 { (-1.0, e.hi) } else { (e.lo, 1.0) };
+            shrunk |= confine(lo[v], hi[v], tlo, thi, &mut clo[v], &mut chi[v]);
+        }
+        shrunk
+    }
+
     /// A model that is not finite (the caller's bound is then unusable).
     #[inline]
     fn poisoned() -> Self {
@@ -450,6 +471,30 @@ impl<const N: usize> Aff<N> {
             l: f64::NAN,
         }
     }
+}
+
+/// Confines a variable of the box interval `[lo, hi]`, written
+/// `m + r ε` as [`Aff::variable`] writes it, to `ε ∈ [tlo, thi]` (rounded
+/// outwards) within its cut interval `[clo, chi]`; whether it shrank. The
+/// cuts of both model degrees end here.
+pub(crate) fn confine(lo: f64, hi: f64, tlo: f64, thi: f64, clo: &mut f64, chi: &mut f64) -> bool {
+    let (mid, rad) = Aff::<1>::centre_radius(lo, hi);
+    let mut shrunk = false;
+    if thi < 1.0 {
+        let x = (Iv::point(mid) + Iv::point(rad) * Iv::point(thi)).hi;
+        if x < *chi {
+            *chi = x.max(*clo);
+            shrunk = true;
+        }
+    }
+    if tlo > -1.0 {
+        let x = (Iv::point(mid) + Iv::point(rad) * Iv::point(tlo)).lo;
+        if x > *clo {
+            *clo = x.min(*chi);
+            shrunk = true;
+        }
+    }
+    shrunk
 }
 
 #[cfg(test)]

@@ -47,6 +47,7 @@
 // The coefficient loops run over several arrays at once.
 #![allow(clippy::needless_range_loop)]
 
+use super::affine::confine;
 use super::interval::{ClampShape, Iv, clamp_shape};
 
 const EPS: f64 = f64::EPSILON;
@@ -228,15 +229,16 @@ impl<const N: usize, const M: usize> Quad<N, M> {
         sym(upward(self.la + self.lb + self.e))
     }
 
-    /// Whether every number of the model is finite.
+    /// Whether every number of the model is finite (the coefficients past
+    /// `n` are zero).
     #[inline]
     pub fn is_finite(&self) -> bool {
         self.c.is_finite()
             && self.e.is_finite()
             && self.la.is_finite()
             && self.lb.is_finite()
-            && self.a.iter().all(|x| x.is_finite())
-            && self.b.iter().all(|x| x.is_finite())
+            && self.a[..self.n].iter().all(|x| x.is_finite())
+            && self.b[..Self::packed(self.n)].iter().all(|x| x.is_finite())
     }
 
     /// The sums `Σ|a|`, `Σ|b|` recomputed, rounded upwards.
@@ -250,22 +252,23 @@ impl<const N: usize, const M: usize> Quad<N, M> {
     /// `self + y`.
     pub fn add(&self, y: &Self) -> Self {
         let mut out = *self;
-        out.add_mut(y);
+        out.add_mut(y, 1.0);
         out
     }
 
-    /// `self += y`.
+    /// `self += s y` for `s = ±1` (exact products).
     #[inline]
-    fn add_mut(&mut self, y: &Self) {
+    fn add_mut(&mut self, y: &Self, s: f64) {
+        debug_assert!(s == 1.0 || s == -1.0);
         let e = self.e + y.e;
-        self.c += y.c;
+        self.c += s * y.c;
         let n = self.n.max(y.n);
         self.n = n;
         for i in 0..n {
-            self.a[i] += y.a[i];
+            self.a[i] += s * y.a[i];
         }
         for k in 0..Self::packed(n) {
-            self.b[k] += y.b[k];
+            self.b[k] += s * y.b[k];
         }
         self.fill_sums();
         self.e = upward(e + EPS * (self.c.abs() + self.la + self.lb));
@@ -275,18 +278,7 @@ impl<const N: usize, const M: usize> Quad<N, M> {
     #[inline]
     pub fn sub(&self, y: &Self) -> Self {
         let mut out = *self;
-        let e = self.e + y.e;
-        out.c -= y.c;
-        let n = self.n.max(y.n);
-        out.n = n;
-        for i in 0..n {
-            out.a[i] -= y.a[i];
-        }
-        for k in 0..Self::packed(n) {
-            out.b[k] -= y.b[k];
-        }
-        out.fill_sums();
-        out.e = upward(e + EPS * (out.c.abs() + out.la + out.lb));
+        out.add_mut(y, -1.0);
         out
     }
 
@@ -560,7 +552,7 @@ impl<const N: usize, const M: usize> Quad<N, M> {
         out.scale_mut(s1);
         let mut q = *d2;
         q.scale_mut(s2);
-        out.add_mut(&q);
+        out.add_mut(&q, 1.0);
         let mut out = out.add_const(s0);
         out.add_remainder(r);
         out
@@ -741,21 +733,7 @@ impl<const N: usize, const M: usize> Quad<N, M> {
                     continue;
                 }
             };
-            let (mid, rad) = super::affine::Aff::<1>::centre_radius(lo[v], hi[v]);
-            if thi < 1.0 {
-                let x = (Iv::point(mid) + Iv::point(rad) * Iv::point(thi)).hi;
-                if x < chi[v] {
-                    chi[v] = x.max(clo[v]);
-                    shrunk = true;
-                }
-            }
-            if tlo > -1.0 {
-                let x = (Iv::point(mid) + Iv::point(rad) * Iv::point(tlo)).lo;
-                if x > clo[v] {
-                    clo[v] = x.min(chi[v]);
-                    shrunk = true;
-                }
-            }
+            shrunk |= confine(lo[v], hi[v], tlo, thi, &mut clo[v], &mut chi[v]);
         }
         shrunk
     }

@@ -189,39 +189,28 @@ macro_rules! forward_model {
         fn without_remainder(&self) -> Self {
             Self::without_remainder(self)
         }
+        fn cut(
+            &self,
+            lo: &[f64],
+            hi: &[f64],
+            syms: &[usize],
+            t: f64,
+            clo: &mut [f64],
+            chi: &mut [f64],
+        ) -> bool {
+            Self::cut(self, lo, hi, syms, t, clo, chi)
+        }
     };
 }
 
 impl<const N: usize> Model for Aff<N> {
     forward_model!();
-    fn cut(
-        &self,
-        lo: &[f64],
-        hi: &[f64],
-        syms: &[usize],
-        t: f64,
-        clo: &mut [f64],
-        chi: &mut [f64],
-    ) -> bool {
-        cut_box(self, lo, hi, syms, t, clo, chi)
-    }
 }
 
 impl<const N: usize, const M: usize> Model for Quad<N, M> {
     forward_model!();
     fn sub_products(&self, x: &Self, y: &Self, u: &Self, v: &Self) -> Self {
         Quad::sub_products(self, x, y, u, v)
-    }
-    fn cut(
-        &self,
-        lo: &[f64],
-        hi: &[f64],
-        syms: &[usize],
-        t: f64,
-        clo: &mut [f64],
-        chi: &mut [f64],
-    ) -> bool {
-        Quad::cut(self, lo, hi, syms, t, clo, chi)
     }
 }
 
@@ -515,48 +504,6 @@ impl TaylorBound {
 /// What [`TaylorBound::bound_and_cut`] asks for: the threshold and the box
 /// to cut.
 type Cut<'a> = Option<(f64, &'a mut [f64], &'a mut [f64])>;
-
-/// The cut of [`TaylorBound::bound_and_cut`] of the box `[lo, hi]` (the
-/// model's variables) into `[clo, chi]`; whether anything was cut.
-fn cut_box<const N: usize>(
-    m: &Aff<N>,
-    lo: &[f64],
-    hi: &[f64],
-    syms: &[usize],
-    t: f64,
-    clo: &mut [f64],
-    chi: &mut [f64],
-) -> bool {
-    // threshold − c + e + Σ|a_j|, rounded up.
-    let base = Iv::point(t) - Iv::point(m.c) + Iv::point(m.e) + Iv::point(m.abs_sum());
-    let mut shrunk = false;
-    for (i, &sy) in syms.iter().enumerate() {
-        if sy >= N {
-            continue;
-        }
-        let a = m.coefficient(sy);
-        if a == 0.0 || !(hi[i] > lo[i]) {
-            continue;
-        }
-        let slack = (base - Iv::point(a.abs())).hi;
-        let (mid, rad) = Aff::<N>::centre_radius(lo[i], hi[i]);
-        let e = Iv::point(slack) * Iv::point(a).recip();
-        if a > 0.0 && e.hi < 1.0 {
-            let x = (Iv::point(mid) + Iv::point(rad) * Iv::point(e.hi)).hi;
-            if x < chi[i] {
-                chi[i] = x.max(clo[i]);
-                shrunk = true;
-            }
-        } else if a < 0.0 && e.lo > -1.0 {
-            let x = (Iv::point(mid) + Iv::point(rad) * Iv::point(e.lo)).lo;
-            if x > clo[i] {
-                clo[i] = x.min(chi[i]);
-                shrunk = true;
-            }
-        }
-    }
-    shrunk
-}
 
 /// `F P Fᵀ + Q` on the packed entries (as [`crate::filter::Sym4::predict`]).
 fn predict<T: Model>(p: &[T; 10], dt: f64, t2: Iv, q: &[f64; 10]) -> [T; 10] {
