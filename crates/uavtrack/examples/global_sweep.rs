@@ -16,39 +16,30 @@ use uavtrack::solver::global::{Branching, GlobalSettings, solve};
 fn main() {
     let a: Vec<String> = std::env::args().collect();
     let preset = a.get(1).map_or("paper", |s| s.as_str());
-    let h0: usize = a.get(2).and_then(|s| s.parse().ok()).unwrap_or(4);
-    let h1: usize = a.get(3).and_then(|s| s.parse().ok()).unwrap_or(h0);
-    let gap: f64 = a.get(4).and_then(|s| s.parse().ok()).unwrap_or(1e-4);
-    let limit: f64 = a.get(5).and_then(|s| s.parse().ok()).unwrap_or(10.0);
+    let num = |i: usize, default: f64| a.get(i).and_then(|s| s.parse().ok()).unwrap_or(default);
+    let count = |i: usize, default: usize| a.get(i).and_then(|s| s.parse().ok()).unwrap_or(default);
+    let flag = |i: usize, default: bool| a.get(i).map_or(default, |s| s != "0");
+    let d = GlobalSettings::default();
+    let h0 = count(2, 4);
+    let h1 = count(3, h0);
+    let gap = num(4, 1e-4);
+    let limit = num(5, 10.0);
     let branching = match a.get(6).map(|s| s.as_str()) {
         Some("earliest") => Branching::Earliest,
         _ => Branching::Widest,
     };
-    let children: usize = a.get(7).and_then(|s| s.parse().ok()).unwrap_or(2);
-    let threads: usize = a.get(8).and_then(|s| s.parse().ok()).unwrap_or(0);
-    let discrete_beam: usize = a.get(9).and_then(|s| s.parse().ok()).unwrap_or(0);
+    let children = count(7, 2);
+    let threads = count(8, 0);
+    let discrete_beam = count(9, 0);
     let node_budget: u64 = a
         .get(10)
         .and_then(|s| s.parse().ok())
-        .unwrap_or(GlobalSettings::default().node_budget);
-    let within: f64 = a
-        .get(11)
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(GlobalSettings::default().mean_value_within);
-    let taylor = a
-        .get(12)
-        .map_or(GlobalSettings::default().taylor, |s| s != "0");
-    let taylor_within: f64 = a
-        .get(13)
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(GlobalSettings::default().taylor_within);
-    let mean_value = a
-        .get(14)
-        .map_or(GlobalSettings::default().mean_value, |s| s != "0");
-    let taylor_degree: usize = a
-        .get(15)
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(GlobalSettings::default().taylor_degree);
+        .unwrap_or(d.node_budget);
+    let within = num(11, d.mean_value_within);
+    let taylor = flag(12, d.taylor);
+    let taylor_within = num(13, d.taylor_within);
+    let mean_value = flag(14, d.mean_value);
+    let taylor_degree = count(15, d.taylor_degree);
     println!(
         "preset,H,branching,children,threads,status,objective,lower_bound,gap,nodes,max_open,time_s,root_objective,time_to_best_incumbent_s,gap_at_0.1s,gap_at_1s,gap_at_10s,gap_at_60s"
     );
