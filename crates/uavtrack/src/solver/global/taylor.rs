@@ -276,11 +276,6 @@ impl TaylorBound {
         self
     }
 
-    /// Degree of the models.
-    pub fn degree(&self) -> usize {
-        self.degree
-    }
-
     #[cfg_attr(not(test), allow(dead_code))]
     pub(crate) fn with_dropped_remainders(mut self) -> Self {
         self.drop_remainders = true;
