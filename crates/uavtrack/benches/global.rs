@@ -18,7 +18,7 @@ fn bound(c: &mut Criterion) {
     group
         .measurement_time(Duration::from_secs(3))
         .warm_up_time(Duration::from_secs(1));
-    for (name, h) in [("paper", 10), ("team", 6)] {
+    for (name, h) in [("paper", 5), ("paper", 10), ("team", 6)] {
         let p = Scenario::preset(name)
             .unwrap()
             .with_horizon(h)

@@ -256,6 +256,48 @@ impl<const N: usize, const M: usize> Quad<N, M> {
         out
     }
 
+    /// `self += k y` in place: each coefficient takes two roundings, below
+    /// `u` of the product and of the sum.
+    #[inline]
+    pub fn add_scaled(&mut self, y: &Self, k: f64) {
+        let ka = k.abs();
+        let e = self.e + ka * y.e;
+        let sy = ka * (y.c.abs() + y.la + y.lb);
+        self.c += k * y.c;
+        let n = self.n.max(y.n);
+        self.n = n;
+        for i in 0..n {
+            self.a[i] += k * y.a[i];
+        }
+        for t in 0..Self::packed(n) {
+            self.b[t] += k * y.b[t];
+        }
+        self.fill_sums();
+        self.e =
+            upward(e + EPS * (sy + self.c.abs() + self.la + self.lb) + (N + M + 1) as f64 * TINY);
+    }
+
+    /// `self += y` in place.
+    #[inline]
+    pub fn add_assign(&mut self, y: &Self) {
+        self.add_mut(y, 1.0);
+    }
+
+    /// `self += k` in place for a constant `k`.
+    #[inline]
+    pub fn add_const_assign(&mut self, k: f64) {
+        self.c += k;
+        self.e = upward(self.e + EPS * self.c.abs());
+    }
+
+    /// [`Self::lowered_by`] in place.
+    #[inline]
+    pub fn lower_by(&mut self, extra: f64) {
+        let shift = upward(self.e + extra);
+        self.c = (Iv::point(self.c) - Iv::point(shift)).lo;
+        self.e = 0.0;
+    }
+
     /// `self += s y` for `s = ±1` (exact products).
     #[inline]
     fn add_mut(&mut self, y: &Self, s: f64) {
@@ -299,12 +341,9 @@ impl<const N: usize, const M: usize> Quad<N, M> {
     /// `self + k` for a constant `k`.
     #[inline]
     pub fn add_const(&self, k: f64) -> Self {
-        let c = self.c + k;
-        Self {
-            c,
-            e: upward(self.e + EPS * c.abs()),
-            ..*self
-        }
+        let mut out = *self;
+        out.add_const_assign(k);
+        out
     }
 
     /// `k · self` for a constant `k`.
@@ -386,26 +425,45 @@ impl<const N: usize, const M: usize> Quad<N, M> {
     /// the remainders of [`Self::mul`] for both products.
     pub fn sub_products(&self, x: &Self, y: &Self, u: &Self, v: &Self) -> Self {
         let mut out = *self;
-        let n = self.n.max(x.n).max(y.n).max(u.n).max(v.n);
+        out.add_products::<true>(x, y, u, v);
+        out
+    }
+
+    /// `x y + u v` in one pass (the Kalman gain's entries), with the
+    /// remainders of [`Self::mul`] for both products.
+    pub fn sum_products(x: &Self, y: &Self, u: &Self, v: &Self) -> Self {
+        let mut out = Self::constant(0.0);
+        out.add_products::<false>(x, y, u, v);
+        out
+    }
+
+    /// `self −= x y + u v` (`SUB`) or `self += x y + u v`.
+    #[inline(always)]
+    fn add_products<const SUB: bool>(&mut self, x: &Self, y: &Self, u: &Self, v: &Self) {
+        let out = self;
+        let acc = |t: &mut f64, x: f64| {
+            if SUB { *t -= x } else { *t += x }
+        };
+        let n = out.n.max(x.n).max(y.n).max(u.n).max(v.n);
         out.n = n;
-        let mut e = self.e;
-        let mut s = self.c.abs() + self.la + self.lb;
+        let mut e = out.e;
+        let mut s = out.c.abs() + out.la + out.lb;
         for (p, q) in [(x, y), (u, v)] {
             let (pc, qc) = (p.c, q.c);
-            out.c -= pc * qc;
+            acc(&mut out.c, pc * qc);
             for i in 0..n {
-                out.a[i] -= pc * q.a[i] + qc * p.a[i];
+                acc(&mut out.a[i], pc * q.a[i] + qc * p.a[i]);
             }
             for k in 0..Self::packed(n) {
-                out.b[k] -= pc * q.b[k] + qc * p.b[k];
+                acc(&mut out.b[k], pc * q.b[k] + qc * p.b[k]);
             }
             for j in 0..n {
                 let base = Self::packed(j);
                 let (pj, qj) = (p.a[j], q.a[j]);
                 for i in 0..j {
-                    out.b[base + i] -= p.a[i] * qj + pj * q.a[i];
+                    acc(&mut out.b[base + i], p.a[i] * qj + pj * q.a[i]);
                 }
-                out.b[base + j] -= pj * qj;
+                acc(&mut out.b[base + j], pj * qj);
             }
             let (ap, aq, bp, bq) = (p.la, q.la, p.lb, q.lb);
             let (kp, kq) = (pc.abs(), qc.abs());
@@ -422,7 +480,6 @@ impl<const N: usize, const M: usize> Quad<N, M> {
         // times the sum of its terms' magnitudes (whose total is `s`);
         // twice that is allowed.
         out.e = upward(e + 16.0 * EPS * s + (8 * (N + M) + 1) as f64 * TINY);
-        out
     }
 
     /// `self · k` for a constant known to lie in `k`.
@@ -650,13 +707,9 @@ impl<const N: usize, const M: usize> Quad<N, M> {
     /// centre lowered by `e + extra` (rounded down) and no remainder.
     #[inline]
     pub fn lowered_by(&self, extra: f64) -> Self {
-        let shift = upward(self.e + extra);
-        let c = Iv::point(self.c) - Iv::point(shift);
-        Self {
-            c: c.lo,
-            e: 0.0,
-            ..*self
-        }
+        let mut out = *self;
+        out.lower_by(extra);
+        out
     }
 
     /// The polynomial part alone (for the fault of the tests).

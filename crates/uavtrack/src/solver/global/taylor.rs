@@ -109,6 +109,31 @@ trait Model: Copy {
     fn sub_products(&self, x: &Self, y: &Self, u: &Self, v: &Self) -> Self {
         self.sub(&x.mul(y).add(&u.mul(v)))
     }
+    /// `x y + u v`.
+    fn sum_products(x: &Self, y: &Self, u: &Self, v: &Self) -> Self {
+        x.mul(y).add(&u.mul(v))
+    }
+    // In place (the quadratic models' copies cost a fifth of their time).
+    /// `self += k y`.
+    fn add_scaled(&mut self, y: &Self, k: f64) {
+        *self = self.add(&y.scale(k));
+    }
+    /// `self += y`.
+    fn add_assign(&mut self, y: &Self) {
+        *self = self.add(y);
+    }
+    /// `self += k`.
+    fn add_const_assign(&mut self, k: f64) {
+        *self = self.add_const(k);
+    }
+    /// `*self = self.lowered_by(extra)`.
+    fn lower_by(&mut self, extra: f64) {
+        *self = self.lowered_by(extra);
+    }
+    /// `*self = self.without_remainder()`.
+    fn clear_remainder(&mut self) {
+        *self = self.without_remainder();
+    }
     /// The cut of [`TaylorBound::bound_and_cut`] of the box `[lo, hi]`
     /// into `[clo, chi]` (`syms[v]` the model variable of box variable
     /// `v`); whether anything was cut.
@@ -211,6 +236,24 @@ impl<const N: usize, const M: usize> Model for Quad<N, M> {
     forward_model!();
     fn sub_products(&self, x: &Self, y: &Self, u: &Self, v: &Self) -> Self {
         Quad::sub_products(self, x, y, u, v)
+    }
+    fn sum_products(x: &Self, y: &Self, u: &Self, v: &Self) -> Self {
+        Quad::sum_products(x, y, u, v)
+    }
+    fn add_scaled(&mut self, y: &Self, k: f64) {
+        Quad::add_scaled(self, y, k)
+    }
+    fn add_assign(&mut self, y: &Self) {
+        Quad::add_assign(self, y)
+    }
+    fn add_const_assign(&mut self, k: f64) {
+        Quad::add_const_assign(self, k)
+    }
+    fn lower_by(&mut self, extra: f64) {
+        Quad::lower_by(self, extra)
+    }
+    fn clear_remainder(&mut self) {
+        self.e = 0.0;
     }
 }
 
@@ -412,18 +455,19 @@ impl TaylorBound {
                     let mut c = T::constant(0.0);
                     for (idx, wt) in [0, 4, 7, 9].into_iter().zip(self.weight) {
                         if wt != 0.0 {
-                            c = c.add(&post[idx].scale(wt));
+                            c.add_scaled(&post[idx], wt);
                         }
                     }
                     c.is_finite().then_some(c)
                 });
-                p = post.map(|post| {
+                p = post;
+                if let Some(post) = p.as_mut() {
                     if self.drop_remainders {
-                        post.map(|x| x.without_remainder())
+                        post.iter_mut().for_each(T::clear_remainder);
                     } else {
-                        lowered::<T, 4, 10>(&post)
+                        lower::<T, 4, 10>(post);
                     }
-                });
+                }
                 match cost {
                     // The model, unless the first-order bound of this term
                     // is higher.
@@ -473,7 +517,8 @@ impl TaylorBound {
         q: &[f64; 10],
     ) -> Option<[T; 10]> {
         let h = self.h;
-        let p = predict(p, self.dt, t2, q);
+        let mut p = *p;
+        predict(&mut p, self.dt, t2, q);
         let r = if self.uavs.len() == 1 {
             noise(&self.uavs[0], &pos[k], target)
         } else {
@@ -481,16 +526,17 @@ impl TaylorBound {
             for (j, u) in self.uavs.iter().enumerate() {
                 let wj = inverse2(&noise(u, &pos[j * h + k], target));
                 for (a, b) in w.iter_mut().zip(&wj) {
-                    *a = a.add(b);
+                    a.add_assign(b);
                 }
             }
             inverse2(&w)
         };
-        let r = if self.drop_remainders {
-            r.map(|x| x.without_remainder())
+        let mut r = r;
+        if self.drop_remainders {
+            r.iter_mut().for_each(T::clear_remainder);
         } else {
-            lowered::<T, 2, 3>(&r)
-        };
+            lower::<T, 2, 3>(&mut r);
+        }
         let post = update(&p, &r)?;
         post.iter().all(T::is_finite).then_some(post)
     }
@@ -500,31 +546,38 @@ impl TaylorBound {
 /// to cut.
 type Cut<'a> = Option<(f64, &'a mut [f64], &'a mut [f64])>;
 
-/// `F P Fᵀ + Q` on the packed entries (as [`crate::filter::Sym4::predict`]).
-fn predict<T: Model>(p: &[T; 10], dt: f64, t2: Iv, q: &[f64; 10]) -> [T; 10] {
-    let lin = |base: usize, terms: &[(usize, f64)], sq: Option<usize>, qi: usize| {
-        let mut s = p[base];
-        for &(i, k) in terms {
-            s = s.add(&p[i].scale(k));
+/// One entry of the prediction: the entries added with their factors, and
+/// the one added times `T²`.
+type Row<'a> = (&'a [(usize, f64)], Option<usize>);
+
+/// `F P Fᵀ + Q` on the packed entries (as [`crate::filter::Sym4::predict`]),
+/// in place: each entry reads only entries of larger index, so they are
+/// updated in increasing order.
+fn predict<T: Model>(p: &mut [T; 10], dt: f64, t2: Iv, q: &[f64; 10]) {
+    let two_dt = 2.0 * dt;
+    let rows: [Row<'_>; 10] = [
+        (&[(2, two_dt)], Some(7)),
+        (&[(3, dt), (5, dt)], Some(8)),
+        (&[(7, dt)], None),
+        (&[(8, dt)], None),
+        (&[(6, two_dt)], Some(9)),
+        (&[(8, dt)], None),
+        (&[(9, dt)], None),
+        (&[], None),
+        (&[], None),
+        (&[], None),
+    ];
+    for (k, (terms, sq)) in rows.into_iter().enumerate() {
+        let (head, tail) = p.split_at_mut(k + 1);
+        let s = &mut head[k];
+        for &(i, f) in terms {
+            s.add_scaled(&tail[i - k - 1], f);
         }
         if let Some(i) = sq {
-            s = s.add(&p[i].mul_iv(t2));
+            s.add_assign(&tail[i - k - 1].mul_iv(t2));
         }
-        s.add_const(q[qi])
-    };
-    let two_dt = 2.0 * dt;
-    [
-        lin(0, &[(2, two_dt)], Some(7), 0),
-        lin(1, &[(3, dt), (5, dt)], Some(8), 1),
-        lin(2, &[(7, dt)], None, 2),
-        lin(3, &[(8, dt)], None, 3),
-        lin(4, &[(6, two_dt)], Some(9), 4),
-        lin(5, &[(8, dt)], None, 5),
-        lin(6, &[(9, dt)], None, 6),
-        lin(7, &[], None, 7),
-        lin(8, &[], None, 8),
-        lin(9, &[], None, 9),
-    ]
+        s.add_const_assign(q[k]);
+    }
 }
 
 /// The measurement update with covariance `r` (packed), as
@@ -543,8 +596,8 @@ fn update<T: Model>(p: &[T; 10], r: &[T; 3]) -> Option<[T; 10]> {
     let (i00, i01, i11) = (s11.mul(&inv), s01.mul(&inv).neg(), s00.mul(&inv));
     let c0 = [p[0], p[1], p[2], p[3]];
     let c1 = [p[1], p[4], p[5], p[6]];
-    let k0: [T; 4] = std::array::from_fn(|r| c0[r].mul(&i00).add(&c1[r].mul(&i01)));
-    let k1: [T; 4] = std::array::from_fn(|r| c0[r].mul(&i01).add(&c1[r].mul(&i11)));
+    let k0: [T; 4] = std::array::from_fn(|r| T::sum_products(&c0[r], &i00, &c1[r], &i01));
+    let k1: [T; 4] = std::array::from_fn(|r| T::sum_products(&c0[r], &i01, &c1[r], &i11));
     let e = |r: usize, c: usize, v: &T| v.sub_products(&k0[r], &c0[c], &k1[r], &c1[c]);
     Some([
         e(0, 0, &p[0]),
@@ -567,25 +620,27 @@ fn update<T: Model>(p: &[T; 10], r: &[T; 3]) -> Option<[T; 10]> {
 /// the model is then diagonally dominant with a non-negative diagonal,
 /// hence positive semidefinite).
 /// (The Loewner lowering of the module docs.)
-fn lowered<T: Model, const D: usize, const M: usize>(m: &[T; M]) -> [T; M] {
+fn lower<T: Model, const D: usize, const M: usize>(m: &mut [T; M]) {
     // Row r of the packed upper triangle starts at r D − r (r − 1) / 2.
     let index = |r: usize, c: usize| {
         let (r, c) = if r <= c { (r, c) } else { (c, r) };
         r * D - r * r.saturating_sub(1) / 2 + (c - r)
     };
-    let mut out = m.map(|x| x.without_remainder());
-    for r in 0..D {
-        let mut off = 0.0;
+    let mut off = [0.0; D];
+    for (r, o) in off.iter_mut().enumerate() {
         for c in 0..D {
             if c != r {
-                off += m[index(r, c)].remainder();
+                *o += m[index(r, c)].remainder();
             }
         }
-        // A sum of non-negative terms, rounded upwards.
-        let off = off * (1.0 + 8.0 * f64::EPSILON);
-        out[index(r, r)] = m[index(r, r)].lowered_by(off);
     }
-    out
+    for (r, o) in off.into_iter().enumerate() {
+        // A sum of non-negative terms, rounded upwards.
+        m[index(r, r)].lower_by(o * (1.0 + 8.0 * f64::EPSILON));
+    }
+    for x in m.iter_mut() {
+        x.clear_remainder();
+    }
 }
 
 /// The inverse of a packed symmetric 2×2 by the adjugate.
