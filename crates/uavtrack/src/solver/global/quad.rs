@@ -378,11 +378,13 @@ impl<const N: usize, const M: usize> Quad<N, M> {
         let (ax, ay, bx, by) = (self.la, y.la, self.lb, y.lb);
         let c = cx * cy;
         let n = self.n.max(y.n);
-        let mut a = [0.0; N];
+        // Built in place (no copies of the coefficient arrays).
+        let mut out = Self::constant(c);
+        out.n = n;
+        let (a, b) = (&mut out.a, &mut out.b);
         for i in 0..n {
             a[i] = cx * y.a[i] + cy * self.a[i];
         }
-        let mut b = [0.0; M];
         for k in 0..Self::packed(n) {
             b[k] = cx * y.b[k] + cy * self.b[k];
         }
@@ -408,15 +410,7 @@ impl<const N: usize, const M: usize> Quad<N, M> {
             + self.e * y.e
             + EPS * s
             + (3 * (N + M) + 1) as f64 * TINY;
-        let mut out = Self {
-            c,
-            a,
-            b,
-            e: upward(e),
-            la: 0.0,
-            lb: 0.0,
-            n,
-        };
+        out.e = upward(e);
         out.fill_sums();
         out
     }
@@ -427,6 +421,12 @@ impl<const N: usize, const M: usize> Quad<N, M> {
         let mut out = *self;
         out.add_products::<true>(x, y, u, v);
         out
+    }
+
+    /// [`Self::sub_products`] in place.
+    #[inline]
+    pub fn sub_products_assign(&mut self, x: &Self, y: &Self, u: &Self, v: &Self) {
+        self.add_products::<true>(x, y, u, v);
     }
 
     /// `x y + u v` in one pass (the Kalman gain's entries), with the
@@ -490,7 +490,8 @@ impl<const N: usize, const M: usize> Quad<N, M> {
         if !m.is_finite() {
             return Self::poisoned();
         }
-        let rest = self.range() * (k - Iv::point(m));
+        // (`k − m` is as narrow as `k`: the coarse range serves.)
+        let rest = (Iv::point(self.c) + self.rough_deviation()) * (k - Iv::point(m));
         let mut out = self.scale(m);
         out.add_remainder(rest);
         out
@@ -500,11 +501,12 @@ impl<const N: usize, const M: usize> Quad<N, M> {
     pub fn sqr(&self) -> Self {
         let c = self.c * self.c;
         let n = self.n;
-        let mut a = [0.0; N];
+        let mut out = Self::constant(c);
+        out.n = n;
+        let (a, b) = (&mut out.a, &mut out.b);
         for i in 0..n {
             a[i] = 2.0 * (self.c * self.a[i]);
         }
-        let mut b = [0.0; M];
         let c2 = 2.0 * self.c;
         for k in 0..Self::packed(n) {
             b[k] = c2 * self.b[k];
@@ -530,15 +532,6 @@ impl<const N: usize, const M: usize> Quad<N, M> {
                 + EPS * s
                 + (2 * (N + M) + 1) as f64 * TINY,
         );
-        let mut out = Self {
-            c,
-            a,
-            b,
-            e: 0.0,
-            la: 0.0,
-            lb: 0.0,
-            n,
-        };
         out.fill_sums();
         out.add_remainder(Iv::new(-cross, cross + quartic) + sym(rest));
         out
@@ -603,14 +596,12 @@ impl<const N: usize, const M: usize> Quad<N, M> {
         let (s0, s1, s2) = (mid(f0), mid(f1), mid(half_f2));
         let r = (f0 - Iv::point(s0))
             + (f1 - Iv::point(s1)) * dr
-            + (half_f2 - Iv::point(s2)) * dr.sqr().meet(d2.range())
+            + (half_f2 - Iv::point(s2)) * dr.sqr()
             + cubic;
         let mut out = *d;
         out.scale_mut(s1);
-        let mut q = *d2;
-        q.scale_mut(s2);
-        out.add_mut(&q, 1.0);
-        let mut out = out.add_const(s0);
+        out.add_scaled(d2, s2);
+        out.add_const_assign(s0);
         out.add_remainder(r);
         out
     }

@@ -113,6 +113,10 @@ trait Model: Copy {
     fn sum_products(x: &Self, y: &Self, u: &Self, v: &Self) -> Self {
         x.mul(y).add(&u.mul(v))
     }
+    /// `self −= x y + u v`.
+    fn sub_products_assign(&mut self, x: &Self, y: &Self, u: &Self, v: &Self) {
+        *self = self.sub_products(x, y, u, v);
+    }
     // In place (the quadratic models' copies cost a fifth of their time).
     /// `self += k y`.
     fn add_scaled(&mut self, y: &Self, k: f64) {
@@ -239,6 +243,9 @@ impl<const N: usize, const M: usize> Model for Quad<N, M> {
     }
     fn sum_products(x: &Self, y: &Self, u: &Self, v: &Self) -> Self {
         Quad::sum_products(x, y, u, v)
+    }
+    fn sub_products_assign(&mut self, x: &Self, y: &Self, u: &Self, v: &Self) {
+        Quad::sub_products_assign(self, x, y, u, v)
     }
     fn add_scaled(&mut self, y: &Self, k: f64) {
         Quad::add_scaled(self, y, k)
@@ -444,43 +451,45 @@ impl TaylorBound {
         let nt = self.targets.len();
         let mut total = T::constant(0.0);
         for (i, t) in self.targets.iter().enumerate() {
-            let mut p: Option<[T; 10]> = Some(t.p0.0.map(T::constant));
+            // The prior, then the posterior, in place; `alive` while it is
+            // a model.
+            let mut p: [T; 10] = t.p0.0.map(T::constant);
+            let mut alive = true;
             for k in 0..h {
                 let term_floor = floor.map_or(f64::NEG_INFINITY, |f| f[k * nt + i]);
-                let post = p.as_ref().and_then(|prior| {
-                    let target = [t.positions[k].x, t.positions[k].y];
-                    self.step(prior, &pos, k, target, t2, &t.q.0)
-                });
-                let cost = post.as_ref().and_then(|post| {
-                    let mut c = T::constant(0.0);
-                    for (idx, wt) in [0, 4, 7, 9].into_iter().zip(self.weight) {
-                        if wt != 0.0 {
-                            c.add_scaled(&post[idx], wt);
+                let target = [t.positions[k].x, t.positions[k].y];
+                alive = alive && self.step(&mut p, &pos, k, target, t2, &t.q.0);
+                let cost = alive
+                    .then(|| {
+                        let mut c = T::constant(0.0);
+                        for (idx, wt) in [0, 4, 7, 9].into_iter().zip(self.weight) {
+                            if wt != 0.0 {
+                                c.add_scaled(&p[idx], wt);
+                            }
                         }
-                    }
-                    c.is_finite().then_some(c)
-                });
-                p = post;
-                if let Some(post) = p.as_mut() {
+                        c.is_finite().then_some(c)
+                    })
+                    .flatten();
+                if alive {
                     if self.drop_remainders {
-                        post.iter_mut().for_each(T::clear_remainder);
+                        p.iter_mut().for_each(T::clear_remainder);
                     } else {
-                        lower::<T, 4, 10>(post);
+                        lower::<T, 4, 10>(&mut p);
                     }
                 }
                 match cost {
                     // The model, unless the first-order bound of this term
                     // is higher.
-                    Some(c) if !(term_floor > c.range().lo) => total = total.add(&c),
+                    Some(c) if !(term_floor > c.range().lo) => total.add_assign(&c),
                     _ => {
                         if cost.is_none() {
                             // No model from here on for this target.
-                            p = None;
+                            alive = false;
                         }
                         if !(term_floor > f64::NEG_INFINITY) {
                             return None;
                         }
-                        total = total.add_const(term_floor.max(0.0));
+                        total.add_const_assign(term_floor.max(0.0));
                     }
                 }
             }
@@ -505,20 +514,19 @@ impl TaylorBound {
 
 impl TaylorBound {
     /// One Kalman step of a target at `target` on the prior model `p`
-    /// (the lowered posterior of the step before): the posterior model at
-    /// step `k + 1`, or `None` where it is not finite.
+    /// (the lowered posterior of the step before), in place: `p` becomes
+    /// the posterior model at step `k + 1`; whether it is finite.
     fn step<T: Model>(
         &self,
-        p: &[T; 10],
+        p: &mut [T; 10],
         pos: &[[T; 2]],
         k: usize,
         target: [f64; 2],
         t2: Iv,
         q: &[f64; 10],
-    ) -> Option<[T; 10]> {
+    ) -> bool {
         let h = self.h;
-        let mut p = *p;
-        predict(&mut p, self.dt, t2, q);
+        predict(p, self.dt, t2, q);
         let r = if self.uavs.len() == 1 {
             noise(&self.uavs[0], &pos[k], target)
         } else {
@@ -537,8 +545,7 @@ impl TaylorBound {
         } else {
             lower::<T, 2, 3>(&mut r);
         }
-        let post = update(&p, &r)?;
-        post.iter().all(T::is_finite).then_some(post)
+        update(p, &r) && p.iter().all(T::is_finite)
     }
 }
 
@@ -583,34 +590,40 @@ fn predict<T: Model>(p: &mut [T; 10], dt: f64, t2: Iv, q: &[f64; 10]) {
 /// The measurement update with covariance `r` (packed), as
 /// [`crate::filter::Sym4::update`]: `P = Pp − K G Pp`; `None` unless the
 /// innovation covariance `S = G Pp Gᵀ + R` is positive definite for every
-/// plan of the box.
-fn update<T: Model>(p: &[T; 10], r: &[T; 3]) -> Option<[T; 10]> {
+/// plan of the box (then `p` is left as it was).
+fn update<T: Model>(p: &mut [T; 10], r: &[T; 3]) -> bool {
     let s00 = p[0].add(&r[0]);
     let s01 = p[1].add(&r[1]);
     let s11 = p[4].add(&r[2]);
     let det = s00.mul(&s11).sub(&s01.sqr());
     if !(s00.range().lo > 0.0 && det.range().lo > 0.0) {
-        return None;
+        return false;
     }
     let inv = det.recip();
     let (i00, i01, i11) = (s11.mul(&inv), s01.mul(&inv).neg(), s00.mul(&inv));
-    let c0 = [p[0], p[1], p[2], p[3]];
-    let c1 = [p[1], p[4], p[5], p[6]];
-    let k0: [T; 4] = std::array::from_fn(|r| T::sum_products(&c0[r], &i00, &c1[r], &i01));
-    let k1: [T; 4] = std::array::from_fn(|r| T::sum_products(&c0[r], &i01, &c1[r], &i11));
-    let e = |r: usize, c: usize, v: &T| v.sub_products(&k0[r], &c0[c], &k1[r], &c1[c]);
-    Some([
-        e(0, 0, &p[0]),
-        e(0, 1, &p[1]),
-        e(0, 2, &p[2]),
-        e(0, 3, &p[3]),
-        e(1, 1, &p[4]),
-        e(1, 2, &p[5]),
-        e(1, 3, &p[6]),
-        e(2, 2, &p[7]),
-        e(2, 3, &p[8]),
-        e(3, 3, &p[9]),
-    ])
+    // The prior's columns of `G Pp` (its first seven entries), kept while
+    // `p` is updated in place.
+    let prior: [T; 7] = std::array::from_fn(|i| p[i]);
+    let c0 = |r: usize| &prior[r];
+    let c1 = |r: usize| &prior[[1, 4, 5, 6][r]];
+    let k0: [T; 4] = std::array::from_fn(|r| T::sum_products(c0(r), &i00, c1(r), &i01));
+    let k1: [T; 4] = std::array::from_fn(|r| T::sum_products(c0(r), &i01, c1(r), &i11));
+    let entries = [
+        (0, 0),
+        (0, 1),
+        (0, 2),
+        (0, 3),
+        (1, 1),
+        (1, 2),
+        (1, 3),
+        (2, 2),
+        (2, 3),
+        (3, 3),
+    ];
+    for (x, (r, c)) in p.iter_mut().zip(entries) {
+        x.sub_products_assign(&k0[r], c0(c), &k1[r], c1(c));
+    }
+    true
 }
 
 /// A model of a symmetric `D × D` matrix (packed upper triangle, `M`
