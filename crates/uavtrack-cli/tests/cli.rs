@@ -1,6 +1,7 @@
 //! The command-line contract (spec §7) through the real binary: output
 //! shapes, exit statuses and the misuse cases.
 
+mod common;
 use serde_json::Value;
 use std::path::PathBuf;
 use std::process::{Command, Output};
@@ -22,11 +23,9 @@ fn json(o: &Output) -> Value {
     serde_json::from_slice(&o.stdout).expect("stdout is one JSON object")
 }
 
-/// A scratch directory unique to the test.
+/// A fresh scratch directory unique to the test ([`common::scratch`]).
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("uavtrack-cli-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::scratch(&format!("cli-{name}"))
 }
 
 fn paper_toml() -> String {

@@ -4,6 +4,7 @@
 //! `feasible` and `violation` on every combination of wind, occluders,
 //! no-fly discs and separation.
 
+mod common;
 use serde_json::Value;
 use std::process::Command;
 
@@ -248,7 +249,7 @@ fn reference(wind: bool, sep: bool, discs: &[Disc]) -> (f64, bool, f64) {
 
 #[test]
 fn evaluate_matches_an_independent_recomputation_in_every_environment() {
-    let dir = std::env::temp_dir().join(format!("uavtrack-env-{}", std::process::id()));
+    let dir = common::scratch("env");
     std::fs::create_dir_all(&dir).unwrap();
     let u = controls();
     let rows: Vec<String> = u
@@ -312,7 +313,7 @@ fn evaluate_matches_an_independent_recomputation_in_every_environment() {
 
 #[test]
 fn plan_reports_feasibility_and_global_refuses_environments() {
-    let dir = std::env::temp_dir().join(format!("uavtrack-env-plan-{}", std::process::id()));
+    let dir = common::scratch("env-plan");
     std::fs::create_dir_all(&dir).unwrap();
     let (text, _) = scenario(true, true, true, true);
     let path = dir.join("s.toml");
@@ -381,7 +382,7 @@ fn plan_reports_feasibility_and_global_refuses_environments() {
 /// feasible plan.
 #[test]
 fn discrete_solvers_return_an_honest_plan_when_no_leaf_is_feasible() {
-    let dir = std::env::temp_dir().join(format!("uavtrack-env-infeasible-{}", std::process::id()));
+    let dir = common::scratch("env-infeasible");
     std::fs::create_dir_all(&dir).unwrap();
     let text = |disc_x: f64| {
         format!(
@@ -440,7 +441,7 @@ fn discrete_solvers_return_an_honest_plan_when_no_leaf_is_feasible() {
 /// not resume as an aware one.
 #[test]
 fn blind_closed_loops_fly_in_the_real_environment() {
-    let dir = std::env::temp_dir().join(format!("uavtrack-env-blind-{}", std::process::id()));
+    let dir = common::scratch("env-blind");
     std::fs::create_dir_all(&dir).unwrap();
     let run = |args: &[&str]| {
         Command::new(env!("CARGO_BIN_EXE_uavtrack"))

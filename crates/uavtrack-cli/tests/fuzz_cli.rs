@@ -11,6 +11,7 @@
 //! `UAVTRACK_FUZZ_CLI_RUNS` sets the number of runs (default 150),
 //! `UAVTRACK_FUZZ_SEED` the seed.
 
+mod common;
 #[path = "../../uavtrack/tests/fuzz_support/mod.rs"]
 mod fuzz_support;
 
@@ -330,10 +331,9 @@ fn mutate_args(rng: &mut ChaCha8Rng, mut a: Vec<String>) -> Vec<String> {
     a
 }
 
+/// A fresh scratch directory unique to the test ([`common::scratch`]).
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("uavtrack-fuzz-cli-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::scratch(&format!("fuzz-cli-{name}"))
 }
 
 /// The scenario and plan seed files.

@@ -11,6 +11,7 @@
 //!
 //! never a panic, an abort, a signal, `NaN` or `null` in the output.
 
+mod common;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -35,10 +36,9 @@ const STATUSES: &[&str] = &[
     "stalled",
 ];
 
+/// A fresh scratch directory unique to the test ([`common::scratch`]).
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("uavtrack-hostile-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::scratch(&format!("hostile-{name}"))
 }
 
 /// The paper scenario with horizon 4 and `edits` (`from`, `to`) applied.

@@ -3,6 +3,7 @@
 //! seconds and without a panic; `--time-limit` stops every solver with
 //! status `time_limit` and the J of the returned plan.
 
+mod common;
 use serde_json::Value;
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
@@ -192,7 +193,7 @@ fn every_solver_stops_at_its_time_limit() {
         assert_eq!(v["status"], "time_limit", "{case:?}");
         assert!(t < Duration::from_secs(5), "{case:?} took {t:?}");
         // The objective is the J of the returned controls.
-        let dir = std::env::temp_dir().join(format!("uavtrack-limits-{}", std::process::id()));
+        let dir = common::scratch("limits");
         std::fs::create_dir_all(&dir).unwrap();
         let p = dir.join("plan.json");
         std::fs::write(
@@ -244,7 +245,7 @@ fn a_generous_time_limit_changes_nothing() {
 /// stopped by the limit still fly.
 #[test]
 fn closed_loop_records_the_status_of_every_step() {
-    let dir = std::env::temp_dir().join(format!("uavtrack-limits-sim-{}", std::process::id()));
+    let dir = common::scratch("limits-sim");
     let (o, _) = run(&[
         "simulate",
         "--solver",

@@ -3,6 +3,7 @@
 //! only files that exist, Monte Carlo results do not depend on the thread
 //! count, and bad input exits with status 2.
 
+mod common;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -13,11 +14,9 @@ fn run(args: &[&str]) -> Output {
         .expect("binary runs")
 }
 
+/// A fresh scratch directory unique to the test ([`common::scratch`]).
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("uavtrack-repro-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::scratch(&format!("repro-{name}"))
 }
 
 fn ok(o: &Output) {

@@ -5,6 +5,7 @@
 //! unfinished study and a second process on a locked directory are refused
 //! with exit 2.
 
+mod common;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -18,12 +19,9 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-/// A fresh scratch directory unique to the test.
+/// A fresh scratch directory unique to the test ([`common::scratch`]).
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("uavtrack-resume-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::scratch(&format!("resume-{name}"))
 }
 
 const RUNS: usize = 40;
