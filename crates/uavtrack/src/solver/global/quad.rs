@@ -852,6 +852,22 @@ mod tests {
                     x2.sub_products(&x0, &x1.sqr(), &x1.recip(), &x2),
                     v[2] - v[0] * v[1] * v[1] - v[2] / v[1],
                 ),
+                (
+                    Q::sum_products(&x0.sqr(), &x1, &x2.recip(), &x0),
+                    v[0] * v[0] * v[1] + v[0] / v[2],
+                ),
+                // The in-place forms.
+                (
+                    {
+                        let mut m = x0.mul(&x2);
+                        m.add_scaled(&x1.sqr(), -2.5);
+                        m.add_assign(&x2.recip());
+                        m.add_const_assign(0.1);
+                        m.sub_products_assign(&x0, &x1, &x2, &x2);
+                        m
+                    },
+                    v[0] * v[2] - 2.5 * v[1] * v[1] + 1.0 / v[2] + 0.1 - v[0] * v[1] - v[2] * v[2],
+                ),
             ];
             for (k, (m, exact)) in checks.iter().enumerate() {
                 assert!(m.is_finite(), "check {k} not finite");
