@@ -229,6 +229,13 @@ impl<const N: usize, const M: usize> Quad<N, M> {
         sym(upward(self.la + self.lb + self.e))
     }
 
+    /// `c − (Σ|a| + Σ|b| + e)` rounded down: a lower bound of the
+    /// quantity without the separable range's pass over the variables.
+    #[inline]
+    pub fn rough_lo(&self) -> f64 {
+        (Iv::point(self.c) + self.rough_deviation()).lo
+    }
+
     /// Whether every number of the model is finite (the coefficients past
     /// `n` are zero).
     #[inline]
@@ -429,12 +436,11 @@ impl<const N: usize, const M: usize> Quad<N, M> {
         self.add_products::<true>(x, y, u, v);
     }
 
-    /// `x y + u v` in one pass (the Kalman gain's entries), with the
-    /// remainders of [`Self::mul`] for both products.
-    pub fn sum_products(x: &Self, y: &Self, u: &Self, v: &Self) -> Self {
-        let mut out = Self::constant(0.0);
-        out.add_products::<false>(x, y, u, v);
-        out
+    /// `self += x y + u v` in one pass (the Kalman gain's entries, from
+    /// zero), with the remainders of [`Self::mul`] for both products.
+    #[inline]
+    pub fn add_products_assign(&mut self, x: &Self, y: &Self, u: &Self, v: &Self) {
+        self.add_products::<false>(x, y, u, v);
     }
 
     /// `self −= x y + u v` (`SUB`) or `self += x y + u v`.
@@ -495,6 +501,20 @@ impl<const N: usize, const M: usize> Quad<N, M> {
         let mut out = self.scale(m);
         out.add_remainder(rest);
         out
+    }
+
+    /// `self += y k` in place for a constant known to lie in `k` (as
+    /// [`Self::mul_iv`]).
+    #[inline]
+    pub fn add_scaled_iv(&mut self, y: &Self, k: Iv) {
+        let m = 0.5 * k.lo + 0.5 * k.hi;
+        if !m.is_finite() {
+            *self = Self::poisoned();
+            return;
+        }
+        let rest = (Iv::point(y.c) + y.rough_deviation()) * (k - Iv::point(m));
+        self.add_scaled(y, m);
+        self.add_remainder(rest);
     }
 
     /// `self²` (tighter than `self · self`: `Q²` is non-negative).
@@ -853,7 +873,11 @@ mod tests {
                     v[2] - v[0] * v[1] * v[1] - v[2] / v[1],
                 ),
                 (
-                    Q::sum_products(&x0.sqr(), &x1, &x2.recip(), &x0),
+                    {
+                        let mut m = Q::constant(0.0);
+                        m.add_products_assign(&x0.sqr(), &x1, &x2.recip(), &x0);
+                        m
+                    },
                     v[0] * v[0] * v[1] + v[0] / v[2],
                 ),
                 // The in-place forms.
@@ -864,9 +888,11 @@ mod tests {
                         m.add_assign(&x2.recip());
                         m.add_const_assign(0.1);
                         m.sub_products_assign(&x0, &x1, &x2, &x2);
+                        m.add_scaled_iv(&x1.recip(), Iv::new(1.5, 1.5));
                         m
                     },
-                    v[0] * v[2] - 2.5 * v[1] * v[1] + 1.0 / v[2] + 0.1 - v[0] * v[1] - v[2] * v[2],
+                    v[0] * v[2] - 2.5 * v[1] * v[1] + 1.0 / v[2] + 0.1 - v[0] * v[1] - v[2] * v[2]
+                        + 1.5 / v[1],
                 ),
             ];
             for (k, (m, exact)) in checks.iter().enumerate() {

@@ -100,6 +100,11 @@ trait Model: Copy {
     fn tan(&self) -> Self;
     fn clamp(&self, lo: f64, hi: f64) -> Self;
     fn range(&self) -> Iv;
+    /// A lower bound of the quantity, at most `range().lo`, that may be
+    /// cheaper (a test that passes on it needs no [`Self::range`]).
+    fn rough_lo(&self) -> f64 {
+        self.range().lo
+    }
     fn is_finite(&self) -> bool;
     /// Radius of the remainder.
     fn remainder(&self) -> f64;
@@ -109,9 +114,9 @@ trait Model: Copy {
     fn sub_products(&self, x: &Self, y: &Self, u: &Self, v: &Self) -> Self {
         self.sub(&x.mul(y).add(&u.mul(v)))
     }
-    /// `x y + u v`.
-    fn sum_products(x: &Self, y: &Self, u: &Self, v: &Self) -> Self {
-        x.mul(y).add(&u.mul(v))
+    /// `self += x y + u v`.
+    fn add_products_assign(&mut self, x: &Self, y: &Self, u: &Self, v: &Self) {
+        *self = self.add(&x.mul(y).add(&u.mul(v)));
     }
     /// `self −= x y + u v`.
     fn sub_products_assign(&mut self, x: &Self, y: &Self, u: &Self, v: &Self) {
@@ -121,6 +126,10 @@ trait Model: Copy {
     /// `self += k y`.
     fn add_scaled(&mut self, y: &Self, k: f64) {
         *self = self.add(&y.scale(k));
+    }
+    /// `self += y k` for a constant known to lie in `k`.
+    fn add_scaled_iv(&mut self, y: &Self, k: Iv) {
+        *self = self.add(&y.mul_iv(k));
     }
     /// `self += y`.
     fn add_assign(&mut self, y: &Self) {
@@ -241,8 +250,8 @@ impl<const N: usize, const M: usize> Model for Quad<N, M> {
     fn sub_products(&self, x: &Self, y: &Self, u: &Self, v: &Self) -> Self {
         Quad::sub_products(self, x, y, u, v)
     }
-    fn sum_products(x: &Self, y: &Self, u: &Self, v: &Self) -> Self {
-        Quad::sum_products(x, y, u, v)
+    fn add_products_assign(&mut self, x: &Self, y: &Self, u: &Self, v: &Self) {
+        Quad::add_products_assign(self, x, y, u, v)
     }
     fn sub_products_assign(&mut self, x: &Self, y: &Self, u: &Self, v: &Self) {
         Quad::sub_products_assign(self, x, y, u, v)
@@ -253,6 +262,9 @@ impl<const N: usize, const M: usize> Model for Quad<N, M> {
     fn add_assign(&mut self, y: &Self) {
         Quad::add_assign(self, y)
     }
+    fn add_scaled_iv(&mut self, y: &Self, k: Iv) {
+        Quad::add_scaled_iv(self, y, k)
+    }
     fn add_const_assign(&mut self, k: f64) {
         Quad::add_const_assign(self, k)
     }
@@ -261,6 +273,9 @@ impl<const N: usize, const M: usize> Model for Quad<N, M> {
     }
     fn clear_remainder(&mut self) {
         self.e = 0.0;
+    }
+    fn rough_lo(&self) -> f64 {
+        Quad::rough_lo(self)
     }
 }
 
@@ -480,7 +495,9 @@ impl TaylorBound {
                 match cost {
                     // The model, unless the first-order bound of this term
                     // is higher.
-                    Some(c) if !(term_floor > c.range().lo) => total.add_assign(&c),
+                    Some(c) if !(term_floor > c.rough_lo()) || !(term_floor > c.range().lo) => {
+                        total.add_assign(&c)
+                    }
                     _ => {
                         if cost.is_none() {
                             // No model from here on for this target.
@@ -581,7 +598,7 @@ fn predict<T: Model>(p: &mut [T; 10], dt: f64, t2: Iv, q: &[f64; 10]) {
             s.add_scaled(&tail[i - k - 1], f);
         }
         if let Some(i) = sq {
-            s.add_assign(&tail[i - k - 1].mul_iv(t2));
+            s.add_scaled_iv(&tail[i - k - 1], t2);
         }
         s.add_const_assign(q[k]);
     }
@@ -596,7 +613,8 @@ fn update<T: Model>(p: &mut [T; 10], r: &[T; 3]) -> bool {
     let s01 = p[1].add(&r[1]);
     let s11 = p[4].add(&r[2]);
     let det = s00.mul(&s11).sub(&s01.sqr());
-    if !(s00.range().lo > 0.0 && det.range().lo > 0.0) {
+    let positive = |x: &T| x.rough_lo() > 0.0 || x.range().lo > 0.0;
+    if !(positive(&s00) && positive(&det)) {
         return false;
     }
     let inv = det.recip();
@@ -606,8 +624,11 @@ fn update<T: Model>(p: &mut [T; 10], r: &[T; 3]) -> bool {
     let prior: [T; 7] = std::array::from_fn(|i| p[i]);
     let c0 = |r: usize| &prior[r];
     let c1 = |r: usize| &prior[[1, 4, 5, 6][r]];
-    let k0: [T; 4] = std::array::from_fn(|r| T::sum_products(c0(r), &i00, c1(r), &i01));
-    let k1: [T; 4] = std::array::from_fn(|r| T::sum_products(c0(r), &i01, c1(r), &i11));
+    let (mut k0, mut k1) = ([T::constant(0.0); 4], [T::constant(0.0); 4]);
+    for r in 0..4 {
+        k0[r].add_products_assign(c0(r), &i00, c1(r), &i01);
+        k1[r].add_products_assign(c0(r), &i01, c1(r), &i11);
+    }
     let entries = [
         (0, 0),
         (0, 1),
