@@ -135,8 +135,8 @@ pub struct GlobalSettings {
     pub taylor: bool,
     /// A box that comes up for expansion is bounded with the Taylor model
     /// when its bound lies within this fraction of the incumbent below the
-    /// pruning threshold. The model costs about ten first-order bounds
-    /// (degree 1) or thirty to sixty (degree 2) and pays only on boxes
+    /// pruning threshold. The model costs about five to ten first-order bounds
+    /// (degree 1) or fifteen to thirty (degree 2) and pays only on boxes
     /// small enough for its remainder. Default `1e-2` (measured,
     /// BENCHMARKS.md).
     pub taylor_within: f64,
@@ -414,7 +414,7 @@ struct Ctx<'a> {
 /// open set is a plateau of boxes all within the refinement window, as on
 /// `team` at H = 4 with gap 1e-2, refinements that only raise bounds
 /// would be tried on every box in turn before any is split.) The model
-/// costs ten to fifty first-order bounds, and on some problems it rarely
+/// costs five to thirty first-order bounds, and on some problems it rarely
 /// beats them; after a first 512 tries it is used in a batch only while
 /// it changed at least one box in eight, and in every 64th batch to keep
 /// the record current. The record follows the merged results in order, so
