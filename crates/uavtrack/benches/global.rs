@@ -7,10 +7,12 @@
 //! BENCHMARKS.md ("Certified global optimum") are measured with
 //! `cargo run --release -p uavtrack --example global_sweep`.
 
+mod common;
+
+use common::{centre_box, preset};
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 use std::time::Duration;
-use uavtrack::Scenario;
 use uavtrack::solver::global::{BoxBound, GlobalSettings, SlopeBound, TaylorBound, solve};
 
 fn bound(c: &mut Criterion) {
@@ -19,24 +21,10 @@ fn bound(c: &mut Criterion) {
         .measurement_time(Duration::from_secs(3))
         .warm_up_time(Duration::from_secs(1));
     for (name, h) in [("paper", 5), ("paper", 10), ("team", 6)] {
-        let p = Scenario::preset(name)
-            .unwrap()
-            .with_horizon(h)
-            .unwrap()
-            .problem;
+        let p = preset(name, h);
         let mut bb = BoxBound::new(&p);
         let (lo, hi) = p.control_bounds();
-        // A box a quarter of the control box wide around its centre.
-        let lo2: Vec<f64> = lo
-            .iter()
-            .zip(&hi)
-            .map(|(l, u)| 0.5 * (l + u) - 0.125 * (u - l))
-            .collect();
-        let hi2: Vec<f64> = lo
-            .iter()
-            .zip(&hi)
-            .map(|(l, u)| 0.5 * (l + u) + 0.125 * (u - l))
-            .collect();
+        let (lo2, hi2) = centre_box(&lo, &hi);
         let mut terms = vec![0.0; bb.n_terms()];
         group.bench_function(format!("{name}/H{h}"), |b| {
             b.iter(|| bb.bound(black_box(&lo2), black_box(&hi2), None, &mut terms))
@@ -82,11 +70,7 @@ fn certify(c: &mut Criterion) {
         (4, 1e-6, "/taylor1"),
         (4, 1e-6, "/no-taylor"),
     ] {
-        let p = Scenario::preset("paper")
-            .unwrap()
-            .with_horizon(h)
-            .unwrap()
-            .problem;
+        let p = preset("paper", h);
         let s = GlobalSettings {
             gap,
             threads: 1,

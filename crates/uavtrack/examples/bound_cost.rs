@@ -7,30 +7,20 @@
 //! The difference of two counts (`REPS` = 101 and 1) over 100 is the cost
 //! of one bound (BENCHMARKS.md).
 
-use uavtrack::Scenario;
+#[path = "../benches/common/mod.rs"]
+mod common;
+
+use common::{centre_box, preset};
 use uavtrack::solver::global::{BoxBound, TaylorBound};
 fn main() {
     let a: Vec<String> = std::env::args().collect();
     let name = a.get(1).map_or("paper", |s| s.as_str());
     let h: usize = a.get(2).and_then(|s| s.parse().ok()).unwrap_or(5);
     let reps: usize = a.get(3).and_then(|s| s.parse().ok()).unwrap_or(200);
-    let p = Scenario::preset(name)
-        .unwrap()
-        .with_horizon(h)
-        .unwrap()
-        .problem;
+    let p = preset(name, h);
     let mut bb = BoxBound::new(&p);
     let (lo, hi) = p.control_bounds();
-    let lo2: Vec<f64> = lo
-        .iter()
-        .zip(&hi)
-        .map(|(l, u)| 0.5 * (l + u) - 0.125 * (u - l))
-        .collect();
-    let hi2: Vec<f64> = lo
-        .iter()
-        .zip(&hi)
-        .map(|(l, u)| 0.5 * (l + u) + 0.125 * (u - l))
-        .collect();
+    let (lo2, hi2) = centre_box(&lo, &hi);
     let mut terms = vec![0.0; bb.n_terms()];
     bb.bound(&lo2, &hi2, None, &mut terms);
     let tb2 = TaylorBound::new(&p).with_degree(2);

@@ -1,6 +1,8 @@
-//! What the benchmarks (and the instruction-count driver
-//! `examples/physics_count.rs`) share, so that their figures are of the
-//! same evaluations.
+//! What the benchmarks (and the instruction-count drivers
+//! `examples/physics_count.rs` and `examples/bound_cost.rs`) share, so
+//! that their figures are of the same evaluations. (Each includer uses
+//! some of these.)
+#![allow(dead_code)]
 
 /// A fixed, non-trivial plan of `n` entries (flat controls): gentle turns
 /// and speed changes.
@@ -14,4 +16,27 @@ pub fn plan(n: usize) -> Vec<f64> {
             }
         })
         .collect()
+}
+
+/// The box a quarter of the control box `[lo, hi]` wide around its
+/// centre (the global solver's box bounds are measured on it).
+pub fn centre_box(lo: &[f64], hi: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    lo.iter()
+        .zip(hi)
+        .map(|(l, u)| {
+            (
+                0.5 * (l + u) - 0.125 * (u - l),
+                0.5 * (l + u) + 0.125 * (u - l),
+            )
+        })
+        .unzip()
+}
+
+/// The problem of preset `name` at horizon `h`.
+pub fn preset(name: &str, h: usize) -> uavtrack::Problem {
+    uavtrack::Scenario::preset(name)
+        .expect("a built-in preset")
+        .with_horizon(h)
+        .expect("a valid horizon")
+        .problem
 }

@@ -270,16 +270,7 @@ impl<const N: usize, const M: usize> Quad<N, M> {
         let ka = k.abs();
         let e = self.e + ka * y.e;
         let sy = ka * (y.c.abs() + y.la + y.lb);
-        self.c += k * y.c;
-        let n = self.n.max(y.n);
-        self.n = n;
-        for i in 0..n {
-            self.a[i] += k * y.a[i];
-        }
-        for t in 0..Self::packed(n) {
-            self.b[t] += k * y.b[t];
-        }
-        self.fill_sums();
+        self.axpy(y, k);
         self.e =
             upward(e + EPS * (sy + self.c.abs() + self.la + self.lb) + (N + M + 1) as f64 * TINY);
     }
@@ -310,17 +301,24 @@ impl<const N: usize, const M: usize> Quad<N, M> {
     fn add_mut(&mut self, y: &Self, s: f64) {
         debug_assert!(s == 1.0 || s == -1.0);
         let e = self.e + y.e;
-        self.c += s * y.c;
+        self.axpy(y, s);
+        self.e = upward(e + EPS * (self.c.abs() + self.la + self.lb));
+    }
+
+    /// `self += k y` on the centre and the coefficients (with the sums
+    /// and `n`), leaving the remainder to the caller.
+    #[inline]
+    fn axpy(&mut self, y: &Self, k: f64) {
+        self.c += k * y.c;
         let n = self.n.max(y.n);
         self.n = n;
         for i in 0..n {
-            self.a[i] += s * y.a[i];
+            self.a[i] += k * y.a[i];
         }
-        for k in 0..Self::packed(n) {
-            self.b[k] += s * y.b[k];
+        for t in 0..Self::packed(n) {
+            self.b[t] += k * y.b[t];
         }
         self.fill_sums();
-        self.e = upward(e + EPS * (self.c.abs() + self.la + self.lb));
     }
 
     /// `self − y`.
