@@ -27,8 +27,8 @@ pub fn hard_horizons(cfg: &ReproduceConfig) -> Vec<usize> {
 }
 
 /// The largest horizon the global solver certifies to 1e-4 within a
-/// minute on both presets (BENCHMARKS.md: `paper` H = 5 in 7–13 s,
-/// `paper-hard` H = 5 in 2–4 s); rows up to it get the longer time limit
+/// minute on both presets (BENCHMARKS.md: `paper` H = 5 in 5–9 s,
+/// `paper-hard` H = 5 in 2–3 s); rows up to it get the longer time limit
 /// ([`ReproduceConfig::global_hard_time_limit`]) on `paper` too.
 pub const CERTIFIED_HORIZON: usize = 5;
 
