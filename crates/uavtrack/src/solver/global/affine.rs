@@ -404,28 +404,22 @@ impl<const N: usize> Aff<N> {
         }
     }
 
-    /// A model below `self` for every `ε`: the linear part with the centre
-    /// lowered by `e + extra` (rounded down) and no remainder (for the
-    /// Loewner lowering of [`super::taylor`]).
+    /// Lowers the model below itself for every `ε`: the centre by
+    /// `e + extra` (rounded down), and no remainder (for the Loewner
+    /// lowering of [`super::taylor`]).
     #[inline]
-    pub fn lowered_by(&self, extra: f64) -> Self {
+    pub fn lower_by(&mut self, extra: f64) {
         let shift = upward(self.e + extra);
-        let c = Iv::point(self.c) - Iv::point(shift);
-        // The exact lowered centre lies in `c`; rounding its lower end
-        // down keeps the model below.
-        Self {
-            c: c.lo,
-            a: self.a,
-            e: 0.0,
-            l: self.l,
-        }
+        // The exact lowered centre lies in this interval; rounding its
+        // lower end down keeps the model below.
+        self.c = (Iv::point(self.c) - Iv::point(shift)).lo;
+        self.e = 0.0;
     }
 
-    /// The linear part alone (for the fault of the tests that drops every
-    /// remainder).
-    #[cfg_attr(not(test), allow(dead_code))]
-    pub fn without_remainder(&self) -> Self {
-        Self { e: 0.0, ..*self }
+    /// Drops the remainder: the linear part alone.
+    #[inline]
+    pub fn clear_remainder(&mut self) {
+        self.e = 0.0;
     }
 
     /// The cut of [`super::taylor::TaylorBound::bound_and_cut`]: every

@@ -288,7 +288,8 @@ impl<const N: usize, const M: usize> Quad<N, M> {
         self.e = upward(self.e + EPS * self.c.abs());
     }
 
-    /// [`Self::lowered_by`] in place.
+    /// Lowers the model below itself for every `ε`: the centre by
+    /// `e + extra` (rounded down), and no remainder.
     #[inline]
     pub fn lower_by(&mut self, extra: f64) {
         let shift = upward(self.e + extra);
@@ -420,15 +421,8 @@ impl<const N: usize, const M: usize> Quad<N, M> {
         out
     }
 
-    /// `self − x y − u v` in one pass (the Kalman update's entries), with
-    /// the remainders of [`Self::mul`] for both products.
-    pub fn sub_products(&self, x: &Self, y: &Self, u: &Self, v: &Self) -> Self {
-        let mut out = *self;
-        out.add_products::<true>(x, y, u, v);
-        out
-    }
-
-    /// [`Self::sub_products`] in place.
+    /// `self −= x y + u v` in one pass (the Kalman update's entries),
+    /// with the remainders of [`Self::mul`] for both products.
     #[inline]
     pub fn sub_products_assign(&mut self, x: &Self, y: &Self, u: &Self, v: &Self) {
         self.add_products::<true>(x, y, u, v);
@@ -489,28 +483,36 @@ impl<const N: usize, const M: usize> Quad<N, M> {
     /// `self · k` for a constant known to lie in `k`.
     #[inline]
     pub fn mul_iv(&self, k: Iv) -> Self {
-        // x k = x m + x (k − m), m the mid-point of k.
-        let m = 0.5 * k.lo + 0.5 * k.hi;
-        if !m.is_finite() {
+        let Some((m, rest)) = self.split_factor(k) else {
             return Self::poisoned();
-        }
-        // (`k − m` is as narrow as `k`: the coarse range serves.)
-        let rest = (Iv::point(self.c) + self.rough_deviation()) * (k - Iv::point(m));
+        };
         let mut out = self.scale(m);
         out.add_remainder(rest);
         out
+    }
+
+    /// `x k = x m + x (k − m)` for `m` the mid-point of `k`: `m` and an
+    /// enclosure of `x (k − m)` (`None` where `m` is not finite). `k − m`
+    /// is as narrow as `k`, so the coarse range of `x` serves.
+    #[inline]
+    fn split_factor(&self, k: Iv) -> Option<(f64, Iv)> {
+        let m = 0.5 * k.lo + 0.5 * k.hi;
+        m.is_finite().then(|| {
+            (
+                m,
+                (Iv::point(self.c) + self.rough_deviation()) * (k - Iv::point(m)),
+            )
+        })
     }
 
     /// `self += y k` in place for a constant known to lie in `k` (as
     /// [`Self::mul_iv`]).
     #[inline]
     pub fn add_scaled_iv(&mut self, y: &Self, k: Iv) {
-        let m = 0.5 * k.lo + 0.5 * k.hi;
-        if !m.is_finite() {
+        let Some((m, rest)) = y.split_factor(k) else {
             *self = Self::poisoned();
             return;
-        }
-        let rest = (Iv::point(y.c) + y.rough_deviation()) * (k - Iv::point(m));
+        };
         self.add_scaled(y, m);
         self.add_remainder(rest);
     }
@@ -712,19 +714,10 @@ impl<const N: usize, const M: usize> Quad<N, M> {
         }
     }
 
-    /// A model below `self` for every `ε`: the polynomial part with the
-    /// centre lowered by `e + extra` (rounded down) and no remainder.
+    /// Drops the remainder: the polynomial part alone.
     #[inline]
-    pub fn lowered_by(&self, extra: f64) -> Self {
-        let mut out = *self;
-        out.lower_by(extra);
-        out
-    }
-
-    /// The polynomial part alone (for the fault of the tests).
-    #[cfg_attr(not(test), allow(dead_code))]
-    pub fn without_remainder(&self) -> Self {
-        Self { e: 0.0, ..*self }
+    pub fn clear_remainder(&mut self) {
+        self.e = 0.0;
     }
 
     /// A model that is not finite.
@@ -867,7 +860,11 @@ mod tests {
                 ),
                 (x0.mul(&x1).tan().recip(), 1.0 / (v[0] * v[1]).tan()),
                 (
-                    x2.sub_products(&x0, &x1.sqr(), &x1.recip(), &x2),
+                    {
+                        let mut m = x2;
+                        m.sub_products_assign(&x0, &x1.sqr(), &x1.recip(), &x2);
+                        m
+                    },
                     v[2] - v[0] * v[1] * v[1] - v[2] / v[1],
                 ),
                 (

@@ -108,19 +108,19 @@ trait Model: Copy {
     fn is_finite(&self) -> bool;
     /// Radius of the remainder.
     fn remainder(&self) -> f64;
-    fn lowered_by(&self, extra: f64) -> Self;
-    fn without_remainder(&self) -> Self;
-    /// `self − x y − u v`.
-    fn sub_products(&self, x: &Self, y: &Self, u: &Self, v: &Self) -> Self {
-        self.sub(&x.mul(y).add(&u.mul(v)))
-    }
+    /// The model lowered below itself for every `ε`: the centre lowered
+    /// by the remainder and `extra`, and no remainder.
+    fn lower_by(&mut self, extra: f64);
+    /// The remainder dropped (the fault of the tests, and after a
+    /// lowering).
+    fn clear_remainder(&mut self);
     /// `self += x y + u v`.
     fn add_products_assign(&mut self, x: &Self, y: &Self, u: &Self, v: &Self) {
         *self = self.add(&x.mul(y).add(&u.mul(v)));
     }
     /// `self −= x y + u v`.
     fn sub_products_assign(&mut self, x: &Self, y: &Self, u: &Self, v: &Self) {
-        *self = self.sub_products(x, y, u, v);
+        *self = self.sub(&x.mul(y).add(&u.mul(v)));
     }
     // In place (the quadratic models' copies cost a fifth of their time).
     /// `self += k y`.
@@ -138,14 +138,6 @@ trait Model: Copy {
     /// `self += k`.
     fn add_const_assign(&mut self, k: f64) {
         *self = self.add_const(k);
-    }
-    /// `*self = self.lowered_by(extra)`.
-    fn lower_by(&mut self, extra: f64) {
-        *self = self.lowered_by(extra);
-    }
-    /// `*self = self.without_remainder()`.
-    fn clear_remainder(&mut self) {
-        *self = self.without_remainder();
     }
     /// The cut of [`TaylorBound::bound_and_cut`] of the box `[lo, hi]`
     /// into `[clo, chi]` (`syms[v]` the model variable of box variable
@@ -221,11 +213,11 @@ macro_rules! forward_model {
         fn remainder(&self) -> f64 {
             self.e
         }
-        fn lowered_by(&self, extra: f64) -> Self {
-            Self::lowered_by(self, extra)
+        fn lower_by(&mut self, extra: f64) {
+            Self::lower_by(self, extra)
         }
-        fn without_remainder(&self) -> Self {
-            Self::without_remainder(self)
+        fn clear_remainder(&mut self) {
+            Self::clear_remainder(self)
         }
         fn cut(
             &self,
@@ -247,9 +239,6 @@ impl<const N: usize> Model for Aff<N> {
 
 impl<const N: usize, const M: usize> Model for Quad<N, M> {
     forward_model!();
-    fn sub_products(&self, x: &Self, y: &Self, u: &Self, v: &Self) -> Self {
-        Quad::sub_products(self, x, y, u, v)
-    }
     fn add_products_assign(&mut self, x: &Self, y: &Self, u: &Self, v: &Self) {
         Quad::add_products_assign(self, x, y, u, v)
     }
@@ -267,12 +256,6 @@ impl<const N: usize, const M: usize> Model for Quad<N, M> {
     }
     fn add_const_assign(&mut self, k: f64) {
         Quad::add_const_assign(self, k)
-    }
-    fn lower_by(&mut self, extra: f64) {
-        Quad::lower_by(self, extra)
-    }
-    fn clear_remainder(&mut self) {
-        self.e = 0.0;
     }
     fn rough_lo(&self) -> f64 {
         Quad::rough_lo(self)
@@ -515,7 +498,7 @@ impl TaylorBound {
             return None;
         }
         if self.drop_remainders {
-            total = total.without_remainder();
+            total.clear_remainder();
         }
         let lb = total.range().lo;
         if !lb.is_finite() {
