@@ -1,13 +1,15 @@
 //! Measured runs of the global solver: one CSV row per (preset, H) with
 //! the gap reached at given times, from the bound history.
 //!
-//! `cargo run --release -p uavtrack --example global_sweep -- PRESET H_FROM H_TO GAP LIMIT_S [BRANCHING] [CHILDREN] [THREADS] [DISCRETE_BEAM] [NODE_BUDGET] [WITHIN] [TAYLOR] [TAYLOR_WITHIN] [MEAN_VALUE] [TAYLOR_DEGREE]`
+//! `cargo run --release -p uavtrack --example global_sweep -- PRESET H_FROM H_TO GAP LIMIT_S [BRANCHING] [CHILDREN] [THREADS] [DISCRETE_BEAM] [NODE_BUDGET] [WITHIN] [TAYLOR] [TAYLOR_WITHIN] [MEAN_VALUE] [TAYLOR_DEGREE] [UNCLAMPED]`
 //!
 //! `WITHIN` is [`GlobalSettings::mean_value_within`], `TAYLOR` (`0`/`1`)
 //! [`GlobalSettings::taylor`], `TAYLOR_WITHIN`
 //! [`GlobalSettings::taylor_within`], `MEAN_VALUE` (`0`/`1`)
 //! [`GlobalSettings::mean_value`], `TAYLOR_DEGREE` (`1`/`2`)
-//! [`GlobalSettings::taylor_degree`].
+//! [`GlobalSettings::taylor_degree`], `UNCLAMPED` (`0`/`1`)
+//! [`GlobalSettings::unclamped_only`]. With `SWEEP_HISTORY` set in the
+//! environment, the bound history goes to stderr (`H time_s boxes gap`).
 
 use std::time::Duration;
 use uavtrack::Scenario;
@@ -40,6 +42,7 @@ fn main() {
     let taylor_within = num(13, d.taylor_within);
     let mean_value = flag(14, d.mean_value);
     let taylor_degree = count(15, d.taylor_degree);
+    let unclamped_only = flag(16, d.unclamped_only);
     println!(
         "preset,H,branching,children,threads,status,objective,lower_bound,gap,nodes,max_open,time_s,root_objective,time_to_best_incumbent_s,gap_at_0.1s,gap_at_1s,gap_at_10s,gap_at_60s"
     );
@@ -62,9 +65,15 @@ fn main() {
             taylor,
             taylor_within,
             taylor_degree,
+            unclamped_only,
             ..Default::default()
         };
         let r = solve(&p, &s, None, None).expect("solve");
+        if std::env::var_os("SWEEP_HISTORY").is_some() {
+            for q in &r.stats.history {
+                eprintln!("H {:.3} {} {:.3e}", q.time_s, q.nodes, q.gap());
+            }
+        }
         let at = |t: f64| {
             r.stats
                 .history

@@ -248,6 +248,48 @@ impl BoxBound {
         }
     }
 
+    /// Contracts the box `[lo, hi]` (flat control layout) in place to the
+    /// smallest box that holds every *unclamped* plan of it, one whose
+    /// every speed update `V_k + a_k T` already lies within the speed
+    /// limits; `false` if it holds none.
+    ///
+    /// A plan whose speed is clamped at some step flies the same path as
+    /// the plan with that step's acceleration replaced by the effective
+    /// one, `(V_{k+1} − V_k) / T`, which is in the control box (it lies
+    /// between 0 and `a_k`, the speed `V_k` being within the limits: the
+    /// initial speed by validation, every later one by the clamp): the
+    /// minimum of `J` over the control box is attained at an unclamped
+    /// plan, and a search may drop every clamped one. Step by step, with
+    /// `[V⁻_k, V⁺_k]` the speeds the contracted box reaches, an unclamped
+    /// plan has `(v_min − V⁺_k)/T ≤ a_k ≤ (v_max − V⁻_k)/T`; the limits are
+    /// widened by `10⁻⁹ (1 + v_max)` against the rounding of the speeds.
+    /// The last step's acceleration, which `J` ignores, is left as it is.
+    pub fn contract_unclamped(&self, lo: &mut [f64], hi: &mut [f64]) -> bool {
+        let (h, dt) = (self.h, self.dt);
+        for (j, u) in self.uavs.iter().enumerate() {
+            let lim = &u.limits;
+            let m = 1e-9 * (1.0 + lim.speed_max);
+            let (mut vlo, mut vhi) = (u.state.speed, u.state.speed);
+            for k in 0..h.saturating_sub(1) {
+                let i = (j * h + k) * 2;
+                let top = (lim.speed_max + m - vlo) / dt;
+                let bottom = (lim.speed_min - m - vhi) / dt;
+                if top < hi[i] {
+                    hi[i] = top;
+                }
+                if bottom > lo[i] {
+                    lo[i] = bottom;
+                }
+                if !(lo[i] <= hi[i]) {
+                    return false;
+                }
+                vlo = (vlo + lo[i] * dt).clamp(lim.speed_min, lim.speed_max);
+                vhi = (vhi + hi[i] * dt).clamp(lim.speed_min, lim.speed_max);
+            }
+        }
+        true
+    }
+
     #[cfg_attr(not(test), allow(dead_code))]
     pub(crate) fn with_fault(mut self, fault: Fault) -> Self {
         self.fault = Some(fault);

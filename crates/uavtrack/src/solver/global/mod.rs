@@ -26,6 +26,19 @@
 //! monotonicity test ([`slope`]); the box keeps the largest bound, and a
 //! child's bound is at least its parent's.
 //!
+//! **Clamp reduction.** A plan whose speed update `V_k + a_k T` leaves
+//! the speed limits at some step flies the same path as the plan with the
+//! effective acceleration `(V_{k+1} − V_k) / T` there, which is also in
+//! the control box; so `J` has plateaus (on `paper`, every `a_k ≥ 0` once
+//! the speed is at its maximum) and its minimum is attained at an
+//! *unclamped* plan. With [`GlobalSettings::unclamped_only`] the search
+//! covers the unclamped plans only: every box is contracted to the
+//! smallest box that holds them ([`BoxBound::contract_unclamped`]; a box
+//! without any is dropped), and the Taylor model drops the clamp, exact on
+//! them. The first-order and mean-value bounds and the monotonicity test
+//! below hold for every plan of a box, so they hold for its unclamped
+//! ones; a box the test drops holds no minimiser at all.
+//!
 //! **Search.** Best bound first: the box with the smallest bound is split
 //! into [`GlobalSettings::children`] equal parts along the variable the
 //! [`Branching`] rule picks; a child whose bound reaches the incumbent is
@@ -145,6 +158,14 @@ pub struct GlobalSettings {
     /// (measured, BENCHMARKS.md: `paper` at H = 5 certified in a third of
     /// the time, with a sixth of the boxes).
     pub taylor_degree: usize,
+    /// Search the unclamped plans only (the clamp reduction of the module
+    /// docs): every box is contracted to its unclamped plans
+    /// ([`BoxBound::contract_unclamped`]) and the Taylor model drops the
+    /// speed clamp ([`TaylorBound::with_unclamped`]). Default `true`
+    /// (measured, BENCHMARKS.md: `paper` at H = 5 certified to 1e-6 with
+    /// 46 % fewer boxes, where the plans that hold the speed at its limit
+    /// form plateaus of `J` that no bound can prune).
+    pub unclamped_only: bool,
     /// Settings of every local solve. Default [`LocalSettings::default`].
     pub local: LocalSettings,
 }
@@ -169,6 +190,7 @@ impl Default for GlobalSettings {
             taylor: true,
             taylor_within: 1e-2,
             taylor_degree: 2,
+            unclamped_only: true,
             local: LocalSettings::default(),
         }
     }
@@ -282,7 +304,8 @@ pub struct GlobalStats {
     /// target of it).
     pub nodes_pruned: u64,
     /// Children dropped by the monotonicity test (no global minimiser in
-    /// them, [`slope`]).
+    /// them, [`slope`]) or by the clamp reduction (no unclamped plan in
+    /// them, [`GlobalSettings::unclamped_only`]).
     pub nodes_discarded: u64,
     /// Boxes whose bound the Taylor model raised when they came up for
     /// expansion ([`taylor`]); each went back to the open set unsplit, or
@@ -354,7 +377,14 @@ impl Worker {
         Self {
             bound: BoxBound::new(problem),
             slope: SlopeBound::new(problem),
-            taylor: TaylorBound::new(problem).with_degree(settings.taylor_degree),
+            taylor: {
+                let t = TaylorBound::new(problem).with_degree(settings.taylor_degree);
+                if settings.unclamped_only {
+                    t.with_unclamped()
+                } else {
+                    t
+                }
+            },
             obj: NboObjective::new(problem),
             local: None,
             problem: problem.clone(),
@@ -521,6 +551,11 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
     let mut cut = f64::INFINITY;
     for p in 0..parts {
         let (mut clo, mut chi) = split(lo, hi, var, p, parts);
+        if ctx.settings.unclamped_only && !w.bound.contract_unclamped(&mut clo, &mut chi) {
+            // No unclamped plan in the child.
+            discarded += 1;
+            continue;
+        }
         let mut data = vec![0.0; node.data.len()].into_boxed_slice();
         // The parent's bound holds for every sub-box.
         let mut lb = w
@@ -917,11 +952,17 @@ pub fn solve(
     let len = 2 * dim + nterms;
     let bytes_per_node = Node::bytes(len);
     let mut data = vec![0.0; len].into_boxed_slice();
-    data[..dim].copy_from_slice(&blo);
-    data[dim..2 * dim].copy_from_slice(&bhi);
+    let (mut rlo, mut rhi) = (blo.clone(), bhi.clone());
+    // The all-zero plan is unclamped (the initial speeds are within their
+    // limits): the contracted root is never empty.
+    if settings.unclamped_only {
+        worker0.bound.contract_unclamped(&mut rlo, &mut rhi);
+    }
+    data[..dim].copy_from_slice(&rlo);
+    data[dim..2 * dim].copy_from_slice(&rhi);
     let root_lb = {
         let (_, t) = data.split_at_mut(2 * dim);
-        worker0.bound.bound(&blo, &bhi, None, t)
+        worker0.bound.bound(&rlo, &rhi, None, t)
     };
     stats.root_bound = root_lb;
     let mut heap = BinaryHeap::new();

@@ -64,7 +64,9 @@
 //! The speed clamp `V' = clamp(V + a T)` is the identity or a constant where
 //! the speed's range lies on one side of a limit, and otherwise its chord
 //! with an interval offset (`Aff::clamp`): the model stays valid across
-//! the kink.
+//! the kink. An evaluator for the unclamped plans only
+//! ([`TaylorBound::with_unclamped`], as the search uses it) drops the
+//! clamp.
 //!
 //! Where a value is not finite (a range that contains 0 under a division,
 //! a bank range reaching 90°) without a floor, the bound is `None` and the
@@ -281,6 +283,8 @@ pub struct TaylorBound {
     /// the minimum of the linear part alone, too high where `J` curves
     /// down).
     drop_remainders: bool,
+    /// Only unclamped plans are bounded ([`Self::with_unclamped`]).
+    unclamped: bool,
 }
 
 impl TaylorBound {
@@ -312,6 +316,7 @@ impl TaylorBound {
             uavs: bb.uavs.clone(),
             targets: bb.targets.clone(),
             drop_remainders: false,
+            unclamped: false,
         }
     }
 
@@ -321,6 +326,18 @@ impl TaylorBound {
     /// controls).
     pub fn with_degree(mut self, degree: usize) -> Self {
         self.degree = degree.clamp(1, 2);
+        self
+    }
+
+    /// The evaluator that bounds `J` over the box's unclamped plans only
+    /// (those whose every speed update `V_k + a_k T` lies within the speed
+    /// limits, see [`BoxBound::contract_unclamped`]): the speed model is
+    /// `V_k + a_k T` without the clamp, exact on them, wherever its range
+    /// stays positive (elsewhere the clamp's chord, valid for every plan).
+    /// The chord's offset is the largest part of the remainder on a box
+    /// whose speeds reach a limit (BENCHMARKS.md).
+    pub fn with_unclamped(mut self) -> Self {
+        self.unclamped = true;
         self
     }
 
@@ -419,6 +436,21 @@ impl TaylorBound {
         floor: Option<&[f64]>,
         cut: Cut<'_>,
     ) -> Option<(f64, bool)> {
+        let total = self.model::<T>(lo, hi, floor)?;
+        let lb = total.range().lo;
+        if !lb.is_finite() {
+            return None;
+        }
+        let shrunk = match cut {
+            Some((t, clo, chi)) if lb < t => total.cut(lo, hi, &self.syms, t, clo, chi),
+            _ => false,
+        };
+        Some((lb, shrunk))
+    }
+
+    /// The model of `J` over the box `[lo, hi]` (each term at least its
+    /// floor); `None` where it is not finite.
+    fn model<T: Model>(&self, lo: &[f64], hi: &[f64], floor: Option<&[f64]>) -> Option<T> {
         let (h, dt) = (self.h, self.dt);
         let nu = self.uavs.len();
         let gt = Iv::point(self.g) * Iv::point(dt);
@@ -442,7 +474,12 @@ impl TaylorBound {
                 let tanp = T::variable(lo[ib], hi[ib], self.syms[ib]).tan();
                 th = th.add(&tanp.mul_iv(gt).mul(&v.recip()));
                 let accel = T::variable(lo[ia], hi[ia], self.syms[ia]);
-                v = v.add(&accel.scale(dt)).clamp(lim.speed_min, lim.speed_max);
+                let next = v.add(&accel.scale(dt));
+                v = if self.unclamped && next.range().lo > 0.0 {
+                    next
+                } else {
+                    next.clamp(lim.speed_min, lim.speed_max)
+                };
             }
         }
         let t2 = Iv::point(dt) * Iv::point(dt);
@@ -500,15 +537,7 @@ impl TaylorBound {
         if self.drop_remainders {
             total.clear_remainder();
         }
-        let lb = total.range().lo;
-        if !lb.is_finite() {
-            return None;
-        }
-        let shrunk = match cut {
-            Some((t, clo, chi)) if lb < t => total.cut(lo, hi, &self.syms, t, clo, chi),
-            _ => false,
-        };
-        Some((lb, shrunk))
+        Some(total)
     }
 }
 

@@ -249,19 +249,22 @@ fn brute_force_grids_h1_to_h3() {
         let p = preset(name, h);
         let gmin = grid_min(&p, n);
         let gap = 1e-6;
-        // The default search; the mean-value bound and monotonicity test
-        // on every box; the Taylor bound alone on every box; neither.
-        for (within, mv, taylor) in [
-            (3e-3, true, true),
-            (f64::INFINITY, true, false),
-            (f64::INFINITY, false, true),
-            (0.0, false, false),
+        // The default search, and without the clamp reduction; the
+        // mean-value bound and monotonicity test on every box; the Taylor
+        // bound alone on every box; neither.
+        for (within, mv, taylor, unclamped_only) in [
+            (3e-3, true, true, true),
+            (3e-3, true, true, false),
+            (f64::INFINITY, true, false, true),
+            (f64::INFINITY, false, true, true),
+            (0.0, false, false, true),
         ] {
             let settings = GlobalSettings {
                 mean_value: mv,
                 mean_value_within: within,
                 taylor,
                 taylor_within: within,
+                unclamped_only,
                 ..tight(gap)
             };
             let r = solve(&p, &settings, None, None).expect("solve");
@@ -797,6 +800,184 @@ proptest! {
             }
         }
     }
+}
+
+/// The plan flying the same path as `x` with every clamped speed update
+/// replaced by the effective acceleration `(V_{k+1} − V_k) / T`, and
+/// whether `x` was unclamped already (every update `V_k + a_k T` of the
+/// steps `J` depends on within the speed limits).
+fn effective_plan(p: &Problem, x: &[f64]) -> (Vec<f64>, bool) {
+    let (h, dt) = (p.horizon, p.dt);
+    let mut e = x.to_vec();
+    let mut unclamped = true;
+    for (j, u) in p.uavs.iter().enumerate() {
+        let lim = &u.limits;
+        let mut v = u.state.speed;
+        for k in 0..h {
+            let i = (j * h + k) * 2;
+            let raw = v + x[i] * dt;
+            let next = raw.clamp(lim.speed_min, lim.speed_max);
+            if k + 1 < h && next != raw {
+                unclamped = false;
+                e[i] = (next - v) / dt;
+            }
+            v = next;
+        }
+    }
+    (e, unclamped)
+}
+
+/// How many of `n` sampled plans of `[lo, hi]` break the clamp reduction:
+/// a plan whose effective plan leaves the control box or changes `J`, or
+/// an unclamped plan outside the box `contract` leaves (or a box it calls
+/// empty).
+fn contraction_violations(
+    p: &Problem,
+    lo: &[f64],
+    hi: &[f64],
+    rng: &mut ChaCha8Rng,
+    n: usize,
+    contract: impl Fn(&mut [f64], &mut [f64]) -> bool,
+) -> usize {
+    let (blo, bhi) = p.control_bounds();
+    let (mut clo, mut chi) = (lo.to_vec(), hi.to_vec());
+    let nonempty = contract(&mut clo, &mut chi);
+    let mut obj = NboObjective::new(p);
+    let mut bad = 0;
+    for s in 0..n {
+        let x = sample_in(lo, hi, rng, s % 4 == 0);
+        let (e, unclamped) = effective_plan(p, &x);
+        let (jx, je) = (
+            obj.value(&x, Parametrization::Controls),
+            obj.value(&e, Parametrization::Controls),
+        );
+        let in_box = e
+            .iter()
+            .enumerate()
+            .all(|(i, v)| blo[i] <= *v && *v <= bhi[i]);
+        if !in_box || (jx - je).abs() > 1e-12 * jx.abs() {
+            bad += 1;
+        }
+        if unclamped {
+            let kept = x
+                .iter()
+                .enumerate()
+                .all(|(i, v)| clo[i] <= *v && *v <= chi[i]);
+            bad += (!nonempty || !kept) as usize;
+        }
+    }
+    bad
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(128))]
+
+    /// The clamp reduction: every sampled plan of a random box flies the
+    /// path of its effective plan, which is in the control box, and every
+    /// unclamped one stays in the contracted box, itself inside the box.
+    #[test]
+    fn contraction_keeps_every_unclamped_plan(
+        seed in 0u64..10_000, which in 0usize..3, h in 1usize..9, frac in 0.0..0.6f64,
+    ) {
+        let p = preset(["paper", "paper-hard", "team"][which], h);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let (lo, hi) = random_box(&p, &mut rng, frac);
+        let bb = BoxBound::new(&p);
+        let bad = contraction_violations(&p, &lo, &hi, &mut rng, 60, |a, b| {
+            bb.contract_unclamped(a, b)
+        });
+        prop_assert_eq!(bad, 0);
+        let (mut clo, mut chi) = (lo.clone(), hi.clone());
+        if bb.contract_unclamped(&mut clo, &mut chi) {
+            for i in 0..lo.len() {
+                prop_assert!(lo[i] <= clo[i] && clo[i] <= chi[i] && chi[i] <= hi[i]);
+            }
+        }
+    }
+
+    /// The Taylor bound of the unclamped plans is at most `J` of every
+    /// sampled unclamped plan of a random box, contracted or not.
+    #[test]
+    fn unclamped_taylor_bound_holds_at_sampled_unclamped_plans(
+        seed in 0u64..10_000, which in 0usize..3, h in 1usize..9, frac in 0.0..0.3f64,
+        degree in 1usize..3, contract in any::<bool>(),
+    ) {
+        let p = preset(["paper", "paper-hard", "team"][which], h);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let (mut lo, mut hi) = random_box(&p, &mut rng, frac);
+        if contract && !BoxBound::new(&p).contract_unclamped(&mut lo, &mut hi) {
+            return Ok(());
+        }
+        let tb = TaylorBound::new(&p).with_degree(degree).with_unclamped();
+        let Some(lb) = tb.bound(&lo, &hi, None) else {
+            return Ok(());
+        };
+        let mut obj = NboObjective::new(&p);
+        for s in 0..60 {
+            let x = sample_in(&lo, &hi, &mut rng, s % 4 == 0);
+            if effective_plan(&p, &x).1 {
+                let j = obj.value(&x, Parametrization::Controls);
+                prop_assert!(lb <= j, "bound {lb} > J {j}");
+            }
+        }
+    }
+}
+
+/// The checks above are not vacuous: a contraction that cuts a tenth of a
+/// metre per second too deep is caught on random boxes, and the boxes hold
+/// clamped and unclamped plans alike (so the reduction contracts them).
+#[test]
+fn wrong_contraction_is_detected() {
+    let p = preset("paper", 5);
+    let bb = BoxBound::new(&p);
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let (mut caught, mut contracted) = (0, 0);
+    for _ in 0..40 {
+        let (lo, hi) = random_box(&p, &mut rng, 0.6);
+        let (mut clo, mut chi) = (lo.clone(), hi.clone());
+        bb.contract_unclamped(&mut clo, &mut chi);
+        contracted += (clo != lo || chi != hi) as usize;
+        let too_deep = |a: &mut [f64], b: &mut [f64]| {
+            let ok = bb.contract_unclamped(a, b);
+            for i in (0..p.dim()).step_by(2) {
+                if b[i] > a[i] + 0.2 {
+                    b[i] -= 0.1;
+                }
+            }
+            ok
+        };
+        caught += (contraction_violations(&p, &lo, &hi, &mut rng, 200, too_deep) > 0) as usize;
+    }
+    assert!(contracted >= 10, "contracted {contracted} of 40 boxes");
+    assert!(caught >= 20, "caught on {caught} of 40 boxes");
+}
+
+/// The unclamped Taylor bound drops the clamp: on a box of clamped plans
+/// only (the speed at its maximum, the next acceleration positive: a
+/// plateau of `J`), its bound differs from the clamped model's, and the
+/// contraction finds no unclamped plan in the box.
+#[test]
+fn unclamped_taylor_bound_drops_the_clamp() {
+    let p = preset("paper", 4);
+    let tb = TaylorBound::new(&p).with_degree(2);
+    let free = TaylorBound::new(&p).with_degree(2).with_unclamped();
+    // Full acceleration first: the speed reaches its maximum (10 + 5 = 15
+    // m/s); the second step's acceleration in [1, 2] is clamped.
+    let (mut lo, mut hi) = p.control_bounds();
+    lo[0] = 4.99;
+    hi[0] = 5.0;
+    lo[2] = 1.0;
+    hi[2] = 2.0;
+    let (a, b) = (
+        tb.bound(&lo, &hi, None).expect("bound"),
+        free.bound(&lo, &hi, None).expect("bound"),
+    );
+    assert!(a != b, "the clamp makes no difference: {a} and {b}");
+    let (mut clo, mut chi) = (lo.clone(), hi.clone());
+    assert!(
+        !BoxBound::new(&p).contract_unclamped(&mut clo, &mut chi),
+        "a box of clamped plans only is not empty after contraction"
+    );
 }
 
 /// The check above is not vacuous: on small boxes with a threshold a
