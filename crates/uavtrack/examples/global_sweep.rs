@@ -73,6 +73,16 @@ fn main() {
             for q in &r.stats.history {
                 eprintln!("H {:.3} {} {:.3e}", q.time_s, q.nodes, q.gap());
             }
+            let st = &r.stats;
+            eprintln!(
+                "S expanded {} created {} pruned {} discarded {} refined {} local {}",
+                st.nodes_expanded,
+                st.nodes_created,
+                st.nodes_pruned,
+                st.nodes_discarded,
+                st.nodes_refined,
+                st.local_solves
+            );
         }
         let at = |t: f64| {
             r.stats

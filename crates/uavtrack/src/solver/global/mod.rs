@@ -150,8 +150,8 @@ pub struct GlobalSettings {
     /// when its bound lies within this fraction of the incumbent below the
     /// pruning threshold. The model costs about five to ten first-order bounds
     /// (degree 1) or fifteen to thirty (degree 2) and pays only on boxes
-    /// small enough for its remainder. Default `1e-2` (measured,
-    /// BENCHMARKS.md).
+    /// small enough for its remainder. Default `3e-2` (measured,
+    /// BENCHMARKS.md: with the clamp reduction, against `1e-2` and `2e-2`).
     pub taylor_within: f64,
     /// Degree of the Taylor models: 1 (affine forms) or 2 (quadratic
     /// polynomials, [`taylor::TaylorBound::with_degree`]). Default `2`
@@ -188,7 +188,7 @@ impl Default for GlobalSettings {
             mean_value: true,
             mean_value_within: 3e-3,
             taylor: true,
-            taylor_within: 1e-2,
+            taylor_within: 3e-2,
             taylor_degree: 2,
             unclamped_only: true,
             local: LocalSettings::default(),
@@ -492,9 +492,13 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
                 // sweep of refinements over a flat open set, see `Taylor`).
                 let hit = much || t >= threshold;
                 node.lb = node.lb.max(t);
-                if shrunk {
-                    // The first-order bound of the box as cut (its terms at
-                    // least those of the whole box).
+                if shrunk && ctx.settings.unclamped_only && !w.bound.contract_unclamped(lo, hi) {
+                    // No unclamped plan left in the box as cut.
+                    node.lb = f64::INFINITY;
+                } else if shrunk {
+                    // The first-order bound of the box as cut (and
+                    // contracted; its terms at least those of the whole
+                    // box).
                     let floor = terms.to_vec();
                     let f = w.bound.bound(lo, hi, Some(&floor), terms);
                     node.lb = node.lb.max(f);
@@ -578,6 +582,13 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
                 lb = lb.max(t);
                 if shrunk {
                     cut = cut.min(cut_at);
+                    if ctx.settings.unclamped_only
+                        && !w.bound.contract_unclamped(&mut clo, &mut chi)
+                    {
+                        // No unclamped plan left in the child as cut.
+                        discarded += 1;
+                        continue;
+                    }
                 }
             }
         }

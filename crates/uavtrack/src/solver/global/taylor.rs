@@ -59,7 +59,10 @@
 //! point with `J < t` has `a_i ε_i < t − c + e + Σ_{j ≠ i} |a_j|`, which
 //! bounds each `ε_i` from one side ([`TaylorBound::bound_and_cut`]). The
 //! search cuts boxes down to that part and counts `t` as a bound of what
-//! it removed.
+//! it removed. With a threshold the evaluation also stops early, target
+//! by target and step by step, once the terms modelled so far and the
+//! first-order floors of the others reach it: the box is then pruned, and
+//! the later (and costlier) Kalman steps are never modelled.
 //!
 //! The speed clamp `V' = clamp(V + a T)` is the identity or a constant where
 //! the speed's range lies on one side of a limit, and otherwise its chord
@@ -366,7 +369,8 @@ impl TaylorBound {
     /// rounded outwards. Returns the bound, whether the box shrank (the
     /// caller must then count `threshold` as a bound of the part cut away)
     /// and whether the cut took more than a tenth off some variable's
-    /// interval.
+    /// interval. A bound of at least `threshold` may be found before the
+    /// last term (module docs: early exit); the box is then not cut.
     pub fn bound_and_cut(
         &self,
         lo: &mut [f64],
@@ -436,7 +440,11 @@ impl TaylorBound {
         floor: Option<&[f64]>,
         cut: Cut<'_>,
     ) -> Option<(f64, bool)> {
-        let total = self.model::<T>(lo, hi, floor)?;
+        let early = cut.as_ref().map_or(f64::INFINITY, |c| c.0);
+        let total = match self.model::<T>(lo, hi, floor, early)? {
+            Built::Model(total) => total,
+            Built::Above(lb) => return Some((lb, false)),
+        };
         let lb = total.range().lo;
         if !lb.is_finite() {
             return None;
@@ -449,8 +457,17 @@ impl TaylorBound {
     }
 
     /// The model of `J` over the box `[lo, hi]` (each term at least its
-    /// floor); `None` where it is not finite.
-    fn model<T: Model>(&self, lo: &[f64], hi: &[f64], floor: Option<&[f64]>) -> Option<T> {
+    /// floor); `None` where it is not finite. Where the terms modelled so
+    /// far and the floors of the others (0 without floors: every term is
+    /// non-negative) already bound `J` from below by at least `early`,
+    /// the evaluation stops with that bound.
+    fn model<T: Model>(
+        &self,
+        lo: &[f64],
+        hi: &[f64],
+        floor: Option<&[f64]>,
+        early: f64,
+    ) -> Option<Built<T>> {
         let (h, dt) = (self.h, self.dt);
         let nu = self.uavs.len();
         let gt = Iv::point(self.g) * Iv::point(dt);
@@ -485,6 +502,22 @@ impl TaylorBound {
         let t2 = Iv::point(dt) * Iv::point(dt);
         let nt = self.targets.len();
         let mut total = T::constant(0.0);
+        // The floors of the terms after each one, in the order below
+        // (targets, then steps), summed and rounded down.
+        let early = if self.drop_remainders {
+            f64::INFINITY
+        } else {
+            early
+        };
+        let mut rest = vec![0.0; h * nt];
+        if early.is_finite() {
+            if let Some(f) = floor {
+                for q in (1..h * nt).rev() {
+                    let (i, k) = (q / h, q % h);
+                    rest[q - 1] = (Iv::point(rest[q]) + Iv::point(f[k * nt + i].max(0.0))).lo;
+                }
+            }
+        }
         for (i, t) in self.targets.iter().enumerate() {
             // The prior, then the posterior, in place; `alive` while it is
             // a model.
@@ -529,6 +562,13 @@ impl TaylorBound {
                         total.add_const_assign(term_floor.max(0.0));
                     }
                 }
+                if early.is_finite() {
+                    let r = rest[i * h + k];
+                    let above = |lo: f64| (Iv::point(lo) + Iv::point(r)).lo;
+                    if above(total.rough_lo()) >= early || above(total.range().lo) >= early {
+                        return Some(Built::Above(above(total.range().lo)));
+                    }
+                }
             }
         }
         if !total.is_finite() {
@@ -537,8 +577,15 @@ impl TaylorBound {
         if self.drop_remainders {
             total.clear_remainder();
         }
-        Some(total)
+        Some(Built::Model(total))
     }
+}
+
+/// What [`TaylorBound`]'s evaluation built: the model of `J`, or a bound
+/// at least the early-exit threshold, found before the last term.
+enum Built<T> {
+    Model(T),
+    Above(f64),
 }
 
 impl TaylorBound {

@@ -980,6 +980,64 @@ fn unclamped_taylor_bound_drops_the_clamp() {
     );
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(128))]
+
+    /// With a threshold, the Taylor evaluation may stop early with the
+    /// terms modelled so far and the first-order floors of the others:
+    /// that bound too is at most `J` of every sampled plan.
+    #[test]
+    fn taylor_early_exit_holds_at_sampled_plans(
+        seed in 0u64..10_000, which in 0usize..3, h in 1usize..9, frac in 0.0..0.1f64,
+        below in 0.0..0.05f64,
+    ) {
+        let p = preset(["paper", "paper-hard", "team"][which], h);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let (lo, hi) = random_box(&p, &mut rng, frac);
+        let mut bb = BoxBound::new(&p);
+        let mut terms = vec![0.0; bb.n_terms()];
+        let first = bb.bound(&lo, &hi, None, &mut terms);
+        let tb = TaylorBound::new(&p).with_degree(2).with_unclamped();
+        let (mut clo, mut chi) = (lo.clone(), hi.clone());
+        let threshold = first * (1.0 - below);
+        let Some((lb, _, _)) = tb.bound_and_cut(&mut clo, &mut chi, Some(&terms), threshold) else {
+            return Ok(());
+        };
+        let mut obj = NboObjective::new(&p);
+        for s in 0..40 {
+            let x = sample_in(&lo, &hi, &mut rng, s % 4 == 0);
+            if effective_plan(&p, &x).1 {
+                let j = obj.value(&x, Parametrization::Controls);
+                prop_assert!(lb <= j, "bound {lb} > J {j}");
+            }
+        }
+    }
+}
+
+/// The check above is not vacuous: with the threshold at the first-order
+/// bound, the evaluation stops early on most boxes (its bound then differs
+/// from the full model's, and reaches the threshold).
+#[test]
+fn taylor_early_exit_happens() {
+    let mut rng = ChaCha8Rng::seed_from_u64(12);
+    let mut early = 0;
+    for case in 0..40 {
+        let p = preset(["paper", "team"][case % 2], 4 + case % 3);
+        let (lo, hi) = random_box(&p, &mut rng, 0.05);
+        let mut bb = BoxBound::new(&p);
+        let mut terms = vec![0.0; bb.n_terms()];
+        let first = bb.bound(&lo, &hi, None, &mut terms);
+        let tb = TaylorBound::new(&p).with_degree(2);
+        let full = tb.bound(&lo, &hi, Some(&terms)).expect("bound");
+        let (mut clo, mut chi) = (lo.clone(), hi.clone());
+        let (lb, _, _) = tb
+            .bound_and_cut(&mut clo, &mut chi, Some(&terms), first)
+            .expect("bound");
+        early += (lb != full && lb >= first) as usize;
+    }
+    assert!(early >= 20, "stopped early on {early} of 40 boxes");
+}
+
 /// The check above is not vacuous: on small boxes with a threshold a
 /// quarter of the way from the bound to `J` at the centre, the cut removes
 /// part of most boxes.
