@@ -75,7 +75,10 @@ def test_two_threads_plan_in_parallel(paper):
 
 SCRIPT = textwrap.dedent(
     """
-    import sys, time, uavtrack
+    import signal, sys, time, uavtrack
+    # Python installs its Ctrl-C handler only where SIGINT is not ignored,
+    # and a child inherits an ignored SIGINT (as under `nohup ... &`).
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     s = uavtrack.Scenario.preset("paper")
     print("ready", flush=True)
     t0 = time.perf_counter()
@@ -101,7 +104,13 @@ def _interrupt(call: str) -> None:
     time.sleep(1.0)
     t0 = time.perf_counter()
     os.kill(p.pid, signal.SIGINT)
-    out, err = p.communicate(timeout=60)
+    try:
+        out, err = p.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        # Not left running (a Monte Carlo of this size takes hours).
+        p.kill()
+        p.communicate()
+        raise
     assert p.returncode == 3, (out, err)
     assert "interrupted" in out
     # It reacts at once (the worker keeps polling for signals).

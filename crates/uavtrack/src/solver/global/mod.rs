@@ -20,11 +20,12 @@
 //!   [`GlobalSettings::local_every`]-th expanded box.
 //!
 //! **Bounds.** Every box gets the first-order bound of [`bound`]. Near
-//! pruning, two second-order ones follow: the Taylor model of `J`
+//! pruning, a second-order one follows: the Taylor model of `J`
 //! ([`taylor`], which may also cut the box down to the part where `J` can
-//! lie below the pruning threshold) and the mean-value form with its
-//! monotonicity test ([`slope`]); the box keeps the largest bound, and a
-//! child's bound is at least its parent's.
+//! lie below the pruning threshold), and, with
+//! [`GlobalSettings::mean_value`] (off by default), the mean-value form
+//! with its monotonicity test ([`slope`]); the box keeps the largest
+//! bound, and a child's bound is at least its parent's.
 //!
 //! **Clamp reduction.** A plan whose speed update `V_k + a_k T` leaves
 //! the speed limits at some step flies the same path as the plan with the
@@ -130,7 +131,9 @@ pub struct GlobalSettings {
     pub local_every: u64,
     /// Also bound boxes the first-order bound does not prune with the
     /// mean-value form ([`slope`]), keep the larger, and apply its
-    /// monotonicity test. Default `true`.
+    /// monotonicity test. Default `false` (measured, BENCHMARKS.md: with
+    /// the clamp reduction and the Taylor model, it saves 0–7 % of a
+    /// search's boxes and costs 2–54 % more instructions).
     pub mean_value: bool,
     /// The mean-value form is tried on a box whose first-order bound lies
     /// within this fraction of the incumbent below the pruning threshold
@@ -185,7 +188,7 @@ impl Default for GlobalSettings {
             seed: 1,
             discrete_beam: 0,
             local_every: 512,
-            mean_value: true,
+            mean_value: false,
             mean_value_within: 3e-3,
             taylor: true,
             taylor_within: 3e-2,

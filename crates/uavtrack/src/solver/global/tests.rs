@@ -704,8 +704,10 @@ fn mean_value_search_certifies_with_fewer_boxes() {
     let with = solve(
         &p,
         &GlobalSettings {
+            mean_value: true,
             mean_value_within: f64::INFINITY,
             taylor: false,
+            unclamped_only: false,
             ..tight(1e-4)
         },
         None,
@@ -717,6 +719,7 @@ fn mean_value_search_certifies_with_fewer_boxes() {
         &GlobalSettings {
             mean_value: false,
             taylor: false,
+            unclamped_only: false,
             ..tight(1e-4)
         },
         None,
