@@ -830,6 +830,26 @@ fn effective_plan(p: &Problem, x: &[f64]) -> (Vec<f64>, bool) {
     (e, unclamped)
 }
 
+/// `J` of the first of `n` sampled unclamped plans of `[lo, hi]` (corners
+/// included) that lies below `lb`, if any.
+fn unclamped_below(
+    p: &Problem,
+    lo: &[f64],
+    hi: &[f64],
+    lb: f64,
+    rng: &mut ChaCha8Rng,
+    n: usize,
+) -> Option<f64> {
+    let mut obj = NboObjective::new(p);
+    (0..n).find_map(|s| {
+        let x = sample_in(lo, hi, rng, s % 4 == 0);
+        let j = effective_plan(p, &x)
+            .1
+            .then(|| obj.value(&x, Parametrization::Controls))?;
+        (j < lb).then_some(j)
+    })
+}
+
 /// How many of `n` sampled plans of `[lo, hi]` break the clamp reduction:
 /// a plan whose effective plan leaves the control box or changes `J`, or
 /// an unclamped plan outside the box `contract` leaves (or a box it calls
@@ -915,14 +935,8 @@ proptest! {
         let Some(lb) = tb.bound(&lo, &hi, None) else {
             return Ok(());
         };
-        let mut obj = NboObjective::new(&p);
-        for s in 0..60 {
-            let x = sample_in(&lo, &hi, &mut rng, s % 4 == 0);
-            if effective_plan(&p, &x).1 {
-                let j = obj.value(&x, Parametrization::Controls);
-                prop_assert!(lb <= j, "bound {lb} > J {j}");
-            }
-        }
+        let below = unclamped_below(&p, &lo, &hi, lb, &mut rng, 60);
+        prop_assert!(below.is_none(), "bound {lb} > J {below:?}");
     }
 }
 
@@ -1006,14 +1020,8 @@ proptest! {
         let Some((lb, _, _)) = tb.bound_and_cut(&mut clo, &mut chi, Some(&terms), threshold) else {
             return Ok(());
         };
-        let mut obj = NboObjective::new(&p);
-        for s in 0..40 {
-            let x = sample_in(&lo, &hi, &mut rng, s % 4 == 0);
-            if effective_plan(&p, &x).1 {
-                let j = obj.value(&x, Parametrization::Controls);
-                prop_assert!(lb <= j, "bound {lb} > J {j}");
-            }
-        }
+        let below = unclamped_below(&p, &lo, &hi, lb, &mut rng, 40);
+        prop_assert!(below.is_none(), "bound {lb} > J {below:?}");
     }
 }
 
