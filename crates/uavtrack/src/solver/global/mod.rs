@@ -380,14 +380,9 @@ impl Worker {
         Self {
             bound: BoxBound::new(problem),
             slope: SlopeBound::new(problem),
-            taylor: {
-                let t = TaylorBound::new(problem).with_degree(settings.taylor_degree);
-                if settings.unclamped_only {
-                    t.with_unclamped()
-                } else {
-                    t
-                }
-            },
+            taylor: TaylorBound::new(problem)
+                .with_degree(settings.taylor_degree)
+                .with_unclamped(settings.unclamped_only),
             obj: NboObjective::new(problem),
             local: None,
             problem: problem.clone(),
@@ -495,7 +490,7 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
                 // sweep of refinements over a flat open set, see `Taylor`).
                 let hit = much || t >= threshold;
                 node.lb = node.lb.max(t);
-                if shrunk && ctx.settings.unclamped_only && !w.bound.contract_unclamped(lo, hi) {
+                if shrunk && !contract(ctx.settings, &w.bound, lo, hi) {
                     // No unclamped plan left in the box as cut.
                     node.lb = f64::INFINITY;
                 } else if shrunk {
@@ -558,7 +553,7 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
     let mut cut = f64::INFINITY;
     for p in 0..parts {
         let (mut clo, mut chi) = split(lo, hi, var, p, parts);
-        if ctx.settings.unclamped_only && !w.bound.contract_unclamped(&mut clo, &mut chi) {
+        if !contract(ctx.settings, &w.bound, &mut clo, &mut chi) {
             // No unclamped plan in the child.
             discarded += 1;
             continue;
@@ -585,9 +580,7 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
                 lb = lb.max(t);
                 if shrunk {
                     cut = cut.min(cut_at);
-                    if ctx.settings.unclamped_only
-                        && !w.bound.contract_unclamped(&mut clo, &mut chi)
-                    {
+                    if !contract(ctx.settings, &w.bound, &mut clo, &mut chi) {
                         // No unclamped plan left in the child as cut.
                         discarded += 1;
                         continue;
@@ -649,6 +642,13 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
         cut,
         taylor: (tries, hits),
     }
+}
+
+/// With [`GlobalSettings::unclamped_only`], contracts the box `[lo, hi]`
+/// to its unclamped plans ([`BoxBound::contract_unclamped`]); whether it
+/// still holds plans to search.
+fn contract(settings: &GlobalSettings, bound: &BoxBound, lo: &mut [f64], hi: &mut [f64]) -> bool {
+    !settings.unclamped_only || bound.contract_unclamped(lo, hi)
 }
 
 /// Whether the Taylor model changed a box enough to count for its record
@@ -969,9 +969,7 @@ pub fn solve(
     let (mut rlo, mut rhi) = (blo.clone(), bhi.clone());
     // The all-zero plan is unclamped (the initial speeds are within their
     // limits): the contracted root is never empty.
-    if settings.unclamped_only {
-        worker0.bound.contract_unclamped(&mut rlo, &mut rhi);
-    }
+    contract(settings, &worker0.bound, &mut rlo, &mut rhi);
     data[..dim].copy_from_slice(&rlo);
     data[dim..2 * dim].copy_from_slice(&rhi);
     let root_lb = {

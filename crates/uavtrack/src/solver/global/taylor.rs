@@ -338,9 +338,10 @@ impl TaylorBound {
     /// `V_k + a_k T` without the clamp, exact on them, wherever its range
     /// stays positive (elsewhere the clamp's chord, valid for every plan).
     /// The chord's offset is the largest part of the remainder on a box
-    /// whose speeds reach a limit (BENCHMARKS.md).
-    pub fn with_unclamped(mut self) -> Self {
-        self.unclamped = true;
+    /// whose speeds reach a limit (BENCHMARKS.md). `false` (the default)
+    /// bounds every plan.
+    pub fn with_unclamped(mut self, unclamped: bool) -> Self {
+        self.unclamped = unclamped;
         self
     }
 
@@ -509,8 +510,9 @@ impl TaylorBound {
         } else {
             early
         };
-        let mut rest = vec![0.0; h * nt];
+        let mut rest = Vec::new();
         if early.is_finite() {
+            rest.resize(h * nt, 0.0);
             if let Some(f) = floor {
                 for q in (1..h * nt).rev() {
                     let (i, k) = (q / h, q % h);
@@ -563,10 +565,9 @@ impl TaylorBound {
                     }
                 }
                 if early.is_finite() {
-                    let r = rest[i * h + k];
-                    let above = |lo: f64| (Iv::point(lo) + Iv::point(r)).lo;
-                    if above(total.rough_lo()) >= early || above(total.range().lo) >= early {
-                        return Some(Built::Above(above(total.range().lo)));
+                    let lb = (Iv::point(total.range().lo) + Iv::point(rest[i * h + k])).lo;
+                    if lb >= early {
+                        return Some(Built::Above(lb));
                     }
                 }
             }
@@ -603,7 +604,7 @@ impl TaylorBound {
     ) -> bool {
         let h = self.h;
         predict(p, self.dt, t2, q);
-        let r = if self.uavs.len() == 1 {
+        let mut r = if self.uavs.len() == 1 {
             noise(&self.uavs[0], &pos[k], target)
         } else {
             let mut w = [T::constant(0.0); 3];
@@ -615,7 +616,6 @@ impl TaylorBound {
             }
             inverse2(&w)
         };
-        let mut r = r;
         if self.drop_remainders {
             r.iter_mut().for_each(T::clear_remainder);
         } else {

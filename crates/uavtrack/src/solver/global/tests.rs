@@ -931,7 +931,7 @@ proptest! {
         if contract && !BoxBound::new(&p).contract_unclamped(&mut lo, &mut hi) {
             return Ok(());
         }
-        let tb = TaylorBound::new(&p).with_degree(degree).with_unclamped();
+        let tb = TaylorBound::new(&p).with_degree(degree).with_unclamped(true);
         let Some(lb) = tb.bound(&lo, &hi, None) else {
             return Ok(());
         };
@@ -977,7 +977,7 @@ fn wrong_contraction_is_detected() {
 fn unclamped_taylor_bound_drops_the_clamp() {
     let p = preset("paper", 4);
     let tb = TaylorBound::new(&p).with_degree(2);
-    let free = TaylorBound::new(&p).with_degree(2).with_unclamped();
+    let free = TaylorBound::new(&p).with_degree(2).with_unclamped(true);
     // Full acceleration first: the speed reaches its maximum (10 + 5 = 15
     // m/s); the second step's acceleration in [1, 2] is clamped.
     let (mut lo, mut hi) = p.control_bounds();
@@ -1014,7 +1014,7 @@ proptest! {
         let mut bb = BoxBound::new(&p);
         let mut terms = vec![0.0; bb.n_terms()];
         let first = bb.bound(&lo, &hi, None, &mut terms);
-        let tb = TaylorBound::new(&p).with_degree(2).with_unclamped();
+        let tb = TaylorBound::new(&p).with_degree(2).with_unclamped(true);
         let (mut clo, mut chi) = (lo.clone(), hi.clone());
         let threshold = first * (1.0 - below);
         let Some((lb, _, _)) = tb.bound_and_cut(&mut clo, &mut chi, Some(&terms), threshold) else {
