@@ -1,14 +1,17 @@
 //! Measured runs of the global solver: one CSV row per (preset, H) with
 //! the gap reached at given times, from the bound history.
 //!
-//! `cargo run --release -p uavtrack --example global_sweep -- PRESET H_FROM H_TO GAP LIMIT_S [BRANCHING] [CHILDREN] [THREADS] [DISCRETE_BEAM] [NODE_BUDGET] [WITHIN] [TAYLOR] [TAYLOR_WITHIN] [MEAN_VALUE] [TAYLOR_DEGREE] [UNCLAMPED]`
+//! `cargo run --release -p uavtrack --example global_sweep -- PRESET H_FROM H_TO GAP LIMIT_S [BRANCHING] [CHILDREN] [THREADS] [DISCRETE_BEAM] [NODE_BUDGET] [WITHIN] [TAYLOR] [TAYLOR_WITHIN] [MEAN_VALUE] [TAYLOR_DEGREE] [UNCLAMPED] [TAYLOR_CHILD_WITHIN] [TAYLOR_RECUT] [TAYLOR_RECUT_DEPTH]`
 //!
 //! `WITHIN` is [`GlobalSettings::mean_value_within`], `TAYLOR` (`0`/`1`)
 //! [`GlobalSettings::taylor`], `TAYLOR_WITHIN`
 //! [`GlobalSettings::taylor_within`], `MEAN_VALUE` (`0`/`1`)
 //! [`GlobalSettings::mean_value`], `TAYLOR_DEGREE` (`1`/`2`)
 //! [`GlobalSettings::taylor_degree`], `UNCLAMPED` (`0`/`1`)
-//! [`GlobalSettings::unclamped_only`]. With `SWEEP_HISTORY` set in the
+//! [`GlobalSettings::unclamped_only`], `TAYLOR_CHILD_WITHIN`
+//! [`GlobalSettings::taylor_child_within`], `TAYLOR_RECUT` and
+//! `TAYLOR_RECUT_DEPTH` [`GlobalSettings::taylor_recut`] and
+//! [`GlobalSettings::taylor_recut_depth`]. With `SWEEP_HISTORY` set in the
 //! environment, the bound history goes to stderr (`H time_s boxes gap`).
 
 use std::time::Duration;
@@ -43,6 +46,9 @@ fn main() {
     let mean_value = flag(14, d.mean_value);
     let taylor_degree = count(15, d.taylor_degree);
     let unclamped_only = flag(16, d.unclamped_only);
+    let taylor_child_within = num(17, d.taylor_child_within);
+    let taylor_recut = count(18, d.taylor_recut);
+    let taylor_recut_depth = num(19, d.taylor_recut_depth);
     println!(
         "preset,H,branching,children,threads,status,objective,lower_bound,gap,nodes,max_open,time_s,root_objective,time_to_best_incumbent_s,gap_at_0.1s,gap_at_1s,gap_at_10s,gap_at_60s"
     );
@@ -66,6 +72,9 @@ fn main() {
             taylor_within,
             taylor_degree,
             unclamped_only,
+            taylor_child_within,
+            taylor_recut,
+            taylor_recut_depth,
             ..Default::default()
         };
         let r = solve(&p, &s, None, None).expect("solve");

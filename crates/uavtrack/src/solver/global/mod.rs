@@ -46,8 +46,11 @@
 //! pruned. A box within [`GlobalSettings::taylor_within`] of pruning is
 //! first bounded (and cut) again by the Taylor model, and goes back to the
 //! open set unsplit when that changed it: the costly bound is spent only on
-//! the boxes that hold the proven bound down. The proven lower bound is the smallest bound of the open boxes
-//! (or the incumbent, when none is left); the search stops with
+//! the boxes that hold the proven bound down. A box cut deeply is bounded
+//! and cut again at once ([`GlobalSettings::taylor_recut`]), since the
+//! model of the smaller box is tighter. The proven lower bound is the
+//! smallest bound of the open boxes (or the incumbent, when none is
+//! left); the search stops with
 //! [`GlobalStatus::Optimal`] when the relative gap
 //! `(J_inc − lb) / J_inc` is at most [`GlobalSettings::gap`].
 //!
@@ -146,8 +149,10 @@ pub struct GlobalSettings {
     /// Also bound boxes with the Taylor model of `J` ([`taylor`]), and keep
     /// the larger bound: a box that comes up for expansion is bounded
     /// again first (if that raises its bound it goes back to the open set
-    /// unsplit), and so is every child the mean-value form is tried on
-    /// (before it: a box the model prunes needs no more). Default `true`.
+    /// unsplit, [`Self::taylor_within`]), and so is a child close to
+    /// pruning when it is created ([`Self::taylor_child_within`]; before
+    /// the mean-value form: a box the model prunes needs no more). Default
+    /// `true`.
     pub taylor: bool,
     /// A box that comes up for expansion is bounded with the Taylor model
     /// when its bound lies within this fraction of the incumbent below the
@@ -156,6 +161,25 @@ pub struct GlobalSettings {
     /// small enough for its remainder. Default `3e-2` (measured,
     /// BENCHMARKS.md: with the clamp reduction, against `1e-2` and `2e-2`).
     pub taylor_within: f64,
+    /// A child is bounded with the Taylor model when it is created, if
+    /// its first-order bound lies within this fraction of the incumbent
+    /// below the pruning threshold (a child the model prunes is never
+    /// stored). Default `3e-3` (measured, BENCHMARKS.md).
+    pub taylor_child_within: f64,
+    /// A box that comes up for expansion and that the Taylor model cuts
+    /// deeply ([`Self::taylor_recut_depth`]) without pruning it is bounded
+    /// and cut again at once, at most this many more times (at most 64):
+    /// the model of the smaller box is tighter. Default `1` (measured,
+    /// BENCHMARKS.md: `paper` at H = 5 to 1e-6 with 29 % fewer boxes and
+    /// 14 % fewer instructions; `paper-hard` and `team` with 13 % and 7 %
+    /// fewer boxes at 7 % and 4 % more instructions).
+    pub taylor_recut: usize,
+    /// A cut is deep when it (with the contraction to the unclamped plans)
+    /// divides the box's volume by at least `e^taylor_recut_depth`.
+    /// Default `1.5` (a factor 4.5; measured, BENCHMARKS.md: three re-cuts
+    /// in four prune the box after such a cut, fewer than one in ten after
+    /// a cut that halves it at most).
+    pub taylor_recut_depth: f64,
     /// Degree of the Taylor models: 1 (affine forms) or 2 (quadratic
     /// polynomials, [`taylor::TaylorBound::with_degree`]). Default `2`
     /// (measured, BENCHMARKS.md: `paper` at H = 5 certified in a third of
@@ -192,6 +216,9 @@ impl Default for GlobalSettings {
             mean_value_within: 3e-3,
             taylor: true,
             taylor_within: 3e-2,
+            taylor_child_within: 3e-3,
+            taylor_recut: 1,
+            taylor_recut_depth: 1.5,
             taylor_degree: 2,
             unclamped_only: true,
             local: LocalSettings::default(),
@@ -226,6 +253,12 @@ impl GlobalSettings {
         if self.batch == 0 {
             return Err(InputError::new("batch", "must be >= 1, got 0"));
         }
+        if self.taylor_recut > 64 {
+            return Err(InputError::new(
+                "taylor_recut",
+                format!("must be in 0..=64, got {}", self.taylor_recut),
+            ));
+        }
         if !(1..=2).contains(&self.taylor_degree) {
             return Err(InputError::new(
                 "taylor_degree",
@@ -235,6 +268,8 @@ impl GlobalSettings {
         for (key, v) in [
             ("mean_value_within", self.mean_value_within),
             ("taylor_within", self.taylor_within),
+            ("taylor_child_within", self.taylor_child_within),
+            ("taylor_recut_depth", self.taylor_recut_depth),
         ] {
             if v.is_nan() || v < 0.0 {
                 return Err(InputError::new(key, format!("must be >= 0, got {v}")));
@@ -482,24 +517,34 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
         node.refined = true;
         let (lo, rest) = node.data.split_at_mut(dim);
         let (hi, terms) = rest.split_at_mut(dim);
-        let t = w.taylor.bound_and_cut(lo, hi, Some(terms), cut_at);
-        if let Some((t, shrunk, much)) = t {
+        let t = taylor_cut(
+            ctx,
+            w,
+            lo,
+            hi,
+            terms,
+            true,
+            cut_at,
+            threshold,
+            ctx.settings.taylor_recut,
+            ctx.settings.taylor_recut_depth,
+        );
+        if let Some(TaylorCut {
+            lb: t,
+            shrunk,
+            much,
+            empty,
+        }) = t
+        {
             if t > node.lb || shrunk {
                 // A refinement counts when it prunes the box or cuts it by
                 // more than a tenth (raising a bound alone can cost a whole
                 // sweep of refinements over a flat open set, see `Taylor`).
                 let hit = much || t >= threshold;
                 node.lb = node.lb.max(t);
-                if shrunk && !contract(ctx.settings, &w.bound, lo, hi) {
+                if empty {
                     // No unclamped plan left in the box as cut.
                     node.lb = f64::INFINITY;
-                } else if shrunk {
-                    // The first-order bound of the box as cut (and
-                    // contracted; its terms at least those of the whole
-                    // box).
-                    let floor = terms.to_vec();
-                    let f = w.bound.bound(lo, hi, Some(&floor), terms);
-                    node.lb = node.lb.max(f);
                 }
                 let cut = if shrunk { cut_at } else { f64::INFINITY };
                 return Expansion::Refined(node, cut, hit);
@@ -569,25 +614,31 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
         // and a box it prunes needs no more; it may also cut the box down.
         // (Its bound holds for the box as cut, and as the monotonicity
         // test may shrink it.)
-        let within = ctx.settings.mean_value_within * threshold.abs();
+        let within = ctx.settings.taylor_child_within * threshold.abs();
         if ctx.taylor && lb < threshold && threshold - lb <= within {
             tries += 1;
-            if let Some((t, shrunk, much)) =
-                w.taylor
-                    .bound_and_cut(&mut clo, &mut chi, Some(&data[2 * dim..]), cut_at)
-            {
+            let terms = &mut data[2 * dim..];
+            if let Some(TaylorCut {
+                lb: t,
+                shrunk,
+                much,
+                empty,
+            }) = taylor_cut(
+                ctx, w, &mut clo, &mut chi, terms, false, cut_at, threshold, 0, 0.0,
+            ) {
                 hits += significant(lb, t, threshold, much) as u32;
                 lb = lb.max(t);
                 if shrunk {
                     cut = cut.min(cut_at);
-                    if !contract(ctx.settings, &w.bound, &mut clo, &mut chi) {
-                        // No unclamped plan left in the child as cut.
-                        discarded += 1;
-                        continue;
-                    }
+                }
+                if empty {
+                    // No unclamped plan left in the child as cut.
+                    discarded += 1;
+                    continue;
                 }
             }
         }
+        let within = ctx.settings.mean_value_within * threshold.abs();
         if ctx.settings.mean_value && lb < threshold && threshold - lb <= within {
             match mean_value(ctx, w, &mut clo, &mut chi, terms, &mut data[2 * dim..], lb) {
                 MeanValue::Discard => {
@@ -642,6 +693,97 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
         cut,
         taylor: (tries, hits),
     }
+}
+
+/// What [`taylor_cut`] found.
+struct TaylorCut {
+    /// The Taylor bound of the box as cut.
+    lb: f64,
+    /// Whether the box was cut (the caller counts the threshold of the
+    /// cut as a bound of the parts cut away).
+    shrunk: bool,
+    /// Whether some cut took more than a tenth off some interval.
+    much: bool,
+    /// The box as cut holds no unclamped plan (clamp reduction).
+    empty: bool,
+}
+
+/// The Taylor bound and cut of the box `[lo, hi]` (first-order terms
+/// `floor`) at the threshold `cut_at`, the box contracted to its unclamped
+/// plans after every cut. While a cut (with its contraction) divides the
+/// box's volume by at least `e^depth` and the bound stays below
+/// `threshold`, the box as cut is bounded and cut again, at most `recut`
+/// more times: the model of the smaller box has a smaller remainder and
+/// is centred on what is left. Each bound holds for the box it was
+/// computed on, hence for the smaller box that results; the largest is
+/// kept. `None` where the first model is not finite.
+#[allow(clippy::too_many_arguments)]
+fn taylor_cut(
+    ctx: &Ctx<'_>,
+    w: &mut Worker,
+    lo: &mut [f64],
+    hi: &mut [f64],
+    terms: &mut [f64],
+    first_order: bool,
+    cut_at: f64,
+    threshold: f64,
+    recut: usize,
+    depth: f64,
+) -> Option<TaylorCut> {
+    let mut before: Vec<f64> = if recut > 0 {
+        lo.iter().zip(hi.iter()).map(|(l, u)| u - l).collect()
+    } else {
+        Vec::new()
+    };
+    let (t, shrunk, much) = w.taylor.bound_and_cut(lo, hi, Some(terms), cut_at)?;
+    let mut r = TaylorCut {
+        lb: t,
+        shrunk,
+        much,
+        empty: false,
+    };
+    let mut left = recut;
+    let mut cut = shrunk;
+    while cut {
+        if !contract(ctx.settings, &w.bound, lo, hi) {
+            r.empty = true;
+            break;
+        }
+        if first_order {
+            // The first-order bound of the box as cut (its terms at least
+            // those of the box before).
+            let floor = terms.to_vec();
+            r.lb = r.lb.max(w.bound.bound(lo, hi, Some(&floor), terms));
+        }
+        if left == 0 || r.lb >= threshold || log_shrink(&before, lo, hi) < depth {
+            break;
+        }
+        left -= 1;
+        for ((b, l), u) in before.iter_mut().zip(lo.iter()).zip(hi.iter()) {
+            *b = u - l;
+        }
+        let Some((t, shrunk, much)) = w.taylor.bound_and_cut(lo, hi, Some(terms), cut_at) else {
+            break;
+        };
+        r.lb = r.lb.max(t);
+        r.much |= much;
+        cut = shrunk;
+    }
+    Some(r)
+}
+
+/// `ln` of the volume ratio of a box with widths `before` to the box
+/// `[lo, hi]` inside it, over the variables of positive width before
+/// (`∞` where one was cut to a point).
+fn log_shrink(before: &[f64], lo: &[f64], hi: &[f64]) -> f64 {
+    let mut s = 0.0;
+    for ((b, l), u) in before.iter().zip(lo).zip(hi) {
+        if *b > 0.0 {
+            let a = u - l;
+            s += if a > 0.0 { (b / a).ln() } else { f64::INFINITY };
+        }
+    }
+    s
 }
 
 /// With [`GlobalSettings::unclamped_only`], contracts the box `[lo, hi]`

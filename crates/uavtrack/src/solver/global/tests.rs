@@ -264,6 +264,7 @@ fn brute_force_grids_h1_to_h3() {
                 mean_value_within: within,
                 taylor,
                 taylor_within: within,
+                taylor_child_within: within,
                 unclamped_only,
                 ..tight(gap)
             };
@@ -350,6 +351,7 @@ fn bound_never_above_any_multistart_plan_on_random_scenarios() {
             // and the Taylor bound on every box.
             mean_value_within: if case % 2 == 1 { f64::INFINITY } else { 3e-3 },
             taylor_within: if case % 2 == 1 { f64::INFINITY } else { 3e-3 },
+            taylor_child_within: if case % 2 == 1 { f64::INFINITY } else { 3e-3 },
             ..Default::default()
         };
         let r = solve(&p, &settings, None, None).expect("solve");
@@ -517,6 +519,18 @@ fn misuse_is_an_input_error() {
         },
         GlobalSettings {
             taylor_within: f64::NAN,
+            ..Default::default()
+        },
+        GlobalSettings {
+            taylor_child_within: -1.0,
+            ..Default::default()
+        },
+        GlobalSettings {
+            taylor_recut: 65,
+            ..Default::default()
+        },
+        GlobalSettings {
+            taylor_recut_depth: f64::NAN,
             ..Default::default()
         },
         GlobalSettings {
@@ -1192,5 +1206,57 @@ fn taylor_search_certifies_with_fewer_boxes() {
         "{} vs {}",
         with.stats.nodes_expanded,
         without.stats.nodes_expanded
+    );
+}
+
+/// The re-cut changes the search, not its answer: on `paper` and
+/// `paper-hard` at H = 4, with and without it, the certified bounds agree
+/// with each other's incumbents within the gap, and re-cutting every cut
+/// box (any depth) certifies with fewer boxes.
+#[test]
+fn taylor_recut_certifies_with_fewer_boxes() {
+    for name in ["paper", "paper-hard"] {
+        let p = preset(name, 4);
+        let run = |recut: usize| {
+            solve(
+                &p,
+                &GlobalSettings {
+                    taylor_recut: recut,
+                    taylor_recut_depth: 0.0,
+                    ..tight(1e-6)
+                },
+                None,
+                None,
+            )
+            .expect("solve")
+        };
+        let (with, without) = (run(3), run(0));
+        assert_eq!(with.status, GlobalStatus::Optimal, "{name}");
+        assert_eq!(without.status, GlobalStatus::Optimal, "{name}");
+        assert!(
+            with.lower_bound <= without.objective && without.lower_bound <= with.objective,
+            "{name}"
+        );
+        assert!(
+            with.stats.nodes_expanded < without.stats.nodes_expanded,
+            "{name}: {} vs {}",
+            with.stats.nodes_expanded,
+            without.stats.nodes_expanded
+        );
+    }
+}
+
+#[test]
+fn log_shrink_measures_the_cut() {
+    let before = [2.0, 1.0, 0.0];
+    assert_eq!(
+        super::log_shrink(&before, &[0.0, 0.0, 5.0], &[2.0, 1.0, 5.0]),
+        0.0
+    );
+    let s = super::log_shrink(&before, &[0.5, 0.0, 5.0], &[1.0, 0.25, 5.0]);
+    assert!((s - (4.0f64.ln() + 4.0f64.ln())).abs() < 1e-12, "{s}");
+    assert_eq!(
+        super::log_shrink(&before, &[0.5, 0.5, 5.0], &[0.5, 1.0, 5.0]),
+        f64::INFINITY
     );
 }
