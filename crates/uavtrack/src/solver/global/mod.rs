@@ -169,10 +169,12 @@ pub struct GlobalSettings {
     /// A box that comes up for expansion and that the Taylor model cuts
     /// deeply ([`Self::taylor_recut_depth`]) without pruning it is bounded
     /// and cut again at once, at most this many more times (at most 64):
-    /// the model of the smaller box is tighter. Default `1` (measured,
+    /// the model of the smaller box is tighter (the first-order bound of
+    /// the box as cut is tried first). Default `1` (measured,
     /// BENCHMARKS.md: `paper` at H = 5 to 1e-6 with 29 % fewer boxes and
-    /// 14 % fewer instructions; `paper-hard` and `team` with 13 % and 7 %
-    /// fewer boxes at 7 % and 4 % more instructions).
+    /// 16 % fewer instructions; `paper-hard` at H = 5 and `team` at H = 3
+    /// with 13 % and 7 % fewer boxes, 3.5 % and 1 % fewer instructions;
+    /// more re-cuts save boxes and cost instructions).
     pub taylor_recut: usize,
     /// A cut is deep when it (with the contraction to the unclamped plans)
     /// divides the box's volume by at least `e^taylor_recut_depth`.
@@ -709,14 +711,16 @@ struct TaylorCut {
 }
 
 /// The Taylor bound and cut of the box `[lo, hi]` (first-order terms
-/// `floor`) at the threshold `cut_at`, the box contracted to its unclamped
-/// plans after every cut. While a cut (with its contraction) divides the
-/// box's volume by at least `e^depth` and the bound stays below
-/// `threshold`, the box as cut is bounded and cut again, at most `recut`
-/// more times: the model of the smaller box has a smaller remainder and
-/// is centred on what is left. Each bound holds for the box it was
-/// computed on, hence for the smaller box that results; the largest is
-/// kept. `None` where the first model is not finite.
+/// `terms`, the floors of the model) at the threshold `cut_at`, the box
+/// contracted to its unclamped plans after every cut and, with
+/// `first_order`, bounded by the first-order bound as cut (which updates
+/// `terms`). While a cut (with its contraction) divides the box's volume
+/// by at least `e^depth` and the bound stays below `threshold`, the box as
+/// cut is bounded and cut again, at most `recut` more times: the model of
+/// the smaller box has a smaller remainder and is centred on what is
+/// left. Each bound holds for the box it was computed on, hence for the
+/// smaller box that results; the largest is kept. `None` where the first
+/// model is not finite.
 #[allow(clippy::too_many_arguments)]
 fn taylor_cut(
     ctx: &Ctx<'_>,

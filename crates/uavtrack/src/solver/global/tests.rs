@@ -1197,13 +1197,21 @@ fn taylor_search_certifies_with_fewer_boxes() {
         )
         .expect("solve")
     };
-    let (with, without) = (run(true), run(false));
-    assert_eq!(with.status, GlobalStatus::Optimal);
-    assert_eq!(without.status, GlobalStatus::Optimal);
-    assert!(with.lower_bound <= without.objective && without.lower_bound <= with.objective);
+    same_answer_with_fewer_boxes(&run(true), &run(false), "paper");
+}
+
+/// Both searches certified, each one's bound at most the other's
+/// incumbent, and `with` expanded fewer boxes than `without`.
+fn same_answer_with_fewer_boxes(with: &GlobalResult, without: &GlobalResult, label: &str) {
+    assert_eq!(with.status, GlobalStatus::Optimal, "{label}");
+    assert_eq!(without.status, GlobalStatus::Optimal, "{label}");
+    assert!(
+        with.lower_bound <= without.objective && without.lower_bound <= with.objective,
+        "{label}"
+    );
     assert!(
         with.stats.nodes_expanded < without.stats.nodes_expanded,
-        "{} vs {}",
+        "{label}: {} vs {}",
         with.stats.nodes_expanded,
         without.stats.nodes_expanded
     );
@@ -1230,19 +1238,7 @@ fn taylor_recut_certifies_with_fewer_boxes() {
             )
             .expect("solve")
         };
-        let (with, without) = (run(3), run(0));
-        assert_eq!(with.status, GlobalStatus::Optimal, "{name}");
-        assert_eq!(without.status, GlobalStatus::Optimal, "{name}");
-        assert!(
-            with.lower_bound <= without.objective && without.lower_bound <= with.objective,
-            "{name}"
-        );
-        assert!(
-            with.stats.nodes_expanded < without.stats.nodes_expanded,
-            "{name}: {} vs {}",
-            with.stats.nodes_expanded,
-            without.stats.nodes_expanded
-        );
+        same_answer_with_fewer_boxes(&run(3), &run(0), name);
     }
 }
 
