@@ -170,17 +170,18 @@ pub struct GlobalSettings {
     /// deeply ([`Self::taylor_recut_depth`]) without pruning it is bounded
     /// and cut again at once, at most this many more times (at most 64):
     /// the model of the smaller box is tighter (the first-order bound of
-    /// the box as cut is tried first). Default `1` (measured,
-    /// BENCHMARKS.md: `paper` at H = 5 to 1e-6 with 29 % fewer boxes and
-    /// 16 % fewer instructions; `paper-hard` at H = 5 and `team` at H = 3
-    /// with 13 % and 7 % fewer boxes, 3.5 % and 1 % fewer instructions;
-    /// more re-cuts save boxes and cost instructions).
+    /// the box as cut is tried first). Default `2` (measured,
+    /// BENCHMARKS.md, with the default depth: `paper` at H = 5 to 1e-6
+    /// with 36 % fewer boxes and 20 % fewer instructions; `paper-hard` at
+    /// H = 5 and `team` at H = 3 with 17 % and 9 % fewer boxes, 5 % and
+    /// 1.5 % fewer instructions; more re-cuts after shallower cuts save a
+    /// little more there and leave `paper` at H = 6 with a wider gap
+    /// after 10 s).
     pub taylor_recut: usize,
     /// A cut is deep when it (with the contraction to the unclamped plans)
     /// divides the box's volume by at least `e^taylor_recut_depth`.
-    /// Default `1.5` (a factor 4.5; measured, BENCHMARKS.md: three re-cuts
-    /// in four prune the box after such a cut, fewer than one in ten after
-    /// a cut that halves it at most).
+    /// Default `1.0` (a factor 2.7; measured, BENCHMARKS.md, against 0,
+    /// 0.25, 0.5, 0.7 and 1.5).
     pub taylor_recut_depth: f64,
     /// Degree of the Taylor models: 1 (affine forms) or 2 (quadratic
     /// polynomials, [`taylor::TaylorBound::with_degree`]). Default `2`
@@ -219,8 +220,8 @@ impl Default for GlobalSettings {
             taylor: true,
             taylor_within: 3e-2,
             taylor_child_within: 3e-3,
-            taylor_recut: 1,
-            taylor_recut_depth: 1.5,
+            taylor_recut: 2,
+            taylor_recut_depth: 1.0,
             taylor_degree: 2,
             unclamped_only: true,
             local: LocalSettings::default(),
