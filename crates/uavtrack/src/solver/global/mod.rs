@@ -474,6 +474,22 @@ struct Ctx<'a> {
     bhi: &'a [f64],
 }
 
+impl Ctx<'_> {
+    /// The pruning threshold: a box whose bound reaches it is within the
+    /// gap target of the incumbent.
+    fn threshold(&self) -> f64 {
+        self.ub - self.settings.gap * self.ub.abs()
+    }
+
+    /// The threshold of the Taylor cuts: they remove parts of boxes where
+    /// `J` is at least this, a little above the pruning threshold so that
+    /// the bound they leave behind stays strictly within the gap target
+    /// after rounding.
+    fn cut_at(&self) -> f64 {
+        self.ub - 0.99 * self.settings.gap * self.ub.abs()
+    }
+}
+
 /// The Taylor model's record: of the boxes it bounded, how many it changed
 /// enough: a child [`significant`]ly, a box refined before its expansion
 /// by pruning it or cutting more than a tenth off an interval. (Where the
@@ -505,11 +521,7 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
         return Expansion::Unexpanded(node);
     }
     let dim = ctx.dim;
-    let threshold = ctx.ub - ctx.settings.gap * ctx.ub.abs();
-    // The Taylor cuts remove parts of boxes where `J` is at least this,
-    // a little above the pruning threshold so that the bound they leave
-    // behind stays strictly within the gap target after rounding.
-    let cut_at = ctx.ub - 0.99 * ctx.settings.gap * ctx.ub.abs();
+    let (threshold, cut_at) = (ctx.threshold(), ctx.cut_at());
     let mut tries = 0u32;
     let mut hits = 0u32;
     if ctx.taylor
@@ -520,18 +532,7 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
         node.refined = true;
         let (lo, rest) = node.data.split_at_mut(dim);
         let (hi, terms) = rest.split_at_mut(dim);
-        let t = taylor_cut(
-            ctx,
-            w,
-            lo,
-            hi,
-            terms,
-            true,
-            cut_at,
-            threshold,
-            ctx.settings.taylor_recut,
-            ctx.settings.taylor_recut_depth,
-        );
+        let t = taylor_cut(ctx, w, lo, hi, terms, true);
         if let Some(TaylorCut {
             lb: t,
             shrunk,
@@ -626,9 +627,8 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
                 shrunk,
                 much,
                 empty,
-            }) = taylor_cut(
-                ctx, w, &mut clo, &mut chi, terms, false, cut_at, threshold, 0, 0.0,
-            ) {
+            }) = taylor_cut(ctx, w, &mut clo, &mut chi, terms, false)
+            {
                 hits += significant(lb, t, threshold, much) as u32;
                 lb = lb.max(t);
                 if shrunk {
@@ -712,29 +712,32 @@ struct TaylorCut {
 }
 
 /// The Taylor bound and cut of the box `[lo, hi]` (first-order terms
-/// `terms`, the floors of the model) at the threshold `cut_at`, the box
-/// contracted to its unclamped plans after every cut and, with
-/// `first_order`, bounded by the first-order bound as cut (which updates
-/// `terms`). While a cut (with its contraction) divides the box's volume
-/// by at least `e^depth` and the bound stays below `threshold`, the box as
-/// cut is bounded and cut again, at most `recut` more times: the model of
-/// the smaller box has a smaller remainder and is centred on what is
-/// left. Each bound holds for the box it was computed on, hence for the
-/// smaller box that results; the largest is kept. `None` where the first
-/// model is not finite.
-#[allow(clippy::too_many_arguments)]
+/// `terms`, the floors of the model) at [`Ctx::cut_at`], the box
+/// contracted to its unclamped plans after every cut. A box refined as
+/// it comes up for expansion (`refine`) also takes the first-order bound
+/// of the box as cut (which updates `terms`); and while a cut (with its
+/// contraction) divides its volume by at least
+/// `e^`[`GlobalSettings::taylor_recut_depth`] and its bound stays below
+/// [`Ctx::threshold`], the box as cut is bounded and cut again, at most
+/// [`GlobalSettings::taylor_recut`] more times: the model of the smaller
+/// box has a smaller remainder and is centred on what is left. Each bound
+/// holds for the box it was computed on, hence for the smaller box that
+/// results; the largest is kept. `None` where the first model is not
+/// finite.
 fn taylor_cut(
     ctx: &Ctx<'_>,
     w: &mut Worker,
     lo: &mut [f64],
     hi: &mut [f64],
     terms: &mut [f64],
-    first_order: bool,
-    cut_at: f64,
-    threshold: f64,
-    recut: usize,
-    depth: f64,
+    refine: bool,
 ) -> Option<TaylorCut> {
+    let (threshold, cut_at) = (ctx.threshold(), ctx.cut_at());
+    let (recut, depth) = if refine {
+        (ctx.settings.taylor_recut, ctx.settings.taylor_recut_depth)
+    } else {
+        (0, 0.0)
+    };
     let mut before: Vec<f64> = if recut > 0 {
         lo.iter().zip(hi.iter()).map(|(l, u)| u - l).collect()
     } else {
@@ -754,7 +757,7 @@ fn taylor_cut(
             r.empty = true;
             break;
         }
-        if first_order {
+        if refine {
             // The first-order bound of the box as cut (its terms at least
             // those of the box before).
             let floor = terms.to_vec();
