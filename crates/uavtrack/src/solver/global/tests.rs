@@ -740,18 +740,10 @@ fn mean_value_search_certifies_with_fewer_boxes() {
         None,
     )
     .expect("solve");
-    assert_eq!(with.status, GlobalStatus::Optimal);
-    assert_eq!(without.status, GlobalStatus::Optimal);
-    assert!(with.lower_bound <= without.objective && without.lower_bound <= with.objective);
+    same_answer_with_fewer_boxes(&with, &without, "paper");
     // The monotonicity test acts, and only with the mean-value bound on.
     assert!(with.stats.nodes_discarded > 0);
     assert_eq!(without.stats.nodes_discarded, 0);
-    assert!(
-        with.stats.nodes_expanded < without.stats.nodes_expanded,
-        "{} vs {}",
-        with.stats.nodes_expanded,
-        without.stats.nodes_expanded
-    );
 }
 
 // --------------------------------------------------------- Taylor bound
