@@ -491,10 +491,13 @@ impl Ctx<'_> {
 }
 
 /// The Taylor model's record: of the boxes it bounded, how many it changed
-/// enough: a child [`significant`]ly, a box refined before its expansion
-/// by pruning it or cutting more than a tenth off an interval. (Where the
+/// enough ([`significant`]): a child when its bound covered a quarter of
+/// the way to the pruning threshold; a box refined before its expansion
+/// when its bound covered three quarters of the way (such a box leaves the
+/// front of the open set for good, and its children inherit the bound);
+/// either when a cut took more than a tenth off an interval. (Where the
 /// open set is a plateau of boxes all within the refinement window, as on
-/// `team` at H = 4 with gap 1e-2, refinements that only raise bounds
+/// `team` at H = 4 with gap 1e-2, refinements that raise bounds by less
 /// would be tried on every box in turn before any is split.) The model
 /// costs five to thirty first-order bounds, and on some problems it rarely
 /// beats them; after a first 512 tries it is used in a batch only while
@@ -541,10 +544,11 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
         }) = t
         {
             if t > node.lb || shrunk {
-                // A refinement counts when it prunes the box or cuts it by
-                // more than a tenth (raising a bound alone can cost a whole
-                // sweep of refinements over a flat open set, see `Taylor`).
-                let hit = much || t >= threshold;
+                // A refinement counts when it prunes the box, raises its
+                // bound three quarters of the way to the threshold or cuts
+                // it by more than a tenth (raising bounds by less can cost a whole sweep of
+                // refinements over a flat open set, see `Taylor`).
+                let hit = significant(node.lb, t, threshold, much, REFINE_SHARE);
                 node.lb = node.lb.max(t);
                 if empty {
                     // No unclamped plan left in the box as cut.
@@ -629,7 +633,7 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
                 empty,
             }) = taylor_cut(ctx, w, &mut clo, &mut chi, terms, false)
             {
-                hits += significant(lb, t, threshold, much) as u32;
+                hits += significant(lb, t, threshold, much, CHILD_SHARE) as u32;
                 lb = lb.max(t);
                 if shrunk {
                     cut = cut.min(cut_at);
@@ -801,12 +805,22 @@ fn contract(settings: &GlobalSettings, bound: &BoxBound, lo: &mut [f64], hi: &mu
     !settings.unclamped_only || bound.contract_unclamped(lo, hi)
 }
 
+/// The share of the way from a new child's bound to the pruning threshold
+/// that its Taylor bound must cover to count for the model's record.
+const CHILD_SHARE: f64 = 0.25;
+
+/// The same share for a box refined before its expansion (BENCHMARKS.md:
+/// without it, the record misses the raises that hold a `paper` H = 6
+/// search; at a half it also counts raises on `team` H = 4 that cost more
+/// than they save).
+const REFINE_SHARE: f64 = 0.75;
+
 /// Whether the Taylor model changed a box enough to count for its record
-/// ([`Taylor`]): its bound `t` covered a quarter of the way from the bound
-/// `lb` to the pruning threshold, or its cut took more than a tenth off
-/// some variable's interval (`much`).
-fn significant(lb: f64, t: f64, threshold: f64, much: bool) -> bool {
-    much || t - lb >= 0.25 * (threshold - lb)
+/// ([`Taylor`]): its bound `t` covered `share` of the way from the bound
+/// `lb` to the pruning threshold (which a pruned box does), or its cut
+/// took more than a tenth off some variable's interval (`much`).
+fn significant(lb: f64, t: f64, threshold: f64, much: bool, share: f64) -> bool {
+    much || t >= threshold || t - lb >= share * (threshold - lb)
 }
 
 /// Counts the bound `lb` of a box (or of a part cut away) that leaves the
