@@ -26,10 +26,10 @@ pub fn hard_horizons(cfg: &ReproduceConfig) -> Vec<usize> {
     }
 }
 
-/// The largest horizon the global solver certifies to 1e-4 within a
-/// minute on both presets (BENCHMARKS.md: `paper` H = 5 in 1.5–2.5 s,
-/// `paper-hard` H = 5 in 1.3–2 s; `paper` H = 6 reaches 5.8e-3); rows up
-/// to it get the longer time limit
+/// The largest horizon the global solver certifies to 1e-4 in about a
+/// second on both presets (BENCHMARKS.md: `paper` and `paper-hard` H = 5
+/// in 0.5–0.8 s on two threads; H = 6 takes 43–60 s, more than a report
+/// row should); rows up to it get the longer time limit
 /// ([`ReproduceConfig::global_hard_time_limit`]) on `paper` too.
 pub const CERTIFIED_HORIZON: usize = 5;
 

@@ -457,6 +457,12 @@ enum Expansion {
     },
 }
 
+/// The bound a box must reach to be within the relative gap `gap` of the
+/// incumbent `ub`.
+fn pruning_threshold(ub: f64, gap: f64) -> f64 {
+    ub - gap * ub.abs()
+}
+
 /// Shared, read-only context of an expansion.
 struct Ctx<'a> {
     dim: usize,
@@ -478,7 +484,7 @@ impl Ctx<'_> {
     /// The pruning threshold: a box whose bound reaches it is within the
     /// gap target of the incumbent.
     fn threshold(&self) -> f64 {
-        self.ub - self.settings.gap * self.ub.abs()
+        pruning_threshold(self.ub, self.settings.gap)
     }
 
     /// The threshold of the Taylor cuts: they remove parts of boxes where
@@ -491,13 +497,10 @@ impl Ctx<'_> {
 }
 
 /// The Taylor model's record: of the boxes it bounded, how many it changed
-/// enough ([`significant`]): a child when its bound covered a quarter of
-/// the way to the pruning threshold; a box refined before its expansion
-/// when its bound covered three quarters of the way (such a box leaves the
-/// front of the open set for good, and its children inherit the bound);
-/// either when a cut took more than a tenth off an interval. (Where the
+/// enough: a child [`significant`]ly, a box refined before its expansion
+/// by pruning it or cutting more than a tenth off an interval. (Where the
 /// open set is a plateau of boxes all within the refinement window, as on
-/// `team` at H = 4 with gap 1e-2, refinements that raise bounds by less
+/// `team` at H = 4 with gap 1e-2, refinements that only raise bounds
 /// would be tried on every box in turn before any is split.) The model
 /// costs five to thirty first-order bounds, and on some problems it rarely
 /// beats them; after a first 512 tries it is used in a batch only while
@@ -544,11 +547,10 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
         }) = t
         {
             if t > node.lb || shrunk {
-                // A refinement counts when it prunes the box, raises its
-                // bound three quarters of the way to the threshold or cuts
-                // it by more than a tenth (raising bounds by less can cost a whole sweep of
-                // refinements over a flat open set, see `Taylor`).
-                let hit = significant(node.lb, t, threshold, much, REFINE_SHARE);
+                // A refinement counts when it prunes the box or cuts it by
+                // more than a tenth (raising a bound alone can cost a whole
+                // sweep of refinements over a flat open set, see `Taylor`).
+                let hit = much || t >= threshold;
                 node.lb = node.lb.max(t);
                 if empty {
                     // No unclamped plan left in the box as cut.
@@ -633,7 +635,7 @@ fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
                 empty,
             }) = taylor_cut(ctx, w, &mut clo, &mut chi, terms, false)
             {
-                hits += significant(lb, t, threshold, much, CHILD_SHARE) as u32;
+                hits += significant(lb, t, threshold, much) as u32;
                 lb = lb.max(t);
                 if shrunk {
                     cut = cut.min(cut_at);
@@ -805,22 +807,12 @@ fn contract(settings: &GlobalSettings, bound: &BoxBound, lo: &mut [f64], hi: &mu
     !settings.unclamped_only || bound.contract_unclamped(lo, hi)
 }
 
-/// The share of the way from a new child's bound to the pruning threshold
-/// that its Taylor bound must cover to count for the model's record.
-const CHILD_SHARE: f64 = 0.25;
-
-/// The same share for a box refined before its expansion (BENCHMARKS.md:
-/// without it, the record misses the raises that hold a `paper` H = 6
-/// search; at a half it also counts raises on `team` H = 4 that cost more
-/// than they save).
-const REFINE_SHARE: f64 = 0.75;
-
 /// Whether the Taylor model changed a box enough to count for its record
-/// ([`Taylor`]): its bound `t` covered `share` of the way from the bound
-/// `lb` to the pruning threshold (which a pruned box does), or its cut
-/// took more than a tenth off some variable's interval (`much`).
-fn significant(lb: f64, t: f64, threshold: f64, much: bool, share: f64) -> bool {
-    much || t >= threshold || t - lb >= share * (threshold - lb)
+/// ([`Taylor`]): its bound `t` covered a quarter of the way from the bound
+/// `lb` to the pruning threshold, or its cut took more than a tenth off
+/// some variable's interval (`much`).
+fn significant(lb: f64, t: f64, threshold: f64, much: bool) -> bool {
+    much || t - lb >= 0.25 * (threshold - lb)
 }
 
 /// Counts the bound `lb` of a box (or of a part cut away) that leaves the
@@ -1216,7 +1208,7 @@ pub fn solve(
             break GlobalStatus::NodeLimit;
         }
         // The batch: the best boxes not yet within the gap target.
-        let threshold = ub - gap * ub.abs();
+        let threshold = pruning_threshold(ub, gap);
         let mut batch = Vec::with_capacity(settings.batch);
         while batch.len() < settings.batch {
             match heap.peek() {
@@ -1296,7 +1288,7 @@ pub fn solve(
                     taylor.tries += 1;
                     taylor.hits += hit as u64;
                     close(&mut closed_lb, cut, ub);
-                    if n.lb >= ub - gap * ub.abs() {
+                    if n.lb >= pruning_threshold(ub, gap) {
                         stats.nodes_pruned += 1;
                         close(&mut closed_lb, n.lb, ub);
                     } else {
@@ -1326,7 +1318,7 @@ pub fn solve(
                             best_time = t0.elapsed();
                         }
                     }
-                    let threshold = ub - gap * ub.abs();
+                    let threshold = pruning_threshold(ub, gap);
                     for (lb, data, hint) in children {
                         stats.nodes_created += 1;
                         if lb >= threshold {

@@ -1248,17 +1248,3 @@ fn log_shrink_measures_the_cut() {
         f64::INFINITY
     );
 }
-
-#[test]
-fn taylor_record_counts_raises_by_their_share_of_the_way() {
-    // Bound 100, threshold 110: a refinement counts from 107.5 on, a child
-    // from 102.5 on; a prune or a deep cut always counts.
-    let sig = super::significant;
-    assert!(sig(100.0, 107.5, 110.0, false, super::REFINE_SHARE));
-    assert!(!sig(100.0, 107.0, 110.0, false, super::REFINE_SHARE));
-    assert!(sig(100.0, 102.5, 110.0, false, super::CHILD_SHARE));
-    assert!(!sig(100.0, 102.0, 110.0, false, super::CHILD_SHARE));
-    assert!(sig(100.0, 110.0, 110.0, false, f64::INFINITY));
-    assert!(sig(100.0, 100.0, 110.0, true, super::REFINE_SHARE));
-    assert!(!sig(100.0, f64::NAN, 110.0, false, super::CHILD_SHARE));
-}
