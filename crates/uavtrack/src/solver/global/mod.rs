@@ -492,7 +492,7 @@ impl Ctx<'_> {
     /// the bound they leave behind stays strictly within the gap target
     /// after rounding.
     fn cut_at(&self) -> f64 {
-        self.ub - 0.99 * self.settings.gap * self.ub.abs()
+        pruning_threshold(self.ub, 0.99 * self.settings.gap)
     }
 }
 
