@@ -5,9 +5,16 @@
 //!
 //! The objective is evaluated once over the box in the models' arithmetic:
 //! every control `x_i ∈ [ℓ_i, υ_i]` is the model `m_i + r_i ε_i`, and the
-//! kinematics (spec §1), the sensor's `R` (spec §2), the fusion of several
-//! UAVs and the Kalman steps of every target (spec §3) follow the
-//! objective's own formulas operation by operation. Of degree 1, the
+//! kinematics (spec §1), the sensor's `R` (spec §2) and the Kalman steps of
+//! every target (spec §3) follow the objective's own formulas operation by
+//! operation, except that the measurements of several UAVs are fused by
+//! one update per UAV, each with its own `R` (algebraically the fused
+//! update, the noises being independent). The fused form needs the
+//! inverses of every `R_j` and of their sum, three divisions by strongly
+//! varying determinants whose remainders went into the lowered `R`;
+//! measured on `team` at H = 6 (BENCHMARKS.md), the sequential form
+//! brings the bound of a box of ±3 % of the ranges around the best plan
+//! from 2.3e-3 to 6.4e-4 of `J` below it. Of degree 1, the
 //! result encloses `J(ε) ∈ c + Σ a_i ε_i + [−e, e]` for every plan of the
 //! box, so
 //!
@@ -45,7 +52,8 @@
 //! definite), so every `R` and every posterior is replaced by a model
 //! below it in Loewner order that has no remainder (its diagonal lowered by
 //! the remainders of its row), and each step's result stays a lower
-//! bound. Positive definiteness of `S` is checked over the whole box.
+//! bound (so is the posterior between two UAVs' updates of a step).
+//! Positive definiteness of `S` is checked over the whole box.
 //!
 //! **Floors.** Each term `c(P_k)` of a target is bounded by the model or by
 //! the first-order bound of the same term (the box's `terms`), whichever
@@ -604,24 +612,29 @@ impl TaylorBound {
     ) -> bool {
         let h = self.h;
         predict(p, self.dt, t2, q);
-        let mut r = if self.uavs.len() == 1 {
-            noise(&self.uavs[0], &pos[k], target)
-        } else {
-            let mut w = [T::constant(0.0); 3];
-            for (j, u) in self.uavs.iter().enumerate() {
-                let wj = inverse2(&noise(u, &pos[j * h + k], target));
-                for (a, b) in w.iter_mut().zip(&wj) {
-                    a.add_assign(b);
+        // One update per UAV (independent noises: the same posterior as
+        // the fused update of spec §3). Each takes the UAV's own `R`;
+        // between two, the posterior is lowered like the prior of the
+        // next step (the update is monotone in its prior).
+        for (j, u) in self.uavs.iter().enumerate() {
+            if j > 0 {
+                if self.drop_remainders {
+                    p.iter_mut().for_each(T::clear_remainder);
+                } else {
+                    lower::<T, 4, 10>(p);
                 }
             }
-            inverse2(&w)
-        };
-        if self.drop_remainders {
-            r.iter_mut().for_each(T::clear_remainder);
-        } else {
-            lower::<T, 2, 3>(&mut r);
+            let mut r = noise(u, &pos[j * h + k], target);
+            if self.drop_remainders {
+                r.iter_mut().for_each(T::clear_remainder);
+            } else {
+                lower::<T, 2, 3>(&mut r);
+            }
+            if !(update(p, &r) && p.iter().all(T::is_finite)) {
+                return false;
+            }
         }
-        update(p, &r) && p.iter().all(T::is_finite)
+        true
     }
 }
 
@@ -734,12 +747,6 @@ fn lower<T: Model, const D: usize, const M: usize>(m: &mut [T; M]) {
     for x in m.iter_mut() {
         x.clear_remainder();
     }
-}
-
-/// The inverse of a packed symmetric 2×2 by the adjugate.
-fn inverse2<T: Model>(w: &[T; 3]) -> [T; 3] {
-    let inv = w[0].mul(&w[2]).sub(&w[1].sqr()).recip();
-    [w[2].mul(&inv), w[1].mul(&inv).neg(), w[0].mul(&inv)]
 }
 
 /// The sensor's `R` (spec §2, packed) of UAV `u` at ground position `pos`
