@@ -1248,3 +1248,63 @@ fn log_shrink_measures_the_cut() {
         f64::INFINITY
     );
 }
+
+/// `team` with a third UAV: the Taylor model's updates run once per UAV,
+/// with the posterior lowered between them.
+fn three_uavs(h: usize) -> Problem {
+    let text = format!(
+        "{}\n[[uav]]\nx = 100.0\ny = -50.0\nspeed = 11.0\nheading_deg = 90.0\naltitude = 55.0\n\
+         speed_min = 5.0\nspeed_max = 16.0\naccel_max = 4.0\nbank_max_deg = 10.0\n",
+        include_str!("../../scenario/presets/team.toml")
+    );
+    Scenario::from_toml_str(&text)
+        .expect("scenario")
+        .with_horizon(h)
+        .expect("horizon")
+        .problem
+}
+
+/// With three UAVs the Taylor bound (both degrees, with and without the
+/// clamp reduction's model) is at most `J` at every sampled plan of random
+/// boxes, and on a box that is a single plan it is `J` itself to 1e-9: the
+/// per-UAV updates fuse every measurement once. (Whether the sampled
+/// check can fail is shown on `paper`, where `J` curves down:
+/// `taylor_bound_without_remainders_is_detected`.)
+#[test]
+fn taylor_bound_with_three_uavs_is_sound_and_exact_at_a_point() {
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    for case in 0..60 {
+        let p = three_uavs(2 + case % 4);
+        assert_eq!(p.uavs.len(), 3);
+        let mut obj = NboObjective::new(&p);
+        let degree = 1 + case % 2;
+        let unclamped = case % 3 == 0;
+        let tb = TaylorBound::new(&p)
+            .with_degree(degree)
+            .with_unclamped(unclamped);
+        let (lo, hi) = random_box(&p, &mut rng, 0.25);
+        if let Some(lb) = tb.bound(&lo, &hi, None) {
+            for s in 0..40 {
+                let mut x = sample_in(&lo, &hi, &mut rng, s % 4 == 0);
+                if unclamped {
+                    // The unclamped model holds for the unclamped plans.
+                    let mut y = x.clone();
+                    if !BoxBound::new(&p).contract_unclamped(&mut x, &mut y) {
+                        continue;
+                    }
+                }
+                let j = obj.value(&x, Parametrization::Controls);
+                assert!(lb <= j, "case {case}: bound {lb} > J {j}");
+            }
+        }
+        // A single plan.
+        let x = sample_in(&lo, &hi, &mut rng, false);
+        let j = obj.value(&x, Parametrization::Controls);
+        if let Some(lb) = TaylorBound::new(&p).with_degree(degree).bound(&x, &x, None) {
+            assert!(
+                lb <= j && lb >= j - 1e-9 * j,
+                "case {case}: point bound {lb}, J {j}"
+            );
+        }
+    }
+}
