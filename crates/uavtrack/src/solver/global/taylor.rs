@@ -549,11 +549,7 @@ impl TaylorBound {
                     })
                     .flatten();
                 if alive {
-                    if self.drop_remainders {
-                        p.iter_mut().for_each(T::clear_remainder);
-                    } else {
-                        lower::<T, 4, 10>(&mut p);
-                    }
+                    self.settle::<T, 4, 10>(&mut p);
                 }
                 match cost {
                     // The model, unless the first-order bound of this term
@@ -618,23 +614,25 @@ impl TaylorBound {
         // next step (the update is monotone in its prior).
         for (j, u) in self.uavs.iter().enumerate() {
             if j > 0 {
-                if self.drop_remainders {
-                    p.iter_mut().for_each(T::clear_remainder);
-                } else {
-                    lower::<T, 4, 10>(p);
-                }
+                self.settle::<T, 4, 10>(p);
             }
             let mut r = noise(u, &pos[j * h + k], target);
-            if self.drop_remainders {
-                r.iter_mut().for_each(T::clear_remainder);
-            } else {
-                lower::<T, 2, 3>(&mut r);
-            }
+            self.settle::<T, 2, 3>(&mut r);
             if !(update(p, &r) && p.iter().all(T::is_finite)) {
                 return false;
             }
         }
         true
+    }
+
+    /// The Loewner lowering of the matrix model `m` ([`lower`]), or, with
+    /// the tests' fault, its remainders dropped.
+    fn settle<T: Model, const D: usize, const M: usize>(&self, m: &mut [T; M]) {
+        if self.drop_remainders {
+            m.iter_mut().for_each(T::clear_remainder);
+        } else {
+            lower::<T, D, M>(m);
+        }
     }
 }
 

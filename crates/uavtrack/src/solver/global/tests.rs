@@ -1284,17 +1284,16 @@ fn taylor_bound_with_three_uavs_is_sound_and_exact_at_a_point() {
             .with_unclamped(unclamped);
         let (lo, hi) = random_box(&p, &mut rng, 0.25);
         if let Some(lb) = tb.bound(&lo, &hi, None) {
-            for s in 0..40 {
-                let mut x = sample_in(&lo, &hi, &mut rng, s % 4 == 0);
-                if unclamped {
-                    // The unclamped model holds for the unclamped plans.
-                    let mut y = x.clone();
-                    if !BoxBound::new(&p).contract_unclamped(&mut x, &mut y) {
-                        continue;
-                    }
+            if unclamped {
+                // The unclamped model holds for the unclamped plans.
+                let below = unclamped_below(&p, &lo, &hi, lb, &mut rng, 40);
+                assert!(below.is_none(), "case {case}: bound {lb} > J {below:?}");
+            } else {
+                for s in 0..40 {
+                    let x = sample_in(&lo, &hi, &mut rng, s % 4 == 0);
+                    let j = obj.value(&x, Parametrization::Controls);
+                    assert!(lb <= j, "case {case}: bound {lb} > J {j}");
                 }
-                let j = obj.value(&x, Parametrization::Controls);
-                assert!(lb <= j, "case {case}: bound {lb} > J {j}");
             }
         }
         // A single plan.
