@@ -1,7 +1,8 @@
 //! A certified global optimum of the continuous problem: spatial
 //! branch-and-bound over the controls (`--solver global`).
 //!
-//! The problem is `min J(u)` over the box of controls (spec §3). The search
+//! The problem is `min J(u)` over the box of controls (spec §3), or over a
+//! sub-box of it ([`solve_in_box`]: controls fixed or restricted). The search
 //! keeps a set of open boxes that together cover every plan not yet
 //! excluded; each box carries a lower bound of `J` over it, valid in
 //! floating point ([`bound`]): reachable discs of positions from interval
@@ -986,6 +987,67 @@ fn check_problem(problem: &Problem) -> Result<(), InputError> {
 /// UAVs) added to its accelerations, then a local solve from the beam's
 /// best leaf. Returns the better of the two `(J, x)`, or `None` without a
 /// `[discrete]` section.
+/// `(j, x)` when the plan `x` lies in `[lo, hi]`, else the plan clamped
+/// into it with its own `J`.
+fn into_box(obj: &mut NboObjective, lo: &[f64], hi: &[f64], j: f64, x: &[f64]) -> (f64, Vec<f64>) {
+    let inside = x
+        .iter()
+        .zip(lo.iter().zip(hi))
+        .all(|(v, (l, u))| l <= v && v <= u);
+    if inside {
+        return (j, x.to_vec());
+    }
+    let xc: Vec<f64> = x
+        .iter()
+        .zip(lo.iter().zip(hi))
+        .map(|(v, (l, u))| if v.is_finite() { v.clamp(*l, *u) } else { *l })
+        .collect();
+    (obj.value(&xc, Parametrization::Controls), xc)
+}
+
+/// Checks the sub-box `[lo, hi]` of [`solve_in_box`].
+fn check_box(problem: &Problem, lo: &[f64], hi: &[f64]) -> Result<()> {
+    let dim = problem.dim();
+    for (key, v) in [("box.lo", lo), ("box.hi", hi)] {
+        if v.len() != dim {
+            return Err(InputError::new(
+                key,
+                format!("expected {dim} values (2 H per UAV), got {}", v.len()),
+            )
+            .into());
+        }
+    }
+    let (clo, chi) = problem.control_bounds();
+    for i in 0..dim {
+        let (l, u) = (lo[i], hi[i]);
+        if !(l.is_finite() && u.is_finite()) {
+            return Err(InputError::new(
+                "box",
+                format!("control {i}: bounds must be finite, got [{l}, {u}]"),
+            )
+            .into());
+        }
+        if l > u {
+            return Err(InputError::new(
+                "box",
+                format!("control {i}: lower bound {l} above upper bound {u}"),
+            )
+            .into());
+        }
+        if l < clo[i] || u > chi[i] {
+            return Err(InputError::new(
+                "box",
+                format!(
+                    "control {i}: [{l}, {u}] leaves the control box [{}, {}]",
+                    clo[i], chi[i]
+                ),
+            )
+            .into());
+        }
+    }
+    Ok(())
+}
+
 fn discrete_incumbent(
     problem: &Problem,
     settings: &GlobalSettings,
@@ -1039,8 +1101,35 @@ pub fn solve(
     incumbent: Option<&[f64]>,
     deadline: Option<Instant>,
 ) -> Result<GlobalResult> {
+    check_problem(problem)?;
+    let (lo, hi) = problem.control_bounds();
+    solve_in_box(problem, settings, &lo, &hi, incumbent, deadline)
+}
+
+/// Solves `problem` over the plans whose flat controls lie in `[lo, hi]`,
+/// a sub-box of the control box ([`Problem::control_bounds`]): some
+/// controls fixed (`lo_i = hi_i`) or restricted. The result is a
+/// certificate for that sub-box: its `lower_bound` holds for every plan
+/// in it, and its `x` lies in it (the incumbents of the root multi-start,
+/// the discrete tree and the local solves are clamped into it).
+///
+/// The clamp reduction ([`GlobalSettings::unclamped_only`]) replaces a
+/// plan by one with a smaller acceleration where the speed meets its
+/// limit, which stays in the sub-box only when every acceleration
+/// interval holds 0; otherwise it is not applied. Errors, besides those of
+/// [`solve`], when `lo`, `hi` have the wrong length, are not finite, or
+/// leave the control box, or when `lo_i > hi_i`.
+pub fn solve_in_box(
+    problem: &Problem,
+    settings: &GlobalSettings,
+    lo: &[f64],
+    hi: &[f64],
+    incumbent: Option<&[f64]>,
+    deadline: Option<Instant>,
+) -> Result<GlobalResult> {
     settings.validate()?;
     check_problem(problem)?;
+    check_box(problem, lo, hi)?;
     let t0 = Instant::now();
     let deadline = match (deadline, settings.time_limit.map(|d| t0 + d)) {
         (Some(a), Some(b)) => Some(a.min(b)),
@@ -1048,7 +1137,18 @@ pub fn solve(
     };
     let dim = problem.dim();
     let (h, dt, g) = (problem.horizon, problem.dt, problem.gravity);
-    let (blo, bhi) = problem.control_bounds();
+    let (blo, bhi) = (lo.to_vec(), hi.to_vec());
+    let reducible = (0..dim).step_by(2).all(|i| blo[i] <= 0.0 && bhi[i] >= 0.0);
+    let own;
+    let settings = if settings.unclamped_only && !reducible {
+        own = GlobalSettings {
+            unclamped_only: false,
+            ..settings.clone()
+        };
+        &own
+    } else {
+        settings
+    };
     let mut stats = GlobalStats {
         root_objective: f64::NAN,
         ..Default::default()
@@ -1081,13 +1181,23 @@ pub fn solve(
         let xc: Vec<f64> = x
             .iter()
             .zip(blo.iter().zip(&bhi))
-            .map(|(v, (l, u))| if v.is_finite() { v.clamp(*l, *u) } else { 0.0 })
+            .map(|(v, (l, u))| {
+                if v.is_finite() {
+                    v.clamp(*l, *u)
+                } else {
+                    0.0f64.clamp(*l, *u)
+                }
+            })
             .collect();
         let j = obj.value(&xc, Parametrization::Controls);
         offer(j, &xc, &mut ub, &mut xbest);
         warm = Some(xc);
     }
-    let zero = vec![0.0; dim];
+    let zero: Vec<f64> = blo
+        .iter()
+        .zip(&bhi)
+        .map(|(l, u)| 0.0f64.clamp(*l, *u))
+        .collect();
     let j0 = obj.value(&zero, Parametrization::Controls);
     offer(j0, &zero, &mut ub, &mut xbest);
     if settings.root_starts > 0 {
@@ -1106,11 +1216,13 @@ pub fn solve(
         stats.local_solves += res.starts_run as u64;
         let best = res.best_result();
         stats.root_objective = best.objective;
-        offer(best.objective, &best.x, &mut ub, &mut xbest);
+        let (j, x) = into_box(&mut obj, &blo, &bhi, best.objective, &best.x);
+        offer(j, &x, &mut ub, &mut xbest);
     }
     if settings.discrete_beam > 0 {
         if let Some((j, x)) = discrete_incumbent(problem, settings, deadline)? {
             stats.local_solves += 1;
+            let (j, x) = into_box(&mut obj, &blo, &bhi, j, &x);
             offer(j, &x, &mut ub, &mut xbest);
         }
     }
@@ -1124,7 +1236,8 @@ pub fn solve(
     let mut data = vec![0.0; len].into_boxed_slice();
     let (mut rlo, mut rhi) = (blo.clone(), bhi.clone());
     // The all-zero plan is unclamped (the initial speeds are within their
-    // limits): the contracted root is never empty.
+    // limits) and, with the clamp reduction, in the box (every
+    // acceleration interval holds 0): the contracted root is never empty.
     contract(settings, &worker0.bound, &mut rlo, &mut rhi);
     data[..dim].copy_from_slice(&rlo);
     data[dim..2 * dim].copy_from_slice(&rhi);
@@ -1314,6 +1427,7 @@ pub fn solve(
                     stats.nodes_discarded += discarded;
                     stats.local_solves += local as u64;
                     for (j, x) in candidates {
+                        let (j, x) = into_box(&mut obj, &blo, &bhi, j, &x);
                         if offer(j, &x, &mut ub, &mut xbest) {
                             best_time = t0.elapsed();
                         }

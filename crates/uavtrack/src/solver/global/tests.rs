@@ -201,11 +201,19 @@ fn point_box_bound_is_tight() {
 /// `J` at every point of a grid over the controls of the first `H − 1`
 /// steps (the last step's controls do not change `J`).
 fn grid_min(p: &Problem, per_axis: usize) -> f64 {
-    let h = p.horizon;
     let (lo, hi) = p.control_bounds();
-    let vars: Vec<usize> = (0..p.dim()).filter(|i| (i / 2) % h + 1 < h).collect();
+    grid_min_in(p, &lo, &hi, per_axis)
+}
+
+/// [`grid_min`] over the sub-box `[lo, hi]` (a fixed control, `lo = hi`,
+/// takes its one value).
+fn grid_min_in(p: &Problem, lo: &[f64], hi: &[f64], per_axis: usize) -> f64 {
+    let h = p.horizon;
+    let vars: Vec<usize> = (0..p.dim())
+        .filter(|&i| (i / 2) % h + 1 < h && hi[i] > lo[i])
+        .collect();
     let mut obj = NboObjective::new(p);
-    let mut x = vec![0.0; p.dim()];
+    let mut x: Vec<f64> = lo.to_vec();
     let mut idx = vec![0usize; vars.len()];
     let mut best = f64::INFINITY;
     loop {
@@ -484,6 +492,118 @@ fn warm_start_is_used_and_checked() {
     assert!(r.objective <= ms.best_result().objective);
     let err = solve(&p, &settings, Some(&x[1..]), None).unwrap_err();
     assert!(err.to_string().contains("incumbent"), "{err}");
+}
+
+/// Sub-boxes of the control box: the banks fixed at their upper limit
+/// (every acceleration interval holds 0, so the clamp reduction applies)
+/// and random ones whose acceleration intervals may exclude 0 (it does
+/// not). The certificate holds for the sub-box: against a grid over it,
+/// with the incumbent inside it.
+#[test]
+fn sub_box_brute_force_grids() {
+    let mut rng = ChaCha8Rng::seed_from_u64(17);
+    for (name, h, n) in [
+        ("paper", 2, 201),
+        ("paper", 3, 25),
+        ("paper-hard", 3, 25),
+        ("team", 2, 15),
+    ] {
+        let p = preset(name, h);
+        let (clo, chi) = p.control_bounds();
+        let mut boxes = Vec::new();
+        let (mut lo, hi) = (clo.clone(), chi.clone());
+        for i in (1..p.dim()).step_by(2) {
+            lo[i] = hi[i];
+        }
+        boxes.push((lo, hi));
+        // Full speed after the first step, and a second acceleration that
+        // keeps it there: only clamped plans, whose unclamped equivalents
+        // leave the box.
+        let (mut lo, hi) = (clo.clone(), chi.clone());
+        for u in 0..p.uavs.len() {
+            let (a0, a1) = (2 * h * u, 2 * h * u + 2);
+            lo[a0] = hi[a0];
+            lo[a1] = 0.4 * hi[a1];
+        }
+        boxes.push((lo, hi));
+        for _ in 0..3 {
+            boxes.push(random_box(&p, &mut rng, 0.6));
+        }
+        for (lo, hi) in boxes {
+            let gmin = grid_min_in(&p, &lo, &hi, n);
+            let gap = 1e-6;
+            let r = solve_in_box(&p, &tight(gap), &lo, &hi, None, None).expect("solve");
+            // Where an acceleration interval excludes 0, a clamped plan's
+            // unclamped equivalent may leave the box: the clamp reduction
+            // (the only source of discarded boxes without the mean-value
+            // test) must be off.
+            if !(0..p.dim())
+                .step_by(2)
+                .all(|i| lo[i] <= 0.0 && hi[i] >= 0.0)
+            {
+                assert_eq!(
+                    r.stats.nodes_discarded, 0,
+                    "{name} H={h}: clamp reduction in {lo:?} {hi:?}"
+                );
+            }
+            assert_eq!(r.status, GlobalStatus::Optimal, "{name} H={h}");
+            assert!(
+                r.lower_bound <= gmin,
+                "{name} H={h} {lo:?} {hi:?}: bound {} > grid min {gmin}",
+                r.lower_bound
+            );
+            assert!(
+                r.objective <= gmin * (1.0 + 2.0 * gap) + 1e-9,
+                "{name} H={h}: incumbent {} above grid min {gmin}",
+                r.objective
+            );
+            for (i, v) in r.x.iter().enumerate() {
+                assert!(
+                    lo[i] <= *v && *v <= hi[i],
+                    "{name} H={h}: control {i} = {v} outside the box"
+                );
+            }
+            let mut obj = NboObjective::new(&p);
+            assert_eq!(r.objective, obj.value(&r.x, Parametrization::Controls));
+        }
+    }
+}
+
+#[test]
+fn solve_in_the_whole_control_box_is_solve() {
+    let p = preset("paper", 4);
+    let (lo, hi) = p.control_bounds();
+    let a = solve(&p, &tight(1e-5), None, None).expect("solve");
+    let b = solve_in_box(&p, &tight(1e-5), &lo, &hi, None, None).expect("solve");
+    assert_eq!(a.x, b.x);
+    assert_eq!(a.lower_bound, b.lower_bound);
+    assert_eq!(a.stats.nodes_expanded, b.stats.nodes_expanded);
+}
+
+#[test]
+fn bad_sub_box_is_an_input_error() {
+    let p = preset("paper", 3);
+    let (lo, hi) = p.control_bounds();
+    let mut cases: Vec<(Vec<f64>, Vec<f64>, &str)> = vec![
+        (lo[1..].to_vec(), hi.clone(), "expected 6 values"),
+        (lo.clone(), hi[1..].to_vec(), "expected 6 values"),
+    ];
+    let mut l = lo.clone();
+    l[2] = 1.0;
+    let mut u = hi.clone();
+    u[2] = 0.5;
+    cases.push((l, u, "lower bound 1 above upper bound 0.5"));
+    let mut u = hi.clone();
+    u[0] = 2.0 * hi[0];
+    cases.push((lo.clone(), u, "leaves the control box"));
+    let mut l = lo.clone();
+    l[3] = f64::NAN;
+    cases.push((l, hi.clone(), "must be finite"));
+    for (l, u, msg) in cases {
+        let e = solve_in_box(&p, &tight(1e-4), &l, &u, None, None).expect_err(msg);
+        let text = e.to_string();
+        assert!(text.contains("box") && text.contains(msg), "{text}");
+    }
 }
 
 #[test]
