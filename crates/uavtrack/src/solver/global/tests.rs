@@ -244,6 +244,31 @@ fn tight(gap: f64) -> GlobalSettings {
     }
 }
 
+/// The search certified the gap target, its bound is at most the grid's
+/// minimum `gmin`, and its incumbent, whose `J` it reports exactly, is
+/// within the gap of it. The grid's minimum is at least the true minimum,
+/// so these checks are conclusive whatever the grid.
+fn assert_certified_below_grid(p: &Problem, r: &GlobalResult, gmin: f64, gap: f64, label: &str) {
+    assert_eq!(r.status, GlobalStatus::Optimal, "{label}");
+    assert!(
+        r.lower_bound <= gmin,
+        "{label}: bound {} > grid min {gmin}",
+        r.lower_bound
+    );
+    assert!(
+        r.objective <= gmin * (1.0 + 2.0 * gap) + 1e-9,
+        "{label}: incumbent {} above grid min {gmin}",
+        r.objective
+    );
+    assert!(r.gap <= gap, "{label}: gap {}", r.gap);
+    let mut obj = NboObjective::new(p);
+    assert_eq!(
+        r.objective,
+        obj.value(&r.x, Parametrization::Controls),
+        "{label}"
+    );
+}
+
 #[test]
 fn brute_force_grids_h1_to_h3() {
     for (name, h, n) in [
@@ -277,22 +302,7 @@ fn brute_force_grids_h1_to_h3() {
                 ..tight(gap)
             };
             let r = solve(&p, &settings, None, None).expect("solve");
-            assert_eq!(r.status, GlobalStatus::Optimal, "{name} H={h}");
-            assert!(
-                r.lower_bound <= gmin,
-                "{name} H={h}: bound {} > grid min {gmin}",
-                r.lower_bound
-            );
-            // The grid's minimum is at least the true minimum, so this check is
-            // conclusive whatever the grid.
-            assert!(
-                r.objective <= gmin * (1.0 + 2.0 * gap) + 1e-9,
-                "{name} H={h}: incumbent {} above grid min {gmin}",
-                r.objective
-            );
-            assert!(r.gap <= gap);
-            let mut obj = NboObjective::new(&p);
-            assert_eq!(r.objective, obj.value(&r.x, Parametrization::Controls));
+            assert_certified_below_grid(&p, &r, gmin, gap, &format!("{name} H={h}"));
         }
     }
 }
@@ -546,25 +556,13 @@ fn sub_box_brute_force_grids() {
                     "{name} H={h}: clamp reduction in {lo:?} {hi:?}"
                 );
             }
-            assert_eq!(r.status, GlobalStatus::Optimal, "{name} H={h}");
-            assert!(
-                r.lower_bound <= gmin,
-                "{name} H={h} {lo:?} {hi:?}: bound {} > grid min {gmin}",
-                r.lower_bound
-            );
-            assert!(
-                r.objective <= gmin * (1.0 + 2.0 * gap) + 1e-9,
-                "{name} H={h}: incumbent {} above grid min {gmin}",
-                r.objective
-            );
+            assert_certified_below_grid(&p, &r, gmin, gap, &format!("{name} H={h} {lo:?} {hi:?}"));
             for (i, v) in r.x.iter().enumerate() {
                 assert!(
                     lo[i] <= *v && *v <= hi[i],
                     "{name} H={h}: control {i} = {v} outside the box"
                 );
             }
-            let mut obj = NboObjective::new(&p);
-            assert_eq!(r.objective, obj.value(&r.x, Parametrization::Controls));
         }
     }
 }
