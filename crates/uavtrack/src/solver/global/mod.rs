@@ -981,14 +981,20 @@ fn check_problem(problem: &Problem) -> Result<(), InputError> {
     Ok(())
 }
 
-/// The discrete tree as a source of an incumbent: a beam of width
-/// [`GlobalSettings::discrete_beam`] over the scenario's `[discrete]` levels
-/// with the speed levels `{−a_max, 0, a_max}` (the smallest `a_max` of the
-/// UAVs) added to its accelerations, then a local solve from the beam's
-/// best leaf. Returns the better of the two `(J, x)`, or `None` without a
-/// `[discrete]` section.
+/// The plan `x` clamped into `[lo, hi]`; a non-finite value becomes 0
+/// clamped into its interval.
+fn clamp_into(x: &[f64], lo: &[f64], hi: &[f64]) -> Vec<f64> {
+    x.iter()
+        .zip(lo.iter().zip(hi))
+        .map(|(v, (l, u))| {
+            let v = if v.is_finite() { *v } else { 0.0 };
+            v.clamp(*l, *u)
+        })
+        .collect()
+}
+
 /// `(j, x)` when the plan `x` lies in `[lo, hi]`, else the plan clamped
-/// into it with its own `J`.
+/// into it ([`clamp_into`]) with its own `J`.
 fn into_box(obj: &mut NboObjective, lo: &[f64], hi: &[f64], j: f64, x: &[f64]) -> (f64, Vec<f64>) {
     let inside = x
         .iter()
@@ -997,11 +1003,7 @@ fn into_box(obj: &mut NboObjective, lo: &[f64], hi: &[f64], j: f64, x: &[f64]) -
     if inside {
         return (j, x.to_vec());
     }
-    let xc: Vec<f64> = x
-        .iter()
-        .zip(lo.iter().zip(hi))
-        .map(|(v, (l, u))| if v.is_finite() { v.clamp(*l, *u) } else { *l })
-        .collect();
+    let xc = clamp_into(x, lo, hi);
     (obj.value(&xc, Parametrization::Controls), xc)
 }
 
@@ -1048,6 +1050,12 @@ fn check_box(problem: &Problem, lo: &[f64], hi: &[f64]) -> Result<()> {
     Ok(())
 }
 
+/// The discrete tree as a source of an incumbent: a beam of width
+/// [`GlobalSettings::discrete_beam`] over the scenario's `[discrete]` levels
+/// with the speed levels `{−a_max, 0, a_max}` (the smallest `a_max` of the
+/// UAVs) added to its accelerations, then a local solve from the beam's
+/// best leaf. Returns the better of the two `(J, x)`, or `None` without a
+/// `[discrete]` section.
 fn discrete_incumbent(
     problem: &Problem,
     settings: &GlobalSettings,
@@ -1101,7 +1109,6 @@ pub fn solve(
     incumbent: Option<&[f64]>,
     deadline: Option<Instant>,
 ) -> Result<GlobalResult> {
-    check_problem(problem)?;
     let (lo, hi) = problem.control_bounds();
     solve_in_box(problem, settings, &lo, &hi, incumbent, deadline)
 }
@@ -1178,26 +1185,12 @@ pub fn solve_in_box(
             )
             .into());
         }
-        let xc: Vec<f64> = x
-            .iter()
-            .zip(blo.iter().zip(&bhi))
-            .map(|(v, (l, u))| {
-                if v.is_finite() {
-                    v.clamp(*l, *u)
-                } else {
-                    0.0f64.clamp(*l, *u)
-                }
-            })
-            .collect();
+        let xc = clamp_into(x, &blo, &bhi);
         let j = obj.value(&xc, Parametrization::Controls);
         offer(j, &xc, &mut ub, &mut xbest);
         warm = Some(xc);
     }
-    let zero: Vec<f64> = blo
-        .iter()
-        .zip(&bhi)
-        .map(|(l, u)| 0.0f64.clamp(*l, *u))
-        .collect();
+    let zero = clamp_into(&vec![0.0; dim], &blo, &bhi);
     let j0 = obj.value(&zero, Parametrization::Controls);
     offer(j0, &zero, &mut ub, &mut xbest);
     if settings.root_starts > 0 {
