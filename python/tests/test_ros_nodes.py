@@ -1,0 +1,197 @@
+"""The ROS 2 nodes as separate processes, each test inside a fresh network
+namespace holding only the loopback interface (``unshare -n``), with the
+pinned localhost-only Fast DDS profile: no DDS packet leaves the machine.
+
+* the closed loop planner + simulator over ROS gives mean errors within the
+  Monte Carlo spread of ``uavtrack.simulate`` on the same scenario, and a
+  plan for every UAV at every step;
+* a client publishing odometry and detections, well-formed and malformed,
+  finds plans every period, commands inside the UAVs' limits, a diagnostic
+  ERROR for every kind of malformed message, a WARN for stale odometry,
+  and the planner alive at the end.
+
+Needs ``rclpy`` and the message packages (python/requirements-ros.txt,
+installed by scripts/test.sh) and permission to create a network namespace
+(root). Without them the tests skip, unless UAVTRACK_REQUIRE_ROS=1 (set by
+scripts/test.sh), which makes a missing piece a failure.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import pathlib
+import shutil
+import subprocess
+import sys
+from typing import Any, Dict, List
+
+import numpy as np
+import pytest
+
+import uavtrack
+
+HERE = pathlib.Path(__file__).resolve().parent
+HARNESS = HERE / "ros_harness.py"
+REQUIRE = os.environ.get("UAVTRACK_REQUIRE_ROS") == "1"
+
+
+def _missing() -> str:
+    try:
+        import rclpy  # noqa: F401
+        import diagnostic_msgs.msg  # noqa: F401
+        import nav_msgs.msg  # noqa: F401
+        import visualization_msgs.msg  # noqa: F401
+    except ImportError as e:
+        return f"ROS 2 Python packages missing ({e}); pip install -r python/requirements-ros.txt"
+    if shutil.which("unshare") is None or shutil.which("ip") is None:
+        return "unshare or ip not found"
+    p = subprocess.run(["unshare", "-n", "true"], capture_output=True)
+    if p.returncode != 0:
+        return f"cannot create a network namespace (unshare -n: {p.stderr.decode().strip()})"
+    return ""
+
+
+_WHY = _missing()
+if _WHY:
+    if REQUIRE:
+        raise RuntimeError(_WHY)
+    pytest.skip(_WHY, allow_module_level=True)
+
+
+def harness(*args: str, timeout: float = 300.0) -> Dict[str, Any]:
+    """Runs tests/ros_harness.py in a fresh loopback-only network namespace."""
+    env = dict(os.environ, UAVTRACK_HARNESS_NETNS="1")
+    p = subprocess.run(
+        ["unshare", "-n", "--", sys.executable, str(HARNESS), *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env=env,
+        cwd=str(HERE),
+    )
+    assert p.returncode == 0, f"harness failed ({p.returncode}):\n{p.stderr[-4000:]}"
+    return json.loads(p.stdout.strip().splitlines()[-1])
+
+
+STEPS = 40
+SEEDS = (11, 12, 13)
+
+
+@pytest.fixture(scope="module")
+def paper_spread() -> np.ndarray:
+    """Mean errors of 30 in-process closed-loop runs (the same planner)."""
+    table = uavtrack.montecarlo("paper", "multistart", runs=30, steps=STEPS, as_frame=False)
+    return np.asarray(table["mean_error_m"], dtype=float)
+
+
+def _check_loop(out: Dict[str, Any], n_uavs: int) -> None:
+    sim = out["sim"]
+    assert out["sim_returncode"] == 0, out["sim_output"]
+    assert sim is not None
+    assert out["planner_alive"], out["planner_log"]
+    assert out["planner_returncode"] == 0, out["planner_log"]
+    assert sim["late_steps"] == 0 and sim["missing_estimates"] == 0, sim
+    dt_ns = int(round(out["dt"] * 1e9))
+    t0 = 1000 * dt_ns
+    want = [t0 + k * dt_ns for k in range(sim["steps"] + 1)]
+    for j in range(n_uavs):
+        plans = [p for p in out["plans"] if p["uav"] == j]
+        # One plan per step, for every step, H + 1 finite poses each,
+        # starting at the UAV's state of that step.
+        assert sorted(p["stamp"] for p in plans) == want
+        for p in plans:
+            assert p["n_poses"] == out["horizon"] + 1 and p["finite"] and p["frame"] == "map"
+            k = want.index(p["stamp"])
+            assert np.allclose(p["first"], sim["uav_states"][k][j][:2], atol=1e-9)
+        cmds = [c for c in out["cmds"] if c["uav"] == j]
+        assert sorted(c["stamp"] for c in cmds) == want
+    # The planner's diagnostics: OK status, never an ERROR in the loop.
+    planner = [d for d in out["diags"] if d["name"].endswith(": planner")]
+    assert planner and all(d["level"] < 2 for d in out["diags"]), [d for d in out["diags"] if d["level"] >= 2][:3]
+    assert {"status", "objective", "solve_time_s", "deadline_misses", "deadline_s"} <= set(planner[-1]["values"])
+    assert math.isfinite(float(planner[-1]["values"]["objective"]))
+
+
+def test_closed_loop_over_ros_matches_simulate(paper_spread: np.ndarray) -> None:
+    errors: List[float] = []
+    for seed in SEEDS:
+        out = harness("loop", "--preset", "paper", "--steps", str(STEPS), "--seed", str(seed))
+        _check_loop(out, 1)
+        errors.append(out["sim"]["mean_error_m"])
+    lo, hi = float(paper_spread.min()), float(paper_spread.max())
+    mu, sd = float(paper_spread.mean()), float(paper_spread.std(ddof=1))
+    # Each run inside the in-process runs' range (a little widened), and
+    # the mean of the runs within 3 standard errors of the in-process mean.
+    for e in errors:
+        assert 0.8 * lo <= e <= 1.25 * hi, (errors, lo, hi)
+    assert abs(float(np.mean(errors)) - mu) <= 3.0 * sd / math.sqrt(len(errors)), (errors, mu, sd)
+
+
+def test_closed_loop_over_ros_two_uavs_with_obstacles() -> None:
+    # urban: 2 UAVs, 2 targets, wind, occluders, no-fly discs, separation.
+    out = harness("loop", "--preset", "urban", "--steps", "12", "--seed", "2")
+    _check_loop(out, 2)
+    sim = out["sim"]
+    assert all(math.isfinite(e) for e in sim["error_m"])
+    spread = uavtrack.montecarlo("urban", "multistart", runs=8, steps=12, as_frame=False)
+    e = np.asarray(spread["mean_error_m"], dtype=float)
+    assert 0.5 * e.min() <= sim["mean_error_m"] <= 2.0 * e.max(), (sim["mean_error_m"], e)
+
+
+def test_planner_survives_malformed_and_missing_input() -> None:
+    out = harness("client", "--preset", "team", "--period", "0.2", "--", "--time-limit", "0.1")
+    assert out["planner_alive"], out["planner_log"]
+    assert out["planner_returncode"] == 0, out["planner_log"]
+    n, h, period = out["n_uavs"], out["horizon"], out["period"]
+    limits = np.array(out["limits"])
+    # Plans every period in every phase, never from NaN.
+    for phase in ("good", "malformed", "no_odometry", "recovered"):
+        for j in range(n):
+            plans = [p for p in out["plans"] if p["uav"] == j and p["phase"] == phase]
+            assert len(plans) >= 3, (phase, j, len(plans))
+    for j in range(n):
+        plans = sorted((p for p in out["plans"] if p["uav"] == j), key=lambda p: p["wall"])
+        assert all(p["n_poses"] == h + 1 and p["finite"] for p in plans)
+        gaps = np.diff([p["wall"] for p in plans])
+        assert 0.5 * period <= float(np.median(gaps)) <= 2.0 * period, gaps
+        for c in out["cmds"]:
+            if c["uav"] != j:
+                continue
+            v_min, v_max = limits[j, 2], limits[j, 3]
+            assert v_min - 1e-9 <= c["speed"] <= v_max + 1e-9
+            w_max = out["gravity"] * math.tan(limits[j, 1]) / v_min
+            assert math.isfinite(c["turn_rate"]) and abs(c["turn_rate"]) <= w_max + 1e-9
+    diags = out["diags"]
+    errors = [d for d in diags if d["level"] == 2]
+    # Every kind of malformed message was reported as an ERROR, and only
+    # while they were sent (or just after).
+    text = " | ".join(d["message"] for d in errors)
+    for needle in (
+        "odometry position: non-finite",
+        "odometry twist: non-finite",
+        "zero quaternion",
+        "unknown frame 'mars'",
+        "detection point: non-finite",
+        "unknown frame 'camera_optical'",
+        f"frame 'uav{n + 5}': UAV index {n + 5} out of range",
+        f"uav{n + 3}/odom: UAV index {n + 3} out of range",
+        f"target{out['n_targets'] + 4}/detection: target index {out['n_targets'] + 4} out of range",
+    ):
+        assert needle in text, (needle, text[:2000])
+    assert all(d["phase"] in ("malformed", "no_odometry") for d in errors), [
+        (d["phase"], d["message"]) for d in errors if d["phase"] not in ("malformed", "no_odometry")
+    ]
+    assert not any(d["name"].endswith(": planner") and d["level"] == 2 for d in diags)
+    # Stale odometry: WARN, and the planner keeps planning (checked above).
+    warns = [d for d in diags if d["phase"] == "no_odometry" and d["name"].endswith(": inputs") and d["level"] == 1]
+    assert any("odometry older than two periods" in d["message"] for d in warns)
+    # Input ages are reported.
+    last = [d for d in diags if d["name"].endswith(": inputs")][-1]
+    assert {"uav0_odom_age_s", "target0_detection_age_s", "input_age_s"} <= set(last["values"])
+    dropped = [int(d["values"]["dropped_messages"]) for d in diags if d["name"].endswith(": messages")]
+    # Every malformed message on a subscribed topic is counted (those on a
+    # topic beyond the scenario's counts from its discovery on).
+    on_topics = sum(v for k, v in out["sent_malformed"].items() if "topic" not in k)
+    assert max(dropped) >= on_topics
