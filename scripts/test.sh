@@ -7,7 +7,10 @@
 #      `python/requirements-test.txt`, the package built from source with
 #      maturin (`pip install ./python`), then pytest on `python/tests/`
 #      (agreement with the CLI binary, errors, pickling, GIL release,
-#      Ctrl-C, Dask, Stone Soup, the type stubs via mypy.stubtest).
+#      Ctrl-C, Dask, Stone Soup, the type stubs via mypy.stubtest), with the
+#      ROS 2 packages of `python/requirements-ros.txt` for the ROS nodes'
+#      tests (each in a fresh loopback-only network namespace: needs root
+#      for `unshare -n`; UAVTRACK_REQUIRE_ROS=0 lets them skip instead).
 #
 # Needs the Rust toolchain and CPython >= 3.9 with pip ($PYTHON, default
 # python3); everything else comes from crates.io and PyPI.
@@ -41,12 +44,14 @@ VENV="$(cd "$VENV" && pwd)"
 VPY="$VENV/bin/python"
 # maturin's build hook runs the `maturin` of the environment.
 export PATH="$VENV/bin:$PATH"
-"$VPY" -m pip install --quiet --disable-pip-version-check -r python/requirements-test.txt
+"$VPY" -m pip install --quiet --disable-pip-version-check -r python/requirements-test.txt \
+    -r python/requirements-ros.txt
 # Build and install the package from this checkout (maturin, release).
 "$VPY" -m pip install --quiet --disable-pip-version-check --no-build-isolation \
     --force-reinstall --no-deps ./python
 t2=$(date +%s)
 export UAVTRACK_BIN="$PWD/target/release/uavtrack"
+export UAVTRACK_REQUIRE_ROS="${UAVTRACK_REQUIRE_ROS:-1}"
 # Run from the tests folder, so that `import uavtrack` is the installed
 # package, not the source folder.
 (cd python/tests && "$VPY" -m pytest -q -p no:cacheprovider .)

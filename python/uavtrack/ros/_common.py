@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-from typing import Any, Dict, List, Sequence, Tuple
+from typing import Any, Dict, List, Mapping, Sequence, Tuple
 
 from .._api import SOLVERS, Scenario
 
@@ -13,7 +13,7 @@ from .._api import SOLVERS, Scenario
 LOCALHOST_PROFILE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "fastdds_localhost.xml")
 
 
-def localhost_environment(env: Dict[str, str]) -> Dict[str, str]:
+def localhost_environment(env: Mapping[str, str]) -> Dict[str, str]:
     """``env`` with the pinned localhost-only middleware settings: Fast DDS
     (``RMW_IMPLEMENTATION=rmw_fastrtps_cpp``), its profile
     :data:`LOCALHOST_PROFILE` (UDP on 127.0.0.1 only, no shared memory, no

@@ -9,13 +9,16 @@ from __future__ import annotations
 
 import math
 import re
-from typing import Iterable, Optional, Sequence, Tuple
+from typing import Any, Iterable, Optional, Sequence, Tuple
 
 import numpy as np
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, PointStamped, Pose, PoseStamped, Quaternion, TwistStamped
 from nav_msgs.msg import Odometry, Path
+
+#: A 1-D array or sequence of floats.
+Vector = Any
 
 __all__ = [
     "Malformed",
@@ -123,13 +126,13 @@ def detection_to_world(
     return np.array([float(p.x), float(p.y)]), j
 
 
-def body_to_world(state: Sequence[float], xy: Sequence[float]) -> np.ndarray:
+def body_to_world(state: Vector, xy: Vector) -> np.ndarray:
     """A point of a UAV's body frame (x forward, y left) in the world frame."""
     c, s = math.cos(float(state[3])), math.sin(float(state[3]))
     return np.array([state[0] + c * xy[0] - s * xy[1], state[1] + s * xy[0] + c * xy[1]])
 
 
-def world_to_body(state: Sequence[float], xy: Sequence[float]) -> np.ndarray:
+def world_to_body(state: Vector, xy: Vector) -> np.ndarray:
     """A world point in a UAV's body frame (inverse of :func:`body_to_world`)."""
     c, s = math.cos(float(state[3])), math.sin(float(state[3]))
     dx, dy = xy[0] - state[0], xy[1] - state[1]
@@ -137,7 +140,7 @@ def world_to_body(state: Sequence[float], xy: Sequence[float]) -> np.ndarray:
 
 
 def state_to_odometry(
-    state: Sequence[float], altitude: float, stamp: int, frame: str, child: str
+    state: Vector, altitude: float, stamp: int, frame: str, child: str
 ) -> Odometry:
     """An odometry message of a UAV state ``[x, y, speed, heading]``."""
     m = Odometry()

@@ -27,6 +27,9 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+#: A 1-D array or sequence of floats.
+Vector = Any
+
 try:  # Python >= 3.11
     import tomllib as _toml
 except ImportError:  # pragma: no cover - Python 3.9/3.10
@@ -206,7 +209,7 @@ class ScenarioModel:
 
     # -------------------------------------------------------------- sensor
 
-    def sensor_noise(self, j: int, uav_xy: Sequence[float], target_xy: Sequence[float]) -> np.ndarray:
+    def sensor_noise(self, j: int, uav_xy: Vector, target_xy: Vector) -> np.ndarray:
         """``R`` (2×2) of UAV ``j``'s sensor at ``uav_xy`` for a target at
         ``target_xy`` (§2)."""
         range_noise, bearing_noise, floor = self.sensors[j]
@@ -218,7 +221,7 @@ class ScenarioModel:
         sc = floor + bearing_noise * rho
         return sc * sc * np.eye(2) + (sa * sa - sc * sc) * np.outer(d, d) / rho2
 
-    def sees(self, uav_xy: Sequence[float], target_xy: Sequence[float]) -> bool:
+    def sees(self, uav_xy: Vector, target_xy: Vector) -> bool:
         """Line of sight (§9): no occluding disc cuts the ground segment."""
         a = np.asarray(uav_xy, dtype=float)
         b = np.asarray(target_xy, dtype=float)
@@ -228,7 +231,7 @@ class ScenarioModel:
             if o.occludes
         )
 
-    def covers(self, j: int, uav_state: Sequence[float], target_xy: Sequence[float]) -> bool:
+    def covers(self, j: int, uav_state: Vector, target_xy: Vector) -> bool:
         """UAV ``j`` in state ``uav_state`` covers the target (§10): within
         range, inside the angular footprint, and in sight (§9)."""
         lim = self.sensor_limits[j]
@@ -269,7 +272,7 @@ class Track:
         self.cov = f @ self.cov @ f.T + ncv_noise(self.q, dt)
         self.cov = 0.5 * (self.cov + self.cov.T)
 
-    def update(self, z: Sequence[float], r: np.ndarray) -> None:
+    def update(self, z: Vector, r: np.ndarray) -> None:
         """The Kalman update with one position measurement."""
         g = np.zeros((2, 4))
         g[0, 0] = g[1, 1] = 1.0
@@ -283,7 +286,7 @@ class Track:
         if np.all(np.isfinite(mean)) and np.all(np.isfinite(cov)):
             self.mean, self.cov = mean, cov
 
-    def update_fused(self, zs: Sequence[Sequence[float]], rs: Sequence[np.ndarray]) -> None:
+    def update_fused(self, zs: Sequence[Vector], rs: Sequence[np.ndarray]) -> None:
         """The update with several independent measurements of one
         instant (one per UAV), fused as in the library's closed loop:
         ``R_eff = (sum R_j^-1)^-1``, ``z_eff = R_eff sum R_j^-1 z_j``

@@ -265,17 +265,21 @@ class PlannerNode(Node):
             for xy, uav in dets:
                 if uav is None:
                     # World frame: the nearest UAV's sensor.
-                    cands = [(j, self._uav_state_at(j, t)) for j in range(self.model.n_uavs)]
-                    cands = [(j, s) for j, s in cands if s is not None]
+                    cands: List[Tuple[int, np.ndarray]] = []
+                    for j in range(self.model.n_uavs):
+                        sj = self._uav_state_at(j, t)
+                        if sj is not None:
+                            cands.append((j, sj))
                     if cands:
                         uav, state = min(cands, key=lambda c: float(np.hypot(*(c[1][:2] - xy))))
                     else:
                         uav, state = 0, self.model.uav_states[0]
                     z = xy
                 else:
-                    state = self._uav_state_at(uav, t)
-                    if state is None:
+                    at = self._uav_state_at(uav, t)
+                    if at is None:
                         continue  # no pose to place a body-frame detection
+                    state = at
                     z = body_to_world(state, xy)
                 rs.append(self.model.sensor_noise(uav, state[:2], pred.mean[:2]))
                 zs.append(z)
@@ -407,11 +411,11 @@ class PlannerNode(Node):
             alt = float(self.model.limits[j, 4])
             self.plan_pubs[j].publish(plan_to_path(roll[j], alt, t_plan, self.model.dt, self.frame))
             v = float(states[j, 2])
-            a_max, b_max = self.model.limits[j, 0], self.model.limits[j, 1]
-            a = min(a_max, max(-a_max, float(controls[j, 0, 0])))
+            b_max = self.model.limits[j, 1]
             phi = min(b_max, max(-b_max, math.radians(float(controls[j, 0, 1]))))
-            speed = float(roll[j, 1, 2])  # clamp(V + a dt) into the speed range
-            del a
+            # The speed after the step, clamp(V + a dt) (a clamped too), and
+            # the turn rate of the first bank angle at the current speed.
+            speed = float(roll[j, 1, 2])
             turn = self.model.gravity * math.tan(phi) / v
             self.cmd_pubs[j].publish(command(speed, turn, t_plan, f"uav{j}"))
 
