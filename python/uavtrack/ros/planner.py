@@ -55,7 +55,7 @@ import numpy as np
 import rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PointStamped, TwistStamped
@@ -140,7 +140,9 @@ class PlannerNode(Node):
         self.last_result: Optional[_api.PlanResult] = None
         self.last_status = "none"
         self.warm: Optional[np.ndarray] = None
-        qos = QoSProfile(depth=50)
+        # Best-effort subscriptions match reliable and best-effort
+        # (sensor-data) publishers alike.
+        qos = QoSProfile(depth=50, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.BEST_EFFORT)
         self.plan_pubs = [self.create_publisher(Path, f"uav{j}/plan", 10) for j in range(n)]
         self.cmd_pubs = [self.create_publisher(TwistStamped, f"uav{j}/cmd", 10) for j in range(n)]
         self.tracks_pub = self.create_publisher(MarkerArray, "tracks", 10)
@@ -350,7 +352,12 @@ class PlannerNode(Node):
             if not (v_min <= states[j, 2] <= v_max):
                 warnings.append(f"uav{j}: speed {states[j, 2]:.3g} m/s outside [{v_min:g}, {v_max:g}], clamped")
                 states[j, 2] = min(v_max, max(v_min, states[j, 2]))
+        late = self.out_of_sequence
         self._filter(t_plan)
+        if self.out_of_sequence > late:
+            warnings.append(
+                f"{self.out_of_sequence - late} detections older than their track (out of sequence), dropped"
+            )
         for tr in self.tracks:
             if tr.time is None:
                 tr.time = t_plan  # the prior refers to the first tick
@@ -436,6 +443,8 @@ class PlannerNode(Node):
             level, msg = DiagnosticStatus.ERROR, "; ".join(errors)
         elif result is not None and result.status == "time_limit":
             level, msg = DiagnosticStatus.WARN, "planning stopped at its deadline (best plan so far used)"
+        elif result is not None and result.info.get("feasible") is False:
+            level, msg = DiagnosticStatus.WARN, "no feasible plan found (least-violating plan used)"
         else:
             level, msg = DiagnosticStatus.OK, f"planned ({result.status})" if result else "ok"
         solver = DiagnosticStatus(
@@ -454,6 +463,8 @@ class PlannerNode(Node):
                 _kv("deadline_misses", self.deadline_misses),
                 _kv("time_limit_hits", self.time_limit_hits),
                 _kv("plans", self.plans),
+                _kv("feasible", result.info.get("feasible", True) if result is not None else "none"),
+                _kv("violation_m", float(result.info.get("violation", 0.0)) if result is not None else 0.0),
             ],
         )
         ages = []
