@@ -195,3 +195,62 @@ def test_planner_survives_malformed_and_missing_input() -> None:
     # topic beyond the scenario's counts from its discovery on).
     on_topics = sum(v for k, v in out["sent_malformed"].items() if "topic" not in k)
     assert max(dropped) >= on_topics
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["uavtrack.ros.planner", "--preset", "nope"], "preset: unknown preset 'nope'"),
+        (["uavtrack.ros.planner", "--preset", "paper", "--period", "0"], "--period: must be a positive"),
+        (["uavtrack.ros.planner", "--preset", "paper", "--time-limit", "nan"], "--time-limit: must be a positive"),
+        (["uavtrack.ros.planner", "--preset", "paper", "--starts", "0"], "starts: must be >= 1"),
+        (["uavtrack.ros.sim", "--scenario", "/nonexistent/s.toml"], "cannot read scenario file"),
+        (["uavtrack.ros.sim", "--preset", "paper", "--steps", "0"], "--steps: must be >= 1"),
+    ],
+)
+def test_bad_command_line_exits_2(args: List[str], needle: str) -> None:
+    p = subprocess.run(
+        ["unshare", "-n", "--", sys.executable, "-m", *args], capture_output=True, text=True, timeout=60
+    )
+    assert p.returncode == 2 and needle in p.stderr, (p.returncode, p.stderr)
+
+
+def test_message_conversions() -> None:
+    from geometry_msgs.msg import PointStamped, Quaternion
+
+    from uavtrack.ros.conversions import (
+        Malformed,
+        body_to_world,
+        detection_to_world,
+        quaternion_from_yaw,
+        world_to_body,
+        yaw_from_quaternion,
+    )
+
+    for yaw in (-3.0, -1.0, 0.0, 0.5, 2.0, 3.1):
+        assert math.isclose(yaw_from_quaternion(quaternion_from_yaw(yaw)), yaw, abs_tol=1e-12)
+    # Not normalised: the same yaw.
+    q = quaternion_from_yaw(0.7)
+    q2 = Quaternion(x=0.0, y=0.0, z=3.0 * q.z, w=3.0 * q.w)
+    assert math.isclose(yaw_from_quaternion(q2), 0.7, abs_tol=1e-12)
+    with pytest.raises(Malformed, match="zero quaternion"):
+        yaw_from_quaternion(Quaternion(x=0.0, y=0.0, z=0.0, w=0.0))
+    state = [10.0, -5.0, 12.0, 0.9]
+    p = np.array([3.0, 4.0])
+    assert np.allclose(world_to_body(state, body_to_world(state, p)), p)
+    assert np.allclose(body_to_world([1.0, 2.0, 10.0, math.pi / 2], [5.0, 0.0]), [1.0, 7.0])
+    d = PointStamped()
+    d.header.frame_id = "uav1/base_link"
+    d.point.x, d.point.y = 1.0, 2.0
+    xy, j = detection_to_world(d, ("map",), 2)
+    assert j == 1 and np.allclose(xy, [1.0, 2.0])
+    d.header.frame_id = "uav2"
+    with pytest.raises(Malformed, match="UAV index 2 out of range"):
+        detection_to_world(d, ("map",), 2)
+    d.header.frame_id = ""
+    with pytest.raises(Malformed, match="unknown frame"):
+        detection_to_world(d, ("map",), 2)
+    d.header.frame_id = "map"
+    d.point.y = float("inf")
+    with pytest.raises(Malformed, match="non-finite"):
+        detection_to_world(d, ("map",), 2)
