@@ -60,6 +60,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PointStamped, TwistStamped
 from nav_msgs.msg import Odometry, Path
+from std_msgs.msg import Header
 from visualization_msgs.msg import MarkerArray
 
 from .. import _api
@@ -74,6 +75,7 @@ from .conversions import (
     odometry_to_state,
     plan_to_path,
     stamp_ns,
+    time_msg,
 )
 from .markers import track_markers
 from .model import ScenarioModel, Track
@@ -143,6 +145,7 @@ class PlannerNode(Node):
         # Best-effort subscriptions match reliable and best-effort
         # (sensor-data) publishers alike.
         qos = QoSProfile(depth=50, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.BEST_EFFORT)
+        self._qos_in = qos
         self.plan_pubs = [self.create_publisher(Path, f"uav{j}/plan", 10) for j in range(n)]
         self.cmd_pubs = [self.create_publisher(TwistStamped, f"uav{j}/cmd", 10) for j in range(n)]
         self.tracks_pub = self.create_publisher(MarkerArray, "tracks", 10)
@@ -219,12 +222,12 @@ class PlannerNode(Node):
             if m.group(2) is not None and int(m.group(2)) >= self.model.n_uavs:
                 why = f"UAV index {m.group(2)} out of range (the scenario has {self.model.n_uavs})"
                 self._extra[name] = self.create_subscription(
-                    Odometry, name, lambda _msg, n=name, w=why: self._malformed(n, w), 10
+                    Odometry, name, lambda _msg, n=name, w=why: self._malformed(n, w), self._qos_in
                 )
             elif m.group(3) is not None and int(m.group(3)) >= self.model.n_targets:
                 why = f"target index {m.group(3)} out of range (the scenario has {self.model.n_targets})"
                 self._extra[name] = self.create_subscription(
-                    PointStamped, name, lambda _msg, n=name, w=why: self._malformed(n, w), 10
+                    PointStamped, name, lambda _msg, n=name, w=why: self._malformed(n, w), self._qos_in
                 )
 
     def _uav_state_at(self, j: int, t: int) -> Optional[np.ndarray]:
@@ -296,11 +299,7 @@ class PlannerNode(Node):
 
     # -------------------------------------------------------------- tick
 
-    def _header(self, stamp: int) -> Any:
-        from std_msgs.msg import Header
-
-        from .conversions import time_msg
-
+    def _header(self, stamp: int) -> Header:
         return Header(stamp=time_msg(stamp), frame_id=self.frame)
 
     def _messages_status(self) -> DiagnosticStatus:
@@ -533,6 +532,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         use_sim_time=a.use_sim_time,
         warm_start=not a.no_warm_start,
     )
+    if node.time_limit >= node.period:
+        node.get_logger().warn(
+            f"--time-limit {node.time_limit:g} s is not inside the period {node.period:g} s: plans will be late"
+        )
     node.get_logger().info(
         f"planning '{scenario.name}' ({node.model.n_uavs} UAVs, {node.model.n_targets} targets, "
         f"H = {node.model.horizon}) every {node.period:g} s, deadline {node.time_limit:g} s"

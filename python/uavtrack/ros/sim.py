@@ -8,7 +8,8 @@ from a draw of the prior ``N(xi_0, P_0)`` and move with the
 nearly-constant-velocity model and noise ``N(0, Q)``; every step each UAV
 that covers a target (line of sight, §9; range, field of view and
 detection probability, §10) measures it with noise ``N(0, R(true position,
-UAV position))``; the UAVs fly the commands they receive.
+UAV position))`` (labelled detections: §10's false alarms are not played);
+the UAVs fly the commands they receive.
 
 Publishes ``uav{j}/odom`` (``nav_msgs/Odometry``, world frame), one per step;
 ``target{i}/detection`` (``geometry_msgs/PointStamped``), one per UAV that
