@@ -204,9 +204,11 @@ def run_client(a: argparse.Namespace, src: List[str], extra: List[str]) -> Dict[
     t_start = time.monotonic()
     sent: Dict[str, int] = {}
 
-    def odom(j: int, x: float, y: float, yaw: float, v: float, frame: str = "map", q: Any = None) -> Odometry:
+    def odom(
+        j: int, x: float, y: float, yaw: float, v: float, frame: str = "map", q: Any = None, age: float = 0.0
+    ) -> Odometry:
         o = Odometry()
-        o.header.stamp = mon.get_clock().now().to_msg()
+        o.header.stamp = time_msg(mon.get_clock().now().nanoseconds - int(age * 1e9))
         o.header.frame_id = frame
         o.child_frame_id = f"uav{j}/base_link"
         o.pose.pose.position.x, o.pose.pose.position.y, o.pose.pose.position.z = x, y, 50.0
@@ -221,13 +223,13 @@ def run_client(a: argparse.Namespace, src: List[str], extra: List[str]) -> Dict[
         d.point.x, d.point.y = x, y
         return d
 
-    def good(with_odom: bool) -> None:
+    def good(with_odom: bool, age: float = 0.0) -> None:
         dt = 0.1
         for j in range(n):
             uav[j, 0] += uav[j, 2] * math.cos(uav[j, 3]) * dt
             uav[j, 1] += uav[j, 2] * math.sin(uav[j, 3]) * dt
             if with_odom:
-                odom_pubs[j].publish(odom(j, uav[j, 0], uav[j, 1], uav[j, 3], uav[j, 2]))
+                odom_pubs[j].publish(odom(j, uav[j, 0], uav[j, 1], uav[j, 3], uav[j, 2], age=age))
         for i in range(m):
             tgt[i, :2] += tgt[i, 2:] * dt
             z = tgt[i, :2] + rng.normal(0.0, 2.0, 2)
@@ -238,6 +240,12 @@ def run_client(a: argparse.Namespace, src: List[str], extra: List[str]) -> Dict[
         nan = float("nan")
         if kind == "odom_nan":
             odom_pubs[0].publish(odom(0, nan, 0.0, 0.0, 10.0))
+        elif kind == "odom_nan_covariance":
+            o = odom(0, 0.0, 0.0, 0.0, 10.0)
+            cov = [0.0] * 36
+            cov[7] = nan
+            o.pose.covariance = cov
+            odom_pubs[0].publish(o)
         elif kind == "odom_inf_speed":
             odom_pubs[0].publish(odom(0, 0.0, 0.0, 0.0, float("inf")))
         elif kind == "odom_zero_quaternion":
@@ -267,9 +275,16 @@ def run_client(a: argparse.Namespace, src: List[str], extra: List[str]) -> Dict[
         ):
             mon.spin(0.05)
         mon.spin(0.5)
-        phases = [("good", 2.0), ("malformed", 3.0), ("no_odometry", 1.5), ("recovered", 1.5)]
+        phases = [
+            ("good", 2.0),
+            ("malformed", 3.0),
+            ("no_odometry", 1.5),
+            ("recovered", 1.5),
+            ("old_stamps", 1.5),  # odometry stamped 1 s (five periods) in the past
+        ]
         kinds = [
             "odom_nan",
+            "odom_nan_covariance",
             "odom_inf_speed",
             "odom_zero_quaternion",
             "odom_unknown_frame",
@@ -286,7 +301,7 @@ def run_client(a: argparse.Namespace, src: List[str], extra: List[str]) -> Dict[
             end = time.monotonic() + secs
             tick = 0
             while time.monotonic() < end:
-                good(with_odom=name != "no_odometry")
+                good(with_odom=name != "no_odometry", age=1.0 if name == "old_stamps" else 0.0)
                 if name == "malformed":
                     bad(kinds[tick % len(kinds)])
                 tick += 1

@@ -147,7 +147,7 @@ def test_planner_survives_malformed_and_missing_input() -> None:
     n, h, period = out["n_uavs"], out["horizon"], out["period"]
     limits = np.array(out["limits"])
     # Plans every period in every phase, never from NaN.
-    for phase in ("good", "malformed", "no_odometry", "recovered"):
+    for phase in ("good", "malformed", "no_odometry", "recovered", "old_stamps"):
         for j in range(n):
             plans = [p for p in out["plans"] if p["uav"] == j and p["phase"] == phase]
             assert len(plans) >= 3, (phase, j, len(plans))
@@ -170,6 +170,7 @@ def test_planner_survives_malformed_and_missing_input() -> None:
     text = " | ".join(d["message"] for d in errors)
     for needle in (
         "odometry position: non-finite",
+        "odometry pose covariance: non-finite",
         "odometry twist: non-finite",
         "zero quaternion",
         "unknown frame 'mars'",
@@ -185,8 +186,13 @@ def test_planner_survives_malformed_and_missing_input() -> None:
     ]
     assert not any(d["name"].endswith(": planner") and d["level"] == 2 for d in diags)
     # Stale odometry: WARN, and the planner keeps planning (checked above).
-    warns = [d for d in diags if d["phase"] == "no_odometry" and d["name"].endswith(": inputs") and d["level"] == 1]
-    assert any("odometry older than two periods" in d["message"] for d in warns)
+    for phase in ("no_odometry", "old_stamps"):
+        warns = [d for d in diags if d["phase"] == phase and d["name"].endswith(": inputs") and d["level"] == 1]
+        assert any("odometry older than two periods" in d["message"] for d in warns), phase
+    # With fresh input again, no WARN about the odometry (the last ones of
+    # the phase: the first may still see the gap).
+    rec = [d for d in diags if d["phase"] == "recovered" and d["name"].endswith(": inputs")]
+    assert rec and "odometry older" not in rec[-1]["message"], rec[-1]
     # Input ages are reported.
     last = [d for d in diags if d["name"].endswith(": inputs")][-1]
     assert {"uav0_odom_age_s", "target0_detection_age_s", "input_age_s"} <= set(last["values"])

@@ -96,8 +96,10 @@ def odometry_to_state(msg: Odometry, world_frames: Sequence[str]) -> np.ndarray:
     p = msg.pose.pose.position
     _finite("odometry position", (p.x, p.y, p.z))
     yaw = yaw_from_quaternion(msg.pose.pose.orientation)
-    v = msg.twist.twist.linear
-    _finite("odometry twist", (v.x, v.y, v.z))
+    v, w = msg.twist.twist.linear, msg.twist.twist.angular
+    _finite("odometry twist", (v.x, v.y, v.z, w.x, w.y, w.z))
+    _finite("odometry pose covariance", msg.pose.covariance)
+    _finite("odometry twist covariance", msg.twist.covariance)
     return np.array([float(p.x), float(p.y), float(v.x), yaw])
 
 

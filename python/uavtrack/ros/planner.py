@@ -31,7 +31,8 @@ Publishes, once per ``--period`` (ROS time)
 Every planning call has a wall-clock deadline (``--time-limit``, default
 half the period) with the command-line tool's ``time_limit`` semantics: the
 best plan so far is used. Late or missing input (odometry older than two
-periods or none, no detection of a target for two periods) is a diagnostic
+periods or none, no detection of a target for two periods; an input's age
+runs from its stamp or its arrival, the earlier) is a diagnostic
 WARN and the node plans from what it has (the scenario's initial UAV state
 until a UAV's first odometry, the predicted track without detections). A
 malformed message (a non-finite number, an unknown frame, a UAV index out
@@ -137,6 +138,7 @@ class PlannerNode(Node):
         self.time_limit_hits = 0
         self.dropped = 0
         self.out_of_sequence = 0
+        self.unplaced = 0
         self.last_error = ""
         self.last_error_time: Optional[int] = None
         self.last_result: Optional[_api.PlanResult] = None
@@ -188,9 +190,11 @@ class PlannerNode(Node):
             self._malformed(topic, f"unreadable message ({type(e).__name__}: {e})")
             return
         now = self._now()
-        t = stamp_ns(msg.header.stamp) or now
-        self.odom[j] = (t, state)
-        self.odom_recv[j] = now
+        t = stamp_ns(msg.header.stamp) or now  # an unset stamp: the arrival
+        if self.odom[j] is None or t >= self.odom[j][0]:  # type: ignore[index]
+            self.odom[j] = (t, state)
+            # Its age runs from its stamp or its arrival, the earlier.
+            self.odom_recv[j] = min(now, t)
         self.odom_history[j].append((t, state))
 
     def _on_detection(self, i: int, msg: PointStamped) -> None:
@@ -204,9 +208,10 @@ class PlannerNode(Node):
             self._malformed(topic, f"unreadable message ({type(e).__name__}: {e})")
             return
         now = self._now()
-        t = stamp_ns(msg.header.stamp) or now
+        t = stamp_ns(msg.header.stamp) or now  # an unset stamp: the arrival
         self.det_buffer.append((t, i, xy, uav))
-        self.det_recv[i] = now
+        last = self.det_recv[i]
+        self.det_recv[i] = min(now, t) if last is None else max(last, min(now, t))
 
     def _scan_graph(self) -> None:
         try:
@@ -283,7 +288,8 @@ class PlannerNode(Node):
                 else:
                     at = self._uav_state_at(uav, t)
                     if at is None:
-                        continue  # no pose to place a body-frame detection
+                        self.unplaced += 1  # no pose to place a body-frame detection
+                        continue
                     state = at
                     z = body_to_world(state, xy)
                 rs.append(self.model.sensor_noise(uav, state[:2], pred.mean[:2]))
@@ -351,11 +357,15 @@ class PlannerNode(Node):
             if not (v_min <= states[j, 2] <= v_max):
                 warnings.append(f"uav{j}: speed {states[j, 2]:.3g} m/s outside [{v_min:g}, {v_max:g}], clamped")
                 states[j, 2] = min(v_max, max(v_min, states[j, 2]))
-        late = self.out_of_sequence
+        late, unplaced = self.out_of_sequence, self.unplaced
         self._filter(t_plan)
         if self.out_of_sequence > late:
             warnings.append(
                 f"{self.out_of_sequence - late} detections older than their track (out of sequence), dropped"
+            )
+        if self.unplaced > unplaced:
+            warnings.append(
+                f"{self.unplaced - unplaced} detections in a UAV's body frame before that UAV's odometry, dropped"
             )
         for tr in self.tracks:
             if tr.time is None:
