@@ -4,7 +4,7 @@ fresh network namespace that holds only the loopback interface
 middleware settings, starts the nodes as separate processes, watches their
 topics from a node of its own and prints one JSON object of what it saw.
 
-    python ros_harness.py loop   --preset paper --steps 40 --seed 11 [-- planner options]
+    python ros_harness.py loop   --preset paper --steps 40 --seed 11 [--real-time] [-- planner options]
     python ros_harness.py client --preset team [-- planner options]
 
 ``loop``: ``uavtrack_planner`` (simulated time) and ``uavtrack_sim`` close
@@ -150,11 +150,12 @@ def run_loop(a: argparse.Namespace, src: List[str], extra: List[str]) -> Dict[st
     mon = Monitor(model)
     with tempfile.TemporaryDirectory() as tmp:
         log = open(os.path.join(tmp, "planner.log"), "w+")
-        planner = _start_planner(src, extra, True, log)
+        planner = _start_planner(src, extra, not a.real_time, log)
         mon.wait_for_planner()
         out = os.path.join(tmp, "run.json")
         sim = subprocess.Popen(
-            [sys.executable, "-m", "uavtrack.ros.sim", *src, "--steps", str(a.steps), "--seed", str(a.seed), "--out", out],
+            [sys.executable, "-m", "uavtrack.ros.sim", *src, "--steps", str(a.steps), "--seed", str(a.seed), "--out", out]
+            + (["--real-time"] if a.real_time else []),
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
             text=True,
@@ -348,6 +349,7 @@ def main() -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--period", type=float, default=0.2)
     p.add_argument("--timeout", type=float, default=240.0)
+    p.add_argument("--real-time", action="store_true", help="loop: both nodes on the system clock")
     a = p.parse_args(argv)
     src = ["--scenario", a.scenario] if a.scenario else ["--preset", a.preset]
     out = run_loop(a, src, extra) if a.mode == "loop" else run_client(a, src, extra)

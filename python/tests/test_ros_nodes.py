@@ -140,6 +140,19 @@ def test_closed_loop_over_ros_two_uavs_with_obstacles() -> None:
     assert 0.5 * e.min() <= sim["mean_error_m"] <= 2.0 * e.max(), (sim["mean_error_m"], e)
 
 
+def test_closed_loop_on_the_system_clock() -> None:
+    # --real-time: the simulator steps every dt = 1 s of the system clock
+    # and the planner ticks on its own timer, phase not locked: a plan per
+    # step but at most one step may fall between two ticks.
+    out = harness("loop", "--preset", "paper", "--steps", "6", "--seed", "11", "--real-time")
+    sim = out["sim"]
+    assert out["sim_returncode"] == 0 and out["planner_alive"] and out["planner_returncode"] == 0
+    assert sim["missing_estimates"] <= 1, sim
+    assert math.isfinite(sim["mean_error_m"]) and sim["mean_error_m"] < 20.0
+    plans = [p for p in out["plans"] if p["uav"] == 0]
+    assert len(plans) >= 6 and all(p["finite"] and p["n_poses"] == out["horizon"] + 1 for p in plans)
+
+
 def test_planner_survives_malformed_and_missing_input() -> None:
     out = harness("client", "--preset", "team", "--period", "0.2", "--", "--time-limit", "0.1")
     assert out["planner_alive"], out["planner_log"]

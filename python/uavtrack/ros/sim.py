@@ -251,7 +251,8 @@ def run(node: SimNode, steps: int, max_wait: float, step_wall: float, connect_ti
             truth.append(node.truth[:, :2].copy())
             uavs.append(node.uavs.copy())
         t = t0 + k * dt_ns if not node.real_time else int(node.get_clock().now().nanoseconds)
-        stamps.append(t) if k > 0 else None
+        if k > 0:
+            stamps.append(t)
         detections += node.publish_step(t, measure=k > 0)
         if node.real_time:
             spin_for(node, max(0.0, mdl.dt - (time.monotonic() - w_step)))
