@@ -25,6 +25,7 @@ import pathlib
 import shutil
 import subprocess
 import sys
+import tempfile
 from typing import Any, Dict, List
 
 import numpy as np
@@ -62,15 +63,16 @@ if _WHY:
 
 def harness(*args: str, timeout: float = 300.0) -> Dict[str, Any]:
     """Runs tests/ros_harness.py in a fresh loopback-only network namespace."""
-    env = dict(os.environ, UAVTRACK_HARNESS_NETNS="1")
-    p = subprocess.run(
-        ["unshare", "-n", "--", sys.executable, str(HARNESS), *args],
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        env=env,
-        cwd=str(HERE),
-    )
+    with tempfile.TemporaryDirectory(prefix="uavtrack-ros-log-") as logs:
+        env = dict(os.environ, UAVTRACK_HARNESS_NETNS="1", ROS_LOG_DIR=logs)
+        p = subprocess.run(
+            ["unshare", "-n", "--", sys.executable, str(HARNESS), *args],
+            capture_output=True,
+            text=True,
+            timeout=timeout,
+            env=env,
+            cwd=str(HERE),
+        )
     assert p.returncode == 0, f"harness failed ({p.returncode}):\n{p.stderr[-4000:]}"
     return json.loads(p.stdout.strip().splitlines()[-1])
 

@@ -26,7 +26,9 @@ Publishes, once per ``--period`` (ROS time)
     rate ``g tan(phi) / V`` (rad/s); ``tracks``
     (``visualization_msgs/MarkerArray``): track positions, their 2-sigma
     covariance ellipses, obstacles and sensor footprints where the scenario
-    has them; ``/diagnostics`` (``diagnostic_msgs/DiagnosticArray``).
+    has them; ``/diagnostics`` (``diagnostic_msgs/DiagnosticArray``). Paths
+    and markers are in the world frame of the latest odometry (``--frame``
+    before any).
 
 Every planning call has a wall-clock deadline (``--time-limit``, default
 half the period) with the command-line tool's ``time_limit`` semantics: the
@@ -193,6 +195,8 @@ class PlannerNode(Node):
         t = stamp_ns(msg.header.stamp) or now  # an unset stamp: the arrival
         if self.odom[j] is None or t >= self.odom[j][0]:  # type: ignore[index]
             self.odom[j] = (t, state)
+            # Outputs in the world frame the odometry uses (map, world, odom).
+            self.frame = msg.header.frame_id.lstrip("/")
             # Its age runs from its stamp or its arrival, the earlier.
             self.odom_recv[j] = min(now, t)
         self.odom_history[j].append((t, state))
