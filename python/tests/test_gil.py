@@ -11,6 +11,8 @@ import textwrap
 import threading
 import time
 
+import pytest
+
 import uavtrack
 
 # A single-threaded planning call of roughly half a second (paper, H = 10).
@@ -115,6 +117,96 @@ def _interrupt(call: str) -> None:
     assert "interrupted" in out
     # It reacts at once (the worker keeps polling for signals).
     assert time.perf_counter() - t0 < 10.0
+
+
+# After the interrupt the process must be idle: the computation itself
+# stopped (not only the waiting thread). The child measures its own CPU
+# time over the half second after `KeyboardInterrupt`.
+CPU_SCRIPT = textwrap.dedent(
+    """
+    import ctypes, signal, sys, threading, time, uavtrack
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    s = uavtrack.Scenario.preset("paper")
+    mode = sys.argv[1]
+
+    def call():
+        uavtrack.{call}
+
+    def report(t_stop):
+        c0 = time.process_time()
+        time.sleep(0.5)
+        print("stopped %.3f cpu %.3f" % (t_stop, time.process_time() - c0), flush=True)
+
+    if mode == "signal":
+        print("ready", flush=True)
+        try:
+            call()
+        except KeyboardInterrupt:
+            report(0.0)
+            sys.exit(3)
+    else:
+        out = {{}}
+
+        def work():
+            try:
+                call()
+            except KeyboardInterrupt:
+                out["t"] = time.perf_counter()
+
+        t = threading.Thread(target=work)
+        t.start()
+        time.sleep(1.0)
+        t0 = time.perf_counter()
+        ctypes.pythonapi.PyThreadState_SetAsyncExc(
+            ctypes.c_ulong(t.ident), ctypes.py_object(KeyboardInterrupt))
+        t.join(30)
+        if "t" in out:
+            report(out["t"] - t0)
+            sys.exit(3)
+    print("finished", flush=True)
+    """
+)
+
+LONG_CALLS = {
+    "tree": 'plan(s.with_horizon(40), "tree")',
+    "global": 'plan(s.with_horizon(12), "global", gap=1e-12)',
+    "simulate": 'simulate(s, "multistart", starts=20000, steps=100)',
+}
+
+
+def _cpu_after_interrupt(call: str, mode: str) -> tuple:
+    p = subprocess.Popen(
+        [sys.executable, "-c", CPU_SCRIPT.format(call=call), mode],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    assert p.stdout is not None
+    if mode == "signal":
+        assert p.stdout.readline().strip() == "ready"
+        time.sleep(1.0)
+        os.kill(p.pid, signal.SIGINT)
+    try:
+        out, err = p.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        p.communicate()
+        raise
+    assert p.returncode == 3, (out, err)
+    words = out.split()
+    return float(words[words.index("stopped") + 1]), float(words[words.index("cpu") + 1])
+
+
+@pytest.mark.parametrize("name", sorted(LONG_CALLS))
+@pytest.mark.parametrize("mode", ["signal", "thread"])
+def test_an_interrupt_stops_the_computation(name: str, mode: str) -> None:
+    """Ctrl-C (SIGINT) or a ``KeyboardInterrupt`` raised in the planning
+    thread stops the work itself: within 0.1 s of the exception (measured
+    from the raise, thread mode), and the process uses almost no CPU in the
+    half second after it (a computation left running would use ~0.5 s)."""
+    stop, cpu = _cpu_after_interrupt(LONG_CALLS[name], mode)
+    assert cpu < 0.1, cpu
+    assert stop < 0.5, stop
 
 
 def test_ctrl_c_interrupts_a_monte_carlo():

@@ -62,3 +62,23 @@ def test_results_pickle(paper):
     sim = uavtrack.simulate(paper, "local", steps=4)
     sim2 = pickle.loads(pickle.dumps(sim))
     assert np.array_equal(sim2.truth, sim.truth) and sim2.status == sim.status
+    assert np.array_equal(sim2.clearance_m, sim.clearance_m, equal_nan=True)
+    assert np.array_equal(r2.uav_path, r.uav_path)
+    e = uavtrack.evaluate(paper, r)
+    e2 = pickle.loads(pickle.dumps(e))
+    assert (e2.objective, e2.feasible, e2.violation) == (e.objective, e.feasible, e.violation)
+    assert np.array_equal(e2.posterior_covs, e.posterior_covs)
+
+
+def test_sim_result_margins_on_urban():
+    """SimResult carries the clearance and separation margins per step and
+    their minima, as the Monte Carlo table's columns."""
+    sim = uavtrack.simulate("urban", "beam", steps=4, run=1)
+    assert sim.clearance_m.shape == (5,) and sim.separation_margin_m.shape == (5,)
+    assert sim.min_clearance_m == np.min(sim.clearance_m)
+    assert sim.min_separation_margin_m == np.min(sim.separation_margin_m)
+    t = uavtrack.montecarlo("urban", "beam", runs=2, steps=4, as_frame=False)
+    assert t["min_clearance_m"][1] == sim.min_clearance_m
+    assert t["min_separation_margin_m"][1] == sim.min_separation_margin_m
+    paper = uavtrack.simulate("paper", "local", steps=2)
+    assert np.isnan(paper.min_clearance_m) and np.isnan(paper.separation_margin_m).all()

@@ -22,9 +22,13 @@ from __future__ import annotations
 from ._errors import InputError, InternalError, NumericalError, UavtrackError
 from ._api import (
     SOLVERS,
+    AlgorithmName,
+    EvalResult,
     PlanResult,
     Scenario,
     SimResult,
+    SolverName,
+    TreeMethodName,
     evaluate,
     montecarlo,
     plan,
@@ -36,12 +40,16 @@ from ._uavtrack import __version__
 
 __all__ = [
     "SOLVERS",
+    "AlgorithmName",
+    "EvalResult",
     "InputError",
     "InternalError",
     "NumericalError",
     "PlanResult",
     "Scenario",
     "SimResult",
+    "SolverName",
+    "TreeMethodName",
     "UavtrackError",
     "__version__",
     "evaluate",

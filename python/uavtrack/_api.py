@@ -9,9 +9,22 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+import json
 import math
 import os
-from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Union
+from typing import (
+    Any,
+    Dict,
+    Iterable,
+    Iterator,
+    List,
+    Literal,
+    Mapping,
+    Optional,
+    Sequence,
+    Tuple,
+    Union,
+)
 
 import numpy as np
 
@@ -20,9 +33,13 @@ from ._errors import InputError
 
 __all__ = [
     "SOLVERS",
+    "AlgorithmName",
+    "EvalResult",
     "PlanResult",
     "Scenario",
     "SimResult",
+    "SolverName",
+    "TreeMethodName",
     "evaluate",
     "montecarlo",
     "plan",
@@ -31,8 +48,17 @@ __all__ = [
     "sweep",
 ]
 
+#: A solver name (the command-line tool's ``--solver``).
+SolverName = Literal[
+    "local", "multistart", "tree", "prune-a", "prune-b", "beam", "hybrid", "global"
+]
+#: A local algorithm (``algorithm=``).
+AlgorithmName = Literal["pqn", "panoc", "box"]
+#: An exact method of the ``tree`` solver (``tree_method=``).
+TreeMethodName = Literal["bnb", "best-first", "enumerate"]
+
 #: Names of every solver (the command-line tool's ``--solver``).
-SOLVERS: Tuple[str, ...] = (
+SOLVERS: Tuple[SolverName, ...] = (
     "local",
     "multistart",
     "tree",
@@ -40,6 +66,7 @@ SOLVERS: Tuple[str, ...] = (
     "prune-b",
     "beam",
     "hybrid",
+    "global",
 )
 
 #: Planner keywords shared by :func:`plan`, :func:`simulate`,
@@ -185,13 +212,213 @@ class Scenario:
         speed_min, speed_max, altitude]``, ``uav_states`` ``(n_uavs, 4)`` =
         ``[x, y, speed, heading_deg]``, ``uav_sensors`` ``(n_uavs, 3)`` =
         ``[range_noise, bearing_noise, floor]``, ``process_noise``
-        ``(n_targets,)``, and the target beliefs ``target_means``
-        ``(n_targets, 4)`` and ``target_covs`` ``(n_targets, 4, 4)``."""
+        ``(n_targets,)``, the target beliefs ``target_means``
+        ``(n_targets, 4)`` and ``target_covs`` ``(n_targets, 4, 4)``, the
+        discrete action levels ``discrete_accels`` and
+        ``discrete_banks_deg`` (``None`` without ``[discrete]``), and the
+        environment: ``wind`` ``(2,)`` (m/s), ``obstacles`` (a list of
+        ``{x, y, radius, no_fly, occludes}``) and ``min_separation`` (m, 0:
+        none)."""
         f = dict(self._native.facts())
         _, means, covs = self._native.state()
         f["target_means"] = means
         f["target_covs"] = covs
         return f
+
+    # ------------------------------------------------------------ builder
+
+    @classmethod
+    def build(
+        cls,
+        *,
+        uavs: Sequence[Mapping[str, Any]],
+        targets: Sequence[Mapping[str, Any]],
+        name: str = "custom",
+        dt: Optional[float] = None,
+        horizon: Optional[int] = None,
+        gravity: Optional[float] = None,
+        objective: Optional[str] = None,
+        discrete: Optional[Mapping[str, Sequence[float]]] = None,
+        wind: Optional[Any] = None,
+        obstacles: Optional[Sequence[Mapping[str, Any]]] = None,
+        min_separation: Optional[float] = None,
+    ) -> "Scenario":
+        """A scenario from keyword arguments and one record per UAV and per
+        target, validated exactly as scenario TOML is (errors name the key,
+        ``uav[1].speed_min: must be > 0, got 0``).
+
+        Records are mappings with the keys of the TOML format: a UAV
+        ``x, y, speed, heading_deg, altitude, speed_min, speed_max,
+        accel_max, bank_max_deg`` and its sensor ``range_noise,
+        bearing_noise, floor`` (flat, or under ``"sensor"``); a target
+        ``x, y, vx, vy, process_noise, pos_std, vel_std``; an obstacle ``x,
+        y, radius, no_fly, occludes``. ``discrete`` is ``{"accels": [...],
+        "banks_deg": [...]}``, ``wind`` a pair ``(vx, vy)`` (m/s) and
+        ``objective`` ``"trace"`` or ``"position"``. Keys are required or
+        optional as in the TOML format (``dt``, ``horizon`` and every UAV
+        and target key are required; the sensor, ``gravity``, ``objective``
+        and the environment have defaults); ``None`` leaves a keyword out.
+
+        Example::
+
+            uav = dict(x=0, y=0, speed=10, heading_deg=0, altitude=50,
+                       speed_min=5, speed_max=15, accel_max=5, bank_max_deg=5)
+            Scenario.build(
+                name="two", dt=1.0, horizon=8,
+                uavs=[uav, {**uav, "x": 100, "bank_max_deg": 20, "range_noise": 0.2}],
+                targets=[dict(x=50, y=50, vx=1, vy=0, process_noise=0.5,
+                              pos_std=10, vel_std=2)],
+            )
+        """
+        table: Dict[str, Any] = {"name": name}
+        for key, val in (("dt", dt), ("horizon", horizon), ("gravity", gravity)):
+            if val is not None:
+                table[key] = val
+        if objective is not None:
+            table["objective"] = {"kind": objective}
+        if discrete is not None:
+            table["discrete"] = dict(discrete)
+        if wind is not None:
+            table["wind"] = _wind(wind)
+        if min_separation is not None:
+            table["constraints"] = {"min_separation": min_separation}
+        if obstacles:
+            table["obstacle"] = [dict(o) for o in obstacles]
+        table["uav"] = [_uav_record(u, f"uavs[{j}]") for j, u in enumerate(uavs)]
+        table["target"] = [dict(t) for t in targets]
+        return cls._from_table(table)
+
+    @classmethod
+    def _from_table(cls, table: Mapping[str, Any]) -> "Scenario":
+        _check_finite(table, "")
+        return cls(_native.NativeScenario.from_table_json(json.dumps(_plain(table))))
+
+    def table(self) -> Dict[str, Any]:
+        """The scenario as a dict with the keys of the TOML format (``uav``,
+        ``target`` and ``obstacle`` lists of records); ``Scenario._from_table``
+        of it and :meth:`to_toml` give equal scenarios."""
+        if self._modified:
+            raise InputError(
+                "scenario: its state was changed by with_state, which the TOML "
+                "format does not hold; derive variants before with_state"
+            )
+        return dict(json.loads(self._native.table_json()))
+
+    def replace(self, **fields: Any) -> "Scenario":
+        """A variant with top-level fields replaced: ``name``, ``dt``,
+        ``horizon``, ``gravity``, ``objective``, ``discrete``, ``wind``,
+        ``obstacles``, ``min_separation``, ``uavs``, ``targets`` (the
+        keywords of :meth:`build`; ``None`` removes the optional
+        ``discrete``, ``wind``, ``obstacles``, ``min_separation``).
+        Validated as TOML."""
+        t = self.table()
+        for key, val in fields.items():
+            if key in ("name", "dt", "horizon", "gravity"):
+                if val is None:
+                    t.pop(key, None)
+                else:
+                    t[key] = val
+            elif key == "objective":
+                if val is None:
+                    t.pop("objective", None)
+                else:
+                    t["objective"] = {"kind": val}
+            elif key == "discrete":
+                _set_opt(t, "discrete", None if val is None else dict(val))
+            elif key == "wind":
+                _set_opt(t, "wind", None if val is None else _wind(val))
+            elif key == "min_separation":
+                _set_opt(t, "constraints", None if val is None else {"min_separation": val})
+            elif key == "obstacles":
+                _set_opt(t, "obstacle", [dict(o) for o in val] if val else None)
+            elif key == "uavs":
+                t["uav"] = [_uav_record(u, f"uavs[{j}]") for j, u in enumerate(val)]
+            elif key == "targets":
+                t["target"] = [dict(x) for x in val]
+            else:
+                raise InputError(
+                    f"{key}: unknown scenario field; available: {', '.join(BUILD_FIELDS)}"
+                )
+        return Scenario._from_table(t)
+
+    def with_uav(self, index: Optional[int] = None, **fields: Any) -> "Scenario":
+        """A variant with UAV ``index``'s fields changed (the record keys of
+        :meth:`build`, sensor keys included), or with ``index=None`` a new
+        UAV appended with ``fields``."""
+        t = self.table()
+        uavs = list(t.get("uav", []))
+        rec = _uav_record(fields, "uav")
+        if index is None:
+            uavs.append(rec)
+        else:
+            i = _index(index, len(uavs), "uav")
+            merged = dict(uavs[i])
+            sensor = dict(merged.get("sensor", {}))
+            sensor.update(rec.pop("sensor", {}))
+            merged.update(rec)
+            if sensor:
+                merged["sensor"] = sensor
+            uavs[i] = merged
+        t["uav"] = uavs
+        return Scenario._from_table(t)
+
+    def without_uav(self, index: int) -> "Scenario":
+        """A variant without UAV ``index``."""
+        t = self.table()
+        uavs = list(t.get("uav", []))
+        del uavs[_index(index, len(uavs), "uav")]
+        t["uav"] = uavs
+        return Scenario._from_table(t)
+
+    def with_target(self, index: Optional[int] = None, **fields: Any) -> "Scenario":
+        """A variant with target ``index``'s fields changed, or with
+        ``index=None`` a new target appended with ``fields``."""
+        t = self.table()
+        targets = list(t.get("target", []))
+        if index is None:
+            targets.append(dict(fields))
+        else:
+            i = _index(index, len(targets), "target")
+            targets[i] = {**targets[i], **fields}
+        t["target"] = targets
+        return Scenario._from_table(t)
+
+    def without_target(self, index: int) -> "Scenario":
+        """A variant without target ``index``."""
+        t = self.table()
+        targets = list(t.get("target", []))
+        del targets[_index(index, len(targets), "target")]
+        t["target"] = targets
+        return Scenario._from_table(t)
+
+    def with_sensor(self, uav: Optional[int] = None, **fields: Any) -> "Scenario":
+        """A variant with sensor parameters (``range_noise``,
+        ``bearing_noise``, ``floor``) of UAV ``uav``, or of every UAV."""
+        t = self.table()
+        uavs = [dict(u) for u in t.get("uav", [])]
+        picked = range(len(uavs)) if uav is None else [_index(uav, len(uavs), "uav")]
+        for j in picked:
+            uavs[j]["sensor"] = {**uavs[j].get("sensor", {}), **fields}
+        t["uav"] = uavs
+        return Scenario._from_table(t)
+
+    def with_wind(self, vx: float, vy: float) -> "Scenario":
+        """A variant with a constant wind ``(vx, vy)`` (m/s)."""
+        return self.replace(wind=(vx, vy))
+
+    def with_obstacle(
+        self, x: float, y: float, radius: float, no_fly: bool = True, occludes: bool = True
+    ) -> "Scenario":
+        """A variant with one more obstacle (a disc; ``no_fly``: UAVs stay
+        outside, ``occludes``: it blocks the line of sight)."""
+        obs = list(self.table().get("obstacle", []))
+        obs.append(dict(x=x, y=y, radius=radius, no_fly=no_fly, occludes=occludes))
+        return self.replace(obstacles=obs)
+
+    def with_separation(self, min_separation: Optional[float]) -> "Scenario":
+        """A variant with a minimum distance between every pair of UAVs
+        (m; ``None``: none)."""
+        return self.replace(min_separation=min_separation)
 
     @property
     def name(self) -> str:
@@ -236,6 +463,116 @@ class Scenario:
         )
 
 
+#: The fields of :meth:`Scenario.build` and :meth:`Scenario.replace`.
+BUILD_FIELDS: Tuple[str, ...] = (
+    "name",
+    "dt",
+    "horizon",
+    "gravity",
+    "objective",
+    "discrete",
+    "wind",
+    "obstacles",
+    "min_separation",
+    "uavs",
+    "targets",
+)
+
+_SENSOR_KEYS = ("range_noise", "bearing_noise", "floor")
+
+
+def _uav_record(rec: Mapping[str, Any], where: str) -> Dict[str, Any]:
+    if not isinstance(rec, Mapping):
+        raise InputError(f"{where}: expected a mapping of UAV fields, got {type(rec).__name__}")
+    out = {k: v for k, v in rec.items() if k not in _SENSOR_KEYS}
+    flat = {k: rec[k] for k in _SENSOR_KEYS if k in rec}
+    if flat:
+        out["sensor"] = {**dict(out.get("sensor", {})), **flat}
+    return out
+
+
+def _wind(w: Any) -> Dict[str, Any]:
+    if isinstance(w, Mapping):
+        return dict(w)
+    try:
+        vx, vy = w
+    except (TypeError, ValueError):
+        raise InputError("wind: expected a pair (vx, vy) in m/s") from None
+    return {"vx": vx, "vy": vy}
+
+
+def _set_opt(t: Dict[str, Any], key: str, val: Any) -> None:
+    if val is None:
+        t.pop(key, None)
+    else:
+        t[key] = val
+
+
+def _index(i: Any, n: int, what: str) -> int:
+    try:
+        j = int(i)
+    except (TypeError, ValueError):
+        raise InputError(f"{what}: expected an index, got {i!r}") from None
+    if not 0 <= j < n:
+        raise InputError(f"{what}[{j}]: no such {what} (the scenario has {n})")
+    return j
+
+
+def _plain(v: Any) -> Any:
+    """numpy scalars and arrays as plain Python values."""
+    if isinstance(v, Mapping):
+        return {str(k): _plain(x) for k, x in v.items()}
+    if isinstance(v, np.ndarray):
+        return _plain(v.tolist())
+    if isinstance(v, (list, tuple)):
+        return [_plain(x) for x in v]
+    if isinstance(v, np.bool_):
+        return bool(v)
+    if isinstance(v, np.integer):
+        return int(v)
+    if isinstance(v, np.floating):
+        return float(v)
+    return v
+
+
+def _check_finite(v: Any, path: str) -> None:
+    """Non-finite numbers have no TOML form: named here."""
+    if isinstance(v, Mapping):
+        for k, x in v.items():
+            _check_finite(x, f"{path}.{k}" if path else str(k))
+    elif isinstance(v, (list, tuple)):
+        for i, x in enumerate(v):
+            _check_finite(x, f"{path}[{i}]")
+    elif isinstance(v, (float, np.floating)) and not math.isfinite(float(v)):
+        raise InputError(f"{path}: must be finite, got {float(v)}")
+
+
+def _record_key(key: str) -> Optional[Tuple[str, Optional[int], str]]:
+    """``uav.KEY`` / ``uav[i].KEY`` / ``target.KEY`` / ``target[i].KEY``
+    as ``(kind, index or None, KEY)``."""
+    import re
+
+    m = re.fullmatch(r"(uav|target)(?:\[(\d+)\])?\.(\w+)", key)
+    if m is None:
+        return None
+    return m.group(1), None if m.group(2) is None else int(m.group(2)), m.group(3)
+
+
+def _apply_field(s: Scenario, key: str, val: Any) -> Scenario:
+    rk = _record_key(key)
+    if rk is None:
+        return s.replace(**{key: val})
+    kind, index, field = rk
+    n = s.n_uavs if kind == "uav" else s.n_targets
+    out = s
+    for i in range(n) if index is None else [index]:
+        if kind == "uav":
+            out = out.with_uav(i, **{field: val})
+        else:
+            out = out.with_target(i, **{field: val})
+    return out
+
+
 def _scenario(s: Any) -> Scenario:
     if isinstance(s, Scenario):
         return s
@@ -262,7 +599,14 @@ class PlanResult:
     these controls and ``step_costs`` its terms per step (shape ``(H,)``).
     ``status`` is the solver's status (``converged``, ``optimal``,
     ``heuristic``, ``time_limit``, ``iteration_limit``,
-    ``numerical_trouble``, ...). ``info`` holds the solver's statistics as
+    ``numerical_trouble``, ...). ``feasible`` and ``violation`` are the
+    plan's feasibility against the scenario's constraints (as the
+    command-line tool's JSON: ``violation`` the largest violation in m, 0
+    when feasible). ``uav_path`` ``(n_uavs, H+1, 4)`` is the predicted UAV
+    path under the plan (rows ``[x, y, speed, heading_deg]``, step 0 the
+    current state) and ``posterior_covs`` ``(n_targets, H, 4, 4)`` the
+    predicted posterior covariances of steps ``1..H`` (state ``[px, py,
+    vx, vy]``). ``info`` holds the solver's statistics as
     in the command-line tool's ``plan --json`` (iterations, evaluations,
     pre-computation time, every start of the multi-start, node counts).
     """
@@ -274,6 +618,10 @@ class PlanResult:
     step_costs: np.ndarray
     solve_time_s: float
     info: Dict[str, Any]
+    feasible: bool = True
+    violation: float = 0.0
+    uav_path: Optional[np.ndarray] = None
+    posterior_covs: Optional[np.ndarray] = None
 
     def to_json(self) -> Dict[str, Any]:
         """The plan in the command-line tool's plan-file shape,
@@ -284,6 +632,35 @@ class PlanResult:
                 for row in self.controls
             ]
         }
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class EvalResult:
+    """The result of :func:`evaluate` (picklable), as the command-line
+    tool's ``evaluate --json``: ``objective`` (J), ``step_costs`` ``(H,)``,
+    ``feasible``, ``violation`` (largest constraint violation, m; 0 when
+    feasible), and the predicted ``uav_path`` ``(n_uavs, H+1, 4)`` (rows
+    ``[x, y, speed, heading_deg]``) and ``posterior_covs`` ``(n_targets, H,
+    4, 4)``.
+
+    It unpacks and indexes as the pair ``(objective, step_costs)``.
+    """
+
+    objective: float
+    step_costs: np.ndarray
+    feasible: bool
+    violation: float
+    uav_path: np.ndarray
+    posterior_covs: np.ndarray
+
+    def __iter__(self) -> Iterator[Any]:
+        return iter((self.objective, self.step_costs))
+
+    def __getitem__(self, i: int) -> Any:
+        return (self.objective, self.step_costs)[i]
+
+    def __len__(self) -> int:
+        return 2
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -298,7 +675,12 @@ class SimResult:
     Per planning step ``k = 1..N``: ``controls`` ``(N, n_uavs, 2)`` (accel,
     bank in degrees), ``planned_objective``, ``status``, ``plan_time_s``.
     The run's metric ``mean_error_m`` is the mean of the errors over steps
-    ``1..N`` (averaged over targets).
+    ``1..N`` (averaged over targets). ``clearance_m`` and
+    ``separation_margin_m`` ``(N+1,)`` are the true UAVs' clearance to the
+    no-fly discs and separation margin at each record (m, negative: a
+    violation; NaN when the scenario has no discs / no separation), and
+    ``min_clearance_m``, ``min_separation_margin_m`` their minima (the
+    Monte Carlo table's columns).
     """
 
     solver: str
@@ -318,6 +700,10 @@ class SimResult:
     final_error_m: float
     mean_cov_trace: float
     wall_time_s: float
+    clearance_m: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
+    separation_margin_m: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
+    min_clearance_m: float = math.nan
+    min_separation_margin_m: float = math.nan
 
 
 # ---------------------------------------------------------------- functions
@@ -325,17 +711,17 @@ class SimResult:
 
 def plan(
     scenario: Union[Scenario, str],
-    solver: str = "multistart",
+    solver: SolverName = "multistart",
     *,
     starts: int = 10,
     seed: int = 1,
-    algorithm: str = "pqn",
+    algorithm: AlgorithmName = "pqn",
     k: int = 10,
     weight: float = 0.5,
     time_limit: Optional[float] = None,
     threads: Optional[int] = None,
     node_budget: Optional[int] = None,
-    tree_method: str = "bnb",
+    tree_method: TreeMethodName = "bnb",
     leaves: int = 5,
     gap: Optional[float] = None,
     initial: Optional[Any] = None,
@@ -410,9 +796,11 @@ def plan(
     return PlanResult(**d)
 
 
-def evaluate(scenario: Union[Scenario, str], controls: Any) -> Tuple[float, np.ndarray]:
-    """``(J, step_costs)`` of a plan (the command-line tool's ``uavtrack
-    evaluate``).
+def evaluate(scenario: Union[Scenario, str], controls: Any) -> EvalResult:
+    """Evaluates a plan (the command-line tool's ``uavtrack evaluate``):
+    an :class:`EvalResult` with ``objective``, ``step_costs``,
+    ``feasible``, ``violation``, ``uav_path`` and ``posterior_covs`` (it
+    unpacks as ``(J, step_costs)``).
 
     ``controls`` has shape ``(n_uavs, H, 2)``: acceleration (m/s²) and bank
     angle (degrees) per UAV and step; a :class:`PlanResult` is accepted too.
@@ -424,13 +812,20 @@ def evaluate(scenario: Union[Scenario, str], controls: Any) -> Tuple[float, np.n
     if isinstance(controls, PlanResult):
         controls = controls.controls
     arr = np.ascontiguousarray(controls, dtype=np.float64)
-    j, costs = _native.evaluate(sc._native, arr)
-    return float(j), costs
+    d: Dict[str, Any] = _native.evaluate(sc._native, arr)
+    return EvalResult(
+        objective=float(d["objective"]),
+        step_costs=d["step_costs"],
+        feasible=bool(d["feasible"]),
+        violation=float(d["violation"]),
+        uav_path=d["uav_path"],
+        posterior_covs=d["posterior_covs"],
+    )
 
 
 def simulate(
     scenario: Union[Scenario, str],
-    solver: str = "multistart",
+    solver: SolverName = "multistart",
     *,
     steps: int = 100,
     run: int = 0,
@@ -438,13 +833,13 @@ def simulate(
     blind: bool = False,
     starts: int = 10,
     seed: int = 1,
-    algorithm: str = "pqn",
+    algorithm: AlgorithmName = "pqn",
     k: int = 10,
     weight: float = 0.5,
     time_limit: Optional[float] = None,
     threads: Optional[int] = None,
     node_budget: Optional[int] = None,
-    tree_method: str = "bnb",
+    tree_method: TreeMethodName = "bnb",
     leaves: int = 5,
 ) -> SimResult:
     """One receding-horizon closed-loop run (the command-line tool's
@@ -520,17 +915,30 @@ def _mc_chunk(
     warm_start: bool,
     runs: List[int],
     blind: bool = False,
+    per_step: bool = False,
 ) -> Dict[str, Any]:
     """Runs the given run indices of one Monte Carlo study (the unit of work
     sent to a Dask worker: every argument pickles — the scenario through its
     TOML text, the rest are plain Python values — and so does the result, a
-    dict of numpy arrays)."""
-    name, cols = _native.montecarlo_runs(
-        scenario._native, options, steps, warm_start, runs, bool(blind)
+    dict of numpy arrays; with ``per_step`` its ``"__steps__"`` entry holds
+    the per-step table)."""
+    name, cols, step_cols = _native.montecarlo_runs(
+        scenario._native, options, steps, warm_start, runs, bool(blind), bool(per_step)
     )
     out: Dict[str, Any] = {"planner": np.array([name] * len(runs), dtype=object)}
     out.update(cols)
+    if step_cols is not None:
+        st: Dict[str, Any] = {
+            "planner": np.array([name] * len(step_cols["run"]), dtype=object)
+        }
+        st.update(step_cols)
+        out["__steps__"] = st
     return out
+
+
+def _split_steps(parts: List[Dict[str, Any]]) -> Tuple[List[Dict[str, Any]], List[Dict[str, Any]]]:
+    steps = [p.pop("__steps__") for p in parts if "__steps__" in p]
+    return parts, steps
 
 
 def _solvers(solver: Union[str, Sequence[str]]) -> List[str]:
@@ -563,7 +971,7 @@ def _n_workers(client: Any) -> int:
 
 def montecarlo(
     scenario: Union[Scenario, str],
-    solver: Union[str, Sequence[str]] = "multistart",
+    solver: Union[SolverName, Sequence[SolverName]] = "multistart",
     *,
     runs: int = 100,
     steps: int = 100,
@@ -571,17 +979,20 @@ def montecarlo(
     blind: bool = False,
     starts: int = 10,
     seed: int = 1,
-    algorithm: str = "pqn",
+    algorithm: AlgorithmName = "pqn",
     k: int = 10,
     weight: float = 0.5,
     time_limit: Optional[float] = None,
     threads: Optional[int] = None,
     node_budget: Optional[int] = None,
-    tree_method: str = "bnb",
+    tree_method: TreeMethodName = "bnb",
     leaves: int = 5,
     client: Any = None,
     chunk_size: Optional[int] = None,
     as_frame: Optional[bool] = None,
+    per_step: bool = False,
+    out: Optional[Union[str, "os.PathLike[str]"]] = None,
+    resume: bool = False,
 ) -> Any:
     """A Monte Carlo study of the closed loop (the command-line tool's
     ``uavtrack montecarlo``): ``runs`` independent runs of ``steps`` steps.
@@ -605,6 +1016,23 @@ def montecarlo(
     pandas is installed (or ``as_frame=True``), else a dict of numpy arrays.
     ``blind=True`` plans blind to the environment (the command-line tool's
     ``--blind``).
+
+    ``per_step=True`` also returns the per-step table (error over time):
+    the pair ``(runs_table, steps_table)``, the latter with one row per
+    planner, run and record ``k = 0..steps``: ``planner``, ``run``,
+    ``step``, ``time_s``, ``error_m`` (target-location error averaged over
+    the targets) and ``cov_trace`` (``Σ tr(P_k)``).
+
+    ``out`` records the study in a folder as the command-line tool's
+    ``montecarlo --out DIR`` does (in-process only, not with ``client`` or
+    ``per_step``): the folder is locked for the call, ``manifest.json``
+    holds the arguments that fix the numbers, every finished run is
+    appended at once to ``runs.jsonl``, and ``runs.csv`` and ``cdf.png`` /
+    ``cdf.svg`` are written at the end. After an interruption (Ctrl-C, a
+    crash), the same call with ``resume=True`` runs only the missing runs;
+    with other arguments it is refused naming them. Without ``resume``, a
+    folder holding an unfinished study is refused and a finished one is
+    replaced. The timing columns of resumed runs are those recorded.
     """
     sc = _scenario(scenario)
     _check_counts(runs, steps)
@@ -625,11 +1053,32 @@ def montecarlo(
     optss = [_options(solver=n, **base) for n in names]
     for o in optss:
         _native.check_options(o)
+    if out is not None:
+        if client is not None or per_step:
+            raise InputError("out: a recorded study runs in-process, without client or per_step")
+        names_out, cols, _, _ = _native.montecarlo_study(
+            sc._native, optss, int(steps), bool(warm_start), int(runs), os.fspath(out),
+            bool(resume), bool(blind)
+        )
+        parts_out = []
+        for name, c in zip(names_out, cols):
+            d: Dict[str, Any] = {"planner": np.array([name] * int(runs), dtype=object)}
+            d.update(c)
+            parts_out.append(d)
+        return _table(_concat(parts_out), as_frame)
+    if resume:
+        raise InputError("resume: needs out (the folder of the study to resume)")
     jobs = [(sc, o) for o in optss]
-    parts = _run_jobs(
-        jobs, int(runs), int(steps), bool(warm_start), client, chunk_size, bool(blind)
+    parts, step_parts = _split_steps(
+        _run_jobs(
+            jobs, int(runs), int(steps), bool(warm_start), client, chunk_size, bool(blind),
+            bool(per_step)
+        )
     )
-    return _table(_concat(parts), as_frame)
+    table = _table(_concat(parts), as_frame)
+    if per_step:
+        return table, _table(_concat(step_parts), as_frame)
+    return table
 
 
 def _run_jobs(
@@ -640,9 +1089,13 @@ def _run_jobs(
     client: Any,
     chunk_size: Optional[int],
     blind: bool = False,
+    per_step: bool = False,
 ) -> List[Dict[str, Any]]:
     if client is None:
-        return [_mc_chunk(sc, o, steps, warm_start, list(range(runs)), blind) for sc, o in jobs]
+        return [
+            _mc_chunk(sc, o, steps, warm_start, list(range(runs)), blind, per_step)
+            for sc, o in jobs
+        ]
     if chunk_size is None:
         per = 4 * _n_workers(client)
         chunk_size = max(1, math.ceil(runs * len(jobs) / per))
@@ -652,12 +1105,22 @@ def _run_jobs(
     for sc, o in jobs:
         for idx in _chunks(runs, int(chunk_size)):
             futures.append(
-                client.submit(_mc_chunk, sc, o, steps, warm_start, idx, blind, pure=False)
+                client.submit(
+                    _mc_chunk, sc, o, steps, warm_start, idx, blind, per_step, pure=False
+                )
             )
     results = client.gather(futures)
     # Back in order: per job, its chunks in run order.
     n_chunks = len(_chunks(runs, int(chunk_size)))
-    return [_concat(results[j * n_chunks : (j + 1) * n_chunks]) for j in range(len(jobs))]
+    out = []
+    for j in range(len(jobs)):
+        chunk = list(results[j * n_chunks : (j + 1) * n_chunks])
+        steps_parts = [c.pop("__steps__") for c in chunk if "__steps__" in c]
+        merged = _concat(chunk)
+        if steps_parts:
+            merged["__steps__"] = _concat(steps_parts)
+        out.append(merged)
+    return out
 
 
 def sweep(
@@ -675,9 +1138,13 @@ def sweep(
     """Monte Carlo studies over scenarios and a parameter grid.
 
     Every combination of a scenario in ``scenarios`` and a point of
-    ``grid`` (a mapping from a planner keyword of :func:`plan`, or
-    ``horizon``, to the list of its values; the grid is their Cartesian
-    product) is one case; each case is a :func:`montecarlo` study of
+    ``grid`` (a mapping from a key to the list of its values; the grid is
+    their Cartesian product) is one case. A key is a planner keyword of
+    :func:`plan`, a scenario field of :meth:`Scenario.replace`
+    (``horizon``, ``dt``, ``wind``, ``min_separation``, ...), or a field of
+    the UAV or target records, of one (``uav[1].bank_max_deg``,
+    ``target[0].process_noise``) or of all (``uav.range_noise``,
+    ``target.process_noise``); scenario variants are validated as TOML; each case is a :func:`montecarlo` study of
     ``runs`` runs. ``options`` sets the other planner keywords for every
     case. With ``client`` (a ``dask.distributed.Client``) the runs of all
     cases are mapped over the workers at once; the table equals the
@@ -696,12 +1163,13 @@ def sweep(
         scs = [_scenario(s) for s in scenarios]
     if not scs:
         raise InputError("scenarios: expected at least one scenario")
-    allowed = set(PLANNER_DEFAULTS) | {"horizon"}
+    allowed = set(PLANNER_DEFAULTS) | set(BUILD_FIELDS)
     grid_lists: Dict[str, List[Any]] = {}
     for key, values in dict(grid or {}).items():
-        if key not in allowed:
+        if key not in allowed and _record_key(key) is None:
             raise InputError(
-                f"grid.{key}: unknown key; available: {', '.join(sorted(allowed))}"
+                f"grid.{key}: unknown key; available: {', '.join(sorted(allowed))}, "
+                "uav.KEY, uav[i].KEY, target.KEY, target[i].KEY"
             )
         if isinstance(values, (str, bytes)) or len(list(values)) == 0:
             raise InputError(f"grid.{key}: expected a non-empty list of values")
@@ -721,8 +1189,10 @@ def sweep(
             for key, val in zip(keys, point):
                 if key == "horizon":
                     s = s.with_horizon(int(val))
-                else:
+                elif key in PLANNER_DEFAULTS:
                     o[key] = val
+                else:
+                    s = _apply_field(s, key, val)
             _native.check_options(o)
             labels.append((len(jobs), s.name, point))
             jobs.append((s, o))

@@ -33,3 +33,12 @@ class InternalError(UavtrackError, RuntimeError):
 
 for _cls in (UavtrackError, InputError, NumericalError, InternalError):
     _cls.__module__ = "uavtrack"
+
+
+def _checkpoint() -> None:
+    """Called by the native module every 20 ms while a computation runs: a
+    line of Python code, so that an asynchronous exception raised in the
+    waiting thread (``KeyboardInterrupt`` sent with
+    ``PyThreadState_SetAsyncExc``) is delivered and cancels the work."""
+    for _ in range(1):
+        pass

@@ -13,6 +13,7 @@ __all__ = [
     "evaluate",
     "simulate",
     "montecarlo_runs",
+    "montecarlo_study",
     "check_options",
     "run_seed",
     "_panic_for_test",
@@ -23,6 +24,9 @@ __all__ = [
 class NativeScenario:
     @staticmethod
     def from_toml(text: str) -> NativeScenario: ...
+    @staticmethod
+    def from_table_json(text: str) -> NativeScenario: ...
+    def table_json(self) -> str: ...
     @staticmethod
     def load(path: str) -> NativeScenario: ...
     @staticmethod
@@ -60,7 +64,7 @@ def plan(
 ) -> Dict[str, Any]: ...
 def evaluate(
     scenario: NativeScenario, controls: npt.NDArray[np.float64]
-) -> Tuple[float, npt.NDArray[np.float64]]: ...
+) -> Dict[str, Any]: ...
 def simulate(
     scenario: NativeScenario,
     options: Dict[str, Any],
@@ -76,7 +80,18 @@ def montecarlo_runs(
     warm_start: bool,
     runs: List[int],
     blind: bool = False,
-) -> Tuple[str, Dict[str, Any]]: ...
+    per_step: bool = False,
+) -> Tuple[str, Dict[str, Any], Optional[Dict[str, Any]]]: ...
+def montecarlo_study(
+    scenario: NativeScenario,
+    options_list: List[Dict[str, Any]],
+    steps: int,
+    warm_start: bool,
+    runs: int,
+    out: str,
+    resume: bool,
+    blind: bool = False,
+) -> Tuple[List[str], List[Dict[str, Any]], int, List[str]]: ...
 def check_options(options: Dict[str, Any]) -> str: ...
 def run_seed(master: int, run: int) -> int: ...
 def _panic_for_test() -> None: ...

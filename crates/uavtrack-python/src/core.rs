@@ -10,11 +10,11 @@
 
 use rayon::prelude::*;
 use serde_json::{Map, Value};
-use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 use uavtrack::limits;
 use uavtrack::model::{Control, UavState};
-use uavtrack::planner::{Planner, PlannerOptions, PlannerSettings};
+use uavtrack::planner::{Planner, PlannerOptions, PlannerSettings, set_cancel_flag};
 use uavtrack::sim::{self, RunSummary, SimSettings};
 use uavtrack::{NboObjective, Parametrization, Plan, Problem, Scenario};
 
@@ -77,6 +77,26 @@ pub fn scenario_from_toml(text: &str) -> CoreResult<ScenarioData> {
         .parse()
         .map_err(|e| input("scenario", format!("invalid TOML: {e}")))?;
     Ok(ScenarioData { scenario, table })
+}
+
+/// Builds a scenario from its table given as JSON text (the scenario TOML
+/// format's keys and values; the Python builder's records), validated
+/// exactly as TOML text is.
+pub fn scenario_from_table_json(text: &str) -> CoreResult<ScenarioData> {
+    let value: Value =
+        serde_json::from_str(text).map_err(|e| input("scenario", format!("invalid table: {e}")))?;
+    let table: toml::Table = toml::Table::try_from(value)
+        .map_err(|e| input("scenario", format!("not a TOML table: {e}")))?;
+    let text =
+        toml::to_string(&table).map_err(|e| input("scenario", format!("not a TOML table: {e}")))?;
+    let scenario = Scenario::from_toml_str(&text)?;
+    Ok(ScenarioData { scenario, table })
+}
+
+/// The scenario's table as JSON text (every TOML value of a scenario has a
+/// JSON form).
+pub fn scenario_table_json(s: &ScenarioData) -> CoreResult<String> {
+    serde_json::to_string(&s.table).map_err(|e| CoreError::Numerical(e.to_string()))
 }
 
 /// The TOML text of a built-in preset.
@@ -151,6 +171,12 @@ pub struct ScenarioFacts {
     /// Discrete action levels `(accels, banks_deg)`, if the scenario has
     /// them.
     pub discrete: Option<(Vec<f64>, Vec<f64>)>,
+    /// Constant wind `(vx, vy)` (m/s).
+    pub wind: [f64; 2],
+    /// Obstacles `(x, y, radius, no_fly, occludes)`, in scenario order.
+    pub obstacles: Vec<(f64, f64, f64, bool, bool)>,
+    /// Minimum distance between every pair of UAVs (m; 0: none).
+    pub min_separation: f64,
 }
 
 /// The read-only facts of `s`.
@@ -217,6 +243,14 @@ pub fn scenario_facts(s: &ScenarioData) -> ScenarioFacts {
                 d.banks.iter().map(|b| b.to_degrees()).collect(),
             )
         }),
+        wind: [p.environment.wind[0], p.environment.wind[1]],
+        obstacles: p
+            .environment
+            .obstacles
+            .iter()
+            .map(|o| (o.center[0], o.center[1], o.radius, o.no_fly, o.occludes))
+            .collect(),
+        min_separation: p.environment.min_separation,
     }
 }
 
@@ -378,16 +412,129 @@ pub fn build_planner(opts: &Options) -> CoreResult<Box<dyn Planner>> {
     Ok(opts.settings()?.build()?)
 }
 
-/// Runs `f` on a pool of `threads` workers (`None`: the global pool, all
-/// cores). Results do not depend on the thread count.
-pub fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> T {
-    match threads {
-        Some(n) => match rayon::ThreadPoolBuilder::new().num_threads(n).build() {
-            Ok(pool) => pool.install(f),
-            Err(_) => f(),
-        },
-        None => f(),
+/// The worker threads of one call: a rayon pool whose every thread
+/// carries the pool's cancel flag (see
+/// [`uavtrack::planner::set_cancel_flag`]), checked out of a per-process
+/// cache of idle pools for the length of the call and returned to it after.
+///
+/// Never rayon's global pool: a process made by `fork` has none of its
+/// parent's threads, so a pool built before the fork would wait forever in
+/// the child for workers that do not exist. The cache belongs to the
+/// process that built it: a child (another pid) starts a new one and
+/// forgets its parent's pools without touching them.
+pub struct Pool {
+    pool: Option<rayon::ThreadPool>,
+    flag: Arc<AtomicBool>,
+    threads: Option<usize>,
+    /// Whether the pool is idle and may serve another call.
+    reusable: bool,
+}
+
+type Idle = (Option<usize>, rayon::ThreadPool, Arc<AtomicBool>);
+
+/// Idle pools of this process: `(pid, pools)`.
+static IDLE: Mutex<(u32, Vec<Idle>)> = Mutex::new((0, Vec::new()));
+
+/// At most this many idle pools are kept.
+const MAX_IDLE: usize = 4;
+
+fn idle_pools() -> std::sync::MutexGuard<'static, (u32, Vec<Idle>)> {
+    let mut g = IDLE.lock().unwrap_or_else(|p| p.into_inner());
+    let pid = std::process::id();
+    if g.0 != pid {
+        // A forked child: its parent's pools have no threads here.
+        std::mem::forget(std::mem::take(&mut g.1));
+        g.0 = pid;
     }
+    g
+}
+
+impl Pool {
+    /// A pool of `threads` workers (`None`: rayon's default, all cores or
+    /// `RAYON_NUM_THREADS`), its cancel flag lowered.
+    pub fn checkout(threads: Option<usize>) -> CoreResult<Pool> {
+        if let Some(n) = threads {
+            if n == 0 {
+                return Err(input("threads", "must be >= 1, got 0"));
+            }
+            limits::check_size("threads", n as u64, limits::MAX_THREADS as u64)?;
+        }
+        let cached = {
+            let mut g = idle_pools();
+            g.1.iter()
+                .position(|(t, _, _)| *t == threads)
+                .map(|i| g.1.swap_remove(i))
+        };
+        let (pool, flag) = match cached {
+            Some((_, pool, flag)) => (pool, flag),
+            None => {
+                let flag = Arc::new(AtomicBool::new(false));
+                let carried = flag.clone();
+                let mut builder = rayon::ThreadPoolBuilder::new()
+                    .thread_name(|i| format!("uavtrack-{i}"))
+                    .start_handler(move |_| {
+                        set_cancel_flag(Some(carried.clone()));
+                    });
+                if let Some(n) = threads {
+                    builder = builder.num_threads(n);
+                }
+                let pool = builder.build().map_err(|e| {
+                    CoreError::Numerical(format!("cannot start the worker threads: {e}"))
+                })?;
+                (pool, flag)
+            }
+        };
+        flag.store(false, Ordering::Relaxed);
+        Ok(Pool {
+            pool: Some(pool),
+            flag,
+            threads,
+            reusable: true,
+        })
+    }
+
+    /// The cancel flag every worker of the pool carries.
+    pub fn flag(&self) -> &Arc<AtomicBool> {
+        &self.flag
+    }
+
+    /// Runs `f` on one of the pool's workers (its parallel iterators use
+    /// the pool) without waiting for it.
+    pub fn spawn(&self, f: impl FnOnce() + Send + 'static) {
+        if let Some(p) = &self.pool {
+            p.spawn(f);
+        }
+    }
+
+    /// The pool may still be busy (a call did not stop in time): it is not
+    /// returned to the cache.
+    pub fn discard(&mut self) {
+        self.reusable = false;
+    }
+}
+
+impl Drop for Pool {
+    fn drop(&mut self) {
+        if let Some(pool) = self.pool.take() {
+            if self.reusable {
+                let mut g = idle_pools();
+                if g.1.len() < MAX_IDLE {
+                    g.1.push((self.threads, pool, self.flag.clone()));
+                }
+            }
+        }
+    }
+}
+
+/// Runs `f` (on a worker of a [`Pool`], whose flag is `cancel`) and
+/// reports [`CoreError::Cancelled`] when the flag was raised meanwhile:
+/// the solvers inside stopped early and their result is not the answer.
+pub fn with_threads<T>(cancel: &AtomicBool, f: impl FnOnce() -> T) -> CoreResult<T> {
+    let out = f();
+    if cancel.load(Ordering::Relaxed) {
+        return Err(CoreError::Cancelled);
+    }
+    Ok(out)
 }
 
 /// What one planning call returns, flattened for the bindings.
@@ -407,6 +554,8 @@ pub struct PlanData {
     pub step_costs: Vec<f64>,
     /// Solve time (s, without pre-computation).
     pub solve_time_s: f64,
+    /// The plan evaluated: path, posterior covariances, feasibility.
+    pub eval: EvalData,
     /// Statistics: iterations, evaluations, pre-computation time and the
     /// solver's own figures (as in the CLI's `plan --json`).
     pub info: Map<String, Value>,
@@ -460,8 +609,29 @@ fn plan_to_array(plan: &Plan) -> (Vec<f64>, [usize; 3]) {
     (v, [nu, h, 2])
 }
 
-/// `J` and the per-step costs of a plan.
-pub fn evaluate(problem: &Problem, plan: &Plan) -> CoreResult<(f64, Vec<f64>)> {
+/// What evaluating a plan gives (the CLI's `evaluate --json`, plus the
+/// predicted covariances).
+#[derive(Debug, Clone)]
+pub struct EvalData {
+    /// `J` of the plan.
+    pub objective: f64,
+    /// Per-step costs `(H,)`.
+    pub step_costs: Vec<f64>,
+    /// Largest violation of the scenario's constraints by the plan (0:
+    /// feasible), as the CLI's JSON reports it.
+    pub violation: f64,
+    /// Predicted UAV states `(n_uavs, H+1, 4)`: x, y, speed, heading (deg).
+    pub uav_path: Vec<f64>,
+    /// Predicted posterior covariances `(n_targets, H, 4, 4)` of steps
+    /// `1..=H`.
+    pub posterior_covs: Vec<f64>,
+    /// `[n_uavs, n_targets, H]`.
+    pub dims: [usize; 3],
+}
+
+/// `J`, the per-step costs, the feasibility, the predicted UAV path and
+/// the posterior covariances of a plan.
+pub fn evaluate(problem: &Problem, plan: &Plan) -> CoreResult<EvalData> {
     let mut obj = NboObjective::new(problem);
     let j = obj.value(&plan.to_flat(), Parametrization::Controls);
     if !j.is_finite() {
@@ -469,14 +639,45 @@ pub fn evaluate(problem: &Problem, plan: &Plan) -> CoreResult<(f64, Vec<f64>)> {
             "the objective is not finite for this plan".into(),
         ));
     }
-    Ok((j, obj.step_costs().to_vec()))
+    let (nu, nt, h) = (problem.uavs.len(), problem.targets.len(), problem.horizon);
+    let mut uav_path = Vec::with_capacity(nu * (h + 1) * 4);
+    for jj in 0..nu {
+        for s in obj.trajectory(jj) {
+            uav_path.extend([s.x, s.y, s.speed, s.heading.to_degrees()]);
+        }
+    }
+    let mut posterior_covs = Vec::with_capacity(nt * h * 16);
+    for i in 0..nt {
+        for k in 1..=h {
+            let c = obj.posterior(i, k);
+            for r in 0..4 {
+                for q in 0..4 {
+                    posterior_covs.push(c[(r, q)]);
+                }
+            }
+        }
+    }
+    Ok(EvalData {
+        objective: j,
+        step_costs: obj.step_costs().to_vec(),
+        violation: problem.violation(plan),
+        uav_path,
+        posterior_covs,
+        dims: [nu, nt, h],
+    })
 }
 
 /// One planning call (the CLI's `plan`), `warm` the initial plan.
-pub fn plan(problem: &Problem, opts: &Options, warm: Option<&Plan>) -> CoreResult<PlanData> {
+pub fn plan(
+    problem: &Problem,
+    opts: &Options,
+    warm: Option<&Plan>,
+    cancel: &Arc<AtomicBool>,
+) -> CoreResult<PlanData> {
     let mut planner = build_planner(opts)?;
-    let outcome = with_threads(opts.threads, || planner.plan(problem, warm))?;
-    let (_, step_costs) = evaluate(problem, &outcome.plan)?;
+    let outcome = with_threads(cancel, || planner.plan(problem, warm))??;
+    let eval = evaluate(problem, &outcome.plan)?;
+    let step_costs = eval.step_costs.clone();
     let (controls, shape) = plan_to_array(&outcome.plan);
     let mut info = Map::new();
     info.insert("iterations".into(), outcome.iterations().into());
@@ -489,7 +690,7 @@ pub fn plan(problem: &Problem, opts: &Options, warm: Option<&Plan>) -> CoreResul
         info.entry(k).or_insert(v);
     }
     // As the CLI's JSON (spec §9): feasibility of the returned plan.
-    let violation = problem.violation(&outcome.plan);
+    let violation = eval.violation;
     info.insert("feasible".into(), (violation == 0.0).into());
     info.insert("violation".into(), violation.into());
     if matches!(outcome.stats, uavtrack::SolverStats::Hybrid(_)) {
@@ -504,6 +705,7 @@ pub fn plan(problem: &Problem, opts: &Options, warm: Option<&Plan>) -> CoreResul
         shape,
         step_costs,
         solve_time_s: outcome.solve_time.as_secs_f64(),
+        eval,
         info,
     })
 }
@@ -541,6 +743,16 @@ pub struct SimData {
     pub status: Vec<&'static str>,
     /// Planning time of each step (s) `(N,)`.
     pub plan_time_s: Vec<f64>,
+    /// Clearance to the no-fly discs of each record `(N+1,)` (m; NaN
+    /// without no-fly discs).
+    pub clearance_m: Vec<f64>,
+    /// Separation margin of each record `(N+1,)` (m; NaN without a
+    /// separation constraint).
+    pub separation_margin_m: Vec<f64>,
+    /// Smallest clearance over the run (NaN without no-fly discs).
+    pub min_clearance_m: f64,
+    /// Smallest separation margin over the run (NaN without one).
+    pub min_separation_margin_m: f64,
     /// Summary figures (as the CLI's `simulate --json`).
     pub mean_error_m: f64,
     /// Error at the last step (m).
@@ -582,12 +794,13 @@ pub fn simulate(
     opts: &Options,
     lo: LoopOptions,
     run: usize,
+    cancel: &Arc<AtomicBool>,
 ) -> CoreResult<SimData> {
     let settings = lo.settings()?;
     let mut planner = build_planner(opts)?;
-    let r = with_threads(opts.threads, || {
+    let r = with_threads(cancel, || {
         sim::simulate(problem, planner.as_mut(), &settings, opts.seed, run)
-    })?;
+    })??;
     let (nt, nu) = (problem.targets.len(), problem.uavs.len());
     let n = r.records.len() - 1;
     let mut d = SimData {
@@ -605,6 +818,10 @@ pub fn simulate(
         planned_objective: Vec::new(),
         status: Vec::new(),
         plan_time_s: Vec::new(),
+        clearance_m: Vec::new(),
+        separation_margin_m: Vec::new(),
+        min_clearance_m: r.min_clearance().unwrap_or(f64::NAN),
+        min_separation_margin_m: r.min_separation_margin().unwrap_or(f64::NAN),
         mean_error_m: r.mean_error(),
         final_error_m: r.final_error(),
         mean_cov_trace: r.mean_cov_trace(),
@@ -612,6 +829,9 @@ pub fn simulate(
     };
     for rec in &r.records {
         d.time_s.push(rec.step as f64 * problem.dt);
+        d.clearance_m.push(rec.clearance.unwrap_or(f64::NAN));
+        d.separation_margin_m
+            .push(rec.separation_margin.unwrap_or(f64::NAN));
         for t in &rec.targets {
             d.truth.extend(t.truth.iter());
             d.estimate.extend(t.estimate.iter());
@@ -669,20 +889,72 @@ pub fn planner_name(opts: &Options) -> CoreResult<String> {
     Ok(build_planner(opts)?.name())
 }
 
+/// The Monte Carlo table's row of a run summary.
+pub fn row_of(s: &RunSummary) -> RunRow {
+    RunRow {
+        run: s.run,
+        seed: s.seed,
+        mean_error_m: s.mean_error,
+        final_error_m: s.final_error,
+        mean_cov_trace: s.mean_cov_trace,
+        mean_plan_time_s: s.mean_plan_time.as_secs_f64(),
+        max_plan_time_s: s.max_plan_time.as_secs_f64(),
+        wall_time_s: s.wall_time.as_secs_f64(),
+        min_clearance_m: s.min_clearance.unwrap_or(f64::NAN),
+        min_separation_margin_m: s.min_separation_margin.unwrap_or(f64::NAN),
+    }
+}
+
+/// One record of a run's per-step table: step `k = 0..=N`, its time (s),
+/// the target-location error averaged over the targets (m) and
+/// `Σ_targets tr(P_k)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepRow {
+    /// Step index.
+    pub step: usize,
+    /// Time (s).
+    pub time_s: f64,
+    /// Mean target-location error (m).
+    pub error_m: f64,
+    /// Sum of the covariance traces.
+    pub cov_trace: f64,
+}
+
+/// One finished run: its summary and, when asked, its per-step table.
+#[derive(Debug, Clone)]
+pub struct RunOut {
+    /// The summary (the row of `runs.csv`).
+    pub summary: RunSummary,
+    /// The per-step table, `N + 1` rows (empty unless asked for).
+    pub steps: Vec<StepRow>,
+}
+
+impl RunOut {
+    /// The row of the Monte Carlo table.
+    pub fn row(&self) -> RunRow {
+        row_of(&self.summary)
+    }
+}
+
 /// Runs `runs` (indices) of a Monte Carlo study with master seed
 /// `opts.seed`, in parallel; run `r` is exactly run `r` of the library's
-/// (and the CLI's) `monte_carlo`. `cancel` is polled before every run.
+/// (and the CLI's) `monte_carlo`. `cancel` is polled before every run, and
+/// a run during which it was raised is dropped (its plans were cut short):
+/// `on_run` sees only complete runs.
 pub fn monte_carlo_runs(
     problem: &Problem,
     opts: &Options,
     lo: LoopOptions,
     runs: &[usize],
-    cancel: &AtomicBool,
-) -> CoreResult<Vec<RunRow>> {
+    per_step: bool,
+    on_run: &(dyn Fn(&RunSummary) + Sync),
+    cancel: &Arc<AtomicBool>,
+) -> CoreResult<Vec<RunOut>> {
     let settings = lo.settings()?;
     // Planners are not `Sync`: each worker makes its own from this one.
     let prototype = Mutex::new(build_planner(opts)?);
-    with_threads(opts.threads, || {
+    let dt = problem.dt;
+    with_threads(cancel, || {
         runs.par_iter()
             .map_init(
                 || match prototype.lock() {
@@ -694,22 +966,163 @@ pub fn monte_carlo_runs(
                         return Err(CoreError::Cancelled);
                     }
                     let res = sim::simulate(problem, planner.as_mut(), &settings, opts.seed, r)?;
-                    let s = RunSummary::from(&res);
-                    Ok(RunRow {
-                        run: s.run,
-                        seed: s.seed,
-                        mean_error_m: s.mean_error,
-                        final_error_m: s.final_error,
-                        mean_cov_trace: s.mean_cov_trace,
-                        mean_plan_time_s: s.mean_plan_time.as_secs_f64(),
-                        max_plan_time_s: s.max_plan_time.as_secs_f64(),
-                        wall_time_s: s.wall_time.as_secs_f64(),
-                        min_clearance_m: s.min_clearance.unwrap_or(f64::NAN),
-                        min_separation_margin_m: s.min_separation_margin.unwrap_or(f64::NAN),
-                    })
+                    if cancel.load(Ordering::Relaxed) {
+                        return Err(CoreError::Cancelled);
+                    }
+                    let summary = RunSummary::from(&res);
+                    on_run(&summary);
+                    let steps = if per_step {
+                        res.records
+                            .iter()
+                            .map(|rec| StepRow {
+                                step: rec.step,
+                                time_s: rec.step as f64 * dt,
+                                error_m: rec.mean_error(),
+                                cov_trace: rec.total_cov_trace(),
+                            })
+                            .collect()
+                    } else {
+                        Vec::new()
+                    };
+                    Ok(RunOut { summary, steps })
                 },
             )
             .collect()
+    })?
+}
+
+/// A Monte Carlo study recorded in a folder, as the CLI's `montecarlo
+/// --out DIR [--resume]` records it: `DIR` locked for the call,
+/// `manifest.json` (the arguments that fix the numbers), `runs.jsonl` (each
+/// finished run appended at once), then `runs.csv` and `cdf.png` / `.svg`.
+/// With `resume`, the runs recorded by an earlier, interrupted call with
+/// the same arguments are taken from the journal and only the missing ones
+/// run; other arguments are refused naming them.
+pub struct StudyOut {
+    /// Per planner: its name and the summaries of runs `0..runs`.
+    pub planners: Vec<(String, Vec<RunSummary>)>,
+    /// Runs taken from the journal.
+    pub resumed: usize,
+    /// The files written.
+    pub files: Vec<String>,
+}
+
+fn report_err(e: uavtrack_report::ReportError) -> CoreError {
+    match e {
+        uavtrack_report::ReportError::Library(l) => l.into(),
+        other => input("out", other),
+    }
+}
+
+/// Runs (or resumes) the study of every planner of `opts` in `dir`.
+#[allow(clippy::too_many_arguments)]
+pub fn monte_carlo_study(
+    scenario: &ScenarioData,
+    problem: &Problem,
+    opts: &[Options],
+    lo: LoopOptions,
+    runs: usize,
+    dir: &std::path::Path,
+    resume: bool,
+    cancel: &Arc<AtomicBool>,
+) -> CoreResult<StudyOut> {
+    use std::collections::HashMap;
+    use uavtrack_report::resume::{self, DirLock, Manifest, Mode, RunRecord};
+    if runs == 0 {
+        return Err(input("runs", "must be >= 1, got 0"));
+    }
+    lo.settings()?;
+    let names = opts
+        .iter()
+        .map(planner_name)
+        .collect::<CoreResult<Vec<_>>>()?;
+    let first = opts
+        .first()
+        .ok_or_else(|| input("solver", "expected a solver"))?;
+    let _lock = DirLock::acquire(dir).map_err(report_err)?;
+    // The arguments that fix the numbers (the planner settings of the
+    // first planner stand for all: they differ only in `solver`).
+    let mut manifest = Manifest::new()
+        .with("command", "montecarlo (python)")
+        .with(
+            "scenario_sha256",
+            resume::sha256_hex(format!("{:?}", scenario.scenario).as_bytes()),
+        )
+        .with("scenario", &scenario.scenario.name)
+        .with("planners", names.join(","))
+        .with_fields("planner", first)
+        .without("planner.solver")
+        .without("planner.threads")
+        .with("runs", runs)
+        .with("steps", lo.steps)
+        .with("warm_start", lo.warm_start)
+        .with("seed", first.seed);
+    if lo.blind {
+        manifest = manifest.with("planner_view", "blind");
+    }
+    let mode = if resume { Mode::Resume } else { Mode::Fresh };
+    let study = resume::open_study(dir, &manifest, runs * opts.len(), mode).map_err(report_err)?;
+    let mut done: HashMap<(String, usize), RunSummary> = study
+        .done
+        .into_iter()
+        .map(|r| ((r.planner, r.summary.run), r.summary))
+        .collect();
+    let resumed = done.len();
+    let mut planners = Vec::new();
+    for (o, name) in opts.iter().zip(&names) {
+        let missing: Vec<usize> = (0..runs)
+            .filter(|r| !done.contains_key(&(name.clone(), *r)))
+            .collect();
+        let record = |s: &RunSummary| {
+            study.journal.append(&RunRecord {
+                planner: name.clone(),
+                summary: *s,
+            });
+        };
+        for out in monte_carlo_runs(problem, o, lo, &missing, false, &record, cancel)? {
+            done.insert((name.clone(), out.summary.run), out.summary);
+        }
+        planners.push((
+            name.clone(),
+            (0..runs)
+                .map(|r| done[&(name.clone(), r)])
+                .collect::<Vec<_>>(),
+        ));
+    }
+    study.journal.finish().map_err(report_err)?;
+    let results: Vec<(String, sim::MonteCarloResult)> = planners
+        .iter()
+        .map(|(n, rs)| {
+            (
+                n.clone(),
+                sim::MonteCarloResult {
+                    planner: n.clone(),
+                    runs: rs.clone(),
+                    wall_time: std::time::Duration::ZERO,
+                },
+            )
+        })
+        .collect();
+    let refs: Vec<(&str, &sim::MonteCarloResult)> =
+        results.iter().map(|(n, m)| (n.as_str(), m)).collect();
+    let csv = dir.join("runs.csv");
+    uavtrack_report::sim::monte_carlo_table(&refs)
+        .write_csv(&csv)
+        .map_err(report_err)?;
+    let title = format!(
+        "Monte Carlo, {runs} runs × {} steps (H = {})",
+        lo.steps, problem.horizon
+    );
+    let [png, svg] = uavtrack_report::sim::cdf_chart(&title, &refs)
+        .render(&dir.join("cdf"))
+        .map_err(report_err)?;
+    Ok(StudyOut {
+        planners,
+        resumed,
+        files: [csv, png, svg]
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect(),
     })
 }
 

@@ -48,28 +48,39 @@ fn input_err(py: Python<'_>, key: &str, msg: impl std::fmt::Display) -> PyErr {
     py_error(py, "InputError", format!("{key}: {msg}"))
 }
 
-/// Runs `f` on a worker thread with the GIL released; every 20 ms the GIL
-/// is taken back briefly to let Python handle signals, so Ctrl-C raises
-/// `KeyboardInterrupt` at once. On an interrupt `cancel` is set (a Monte
-/// Carlo stops before its next run) and the worker's result is dropped. A
-/// panic in the library becomes `uavtrack.InternalError`.
+/// How often the waiting thread takes the GIL back to let Python handle
+/// signals and asynchronous exceptions.
+const POLL: Duration = Duration::from_millis(20);
+
+/// How long, after an interrupt, the waiting thread waits for the
+/// computation to stop (it stops at its next deadline check, within
+/// milliseconds) before returning without it.
+const STOP_WAIT: Duration = Duration::from_secs(2);
+
+/// Runs `f` on a worker of a pool of `threads` threads (`core::Pool`)
+/// with the GIL released; every [`POLL`] the GIL is taken back briefly to
+/// let Python handle signals (Ctrl-C) and a `KeyboardInterrupt` raised in
+/// this thread from Python. On an interrupt the pool's cancel flag (the
+/// argument of `f`) is raised: the solvers inside `f` see it at their next
+/// deadline check and return; this function waits for that (at most
+/// [`STOP_WAIT`]) and re-raises the exception, so no computation outlives
+/// the call. A panic in the library becomes `uavtrack.InternalError`.
 fn run_detached<T: Send + 'static>(
     py: Python<'_>,
-    cancel: Arc<AtomicBool>,
-    f: impl FnOnce() -> CoreResult<T> + Send + 'static,
+    threads: Option<usize>,
+    f: impl FnOnce(&Arc<AtomicBool>) -> CoreResult<T> + Send + 'static,
 ) -> PyResult<T> {
+    let mut pool = core::Pool::checkout(threads).map_err(|e| to_py(py, e))?;
     let (tx, rx) = channel();
-    std::thread::Builder::new()
-        .name("uavtrack-call".into())
-        .spawn(move || {
-            let r = std::panic::catch_unwind(AssertUnwindSafe(f));
-            let _ = tx.send(r);
-        })
-        .map_err(|e| py_error(py, "InternalError", format!("cannot start a thread: {e}")))?;
+    let flag = pool.flag().clone();
+    pool.spawn(move || {
+        let r = std::panic::catch_unwind(AssertUnwindSafe(|| f(&flag)));
+        let _ = tx.send(r);
+    });
     let mut rx = rx;
     loop {
         let (back, got) = py.detach(move || {
-            let g = rx.recv_timeout(Duration::from_millis(20));
+            let g = rx.recv_timeout(POLL);
             (rx, g)
         });
         rx = back;
@@ -88,12 +99,17 @@ fn run_detached<T: Send + 'static>(
                 ));
             }
             Err(RecvTimeoutError::Timeout) => {
-                if let Err(e) = py.check_signals() {
-                    cancel.store(true, Ordering::Relaxed);
+                if let Err(e) = interrupted(py) {
+                    pool.flag().store(true, Ordering::Relaxed);
+                    let stopped = py.detach(move || rx.recv_timeout(STOP_WAIT).is_ok());
+                    if !stopped {
+                        pool.discard();
+                    }
                     return Err(e);
                 }
             }
             Err(RecvTimeoutError::Disconnected) => {
+                pool.discard();
                 return Err(py_error(
                     py,
                     "InternalError",
@@ -102,6 +118,19 @@ fn run_detached<T: Send + 'static>(
             }
         }
     }
+}
+
+/// A pending signal (Ctrl-C, main thread) or an asynchronous exception
+/// raised in this thread (`PyThreadState_SetAsyncExc`, e.g. a
+/// `KeyboardInterrupt` sent from another Python thread): the latter is
+/// delivered only while Python code runs, so a no-op Python function is
+/// called.
+fn interrupted(py: Python<'_>) -> PyResult<()> {
+    py.check_signals()?;
+    py.import("uavtrack._errors")?
+        .getattr("_checkpoint")?
+        .call0()?;
+    Ok(())
 }
 
 // ------------------------------------------------------------- conversions
@@ -250,6 +279,15 @@ impl NativeScenario {
     #[staticmethod]
     fn from_toml(py: Python<'_>, text: &str) -> PyResult<Self> {
         wrap(py, core::scenario_from_toml(text))
+    }
+
+    #[staticmethod]
+    fn from_table_json(py: Python<'_>, text: &str) -> PyResult<Self> {
+        wrap(py, core::scenario_from_table_json(text))
+    }
+
+    fn table_json(&self, py: Python<'_>) -> PyResult<String> {
+        core::scenario_table_json(&self.data).map_err(|e| to_py(py, e))
     }
 
     #[staticmethod]
@@ -421,6 +459,19 @@ impl NativeScenario {
                 d.set_item("discrete_banks_deg", py.None())?;
             }
         }
+        d.set_item("wind", PyArray1::from_vec(py, f.wind.to_vec()))?;
+        let obstacles = PyList::empty(py);
+        for (x, y, radius, no_fly, occludes) in &f.obstacles {
+            let o = PyDict::new(py);
+            o.set_item("x", x)?;
+            o.set_item("y", y)?;
+            o.set_item("radius", radius)?;
+            o.set_item("no_fly", no_fly)?;
+            o.set_item("occludes", occludes)?;
+            obstacles.append(o)?;
+        }
+        d.set_item("obstacles", obstacles)?;
+        d.set_item("min_separation", f.min_separation)?;
         d.set_item(
             "process_noise",
             array(py, f.targets.iter().map(|t| t.2).collect(), &[nt])?,
@@ -478,8 +529,9 @@ fn plan<'py>(
         }
     };
     opts.check().map_err(|e| to_py(py, e))?;
-    let r = run_detached(py, Arc::new(AtomicBool::new(false)), move || {
-        core::plan(&problem, &opts, warm.as_ref())
+    let threads = opts.threads;
+    let r = run_detached(py, threads, move |c| {
+        core::plan(&problem, &opts, warm.as_ref(), c)
     })?;
     let d = PyDict::new(py);
     d.set_item("solver", &r.solver)?;
@@ -489,25 +541,44 @@ fn plan<'py>(
     let h = r.step_costs.len();
     d.set_item("step_costs", array(py, r.step_costs, &[h])?)?;
     d.set_item("solve_time_s", r.solve_time_s)?;
+    set_eval(py, &d, &r.eval)?;
     d.set_item("info", json_to_py(py, &Value::Object(r.info))?)?;
     Ok(d)
 }
 
-/// `(J, step_costs)` of a `(n_uavs, H, 2)` plan.
+/// The path, covariances and feasibility of an evaluated plan.
+fn set_eval(py: Python<'_>, d: &Bound<'_, PyDict>, e: &core::EvalData) -> PyResult<()> {
+    let [nu, nt, h] = e.dims;
+    d.set_item("feasible", e.violation == 0.0)?;
+    d.set_item("violation", e.violation)?;
+    d.set_item("uav_path", array(py, e.uav_path.clone(), &[nu, h + 1, 4])?)?;
+    d.set_item(
+        "posterior_covs",
+        array(py, e.posterior_covs.clone(), &[nt, h, 4, 4])?,
+    )?;
+    Ok(())
+}
+
+/// The evaluation of a `(n_uavs, H, 2)` plan: a dict of `objective`,
+/// `step_costs`, `feasible`, `violation`, `uav_path`, `posterior_covs`.
 #[pyfunction]
 fn evaluate<'py>(
     py: Python<'py>,
     scenario: &Bound<'py, NativeScenario>,
     controls: PyReadonlyArrayDyn<'py, f64>,
-) -> PyResult<(f64, Bound<'py, PyAny>)> {
+) -> PyResult<Bound<'py, PyDict>> {
     let problem = &scenario.get().data.scenario.problem;
     let (v, s) = owned(&controls);
     let plan = core::plan_from_array(problem, &v, &s).map_err(|e| to_py(py, e))?;
-    let (j, costs) = py
+    let e = py
         .detach(|| core::evaluate(problem, &plan))
         .map_err(|e| to_py(py, e))?;
-    let h = costs.len();
-    Ok((j, array(py, costs, &[h])?))
+    let d = PyDict::new(py);
+    d.set_item("objective", e.objective)?;
+    let h = e.step_costs.len();
+    d.set_item("step_costs", array(py, e.step_costs.clone(), &[h])?)?;
+    set_eval(py, &d, &e)?;
+    Ok(d)
 }
 
 /// One closed-loop run; returns a dict of arrays and summary figures.
@@ -533,8 +604,9 @@ fn simulate<'py>(
         warm_start,
         blind,
     };
-    let r = run_detached(py, Arc::new(AtomicBool::new(false)), move || {
-        core::simulate(&problem, &opts, lo, run)
+    let threads = opts.threads;
+    let r = run_detached(py, threads, move |c| {
+        core::simulate(&problem, &opts, lo, run, c)
     })?;
     let [n, nt, nu] = r.dims;
     let d = PyDict::new(py);
@@ -551,6 +623,13 @@ fn simulate<'py>(
     d.set_item("planned_objective", array(py, r.planned_objective, &[n])?)?;
     d.set_item("status", r.status)?;
     d.set_item("plan_time_s", array(py, r.plan_time_s, &[n])?)?;
+    d.set_item("clearance_m", array(py, r.clearance_m, &[n + 1])?)?;
+    d.set_item(
+        "separation_margin_m",
+        array(py, r.separation_margin_m, &[n + 1])?,
+    )?;
+    d.set_item("min_clearance_m", r.min_clearance_m)?;
+    d.set_item("min_separation_margin_m", r.min_separation_margin_m)?;
     d.set_item("mean_error_m", r.mean_error_m)?;
     d.set_item("final_error_m", r.final_error_m)?;
     d.set_item("mean_cov_trace", r.mean_cov_trace)?;
@@ -558,40 +637,8 @@ fn simulate<'py>(
     Ok(d)
 }
 
-/// Runs the given run indices of a Monte Carlo study; returns the planner
-/// name and a dict of columns (the CLI's `runs.csv`).
-#[pyfunction]
-#[pyo3(signature = (scenario, options, steps, warm_start, runs, blind=false))]
-fn montecarlo_runs<'py>(
-    py: Python<'py>,
-    scenario: &Bound<'py, NativeScenario>,
-    options: &Bound<'py, PyDict>,
-    steps: i128,
-    warm_start: bool,
-    runs: Vec<i128>,
-    blind: bool,
-) -> PyResult<(String, Bound<'py, PyDict>)> {
-    let opts = self::options(py, options)?;
-    let steps = usize::try_from(steps)
-        .map_err(|_| input_err(py, "steps", format!("must be >= 1, got {steps}")))?;
-    let runs = runs
-        .into_iter()
-        .map(|r| {
-            usize::try_from(r).map_err(|_| input_err(py, "runs", format!("bad run index {r}")))
-        })
-        .collect::<PyResult<Vec<usize>>>()?;
-    let name = core::planner_name(&opts).map_err(|e| to_py(py, e))?;
-    let problem = scenario.get().data.scenario.problem.clone();
-    let lo = LoopOptions {
-        steps,
-        warm_start,
-        blind,
-    };
-    let cancel = Arc::new(AtomicBool::new(false));
-    let flag = cancel.clone();
-    let rows = run_detached(py, cancel, move || {
-        core::monte_carlo_runs(&problem, &opts, lo, &runs, &flag)
-    })?;
+/// The Monte Carlo table's columns of `rows` (the CLI's `runs.csv`).
+fn run_columns<'py>(py: Python<'py>, rows: &[core::RunRow]) -> PyResult<Bound<'py, PyDict>> {
     let n = rows.len();
     let d = PyDict::new(py);
     let col = |f: fn(&core::RunRow) -> f64| -> PyResult<Bound<'py, PyAny>> {
@@ -616,7 +663,139 @@ fn montecarlo_runs<'py>(
         "min_separation_margin_m",
         col(|r| r.min_separation_margin_m)?,
     )?;
-    Ok((name, d))
+    Ok(d)
+}
+
+fn loop_options(
+    py: Python<'_>,
+    steps: i128,
+    warm_start: bool,
+    blind: bool,
+) -> PyResult<LoopOptions> {
+    let steps = usize::try_from(steps)
+        .map_err(|_| input_err(py, "steps", format!("must be >= 1, got {steps}")))?;
+    Ok(LoopOptions {
+        steps,
+        warm_start,
+        blind,
+    })
+}
+
+/// Runs the given run indices of a Monte Carlo study; returns the planner
+/// name, a dict of columns (the CLI's `runs.csv`) and, with `per_step`, a
+/// dict of the per-step columns (`run`, `step`, `time_s`, `error_m`,
+/// `cov_trace`; `None` without).
+#[pyfunction]
+#[pyo3(signature = (scenario, options, steps, warm_start, runs, blind=false, per_step=false))]
+#[allow(clippy::too_many_arguments)]
+fn montecarlo_runs<'py>(
+    py: Python<'py>,
+    scenario: &Bound<'py, NativeScenario>,
+    options: &Bound<'py, PyDict>,
+    steps: i128,
+    warm_start: bool,
+    runs: Vec<i128>,
+    blind: bool,
+    per_step: bool,
+) -> PyResult<(String, Bound<'py, PyDict>, Option<Bound<'py, PyDict>>)> {
+    let opts = self::options(py, options)?;
+    let lo = loop_options(py, steps, warm_start, blind)?;
+    let runs = runs
+        .into_iter()
+        .map(|r| {
+            usize::try_from(r).map_err(|_| input_err(py, "runs", format!("bad run index {r}")))
+        })
+        .collect::<PyResult<Vec<usize>>>()?;
+    let name = core::planner_name(&opts).map_err(|e| to_py(py, e))?;
+    let problem = scenario.get().data.scenario.problem.clone();
+    let threads = opts.threads;
+    let outs = run_detached(py, threads, move |c| {
+        core::monte_carlo_runs(&problem, &opts, lo, &runs, per_step, &|_| {}, c)
+    })?;
+    let rows: Vec<core::RunRow> = outs.iter().map(core::RunOut::row).collect();
+    let d = run_columns(py, &rows)?;
+    let steps = if per_step {
+        let all: Vec<(usize, core::StepRow)> = outs
+            .iter()
+            .flat_map(|o| o.steps.iter().map(move |s| (o.summary.run, *s)))
+            .collect();
+        let n = all.len();
+        let t = PyDict::new(py);
+        t.set_item(
+            "run",
+            PyArray1::from_vec(py, all.iter().map(|(r, _)| *r as i64).collect()),
+        )?;
+        t.set_item(
+            "step",
+            PyArray1::from_vec(py, all.iter().map(|(_, s)| s.step as i64).collect()),
+        )?;
+        t.set_item(
+            "time_s",
+            array(py, all.iter().map(|(_, s)| s.time_s).collect(), &[n])?,
+        )?;
+        t.set_item(
+            "error_m",
+            array(py, all.iter().map(|(_, s)| s.error_m).collect(), &[n])?,
+        )?;
+        t.set_item(
+            "cov_trace",
+            array(py, all.iter().map(|(_, s)| s.cov_trace).collect(), &[n])?,
+        )?;
+        Some(t)
+    } else {
+        None
+    };
+    Ok((name, d, steps))
+}
+
+/// A Monte Carlo study of every planner of `options_list` recorded in the
+/// folder `out` (resumable, as the CLI's `--out` / `--resume`); returns
+/// the planner names, one dict of columns per planner, the number of runs
+/// taken from the journal and the files written.
+#[pyfunction]
+#[pyo3(signature = (scenario, options_list, steps, warm_start, runs, out, resume, blind=false))]
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
+fn montecarlo_study<'py>(
+    py: Python<'py>,
+    scenario: &Bound<'py, NativeScenario>,
+    options_list: Vec<Bound<'py, PyDict>>,
+    steps: i128,
+    warm_start: bool,
+    runs: i128,
+    out: &str,
+    resume: bool,
+    blind: bool,
+) -> PyResult<(Vec<String>, Vec<Bound<'py, PyDict>>, usize, Vec<String>)> {
+    let opts = options_list
+        .iter()
+        .map(|d| self::options(py, d))
+        .collect::<PyResult<Vec<_>>>()?;
+    let lo = loop_options(py, steps, warm_start, blind)?;
+    let runs = usize::try_from(runs)
+        .map_err(|_| input_err(py, "runs", format!("must be >= 1, got {runs}")))?;
+    let data = scenario.get().data.clone();
+    let dir = std::path::PathBuf::from(out);
+    let threads = opts.first().and_then(|o| o.threads);
+    let r = run_detached(py, threads, move |c| {
+        core::monte_carlo_study(
+            &data,
+            &data.scenario.problem,
+            &opts,
+            lo,
+            runs,
+            &dir,
+            resume,
+            c,
+        )
+    })?;
+    let mut names = Vec::new();
+    let mut cols = Vec::new();
+    for (name, summaries) in &r.planners {
+        names.push(name.clone());
+        let rows: Vec<core::RunRow> = summaries.iter().map(core::row_of).collect();
+        cols.push(run_columns(py, &rows)?);
+    }
+    Ok((names, cols, r.resumed, r.files))
 }
 
 /// Checks planner options without running anything (parse → validate).
@@ -636,11 +815,9 @@ fn run_seed(master: u64, run: usize) -> u64 {
 /// exception rather than a crash.
 #[pyfunction]
 fn _panic_for_test(py: Python<'_>) -> PyResult<()> {
-    run_detached(
-        py,
-        Arc::new(AtomicBool::new(false)),
-        || -> CoreResult<()> { panic!("deliberate test panic") },
-    )
+    run_detached(py, Some(1), |_| -> CoreResult<()> {
+        panic!("deliberate test panic")
+    })
 }
 
 #[pymodule]
@@ -650,6 +827,7 @@ fn _uavtrack(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(montecarlo_runs, m)?)?;
+    m.add_function(wrap_pyfunction!(montecarlo_study, m)?)?;
     m.add_function(wrap_pyfunction!(check_options, m)?)?;
     m.add_function(wrap_pyfunction!(run_seed, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;

@@ -14,11 +14,21 @@ provides:
   model (range/bearing error ellipse growing with slant range);
 - :class:`NboSensorManager`, a
   :class:`~stonesoup.sensormanager.SensorManager` whose
-  :meth:`~NboSensorManager.choose_actions` reads the tracks' state vectors
-  and covariances, plans over the horizon with any uavtrack solver, and
-  returns the first step's actions of every platform in Stone Soup's
-  ``[{actionable: [actions]}]`` shape;
-- :func:`make_platform`, a Stone Soup platform for UAV ``j`` of a scenario.
+  :meth:`~NboSensorManager.choose_actions` reads the tracks that exist at
+  the call (each with its own constant-velocity transition model) and the
+  platforms (in the order given: UAV ``j`` is platform ``j``), plans over
+  the horizon with any uavtrack solver, and returns the first step's
+  actions of every platform in Stone Soup's ``[{actionable: [actions]}]``
+  shape (with ``return_reward=True`` also ``-J``);
+- :class:`NboRewardFunction`, a Stone Soup
+  :class:`~stonesoup.sensormanager.reward.RewardFunction` whose reward of a
+  configuration is ``-J`` (uavtrack's objective), for Stone Soup's
+  ``BruteForceSensorManager``;
+- :func:`make_platform`, a Stone Soup platform for UAV ``j`` of a scenario
+  (with its wind), :func:`make_obstacles`, Stone Soup ``Obstacle``
+  platforms for its occluding discs, and :func:`build_problem`, the
+  planning problem of platforms and tracks (the exact mapping is in the
+  docs of ``uavtrack.stonesoup._manager``).
 
 ``python -m uavtrack.stonesoup.compare --json`` compares the manager with
 Stone Soup's own ``BruteForceSensorManager``.
@@ -40,14 +50,23 @@ from ._movable import (
     FixedWingMovable,
 )
 from ._sensor import RangeDependentPositionSensor
-from ._manager import NboSensorManager, make_platform
+from ._manager import (
+    NboRewardFunction,
+    NboSensorManager,
+    build_problem,
+    make_obstacles,
+    make_platform,
+)
 
 __all__ = [
     "AccelActionGenerator",
     "BankActionGenerator",
     "ControlAction",
     "FixedWingMovable",
+    "NboRewardFunction",
     "NboSensorManager",
     "RangeDependentPositionSensor",
+    "build_problem",
+    "make_obstacles",
     "make_platform",
 ]

@@ -2,8 +2,8 @@
 
 Kinematics (uavtrack's model, one step of length ``T``)::
 
-    x'     = x + V T cos(theta)
-    y'     = y + V T sin(theta)
+    x'     = x + (V cos(theta) + wind_x) T
+    y'     = y + (V sin(theta) + wind_y) T
     theta' = theta + g T tan(phi) / V
     V'     = clamp(V + a T, speed_min, speed_max)
 
@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any, Iterator, Optional
+from typing import Any, Iterator, Optional, Set
 
 import numpy as np
 from stonesoup.base import Property
@@ -130,6 +130,8 @@ class FixedWingMovable(Movable):
     speed_max: float = Property(default=15.0, doc="Maximum speed (m/s).")
     altitude: float = Property(default=50.0, doc="Flight altitude (m), used by the sensor.")
     gravity: float = Property(default=9.81, doc="Gravity (m/s²).")
+    wind_x: float = Property(default=0.0, doc="Constant wind, east component (m/s).")
+    wind_y: float = Property(default=0.0, doc="Constant wind, north component (m/s).")
     accel_levels: Optional[Sequence[float]] = Property(
         default=None, doc="Acceleration levels yielded by iterating its generator.")
     bank_levels_deg: Optional[Sequence[float]] = Property(
@@ -155,9 +157,11 @@ class FixedWingMovable(Movable):
 
     @property
     def velocity(self) -> StateVector:
-        """Ground velocity ``[V cos(heading), V sin(heading)]`` (m/s)."""
+        """Ground velocity ``[V cos(heading) + wind_x, V sin(heading) +
+        wind_y]`` (m/s)."""
         v, th = self.speed, self.heading
-        return StateVector([v * math.cos(th), v * math.sin(th)])
+        return StateVector([v * math.cos(th) + float(self.wind_x),
+                            v * math.sin(th) + float(self.wind_y)])
 
     @property
     def orientation(self) -> StateVector:
@@ -176,7 +180,7 @@ class FixedWingMovable(Movable):
         # Sensors are mounted at the reference point; no rotation needed.
         return offset
 
-    def actions(self, timestamp: Any, start_timestamp: Any = None) -> set:
+    def actions(self, timestamp: Any, start_timestamp: Any = None) -> Set[Any]:
         """One generator per actionable property (acceleration, bank),
         valid from ``start_timestamp`` (default: the current time) to
         ``timestamp``."""
@@ -219,8 +223,8 @@ class FixedWingMovable(Movable):
             phi = math.radians(float(np.clip(self.bank_deg, -self.bank_max_deg,
                                              self.bank_max_deg)))
             x, y, th, v = (
-                x + v * t * math.cos(th),
-                y + v * t * math.sin(th),
+                x + (v * math.cos(th) + float(self.wind_x)) * t,
+                y + (v * math.sin(th) + float(self.wind_y)) * t,
                 th + self.gravity * t * math.tan(phi) / v,
                 min(max(v + a * t, self.speed_min), self.speed_max),
             )

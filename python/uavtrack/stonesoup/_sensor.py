@@ -8,12 +8,17 @@ R)``, with (uavtrack's model, section 2)::
     sa    = floor + range_noise   * rho  (along the line of sight)
     sc    = floor + bearing_noise * rho  (across it)
     R     = sc^2 I + (sa^2 - sc^2) d d^T / rho^2
+
+A target hidden behind one of the sensor's :attr:`obstacles` (Stone Soup
+:class:`~stonesoup.platform.Obstacle` platforms: the ground segment from
+the UAV to the target crosses the obstacle's polygon) gives no detection,
+as an occluding disc does in uavtrack (spec §9).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any, Iterable, Union
+from typing import Any, Iterable, Set, Union
 
 import numpy as np
 from stonesoup.base import Property
@@ -37,6 +42,9 @@ class RangeDependentPositionSensor(Sensor):
     floor: float = Property(default=1.0, doc="Standard deviation floor (m).")
     rng: Any = Property(default=None,
                         doc="numpy Generator of the measurement noise (default: a new one).")
+    obstacles: Any = Property(
+        default=None,
+        doc="Stone Soup Obstacle platforms that block the line of sight (default: none).")
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
@@ -63,16 +71,31 @@ class RangeDependentPositionSensor(Sensor):
         r = sc * sc * np.eye(2)
         if rho2 > 0:
             r = r + (sa * sa - sc * sc) * np.outer(d, d) / rho2
-        return r
+        return np.asarray(r, dtype=float)
+
+    def sees(self, target_xy: np.ndarray) -> bool:
+        """Whether the ground segment from the UAV to ``target_xy`` misses
+        every obstacle polygon (and neither end lies inside one)."""
+        if not self.obstacles:
+            return True
+        a = np.asarray(self.movement_controller.position, dtype=float).ravel()[:2]
+        b = np.asarray(target_xy, dtype=float).ravel()[:2]
+        for obs in self.obstacles:
+            v = np.asarray(obs.vertices, dtype=float)[:2]
+            if _segment_hits_polygon(a, b, v):
+                return False
+        return True
 
     def measure(self, ground_truths: Iterable[Any], noise: Union[np.ndarray, bool] = True,
-                **kwargs: Any) -> set:
+                **kwargs: Any) -> Set[Any]:
         """One detection per ground truth, in the order given (so a list
         gives reproducible noise draws)."""
         uav = np.asarray(self.movement_controller.position, dtype=float).ravel()[:2]
         out = set()
         for truth in ground_truths:
             p = np.asarray(truth.state_vector, dtype=float).ravel()[list(self.mapping)]
+            if not self.sees(p):
+                continue
             r = self.covariance(p - uav)
             model = LinearGaussian(ndim_state=self.ndim_state, mapping=self.mapping,
                                    noise_covar=CovarianceMatrix(r))
@@ -86,3 +109,35 @@ class RangeDependentPositionSensor(Sensor):
                                   measurement_model=model, groundtruth_path=truth))
         return out
 
+
+
+def _cross(o: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    return float((a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]))
+
+
+def _segments_cross(p1: np.ndarray, p2: np.ndarray, q1: np.ndarray, q2: np.ndarray) -> bool:
+    d1, d2 = _cross(q1, q2, p1), _cross(q1, q2, p2)
+    d3, d4 = _cross(p1, p2, q1), _cross(p1, p2, q2)
+    return (d1 > 0) != (d2 > 0) and (d3 > 0) != (d4 > 0)
+
+
+def _inside(p: np.ndarray, poly: np.ndarray) -> bool:
+    n = poly.shape[1]
+    inside = False
+    for i in range(n):
+        a, b = poly[:, i], poly[:, (i + 1) % n]
+        if (a[1] > p[1]) != (b[1] > p[1]):
+            x = a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1])
+            if p[0] < x:
+                inside = not inside
+    return inside
+
+
+def _segment_hits_polygon(a: np.ndarray, b: np.ndarray, poly: np.ndarray) -> bool:
+    """Whether segment ``[a, b]`` meets the polygon with vertices ``poly``
+    (2 x n, in order)."""
+    n = poly.shape[1]
+    for i in range(n):
+        if _segments_cross(a, b, poly[:, i], poly[:, (i + 1) % n]):
+            return True
+    return _inside(a, poly) or _inside(b, poly)

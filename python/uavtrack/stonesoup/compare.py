@@ -45,19 +45,46 @@ from stonesoup.sensormanager import BruteForceSensorManager
 from stonesoup.sensormanager.reward import UncertaintyRewardFunction
 from stonesoup.types.groundtruth import GroundTruthPath, GroundTruthState
 from stonesoup.types.hypothesis import SingleHypothesis
+from stonesoup.types.prediction import GaussianStatePrediction
 from stonesoup.types.state import GaussianState
 from stonesoup.types.track import Track
 from stonesoup.updater.kalman import KalmanUpdater
 
 import uavtrack
 
-from ._manager import SS_TO_UAVTRACK, NboSensorManager, make_platform
+from ._manager import (
+    SS_TO_UAVTRACK,
+    NboRewardFunction,
+    NboSensorManager,
+    make_obstacles,
+    make_platform,
+)
 
 MANAGERS = ("nbo", "stonesoup_bruteforce")
 
 
 def _transition(q: float) -> CombinedLinearGaussianTransitionModel:
     return CombinedLinearGaussianTransitionModel([ConstantVelocity(q), ConstantVelocity(q)])
+
+
+def baseline_reward(scenario: uavtrack.Scenario, platforms: Sequence[Any]) -> Any:
+    """The reward function of the brute-force baseline: Stone Soup's
+    ``UncertaintyRewardFunction`` (one step ahead, one predictor for every
+    track) where every target shares one process noise; otherwise — where
+    that one predictor would give tracks another target's noise —
+    :class:`~uavtrack.stonesoup.NboRewardFunction` with ``horizon=1`` (the
+    same one-step covariance reduction, each track with its own model)."""
+    q = {float(v) for v in scenario.facts()["process_noise"]}
+    if len(q) == 1:
+        return UncertaintyRewardFunction(predictor=KalmanPredictor(_transition(q.pop())),
+                                         updater=KalmanUpdater(measurement_model=None))
+    return NboRewardFunction(scenario=scenario, uav_platforms=list(platforms), horizon=1)
+
+
+def baseline_name(scenario: uavtrack.Scenario) -> str:
+    """Which reward function the baseline uses (:func:`baseline_reward`)."""
+    q = {float(v) for v in scenario.facts()["process_noise"]}
+    return "UncertaintyRewardFunction" if len(q) == 1 else "NboRewardFunction(horizon=1)"
 
 
 def run_once(
@@ -94,20 +121,24 @@ def run_once(
             x = model.function(path[-1], noise=w.reshape(-1, 1), time_interval=dt)
             path.append(GroundTruthState(x, timestamp=start + k * dt))
         truths.append(path)
-        # The tracker's prior: the scenario's belief (mean and covariance).
-        priors.append(GaussianState(mean.reshape(-1, 1), cov, timestamp=start))
+        # The tracker's prior: the scenario's belief (mean and covariance),
+        # carrying the target's transition model as every prediction does.
+        priors.append(GaussianStatePrediction(mean.reshape(-1, 1), cov, timestamp=start,
+                                              transition_model=model))
 
-    platforms = [make_platform(scenario, j, start, rng=meas_rng) for j in range(f["n_uavs"])]
-    # One predictor/updater per target model; the reward function uses the
-    # first (every target of the scenarios here shares one process noise).
+    obstacles = make_obstacles(scenario)
+    # UAV j is platform j (an explicit order, never a set's).
+    platforms = [make_platform(scenario, j, start, rng=meas_rng, obstacles=obstacles)
+                 for j in range(f["n_uavs"])]
+    # One predictor per target: each track carries its own model.
     predictors = [KalmanPredictor(m) for m in models]
     updater = KalmanUpdater(measurement_model=None)
     if manager == "nbo":
-        sm: Any = NboSensorManager(scenario=scenario, platforms=set(platforms), solver=solver,
+        sm: Any = NboSensorManager(scenario=scenario, platforms=platforms, solver=solver,
                                    planner_options=dict(planner_options or {}))
     elif manager == "stonesoup_bruteforce":
-        reward = UncertaintyRewardFunction(predictor=predictors[0], updater=updater)
-        sm = BruteForceSensorManager(platforms=set(platforms), reward_function=reward)
+        sm = BruteForceSensorManager(platforms=set(platforms),
+                                     reward_function=baseline_reward(scenario, platforms))
     else:
         raise uavtrack.InputError(f"manager: unknown manager '{manager}'")
 
@@ -173,6 +204,7 @@ def compare(
             "run_errors_m": [r["mean_error_m"] for r in res],
         }
     out["runs"] = runs
+    out["baseline_reward"] = baseline_name(scenario)
     return out
 
 
@@ -233,6 +265,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     summary = {m: {"mean_error_m": res[m]["mean_error_m"], "plan_time_s": res[m]["plan_time_s"]}
                for m in MANAGERS}
     summary["runs"] = res["runs"]
+    summary["baseline_reward"] = res["baseline_reward"]
     if a.json:
         print(json.dumps({**summary, "cdf_plot": png}))
     else:

@@ -1,10 +1,45 @@
-//! The one clock of every solver: a wall-clock [`Deadline`].
+//! The one clock of every solver: a wall-clock [`Deadline`], and the
+//! cancel flag that stops a solve through the same checks.
+//!
+//! A caller that wants to stop a running solve (the Python bindings on
+//! Ctrl-C) raises a shared [`AtomicBool`]; every thread that runs the solve
+//! carries it with [`set_cancel_flag`] (a rayon pool's `start_handler`
+//! sets it on each worker), and [`Deadline::expired`] reports `true` on
+//! those threads once it is raised. The solver then returns as it does at a
+//! time limit; the caller discards that result.
 
+use std::cell::RefCell;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
+
+thread_local! {
+    static CANCEL: RefCell<Option<Arc<AtomicBool>>> = const { RefCell::new(None) };
+}
+
+/// Sets (or with `None` clears) the cancel flag of the current thread:
+/// while it is raised, every [`Deadline`] checked on this thread, even
+/// [`Deadline::NONE`], has expired. Returns the previous flag.
+pub fn set_cancel_flag(flag: Option<Arc<AtomicBool>>) -> Option<Arc<AtomicBool>> {
+    CANCEL.with(|c| c.replace(flag))
+}
+
+/// Whether the current thread's cancel flag is raised.
+#[inline]
+pub fn cancelled() -> bool {
+    CANCEL.with(|c| {
+        c.borrow()
+            .as_ref()
+            .is_some_and(|f| f.load(Ordering::Relaxed))
+    })
+}
 
 /// A point in (monotonic) wall-clock time after which a solver stops and
 /// returns its best plan so far with status
 /// [`super::SolveStatus::TimeLimit`]; or no deadline at all.
+///
+/// It also expires when the current thread's cancel flag is raised
+/// ([`set_cancel_flag`]).
 ///
 /// Every solver checks it inside its inner loops (each local iteration and
 /// line-search evaluation, each tree expansion or batch of children, each
@@ -38,10 +73,11 @@ impl Deadline {
         self.0.is_some()
     }
 
-    /// Whether the deadline has passed (never, without one).
+    /// Whether the deadline has passed (never, without one) or the current
+    /// thread's cancel flag is raised.
     #[inline]
     pub fn expired(self) -> bool {
-        self.0.is_some_and(|t| Instant::now() >= t)
+        cancelled() || self.0.is_some_and(|t| Instant::now() >= t)
     }
 
     /// Time left (zero once expired; `None` without a deadline).
@@ -80,4 +116,24 @@ pub fn check_time_limit(
         return Err(crate::error::InputError::new(key, "must be > 0"));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_raised_cancel_flag_expires_every_deadline_of_its_thread_only() {
+        let flag = Arc::new(AtomicBool::new(false));
+        let far = Deadline::after(Some(Duration::from_secs(3600)));
+        let old = set_cancel_flag(Some(flag.clone()));
+        assert!(!far.expired() && !Deadline::NONE.expired());
+        flag.store(true, Ordering::Relaxed);
+        assert!(far.expired() && Deadline::NONE.expired());
+        // Another thread without the flag is unaffected.
+        let other = std::thread::spawn(move || far.expired() || Deadline::NONE.expired());
+        assert!(!other.join().unwrap());
+        set_cancel_flag(old);
+        assert!(!Deadline::NONE.expired());
+    }
 }

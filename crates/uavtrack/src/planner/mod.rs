@@ -31,7 +31,7 @@ mod options;
 mod settings;
 mod stats;
 
-pub use deadline::{Deadline, check_time_limit};
+pub use deadline::{Deadline, cancelled, check_time_limit, set_cancel_flag};
 pub use options::PlannerOptions;
 pub use settings::{PlannerSettings, SOLVERS};
 pub use stats::{

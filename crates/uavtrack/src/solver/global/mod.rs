@@ -524,7 +524,7 @@ impl Taylor {
 const RESOLUTION: f64 = 1e-10;
 
 fn expand(ctx: &Ctx<'_>, w: &mut Worker, node: Node, index: u64) -> Expansion {
-    if ctx.deadline.is_some_and(|d| Instant::now() >= d) {
+    if ctx.deadline.map_or(Deadline::NONE, Deadline::at).expired() {
         return Expansion::Unexpanded(node);
     }
     let dim = ctx.dim;
@@ -1300,7 +1300,7 @@ pub fn solve_in_box(
         if heap.is_empty() || relative_gap(ub, lb) <= gap {
             break GlobalStatus::Optimal;
         }
-        if deadline.is_some_and(|d| Instant::now() >= d) {
+        if deadline.map_or(Deadline::NONE, Deadline::at).expired() {
             break GlobalStatus::TimeLimit;
         }
         if settings
