@@ -1,5 +1,5 @@
 """The terms of dJ/dphi on the `paper` preset, in an independent numpy
-implementation of spec §1-3 (BENCHMARKS.md, "What the open targets need").
+implementation of spec §1-3 (docs/research/global-bound.md, "What the open targets need").
 
     dJ/dphi_i = -sum_j tr(W_j dY_j/dphi_i),  W_j = G P_j Psi_j P_j G^T >= 0,
 

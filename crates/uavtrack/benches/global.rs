@@ -4,7 +4,7 @@
 //! `paper` at small horizons, with every bound, with the Taylor models of
 //! degree 1, without the Taylor model, and with the first-order bound
 //! alone. The long runs of
-//! BENCHMARKS.md ("Certified global optimum") are measured with
+//! docs/research/global-bound.md are measured with
 //! `cargo run --release -p uavtrack --example global_sweep`.
 
 mod common;

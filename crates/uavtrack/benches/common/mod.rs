@@ -1,5 +1,6 @@
 //! What the benchmarks (and the instruction-count drivers
-//! `examples/physics_count.rs` and `examples/bound_cost.rs`) share, so
+//! `examples/physics_count.rs` and the research probe
+//! `docs/research/probes/bound_cost.rs`) share, so
 //! that their figures are of the same evaluations. (Each includer uses
 //! some of these.)
 #![allow(dead_code)]

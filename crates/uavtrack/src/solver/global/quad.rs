@@ -223,7 +223,7 @@ impl<const N: usize, const M: usize> Quad<N, M> {
 
     /// A cheaper, wider enclosure of the deviation: `±(Σ|a| + Σ|b| + e)`
     /// (for the remainders of nonlinear functions, where the separable
-    /// range gains little: measured, BENCHMARKS.md).
+    /// range gains little: measured, docs/research/global-bound.md).
     #[inline]
     fn rough_deviation(&self) -> Iv {
         sym(upward(self.la + self.lb + self.e))

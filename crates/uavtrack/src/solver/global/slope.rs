@@ -45,7 +45,7 @@
 //! altitude 0, a covariance that is not positive definite) the bound is
 //! `None` and the search keeps the first-order bound.
 //!
-//! Measured (BENCHMARKS.md): the enclosure is one to two orders of
+//! Measured (docs/research/global-bound.md): the enclosure is one to two orders of
 //! magnitude wider than the range of sampled gradients, because near the
 //! optimum the gradient is a sum of large terms that nearly cancel and the
 //! factors' widths add up. A centred form of the whole gradient
@@ -710,7 +710,7 @@ fn lower_information(
 impl SlopeBound {
     /// The gradient enclosure of the box `[lo, hi]` as `(lo, hi)` pairs
     /// (NaN where it is not finite); `bb` must have just bounded the box.
-    /// For diagnostics (`examples/slope_probe.rs`).
+    /// For diagnostics (`docs/research/probes/slope_probe.rs`).
     pub fn gradient_enclosure(&mut self, bb: &BoxBound, lo: &[f64], hi: &[f64]) -> Vec<(f64, f64)> {
         match self.gradient(bb, lo, hi) {
             Some(g) => g.iter().map(|x| (x.lo, x.hi)).collect(),

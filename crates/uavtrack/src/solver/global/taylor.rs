@@ -12,7 +12,7 @@
 //! update, the noises being independent). The fused form needs the
 //! inverses of every `R_j` and of their sum, three divisions by strongly
 //! varying determinants whose remainders went into the lowered `R`;
-//! measured on `team` at H = 6 (BENCHMARKS.md), the sequential form
+//! measured on `team` at H = 6 (docs/research/global-bound.md), the sequential form
 //! brings the bound of a box of ±3 % of the ranges around the best plan
 //! from 2.3e-3 to 6.4e-4 of `J` below it. Of degree 1, the
 //! result encloses `J(ε) ∈ c + Σ a_i ε_i + [−e, e]` for every plan of the
@@ -28,7 +28,7 @@
 //! correlation between the factors of the adjoint, the models keep the
 //! dependence of every covariance entry on every control: the large terms
 //! that cancel in the exact `J` cancel in the model. The error of degree 1
-//! is its remainder, quadratic in the box's width (BENCHMARKS.md: at a
+//! is its remainder, quadratic in the box's width (docs/research/global-bound.md: at a
 //! hundredth of the control box around the optimum of `paper` at H = 5,
 //! 4.1e-5 of `J` against 3.7e-4 for the mean-value bound and 2.0e-3 for
 //! the first-order one). On the wider boxes that hold a search's bound
@@ -36,7 +36,7 @@
 //! of coefficient sums, through some sixty operations per Kalman step)
 //! overestimate the true curvature of `J` tens of times; degree 2 keeps
 //! those effects exact and leaves only third-order ones to its remainder
-//! (BENCHMARKS.md: on the lowest boxes of a `paper` H = 5 search, bounds
+//! (docs/research/global-bound.md: on the lowest boxes of a `paper` H = 5 search, bounds
 //! 2.0–4.4e-3 of `J` below the box's sampled minimum where degree 1 is
 //! 7.2–9.6e-3 below it, enough to prune half of them). The
 //! last step's controls do not enter `J` and are not model variables; the
@@ -346,7 +346,7 @@ impl TaylorBound {
     /// `V_k + a_k T` without the clamp, exact on them, wherever its range
     /// stays positive (elsewhere the clamp's chord, valid for every plan).
     /// The chord's offset is the largest part of the remainder on a box
-    /// whose speeds reach a limit (BENCHMARKS.md). `false` (the default)
+    /// whose speeds reach a limit (docs/research/global-bound.md). `false` (the default)
     /// bounds every plan.
     pub fn with_unclamped(mut self, unclamped: bool) -> Self {
         self.unclamped = unclamped;

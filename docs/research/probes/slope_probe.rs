@@ -1,7 +1,7 @@
 //! The first-order and the mean-value bound of the global solver on boxes
 //! of shrinking width around the best multi-start plan, and the width of
 //! the gradient enclosure against the range of sampled gradients (the
-//! table "relative width f" of BENCHMARKS.md, "Certified global optimum").
+//! table "relative width f" of docs/research/global-bound.md).
 //!
 //! `cargo run --release -p uavtrack --example slope_probe -- [PRESET] [H]`
 

@@ -5,7 +5,7 @@
 //! limit they point to ([`solve_in_box`]). The second certifies the
 //! optimum of the sub-box only; it is the optimum of the problem exactly
 //! when the sampled sign holds everywhere, which nothing here proves
-//! (BENCHMARKS.md, "What the open targets need").
+//! (docs/research/global-bound.md, "What the open targets need").
 //!
 //! `cargo run --release -p uavtrack --example bank_sign -- [PRESET] [H] [GAP] [LIMIT_S] [THREADS] [SAMPLES]`
 

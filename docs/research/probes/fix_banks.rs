@@ -1,7 +1,7 @@
 //! The search over the sub-box of the controls where the first UAV's banks
 //! of the given steps are fixed at their upper limit ([`solve_in_box`]):
 //! what a proof that `J` decreases in those banks would buy, bank by bank
-//! (BENCHMARKS.md, "What the open targets need"). It certifies the
+//! (docs/research/global-bound.md, "What the open targets need"). It certifies the
 //! optimum of the sub-box only.
 //!
 //! `cargo run --release -p uavtrack --example fix_banks -- PRESET H STEPS [GAP] [LIMIT_S] [THREADS]`

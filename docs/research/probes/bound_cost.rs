@@ -5,9 +5,9 @@
 //! `valgrind --tool=callgrind --callgrind-out-file=/dev/null target/release/examples/bound_cost PRESET H REPS`
 //!
 //! The difference of two counts (`REPS` = 101 and 1) over 100 is the cost
-//! of one bound (BENCHMARKS.md).
+//! of one bound (docs/research/global-bound.md).
 
-#[path = "../benches/common/mod.rs"]
+#[path = "../../../crates/uavtrack/benches/common/mod.rs"]
 mod common;
 
 use common::{centre_box, preset};
