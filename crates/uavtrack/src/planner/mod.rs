@@ -62,11 +62,18 @@ pub enum SolveStatus {
     /// `numerical_trouble`: a non-finite value stopped the solver; the best
     /// finite point is returned.
     NumericalTrouble,
-    /// `optimal`: proven optimum of the discrete problem (exact tree search).
+    /// `optimal`: proven optimum of the discrete problem (exact tree
+    /// search), or of the continuous problem within the gap target
+    /// (`global`: only when the proven gap meets the target).
     Optimal,
     /// `heuristic`: best of a heuristic search (pruning, beam); no
     /// optimality claim.
     Heuristic,
+    /// `resolution_limit`: the certified global search has no box left
+    /// that it can split (every one is below the resolution of its bound)
+    /// and the proven gap is above its target; the plan and a valid lower
+    /// bound are returned (`global`).
+    ResolutionLimit,
 }
 
 impl SolveStatus {
@@ -79,6 +86,7 @@ impl SolveStatus {
         SolveStatus::NumericalTrouble,
         SolveStatus::Optimal,
         SolveStatus::Heuristic,
+        SolveStatus::ResolutionLimit,
     ];
 
     /// Name used in JSON, tables and CSV files.
@@ -91,6 +99,7 @@ impl SolveStatus {
             SolveStatus::NumericalTrouble => "numerical_trouble",
             SolveStatus::Optimal => "optimal",
             SolveStatus::Heuristic => "heuristic",
+            SolveStatus::ResolutionLimit => "resolution_limit",
         }
     }
 }

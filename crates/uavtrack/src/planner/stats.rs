@@ -60,7 +60,8 @@ pub struct GlobalOutcomeStats {
     pub gap: f64,
     /// The gap target of the settings.
     pub gap_target: f64,
-    /// How the search ended (`optimal`, `time_limit`, `node_limit`).
+    /// How the search ended (`optimal`, `time_limit`, `node_limit`,
+    /// `resolution_limit`: [`crate::solver::global::GlobalStatus::name`]).
     pub global_status: &'static str,
     /// Branching rule.
     pub branching: &'static str,

@@ -34,10 +34,21 @@
 //! Every component is made valid for the exact (real-number) `J` by a
 //! margin that dominates the rounding of its own computation:
 //!
-//! * positions: each disc radius is enlarged by `10⁻⁹ (1 + |c_k| + r_k)`
-//!   per step (the accumulated rounding of the centre, of `sin_cos` and of
-//!   the interval end-points is below `10⁻¹²` m for any position below
-//!   `10⁶` m), and the distance to the target by a further
+//! * kinematics: the speed and heading intervals are rounded outward at
+//!   every step by margins relative to the magnitudes of the operands, not
+//!   of the result: `V⁻ ← V⁻ + a⁻ T − 4 ε (|V⁻| + |a⁻ T|)` (then clamped;
+//!   the clamp is exact), and `θ⁻ ← θ⁻ + Δ⁻ − 16 ε (|θ⁻ + Δ⁻| + |θ⁻| +
+//!   |Δ⁻|)` with `Δ⁻ = g T tan φ⁻ / V` (likewise upwards). The sum of a
+//!   heading of `10⁸` rad and an increment of `10⁶` rad is rounded to
+//!   `1.5·10⁻⁸` rad, far above what a margin relative to the position
+//!   covers when the UAV circles near the origin; the margin covers the
+//!   rounding of the sum, of `tan`, of the product and of the quotient
+//!   (each at most `ε` of its operands) with a factor ≥ 2 to spare, for the
+//!   real-number trajectory and for the one the objective computes;
+//! * positions: each disc radius is enlarged by
+//!   `10⁻⁹ (1 + |c_k| + r_k + V̂ T)` per step (the accumulated rounding of
+//!   the centre, of `sin_cos` and of the step `V̂ T u(θ̂)` is a few `ε` of
+//!   these magnitudes), and the distance to the target by a further
 //!   `10⁻⁹ (1 + |p − c|)`;
 //! * information: `U` is enlarged by `10⁻¹² tr(U) I` (its entries are
 //!   computed to a few ulps of `tr U`);
@@ -76,6 +87,14 @@ const POSITION_MARGIN: f64 = 1e-9;
 
 /// Relative enlargement of every information bound (module docs).
 const INFO_MARGIN: f64 = 1e-12;
+
+/// Outward rounding of every heading end-point per step, relative to the
+/// magnitudes of the operands (module docs).
+const HEADING_ROUNDING: f64 = 16.0 * EPS;
+
+/// Outward rounding of every speed end-point per step, relative to the
+/// magnitudes of the operands (module docs).
+const SPEED_ROUNDING: f64 = 4.0 * EPS;
 
 /// A disc of UAV positions: centre and radius (m).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -342,7 +361,7 @@ impl BoxBound {
             };
             c += Vector2::new(cs, sn) * (vh * dt);
             r += dt * (dv + vh * 2.0 * (0.5 * w).sin());
-            r += POSITION_MARGIN * (1.0 + c.norm() + r);
+            r += POSITION_MARGIN * (1.0 + c.norm() + r + vh * dt);
             self.discs[j * h + k] = Disc {
                 centre: c,
                 radius: if point { 0.0 } else { r },
@@ -359,10 +378,18 @@ impl BoxBound {
             } else {
                 tan_hi / vhi
             };
-            tlo += g * dt * inc_lo;
-            thi += g * dt * inc_hi;
-            vlo = (vlo + lo[i] * dt).clamp(lim.speed_min, lim.speed_max);
-            vhi = (vhi + hi[i] * dt).clamp(lim.speed_min, lim.speed_max);
+            // Rounded outward by margins relative to the magnitudes of
+            // the operands (module docs): a heading of 1e8 rad carries an
+            // ulp of 1.5e-8 rad, whatever the position.
+            let (d_lo, d_hi) = (g * dt * inc_lo, g * dt * inc_hi);
+            let (t_lo, t_hi) = (tlo + d_lo, thi + d_hi);
+            tlo = t_lo - HEADING_ROUNDING * (t_lo.abs() + tlo.abs() + d_lo.abs());
+            thi = t_hi + HEADING_ROUNDING * (t_hi.abs() + thi.abs() + d_hi.abs());
+            let (a_lo, a_hi) = (lo[i] * dt, hi[i] * dt);
+            let v_lo = vlo + a_lo - SPEED_ROUNDING * (vlo.abs() + a_lo.abs());
+            let v_hi = vhi + a_hi + SPEED_ROUNDING * (vhi.abs() + a_hi.abs());
+            vlo = v_lo.clamp(lim.speed_min, lim.speed_max);
+            vhi = v_hi.clamp(lim.speed_min, lim.speed_max);
         }
     }
 

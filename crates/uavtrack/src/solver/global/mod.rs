@@ -53,7 +53,11 @@
 //! smallest bound of the open boxes (or the incumbent, when none is
 //! left); the search stops with
 //! [`GlobalStatus::Optimal`] when the relative gap
-//! `(J_inc − lb) / J_inc` is at most [`GlobalSettings::gap`].
+//! `(J_inc − lb) / J_inc` is at most [`GlobalSettings::gap`], and only
+//! then. A box too narrow to split (below the resolution of the bound) is
+//! closed with its bound, which still counts towards the proven bound; when
+//! no box is left to split and the gap target is not met, the search stops
+//! with [`GlobalStatus::ResolutionLimit`].
 //!
 //! **Parallelism and determinism.** Boxes are expanded in batches of
 //! [`GlobalSettings::batch`] best boxes; a batch's expansions run in
@@ -128,14 +132,14 @@ pub struct GlobalSettings {
     /// Width `K` of the beam search over the discrete tree at the root (see
     /// the module docs; 0: none, and none when the problem has no
     /// `[discrete]` section). Default `0` (measured: on `paper` it never
-    /// improved on the multi-start, BENCHMARKS.md).
+    /// improved on the multi-start, docs/research/global-bound.md).
     pub discrete_beam: usize,
     /// A local solve from the centre of every `local_every`-th expanded
     /// box (0: never). Default `512`.
     pub local_every: u64,
     /// Also bound boxes the first-order bound does not prune with the
     /// mean-value form ([`slope`]), keep the larger, and apply its
-    /// monotonicity test. Default `false` (measured, BENCHMARKS.md: with
+    /// monotonicity test. Default `false` (measured, docs/research/global-bound.md: with
     /// the clamp reduction and the Taylor model, it saves 0–7 % of a
     /// search's boxes and costs 2–54 % more instructions).
     pub mean_value: bool,
@@ -143,7 +147,7 @@ pub struct GlobalSettings {
     /// within this fraction of the incumbent below the pruning threshold
     /// (`f64::INFINITY`: on every box). It costs about twenty first-order
     /// bounds and only pays on small boxes, where the first-order bound is
-    /// already close. Default `3e-3` (measured, BENCHMARKS.md: against
+    /// already close. Default `3e-3` (measured, docs/research/global-bound.md: against
     /// `1e-3` and `1e-2`, and against every box, which made `paper` at
     /// H ≥ 5 slower).
     pub mean_value_within: f64,
@@ -160,19 +164,19 @@ pub struct GlobalSettings {
     /// pruning threshold. The model costs about five to ten first-order bounds
     /// (degree 1) or fifteen to thirty (degree 2) and pays only on boxes
     /// small enough for its remainder. Default `3e-2` (measured,
-    /// BENCHMARKS.md: with the clamp reduction, against `1e-2` and `2e-2`).
+    /// docs/research/global-bound.md: with the clamp reduction, against `1e-2` and `2e-2`).
     pub taylor_within: f64,
     /// A child is bounded with the Taylor model when it is created, if
     /// its first-order bound lies within this fraction of the incumbent
     /// below the pruning threshold (a child the model prunes is never
-    /// stored). Default `3e-3` (measured, BENCHMARKS.md).
+    /// stored). Default `3e-3` (measured, docs/research/global-bound.md).
     pub taylor_child_within: f64,
     /// A box that comes up for expansion and that the Taylor model cuts
     /// deeply ([`Self::taylor_recut_depth`]) without pruning it is bounded
     /// and cut again at once, at most this many more times (at most 64):
     /// the model of the smaller box is tighter (the first-order bound of
     /// the box as cut is tried first). Default `2` (measured,
-    /// BENCHMARKS.md, with the default depth: `paper` at H = 5 to 1e-6
+    /// docs/research/global-bound.md, with the default depth: `paper` at H = 5 to 1e-6
     /// with 36 % fewer boxes and 20 % fewer instructions; `paper-hard` at
     /// H = 5 and `team` at H = 3 with 17 % and 9 % fewer boxes, 5 % and
     /// 1.5 % fewer instructions; more re-cuts after shallower cuts save a
@@ -181,19 +185,19 @@ pub struct GlobalSettings {
     pub taylor_recut: usize,
     /// A cut is deep when it (with the contraction to the unclamped plans)
     /// divides the box's volume by at least `e^taylor_recut_depth`.
-    /// Default `1.0` (a factor 2.7; measured, BENCHMARKS.md, against 0,
+    /// Default `1.0` (a factor 2.7; measured, docs/research/global-bound.md, against 0,
     /// 0.25, 0.5, 0.7 and 1.5).
     pub taylor_recut_depth: f64,
     /// Degree of the Taylor models: 1 (affine forms) or 2 (quadratic
     /// polynomials, [`taylor::TaylorBound::with_degree`]). Default `2`
-    /// (measured, BENCHMARKS.md: `paper` at H = 5 certified in a third of
+    /// (measured, docs/research/global-bound.md: `paper` at H = 5 certified in a third of
     /// the time, with a sixth of the boxes).
     pub taylor_degree: usize,
     /// Search the unclamped plans only (the clamp reduction of the module
     /// docs): every box is contracted to its unclamped plans
     /// ([`BoxBound::contract_unclamped`]) and the Taylor model drops the
     /// speed clamp ([`TaylorBound::with_unclamped`]). Default `true`
-    /// (measured, BENCHMARKS.md: `paper` at H = 5 certified to 1e-6 with
+    /// (measured, docs/research/global-bound.md: `paper` at H = 5 certified to 1e-6 with
     /// 46 % fewer boxes, where the plans that hold the speed at its limit
     /// form plateaus of `J` that no bound can prune).
     pub unclamped_only: bool,
@@ -292,15 +296,25 @@ pub enum GlobalStatus {
     TimeLimit,
     /// The node budget (open boxes) or the expansion limit stopped it.
     NodeLimit,
+    /// No box is left to split: every box whose bound is more than the
+    /// gap target below the incumbent is narrower than the resolution of
+    /// the bound (`RESOLUTION`: splitting it would not move its reachable
+    /// positions by more than 1e-10 m), and those boxes hold the proven
+    /// bound above the gap target. The bound is valid; the first-order
+    /// bound is too loose there to certify the target (e.g. a sensor so
+    /// anisotropic that its information is bounded isotropically).
+    ResolutionLimit,
 }
 
 impl GlobalStatus {
-    /// Name in JSON: `optimal`, `time_limit`, `node_limit`.
+    /// Name in JSON: `optimal`, `time_limit`, `node_limit`,
+    /// `resolution_limit`.
     pub fn name(self) -> &'static str {
         match self {
             GlobalStatus::Optimal => "optimal",
             GlobalStatus::TimeLimit => "time_limit",
             GlobalStatus::NodeLimit => "node_limit",
+            GlobalStatus::ResolutionLimit => "resolution_limit",
         }
     }
 
@@ -311,6 +325,7 @@ impl GlobalStatus {
             GlobalStatus::Optimal => crate::SolveStatus::Optimal,
             GlobalStatus::TimeLimit => crate::SolveStatus::TimeLimit,
             GlobalStatus::NodeLimit => crate::SolveStatus::IterationLimit,
+            GlobalStatus::ResolutionLimit => crate::SolveStatus::ResolutionLimit,
         }
     }
 }
@@ -1297,8 +1312,14 @@ pub fn solve_in_box(
     let status = loop {
         let lb = global_lb(&heap, closed_lb, ub);
         record(&mut history, stats.nodes_expanded, lb, ub, false);
-        if heap.is_empty() || relative_gap(ub, lb) <= gap {
+        if relative_gap(ub, lb) <= gap {
             break GlobalStatus::Optimal;
+        }
+        if heap.is_empty() {
+            // Every box left is a leaf below the resolution of the bound
+            // (or was pruned), and the leaves hold the proven bound more
+            // than the gap target below the incumbent.
+            break GlobalStatus::ResolutionLimit;
         }
         if deadline.is_some_and(|d| Instant::now() >= d) {
             break GlobalStatus::TimeLimit;
@@ -1323,8 +1344,10 @@ pub fn solve_in_box(
             }
         }
         if batch.is_empty() {
-            // Every open box is within the gap target (checked above).
-            break GlobalStatus::Optimal;
+            // Every open box is within the gap target of the incumbent, so
+            // leaves below the bound's resolution hold the proven bound
+            // down (the gap was checked above).
+            break GlobalStatus::ResolutionLimit;
         }
         let base = stats.nodes_expanded;
         let ctx = Ctx {
@@ -1460,12 +1483,20 @@ pub fn solve_in_box(
         objective,
         true,
     );
+    let gap_found = relative_gap(objective, lower_bound);
+    // `optimal` only with the gap target met (the incumbent's `J` is
+    // evaluated again above; it is the same number).
+    let status = if status == GlobalStatus::Optimal && !(gap_found <= gap) {
+        GlobalStatus::ResolutionLimit
+    } else {
+        status
+    };
     stats.time_to_first_incumbent = first_inc.unwrap_or_default();
     stats.time_to_best_incumbent = best_time;
     stats.time = t0.elapsed();
     stats.history = history;
     Ok(GlobalResult {
-        gap: relative_gap(objective, lower_bound),
+        gap: gap_found,
         x: xbest,
         objective,
         lower_bound,

@@ -1425,3 +1425,246 @@ fn taylor_bound_with_three_uavs_is_sound_and_exact_at_a_point() {
         }
     }
 }
+
+// ------------------------------------------------------------ certificates
+
+/// A one-target scenario with every UAV of `uavs` (`(x, y, speed,
+/// heading_deg)`), the given step, limits and sensor, and no `[discrete]`
+/// section.
+#[allow(clippy::too_many_arguments)]
+fn odd_scenario(
+    dt: f64,
+    h: usize,
+    gravity: f64,
+    uavs: &[(f64, f64, f64, f64)],
+    speed_limits: (f64, f64),
+    accel_max: f64,
+    bank_max_deg: f64,
+    altitude: f64,
+    sensor: Option<(f64, f64, f64)>,
+    target: (f64, f64),
+) -> Problem {
+    let mut text = format!(
+        "name = \"odd\"\ndt = {dt:e}\nhorizon = {h}\ngravity = {gravity:e}\n\n\
+         [objective]\nkind = \"trace\"\n"
+    );
+    for &(x, y, speed, heading) in uavs {
+        text += &format!(
+            "\n[[uav]]\nx = {x:e}\ny = {y:e}\nspeed = {speed:e}\nheading_deg = {heading:e}\n\
+             altitude = {altitude:e}\nspeed_min = {:e}\nspeed_max = {:e}\n\
+             accel_max = {accel_max:e}\nbank_max_deg = {bank_max_deg:e}\n",
+            speed_limits.0, speed_limits.1
+        );
+        if let Some((rn, bn, fl)) = sensor {
+            text += &format!(
+                "[uav.sensor]\nrange_noise = {rn:e}\nbearing_noise = {bn:e}\nfloor = {fl:e}\n"
+            );
+        }
+    }
+    text += &format!(
+        "\n[[target]]\nx = {:e}\ny = {:e}\nvx = 1.0\nvy = 0.5\nprocess_noise = 0.5\n\
+         pos_std = 10.0\nvel_std = 2.0\n",
+        target.0, target.1
+    );
+    Scenario::from_toml_str(&text)
+        .unwrap_or_else(|e| panic!("scenario: {e}\n{text}"))
+        .problem
+}
+
+/// What every global result must satisfy, whatever its status: `optimal`
+/// only with the gap target met, the bound at most the incumbent's exact
+/// `J` and at most `J` of every sampled plan of the box.
+fn assert_honest(p: &Problem, r: &GlobalResult, target: f64, rng: &mut ChaCha8Rng, label: &str) {
+    let mut obj = NboObjective::new(p);
+    assert_eq!(
+        r.objective,
+        obj.value(&r.x, Parametrization::Controls),
+        "{label}"
+    );
+    assert!(r.lower_bound <= r.objective, "{label}: bound above J");
+    assert_eq!(r.gap, relative_gap(r.objective, r.lower_bound), "{label}");
+    if r.status == GlobalStatus::Optimal {
+        assert!(
+            r.gap <= target,
+            "{label}: status optimal with gap {} above the target {target}",
+            r.gap
+        );
+    }
+    let (lo, hi) = p.control_bounds();
+    for s in 0..16 {
+        let x = sample_in(&lo, &hi, rng, s % 2 == 0);
+        let j = obj.value(&x, Parametrization::Controls);
+        assert!(
+            r.lower_bound <= j,
+            "{label}: bound {} > J {j}",
+            r.lower_bound
+        );
+    }
+}
+
+/// The reported case: dt = 1 ms, banks of at most 0.001°, accelerations of
+/// at most 1e-6 m/s² and a sensor whose range noise is 1e4 times its
+/// bearing noise. Every box is below the bound's resolution after a few
+/// splits, and the anisotropic information is bounded isotropically, so
+/// the bound stays 93 % below `J`: the search runs out of boxes and must
+/// say so instead of `optimal`.
+#[test]
+fn no_box_left_to_split_is_not_optimal() {
+    let p = odd_scenario(
+        1e-3,
+        4,
+        9.81,
+        &[(0.0, 0.0, 10.0, 0.0)],
+        (5.0, 15.0),
+        1e-6,
+        1e-3,
+        50.0,
+        Some((1.0, 1e-4, 1e-6)),
+        (40.0, 40.0),
+    );
+    let r = solve(&p, &GlobalSettings::default(), None, None).expect("solve");
+    assert_eq!(r.status, GlobalStatus::ResolutionLimit, "gap {}", r.gap);
+    assert_eq!(r.status.name(), "resolution_limit");
+    assert_eq!(r.status.solve_status(), crate::SolveStatus::ResolutionLimit);
+    assert!(r.gap > 0.5, "gap {}", r.gap);
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    assert_honest(&p, &r, 1e-4, &mut rng, "reported case");
+    // The planner reports the same status.
+    let mut planner = GlobalPlanner::default();
+    let out = crate::planner::Planner::plan(&mut planner, &p, None).expect("plan");
+    assert_eq!(out.status, crate::SolveStatus::ResolutionLimit);
+}
+
+/// Odd scenarios (tiny and huge steps, tiny control bounds, anisotropic
+/// sensors, several UAVs, strong gravity): whatever the search ends with,
+/// `optimal` comes only with the gap target met, and the bound holds.
+#[test]
+fn optimal_only_within_the_gap_target_on_odd_scenarios() {
+    let mut rng = ChaCha8Rng::seed_from_u64(27);
+    let mut statuses = std::collections::BTreeMap::new();
+    for case in 0..36 {
+        let dt = [1e-3, 1e-2, 0.5, 1.0, 20.0, 300.0][case % 6];
+        let bank = [1e-3, 0.5, 5.0, 40.0][(case / 6) % 4];
+        let accel = [1e-6, 0.1, 5.0][case % 3];
+        let nu = 1 + case % 3;
+        let uavs: Vec<(f64, f64, f64, f64)> = (0..nu)
+            .map(|_| {
+                (
+                    rng.random_range(-100.0..100.0),
+                    rng.random_range(-100.0..100.0),
+                    rng.random_range(5.0..15.0),
+                    rng.random_range(-180.0..180.0),
+                )
+            })
+            .collect();
+        let sensor = match case % 4 {
+            0 => None,
+            1 => Some((1.0, 1e-4, 1e-6)),
+            2 => Some((1e-4, 0.5, 1e-3)),
+            _ => Some((0.1, 0.0314, 1e-6)),
+        };
+        let h = 2 + case % 3;
+        let gravity = if case % 5 == 4 { 500.0 } else { 9.81 };
+        let target = (rng.random_range(-80.0..80.0), rng.random_range(-80.0..80.0));
+        let p = odd_scenario(
+            dt,
+            h,
+            gravity,
+            &uavs,
+            (5.0, 15.0),
+            accel,
+            bank,
+            rng.random_range(10.0..80.0),
+            sensor,
+            target,
+        );
+        let target_gap = [1e-4, 1e-6, 1e-2][case % 3];
+        let settings = GlobalSettings {
+            gap: target_gap,
+            max_nodes: Some(3000),
+            root_starts: 3,
+            threads: 1,
+            ..Default::default()
+        };
+        let r = solve(&p, &settings, None, None).expect("solve");
+        let label = format!("case {case} (dt {dt}, bank {bank}°, accel {accel}, {nu} UAVs, H {h})");
+        assert_honest(&p, &r, target_gap, &mut rng, &label);
+        *statuses.entry(r.status.name()).or_insert(0) += 1;
+    }
+    // The cases reach more than one ending (the check is not vacuous).
+    assert!(statuses.contains_key("optimal"), "{statuses:?}");
+    assert!(statuses.len() >= 2, "{statuses:?}");
+}
+
+/// Heading increments of about 1e6 rad per step (strong gravity, long
+/// steps, banks near the 89.99° limit): the rounding of the headings grows
+/// with their magnitude, and the first-order bound of a box that is a
+/// single plan must stay at most that plan's `J`.
+#[test]
+fn point_box_bound_holds_with_huge_heading_increments() {
+    let mut rng = ChaCha8Rng::seed_from_u64(1_000_000);
+    for case in 0..48 {
+        let dt = [1.0, 10.0, 100.0, 1000.0][case % 4];
+        let gravity = [9.81, 1000.0][(case / 4) % 2];
+        let tan_max = 89.99f64.to_radians().tan();
+        // The speed at which a full bank turns by 1e6 rad in one step.
+        let speed = (gravity * dt * tan_max / 1e6).clamp(2e-3, 4e3);
+        let h = [8, 60, 200][case % 3];
+        let spread = speed * dt;
+        // Near the origin (case 0 mod 4): margins relative to the position
+        // are smallest there.
+        let off = if case % 4 == 0 { 0.0 } else { 2.0 };
+        let uavs: Vec<(f64, f64, f64, f64)> = (0..1 + case % 2)
+            .map(|_| {
+                (
+                    rng.random_range(-1.0..1.0) * off * spread,
+                    rng.random_range(-1.0..1.0) * off * spread,
+                    speed,
+                    rng.random_range(-1e6..1e6),
+                )
+            })
+            .collect();
+        let p = odd_scenario(
+            dt,
+            h,
+            gravity,
+            &uavs,
+            (0.5 * speed, 2.0 * speed),
+            0.1 * speed / dt,
+            89.99,
+            rng.random_range(0.01..2.0) * spread,
+            // A small floor: the noise scales with the range, so `J` is as
+            // sensitive to the positions as it can be.
+            Some((0.1, 0.0314, 1e-9 * spread)),
+            (
+                rng.random_range(-1.0..1.0) * spread,
+                rng.random_range(-1.0..1.0) * spread,
+            ),
+        );
+        let mut obj = NboObjective::new(&p);
+        let mut bb = BoxBound::new(&p);
+        let mut terms = vec![0.0; bb.n_terms()];
+        let (lo, hi) = p.control_bounds();
+        for s in 0..8 {
+            // Banks at or near the limits, accelerations anywhere.
+            let mut x = sample_in(&lo, &hi, &mut rng, s % 2 == 0);
+            // Every other plan turns one way at full bank (the heading
+            // grows by H · 1e6 rad).
+            let full = s % 4 < 2;
+            for k in (1..x.len()).step_by(2) {
+                if full {
+                    x[k] = hi[k];
+                } else if rng.random_bool(0.7) {
+                    x[k] = if rng.random_bool(0.5) { lo[k] } else { hi[k] };
+                }
+            }
+            let j = obj.value(&x, Parametrization::Controls);
+            let lb = bb.bound(&x, &x, None, &mut terms);
+            assert!(
+                lb <= j,
+                "case {case} plan {s}: bound {lb} > J {j} ({:e} relative)",
+                (lb - j) / j
+            );
+        }
+    }
+}
