@@ -1486,7 +1486,7 @@ pub fn solve_in_box(
     let gap_found = relative_gap(objective, lower_bound);
     // `optimal` only with the gap target met (the incumbent's `J` is
     // evaluated again above; it is the same number).
-    let status = if status == GlobalStatus::Optimal && !(gap_found <= gap) {
+    let status = if status == GlobalStatus::Optimal && (gap_found > gap || gap_found.is_nan()) {
         GlobalStatus::ResolutionLimit
     } else {
         status
