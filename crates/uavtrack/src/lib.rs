@@ -31,6 +31,7 @@ pub mod limits;
 pub mod minlp;
 pub mod model;
 pub mod objective;
+pub mod outcome;
 pub mod plan;
 pub mod planner;
 pub mod problem;

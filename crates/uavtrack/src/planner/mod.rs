@@ -1,8 +1,14 @@
-//! The planner interface: every solver of the NBO problem — local,
-//! multi-start, tree search, pruning, beam, hybrid — is a [`Planner`]
-//! built from typed [`PlannerSettings`] by the registry
+//! The planner registry: every solver of the NBO problem — local,
+//! multi-start, tree search, pruning, beam, hybrid, global — is a
+//! [`Planner`] built from typed [`PlannerSettings`] by the registry
 //! ([`PlannerSettings::build`]). The CLI, the closed loop, the report and
 //! the bindings reach the solvers only through this module.
+//!
+//! Dependencies run one way: this registry builds the solvers
+//! ([`crate::solver`], [`crate::search`]), and they implement the
+//! [`Planner`] seam and return the [`PlanOutcome`] of [`crate::outcome`],
+//! the types they share, which know nothing of the registry. Those types
+//! are re-exported here.
 //!
 //! * [`Planner::plan`] takes `&mut self`: a planner owns its workspace
 //!   (objective, BFGS memory, PANOC cache, …) across calls for problems of
@@ -23,171 +29,18 @@
 //! variant to [`PlannerSettings`] and one arm to each of its `match`es in
 //! `planner/settings.rs` (name, validate, build, time limit), plus its
 //! name to [`SOLVERS`]. If it has statistics of its own, add a variant to
-//! [`SolverStats`]. Nothing else changes: the CLI and the report select
+//! [`SolverStats`] (`outcome/stats.rs`). Nothing else changes: the CLI and the report select
 //! solvers by name through [`PlannerSettings::default_for`].
 
-mod deadline;
 mod options;
 mod settings;
-mod stats;
 
-pub use deadline::{Deadline, check_time_limit};
 pub use options::PlannerOptions;
 pub use settings::{PlannerSettings, SOLVERS};
-pub use stats::{
-    GlobalOutcomeStats, HybridStats, LocalStats, MultistartStats, SeedRecord, SolverStats,
-    StartRecord, TreeStats,
+
+// The types every solver shares live below the solvers, in
+// `crate::outcome`; they are re-exported here under their former paths.
+pub use crate::outcome::{
+    Deadline, GlobalOutcomeStats, HybridStats, LocalStats, MultistartStats, PlanOutcome, Planner,
+    ProblemShape, SeedRecord, SolveStatus, SolverStats, StartRecord, TreeStats, check_time_limit,
 };
-
-use crate::error::Result;
-use crate::plan::Plan;
-use crate::problem::Problem;
-use std::time::Duration;
-
-/// How a solve ended (spec §8). Non-convergence is a status, not an error:
-/// every status comes with the best plan found and its `J`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum SolveStatus {
-    /// `converged`: first-order optimality within tolerance (local solvers).
-    Converged,
-    /// `iteration_limit`: stopped at the iteration (or expansion) limit.
-    IterationLimit,
-    /// `time_limit`: stopped by the time limit; the best plan so far is
-    /// returned.
-    TimeLimit,
-    /// `stalled`: no decrease of `J` possible from the current point (the
-    /// line search fails in floating point, a stationarity plateau) before
-    /// the tolerance was met; the point is returned.
-    Stalled,
-    /// `numerical_trouble`: a non-finite value stopped the solver; the best
-    /// finite point is returned.
-    NumericalTrouble,
-    /// `optimal`: proven optimum of the discrete problem (exact tree
-    /// search), or of the continuous problem within the gap target
-    /// (`global`: only when the proven gap meets the target).
-    Optimal,
-    /// `heuristic`: best of a heuristic search (pruning, beam); no
-    /// optimality claim.
-    Heuristic,
-    /// `resolution_limit`: the certified global search has no box left
-    /// that it can split (every one is below the resolution of its bound)
-    /// and the proven gap is above its target; the plan and a valid lower
-    /// bound are returned (`global`).
-    ResolutionLimit,
-}
-
-impl SolveStatus {
-    /// Every status.
-    pub const ALL: &'static [SolveStatus] = &[
-        SolveStatus::Converged,
-        SolveStatus::IterationLimit,
-        SolveStatus::TimeLimit,
-        SolveStatus::Stalled,
-        SolveStatus::NumericalTrouble,
-        SolveStatus::Optimal,
-        SolveStatus::Heuristic,
-        SolveStatus::ResolutionLimit,
-    ];
-
-    /// Name used in JSON, tables and CSV files.
-    pub fn name(self) -> &'static str {
-        match self {
-            SolveStatus::Converged => "converged",
-            SolveStatus::IterationLimit => "iteration_limit",
-            SolveStatus::TimeLimit => "time_limit",
-            SolveStatus::Stalled => "stalled",
-            SolveStatus::NumericalTrouble => "numerical_trouble",
-            SolveStatus::Optimal => "optimal",
-            SolveStatus::Heuristic => "heuristic",
-            SolveStatus::ResolutionLimit => "resolution_limit",
-        }
-    }
-}
-
-impl std::fmt::Display for SolveStatus {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-/// Result of one planning call.
-#[derive(Debug, Clone)]
-pub struct PlanOutcome {
-    /// Name of the planner that produced it (`local`, `multistart`, `tree`, ...).
-    pub solver: String,
-    /// The plan (one list of `H` controls per UAV).
-    pub plan: Plan,
-    /// `J` of [`PlanOutcome::plan`] (always the returned plan's, whatever
-    /// the status).
-    pub objective: f64,
-    /// How the solve ended.
-    pub status: SolveStatus,
-    /// Time spent on pre-computation (tree: measurement covariances, bounds).
-    pub precompute_time: Duration,
-    /// Time spent solving (excluding pre-computation).
-    pub solve_time: Duration,
-    /// Solver-specific statistics.
-    pub stats: SolverStats,
-}
-
-impl PlanOutcome {
-    /// Iterations (local solvers, summed over starts) or nodes expanded
-    /// (tree search).
-    pub fn iterations(&self) -> usize {
-        usize::try_from(self.stats.iterations()).unwrap_or(usize::MAX)
-    }
-
-    /// Objective (or objective + gradient) evaluations, or leaves evaluated.
-    pub fn evaluations(&self) -> usize {
-        usize::try_from(self.stats.evaluations()).unwrap_or(usize::MAX)
-    }
-}
-
-/// What a planner's workspace depends on: problems of the same shape share
-/// a workspace (their initial states and beliefs may differ).
-#[derive(Debug, Clone, PartialEq)]
-pub struct ProblemShape {
-    /// Horizon `H`.
-    pub horizon: usize,
-    /// Number of UAVs.
-    pub uavs: usize,
-    /// Number of targets.
-    pub targets: usize,
-    /// Discrete levels (accelerations, banks), if any.
-    pub levels: Option<(Vec<f64>, Vec<f64>)>,
-}
-
-impl ProblemShape {
-    /// The shape of `problem`.
-    pub fn of(problem: &Problem) -> Self {
-        Self {
-            horizon: problem.horizon,
-            uavs: problem.uavs.len(),
-            targets: problem.targets.len(),
-            levels: problem
-                .discrete
-                .as_ref()
-                .map(|d| (d.accels.clone(), d.banks.clone())),
-        }
-    }
-}
-
-/// A solver of the NBO problem that keeps its workspace across calls.
-///
-/// Planners are `Send` (a worker thread may own one) but not necessarily
-/// `Sync` (a workspace is mutable state): a parallel study gives each
-/// worker its own planner from [`Planner::fresh`].
-pub trait Planner: Send {
-    /// Short name (`local`, `multistart`, `tree`, ...).
-    fn name(&self) -> String;
-
-    /// Plans for `problem` (its UAV states and beliefs are the initial
-    /// state); `warm` is an optional initial plan (local solvers start from
-    /// it; the closed loop passes the shifted previous plan). Reuses the
-    /// workspace of the previous call when `problem` has the same shape.
-    fn plan(&mut self, problem: &Problem, warm: Option<&Plan>) -> Result<PlanOutcome>;
-
-    /// A planner with the same settings and an empty workspace (one per
-    /// worker of a parallel study).
-    fn fresh(&self) -> Box<dyn Planner>;
-}

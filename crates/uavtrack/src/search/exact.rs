@@ -37,8 +37,8 @@ use super::tree::{ActionTree, DEFAULT_NODE_BUDGET};
 use super::{Leaves, SearchResult, SearchStats};
 use crate::error::{Error, InputError, Result as LibResult};
 use crate::limits::{MAX_NODE_BUDGET, check_size};
+use crate::outcome::{Deadline, PlanOutcome, Planner, SolveStatus, check_time_limit};
 use crate::plan::Plan;
-use crate::planner::{Deadline, PlanOutcome, Planner, SolveStatus, check_time_limit};
 use crate::problem::Problem;
 use std::time::{Duration, Instant};
 

@@ -37,11 +37,11 @@ use super::exact::{self, ExactSettings};
 use crate::error::{InputError, Result};
 use crate::limits::{MAX_HYBRID_LEAVES, MAX_K, check_size};
 use crate::objective::{NboObjective, Parametrization};
-use crate::plan::Plan;
-use crate::planner::{
+use crate::outcome::{
     Deadline, HybridStats, PlanOutcome, Planner, ProblemShape, SeedRecord, SolveStatus,
     SolverStats, check_time_limit,
 };
+use crate::plan::Plan;
 use crate::problem::Problem;
 use crate::solver::local::local_solver;
 use crate::solver::{LocalSettings, LocalSolver};

@@ -16,10 +16,10 @@
 //! * [`hybrid`] — the discrete search's best leaves seed the continuous
 //!   local solver; the result is never worse than the best discrete plan.
 //!
-//! The [`crate::planner::Planner`]s `tree`, `prune-a`, `prune-b`, `beam`
+//! The [`crate::outcome::Planner`]s `tree`, `prune-a`, `prune-b`, `beam`
 //! and `hybrid` are [`exact::TreePlanner`], [`prune::PrunePlanner`],
 //! [`beam::BeamPlanner`] and [`hybrid::HybridPlanner`]. Every search takes a
-//! [`crate::planner::Deadline`], checked at every node expansion (pruning
+//! [`crate::outcome::Deadline`], checked at every node expansion (pruning
 //! and beam: at every parent whose children are generated); on expiry
 //! branch-and-bound returns its incumbent, and pruning and beam complete
 //! their remaining depths greedily (`K = 1`) — status `time_limit` in both
@@ -60,8 +60,8 @@ mod tests;
 
 pub use tree::{ActionTree, DEFAULT_NODE_BUDGET, Sym4};
 
+use crate::outcome::{PlanOutcome, SolveStatus, SolverStats, TreeStats};
 use crate::plan::Plan;
-use crate::planner::{PlanOutcome, SolveStatus, SolverStats, TreeStats};
 use crate::problem::Problem;
 use std::time::{Duration, Instant};
 

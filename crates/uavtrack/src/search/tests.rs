@@ -6,7 +6,7 @@ use super::tree::ActionTree;
 use crate::error::Error;
 use crate::model::UavState;
 use crate::objective::{NboObjective, Parametrization};
-use crate::planner::Planner;
+use crate::outcome::Planner;
 use crate::problem::Problem;
 use crate::scenario::Scenario;
 use proptest::prelude::*;
@@ -363,12 +363,12 @@ proptest! {
             let res = prune::solve(&tree, &PruneSettings { rule, k, ..PruneSettings::default() }).unwrap();
             prop_assert_eq!(&res.actions, &reference.actions);
             prop_assert_eq!(res.objective, reference.objective);
-            prop_assert_eq!(res.status, crate::planner::SolveStatus::Optimal);
+            prop_assert_eq!(res.status, crate::outcome::SolveStatus::Optimal);
         }
         let res = beam::solve(&tree, &BeamSettings { k, ..BeamSettings::default() }).unwrap();
         prop_assert_eq!(&res.actions, &reference.actions);
         prop_assert_eq!(res.objective, reference.objective);
-        prop_assert_eq!(res.status, crate::planner::SolveStatus::Optimal);
+        prop_assert_eq!(res.status, crate::outcome::SolveStatus::Optimal);
     }
 }
 
@@ -1013,7 +1013,7 @@ proptest! {
         let tree = ActionTree::new(&p).unwrap();
         let exact = exact::solve(&tree, &ExactSettings::default()).unwrap();
         let out = super::hybrid::HybridPlanner::default().plan(&p, None).unwrap();
-        prop_assert!(out.status != crate::planner::SolveStatus::TimeLimit);
+        prop_assert!(out.status != crate::outcome::SolveStatus::TimeLimit);
         let discrete = nbo_value(&p, &tree, &exact.actions);
         prop_assert!(out.objective <= discrete, "{} > {}", out.objective, discrete);
         let mut obj = NboObjective::new(&p);
@@ -1040,7 +1040,7 @@ fn hybrid_falls_back_to_the_beam_on_large_trees() {
     });
     let out = planner.plan(&p, None).unwrap();
     assert_eq!(out.solver, "hybrid");
-    let crate::planner::SolverStats::Hybrid(hs) = &out.stats else {
+    let crate::outcome::SolverStats::Hybrid(hs) = &out.stats else {
         panic!("hybrid statistics")
     };
     assert_eq!(hs.discrete.method, "bnb+beam");
@@ -1050,7 +1050,7 @@ fn hybrid_falls_back_to_the_beam_on_large_trees() {
         ..ExactSettings::default()
     };
     let (e, etop) = exact::solve_top(&tree, &limited, 3).unwrap();
-    assert_eq!(e.status, crate::planner::SolveStatus::IterationLimit);
+    assert_eq!(e.status, crate::outcome::SolveStatus::IterationLimit);
     assert!(e.stats.nodes_expanded >= 20 && e.stats.nodes_expanded < 40);
     assert_eq!(etop.len(), 3);
     // Stopped before any leaf is known, it finishes the first dive.
@@ -1101,7 +1101,7 @@ fn searches_with_oversized_buffers_are_refused() {
 /// return the incumbent with its J.
 #[test]
 fn exact_search_has_one_limit_check_and_iteration_limit_wins() {
-    use crate::planner::{Deadline, SolveStatus};
+    use crate::outcome::{Deadline, SolveStatus};
     let p = Scenario::preset("paper")
         .unwrap()
         .with_horizon(12)
@@ -1146,7 +1146,7 @@ fn exact_search_has_one_limit_check_and_iteration_limit_wins() {
 /// where the tree proves 235.20).
 #[test]
 fn hybrid_solves_the_accel_levels_tree_exactly() {
-    use crate::planner::{Planner, SolveStatus, SolverStats};
+    use crate::outcome::{Planner, SolveStatus, SolverStats};
     let mut p = Scenario::preset("paper")
         .unwrap()
         .with_horizon(12)
@@ -1254,7 +1254,7 @@ proptest! {
                 prop_assert_eq!(res.objective, tree.objective_of(&res.actions));
             }
             for res in &results[..8] {
-                prop_assert_eq!(res.status, crate::planner::SolveStatus::Heuristic, "{}", res.method);
+                prop_assert_eq!(res.status, crate::outcome::SolveStatus::Heuristic, "{}", res.method);
             }
             let e = crate::minlp::minlp_lp(&p, &crate::minlp::ExportOptions::default());
             prop_assert!(e.is_err());
@@ -1308,7 +1308,7 @@ proptest! {
             prop_assert!(!kept_feasible || v == 0.0, "{:?}: violation {}", rule, v);
             prop_assert_eq!(res.objective, tree.objective_of(&res.actions));
         }
-        let (level, _, _, _) = beam::run(&tree, k, crate::planner::Deadline::NONE);
+        let (level, _, _, _) = beam::run(&tree, k, crate::outcome::Deadline::NONE);
         let kept_feasible = level
             .paths
             .iter()

@@ -12,7 +12,7 @@
 
 use super::closed_loop::{RunResult, SimSettings, simulate};
 use crate::error::{InputError, Result};
-use crate::planner::Planner;
+use crate::outcome::Planner;
 use crate::problem::Problem;
 use rayon::prelude::*;
 use std::sync::Mutex;

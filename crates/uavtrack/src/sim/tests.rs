@@ -1,7 +1,7 @@
 use super::*;
 use crate::model::Control;
+use crate::outcome::{PlanOutcome, Planner, SolveStatus};
 use crate::plan::Plan;
-use crate::planner::{PlanOutcome, Planner, SolveStatus};
 use crate::problem::Problem;
 use crate::scenario::Scenario;
 use nalgebra::{Vector2, Vector4};

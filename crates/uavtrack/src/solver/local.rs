@@ -72,11 +72,11 @@ use crate::error::InputError;
 use crate::error::Result as LibResult;
 use crate::objective::constraints::Penalty;
 use crate::objective::{NboObjective, Parametrization};
-use crate::plan::Plan;
-use crate::planner::{
+use crate::outcome::{
     Deadline, LocalStats, PlanOutcome, Planner, ProblemShape, SolveStatus, SolverStats,
     check_time_limit,
 };
+use crate::plan::Plan;
 use crate::problem::Problem;
 use optimization_engine::panoc::PANOCCache;
 use std::fmt;

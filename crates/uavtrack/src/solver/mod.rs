@@ -29,7 +29,7 @@ pub mod panoc;
 pub mod projection;
 pub mod qn;
 
-pub use crate::planner::SolveStatus;
+pub use crate::outcome::SolveStatus;
 pub use local::{
     Algorithm, LocalPlanner, LocalResult, LocalSettings, LocalSolver, MAX_SMOOTHING_STAGES,
     local_stats,

@@ -25,11 +25,11 @@ use super::local::{
 };
 use crate::error::{InputError, Result as LibResult};
 use crate::limits::{MAX_START_RECORDS, MAX_STARTS, MAX_THREADS, check_size};
-use crate::plan::Plan;
-use crate::planner::{
+use crate::outcome::{
     Deadline, MultistartStats, PlanOutcome, Planner, ProblemShape, SolveStatus, SolverStats,
     StartRecord, check_time_limit,
 };
+use crate::plan::Plan;
 use crate::problem::Problem;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;

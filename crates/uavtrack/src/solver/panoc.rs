@@ -13,7 +13,7 @@
 
 use super::projection::{FeasibleSet, SpeedsSet};
 use crate::objective::{NboObjective, Parametrization};
-use crate::planner::{Deadline, SolveStatus};
+use crate::outcome::{Deadline, SolveStatus};
 use optimization_engine::constraints::Constraint;
 use optimization_engine::core::ExitStatus;
 use optimization_engine::panoc::{PANOCCache, PANOCOptimizer};

@@ -28,7 +28,7 @@
 //! when `‖x − P(x − ∇f(x))‖_∞ ≤ tolerance`.
 
 use super::projection::{FIXED, FeasibleSet, projected_gradient_norm};
-use crate::planner::{Deadline, SolveStatus};
+use crate::outcome::{Deadline, SolveStatus};
 
 /// Sufficient-decrease constant of the Armijo test.
 const ARMIJO: f64 = 1e-4;

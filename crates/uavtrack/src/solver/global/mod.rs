@@ -91,7 +91,7 @@ pub use taylor::TaylorBound;
 
 use crate::error::{InputError, Result};
 use crate::objective::{NboObjective, Parametrization};
-use crate::planner::Deadline;
+use crate::outcome::Deadline;
 use crate::problem::Problem;
 use crate::solver::local::{LocalSettings, LocalSolver};
 use crate::solver::multistart::{MultistartSettings, multistart};

@@ -2,8 +2,8 @@
 
 use super::{GlobalSettings, solve};
 use crate::error::Result;
+use crate::outcome::{GlobalOutcomeStats, PlanOutcome, Planner, SolverStats};
 use crate::plan::Plan;
-use crate::planner::{GlobalOutcomeStats, PlanOutcome, Planner, SolverStats};
 use crate::problem::Problem;
 use std::time::Duration;
 

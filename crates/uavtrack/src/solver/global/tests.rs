@@ -1531,7 +1531,7 @@ fn no_box_left_to_split_is_not_optimal() {
     assert_honest(&p, &r, 1e-4, &mut rng, "reported case");
     // The planner reports the same status.
     let mut planner = GlobalPlanner::default();
-    let out = crate::planner::Planner::plan(&mut planner, &p, None).expect("plan");
+    let out = crate::outcome::Planner::plan(&mut planner, &p, None).expect("plan");
     assert_eq!(out.status, crate::SolveStatus::ResolutionLimit);
 }
 

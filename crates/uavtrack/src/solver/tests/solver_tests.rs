@@ -1,8 +1,8 @@
 //! Local and multi-start solvers through their public API.
 
 use crate::objective::{NboObjective, Parametrization};
+use crate::outcome::SolveStatus;
 use crate::plan::Plan;
-use crate::planner::SolveStatus;
 use crate::planner::{PlannerSettings, SolverStats};
 use crate::problem::Problem;
 use crate::scenario::Scenario;
@@ -587,7 +587,7 @@ fn no_possible_decrease_is_stalled_not_numerical_trouble() {
     let limits = QnLimits {
         tolerance: 1e-8,
         max_iter: 100,
-        deadline: crate::planner::Deadline::NONE,
+        deadline: crate::outcome::Deadline::NONE,
     };
     let rep = QnWorkspace::new(n).solve(&set, &mut eval, &mut x, limits);
     assert_eq!(rep.status, SolveStatus::Stalled);
@@ -671,7 +671,7 @@ fn multistart_time_limit_returns_the_best_so_far() {
     // An expired deadline still evaluates the start.
     let mut solver = LocalSolver::new(&p, ms.local.clone());
     let x0 = vec![0.0; p.dim()];
-    let expired = crate::planner::Deadline::at(std::time::Instant::now());
+    let expired = crate::outcome::Deadline::at(std::time::Instant::now());
     let r = solver.solve_until(&x0, expired);
     assert_eq!(r.status, SolveStatus::TimeLimit);
     assert_eq!(r.x, x0);
