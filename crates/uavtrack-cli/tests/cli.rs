@@ -361,3 +361,47 @@ fn global_solver_reports_its_certificate() {
         "plan says {j}, evaluate says {b}"
     );
 }
+
+/// A valid scenario on which the global search runs out of boxes it can
+/// split before its bound meets the gap target (dt = 1 ms, banks of at
+/// most 0.001°, accelerations of at most 1e-6 m/s², a sensor whose range
+/// noise is 10⁴ times its bearing noise): the status says so, never
+/// `optimal` with a gap above the target, and the bound is still one.
+#[test]
+fn global_solver_never_claims_optimal_above_its_gap_target() {
+    let mut text = paper_toml();
+    for (from, to) in [
+        ("dt = 1.0", "dt = 0.001"),
+        ("accel_max = 5.0", "accel_max = 1e-6"),
+        (
+            "bank_max_deg = 5.0",
+            "bank_max_deg = 0.001\n[uav.sensor]\nrange_noise = 1.0\nbearing_noise = 0.0001\nfloor = 0.000001",
+        ),
+    ] {
+        assert!(text.contains(from), "{from} not in preset");
+        text = text.replacen(from, to, 1);
+    }
+    let path = scratch("global-resolution").join("s.toml");
+    std::fs::write(&path, text).unwrap();
+    let v = json(&run(&[
+        "--threads",
+        "1",
+        "plan",
+        "--scenario",
+        path.to_str().unwrap(),
+        "--horizon",
+        "4",
+        "--solver",
+        "global",
+        "--json",
+    ]));
+    let (j, lb, gap) = (
+        v["objective"].as_f64().unwrap(),
+        v["lower_bound"].as_f64().unwrap(),
+        v["gap"].as_f64().unwrap(),
+    );
+    assert!(gap > 1e-4, "gap {gap}");
+    assert_eq!(v["status"], "resolution_limit", "gap {gap}");
+    assert_eq!(v["global_status"], "resolution_limit");
+    assert!(lb <= j, "bound {lb} above J {j}");
+}

@@ -13,7 +13,7 @@
 //! * [`Planner::plan`] takes `&mut self`: a planner owns its workspace
 //!   (objective, BFGS memory, PANOC cache, …) across calls for problems of
 //!   the same shape — the receding-horizon loop calls it once per step with
-//!   the new initial state (the [`Problem`]) and the warm start — and
+//!   the new initial state (the [`crate::Problem`]) and the warm start — and
 //!   rebuilds it when the shape (horizon, UAV and target counts, levels)
 //!   changes. The plan never depends on the workspace's history.
 //! * [`PlanOutcome`] separates the plan, its objective `J` and the
