@@ -374,6 +374,10 @@ fn global_solver_never_claims_optimal_above_its_gap_target() {
         ("dt = 1.0", "dt = 0.001"),
         ("accel_max = 5.0", "accel_max = 1e-6"),
         (
+            "banks_deg = [-5.0, -3.0, -1.0, 1.0, 3.0, 5.0]",
+            "banks_deg = [-0.001, 0.001]",
+        ),
+        (
             "bank_max_deg = 5.0",
             "bank_max_deg = 0.001\n[uav.sensor]\nrange_noise = 1.0\nbearing_noise = 0.0001\nfloor = 0.000001",
         ),
