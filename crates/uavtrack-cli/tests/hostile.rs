@@ -34,6 +34,7 @@ const STATUSES: &[&str] = &[
     "optimal",
     "heuristic",
     "stalled",
+    "resolution_limit",
 ];
 
 /// A fresh scratch directory unique to the test ([`common::scratch`]).
