@@ -78,6 +78,131 @@ fn check_svg(path: &Path) {
     assert!(t.contains("<text"), "{} has no text", path.display());
 }
 
+/// One `<text>` element of an SVG: its attributes and its content.
+struct SvgText {
+    attrs: Vec<(String, String)>,
+    text: String,
+}
+
+impl SvgText {
+    fn attr(&self, k: &str) -> &str {
+        self.attrs
+            .iter()
+            .find(|(a, _)| a == k)
+            .map_or("", |(_, v)| v.as_str())
+    }
+}
+
+/// Every `<text>` element of an SVG written by plotters.
+fn svg_texts(svg: &str) -> Vec<SvgText> {
+    let mut out = Vec::new();
+    let mut rest = svg;
+    while let Some(i) = rest.find("<text ") {
+        rest = &rest[i + 6..];
+        let end = rest.find('>').expect("tag ends");
+        let tag = &rest[..end];
+        let mut attrs = Vec::new();
+        let mut t = tag;
+        while let Some(eq) = t.find("=\"") {
+            let key = t[..eq].trim().rsplit(' ').next().unwrap_or("").to_string();
+            let v0 = eq + 2;
+            let v1 = v0 + t[v0..].find('"').expect("attribute ends");
+            attrs.push((key, t[v0..v1].to_string()));
+            t = &t[v1 + 1..];
+        }
+        let body = &rest[end + 1..];
+        let close = body.find("</text>").expect("text closes");
+        out.push(SvgText {
+            attrs,
+            text: body[..close].trim().to_string(),
+        });
+        rest = &body[close..];
+    }
+    out
+}
+
+/// The axes of an SVG chart can be read: on every axis, no two adjacent
+/// tick labels are equal and none is empty, and every axis with tick
+/// labels has a description (the y descriptions are the rotated texts,
+/// the x descriptions the centred texts above the bottom edge).
+fn check_svg_axes(path: &Path) {
+    let t = std::fs::read_to_string(path).unwrap();
+    let texts = svg_texts(&t);
+    let num = |s: &str| s.parse::<f64>().unwrap_or(f64::NAN);
+    let mut groups: std::collections::BTreeMap<(bool, String, String), Vec<(f64, String)>> =
+        Default::default();
+    for x in &texts {
+        let (anchor, dy) = (x.attr("text-anchor"), x.attr("dy"));
+        if !x.attr("transform").is_empty() {
+            continue;
+        }
+        if anchor == "end" && dy == "0.5ex" {
+            // A y tick label: grouped by its axis (x position, font size).
+            groups
+                .entry((false, x.attr("x").into(), x.attr("font-size").into()))
+                .or_default()
+                .push((num(x.attr("y")), x.text.clone()));
+        } else if anchor == "middle" && dy == "0.76em" {
+            // An x tick label (or a title: a group of its own).
+            groups
+                .entry((true, x.attr("y").into(), x.attr("font-size").into()))
+                .or_default()
+                .push((num(x.attr("x")), x.text.clone()));
+        }
+    }
+    let (mut x_axes, mut y_axes) = (0, 0);
+    for ((is_x, _, _), mut labels) in groups {
+        if labels.len() < 2 {
+            continue;
+        }
+        labels.sort_by(|a, b| a.0.total_cmp(&b.0));
+        // Panels stacked (or side by side) put their labels on one line:
+        // a new axis starts where the values stop running the axis' way
+        // (x: growing to the right; y: shrinking downwards).
+        let mut axes = 1;
+        for w in labels.windows(2) {
+            let (a, b) = (num(&w[0].1), num(&w[1].1));
+            if (is_x && b < a) || (!is_x && b > a) {
+                axes += 1;
+                continue;
+            }
+            assert!(
+                !w[0].1.is_empty() && w[0].1 != w[1].1,
+                "{}: adjacent {} tick labels {:?} and {:?}",
+                path.display(),
+                if is_x { "x" } else { "y" },
+                w[0].1,
+                w[1].1
+            );
+        }
+        if is_x {
+            x_axes += axes;
+        } else {
+            y_axes += axes;
+        }
+    }
+    let y_desc = texts
+        .iter()
+        .filter(|x| x.attr("transform").starts_with("rotate(270") && !x.text.is_empty())
+        .count();
+    let x_desc = texts
+        .iter()
+        .filter(|x| {
+            x.attr("text-anchor") == "middle" && x.attr("dy") == "-0.5ex" && !x.text.is_empty()
+        })
+        .count();
+    assert!(
+        y_axes >= 1 && y_desc >= y_axes,
+        "{}: {y_axes} y axes with tick labels, {y_desc} y axis descriptions",
+        path.display()
+    );
+    assert!(
+        x_desc >= 1 && x_desc >= y_axes,
+        "{}: {x_axes} x axes with tick labels, {x_desc} x axis descriptions",
+        path.display()
+    );
+}
+
 fn check_chart(dir: &Path, name: &str) {
     check_png(&dir.join(format!("{name}.png")));
     check_svg(&dir.join(format!("{name}.svg")));
@@ -199,10 +324,62 @@ fn quick_reproduce_writes_every_file_and_a_consistent_report() {
         links += 1;
     }
     assert!(links >= 30, "only {links} links");
+    // Every chart's axes are readable (tick labels, descriptions).
+    let mut svgs = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "svg") {
+            check_svg_axes(&p);
+            svgs += 1;
+        }
+    }
+    assert!(svgs >= 19, "only {svgs} SVG files");
     // No temporary file left behind.
     for e in std::fs::read_dir(&dir).unwrap() {
         let name = e.unwrap().file_name().to_string_lossy().into_owned();
         assert!(!name.contains(".tmp."), "temporary file {name} left");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn svg_axis_check_catches_repeated_tick_labels_and_missing_descriptions() {
+    // The check itself: a chart with a repeated y label and one with no
+    // x description are refused.
+    let dir = scratch("svgcheck");
+    std::fs::create_dir_all(&dir).unwrap();
+    let tick = |x: i32, y: i32, t: &str| {
+        format!(
+            "<text x=\"{x}\" y=\"{y}\" dy=\"0.5ex\" text-anchor=\"end\" font-size=\"11\">\n{t}\n</text>\n"
+        )
+    };
+    let xtick = |x: i32, t: &str| {
+        format!(
+            "<text x=\"{x}\" y=\"544\" dy=\"0.76em\" text-anchor=\"middle\" font-size=\"11\">{t}</text>\n"
+        )
+    };
+    let ydesc = "<text x=\"14\" y=\"287\" dy=\"0.76em\" text-anchor=\"middle\" font-size=\"13\" transform=\"rotate(270, 14, 287)\">J</text>\n";
+    let xdesc = "<text x=\"489\" y=\"586\" dy=\"-0.5ex\" text-anchor=\"middle\" font-size=\"13\">n</text>\n";
+    let good = format!(
+        "<svg>{}{}{}{}{ydesc}{xdesc}</svg>",
+        tick(82, 100, "214.6"),
+        tick(82, 200, "214.5"),
+        xtick(100, "1"),
+        xtick(200, "3")
+    );
+    let p = dir.join("good.svg");
+    std::fs::write(&p, &good).unwrap();
+    check_svg_axes(&p);
+    for bad in [
+        good.replace("214.5", "214.6"),
+        good.replace(xdesc, ""),
+        good.replace(ydesc, ""),
+        good.replace(">3<", ">1<"),
+    ] {
+        let p = dir.join("bad.svg");
+        std::fs::write(&p, &bad).unwrap();
+        let r = std::panic::catch_unwind(|| check_svg_axes(&p));
+        assert!(r.is_err(), "accepted:\n{bad}");
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }

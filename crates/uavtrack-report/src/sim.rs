@@ -107,8 +107,8 @@ pub fn run_table(run: &RunResult, dt: f64) -> Table {
 pub fn trajectory_chart(title: &str, runs: &[(&str, &RunResult)]) -> Chart {
     let mut chart = Chart {
         equal_aspect: true,
-        legend: Legend::UpperLeft,
-        size: (900, 800),
+        legend: Legend::Right,
+        size: (1100, 800),
         ..Chart::new(title, "east x (m)", "north y (m)")
     };
     let mut color = 0;
@@ -193,20 +193,64 @@ pub fn monte_carlo_table(results: &[(&str, &MonteCarloResult)]) -> Table {
 }
 
 /// CDF plot of the runs' mean target-location errors (the seed paper's
-/// Fig. 5), one staircase per labelled study.
+/// Fig. 5), one staircase per labelled study, each with its own colour and
+/// line pattern; a study whose runs end with the same errors as an earlier
+/// one says so in its legend entry.
 pub fn cdf_chart(title: &str, results: &[(&str, &MonteCarloResult)]) -> Chart {
+    cdf_chart_with(title, results, &[])
+}
+
+/// [`cdf_chart`] with the studies `paper` (indices) drawn thick and listed
+/// first — the pair the paper compares — and the others thin, as extras.
+pub fn cdf_chart_with(
+    title: &str,
+    results: &[(&str, &MonteCarloResult)],
+    paper: &[usize],
+) -> Chart {
     let mut chart = Chart {
-        legend: Legend::LowerRight,
+        legend: Legend::Right,
         y_range: Some((0.0, 1.02)),
+        size: (1100, 600),
         ..Chart::new(
             title,
             "mean target-location error of a run (m)",
             "empirical CDF (fraction of runs)",
         )
     };
-    for (i, (name, mc)) in results.iter().enumerate() {
+    let order: Vec<usize> = paper
+        .iter()
+        .copied()
+        .filter(|&i| i < results.len())
+        .chain((0..results.len()).filter(|i| !paper.contains(i)))
+        .collect();
+    for (slot, &i) in order.iter().enumerate() {
+        let (name, mc) = results[i];
+        let errs = mc.mean_errors();
+        let same = order[..slot].iter().map(|&j| results[j]).find(|(_, o)| {
+            let e = o.mean_errors();
+            e.len() == errs.len()
+                && e.iter()
+                    .zip(&errs)
+                    .all(|(a, b)| (a - b).abs() <= 1e-9 * b.abs().max(1.0))
+        });
+        let mut label = name.to_string();
+        if !paper.is_empty() && !paper.contains(&i) {
+            label.push_str(" (extra)");
+        }
+        if let Some((other, _)) = same {
+            label.push_str(&format!(" — same runs as {other}, curves coincide"));
+        }
+        let emphasis = paper.is_empty() || paper.contains(&i);
         chart.series.push(
-            Series::new(name.to_string(), ecdf_steps(&mc.mean_errors()), Style::Line).color(i),
+            Series::new(label, ecdf_steps(&errs), Style::Line)
+                .styled(i)
+                .width(if paper.is_empty() {
+                    2
+                } else if emphasis {
+                    3
+                } else {
+                    1
+                }),
         );
     }
     chart

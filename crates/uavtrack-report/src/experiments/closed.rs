@@ -7,7 +7,8 @@
 use super::PlannerConfig;
 use super::{Outputs, Progress, ReproduceConfig, config, paper_problem};
 use crate::ReportError;
-use crate::sim::{Stats, cdf_chart, monte_carlo_table, trajectory_chart};
+use crate::plot::{Chart, Dash, Figure, Marker, Series, Style};
+use crate::sim::{Stats, cdf_chart_with, monte_carlo_table};
 use crate::table::{Table, num};
 use uavtrack::sim::{
     MonteCarloResult, MonteCarloSettings, RunResult, SimSettings, monte_carlo, simulate,
@@ -47,6 +48,8 @@ pub struct ClosedResult {
     pub studies: Vec<Study>,
     /// Planners that were not available.
     pub missing: Vec<String>,
+    /// Process noise intensity q of the target (m²/s³).
+    pub process_noise: f64,
 }
 
 impl ClosedResult {
@@ -163,6 +166,7 @@ pub fn run(
         fig4,
         studies,
         missing,
+        process_noise: problem.targets[0].process_noise,
     };
     write(&res, problem.dt, out)?;
     Ok(res)
@@ -217,31 +221,223 @@ fn write(res: &ClosedResult, dt: f64, out: &mut Outputs) -> Result<(), ReportErr
         }
     }
     out.csv("fig4_trajectories", &t)?;
-    let runs: Vec<(&str, &RunResult)> = res.fig4.iter().map(|(l, r)| (l.as_str(), r)).collect();
-    let chart = trajectory_chart(
-        &format!(
-            "Fig. 4: UAV trajectories, receding horizon H = {}, {} steps",
-            res.horizon, res.steps
-        ),
-        &runs,
-    );
-    out.chart("fig4_trajectories", &chart)?;
+    out.figure("fig4_trajectories", &fig4_figure(res, dt))?;
     let studies: Vec<(&str, &MonteCarloResult)> = res
         .studies
         .iter()
         .map(|s| (s.label.as_str(), &s.result))
         .collect();
     out.csv("fig5_monte_carlo_runs", &monte_carlo_table(&studies))?;
-    let chart = cdf_chart(
+    // The paper's pair: the first local planner (fmincon's stand-in) and
+    // the multi-start (knitro with multi-start); the others are extras.
+    let pair: Vec<usize> = [
+        res.studies.iter().position(|s| s.config.solver == "local"),
+        res.studies
+            .iter()
+            .position(|s| s.config.solver == "multistart"),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    let chart = cdf_chart_with(
         &format!(
             "Fig. 5: CDF of the mean target-location error, {} runs (H = {})",
             res.runs, res.horizon
         ),
         &studies,
+        &pair,
     );
     out.chart("fig5_monte_carlo_cdf", &chart)?;
     out.csv("fig5_summary", &summary_table(&res.studies))?;
     Ok(())
+}
+
+/// Steps between the time marks and covariance ellipses of Fig. 4.
+pub const FIG4_MARK_EVERY: usize = 10;
+
+/// The 2σ ellipse of the position block of `cov` around `(cx, cy)`.
+fn ellipse(cx: f64, cy: f64, cov: &nalgebra::Matrix4<f64>) -> Vec<(f64, f64)> {
+    let m = nalgebra::Matrix2::new(cov[(0, 0)], cov[(0, 1)], cov[(1, 0)], cov[(1, 1)]);
+    let e = nalgebra::SymmetricEigen::new(m);
+    let (a, b) = (
+        2.0 * e.eigenvalues[0].max(0.0).sqrt(),
+        2.0 * e.eigenvalues[1].max(0.0).sqrt(),
+    );
+    let (u, v) = (e.eigenvectors.column(0), e.eigenvectors.column(1));
+    (0..=40)
+        .map(|i| {
+            let t = std::f64::consts::TAU * i as f64 / 40.0;
+            let (c, s) = (a * t.cos(), b * t.sin());
+            (cx + c * u[0] + s * v[0], cy + c * u[1] + s * v[1])
+        })
+        .collect()
+}
+
+/// Fig. 4: the trajectories (UAV paths with start, time and end marks,
+/// the true target path, each planner's estimated track with 2σ
+/// covariance ellipses every [`FIG4_MARK_EVERY`] steps), and beside them
+/// the target-location error and tr(P) against time.
+fn fig4_figure(res: &ClosedResult, dt: f64) -> Figure {
+    let mut traj = Chart {
+        equal_aspect: true,
+        size: (1350, 800),
+        ..Chart::new(
+            format!(
+                "Fig. 4: trajectories, receding horizon H = {}, {} steps (run 0)",
+                res.horizon, res.steps
+            ),
+            "east x (m)",
+            "north y (m)",
+        )
+    };
+    let mut err = Chart {
+        legend: crate::plot::Legend::UpperRight,
+        size: (600, 800),
+        ..Chart::new(
+            "target-location error, run 0",
+            "time (s)",
+            "error |G(χ − ξ)| (m)",
+        )
+    };
+    let mut tr = Chart {
+        log_y: true,
+        legend: crate::plot::Legend::UpperRight,
+        size: (600, 800),
+        ..Chart::new("posterior tr P, run 0", "time (s)", "tr P (m², m²/s²)")
+    };
+    if let Some((_, r0)) = res.fig4.first() {
+        let truth: Vec<(f64, f64)> = r0
+            .records
+            .iter()
+            .map(|r| (r.targets[0].truth[0], r.targets[0].truth[1]))
+            .collect();
+        traj.series
+            .push(Series::new("target (truth)", truth.clone(), Style::Line).color(6));
+        if let Some(&end) = truth.last() {
+            traj.series.push(
+                Series::new("", vec![end], Style::Points)
+                    .color(6)
+                    .marker(Marker::Square)
+                    .marker_size(5),
+            );
+        }
+    }
+    for (c, (label, run)) in res.fig4.iter().enumerate() {
+        let color = c;
+        let uav: Vec<(f64, f64)> = run
+            .records
+            .iter()
+            .map(|r| (r.uavs[0].x, r.uavs[0].y))
+            .collect();
+        traj.series.push(
+            Series::new(format!("UAV, {label}"), uav.clone(), Style::Line)
+                .color(color)
+                .dash(if c == 0 { Dash::Solid } else { Dash::Dashed }),
+        );
+        let est: Vec<(f64, f64)> = run
+            .records
+            .iter()
+            .map(|r| (r.targets[0].estimate[0], r.targets[0].estimate[1]))
+            .collect();
+        traj.series.push(
+            Series::new(format!("estimate, {label}"), est, Style::Line)
+                .color(color)
+                .dash(Dash::Dotted)
+                .width(1),
+        );
+        for (i, r) in run.records.iter().enumerate().step_by(FIG4_MARK_EVERY) {
+            let t = &r.targets[0];
+            traj.series.push(
+                Series::new(
+                    if i == 0 {
+                        format!("2σ ellipses every {FIG4_MARK_EVERY} steps, {label}")
+                    } else {
+                        String::new()
+                    },
+                    ellipse(t.estimate[0], t.estimate[1], &t.cov),
+                    Style::Line,
+                )
+                .color(color)
+                .width(1),
+            );
+        }
+        let marks: Vec<usize> = (FIG4_MARK_EVERY..run.records.len())
+            .step_by(FIG4_MARK_EVERY)
+            .collect();
+        traj.series.push(
+            Series::new(
+                if c == 0 {
+                    format!("time marks every {} s", FIG4_MARK_EVERY as f64 * dt)
+                } else {
+                    String::new()
+                },
+                marks.iter().map(|&i| uav[i]).collect(),
+                Style::Points,
+            )
+            .color(color)
+            .marker(Marker::Diamond)
+            .marker_size(4),
+        );
+        if c == 0 {
+            traj.series.push(
+                Series::text(
+                    marks.iter().map(|&i| uav[i]).collect(),
+                    marks
+                        .iter()
+                        .map(|&i| format!("{:.0} s", run.records[i].step as f64 * dt))
+                        .collect(),
+                )
+                .color(color),
+            );
+        }
+        traj.series.push(
+            Series::new(
+                if c == 0 {
+                    "start (circle) / end (square)".to_string()
+                } else {
+                    String::new()
+                },
+                uav[..1].to_vec(),
+                Style::Points,
+            )
+            .color(color)
+            .marker(Marker::Circle),
+        );
+        if let Some(&end) = uav.last() {
+            traj.series.push(
+                Series::new("", vec![end], Style::Points)
+                    .color(color)
+                    .marker(Marker::Square)
+                    .marker_size(5),
+            );
+        }
+        let time = |i: usize| run.records[i].step as f64 * dt;
+        err.series.push(
+            Series::new(
+                label.clone(),
+                (0..run.records.len())
+                    .map(|i| (time(i), run.records[i].targets[0].position_error()))
+                    .collect(),
+                Style::Line,
+            )
+            .styled(color),
+        );
+        tr.series.push(
+            Series::new(
+                label.clone(),
+                (0..run.records.len())
+                    .map(|i| (time(i), run.records[i].targets[0].cov_trace()))
+                    .collect(),
+                Style::Line,
+            )
+            .styled(color),
+        );
+    }
+    Figure {
+        panels: vec![traj, err, tr],
+        cols: 3,
+        size: (2550, 800),
+    }
 }
 
 /// Per-study summary: error statistics and planning time.

@@ -388,7 +388,11 @@ fn wind_arrow(w: Vector2<f64>, at: Vector2<f64>, secs: f64) -> Vec<(f64, f64)> {
 
 /// Bounding box of every UAV and true target position of the runs and of
 /// the obstacles.
-fn extent(runs: &[(String, RunResult)], env: &Environment) -> ((f64, f64), (f64, f64)) {
+fn extent(
+    runs: &[(String, RunResult)],
+    env: &Environment,
+    window: usize,
+) -> ((f64, f64), (f64, f64)) {
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     let mut add = |x: f64, y: f64| {
         if x.is_finite() && y.is_finite() {
@@ -396,7 +400,7 @@ fn extent(runs: &[(String, RunResult)], env: &Environment) -> ((f64, f64), (f64,
         }
     };
     for (_, r) in runs {
-        for rec in &r.records {
+        for rec in r.records.iter().take(window + 1) {
             rec.uavs.iter().for_each(|u| add(u.x, u.y));
             rec.targets.iter().for_each(|t| add(t.truth[0], t.truth[1]));
         }
@@ -410,14 +414,24 @@ fn extent(runs: &[(String, RunResult)], env: &Environment) -> ((f64, f64), (f64,
     ((x0 - mx, x1 + mx), (y0 - my, y1 + my + 0.35 * (y1 - y0)))
 }
 
-/// Trajectory chart of one run in its environment: obstacles, the true
-/// target tracks, the UAV paths (start marked) and the wind.
+/// Steps shown in the trajectory charts (a readable window: over 100
+/// steps the orbits overlap into a tangle).
+pub const TRAJECTORY_WINDOW: usize = 25;
+
+/// Steps between the time marks of the trajectory charts.
+const MARK_EVERY: usize = 5;
+
+/// Trajectory chart of steps `0..=window` of one run in its environment:
+/// obstacles, the true target tracks, the UAV paths (start, time marks
+/// every few steps, end) and the wind.
 pub fn environment_chart(
     title: &str,
     env: &Environment,
     run: &RunResult,
     ranges: ((f64, f64), (f64, f64)),
+    window: usize,
 ) -> Chart {
+    let recs = &run.records[..run.records.len().min(window + 1)];
     let ((x0, x1), (y0, y1)) = ranges;
     let mut chart = Chart {
         equal_aspect: true,
@@ -428,10 +442,9 @@ pub fn environment_chart(
         ..Chart::new(title, "east x (m)", "north y (m)")
     };
     chart.series.extend(obstacle_series(env));
-    let first = &run.records[0];
+    let first = &recs[0];
     for i in 0..first.targets.len() {
-        let pts = run
-            .records
+        let pts = recs
             .iter()
             .map(|r| (r.targets[i].truth[0], r.targets[i].truth[1]))
             .collect();
@@ -440,17 +453,42 @@ pub fn environment_chart(
         );
     }
     for j in 0..first.uavs.len() {
-        let pts: Vec<(f64, f64)> = run
-            .records
-            .iter()
-            .map(|r| (r.uavs[j].x, r.uavs[j].y))
-            .collect();
+        let pts: Vec<(f64, f64)> = recs.iter().map(|r| (r.uavs[j].x, r.uavs[j].y)).collect();
         chart
             .series
             .push(Series::new(format!("UAV {j}"), pts.clone(), Style::Line).color(j));
         chart
             .series
             .push(Series::new("", pts[..1].to_vec(), Style::Points).color(j));
+        let marks: Vec<usize> = (MARK_EVERY..pts.len()).step_by(MARK_EVERY).collect();
+        chart.series.push(
+            Series::new(
+                if j == 0 {
+                    format!("UAVs every {MARK_EVERY} steps (end: square)")
+                } else {
+                    String::new()
+                },
+                marks.iter().map(|&i| pts[i]).collect(),
+                Style::Points,
+            )
+            .color(j)
+            .marker(crate::plot::Marker::Diamond),
+        );
+        chart.series.push(
+            Series::text(
+                marks.iter().map(|&i| pts[i]).collect(),
+                marks.iter().map(|&i| format!("{}", recs[i].step)).collect(),
+            )
+            .color(j),
+        );
+        if let Some(&end) = pts.last() {
+            chart.series.push(
+                Series::new("", vec![end], Style::Points)
+                    .color(j)
+                    .marker(crate::plot::Marker::Square)
+                    .marker_size(5),
+            );
+        }
     }
     let w = env.wind;
     if w.norm() > 0.0 {
@@ -467,11 +505,14 @@ pub fn environment_chart(
             "wind {:.1} m/s (arrow: {secs:.0} s of drift, {len:.0} m)",
             w.norm()
         );
-        for (i, seg) in arrow.chunks_exact(2).enumerate() {
-            let label = if i == 0 { name.clone() } else { String::new() };
-            chart
-                .series
-                .push(Series::new(label, seg.to_vec(), Style::Line).color(WIND));
+        // Shaft, then a solid triangular head (tip and the two barbs).
+        chart
+            .series
+            .push(Series::new(name, arrow[..2].to_vec(), Style::Line).color(WIND));
+        if arrow.len() == 6 {
+            chart.series.push(
+                Series::new("", vec![arrow[1], arrow[3], arrow[5]], Style::Solid).color(WIND),
+            );
         }
     }
     chart
@@ -583,16 +624,18 @@ pub fn summary_table(res: &EnvironmentResult) -> Table {
 
 fn write(res: &EnvironmentResult, dt: f64, out: &mut Outputs) -> Result<(), ReportError> {
     out.csv("environment_trajectories", &trajectory_table(res, dt))?;
-    let ranges = extent(&res.trajectories, &res.environment);
+    let window = TRAJECTORY_WINDOW.min(res.steps);
+    let ranges = extent(&res.trajectories, &res.environment, window);
     for ((label, run), s) in res.trajectories.iter().zip(&res.studies) {
         let chart = environment_chart(
             &format!(
-                "urban, run 0: {label} ({} steps, H = {})",
+                "urban, run 0: {label} (steps 0–{window} of {}, H = {})",
                 res.steps, res.horizon
             ),
             &res.environment,
             run,
             ranges,
+            window,
         );
         out.chart(
             &format!("environment_trajectories_{}", s.view.name()),

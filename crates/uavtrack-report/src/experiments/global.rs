@@ -196,11 +196,12 @@ pub fn run(
     }
     out.csv("global_optimality", &t)?;
     let mut chart = Chart {
+        log_x: true,
         log_y: true,
-        legend: Legend::UpperRight,
+        legend: Legend::Right,
         ..Chart::new(
             "Certified gap against time",
-            "time (s)",
+            "time since the start of the solve (s, log scale)",
             "relative gap (J − lower bound) / J",
         )
     };
@@ -217,7 +218,7 @@ pub fn run(
                     pts,
                     Style::LinePoints,
                 )
-                .color(i),
+                .styled(i),
             );
         }
     }

@@ -8,7 +8,7 @@
 use super::PlannerConfig;
 use super::{Outputs, Progress, Solve, config, timed_solve};
 use crate::ReportError;
-use crate::plot::{Chart, Legend, Series, Style};
+use crate::plot::{Chart, Series, Style, ecdf_steps};
 use crate::table::{Table, num};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -349,30 +349,43 @@ fn write(
         .collect();
     let spread =
         all.iter().copied().fold(0.0, f64::max) / all.iter().copied().fold(f64::INFINITY, f64::min);
+    let j_label = "final objective J = Σ tr P (m², m²/s²)";
     let mut c1 = Chart {
         log_y: spread > 20.0,
         ..Chart::new(
-            format!("Fig. 1{on}: final objective vs initialisation (H = {HORIZON})"),
-            "initialisation index",
-            "final objective J (sum of tr P)",
+            format!("Fig. 1{on}: final objective per initial plan (H = {HORIZON})"),
+            "initial plan (index of an independent random draw)",
+            j_label,
         )
     };
+    // Independent trials: markers only, one shape per method; the later
+    // methods drawn smaller so that equal values show both markers.
+    let nm = res.methods.len();
     for (k, m) in res.methods.iter().enumerate() {
-        let style = if k + 1 == res.methods.len() && res.methods.len() > res.algorithms.len() {
-            Style::Points
-        } else {
-            Style::LinePoints
-        };
-        c1.series.push(Series::new(
-            m.label.clone(),
-            m.solves
-                .iter()
-                .enumerate()
-                .map(|(i, s)| (i as f64, s.objective))
-                .collect(),
-            style,
-        ));
+        c1.series.push(
+            Series::new(
+                m.label.clone(),
+                m.solves
+                    .iter()
+                    .enumerate()
+                    .map(|(i, s)| (i as f64, s.objective))
+                    .collect(),
+                Style::Points,
+            )
+            .styled(k)
+            .marker_size((7 - (3 * k) / nm.max(1)) as u32),
+        );
     }
+    let best_line = |x0: f64, x1: f64| {
+        Series::new(
+            format!("best known J = {}", crate::table::sig(res.best_known)),
+            vec![(x0, res.best_known), (x1, res.best_known)],
+            Style::Dashed,
+        )
+        .color(6)
+        .width(1)
+    };
+    c1.series.push(best_line(0.0, (n.max(1) - 1) as f64));
     out.chart(&name("fig1_objective_vs_init"), &c1)?;
 
     // Fig. 2: the same objectives sorted (distribution per method).
@@ -399,23 +412,27 @@ fn write(
     out.csv(&name("fig2_objective_comparison"), &t2)?;
     let mut c2 = Chart {
         log_y: spread > 20.0,
-        legend: Legend::UpperLeft,
         ..Chart::new(
-            format!("Fig. 2{on}: final objectives of all initialisations, sorted"),
-            "rank of the initialisation (best first)",
-            "final objective J (sum of tr P)",
+            format!("Fig. 2{on}: final objectives of all initial plans, sorted"),
+            "rank of the initial plan (best first)",
+            j_label,
         )
     };
-    for (m, v) in res.methods.iter().zip(&sorted) {
-        c2.series.push(Series::new(
-            m.label.clone(),
-            v.iter()
-                .enumerate()
-                .map(|(i, j)| ((i + 1) as f64, *j))
-                .collect(),
-            Style::LinePoints,
-        ));
+    for (k, (m, v)) in res.methods.iter().zip(&sorted).enumerate() {
+        c2.series.push(
+            Series::new(
+                m.label.clone(),
+                v.iter()
+                    .enumerate()
+                    .map(|(i, j)| ((i + 1) as f64, *j))
+                    .collect(),
+                Style::Points,
+            )
+            .styled(k)
+            .marker_size((7 - (3 * k) / nm.max(1)) as u32),
+        );
     }
+    c2.series.push(best_line(1.0, n.max(1) as f64));
     out.chart(&name("fig2_objective_comparison"), &c2)?;
 
     // Fig. 3: execution time.
@@ -432,24 +449,27 @@ fn write(
         t3.push(row);
     }
     out.csv(&name("fig3_execution_time"), &t3)?;
+    let threads = rayon::current_num_threads();
     let mut c3 = Chart {
-        log_y: true,
+        log_x: true,
+        y_range: Some((0.0, 1.02)),
         ..Chart::new(
-            format!("Fig. 3{on}: execution time per solve"),
-            "initialisation index",
-            "wall-clock time (ms)",
+            format!(
+                "Fig. 3{on}: time per solve, ECDF over {n} initial plans ({threads} thread{})",
+                if threads == 1 { "" } else { "s" }
+            ),
+            "wall-clock time of one solve (ms, log scale)",
+            "fraction of solves at most this fast",
         )
     };
-    for m in &res.methods {
-        c3.series.push(Series::new(
-            m.label.clone(),
-            m.solves
-                .iter()
-                .enumerate()
-                .map(|(i, s)| (i as f64, s.time.as_secs_f64() * 1e3))
-                .collect(),
-            Style::LinePoints,
-        ));
+    for (k, m) in res.methods.iter().enumerate() {
+        let ms: Vec<f64> = m
+            .solves
+            .iter()
+            .map(|s| s.time.as_secs_f64() * 1e3)
+            .collect();
+        c3.series
+            .push(Series::new(m.label.clone(), ecdf_steps(&ms), Style::Line).styled(k));
     }
     out.chart(&name("fig3_execution_time"), &c3)?;
 
@@ -519,37 +539,65 @@ fn write(
             res.table[0].starts as f64,
             res.table[res.table.len() - 1].starts as f64,
         );
-        let c = Chart {
+        let mut c = Chart {
             log_x: true,
             x_ticks: Some(res.table.iter().map(|r| r.starts as f64).collect()),
             ..Chart::new(
                 format!("Table I{on}: objective vs number of starts"),
                 "number of starts n",
-                "final objective J (sum of tr P)",
+                "final objective J = Σ tr P (m², m²/s²)",
             )
+        };
+        // The fmincon analogue: each local algorithm from one random plan
+        // (mean over the initial plans of Fig. 1, and its worst), at n = 1.
+        for (k, m) in res.methods.iter().take(res.algorithms.len()).enumerate() {
+            let js: Vec<f64> = m.solves.iter().map(|s| s.objective).collect();
+            let mean = js.iter().sum::<f64>() / js.len().max(1) as f64;
+            let worst = js.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            c.series.push(
+                Series::new(
+                    format!("{}, one random start: mean, worst", m.label),
+                    vec![(lo, mean), (lo, worst)],
+                    Style::Points,
+                )
+                .styled(k + 3)
+                .marker_size(6),
+            );
         }
-        .with(Series::new(
-            format!("mean over {} seeds", res.repeats),
-            pts(|r| r.mean),
-            Style::LinePoints,
-        ))
-        .with(Series::new(
-            "worst seed",
-            pts(|r| r.worst),
-            Style::LinePoints,
-        ))
-        .with(Series::new(
-            "first seed",
-            pts(|r| r.first),
-            Style::LinePoints,
-        ))
-        .with(
+        c.series.push(
+            Series::new(
+                format!("multi-start: mean over {} seeds", res.repeats),
+                pts(|r| r.mean),
+                Style::LinePoints,
+            )
+            .styled(0),
+        );
+        c.series.push(
+            Series::new(
+                "multi-start: worst seed",
+                pts(|r| r.worst),
+                Style::LinePoints,
+            )
+            .styled(1)
+            .marker_size(6),
+        );
+        c.series.push(
+            Series::new(
+                "multi-start: first seed",
+                pts(|r| r.first),
+                Style::LinePoints,
+            )
+            .styled(2)
+            .marker_size(3),
+        );
+        c.series.push(
             Series::new(
                 "best known",
                 vec![(lo, res.best_known), (hi, res.best_known)],
                 Style::Dashed,
             )
-            .color(6),
+            .color(6)
+            .width(1),
         );
         out.chart(&name("table1_starts"), &c)?;
     }

@@ -83,6 +83,9 @@ pub struct ReproduceConfig {
     pub prune_ks: Vec<usize>,
     /// Repetitions of each timed open-loop solve (the minimum is reported).
     pub timing_repeats: usize,
+    /// Repetitions of each timed solve of Figs. 7–8 (the median is
+    /// reported).
+    pub discrete_repeats: usize,
     /// Bank levels of the resolution study (6 = the paper's set).
     pub bank_levels: Vec<usize>,
     /// Acceleration level counts of the resolution study (1 = {0}, the
@@ -145,6 +148,7 @@ impl ReproduceConfig {
             discrete_horizon: 5,
             prune_ks: vec![10, 100, 300, 800],
             timing_repeats: 3,
+            discrete_repeats: 7,
             bank_levels: vec![6, 12, 24, 48],
             accel_levels: vec![1, 3, 5],
             node_budget: 50_000_000,
@@ -173,8 +177,9 @@ impl ReproduceConfig {
             table_repeats: 3,
             steps: 30,
             runs: 8,
-            prune_ks: vec![10, 100, 300],
+            prune_ks: vec![10, 100, 300, 800],
             timing_repeats: 1,
+            discrete_repeats: 3,
             bank_levels: vec![6, 12],
             accel_levels: vec![1, 3],
             node_budget: 2_000_000,
@@ -208,6 +213,7 @@ impl ReproduceConfig {
         pos(self.runs, "runs")?;
         pos(self.discrete_horizon, "discrete_horizon")?;
         pos(self.timing_repeats, "timing_repeats")?;
+        pos(self.discrete_repeats, "discrete_repeats")?;
         pos(self.resolution_runs, "resolution_runs")?;
         pos(self.environment_runs, "environment_runs")?;
         pos(self.environment_steps, "environment_steps")?;
@@ -483,6 +489,15 @@ impl Outputs {
         let rel = PathBuf::from(format!("{name}.csv"));
         table.write_csv(&self.dir.join(&rel))?;
         self.files.push(rel);
+        Ok(())
+    }
+
+    /// Renders `figure` (panels side by side) as `<name>.png` and
+    /// `<name>.svg`.
+    pub fn figure(&mut self, name: &str, figure: &crate::plot::Figure) -> Result<(), ReportError> {
+        figure.render(&self.dir.join(name))?;
+        self.files.push(PathBuf::from(format!("{name}.png")));
+        self.files.push(PathBuf::from(format!("{name}.svg")));
         Ok(())
     }
 

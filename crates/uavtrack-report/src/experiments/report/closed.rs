@@ -1,7 +1,7 @@
 //! Report section of Figs. 4–5 (the receding-horizon closed loop and its
 //! Monte Carlo CDF).
 
-use super::{compare, img, missing_note, paired_wins};
+use super::{compare, diff_text, img, missing_note, paired_wins, significantly_lower};
 use crate::experiments::closed::ClosedResult;
 use crate::table::{Table, fixed, secs};
 use std::fmt::Write;
@@ -14,6 +14,18 @@ pub(super) fn headline(c: &ClosedResult, t: &mut Table) {
         .iter()
         .map(|s| format!("{} {} m", s.label, fixed(s.stats().mean, 2)))
         .collect();
+    let verdict = match (c.study("local"), c.study("multistart")) {
+        (Some(lo), Some(ms)) => format!(
+            "{}: {}",
+            if significantly_lower(ms, lo) {
+                "yes"
+            } else {
+                "not significant"
+            },
+            diff_text(ms, lo)
+        ),
+        _ => "–".into(),
+    };
     t.push(vec![
         format!(
             "Fig. 5: mean target-location error, {} runs × {} steps (H = {})",
@@ -21,6 +33,7 @@ pub(super) fn headline(c: &ClosedResult, t: &mut Table) {
         ),
         "knitro has a statistical edge over fmincon".into(),
         parts.join("; "),
+        verdict,
     ]);
 }
 
@@ -51,9 +64,16 @@ pub(super) fn section(s: &mut String, c: &ClosedResult, took: Duration) {
             .collect();
         let _ = writeln!(
             s,
-            "**This run — Fig. 4** (run 0, {} steps): {}.\n",
+            "**This run — Fig. 4** (run 0, {} steps): {}. The true target wanders off its nominal straight line \
+             because its motion model is a random walk in velocity (white acceleration noise of intensity q = {} m²/s³): \
+             each step adds an independent random velocity change, so the path drifts and curves, differently in every run. \
+             Left: the UAV paths (circle: start; diamonds: every {} steps; square: end), the true target path (black) and \
+             each planner's estimated track (dotted) with its 2σ position ellipses; right: the target-location error and \
+             tr P against time.\n",
             c.steps,
-            parts.join("; ")
+            parts.join("; "),
+            c.process_noise,
+            crate::experiments::closed::FIG4_MARK_EVERY
         );
         img(
             s,
@@ -97,12 +117,18 @@ pub(super) fn section(s: &mut String, c: &ClosedResult, took: Duration) {
         for lo in c.studies.iter().filter(|x| x.config.solver == "local") {
             let (w, n) = paired_wins(ms, lo);
             lines.push(format!(
-                    "Multi-start's mean error ({} m) is {} {}'s ({} m), and lower in {w} of {n} paired runs (same truth \
-                     and noise).",
+                    "Multi-start's mean error ({} m) is {} {}'s ({} m), lower in {w} of {n} paired runs (same truth \
+                     and noise); paired difference {}, {}.",
                     fixed(ms.stats().mean, 3),
                     compare(ms.stats().mean, lo.stats().mean),
                     lo.label,
-                    fixed(lo.stats().mean, 3)
+                    fixed(lo.stats().mean, 3),
+                    diff_text(ms, lo),
+                    if significantly_lower(ms, lo) {
+                        "more than two standard errors below zero"
+                    } else {
+                        "within two standard errors of zero"
+                    }
                 ));
         }
         for d in c
@@ -111,16 +137,38 @@ pub(super) fn section(s: &mut String, c: &ClosedResult, took: Duration) {
             .filter(|x| x.config.solver == "tree" || x.config.solver == "hybrid")
         {
             lines.push(format!(
-                "{} has a mean error of {} m, {} multi-start's.",
+                "{} has a mean error of {} m, {} multi-start's ({}).",
                 d.label,
                 fixed(d.stats().mean, 3),
-                compare(d.stats().mean, ms.stats().mean)
+                compare(d.stats().mean, ms.stats().mean),
+                diff_text(d, ms)
+            ));
+        }
+    }
+    // Studies whose runs end with the same errors draw one curve.
+    for (i, a) in c.studies.iter().enumerate() {
+        if let Some(b) = c.studies[..i].iter().find(|b| {
+            let (x, y) = (a.result.mean_errors(), b.result.mean_errors());
+            x.len() == y.len()
+                && x.iter()
+                    .zip(&y)
+                    .all(|(p, q)| (p - q).abs() <= 1e-9 * q.abs().max(1.0))
+        }) {
+            lines.push(format!(
+                "{} and {} end every run with the same error: their curves coincide in Fig. 5.",
+                b.label, a.label
             ));
         }
     }
     if !lines.is_empty() {
         let _ = writeln!(s, "{}\n", lines.join(" "));
     }
+    let _ = writeln!(
+        s,
+        "In Fig. 5 the paper's pair — the first local planner (fmincon's stand-in) and the multi-start (knitro with \
+         multi-start) — is drawn thick; the other planners are thin extras. Differences are given as mean ± standard error \
+         of the paired per-run differences.\n"
+    );
     img(
         s,
         "fig5_monte_carlo_cdf",

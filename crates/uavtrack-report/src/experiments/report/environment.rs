@@ -45,6 +45,7 @@ pub(super) fn headline(e: &EnvironmentResult, t: &mut Table) {
         ),
         "not studied (the NBO papers it builds on fly in such a world)".into(),
         parts.join("; "),
+        "– (beyond the paper)".into(),
     ]);
 }
 

@@ -29,6 +29,7 @@ pub(super) fn headline(g: &GlobalResult, t: &mut Table) {
             },
             worst
         ),
+        "– (beyond the paper)".into(),
     ]);
 }
 
@@ -39,8 +40,11 @@ pub(super) fn section(s: &mut String, g: &GlobalResult, took: Duration) {
         "The seed paper asks for the global optimum of the continuous NBO problem but can only compare local \
          solvers. Here a spatial branch-and-bound over the controls proves a lower bound on J over every plan \
          within the bounds (valid in floating point), with a time limit of {} per horizon on `paper` (H ≥ {}) and \
-         {} on `paper-hard` and at the horizons it certifies (H ≤ {}), and a gap target of {:.0e}. A multi-start *reaches* the certified optimum when its J is at most the certified incumbent's; \
-         its proven gap is (J − lower bound) / J.\n",
+         {} on `paper-hard` and at the horizons it certifies (H ≤ {}), and a gap target of {:.0e}. The search's incumbent (its best plan) is seeded by a multi-start of the local solver at the \
+         root (as many starts as the multi-start of Table I with n = 10), the zero plan and a beam search of the discrete tree, and \
+         improved by local solves in the boxes it splits; it is *certified* only where the status is `optimal`, otherwise it \
+         is just the best plan found (the *incumbent*). A multi-start *reaches* the optimum (or the incumbent) when its J is at \
+         most the solver's J; its proven gap is (J − lower bound) / J. The gap plot's time axis is logarithmic.\n",
         secs(g.time_limit.as_secs_f64()),
         crate::experiments::global::CERTIFIED_HORIZON + 1,
         secs(g.hard_time_limit.as_secs_f64()),
@@ -51,7 +55,7 @@ pub(super) fn section(s: &mut String, g: &GlobalResult, took: Duration) {
         "preset".to_string(),
         "H".into(),
         "lower bound".into(),
-        "certified J".into(),
+        "J (certified, or incumbent if not optimal)".into(),
         "gap".into(),
         "status".into(),
         "time".into(),
@@ -67,16 +71,25 @@ pub(super) fn section(s: &mut String, g: &GlobalResult, took: Duration) {
             format!("`{}`", r.preset),
             r.horizon.to_string(),
             sig(r.lower_bound),
-            sig(r.objective),
+            if r.status == "optimal" {
+                format!("{} certified", sig(r.objective))
+            } else {
+                format!("{} incumbent (not certified)", sig(r.objective))
+            },
             format!("{:.2e}", r.gap),
             r.status.to_string(),
             secs(r.time.as_secs_f64()),
         ];
         for m in &r.multistarts {
+            let optimal = r.status == "optimal";
             row.push(format!(
                 "{} ({}; gap ≤ {:.1e})",
                 sig(m.objective),
-                if m.reaches { "reaches" } else { "short" },
+                match (m.reaches, optimal) {
+                    (true, true) => "reaches the optimum",
+                    (true, false) => "reaches the incumbent",
+                    (false, _) => "short",
+                },
                 m.proven_gap
             ));
         }
@@ -93,7 +106,7 @@ pub(super) fn section(s: &mut String, g: &GlobalResult, took: Duration) {
     let _ = writeln!(
         s,
         "Where the status is `optimal`, the certified J is the global optimum within the gap, so a multi-start \
-         marked *reaches* found the global optimum. Where it is `time_limit` or `node_limit` (the memory guard), the bound proves how far from \
+         marked *reaches the optimum* found the global optimum; where it is not, *reaches the incumbent* says only that it is as good as the best plan found. Where it is `time_limit` or `node_limit` (the memory guard), the bound proves how far from \
          optimal any plan can be at most. (Experiment time {}.)\n",
         secs(took.as_secs_f64())
     );

@@ -1,7 +1,7 @@
 //! Report sections of Figs. 1–3 and Table I (local solvers, multi-start,
 //! objective against the number of starts), on `paper` and on `paper-hard`.
 
-use super::{img, median, missing_note};
+use super::{hits_ci, img, median, missing_note};
 use crate::experiments::ReproduceConfig;
 use crate::experiments::local::{HIT_TOLERANCE, LocalResult, PresetResult, file_suffix};
 use crate::sim::Stats;
@@ -69,11 +69,10 @@ fn headline_spread(cfg: &ReproduceConfig, l: &PresetResult, t: &mut Table) {
     };
     let ms = l.table.last().map_or(String::new(), |r| {
         format!(
-            "; multi-start n = {}: mean {}, {} / {} repetitions at the best",
+            "; multi-start n = {}: mean {}, {} repetitions at the best",
             r.starts,
             sig(r.mean),
-            (r.hit_rate * l.repeats as f64).round() as usize,
-            l.repeats
+            hits_ci((r.hit_rate * l.repeats as f64).round() as usize, l.repeats)
         )
     });
     t.push(vec![
@@ -96,6 +95,14 @@ fn headline_spread(cfg: &ReproduceConfig, l: &PresetResult, t: &mut Table) {
             best.count,
             optima.iter().map(|o| o.count).sum::<usize>()
         ),
+        if worst.objective > 1.2 * best.objective {
+            format!(
+                "yes: local optima up to {:.0} % apart",
+                100.0 * (worst.objective / best.objective - 1.0)
+            )
+        } else {
+            "no: the local optima lie close together".into()
+        },
     ]);
 }
 
@@ -114,6 +121,32 @@ fn headline_paper(cfg: &ReproduceConfig, l: &PresetResult, t: &mut Table) {
             js.len()
         ));
     }
+    let means: Vec<f64> = l
+        .methods
+        .iter()
+        .map(|m| Stats::of(&m.solves.iter().map(|s| s.objective).collect::<Vec<_>>()).mean)
+        .collect();
+    let nl = l.algorithms.len().min(means.len());
+    let (lo, hi) = (
+        means[..nl].iter().copied().fold(f64::INFINITY, f64::min),
+        means[..nl]
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max),
+    );
+    let ms_lowest = means.len() > nl && means[nl..].iter().all(|m| *m <= lo);
+    let verdict = match (ms_lowest, hi >= 1.2 * lo) {
+        (true, true) => "yes".to_string(),
+        (true, false) => format!(
+            "partly: multi-start lowest, but the local solvers end within {:.1} % of each other (the paper: {PAPER_FMINCON} against {})",
+            100.0 * (hi / lo - 1.0),
+            paper_j(1)
+        ),
+        (false, true) => {
+            "partly: the local solvers differ clearly, but multi-start is not lowest".into()
+        }
+        (false, false) => "no".into(),
+    };
     t.push(vec![
                 format!(
                     "Figs. 1–2: mean final J over {} random initial plans (H = 10; in brackets: solves reaching the best known J)",
@@ -121,6 +154,7 @@ fn headline_paper(cfg: &ReproduceConfig, l: &PresetResult, t: &mut Table) {
                 ),
                 "knitro clearly below fmincon; multi-start (n = 10) lowest".into(),
                 parts.join("; "),
+                verdict,
             ]);
     if !l.table.is_empty() {
         let ns: Vec<String> = l.table.iter().map(|r| r.starts.to_string()).collect();
@@ -130,6 +164,13 @@ fn headline_paper(cfg: &ReproduceConfig, l: &PresetResult, t: &mut Table) {
             .map(|r| paper_j(r.starts).to_string())
             .collect();
         let ours: Vec<String> = l.table.iter().map(|r| sig(r.mean)).collect();
+        let verdict = match saturation(l) {
+            Some(n) if n == l.table[0].starts => format!(
+                "partly: saturated already at n = {n} (the paper: n = 5; no gain from more starts to show)"
+            ),
+            Some(n) => format!("yes: saturates from n = {n} (the paper: n = 5)"),
+            None => "no: no n reaches the best known J in every repetition".into(),
+        };
         t.push(vec![
             format!("Table I: J vs starts n = {}", ns.join(" / ")),
             format!("{} (fmincon {PAPER_FMINCON})", pv.join(" / ")),
@@ -143,8 +184,17 @@ fn headline_paper(cfg: &ReproduceConfig, l: &PresetResult, t: &mut Table) {
                     .collect::<Vec<_>>()
                     .join(", ")
             ),
+            verdict,
         ]);
     }
+}
+
+/// The smallest n from which every row of Table I hits the best known
+/// objective in every repetition.
+fn saturation(l: &PresetResult) -> Option<usize> {
+    (0..l.table.len())
+        .find(|&i| l.table[i..].iter().all(|r| r.hit_rate >= 1.0))
+        .map(|i| l.table[i].starts)
 }
 
 pub(super) fn sections(cfg: &ReproduceConfig, s: &mut String, l: &LocalResult, _took: Duration) {
@@ -193,7 +243,7 @@ fn sections_preset(cfg: &ReproduceConfig, s: &mut String, l: &PresetResult, pape
         "median J",
         "best J",
         "worst J",
-        "hits of best known",
+        "hits of best known (95 % Wilson CI)",
         "median time",
     ]);
     for m in &l.methods {
@@ -209,7 +259,7 @@ fn sections_preset(cfg: &ReproduceConfig, s: &mut String, l: &PresetResult, pape
             sig(st.median),
             sig(st.min),
             sig(st.max),
-            format!("{hits} / {}", js.len()),
+            hits_ci(hits, js.len()),
             secs(median(&times)),
         ]);
     }
@@ -438,21 +488,41 @@ fn table1_section(s: &mut String, l: &PresetResult, on: &str, file: &str) {
         "J (repetition 0)",
         "mean J",
         "worst J",
-        "hits of best known",
+        "hits of best known (95 % Wilson CI)",
         "mean time",
     ]);
+    // The fmincon analogue: one local solve from each random plan of
+    // Figs. 1–2 (the paper's fmincon row, from its random initial plans).
+    for m in l.methods.iter().take(l.algorithms.len()) {
+        let js: Vec<f64> = m.solves.iter().map(|x| x.objective).collect();
+        let st = Stats::of(&js);
+        let hits = js
+            .iter()
+            .filter(|j| **j <= l.best_known * (1.0 + HIT_TOLERANCE))
+            .count();
+        let mt =
+            m.solves.iter().map(|x| x.time.as_secs_f64()).sum::<f64>() / js.len().max(1) as f64;
+        t.push(vec![
+            format!("{}, one random start ({} plans)", m.label, js.len()),
+            format!("{PAPER_FMINCON} (fmincon)"),
+            sig(js[0]),
+            sig(st.mean),
+            sig(st.max),
+            hits_ci(hits, js.len()),
+            secs(mt),
+        ]);
+    }
     for (a, z) in &l.zero_start {
         t.push(vec![
             format!("local ({a}), zero initial plan"),
-            format!("{PAPER_FMINCON} (fmincon)"),
+            "–".into(),
             sig(z.objective),
             sig(z.objective),
             sig(z.objective),
-            if z.objective <= l.best_known * (1.0 + HIT_TOLERANCE) {
-                "1 / 1".into()
-            } else {
-                "0 / 1".into()
-            },
+            hits_ci(
+                usize::from(z.objective <= l.best_known * (1.0 + HIT_TOLERANCE)),
+                1,
+            ),
             secs(z.time.as_secs_f64()),
         ]);
     }
@@ -463,11 +533,7 @@ fn table1_section(s: &mut String, l: &PresetResult, on: &str, file: &str) {
             sig(r.first),
             sig(r.mean),
             sig(r.worst),
-            format!(
-                "{} / {}",
-                (r.hit_rate * l.repeats as f64).round() as usize,
-                l.repeats
-            ),
+            hits_ci((r.hit_rate * l.repeats as f64).round() as usize, l.repeats),
             secs(r.mean_time.as_secs_f64()),
         ]);
     }
@@ -481,9 +547,7 @@ fn table1_section(s: &mut String, l: &PresetResult, on: &str, file: &str) {
     );
     // Saturation: the smallest n from which every row hits the best
     // known objective in every repetition.
-    let sat = (0..l.table.len())
-        .find(|&i| l.table[i..].iter().all(|r| r.hit_rate >= 1.0))
-        .map(|i| l.table[i].starts);
+    let sat = saturation(l);
     if let (Some(first), Some(last)) = (l.table.first(), l.table.last()) {
         let trend = format!(
             "The mean J is {} with n = {} and {} with n = {}; the worst repetition {} and {}.",

@@ -53,7 +53,69 @@ pub struct Report<'a> {
 }
 
 /// Columns of the headline table.
-const HEADLINE: [&str; 3] = ["Experiment", "Seed paper", "This run"];
+const HEADLINE: [&str; 4] = ["Experiment", "Seed paper", "This run", "Reproduced?"];
+
+/// Wilson score interval (95 %) of `k` successes in `n` trials, as
+/// fractions `(low, high)`.
+pub(super) fn wilson(k: usize, n: usize) -> (f64, f64) {
+    if n == 0 {
+        return (0.0, 1.0);
+    }
+    let (k, n) = (k as f64, n as f64);
+    let z = 1.959_963_984_540_054_f64;
+    let p = k / n;
+    let d = 1.0 + z * z / n;
+    let c = (p + z * z / (2.0 * n)) / d;
+    let h = z * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt() / d;
+    ((c - h).max(0.0), (c + h).min(1.0))
+}
+
+/// `k / n` with its 95 % Wilson interval: `7 / 10 (40–89 %)`.
+pub(super) fn hits_ci(k: usize, n: usize) -> String {
+    let (lo, hi) = wilson(k, n);
+    format!("{k} / {n} ({:.0}–{:.0} %)", 100.0 * lo, 100.0 * hi)
+}
+
+/// Mean and standard error of the paired differences `a[i] − b[i]` of the
+/// runs' mean errors (the first `min(len)` runs, same seeds).
+pub(super) fn paired_diff(a: &Study, b: &Study) -> (f64, f64, usize) {
+    let n = a.result.runs.len().min(b.result.runs.len());
+    let d: Vec<f64> = (0..n)
+        .map(|i| a.result.runs[i].mean_error - b.result.runs[i].mean_error)
+        .collect();
+    mean_se(&d)
+}
+
+/// Mean, standard error and size of a sample.
+pub(super) fn mean_se(d: &[f64]) -> (f64, f64, usize) {
+    let n = d.len();
+    if n == 0 {
+        return (f64::NAN, f64::NAN, 0);
+    }
+    let m = d.iter().sum::<f64>() / n as f64;
+    let var = if n > 1 {
+        d.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1) as f64
+    } else {
+        f64::NAN
+    };
+    (m, (var / n as f64).sqrt(), n)
+}
+
+/// `a − b = 0.92 ± 0.15 m` (mean ± standard error of paired differences).
+pub(super) fn diff_text(a: &Study, b: &Study) -> String {
+    let (m, se, n) = paired_diff(a, b);
+    format!(
+        "{} − {} = {:+.2} ± {:.2} m ({n} paired runs)",
+        a.label, b.label, m, se
+    )
+}
+
+/// Whether the paired difference `a − b` is below zero by more than two
+/// standard errors.
+pub(super) fn significantly_lower(a: &Study, b: &Study) -> bool {
+    let (m, se, n) = paired_diff(a, b);
+    n >= 2 && m < 0.0 && m.abs() > 2.0 * se
+}
 
 /// Embeds chart `file` (PNG) with links to its SVG and to the CSV `data`.
 fn img(out: &mut String, file: &str, data: &str, alt: &str) {
@@ -109,6 +171,65 @@ fn compare(a: f64, b: f64) -> String {
     } else {
         format!("{r:.1} % higher than")
     }
+}
+
+/// The glossary of solver names, at the top of the report.
+fn glossary(cfg: &ReproduceConfig) -> String {
+    let mut t = Table::new(&["name in this report", "what it is", "stands in for"]);
+    let rows: [(&str, String, &str); 9] = [
+        (
+            "local (box)",
+            "one local solve from one initial plan: quasi-Newton directly on the control box with the clamped (non-smooth) speed model, the naive formulation".into(),
+            "fmincon (the paper's weaker local solver)",
+        ),
+        (
+            "local (pqn)",
+            "one local solve: active-set projected quasi-Newton on the speeds parametrisation, the speed limits exact (the default)".into(),
+            "knitro (one start)",
+        ),
+        (
+            "local (panoc)",
+            "one local solve: OpEn's PANOC on the speeds parametrisation, with the exact speed-tube projection".into(),
+            "knitro (one start), a second algorithm",
+        ),
+        (
+            "multi-start n = N",
+            format!(
+                "the best of N local solves ({}) from random initial plans (the first from the given plan)",
+                cfg.algorithm
+            ),
+            "knitro with multi-start (n_MS = N)",
+        ),
+        (
+            "tree",
+            "the exact optimum of the discretised problem (branch-and-bound over the action tree)".into(),
+            "the paper's MINLP without pruning",
+        ),
+        (
+            "full tree",
+            "the same optimum by enumerating every node".into(),
+            "the paper's MINLP without pruning",
+        ),
+        (
+            "prune-a / prune-b (K)",
+            "PrunMethod-A / PrunMethod-B of the paper: keep K nodes per depth".into(),
+            "the paper's pruned MINLP",
+        ),
+        (
+            "hybrid",
+            "the L (default 5) best leaves of the exact discrete tree search, each refined by a continuous local solve; the discrete plan is kept if no refinement beats it".into(),
+            "— (beyond the paper)",
+        ),
+        (
+            "global",
+            "spatial branch-and-bound over the continuous controls with a proven lower bound; its incumbent is seeded by a multi-start".into(),
+            "— (beyond the paper)",
+        ),
+    ];
+    for (a, b, c) in rows {
+        t.push(vec![format!("`{a}`"), b, c.into()]);
+    }
+    format!("## Glossary\n\n{}", t.to_markdown())
 }
 
 impl<'a> Report<'a> {
@@ -231,7 +352,13 @@ impl<'a> Report<'a> {
              not expected to match the paper's; its *findings* are what is compared.\n",
             cfg.local_algorithms.join(", ")
         );
-        let _ = writeln!(s, "## Summary\n\n{}", self.headline_table());
+        let _ = writeln!(s, "{}", glossary(cfg));
+        let _ = writeln!(
+            s,
+            "## Summary\n\nThe last column says, per finding of the paper, whether this run reproduces it (the sections \
+             below give the numbers).\n\n{}",
+            self.headline_table()
+        );
         for p in &self.parts {
             s.push_str(&p.section);
         }

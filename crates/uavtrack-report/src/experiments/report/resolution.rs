@@ -12,6 +12,19 @@ use std::time::Duration;
 
 /// Row of the headline table: the closed-loop errors the verdict rests on.
 pub(super) fn headline(r: &ResolutionResult, t: &mut Table) {
+    let v = Verdict::of(r);
+    let verdict = match (v.fixed_best, v.speed_best, v.cont) {
+        (Some(f), Some(b), Some(c))
+            if f.error() > 1.05 * c.error() && b.error() <= 1.05 * c.error() =>
+        {
+            "no for finer banks alone; yes once speed levels are added".to_string()
+        }
+        (Some(f), _, Some(c)) if f.error() <= 1.05 * c.error() => {
+            "yes: finer banks match the continuous solver".into()
+        }
+        (Some(_), Some(_), Some(_)) => "no: neither refinement closes the gap".into(),
+        _ => "–".into(),
+    };
     t.push(vec![
         format!(
             "Beyond: closed-loop error with finer actions ({} runs)",
@@ -19,7 +32,34 @@ pub(super) fn headline(r: &ResolutionResult, t: &mut Table) {
         ),
         "proposed (finer resolution should beat local solvers), not run".into(),
         resolution_headline(r),
+        verdict,
     ]);
+    // The exact discrete optimum with speed levels against the continuous
+    // multi-start, on the runs it was flown.
+    if let Some(cont) = v.cont {
+        for x in &v.speed_exact_few {
+            let (w, n) = paired_wins(&x.study, &cont.study);
+            let nr = x.study.result.runs.len();
+            t.push(vec![
+                format!(
+                    "Beyond: {} against the continuous multi-start, closed loop (runs 0–{})",
+                    x.study.label,
+                    nr.saturating_sub(1)
+                ),
+                "the MINLP loses to fmincon (Figs. 7–8)".into(),
+                format!(
+                    "mean error {} m against {} m; lower in {w} of {n} paired runs",
+                    fixed(x.error(), 2),
+                    fixed(mean_first(&cont.study, nr), 2)
+                ),
+                if 2 * w > n {
+                    format!("no: with three acceleration levels the exact tree beats the continuous multi-start in {w} of {n} runs")
+                } else {
+                    format!("yes: the continuous multi-start is as good or better in {} of {n} runs", n - w)
+                },
+            ]);
+        }
+    }
 }
 
 pub(super) fn section(cfg: &ReproduceConfig, s: &mut String, r: &ResolutionResult, took: Duration) {
@@ -112,6 +152,24 @@ pub(super) fn section(cfg: &ReproduceConfig, s: &mut String, r: &ResolutionResul
     };
     let fixed_exact = exact_of(1);
     if let (Some(first), Some(last)) = (fixed_exact.first(), fixed_exact.last()) {
+        // Banks of the continuous fixed-speed optimum on the bounds.
+        let on_bounds = r.multistart_fixed.as_ref().map(|x| {
+            let banks: Vec<f64> = x.plan.controls.iter().flatten().map(|c| c.bank).collect();
+            let bmax = banks.iter().map(|b| b.abs()).fold(0.0, f64::max);
+            let at = banks
+                .iter()
+                .filter(|b| (b.abs() - 5f64.to_radians()).abs() <= 1e-6 * bmax.max(1e-12))
+                .count();
+            (at, banks.len())
+        });
+        if let (true, Some((at, n))) = (sig(first.1) == sig(last.1), on_bounds) {
+            lines.push(format!(
+                "J does not change with the bank resolution on this preset because its fixed-speed optimum lies on the \
+                 bounds: {at} of the {n} banks of the continuous fixed-speed optimum are at ±5° (bang-bang), and ±5° is a \
+                 level of every set tried (the levels span ±bank_max end to end), so the finer levels in between add \
+                 nothing the optimum uses."
+            ));
+        }
         lines.push(format!(
                 "At fixed speed the exact discrete optimum is J = {} with {} banks and J = {} with {} banks ({} → {}){}.",
                 sig(first.1),
