@@ -475,7 +475,7 @@ impl Chart {
                     .label(s.name.clone())
                     .legend(move |(x, y)| {
                         // The line sample (or the marker of a point series).
-                        sample(&s, c, (x, y), scale)
+                        sample(&s, c, (x, y), scale, 18.0)
                             .into_iter()
                             .next()
                             .unwrap_or(Shape::Path(PathElement::new(vec![(x, y)], c)))
@@ -799,10 +799,10 @@ impl<DB: DrawingBackend> Drawable<DB> for Shape {
 }
 
 /// The legend sample of series `s` (line pattern and marker) starting at
-/// pixel `(x, y)`, 28 pixels wide at scale 1.
-fn sample(s: &Series, color: RGBColor, (x, y): (i32, i32), scale: f64) -> Vec<Shape> {
+/// pixel `(x, y)`, `width` pixels wide at scale 1.
+fn sample(s: &Series, color: RGBColor, (x, y): (i32, i32), scale: f64, width: f64) -> Vec<Shape> {
     let px = |v: f64| (v * scale).round() as i32;
-    let w = px(28.0);
+    let w = px(width);
     let line = color.stroke_width(((s.width.unwrap_or(2) as f64 * scale).round() as u32).max(1));
     let marker = s.marker.unwrap_or(Marker::Circle);
     let r = px(s.marker_size.unwrap_or(4) as f64);
@@ -851,7 +851,7 @@ fn draw_legend<DB: DrawingBackend>(
     let top = px(56.0);
     for (i, (s, c)) in entries.iter().zip(colors).enumerate() {
         let y = top + i as i32 * step;
-        for shape in sample(s, *c, (px(6.0), y), scale) {
+        for shape in sample(s, *c, (px(6.0), y), scale, 28.0) {
             area.draw(&shape)?;
         }
         area.draw(&Text::new(
@@ -1030,6 +1030,80 @@ mod tests {
         }
         .with(Series::new("none", vec![(0.0, -1.0)], Style::Line));
         chart.render(&dir.join("e")).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn tick_labels_follow_the_axis_range() {
+        // A narrow axis gets enough decimals that no two ticks read alike.
+        let f = TickFormat::new((214.54, 214.63), false);
+        let labels: Vec<String> = (0..10)
+            .map(|i| f.format(214.54 + 0.01 * i as f64))
+            .collect();
+        for w in labels.windows(2) {
+            assert_ne!(w[0], w[1], "{labels:?}");
+        }
+        assert_eq!(f.format(214.6), "214.6");
+        let wide = TickFormat::new((0.0, 1000.0), false);
+        assert_eq!(wide.format(200.0), "200");
+        assert_eq!(wide.format(-0.0), "0");
+        assert_eq!(tick(1.5e-4), "1.5e-4");
+        assert_eq!(tick(0.05), "0.05");
+    }
+
+    #[test]
+    fn log_ticks_are_distinct_and_in_range() {
+        for (lo, hi) in [(0.01, 0.5), (10.0, 220.0), (150.0, 220.0), (1e-6, 1e3)] {
+            let t = log_ticks(lo, hi);
+            assert!(t.len() >= 2, "{lo}..{hi}: {t:?}");
+            assert!(t.iter().all(|x| *x >= lo * 0.999 && *x <= hi * 1.001));
+            let labels: Vec<String> = t.iter().map(|x| tick(*x)).collect();
+            for w in labels.windows(2) {
+                assert_ne!(w[0], w[1], "{labels:?}");
+            }
+        }
+        assert_eq!(
+            log_ticks(1.0, 100.0),
+            vec![1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0]
+        );
+    }
+
+    #[test]
+    fn panels_and_styles_render() {
+        let dir = std::env::temp_dir().join(format!("uavtrack-plot-fig-{}", std::process::id()));
+        let panel = |t: &str| {
+            let mut c = Chart::new(t, "x (m)", "y (s)");
+            for i in 0..6 {
+                c.series.push(
+                    Series::new(
+                        format!("s{i}"),
+                        vec![(0.0, i as f64), (1.0, 1.0 + i as f64)],
+                        Style::LinePoints,
+                    )
+                    .styled(i),
+                );
+            }
+            c.series
+                .push(Series::text(vec![(0.5, 0.5)], vec!["note".into()]));
+            c.series.push(Series::new(
+                "",
+                vec![(0.0, 0.0), (0.2, 0.0), (0.1, 0.2)],
+                Style::Solid,
+            ));
+            c
+        };
+        let f = Figure {
+            panels: vec![panel("A"), panel("B")],
+            cols: 2,
+            size: (1200, 500),
+        };
+        let [png, svg] = f.render(&dir.join("f")).unwrap();
+        let b = std::fs::read(&png).unwrap();
+        // IHDR width: twice the SVG's.
+        assert_eq!(u32::from_be_bytes(b[16..20].try_into().unwrap()), 2400);
+        let text = std::fs::read_to_string(&svg).unwrap();
+        assert!(text.contains(">\nA\n<") || text.contains("A"));
+        assert!(text.contains("note") && text.contains("s5"));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -410,8 +410,8 @@ fn extent(
         add(o.center.x + o.radius, o.center.y + o.radius);
     }
     let (mx, my) = (0.05 * (x1 - x0).max(1.0), 0.05 * (y1 - y0).max(1.0));
-    // Room above the data for the legend and the wind arrow.
-    ((x0 - mx, x1 + mx), (y0 - my, y1 + my + 0.35 * (y1 - y0)))
+    // Room above the data for the wind arrow (the legend is beside the plot).
+    ((x0 - mx, x1 + mx), (y0 - my, y1 + my + 0.2 * (y1 - y0)))
 }
 
 /// Steps shown in the trajectory charts (a readable window: over 100
@@ -435,8 +435,8 @@ pub fn environment_chart(
     let ((x0, x1), (y0, y1)) = ranges;
     let mut chart = Chart {
         equal_aspect: true,
-        legend: Legend::UpperRight,
-        size: (1000, 800),
+        legend: Legend::Right,
+        size: (1300, 800),
         x_range: Some((x0, x1)),
         y_range: Some((y0, y1)),
         ..Chart::new(title, "east x (m)", "north y (m)")
@@ -492,7 +492,7 @@ pub fn environment_chart(
     }
     let w = env.wind;
     if w.norm() > 0.0 {
-        // Upper left, clear of the legend; the arrow's length is the drift
+        // Upper left, above the data; the arrow's length is the drift
         // over `secs` seconds.
         let secs = (0.12 * (x1 - x0) / w.norm()).round().max(1.0);
         let len = w.norm() * secs;

@@ -482,14 +482,14 @@ fn write(
                 res.open_horizon
             ),
             "bank levels N (evenly spaced over ±bank_max)",
-            "final objective J (sum of tr P)",
+            "final objective J = Σ tr P (m², m²/s²)",
         )
     };
     let mut ct = Chart {
         log_x: true,
         x_ticks: Some(cfg.bank_levels.iter().map(|&n| n as f64).collect()),
         log_y: true,
-        legend: Legend::UpperLeft,
+        legend: Legend::Right,
         ..Chart::new(
             format!("Resolution study: solve time (H = {})", res.open_horizon),
             "bank levels N (evenly spaced over ±bank_max)",
@@ -520,10 +520,12 @@ fn write(
                 pts(&j, false),
                 Style::LinePoints,
             )
-            .color(2 * i),
+            .styled(2 * i),
         );
         cj.series.push(
-            Series::new(format!("hybrid, {acc}"), pts(&j, true), Style::Points).color(2 * i + 1),
+            Series::new(format!("hybrid, {acc}"), pts(&j, true), Style::Points)
+                .styled(2 * i + 1)
+                .marker_size(3),
         );
         ct.series.push(
             Series::new(
@@ -531,10 +533,12 @@ fn write(
                 pts(&ms, false),
                 Style::LinePoints,
             )
-            .color(2 * i),
+            .styled(2 * i),
         );
         ct.series.push(
-            Series::new(format!("hybrid, {acc}"), pts(&ms, true), Style::Points).color(2 * i + 1),
+            Series::new(format!("hybrid, {acc}"), pts(&ms, true), Style::Points)
+                .styled(2 * i + 1)
+                .marker_size(3),
         );
     }
     if let Some(s) = &res.multistart {
@@ -547,11 +551,10 @@ fn write(
         ));
     }
     if let Some(s) = &res.multistart_fixed {
-        cj.series.push(hline(
-            "continuous multi-start, fixed speed".into(),
-            s.objective,
-            8,
-        ));
+        cj.series.push(
+            hline("continuous multi-start, fixed speed".into(), s.objective, 8)
+                .dash(crate::plot::Dash::Dotted),
+        );
     }
     out.chart("resolution_objective", &cj)?;
     out.chart("resolution_time", &ct)?;

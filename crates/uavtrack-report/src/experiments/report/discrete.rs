@@ -78,8 +78,8 @@ pub(super) fn findings(d: &Instance) -> Vec<Finding> {
             verdict: match (speed >= 10.0, loss > 1e-7) {
                 (true, true) => "yes".into(),
                 (true, false) => "half: much faster, but no loss of optimality".into(),
-                (false, true) => "half: J is lost, but the full tree is not much slower".into(),
-                (false, false) => "no: neither slower tree nor loss".into(),
+                (false, true) => format!("half: J is lost, but pruning is only {speed:.0}× faster"),
+                (false, false) => format!("no: pruning is only {speed:.0}× faster and loses nothing"),
             },
         });
     }

@@ -386,3 +386,30 @@ impl<'a> Report<'a> {
         s
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wilson_interval_matches_the_formula() {
+        // 7 of 10: the 95 % Wilson interval is 0.3968 to 0.8922.
+        let (lo, hi) = wilson(7, 10);
+        assert!(
+            (lo - 0.3968).abs() < 1e-4 && (hi - 0.8922).abs() < 1e-4,
+            "{lo} {hi}"
+        );
+        assert_eq!(wilson(0, 0), (0.0, 1.0));
+        let (lo, hi) = wilson(3, 3);
+        assert!(lo > 0.4 && (hi - 1.0).abs() < 1e-12);
+        assert_eq!(hits_ci(7, 10), "7 / 10 (40–89 %)");
+    }
+
+    #[test]
+    fn mean_and_standard_error() {
+        let (m, se, n) = mean_se(&[1.0, 2.0, 3.0, 4.0]);
+        assert_eq!((m, n), (2.5, 4));
+        assert!((se - (1.666_666_666_666_666_7f64 / 4.0).sqrt()).abs() < 1e-12);
+        assert!(mean_se(&[]).0.is_nan());
+    }
+}
