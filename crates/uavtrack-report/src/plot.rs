@@ -772,11 +772,11 @@ impl<'b> PointCollection<'b, (i32, i32)> for &'b Shape {
     type IntoIter = Vec<(i32, i32)>;
     fn point_iter(self) -> Self::IntoIter {
         match self {
-            Shape::Circle(e) => e.point_iter().into_iter().copied().collect(),
-            Shape::Polygon(e) => e.point_iter().into_iter().copied().collect(),
-            Shape::Rect(e) => e.point_iter().into_iter().copied().collect(),
-            Shape::Path(e) => e.point_iter().into_iter().copied().collect(),
-            Shape::Dashed(e) => e.point_iter().into_iter().collect(),
+            Shape::Circle(e) => e.point_iter().copied().collect(),
+            Shape::Polygon(e) => e.point_iter().to_vec(),
+            Shape::Rect(e) => e.point_iter().to_vec(),
+            Shape::Path(e) => e.point_iter().to_vec(),
+            Shape::Dashed(e) => e.point_iter().collect(),
         }
     }
 }

@@ -64,9 +64,10 @@ pub(super) fn section(s: &mut String, c: &ClosedResult, took: Duration) {
             .collect();
         let _ = writeln!(
             s,
-            "**This run — Fig. 4** (run 0, {} steps): {}. The true target wanders off its nominal straight line \
-             because its motion model is a random walk in velocity (white acceleration noise of intensity q = {} m²/s³): \
-             each step adds an independent random velocity change, so the path drifts and curves, differently in every run. \
+            "**This run — Fig. 4** (run 0, {} steps): {}. The true target does not follow the nominal track (from \
+             (40, 40) m at (1, 0.5) m/s): its start is drawn from the prior (std 10 m, 2 m/s), and its motion model is a random \
+             walk in velocity (white acceleration noise of intensity q = {} m²/s³), so each step adds an independent random \
+             velocity change and the path drifts and curves, differently in every run. \
              Left: the UAV paths (circle: start; diamonds: every {} steps; square: end), the true target path (black) and \
              each planner's estimated track (dotted) with its 2σ position ellipses; right: the target-location error and \
              tr P against time.\n",
@@ -79,7 +80,7 @@ pub(super) fn section(s: &mut String, c: &ClosedResult, took: Duration) {
             s,
             "fig4_trajectories",
             "fig4_trajectories",
-            "Fig. 4 — UAV trajectories and the true target path",
+            "Fig. 4 — UAV trajectories, true and estimated target track with 2σ ellipses; error and tr P against time",
         );
     }
     let mut t = Table::new(&[

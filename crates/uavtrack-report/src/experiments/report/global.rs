@@ -41,7 +41,7 @@ pub(super) fn section(s: &mut String, g: &GlobalResult, took: Duration) {
          solvers. Here a spatial branch-and-bound over the controls proves a lower bound on J over every plan \
          within the bounds (valid in floating point), with a time limit of {} per horizon on `paper` (H ≥ {}) and \
          {} on `paper-hard` and at the horizons it certifies (H ≤ {}), and a gap target of {:.0e}. The search's incumbent (its best plan) is seeded by a multi-start of the local solver at the \
-         root (as many starts as the multi-start of Table I with n = 10), the zero plan and a beam search of the discrete tree, and \
+         root (as many starts as the multi-start of Figs. 1–3), the zero plan and a beam search of the discrete tree, and \
          improved by local solves in the boxes it splits; it is *certified* only where the status is `optimal`, otherwise it \
          is just the best plan found (the *incumbent*). A multi-start *reaches* the optimum (or the incumbent) when its J is at \
          most the solver's J; its proven gap is (J − lower bound) / J. The gap plot's time axis is logarithmic.\n",

@@ -222,7 +222,7 @@ fn glossary(cfg: &ReproduceConfig) -> String {
         ),
         (
             "global",
-            "spatial branch-and-bound over the continuous controls with a proven lower bound; its incumbent is seeded by a multi-start".into(),
+            "spatial branch-and-bound over the continuous controls with a proven lower bound; its incumbent (best plan) is seeded by a multi-start of the local solver at the root, and is certified only where the status is `optimal`".into(),
             "— (beyond the paper)",
         ),
     ];

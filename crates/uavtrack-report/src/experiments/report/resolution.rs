@@ -162,12 +162,17 @@ pub(super) fn section(cfg: &ReproduceConfig, s: &mut String, r: &ResolutionResul
                 .count();
             (at, banks.len())
         });
-        if let (true, Some((at, n))) = (sig(first.1) == sig(last.1), on_bounds) {
+        if let (true, Some((at, n)), Some(cont)) =
+            (sig(first.1) == sig(last.1), on_bounds, &r.multistart_fixed)
+        {
             lines.push(format!(
                 "J does not change with the bank resolution on this preset because its fixed-speed optimum lies on the \
                  bounds: {at} of the {n} banks of the continuous fixed-speed optimum are at ±5° (bang-bang), and ±5° is a \
-                 level of every set tried (the levels span ±bank_max end to end), so the finer levels in between add \
-                 nothing the optimum uses."
+                 level of every set tried (the levels span ±bank_max end to end), so the coarsest set already holds that \
+                 plan up to the banks off the bounds, which change J by {:.3} % (exact discrete J with {} banks against the \
+                 continuous fixed-speed J); the finer levels in between add nothing the optimum uses.",
+                100.0 * (first.1 / cont.objective - 1.0),
+                first.0
             ));
         }
         lines.push(format!(
