@@ -347,7 +347,7 @@ fn write(
     for inst in &res.instances {
         let mut c7 = axis(
             format!("Fig. 7: final J, {} (H = {})", inst.short, res.horizon),
-            "final objective J (sum of tr P, m² + m²/s²)",
+            "final J (Σ tr P; m², m²/s²)",
             false,
         );
         c7.series.push(pa(curve(&inst.prune_a, &obj)));

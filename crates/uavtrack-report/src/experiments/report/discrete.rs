@@ -275,6 +275,25 @@ pub(super) fn section(cfg: &ReproduceConfig, s: &mut String, d: &DiscreteResult,
             tally(&f),
             t.to_markdown()
         );
+        // Where the two pruning methods keep the same nodes, their curves
+        // in Figs. 7–8 lie on top of each other.
+        let same: Vec<String> = inst
+            .prune_a
+            .iter()
+            .zip(&inst.prune_b)
+            .filter(|((ka, a), (kb, b))| {
+                ka == kb && (a.objective - b.objective).abs() <= SAME * b.objective.abs()
+            })
+            .map(|((k, _), _)| k.to_string())
+            .collect();
+        if !same.is_empty() {
+            let _ = writeln!(
+                s,
+                "PrunMethod-A and -B return the same J at K = {} on this instance: their curves in Fig. 7 coincide there \
+                 (the triangles of B drawn over the discs of A).\n",
+                same.join(", ")
+            );
+        }
     }
     img(
         s,

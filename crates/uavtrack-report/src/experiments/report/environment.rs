@@ -149,10 +149,18 @@ pub(super) fn section(s: &mut String, e: &EnvironmentResult, took: Duration) {
     );
     if let (Some(a), Some(b)) = (e.study(PlannerView::Aware), e.study(PlannerView::Blind)) {
         let (w, n) = paired_wins(a, b);
+        let d: Vec<f64> = a
+            .result
+            .runs
+            .iter()
+            .zip(&b.result.runs)
+            .map(|(x, y)| x.mean_error - y.mean_error)
+            .collect();
+        let (m, se, _) = super::mean_se(&d);
         let _ = writeln!(
             s,
             "The aware planner's mean error ({} m) is {} the blind planner's ({} m), and lower in {w} of {n} paired \
-             runs; the blind planner entered a no-fly disc in {} runs ({} steps) against {} ({} steps) for the aware \
+             runs (aware − blind = {m:+.2} ± {se:.2} m, mean ± standard error of the paired differences); the blind planner entered a no-fly disc in {} runs ({} steps) against {} ({} steps) for the aware \
              one.\n",
             fixed(a.stats().mean, 3),
             compare(a.stats().mean, b.stats().mean),

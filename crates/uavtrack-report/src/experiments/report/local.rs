@@ -115,10 +115,10 @@ fn headline_paper(cfg: &ReproduceConfig, l: &PresetResult, t: &mut Table) {
             .filter(|j| **j <= l.best_known * (1.0 + HIT_TOLERANCE))
             .count();
         parts.push(format!(
-            "{} {} ({hits}/{})",
+            "{} {} ({})",
             m.label,
             sig(Stats::of(&js).mean),
-            js.len()
+            hits_ci(hits, js.len())
         ));
     }
     let means: Vec<f64> = l
@@ -149,7 +149,7 @@ fn headline_paper(cfg: &ReproduceConfig, l: &PresetResult, t: &mut Table) {
     };
     t.push(vec![
                 format!(
-                    "Figs. 1–2: mean final J over {} random initial plans (H = 10; in brackets: solves reaching the best known J)",
+                    "Figs. 1–2: mean final J over {} random initial plans (H = 10; in brackets: solves reaching the best known J, 95 % Wilson interval)",
                     cfg.inits
                 ),
                 "knitro clearly below fmincon; multi-start (n = 10) lowest".into(),

@@ -2,7 +2,7 @@
 //! sets and the speed control, open and closed loop) and its computed
 //! verdict.
 
-use super::{compare, img, mean_first, missing_note, paired_wins};
+use super::{compare, diff_text, img, mean_first, missing_note, paired_wins};
 use crate::experiments::ReproduceConfig;
 use crate::experiments::resolution::{ClosedStudy, Kind, ResolutionResult, set_label};
 use crate::sim::Stats;
@@ -410,11 +410,12 @@ fn resolution_answer(r: &ResolutionResult) -> String {
         let (w, n) = paired_wins(&b.study, &cont.study);
         out.push(format!(
             "With acceleration levels added, the best discrete planner ({}) gets {} m, {} the continuous multi-start's {} \
-             m (lower in {w} of {n} paired runs), at {} per step against {}.",
+             m (lower in {w} of {n} paired runs; {}), at {} per step against {}.",
             b.study.label,
             fixed(b.error(), 2),
             compare(b.error(), e_ms),
             fixed(e_ms, 2),
+            diff_text(&b.study, &cont.study),
             secs(b.study.result.mean_plan_time().as_secs_f64()),
             secs(cont.study.result.mean_plan_time().as_secs_f64())
         ));
@@ -424,11 +425,12 @@ fn resolution_answer(r: &ResolutionResult) -> String {
         let (w, n2) = paired_wins(&x.study, &cont.study);
         out.push(format!(
             "The exact discrete optimum with acceleration levels ({}), flown on runs 0–{} only, gets {} m against {} m \
-             for the continuous multi-start on the same runs (lower in {w} of {n2}), at {} per step.",
+             for the continuous multi-start on the same runs (lower in {w} of {n2}; {}), at {} per step.",
             x.study.label,
             n - 1,
             fixed(x.error(), 2),
             fixed(mean_first(&cont.study, n), 2),
+            diff_text(&x.study, &cont.study),
             secs(x.study.result.mean_plan_time().as_secs_f64())
         ));
     }
