@@ -280,7 +280,7 @@ fn ellipse(cx: f64, cy: f64, cov: &nalgebra::Matrix4<f64>) -> Vec<(f64, f64)> {
 fn fig4_figure(res: &ClosedResult, dt: f64) -> Figure {
     let mut traj = Chart {
         equal_aspect: true,
-        size: (1350, 800),
+        size: (1200, 800),
         ..Chart::new(
             format!(
                 "Fig. 4: trajectories, receding horizon H = {}, {} steps (run 0)",
@@ -290,20 +290,26 @@ fn fig4_figure(res: &ClosedResult, dt: f64) -> Figure {
             "north y (m)",
         )
     };
+    // The two panels on the right draw each planner as its UAV path on the
+    // left (same colour and line pattern), so they need no legend.
     let mut err = Chart {
-        legend: crate::plot::Legend::UpperRight,
+        legend: crate::plot::Legend::None,
         size: (600, 800),
         ..Chart::new(
-            "target-location error, run 0",
+            "target-location error, run 0 (lines as the UAVs')",
             "time (s)",
             "error |G(χ − ξ)| (m)",
         )
     };
     let mut tr = Chart {
         log_y: true,
-        legend: crate::plot::Legend::UpperRight,
+        legend: crate::plot::Legend::None,
         size: (600, 800),
-        ..Chart::new("posterior tr P, run 0", "time (s)", "tr P (m², m²/s²)")
+        ..Chart::new(
+            "posterior tr P, run 0 (lines as the UAVs')",
+            "time (s)",
+            "tr P (m², m²/s²)",
+        )
     };
     if let Some((_, r0)) = res.fig4.first() {
         let truth: Vec<(f64, f64)> = r0
@@ -436,7 +442,7 @@ fn fig4_figure(res: &ClosedResult, dt: f64) -> Figure {
     Figure {
         panels: vec![traj, err, tr],
         cols: 3,
-        size: (2550, 800),
+        size: (2400, 800),
     }
 }
 
