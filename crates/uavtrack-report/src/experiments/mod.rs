@@ -81,7 +81,9 @@ pub struct ReproduceConfig {
     pub discrete_horizon: usize,
     /// Pruning sizes of Figs. 7–8 (paper: 10, 100, 300, 800).
     pub prune_ks: Vec<usize>,
-    /// Repetitions of each timed open-loop solve (the minimum is reported).
+    /// Repetitions of each timed open-loop solve outside Figs. 7–8 (the
+    /// minimum is reported for the zero-plan rows of Table I, the median in
+    /// the resolution study).
     pub timing_repeats: usize,
     /// Repetitions of each timed solve of Figs. 7–8 (the median is
     /// reported).
@@ -326,7 +328,8 @@ pub struct Solve {
     pub solver: String,
     /// `J` of the returned plan, evaluated independently of the planner.
     pub objective: f64,
-    /// Wall-clock time of the planner call (minimum over repetitions).
+    /// Wall-clock time of the planner call (minimum or median over
+    /// repetitions, as the experiment states).
     pub time: Duration,
     /// How the solve ended.
     pub status: SolveStatus,

@@ -373,9 +373,12 @@ impl<'a> Report<'a> {
              predicted position. A run's metric is the mean over its steps 1..N of the target-location error |G(χ_k − ξ_k)|.\n\
              - Seeds: run r of a Monte Carlo study uses the generator seeded with master ⊕ splitmix64(r), independent of the \
              number of threads; all planners see the same truth and noise draws in run r, so their runs can be compared in pairs.\n\
-             - Times are wall-clock times of single solves (minimum of {} repetitions for the open-loop discrete experiments) on \
-             this machine; closed-loop planning times are per step, with the Monte Carlo runs in parallel.\n\
+             - Times are wall-clock times of single solves on this machine: the median of {} repetitions in Figs. 7–8 and of {} in \
+             the resolution study's open loop, the minimum of {} for the zero-plan rows of Table I, one solve elsewhere; \
+             closed-loop planning times are per step, with the Monte Carlo runs in parallel.\n\
              - A solve \"hits\" the best known objective when its J is within {} % of the smallest J found in that experiment.\n",
+            cfg.discrete_repeats,
+            cfg.timing_repeats,
             cfg.timing_repeats,
             HIT_TOLERANCE * 100.0
         );
