@@ -81,8 +81,13 @@ pub struct ReproduceConfig {
     pub discrete_horizon: usize,
     /// Pruning sizes of Figs. 7–8 (paper: 10, 100, 300, 800).
     pub prune_ks: Vec<usize>,
-    /// Repetitions of each timed open-loop solve (the minimum is reported).
+    /// Repetitions of each timed open-loop solve outside Figs. 7–8 (the
+    /// minimum is reported for the zero-plan rows of Table I, the median in
+    /// the resolution study).
     pub timing_repeats: usize,
+    /// Repetitions of each timed solve of Figs. 7–8 (the median is
+    /// reported).
+    pub discrete_repeats: usize,
     /// Bank levels of the resolution study (6 = the paper's set).
     pub bank_levels: Vec<usize>,
     /// Acceleration level counts of the resolution study (1 = {0}, the
@@ -145,6 +150,7 @@ impl ReproduceConfig {
             discrete_horizon: 5,
             prune_ks: vec![10, 100, 300, 800],
             timing_repeats: 3,
+            discrete_repeats: 7,
             bank_levels: vec![6, 12, 24, 48],
             accel_levels: vec![1, 3, 5],
             node_budget: 50_000_000,
@@ -173,8 +179,9 @@ impl ReproduceConfig {
             table_repeats: 3,
             steps: 30,
             runs: 8,
-            prune_ks: vec![10, 100, 300],
+            prune_ks: vec![10, 100, 300, 800],
             timing_repeats: 1,
+            discrete_repeats: 3,
             bank_levels: vec![6, 12],
             accel_levels: vec![1, 3],
             node_budget: 2_000_000,
@@ -208,6 +215,7 @@ impl ReproduceConfig {
         pos(self.runs, "runs")?;
         pos(self.discrete_horizon, "discrete_horizon")?;
         pos(self.timing_repeats, "timing_repeats")?;
+        pos(self.discrete_repeats, "discrete_repeats")?;
         pos(self.resolution_runs, "resolution_runs")?;
         pos(self.environment_runs, "environment_runs")?;
         pos(self.environment_steps, "environment_steps")?;
@@ -320,7 +328,8 @@ pub struct Solve {
     pub solver: String,
     /// `J` of the returned plan, evaluated independently of the planner.
     pub objective: f64,
-    /// Wall-clock time of the planner call (minimum over repetitions).
+    /// Wall-clock time of the planner call (minimum or median over
+    /// repetitions, as the experiment states).
     pub time: Duration,
     /// How the solve ended.
     pub status: SolveStatus,
@@ -483,6 +492,15 @@ impl Outputs {
         let rel = PathBuf::from(format!("{name}.csv"));
         table.write_csv(&self.dir.join(&rel))?;
         self.files.push(rel);
+        Ok(())
+    }
+
+    /// Renders `figure` (panels side by side) as `<name>.png` and
+    /// `<name>.svg`.
+    pub fn figure(&mut self, name: &str, figure: &crate::plot::Figure) -> Result<(), ReportError> {
+        figure.render(&self.dir.join(name))?;
+        self.files.push(PathBuf::from(format!("{name}.png")));
+        self.files.push(PathBuf::from(format!("{name}.svg")));
         Ok(())
     }
 

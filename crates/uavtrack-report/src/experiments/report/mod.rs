@@ -53,7 +53,69 @@ pub struct Report<'a> {
 }
 
 /// Columns of the headline table.
-const HEADLINE: [&str; 3] = ["Experiment", "Seed paper", "This run"];
+const HEADLINE: [&str; 4] = ["Experiment", "Seed paper", "This run", "Reproduced?"];
+
+/// Wilson score interval (95 %) of `k` successes in `n` trials, as
+/// fractions `(low, high)`.
+pub(super) fn wilson(k: usize, n: usize) -> (f64, f64) {
+    if n == 0 {
+        return (0.0, 1.0);
+    }
+    let (k, n) = (k as f64, n as f64);
+    let z = 1.959_963_984_540_054_f64;
+    let p = k / n;
+    let d = 1.0 + z * z / n;
+    let c = (p + z * z / (2.0 * n)) / d;
+    let h = z * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt() / d;
+    ((c - h).max(0.0), (c + h).min(1.0))
+}
+
+/// `k / n` with its 95 % Wilson interval: `7 / 10 (40–89 %)`.
+pub(super) fn hits_ci(k: usize, n: usize) -> String {
+    let (lo, hi) = wilson(k, n);
+    format!("{k} / {n} ({:.0}–{:.0} %)", 100.0 * lo, 100.0 * hi)
+}
+
+/// Mean and standard error of the paired differences `a[i] − b[i]` of the
+/// runs' mean errors (the first `min(len)` runs, same seeds).
+pub(super) fn paired_diff(a: &Study, b: &Study) -> (f64, f64, usize) {
+    let n = a.result.runs.len().min(b.result.runs.len());
+    let d: Vec<f64> = (0..n)
+        .map(|i| a.result.runs[i].mean_error - b.result.runs[i].mean_error)
+        .collect();
+    mean_se(&d)
+}
+
+/// Mean, standard error and size of a sample.
+pub(super) fn mean_se(d: &[f64]) -> (f64, f64, usize) {
+    let n = d.len();
+    if n == 0 {
+        return (f64::NAN, f64::NAN, 0);
+    }
+    let m = d.iter().sum::<f64>() / n as f64;
+    let var = if n > 1 {
+        d.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1) as f64
+    } else {
+        f64::NAN
+    };
+    (m, (var / n as f64).sqrt(), n)
+}
+
+/// `a − b = 0.92 ± 0.15 m` (mean ± standard error of paired differences).
+pub(super) fn diff_text(a: &Study, b: &Study) -> String {
+    let (m, se, n) = paired_diff(a, b);
+    format!(
+        "{} − {} = {:+.2} ± {:.2} m ({n} paired runs)",
+        a.label, b.label, m, se
+    )
+}
+
+/// Whether the paired difference `a − b` is below zero by more than two
+/// standard errors.
+pub(super) fn significantly_lower(a: &Study, b: &Study) -> bool {
+    let (m, se, n) = paired_diff(a, b);
+    n >= 2 && m < 0.0 && m.abs() > 2.0 * se
+}
 
 /// Embeds chart `file` (PNG) with links to its SVG and to the CSV `data`.
 fn img(out: &mut String, file: &str, data: &str, alt: &str) {
@@ -109,6 +171,65 @@ fn compare(a: f64, b: f64) -> String {
     } else {
         format!("{r:.1} % higher than")
     }
+}
+
+/// The glossary of solver names, at the top of the report.
+fn glossary(cfg: &ReproduceConfig) -> String {
+    let mut t = Table::new(&["name in this report", "what it is", "stands in for"]);
+    let rows: [(&str, String, &str); 9] = [
+        (
+            "local (box)",
+            "one local solve from one initial plan: quasi-Newton directly on the control box with the clamped (non-smooth) speed model, the naive formulation".into(),
+            "fmincon (the paper's weaker local solver)",
+        ),
+        (
+            "local (pqn)",
+            "one local solve: active-set projected quasi-Newton on the speeds parametrisation, the speed limits exact (the default)".into(),
+            "knitro (one start)",
+        ),
+        (
+            "local (panoc)",
+            "one local solve: OpEn's PANOC on the speeds parametrisation, with the exact speed-tube projection".into(),
+            "knitro (one start), a second algorithm",
+        ),
+        (
+            "multi-start n = N",
+            format!(
+                "the best of N local solves ({}) from random initial plans (the first from the given plan)",
+                cfg.algorithm
+            ),
+            "knitro with multi-start (n_MS = N)",
+        ),
+        (
+            "tree",
+            "the exact optimum of the discretised problem (branch-and-bound over the action tree)".into(),
+            "the paper's MINLP without pruning",
+        ),
+        (
+            "full tree",
+            "the same optimum by enumerating every node".into(),
+            "the paper's MINLP without pruning",
+        ),
+        (
+            "prune-a / prune-b (K)",
+            "PrunMethod-A / PrunMethod-B of the paper: keep K nodes per depth".into(),
+            "the paper's pruned MINLP",
+        ),
+        (
+            "hybrid",
+            "the L (default 5) best leaves of the exact discrete tree search, each refined by a continuous local solve; the discrete plan is kept if no refinement beats it".into(),
+            "— (beyond the paper)",
+        ),
+        (
+            "global",
+            "spatial branch-and-bound over the continuous controls with a proven lower bound; its incumbent (best plan) is seeded by a multi-start of the local solver at the root, and is certified only where the status is `optimal`".into(),
+            "— (beyond the paper)",
+        ),
+    ];
+    for (a, b, c) in rows {
+        t.push(vec![format!("`{a}`"), b, c.into()]);
+    }
+    format!("## Glossary\n\n{}", t.to_markdown())
 }
 
 impl<'a> Report<'a> {
@@ -231,7 +352,13 @@ impl<'a> Report<'a> {
              not expected to match the paper's; its *findings* are what is compared.\n",
             cfg.local_algorithms.join(", ")
         );
-        let _ = writeln!(s, "## Summary\n\n{}", self.headline_table());
+        let _ = writeln!(s, "{}", glossary(cfg));
+        let _ = writeln!(
+            s,
+            "## Summary\n\nThe last column says, per finding of the paper, whether this run reproduces it (the sections \
+             below give the numbers).\n\n{}",
+            self.headline_table()
+        );
         for p in &self.parts {
             s.push_str(&p.section);
         }
@@ -246,9 +373,12 @@ impl<'a> Report<'a> {
              predicted position. A run's metric is the mean over its steps 1..N of the target-location error |G(χ_k − ξ_k)|.\n\
              - Seeds: run r of a Monte Carlo study uses the generator seeded with master ⊕ splitmix64(r), independent of the \
              number of threads; all planners see the same truth and noise draws in run r, so their runs can be compared in pairs.\n\
-             - Times are wall-clock times of single solves (minimum of {} repetitions for the open-loop discrete experiments) on \
-             this machine; closed-loop planning times are per step, with the Monte Carlo runs in parallel.\n\
+             - Times are wall-clock times of single solves on this machine: the median of {} repetitions in Figs. 7–8 and of {} in \
+             the resolution study's open loop, the minimum of {} for the zero-plan rows of Table I, one solve elsewhere; \
+             closed-loop planning times are per step, with the Monte Carlo runs in parallel.\n\
              - A solve \"hits\" the best known objective when its J is within {} % of the smallest J found in that experiment.\n",
+            cfg.discrete_repeats,
+            cfg.timing_repeats,
             cfg.timing_repeats,
             HIT_TOLERANCE * 100.0
         );
@@ -257,5 +387,32 @@ impl<'a> Report<'a> {
             let _ = writeln!(s, "- [`{0}`]({0})", f.display());
         }
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wilson_interval_matches_the_formula() {
+        // 7 of 10: the 95 % Wilson interval is 0.3968 to 0.8922.
+        let (lo, hi) = wilson(7, 10);
+        assert!(
+            (lo - 0.3968).abs() < 1e-4 && (hi - 0.8922).abs() < 1e-4,
+            "{lo} {hi}"
+        );
+        assert_eq!(wilson(0, 0), (0.0, 1.0));
+        let (lo, hi) = wilson(3, 3);
+        assert!(lo > 0.4 && (hi - 1.0).abs() < 1e-12);
+        assert_eq!(hits_ci(7, 10), "7 / 10 (40–89 %)");
+    }
+
+    #[test]
+    fn mean_and_standard_error() {
+        let (m, se, n) = mean_se(&[1.0, 2.0, 3.0, 4.0]);
+        assert_eq!((m, n), (2.5, 4));
+        assert!((se - (1.666_666_666_666_666_7f64 / 4.0).sqrt()).abs() < 1e-12);
+        assert!(mean_se(&[]).0.is_nan());
     }
 }
