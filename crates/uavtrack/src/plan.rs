@@ -246,6 +246,30 @@ impl Plan {
         Ok(Self { controls })
     }
 
+    /// Makes every bank exactly the value that its degrees read back as
+    /// (`bank.to_degrees().to_radians()`, repeated until it is stable), so
+    /// that the plan written as JSON ([`Plan::to_json_value`], banks in
+    /// degrees) and read back ([`Plan::from_json_value`]) is this plan bit
+    /// for bit. Returns whether a bank changed.
+    ///
+    /// `J` is discontinuous where a line of sight touches an occluder, so
+    /// a plan on such an edge can change `J` in its last bit; the registry
+    /// applies this to every returned plan before evaluating it.
+    pub fn snap_to_degrees(&mut self) -> bool {
+        let mut changed = false;
+        for c in self.controls.iter_mut().flatten() {
+            for _ in 0..8 {
+                let back = c.bank.to_degrees().to_radians();
+                if back.to_bits() == c.bank.to_bits() || !back.is_finite() {
+                    break;
+                }
+                c.bank = back;
+                changed = true;
+            }
+        }
+        changed
+    }
+
     /// The plan as JSON (the `"controls"` array, degrees for banks).
     pub fn to_json_value(&self) -> Value {
         Value::Array(

@@ -34,6 +34,7 @@
 
 mod options;
 mod settings;
+mod snapped;
 
 pub use options::PlannerOptions;
 pub use settings::{PlannerSettings, SOLVERS};

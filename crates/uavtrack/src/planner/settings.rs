@@ -109,7 +109,7 @@ impl PlannerSettings {
     /// Builds the planner (after [`PlannerSettings::validate`]).
     pub fn build(&self) -> Result<Box<dyn Planner>, InputError> {
         self.validate()?;
-        Ok(match self {
+        let planner: Box<dyn Planner> = match self {
             PlannerSettings::Local(s) => Box::new(LocalPlanner::new(s.clone())),
             PlannerSettings::Multistart(s) => Box::new(MultistartPlanner::new(s.clone())),
             PlannerSettings::Tree(s) => Box::new(TreePlanner::new(s.clone())),
@@ -117,7 +117,8 @@ impl PlannerSettings {
             PlannerSettings::Beam(s) => Box::new(BeamPlanner::new(s.clone())),
             PlannerSettings::Hybrid(s) => Box::new(HybridPlanner::new(s.clone())),
             PlannerSettings::Global(s) => Box::new(GlobalPlanner::new(s.clone())),
-        })
+        };
+        Ok(Box::new(super::snapped::Snapped(planner)))
     }
 
     /// The time limit of one planning call.
