@@ -152,6 +152,9 @@ fn reference(wind: bool, sep: bool, discs: &[Disc]) -> (f64, bool, f64) {
     let mut pos = [[[0.0; 2]; 2]; H];
     let mut violation: f64 = 0.0;
     for k in 0..H {
+        // Positions at the start of step k: the segments flown in it end
+        // at pos[k] (spec §9 v3).
+        let from: [[f64; 2]; 2] = [[uavs[0].x, uavs[0].y], [uavs[1].x, uavs[1].y]];
         for (j, s) in uavs.iter_mut().enumerate() {
             let (a, bank_deg) = u[j][k];
             let x = s.x + (s.v * s.th.cos() + w[0]) * DT;
@@ -161,16 +164,17 @@ fn reference(wind: bool, sep: bool, discs: &[Disc]) -> (f64, bool, f64) {
             (s.x, s.y, s.th) = (x, y, th);
             pos[k][j] = [x, y];
         }
-        for p in &pos[k] {
+        for (a, b) in from.iter().zip(&pos[k]) {
             for d in discs.iter().filter(|d| d.no_fly) {
-                let dist = ((p[0] - d.c[0]).powi(2) + (p[1] - d.c[1]).powi(2)).sqrt();
-                violation = violation.max(d.r - dist);
+                violation = violation.max(d.r - seg_dist(*a, *b, d.c));
             }
         }
         if d_min > 0.0 {
-            let (p, q) = (pos[k][0], pos[k][1]);
-            let dist = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt();
-            violation = violation.max(d_min - dist);
+            // Closest approach: the relative motion is linear, so it is the
+            // distance from the origin to the relative segment.
+            let r0 = [from[0][0] - from[1][0], from[0][1] - from[1][1]];
+            let r1 = [pos[k][0][0] - pos[k][1][0], pos[k][0][1] - pos[k][1][1]];
+            violation = violation.max(d_min - seg_dist(r0, r1, [0.0, 0.0]));
         }
     }
     let targets = [
@@ -514,5 +518,89 @@ fn blind_closed_loops_fly_in_the_real_environment() {
         String::from_utf8_lossy(&o.stderr)
     );
     assert!(String::from_utf8_lossy(&o.stderr).contains("planner_view"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Spec §9 v3 in the closed loop: on `urban`, the environment-aware
+/// planners (the default multi-start, the local solver and the beam) never
+/// fly a segment into a no-fly disc nor let the UAVs come closer than the
+/// separation between two samples, recomputed here from the positions in
+/// `steps.csv` (the straight segments between them, the pair's linear
+/// relative motion); the file's own `clearance_m` and
+/// `separation_margin_m` are those of the segments flown.
+#[test]
+fn urban_closed_loops_keep_whole_paths_out_of_discs_and_apart() {
+    let dir = common::scratch("env-urban-path");
+    std::fs::create_dir_all(&dir).unwrap();
+    // urban.toml's no-fly discs and separation.
+    let no_fly = [
+        ([70.0, 30.0], 20.0),
+        ([170.0, 95.0], 22.0),
+        ([230.0, 30.0], 20.0),
+        ([60.0, 110.0], 30.0),
+    ];
+    let d_min = 40.0;
+    for solver in ["multistart", "local", "beam"] {
+        let out = dir.join(solver);
+        let o = Command::new(env!("CARGO_BIN_EXE_uavtrack"))
+            .args([
+                "simulate",
+                "--preset",
+                "urban",
+                "--solver",
+                solver,
+                "--steps",
+                "30",
+                "--threads",
+                "1",
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let mut r = csv::Reader::from_path(out.join("steps.csv")).unwrap();
+        let header = r.headers().unwrap().clone();
+        let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+        let (x0, y0, x1, y1) = (
+            col("uav0_x_m"),
+            col("uav0_y_m"),
+            col("uav1_x_m"),
+            col("uav1_y_m"),
+        );
+        let (cc, sc) = (col("clearance_m"), col("separation_margin_m"));
+        let rows: Vec<csv::StringRecord> = r.records().map(|r| r.unwrap()).collect();
+        assert_eq!(rows.len(), 31);
+        let f = |row: &csv::StringRecord, c: usize| row[c].parse::<f64>().unwrap();
+        let pos = |row: &csv::StringRecord| [[f(row, x0), f(row, y0)], [f(row, x1), f(row, y1)]];
+        let mut min_clear = f64::INFINITY;
+        let mut min_sep = f64::INFINITY;
+        for k in 1..rows.len() {
+            let (a, b) = (pos(&rows[k - 1]), pos(&rows[k]));
+            let mut clear = f64::INFINITY;
+            for j in 0..2 {
+                for (c, radius) in no_fly {
+                    clear = clear.min(seg_dist(a[j], b[j], c) - radius);
+                }
+            }
+            let r0 = [a[0][0] - a[1][0], a[0][1] - a[1][1]];
+            let r1 = [b[0][0] - b[1][0], b[0][1] - b[1][1]];
+            let sep = seg_dist(r0, r1, [0.0, 0.0]) - d_min;
+            assert!((f(&rows[k], cc) - clear).abs() < 1e-9, "{solver} step {k}");
+            assert!((f(&rows[k], sc) - sep).abs() < 1e-9, "{solver} step {k}");
+            min_clear = min_clear.min(clear);
+            min_sep = min_sep.min(sep);
+        }
+        assert!(
+            min_clear >= 0.0,
+            "{solver}: a path entered a disc by {} m",
+            -min_clear
+        );
+        assert!(
+            min_sep >= 0.0,
+            "{solver}: the UAVs came {} m too close",
+            -min_sep
+        );
+    }
     std::fs::remove_dir_all(&dir).ok();
 }

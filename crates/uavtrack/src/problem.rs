@@ -389,18 +389,27 @@ impl Problem {
             .collect()
     }
 
-    /// Violation of `plan` (spec §9): the largest of `r − |p_jk − c|` over
-    /// no-fly discs and `d_min − |p_jk − p_lk|` over pairs, at steps
-    /// `k = 1..H`, or 0 when the plan is feasible. `plan` must have this
+    /// Violation of `plan` (spec §9, v3): the largest over the steps
+    /// `k = 0..H−1` of `r − dist(c, [p_jk, p_j,k+1])` over no-fly discs and
+    /// UAVs and `d_min − (closest approach of UAVs j and l during step k)`
+    /// over pairs, or 0 when the plan is feasible (see
+    /// [`crate::model::environment::Environment::violation`]). `plan` must have this
     /// problem's shape ([`crate::plan::Plan::validate`]).
     pub fn violation(&self, plan: &crate::plan::Plan) -> f64 {
         if !self.environment.has_constraints() {
             return 0.0;
         }
-        self.plan_positions(plan)
+        let mut from: Vec<nalgebra::Vector2<f64>> = self
+            .uavs
             .iter()
-            .map(|ps| self.environment.violation(ps))
-            .fold(0.0, f64::max)
+            .map(|u| nalgebra::Vector2::new(u.state.x, u.state.y))
+            .collect();
+        let mut v: f64 = 0.0;
+        for to in self.plan_positions(plan) {
+            v = v.max(self.environment.violation(&from, &to));
+            from = to;
+        }
+        v
     }
 
     /// The motion model of target `i`.

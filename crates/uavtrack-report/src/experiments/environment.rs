@@ -7,8 +7,9 @@
 //! wind, obstacle or separation ([`PlannerView::Blind`]). The truth is the
 //! same in both: the UAVs drift in the wind, a UAV whose line of sight to
 //! the true target position crosses an occluder gets no measurement, and
-//! every step records the clearance to the no-fly discs and the separation
-//! margin. Run `r` of both studies sees the same truth and noise draws.
+//! every step records the clearance of the segments flown to the no-fly
+//! discs and the separation margin at the closest approach during the step
+//! (spec §9 v3: the whole path). Run `r` of both studies sees the same truth and noise draws.
 //!
 //! Outputs: the trajectories of run 0 of both loops with the obstacles
 //! drawn (`environment_trajectories_{aware,blind}`), the per-run CSV, the

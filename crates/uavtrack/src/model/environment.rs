@@ -8,11 +8,16 @@
 //!   the segment `[a, b]` keeps at least the radius `r` away from the centre
 //!   `c` of every occluding disc: `dist(c, [a, b]) ≥ r`
 //!   ([`Environment::sees`]). A blocked pair adds no information.
-//! * **Constraints.** A position `p` is clear of a no-fly disc when
-//!   `|p − c| ≥ r`; two UAVs keep `|p_j − p_l| ≥ d_min`. The *violation* of a
-//!   set of positions is the largest shortfall `r − |p − c|` or
-//!   `d_min − |p_j − p_l|`, or 0 when every constraint holds
-//!   ([`Environment::violation`]).
+//! * **Constraints (on the whole path).** Within a step every UAV moves at
+//!   constant ground velocity, so UAV `j` flies the segment
+//!   `[p_j, p_j']` from its position at the start of the step to the one at
+//!   its end. The segment is clear of a no-fly disc when
+//!   `dist(c, [p_j, p_j']) ≥ r`; two UAVs keep their closest approach during
+//!   the step, `min over τ ∈ [0, 1] of |(p_j − p_l) + τ (Δ_j − Δ_l)|` with
+//!   `Δ_j = p_j' − p_j` (the distance from the origin to the segment
+//!   `[p_j − p_l, p_j' − p_l']`), at least `d_min`. The *violation* of a step
+//!   is the largest shortfall `r − dist` or `d_min − closest approach`, or 0
+//!   when every constraint holds ([`Environment::violation`]).
 //!
 //! The comparisons are the spec's, in plain floating point: a line of sight
 //! that grazes a disc (distance equal to the radius) is clear.
@@ -86,6 +91,44 @@ pub fn segment_distance_grad(
     (d, grad)
 }
 
+/// Closest approach during one step of two UAVs moving linearly from `a0`
+/// to `a1` and from `b0` to `b1` over the same time:
+/// `min over τ ∈ [0, 1] of |(a0 − b0) + τ ((a1 − a0) − (b1 − b0))|`, the
+/// distance from the origin to the segment `[a0 − b0, a1 − b1]`.
+#[inline]
+pub fn closest_approach(
+    a0: Vector2<f64>,
+    a1: Vector2<f64>,
+    b0: Vector2<f64>,
+    b1: Vector2<f64>,
+) -> f64 {
+    segment_distance(a0 - b0, a1 - b1, Vector2::zeros())
+}
+
+/// Distance `d` from `c` to the segment `[a, b]` and its gradients with
+/// respect to both ends, `∂d/∂a = (1 − t) u` and `∂d/∂b = t u`, where
+/// `q = a + t (b − a)` is the point of the segment nearest to `c` and
+/// `u = (q − c) / d`. The distance is piecewise smooth: these are its
+/// derivatives wherever it is differentiable (`d > 0`; the nearest point's
+/// own motion is of second order), one-sided ones at `t ∈ {0, 1}` where the
+/// nearest point leaves an end. Where `d = 0` the direction `u` is taken as
+/// `(1, 0)` (a fixed direction, as for coincident points).
+#[inline]
+pub fn segment_distance_grads(
+    a: Vector2<f64>,
+    b: Vector2<f64>,
+    c: Vector2<f64>,
+) -> (f64, Vector2<f64>, Vector2<f64>) {
+    let (t, qc) = nearest_on_segment(a, b, c);
+    let d = qc.norm();
+    let u = if d > 0.0 {
+        qc / d
+    } else {
+        Vector2::new(1.0, 0.0)
+    };
+    (d, u * (1.0 - t), u * t)
+}
+
 impl Environment {
     /// Whether there is no wind, no obstacle and no separation.
     pub fn is_empty(&self) -> bool {
@@ -124,41 +167,56 @@ impl Environment {
     }
 
     /// Clearance `min over no-fly discs of |p − c| − r` (m; negative inside
-    /// a disc), or `None` without no-fly discs.
+    /// a disc) of one position, or `None` without no-fly discs.
     pub fn clearance(&self, p: Vector2<f64>) -> Option<f64> {
+        self.path_clearance(p, p)
+    }
+
+    /// Clearance of the segment `[a, b]` flown in one step:
+    /// `min over no-fly discs of dist(c, [a, b]) − r` (m; negative where the
+    /// segment enters a disc), or `None` without no-fly discs.
+    pub fn path_clearance(&self, a: Vector2<f64>, b: Vector2<f64>) -> Option<f64> {
         self.obstacles
             .iter()
             .filter(|o| o.no_fly)
-            .map(|o| (p - o.center).norm() - o.radius)
+            .map(|o| segment_distance(a, b, o.center) - o.radius)
             .reduce(f64::min)
     }
 
-    /// Separation margin `min over pairs of |p_j − p_l| − min_separation`
-    /// (m), or `None` without a separation constraint or with one UAV.
-    pub fn separation_margin(&self, uavs: &[Vector2<f64>]) -> Option<f64> {
-        if self.min_separation <= 0.0 || uavs.len() < 2 {
+    /// Separation margin of one step, from the UAV positions `from` at its
+    /// start to `to` at its end: `min over pairs of` their
+    /// [`closest_approach`] `− min_separation` (m), or `None` without a
+    /// separation constraint or with one UAV. With `from == to`, the margin
+    /// of the positions themselves.
+    pub fn separation_margin(&self, from: &[Vector2<f64>], to: &[Vector2<f64>]) -> Option<f64> {
+        debug_assert_eq!(from.len(), to.len());
+        if self.min_separation <= 0.0 || from.len() < 2 {
             return None;
         }
         let mut m = f64::INFINITY;
-        for j in 0..uavs.len() {
-            for l in j + 1..uavs.len() {
-                m = m.min((uavs[j] - uavs[l]).norm() - self.min_separation);
+        for j in 0..from.len() {
+            for l in j + 1..from.len() {
+                let d = closest_approach(from[j], to[j], from[l], to[l]);
+                m = m.min(d - self.min_separation);
             }
         }
         Some(m)
     }
 
-    /// Violation of the UAV positions of one step: the largest of
-    /// `r − |p − c|` (no-fly discs) and `d_min − |p_j − p_l|` (pairs), or 0
-    /// when every constraint holds.
-    pub fn violation(&self, uavs: &[Vector2<f64>]) -> f64 {
+    /// Violation of one step (spec §9), from the UAV positions `from` at
+    /// its start to `to` at its end: the largest of
+    /// `r − dist(c, [p_j, p_j'])` (no-fly discs) and
+    /// `d_min − closest approach` (pairs), or 0 when every constraint
+    /// holds.
+    pub fn violation(&self, from: &[Vector2<f64>], to: &[Vector2<f64>]) -> f64 {
+        debug_assert_eq!(from.len(), to.len());
         let mut v: f64 = 0.0;
-        for p in uavs {
-            if let Some(c) = self.clearance(*p) {
+        for (a, b) in from.iter().zip(to) {
+            if let Some(c) = self.path_clearance(*a, *b) {
                 v = v.max(-c);
             }
         }
-        if let Some(m) = self.separation_margin(uavs) {
+        if let Some(m) = self.separation_margin(from, to) {
             v = v.max(-m);
         }
         v
@@ -279,15 +337,128 @@ mod tests {
         assert_eq!(env.clearance(v(96.0, 0.0)), Some(86.0));
         assert_eq!(env.clearance(v(6.0, 8.0)), Some(0.0));
         let ps = [v(6.0, 0.0), v(6.0, 20.0)];
-        assert_eq!(env.separation_margin(&ps), Some(-10.0));
+        assert_eq!(env.separation_margin(&ps, &ps), Some(-10.0));
         // max(10 − 6, 30 − 20) = 10.
-        assert_eq!(env.violation(&ps), 10.0);
+        assert_eq!(env.violation(&ps, &ps), 10.0);
         assert_eq!(env.first_violation(&ps), Some((0, "obstacle[0]".into())));
         let ok = [v(50.0, 0.0), v(50.0, 40.0)];
-        assert_eq!(env.violation(&ok), 0.0);
+        assert_eq!(env.violation(&ok, &ok), 0.0);
         assert_eq!(env.first_violation(&ok), None);
         assert!(Environment::default().is_empty());
-        assert_eq!(Environment::default().violation(&ps), 0.0);
+        assert_eq!(Environment::default().violation(&ps, &ps), 0.0);
+    }
+
+    #[test]
+    fn a_segment_between_clear_samples_can_cut_a_disc() {
+        let env = Environment {
+            obstacles: vec![disc(0.0, 0.0, 10.0, true, false)],
+            ..Default::default()
+        };
+        // Both ends 12.5 m from the centre, the segment passes 7.5 m away.
+        let (a, b) = (v(-10.0, 7.5), v(10.0, 7.5));
+        assert_eq!(env.clearance(a), Some(2.5));
+        assert_eq!(env.clearance(b), Some(2.5));
+        assert_eq!(env.path_clearance(a, b), Some(-2.5));
+        assert_eq!(env.violation(&[a], &[b]), 2.5);
+        // The same flight, shifted clear of the disc.
+        let (a, b) = (v(-10.0, 12.0), v(10.0, 12.0));
+        assert_eq!(env.path_clearance(a, b), Some(2.0));
+        assert_eq!(env.violation(&[a], &[b]), 0.0);
+        // An occluder that is not no-fly constrains nothing.
+        let occ = Environment {
+            obstacles: vec![disc(0.0, 0.0, 10.0, false, true)],
+            ..Default::default()
+        };
+        assert_eq!(occ.path_clearance(v(-20.0, 0.0), v(20.0, 0.0)), None);
+        assert_eq!(occ.violation(&[v(-20.0, 0.0)], &[v(20.0, 0.0)]), 0.0);
+    }
+
+    #[test]
+    fn two_uavs_crossing_between_samples_break_the_separation() {
+        let env = Environment {
+            min_separation: 10.0,
+            ..Default::default()
+        };
+        // UAV 0 flies east, UAV 1 west, 2 m apart in y: sqrt(1604) m apart at
+        // both samples, 2 m apart halfway.
+        let from = [v(-20.0, 0.0), v(20.0, 2.0)];
+        let to = [v(20.0, 0.0), v(-20.0, 2.0)];
+        assert_eq!(
+            env.separation_margin(&from, &from).unwrap(),
+            1604.0f64.sqrt() - 10.0
+        );
+        assert_eq!(
+            env.separation_margin(&to, &to).unwrap(),
+            (1604.0f64).sqrt() - 10.0
+        );
+        assert_eq!(closest_approach(from[0], to[0], from[1], to[1]), 2.0);
+        assert_eq!(env.separation_margin(&from, &to), Some(-8.0));
+        assert_eq!(env.violation(&from, &to), 8.0);
+        // Flying in parallel keeps the distance.
+        let to = [v(20.0, 0.0), v(60.0, 2.0)];
+        assert_eq!(
+            closest_approach(from[0], to[0], from[1], to[1]),
+            (1604.0f64).sqrt()
+        );
+        // Closest approach at an end of the step: moving apart.
+        let to = [v(-30.0, 0.0), v(30.0, 2.0)];
+        assert_eq!(
+            closest_approach(from[0], to[0], from[1], to[1]),
+            (1604.0f64).sqrt()
+        );
+        // One UAV alone has no separation.
+        assert_eq!(env.separation_margin(&from[..1], &to[..1]), None);
+    }
+
+    #[test]
+    fn segment_distance_grads_match_finite_differences() {
+        let cases = [
+            // Nearest point inside the segment.
+            (v(-10.0, 7.5), v(10.0, 3.0), v(0.5, -1.0)),
+            // Nearest point at the end a, and at the end b.
+            (v(-10.0, 7.5), v(10.0, 3.0), v(-14.0, 2.0)),
+            (v(-10.0, 7.5), v(10.0, 3.0), v(13.0, 9.0)),
+            // A degenerate segment (a point).
+            (v(3.0, 4.0), v(3.0, 4.0), v(0.0, 0.0)),
+        ];
+        let h = 1e-6;
+        for (a, b, c) in cases {
+            let (d, ga, gb) = segment_distance_grads(a, b, c);
+            assert_eq!(d, segment_distance(a, b, c));
+            assert!((ga - segment_distance_grad(a, b, c).1).norm() < 1e-15);
+            for (end, g) in [(0, ga), (1, gb)] {
+                for axis in 0..2 {
+                    let mut e = Vector2::zeros();
+                    e[axis] = h;
+                    let (ap, am, bp, bm) = if end == 0 {
+                        (a + e, a - e, b, b)
+                    } else {
+                        (a, a, b + e, b - e)
+                    };
+                    let fd =
+                        (segment_distance(ap, bp, c) - segment_distance(am, bm, c)) / (2.0 * h);
+                    if a == b {
+                        // A point: moving either end moves it only halfway
+                        // in the limit; the gradient of the whole point is
+                        // the sum.
+                        let sum = (segment_distance(a + e, b + e, c)
+                            - segment_distance(a - e, b - e, c))
+                            / (2.0 * h);
+                        assert!(
+                            (sum - (ga + gb)[axis]).abs() < 1e-6,
+                            "{sum} vs {}",
+                            (ga + gb)[axis]
+                        );
+                        continue;
+                    }
+                    assert!(
+                        (fd - g[axis]).abs() < 1e-6,
+                        "end {end} axis {axis}: {fd} vs {}",
+                        g[axis]
+                    );
+                }
+            }
+        }
     }
 
     #[test]

@@ -1,17 +1,28 @@
-//! The position constraints of spec §9 as smooth functions of the UAV
-//! positions, and the augmented-Lagrangian penalty of the continuous
-//! solvers.
+//! The position constraints of spec §9 (v3: the whole path) as piecewise
+//! smooth functions of the UAV positions, and the augmented-Lagrangian
+//! penalty of the continuous solvers.
 //!
-//! Constraint `c` is `g_c(p) ≤ 0` with
+//! Within step `k` (`k = 0..H−1`) UAV `j` flies the segment
+//! `[p_jk, p_j,k+1]`. Constraint `c` is `g_c(p) ≤ 0` with
 //!
 //! ```text
-//! no-fly disc (centre c, radius r), UAV j, step k:  g = r − |p_jk − c|
-//! separation d_min, pair j < l, step k:              g = d_min − |p_jk − p_lk|
+//! no-fly disc (centre c, radius r), UAV j, step k:  g = r − dist(c, [p_jk, p_j,k+1])
+//! separation d_min, pair j < l, step k:              g = d_min − dist(0, [p_jk − p_lk, p_j,k+1 − p_l,k+1])
 //! ```
 //!
-//! for `k = 1..H` (the violation of spec §9 is `max(0, max_c g_c)`). Their
-//! order: the discs per UAV and step (`(j H + k − 1) n_discs + o`), then the
-//! pairs per step.
+//! (the second distance is the pair's closest approach during the step:
+//! their relative motion is linear). The violation of spec §9 is
+//! `max(0, max_c g_c)`. Their order: the discs per UAV and step
+//! (`(j H + k) n_discs + o`), then the pairs per step. The positions `p_j0`
+//! are fixed (the initial state), so a step-0 constraint depends on
+//! `p_j1` only.
+//!
+//! The distance from a point to a segment is smooth where the nearest
+//! point is inside the segment and where it is an end, with gradients
+//! `(1 − t) u` and `t u` with respect to the ends (`t` the nearest point's
+//! parameter, `u` the unit offset, [`segment_distance_grads`]); at the
+//! switch between the two the gradient is continuous (the nearest point
+//! moves continuously), so the distance is C¹ away from `d = 0`.
 //!
 //! The penalty of [`PositionConstraints::penalty`] is the augmented
 //! Lagrangian term of inequality constraints (as in OpEn's ALM, or
@@ -23,10 +34,11 @@
 //! ∂Ψ/∂p      = Σ_c max(0, λ_c + ρ ĝ_c) ∂g_c/∂p,
 //! ```
 //!
-//! continuously differentiable in `p` (the distances are smooth away from
-//! coincident points, where the gradient is taken in a fixed direction).
+//! continuously differentiable in `p` away from zero distances (where the
+//! gradient is taken in a fixed direction).
 
 use crate::model::UavState;
+use crate::model::environment::segment_distance_grads;
 use crate::problem::Problem;
 use nalgebra::Vector2;
 
@@ -52,16 +64,35 @@ pub struct Penalty {
     pub lambda: Vec<f64>,
 }
 
-/// Unit vector from `b` to `a`, and `|a − b|`; a fixed direction when they
-/// coincide.
-#[inline]
-fn direction(a: Vector2<f64>, b: Vector2<f64>) -> (Vector2<f64>, f64) {
-    let d = a - b;
-    let n = d.norm();
-    if n > 0.0 {
-        (d / n, n)
-    } else {
-        (Vector2::new(1.0, 0.0), 0.0)
+/// The gradients of one constraint: up to four `(position index, ∂g/∂p)`
+/// (index `j H + k − 1` of `p_jk`, `k ≥ 1`; the fixed `p_j0` has none).
+#[derive(Debug, Clone, Copy)]
+struct Grads {
+    entries: [(usize, Vector2<f64>); 4],
+    len: usize,
+}
+
+impl Grads {
+    #[inline]
+    fn new() -> Self {
+        Self {
+            entries: [(0, Vector2::zeros()); 4],
+            len: 0,
+        }
+    }
+
+    /// Adds `g` for `p_jk` (nothing at `k = 0`).
+    #[inline]
+    fn push(&mut self, h: usize, j: usize, k: usize, g: Vector2<f64>) {
+        if k > 0 {
+            self.entries[self.len] = (j * h + k - 1, g);
+            self.len += 1;
+        }
+    }
+
+    #[inline]
+    fn as_slice(&self) -> &[(usize, Vector2<f64>)] {
+        &self.entries[..self.len]
     }
 }
 
@@ -102,7 +133,7 @@ impl PositionConstraints {
         self.h * (self.n_uav * self.discs.len() + self.pairs())
     }
 
-    /// Position of UAV `j` at step `k` (1..=H) in `states` (the layout of
+    /// Position of UAV `j` at step `k` (0..=H) in `states` (the layout of
     /// the objective: `H + 1` states per UAV).
     #[inline]
     fn pos(&self, states: &[UavState], j: usize, k: usize) -> Vector2<f64> {
@@ -110,38 +141,48 @@ impl PositionConstraints {
         Vector2::new(s.x, s.y)
     }
 
-    /// Calls `f(c, g_c, (j, ∂g/∂p_j), (l, ∂g/∂p_l))` for every constraint
-    /// in order (`l` only for pairs), with the step index `k − 1` folded
-    /// into the UAV indices as `j H + k − 1`.
+    /// Calls `f(c, g_c, grads)` for every constraint in order, `grads` the
+    /// nonzero `(position index, ∂g_c/∂p)` ([`Grads`]); without `GRAD` the
+    /// gradients are not computed (`grads` is empty).
     #[inline]
-    fn for_each(
+    fn for_each<const GRAD: bool>(
         &self,
         states: &[UavState],
-        mut f: impl FnMut(usize, f64, (usize, Vector2<f64>), Option<(usize, Vector2<f64>)>),
+        mut f: impl FnMut(usize, f64, &[(usize, Vector2<f64>)]),
     ) {
         let h = self.h;
         let mut c = 0;
         for j in 0..self.n_uav {
-            for k in 1..=h {
-                let p = self.pos(states, j, k);
+            for k in 0..h {
+                let (a, b) = (self.pos(states, j, k), self.pos(states, j, k + 1));
                 for &(centre, r) in &self.discs {
-                    let (u, d) = direction(p, centre);
-                    f(c, r - d, (j * h + k - 1, -u), None);
+                    let (d, ga, gb) = segment_distance_grads(a, b, centre);
+                    let mut gr = Grads::new();
+                    if GRAD {
+                        gr.push(h, j, k, -ga);
+                        gr.push(h, j, k + 1, -gb);
+                    }
+                    f(c, r - d, gr.as_slice());
                     c += 1;
                 }
             }
         }
         if self.pairs() > 0 {
-            for k in 1..=h {
+            for k in 0..h {
                 for j in 0..self.n_uav {
+                    let (aj, bj) = (self.pos(states, j, k), self.pos(states, j, k + 1));
                     for l in j + 1..self.n_uav {
-                        let (u, d) = direction(self.pos(states, j, k), self.pos(states, l, k));
-                        f(
-                            c,
-                            self.min_separation - d,
-                            (j * h + k - 1, -u),
-                            Some((l * h + k - 1, u)),
-                        );
+                        let (al, bl) = (self.pos(states, l, k), self.pos(states, l, k + 1));
+                        let (d, g0, g1) =
+                            segment_distance_grads(aj - al, bj - bl, Vector2::zeros());
+                        let mut gr = Grads::new();
+                        if GRAD {
+                            gr.push(h, j, k, -g0);
+                            gr.push(h, l, k, g0);
+                            gr.push(h, j, k + 1, -g1);
+                            gr.push(h, l, k + 1, g1);
+                        }
+                        f(c, self.min_separation - d, gr.as_slice());
                         c += 1;
                     }
                 }
@@ -152,7 +193,7 @@ impl PositionConstraints {
     /// The values `g_c` (m; > 0: violated) at `states`, into `out`.
     pub fn values(&self, states: &[UavState], out: &mut [f64]) {
         debug_assert_eq!(out.len(), self.len());
-        self.for_each(states, |c, g, _, _| out[c] = g);
+        self.for_each::<false>(states, |c, g, _| out[c] = g);
     }
 
     /// The violation `max(0, max_c g_c)` (m) at `states` (spec §9).
@@ -164,7 +205,7 @@ impl PositionConstraints {
     /// when every constraint holds (its negative is the smallest slack).
     pub fn worst(&self, states: &[UavState]) -> f64 {
         let mut v = f64::NEG_INFINITY;
-        self.for_each(states, |_, g, _, _| v = v.max(g));
+        self.for_each::<false>(states, |_, g, _| v = v.max(g));
         v
     }
 
@@ -179,20 +220,25 @@ impl PositionConstraints {
     ) -> f64 {
         debug_assert_eq!(pen.lambda.len(), self.len());
         let rho = pen.rho;
+        let with_grad = grad.is_some();
         let mut total = 0.0;
-        self.for_each(states, |c, g, (a, ga), b| {
+        let mut body = |c: usize, g: f64, grads: &[(usize, Vector2<f64>)]| {
             let lam = pen.lambda[c];
             let m = (lam + rho * (g + pen.margin)).max(0.0);
             total += (m * m - lam * lam) / (2.0 * rho);
             if m > 0.0 {
                 if let Some(gr) = grad.as_deref_mut() {
-                    gr[a] += ga * m;
-                    if let Some((l, gl)) = b {
-                        gr[l] += gl * m;
+                    for &(i, gi) in grads {
+                        gr[i] += gi * m;
                     }
                 }
             }
-        });
+        };
+        if with_grad {
+            self.for_each::<true>(states, &mut body);
+        } else {
+            self.for_each::<false>(states, &mut body);
+        }
         total
     }
 
@@ -204,7 +250,7 @@ impl PositionConstraints {
         let (mut worst, mut residual) = (f64::NEG_INFINITY, 0.0f64);
         let (rho, margin) = (pen.rho, pen.margin);
         let lambda = &mut pen.lambda;
-        self.for_each(states, |c, g, _, _| {
+        self.for_each::<false>(states, |c, g, _| {
             let gh = g + margin;
             worst = worst.max(gh);
             let new = (lambda[c] + rho * gh).max(0.0);

@@ -402,9 +402,9 @@ fn urban_preset_has_every_part_and_starts_feasible() {
         .iter()
         .map(|u| Vector2::new(u.state.x, u.state.y))
         .collect();
-    assert_eq!(env.violation(&starts), 0.0);
+    assert_eq!(env.violation(&starts, &starts), 0.0);
     assert!(starts.iter().all(|q| env.clearance(*q).unwrap() > 10.0));
-    assert!(env.separation_margin(&starts).unwrap() > 10.0);
+    assert!(env.separation_margin(&starts, &starts).unwrap() > 10.0);
     // Building obstacle[0] hides target 0 from UAV 0 at the start.
     let t0 = Vector2::new(p.targets[0].mean[0], p.targets[0].mean[1]);
     assert!(!env.sees(starts[0], t0));

@@ -162,8 +162,8 @@ pub(crate) struct Node {
     pub posts: Vec<Sym4>,
     /// `g = Σ_{k=1..d+1} c(P_k)`.
     pub g: f64,
-    /// Violation (spec §9) of the positions at steps `1..=d+1`; 0 when
-    /// feasible or without constraints.
+    /// Violation (spec §9) of the steps `0..=d` (the segments up to the
+    /// positions at step `d + 1`); 0 when feasible or without constraints.
     pub viol: f64,
 }
 
@@ -184,7 +184,8 @@ impl ActionTree {
                 p
             })
             .collect();
-        let viol = self.step_violation(&next);
+        let from: Vec<Vector2<f64>> = states.iter().map(|s| Vector2::new(s.x, s.y)).collect();
+        let viol = self.step_violation(&from, &next);
         Node {
             depth: 0,
             states,
@@ -241,7 +242,7 @@ impl ActionTree {
                 for (j, &aj) in joint.iter().enumerate() {
                     out.pos[j] = out.unext[j * a + aj as usize];
                 }
-                out.viol[b] = node.viol.max(self.env.violation(&out.pos));
+                out.viol[b] = node.viol.max(self.env.violation(&node.next, &out.pos));
             }
         }
     }

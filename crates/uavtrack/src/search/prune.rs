@@ -233,7 +233,8 @@ pub(crate) fn build_until(
             // feasibility; infeasible children rank after every feasible
             // one, so the rule ranks the feasible children only and keeps
             // infeasible ones only when fewer than K feasible exist.
-            pviol.push(pv.max(tree.step_violation(&pos)));
+            let from: Vec<Vector2<f64>> = states.iter().map(|s| Vector2::new(s.x, s.y)).collect();
+            pviol.push(pv.max(tree.step_violation(&from, &pos)));
             for b in 0..bn {
                 cands.push((score, p as u32, b as u32));
             }

@@ -1322,3 +1322,116 @@ proptest! {
         prop_assert!(!kept_feasible || v == 0.0, "beam: violation {}", v);
     }
 }
+
+/// Spec §9 v3 by hand: a no-fly disc centred between two samples of the
+/// unconstrained optimum, smaller than half their distance, leaves every
+/// sample of that leaf outside but its segment through the disc. The tree
+/// (enumeration, branch-and-bound, best-first, pruning with full width,
+/// beam, the MINLP export) drops the leaf and returns the best leaf whose
+/// whole path stays out, found by brute force.
+#[test]
+fn the_tree_keeps_segments_between_clear_samples_out_of_a_disc() {
+    use crate::model::environment::{Environment, Obstacle};
+    let mut r: Vec<f64> = (0..48)
+        .map(|i| ((i * 37 + 11) % 100) as f64 / 100.0)
+        .collect();
+    // The widest bank span: the leaves spread.
+    r[9] = 1.0;
+    let free = random_problem(1, 1, 4, 3, 3, &r);
+    let tree = ActionTree::new(&free).unwrap();
+    let (best, _) = argmin(&all_leaves(&tree));
+    let pos = free.plan_positions(&tree.plan_of(&best));
+    let (a, b) = (pos[1][0], pos[2][0]);
+    let step = (b - a).norm();
+    let centre = (a + b) * 0.5;
+    let env = Environment {
+        obstacles: vec![Obstacle {
+            center: centre,
+            radius: 0.3 * step,
+            no_fly: true,
+            occludes: false,
+        }],
+        ..Default::default()
+    };
+    let p = free.clone().with_environment(env).unwrap();
+    // Every sample of the free optimum is outside the disc, its segment
+    // from step 2 to step 3 is not.
+    let start = p.uavs[0].state;
+    let samples =
+        std::iter::once(nalgebra::Vector2::new(start.x, start.y)).chain(pos.iter().map(|ps| ps[0]));
+    for q in samples {
+        assert!((q - centre).norm() > 0.3 * step);
+    }
+    assert!(p.violation(&tree.plan_of(&best)) >= 0.3 * step - 1e-9);
+    let tree = ActionTree::new(&p).unwrap();
+    assert!(tree.violation_of(&best) > 0.0);
+    let feasible = feasible_leaves(&p, &tree);
+    assert!(!feasible.is_empty());
+    let (seq, j) = argmin(&feasible);
+    assert_ne!(seq, best);
+    let mut results = vec![enumerate(&tree)];
+    for method in [ExactMethod::BranchAndBound, ExactMethod::BestFirst] {
+        let s = ExactSettings {
+            method,
+            ..ExactSettings::default()
+        };
+        results.push(exact::solve(&tree, &s).unwrap());
+    }
+    let k = tree.total_leaves() as usize;
+    results.push(
+        prune::solve(
+            &tree,
+            &PruneSettings {
+                k,
+                ..PruneSettings::default()
+            },
+        )
+        .unwrap(),
+    );
+    results.push(
+        beam::solve(
+            &tree,
+            &BeamSettings {
+                k,
+                ..BeamSettings::default()
+            },
+        )
+        .unwrap(),
+    );
+    for res in &results {
+        assert_eq!(res.actions, seq, "{}", res.method);
+        assert_eq!(res.objective, j, "{}", res.method);
+        assert_eq!(tree.violation_of(&res.actions), 0.0);
+    }
+    let (_, kept) =
+        crate::minlp::minlp_lp_with_summary(&p, &crate::minlp::ExportOptions::default()).unwrap();
+    assert_eq!(kept.actions, seq);
+    assert_eq!(kept.tree_optimum, j);
+}
+
+/// Spec §9 v3 by hand: two UAVs whose every sample keeps the separation
+/// but whose straight flight crosses between two samples break it; the
+/// tree's feasibility and the problem's violation agree on every leaf.
+#[test]
+fn the_tree_sees_two_uavs_crossing_between_samples() {
+    let text = "name = \"cross\"\ndt = 2.0\nhorizon = 2\n[discrete]\naccels = [0.0]\nbanks_deg = [-20.0, 0.0, 20.0]\n[constraints]\nmin_separation = 10.0\n\
+        [[uav]]\nx = -20.0\ny = 0.0\nspeed = 20.0\nheading_deg = 0.0\naltitude = 50.0\nspeed_min = 5.0\nspeed_max = 25.0\naccel_max = 3.0\nbank_max_deg = 30.0\n\
+        [[uav]]\nx = 20.0\ny = 2.0\nspeed = 20.0\nheading_deg = 180.0\naltitude = 50.0\nspeed_min = 5.0\nspeed_max = 25.0\naccel_max = 3.0\nbank_max_deg = 30.0\n\
+        [[target]]\nx = 0.0\ny = 100.0\nvx = 0.0\nvy = 0.0\nprocess_noise = 0.5\npos_std = 10.0\nvel_std = 2.0\n";
+    let p = Scenario::from_toml_str(text).unwrap().problem;
+    // Step 0 flies both UAVs straight (the heading is the state's): they
+    // pass 2 m apart at t = 1 s, while the samples are 40 m apart.
+    let tree = ActionTree::new(&p).unwrap();
+    let pos = p.plan_positions(&tree.plan_of(&[0, 0]));
+    assert!((pos[0][0] - pos[0][1]).norm() > 10.0);
+    assert!((nalgebra::Vector2::new(-20.0, 0.0) - nalgebra::Vector2::new(20.0, 2.0)).norm() > 10.0);
+    for (s, _) in all_leaves(&tree) {
+        let v = p.violation(&tree.plan_of(&s));
+        assert!((v - 8.0).abs() < 1e-9, "{s:?}: {v}");
+        assert_eq!(tree.violation_of(&s), v);
+    }
+    // No feasible leaf: every search returns a violating plan, flagged.
+    let res = exact::solve(&tree, &ExactSettings::default()).unwrap();
+    assert!(tree.violation_of(&res.actions) > 0.0);
+    assert_eq!(res.status, crate::planner::SolveStatus::Heuristic);
+}

@@ -308,20 +308,22 @@ impl ActionTree {
         self.constrained
     }
 
-    /// Violation of UAV positions of one step (0 when feasible, always 0
-    /// without constraints).
+    /// Violation of one step (spec §9, v3) from the UAV positions `from`
+    /// at its start to `to` at its end: the UAVs' segments against the
+    /// no-fly discs and the pairs' closest approach during the step (0 when
+    /// feasible, always 0 without constraints).
     #[inline]
-    pub(crate) fn step_violation(&self, pos: &[Vector2<f64>]) -> f64 {
+    pub(crate) fn step_violation(&self, from: &[Vector2<f64>], to: &[Vector2<f64>]) -> f64 {
         if self.constrained {
-            self.env.violation(pos)
+            self.env.violation(from, to)
         } else {
             0.0
         }
     }
 
     /// Violation (spec §9) of a joint action sequence: the largest over the
-    /// steps `1..=H` of the violation of the UAV positions of each step (0
-    /// without constraints).
+    /// steps `0..H−1` of the violation of the step's segments (0 without
+    /// constraints).
     pub fn violation_of(&self, actions: &[usize]) -> f64 {
         if !self.constrained {
             return 0.0;
@@ -330,8 +332,9 @@ impl ActionTree {
         let mut states: Vec<UavState> = self.uavs.iter().map(|u| u.init).collect();
         let mut v: f64 = 0.0;
         for &b in actions.iter().take(self.h) {
+            let from: Vec<Vector2<f64>> = states.iter().map(|s| Vector2::new(s.x, s.y)).collect();
             let next: Vec<Vector2<f64>> = states.iter().map(|s| self.next_position(s)).collect();
-            v = v.max(self.env.violation(&next));
+            v = v.max(self.env.violation(&from, &next));
             for j in 0..n {
                 states[j] = self.step(&states[j], next[j], j, self.uav_action(b, j));
             }

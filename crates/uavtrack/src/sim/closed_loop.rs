@@ -172,11 +172,14 @@ pub struct StepRecord {
     pub uavs: Vec<UavState>,
     /// The decision made at step `k − 1` (`None` at step 0).
     pub decision: Option<Decision>,
-    /// Clearance `min over no-fly discs of |p − c| − r` over the UAVs (m,
-    /// negative inside a disc; spec §9), `None` without no-fly discs.
+    /// Clearance of the step flown from `s_{k−1}` to `s_k`: `min over
+    /// no-fly discs and UAVs of dist(c, segment flown) − r` (m, negative
+    /// where a path entered a disc; spec §9), `None` without no-fly discs.
+    /// At step 0, that of the positions themselves.
     pub clearance: Option<f64>,
-    /// Separation margin `smallest pairwise distance − min_separation` (m),
-    /// `None` without a separation constraint (or with one UAV).
+    /// Separation margin of the step flown: `smallest pairwise distance
+    /// during the step − min_separation` (m; the UAVs move linearly within
+    /// the step), `None` without a separation constraint (or with one UAV).
     pub separation_margin: Option<f64>,
 }
 
@@ -262,6 +265,15 @@ impl RunResult {
     }
 }
 
+/// The UAVs' ground positions in `problem`.
+fn positions(problem: &Problem) -> Vec<Vector2<f64>> {
+    problem
+        .uavs
+        .iter()
+        .map(|u| Vector2::new(u.state.x, u.state.y))
+        .collect()
+}
+
 /// The closed loop: truth, tracker and UAVs, advanced one step at a time.
 #[derive(Debug, Clone)]
 pub struct ClosedLoop {
@@ -275,6 +287,9 @@ pub struct ClosedLoop {
     warm_start: bool,
     view: PlannerView,
     step: usize,
+    /// UAV positions at the start of the last step flown (the current ones
+    /// before the first step).
+    previous: Vec<Vector2<f64>>,
 }
 
 impl ClosedLoop {
@@ -314,6 +329,7 @@ impl ClosedLoop {
             warm_start,
             view: PlannerView::Aware,
             step: 0,
+            previous: positions(initial),
         })
     }
 
@@ -372,15 +388,13 @@ impl ClosedLoop {
         self.step
     }
 
-    /// The current state as a record (no decision attached).
+    /// The current state as a record (no decision attached). Its clearance
+    /// and separation margin are those of the last step flown (spec §9,
+    /// v3: the segments from the positions at its start to the current
+    /// ones); before the first step, those of the current positions.
     pub fn record(&self) -> StepRecord {
         let env = &self.problem.environment;
-        let positions: Vec<Vector2<f64>> = self
-            .problem
-            .uavs
-            .iter()
-            .map(|u| Vector2::new(u.state.x, u.state.y))
-            .collect();
+        let now = positions(&self.problem);
         StepRecord {
             step: self.step,
             targets: self
@@ -396,11 +410,13 @@ impl ClosedLoop {
                 .collect(),
             uavs: self.problem.uavs.iter().map(|u| u.state).collect(),
             decision: None,
-            clearance: positions
+            clearance: self
+                .previous
                 .iter()
-                .filter_map(|p| env.clearance(*p))
+                .zip(&now)
+                .filter_map(|(a, b)| env.path_clearance(*a, *b))
                 .reduce(f64::min),
-            separation_margin: env.separation_margin(&positions),
+            separation_margin: env.separation_margin(&self.previous, &now),
         }
     }
 
@@ -488,6 +504,7 @@ impl ClosedLoop {
         }
         let physics: Physics = self.problem.physics();
         let fusion = Fusion::new(nu);
+        self.previous = positions(&self.problem);
         // 2. Apply the controls (inside the control box).
         let mut applied = Vec::with_capacity(nu);
         for (uav, &u) in self.problem.uavs.iter_mut().zip(controls) {

@@ -542,14 +542,25 @@ fn a_blind_loop_records_the_real_margins() {
         ..SimSettings::default()
     };
     let r = simulate(&p, &mut FixedPlanner(Control::default()), &s, 2, 0).unwrap();
+    let mut from: Vec<Vector2<f64>> = r.records[0]
+        .uavs
+        .iter()
+        .map(|u| Vector2::new(u.x, u.y))
+        .collect();
     for rec in &r.records {
         let ps: Vec<Vector2<f64>> = rec.uavs.iter().map(|u| Vector2::new(u.x, u.y)).collect();
-        let want = ps
+        // The segments flown in the step (a point at step 0).
+        let want = from
             .iter()
-            .filter_map(|q| p.environment.clearance(*q))
+            .zip(&ps)
+            .filter_map(|(a, b)| p.environment.path_clearance(*a, *b))
             .reduce(f64::min);
         assert_eq!(rec.clearance, want);
-        assert_eq!(rec.separation_margin, p.environment.separation_margin(&ps));
+        assert_eq!(
+            rec.separation_margin,
+            p.environment.separation_margin(&from, &ps)
+        );
+        from = ps;
     }
     // Flying straight on, UAV 0 enters building obstacle[0] at step 4.
     assert!(r.records[4].clearance.unwrap() < 0.0);

@@ -76,7 +76,8 @@ pub(super) fn section(s: &mut String, e: &EnvironmentResult, took: Duration) {
          scenario's environment, and **blind**, planning the same problem without wind, obstacles or separation. \
          The truth is the same for both: the UAVs drift in the wind, a UAV whose line of sight to the *true* \
          target position crosses an occluder gets no measurement (the tracker skips that update), and every step \
-         records the clearance to the no-fly discs and the separation margin. Run r of both studies sees the same \
+         records the clearance of the segments flown to the no-fly discs and the separation margin at the pair's \
+         closest approach during the step (the constraints hold on the whole path, not only at the samples). Run r of both studies sees the same \
          truth and noise. Whether a planner keeps the constraints is measured here, not assumed.\n",
         env.wind.x,
         env.wind.y,

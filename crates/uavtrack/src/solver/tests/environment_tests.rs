@@ -48,19 +48,23 @@ fn check_exact(p: &Problem, r: &LocalResult) {
     if r.keeps_margin {
         let half = 0.5 * LocalSettings::default().constraint_margin;
         let env = &p.environment;
-        for k in 1..=p.horizon {
-            let ps: Vec<_> = (0..p.uavs.len())
+        let at = |k: usize| -> Vec<Vector2<f64>> {
+            (0..p.uavs.len())
                 .map(|j| {
                     let s = obj.trajectory(j)[k];
                     Vector2::new(s.x, s.y)
                 })
-                .collect();
-            for q in &ps {
-                if let Some(c) = env.clearance(*q) {
+                .collect()
+        };
+        // The segments of every step (spec §9, v3).
+        for k in 0..p.horizon {
+            let (from, to) = (at(k), at(k + 1));
+            for (a, b) in from.iter().zip(&to) {
+                if let Some(c) = env.path_clearance(*a, *b) {
                     assert!(c >= half, "clearance {c}");
                 }
             }
-            if let Some(m) = env.separation_margin(&ps) {
+            if let Some(m) = env.separation_margin(&from, &to) {
                 assert!(m >= half, "separation margin {m}");
             }
         }
