@@ -627,6 +627,8 @@ pub fn reproduce_with(
     let mut rep = report::Report::new(cfg);
     let mut resumed = Vec::new();
     let mut closed_result: Option<closed::ClosedResult> = None;
+    // Wall-clock time of every section run (`None`: resumed).
+    let mut timings: Vec<(&str, Option<Duration>)> = Vec::new();
     for &name in EXPERIMENTS.iter().filter(|n| cfg.runs_experiment(n)) {
         let manifest = experiment_manifest(cfg, name);
         if resume {
@@ -634,6 +636,7 @@ pub fn reproduce_with(
                 outputs.files.extend(ck.files.into_iter().map(|(f, _)| f));
                 rep.parts.push(ck.part);
                 resumed.push(name.to_string());
+                timings.push((name, None));
                 continue;
             }
         }
@@ -667,12 +670,14 @@ pub fn reproduce_with(
                 rep.resolution(&r, t.elapsed())
             }
         };
+        timings.push((name, Some(t.elapsed())));
         save_checkpoint(out, name, manifest, &part, &outputs.files[before..])?;
         rep.parts.push(part);
     }
     let wall_time = t0.elapsed();
     let headline = rep.headline_table();
-    let text = rep.markdown(wall_time, &outputs.files);
+    let mut text = rep.markdown(wall_time, &outputs.files);
+    text.push_str(&timings_section(&timings, wall_time));
     crate::write::atomic_write(&out.join("report.md"), text.as_bytes())?;
     outputs.files.push(PathBuf::from("report.md"));
     Ok(Reproduction {
@@ -681,6 +686,31 @@ pub fn reproduce_with(
         headline,
         resumed,
     })
+}
+
+/// The report's closing section: the wall-clock time of every section of
+/// this run (resumed ones were not run) and of the whole run.
+fn timings_section(timings: &[(&str, Option<Duration>)], wall: Duration) -> String {
+    let mut t = crate::table::Table {
+        header: vec!["Section".into(), "Time".into()],
+        rows: Vec::new(),
+    };
+    for (name, took) in timings {
+        let time = match took {
+            Some(d) => format!("{:.1} s", d.as_secs_f64()),
+            None => "resumed (not run)".into(),
+        };
+        t.push(vec![(*name).to_string(), time]);
+    }
+    t.push(vec![
+        "**whole run**".into(),
+        format!("{:.1} s", wall.as_secs_f64()),
+    ]);
+    format!(
+        "\n## Time per section\n\nWall-clock time of each section of this run, in run order (the machine and its load \
+         are not recorded here).\n\n{}",
+        t.to_markdown()
+    )
 }
 
 #[cfg(test)]

@@ -190,6 +190,28 @@ impl PositionConstraints {
         }
     }
 
+    /// Shifts multipliers (one per constraint, in the order of the module
+    /// docs) by one step, for the problem one receding-horizon step later:
+    /// the multiplier of step `k + 1` becomes that of step `k`, the last
+    /// step keeps its own.
+    pub fn shift_multipliers(&self, lambda: &mut [f64]) {
+        debug_assert_eq!(lambda.len(), self.len());
+        let h = self.h;
+        if h < 2 {
+            return;
+        }
+        let nd = self.discs.len();
+        // Discs: blocks of H steps of `nd` per UAV.
+        for j in 0..self.n_uav {
+            let base = j * h * nd;
+            lambda.copy_within(base + nd..base + h * nd, base);
+        }
+        // Pairs: H blocks of `pairs` after the discs.
+        let np = self.pairs();
+        let base = self.n_uav * h * nd;
+        lambda.copy_within(base + np..base + h * np, base);
+    }
+
     /// The values `g_c` (m; > 0: violated) at `states`, into `out`.
     pub fn values(&self, states: &[UavState], out: &mut [f64]) {
         debug_assert_eq!(out.len(), self.len());

@@ -17,30 +17,43 @@
 //! algorithm from the previous stage's point on the working objective of
 //! [`crate::objective`]:
 //!
-//! * **continuation on the occlusion.** With occluders, the first
-//!   [`LocalSettings::smoothing_stages`] stages use the smoothed visibility
-//!   `σ((d − r)/w)` of widths `w = w₀, w₀/4, w₀/16, …`
+//! * **continuation on the occlusion.** With occluders, the
+//!   [`LocalSettings::smoothing_stages`] smoothing stages use the smoothed
+//!   visibility `σ((d − r)/w)` of widths `w = w₀, w₀/4, w₀/16, …`
 //!   ([`LocalSettings::occlusion_smoothing`] `= w₀`), so that the gradient
 //!   sees the occluders from afar and a detour that clears a line of sight
-//!   can be found; the later stages use the exact visibility;
+//!   can be found. The stages before the last kind only steer: at most
+//!   [`LocalSettings::stage_iter`] iterations each. The last kind of stage
+//!   is the finest smoothing stage, or, with [`LocalSettings::polish`], the
+//!   exact visibility (each such run limited to
+//!   [`LocalSettings::polish_iter`] iterations: on the piecewise-constant
+//!   visibility a quasi-Newton run polishes within one piece, mostly in
+//!   failing line searches);
 //! * **augmented Lagrangian on the constraints.** With no-fly discs or a
 //!   separation, every stage minimises `J + Ψ(p; λ, ρ)`
-//!   ([`crate::objective::constraints`]) on the constraints tightened by
-//!   [`LocalSettings::constraint_margin`] `δ`; after each stage the
-//!   multipliers are updated, `λ ← max(0, λ + ρ ĝ)`, and `ρ` grows tenfold
-//!   when the largest tightened violation has not fallen to a quarter.
+//!   ([`crate::objective::constraints`]: the UAVs' segments against the
+//!   discs and the pairs' closest approach in every step) on the
+//!   constraints tightened by [`LocalSettings::constraint_margin`] `δ`;
+//!   after each stage the multipliers are updated, `λ ← max(0, λ + ρ ĝ)`,
+//!   and `ρ` grows tenfold when the largest tightened violation has not
+//!   fallen to a quarter.
 //!
-//! The inner tolerance tightens tenfold per stage from `1e-4` to
-//! [`LocalSettings::tolerance`], as in OpEn's ALM: early stages need not be
-//! solved accurately. The solve ends at the first stage on the exact
-//! visibility and the final tolerance after which
+//! The inner tolerance of the steering stages tightens tenfold per stage
+//! from `1e-4`, as in OpEn's ALM: they need not be solved accurately; the
+//! last kind of stage is solved to [`LocalSettings::tolerance`]. The solve
+//! ends at the first stage of the last kind after which
 //! `max_c |Δλ_c| / ρ ≤ δ/2` (the tightened constraints hold to `δ/2`: that
 //! stage's plan keeps a margin of at least `δ/2` from every constraint),
-//! with that run's status — `converged` when it converged; on the exact,
-//! piecewise-smooth `J` of an occluded scenario a run (limited to
-//! [`LocalSettings::polish_iter`] iterations) polishes within one piece and
-//! often ends at its limit, `iteration_limit` — or after
-//! [`LocalSettings::max_stages`] stages with status `iteration_limit`.
+//! with that run's status, or after [`LocalSettings::max_stages`] stages
+//! with status `iteration_limit`.
+//!
+//! **Receding horizon.** [`LocalSolver::solve_warm`] starts from the
+//! multipliers and `ρ` of the solve one step before, shifted by one step,
+//! and goes straight to the last kind of stage: with a warm plan (the
+//! previous plan shifted) the multipliers are nearly settled and one stage
+//! usually ends the solve. When the warm solve ends infeasible (the shifted
+//! plan can start deep inside a constraint) the cold continuation runs from
+//! the same start and the better result is kept.
 //!
 //! After every stage the plan is checked against the exact model: its exact
 //! `J` and its violation (spec §9). The result is the best plan met —
@@ -215,6 +228,18 @@ pub struct LocalSettings {
     /// Stages at most (smoothing stages and multiplier updates) with an
     /// environment: at least `1`. Default `20`.
     pub max_stages: usize,
+    /// Iteration limit of the intermediate stages (the smoothing stages
+    /// before the last kind of stage; the smaller of it and
+    /// [`Self::max_iter`]): they only steer the continuation and the
+    /// multipliers, and need not converge. At least `1`. Default `20`.
+    pub stage_iter: usize,
+    /// Whether an occluded scenario's solve ends with stages on the exact
+    /// visibility (each limited to [`Self::polish_iter`] iterations);
+    /// `false` (the default) ends it on the finest smoothing stage. On the
+    /// exact, piecewise-constant visibility a quasi-Newton run polishes
+    /// within one piece, mostly in failing line searches; the reported
+    /// objective is the exact `J` either way.
+    pub polish: bool,
 }
 
 impl Default for LocalSettings {
@@ -231,6 +256,8 @@ impl Default for LocalSettings {
             penalty_initial: 1.0,
             polish_iter: 100,
             max_stages: 20,
+            stage_iter: 20,
+            polish: false,
         }
     }
 }
@@ -283,6 +310,9 @@ impl LocalSettings {
         }
         if self.max_stages == 0 {
             return Err(InputError::new("max_stages", "must be >= 1, got 0"));
+        }
+        if self.stage_iter == 0 {
+            return Err(InputError::new("stage_iter", "must be >= 1, got 0"));
         }
         Ok(())
     }
@@ -418,6 +448,8 @@ pub struct LocalSolver {
     scratch: Vec<f64>,
     /// The start (controls inside the box), kept for the time limit.
     start: Vec<f64>,
+    /// The penalty (multipliers, `ρ`) at the end of the last staged solve.
+    last_penalty: Option<Penalty>,
 }
 
 impl fmt::Debug for LocalSolver {
@@ -471,6 +503,7 @@ impl LocalSolver {
             grad: vec![0.0; n],
             scratch: vec![0.0; n],
             start: vec![0.0; n],
+            last_penalty: None,
             settings,
         })
     }
@@ -508,6 +541,14 @@ impl LocalSolver {
         &self.settings
     }
 
+    /// The penalty (multipliers and `ρ`) at the end of the last solve with
+    /// constraints, for a warm start of the next receding-horizon step
+    /// ([`LocalSolver::solve_warm`]); `None` before one or without
+    /// constraints.
+    pub fn last_penalty(&self) -> Option<&Penalty> {
+        self.last_penalty.as_ref()
+    }
+
     /// Length of the decision vector.
     pub fn dim(&self) -> usize {
         self.z.len()
@@ -531,10 +572,49 @@ impl LocalSolver {
     /// # Panics
     /// If `x0.len() != self.dim()`.
     pub fn solve_until(&mut self, x0: &[f64], deadline: Deadline) -> LocalResult {
+        self.solve_warm(x0, deadline, None)
+    }
+
+    /// [`LocalSolver::solve_until`] warm-started from the penalty of an
+    /// earlier solve ([`LocalSolver::last_penalty`]) of the problem one
+    /// receding-horizon step before: its multipliers, shifted by one step
+    /// ([`crate::objective::constraints::PositionConstraints::shift_multipliers`]),
+    /// and its penalty parameter; the continuation then starts at its last
+    /// kind of stage (module docs) instead of the first smoothing stage.
+    /// A penalty of the wrong length is ignored (a cold solve). Without an
+    /// environment this is `solve_until`.
+    ///
+    /// # Panics
+    /// If `x0.len() != self.dim()`.
+    pub fn solve_warm(
+        &mut self,
+        x0: &[f64],
+        deadline: Deadline,
+        warm: Option<&Penalty>,
+    ) -> LocalResult {
         assert_eq!(x0.len(), self.dim(), "start has the wrong length");
         let deadline = deadline.min(Deadline::after(self.settings.time_limit));
         if self.obj.has_occluders() || !self.obj.constraints().is_empty() {
-            self.solve_staged(x0, deadline)
+            let r = self.solve_staged(x0, deadline, warm);
+            if warm.is_none() || r.feasible() || deadline.expired() {
+                return r;
+            }
+            // The warm multipliers led to no feasible plan (the shifted
+            // plan can start deep inside a constraint): the cold
+            // continuation from the same start, the better of both kept.
+            let cold = self.solve_staged(x0, deadline, None);
+            let (iterations, evaluations, stages) = (
+                r.iterations + cold.iterations,
+                r.evaluations + cold.evaluations,
+                r.stages + cold.stages,
+            );
+            let time = r.time + cold.time;
+            let mut best = if cold.better_than(&r) { cold } else { r };
+            best.iterations = iterations;
+            best.evaluations = evaluations;
+            best.stages = stages;
+            best.time = time;
+            best
         } else {
             let s = &self.settings;
             let (tolerance, max_iter) = (s.tolerance, s.max_iter);
@@ -543,7 +623,12 @@ impl LocalSolver {
     }
 
     /// The staged solve of a problem with an environment (module docs).
-    fn solve_staged(&mut self, x0: &[f64], deadline: Deadline) -> LocalResult {
+    fn solve_staged(
+        &mut self,
+        x0: &[f64],
+        deadline: Deadline,
+        warm: Option<&Penalty>,
+    ) -> LocalResult {
         let t0 = Instant::now();
         let s = self.settings.clone();
         let stages = if self.obj.has_occluders() {
@@ -551,11 +636,31 @@ impl LocalSolver {
         } else {
             0
         };
+        // The last kind of stage: the exact visibility (stage `stages`)
+        // with polishing or without occluders, else the finest smoothing.
+        let last = if stages > 0 && !s.polish {
+            stages - 1
+        } else {
+            stages
+        };
         let nc = self.obj.constraints().len();
-        self.obj.set_penalty((nc > 0).then(|| Penalty {
-            rho: s.penalty_initial,
-            margin: s.constraint_margin,
-            lambda: vec![0.0; nc],
+        let warm = warm.filter(|w| w.lambda.len() == nc && w.rho > 0.0 && w.rho.is_finite());
+        let first = if warm.is_some() { last } else { 0 };
+        self.obj.set_penalty((nc > 0).then(|| match warm {
+            Some(w) => {
+                let mut lambda = w.lambda.clone();
+                self.obj.constraints().shift_multipliers(&mut lambda);
+                Penalty {
+                    rho: w.rho,
+                    margin: s.constraint_margin,
+                    lambda,
+                }
+            }
+            None => Penalty {
+                rho: s.penalty_initial,
+                margin: s.constraint_margin,
+                lambda: vec![0.0; nc],
+            },
         }));
         // The start as every stage sees it: finite, inside the box.
         let mut x: Vec<f64> = x0
@@ -574,22 +679,30 @@ impl LocalSolver {
         let mut prev_worst = f64::INFINITY;
         let mut run = 0;
         while run < s.max_stages {
-            let stage = run.min(stages);
+            let stage = (first + run).min(last);
             run += 1;
             self.obj.set_smoothing(
                 (stage < stages).then(|| 4f64.powi(stage as i32) / s.occlusion_smoothing),
             );
             // On the exact visibility of an occluded scenario `J` is only
-            // piecewise smooth: those runs polish within a budget.
-            let max_iter = if stage == stages && stages > 0 {
+            // piecewise smooth: those runs polish within a budget; the
+            // intermediate stages only steer.
+            let max_iter = if stage < last {
+                s.max_iter.min(s.stage_iter)
+            } else if stage == stages && stages > 0 {
                 s.max_iter.min(s.polish_iter)
             } else {
                 s.max_iter
             };
-            // The inner tolerance tightens tenfold per stage from
-            // `STAGE_TOLERANCE_START` to the settings' one (as in OpEn's
-            // ALM): early stages need not be solved accurately.
-            let tolerance = (STAGE_TOLERANCE_START * 0.1f64.powi(run as i32 - 1)).max(s.tolerance);
+            // The inner tolerance of the intermediate stages tightens
+            // tenfold per stage from `STAGE_TOLERANCE_START` (as in OpEn's
+            // ALM): they need not be solved accurately. The last kind of
+            // stage is solved to the settings' tolerance.
+            let tolerance = if stage < last {
+                (STAGE_TOLERANCE_START * 0.1f64.powi(run as i32 - 1)).max(s.tolerance)
+            } else {
+                s.tolerance
+            };
             let r = self.solve_stage(&x, deadline, tolerance, max_iter);
             iterations += r.iterations;
             evaluations += r.evaluations + 1;
@@ -618,14 +731,11 @@ impl LocalSolver {
                 .obj
                 .update_multipliers()
                 .unwrap_or((f64::NEG_INFINITY, 0.0));
-            let exact_stage = stage == stages;
-            // On the exact visibility with the multipliers settled the solve
-            // ends, with the run's own status: a run that could not converge
-            // on the piecewise-smooth J would not from the same point again.
-            if exact_stage
-                && tolerance == s.tolerance
-                && residual <= 0.5 * s.constraint_margin.max(f64::EPSILON)
-            {
+            // On the last kind of stage with the multipliers settled the
+            // solve ends, with the run's own status: a run that could not
+            // converge on the piecewise-smooth J would not from the same
+            // point again.
+            if stage == last && residual <= 0.5 * s.constraint_margin.max(f64::EPSILON) {
                 status = r.status;
                 break;
             }
@@ -637,6 +747,7 @@ impl LocalSolver {
             prev_worst = worst.max(0.0);
         }
         self.obj.set_smoothing(None);
+        self.last_penalty = self.obj.penalty().cloned();
         self.obj.set_penalty(None);
         let (x, rank) = best;
         LocalResult {
@@ -823,15 +934,68 @@ pub fn local_stats(settings: &LocalSettings, r: &LocalResult) -> LocalStats {
     }
 }
 
-/// The warm plan as a flat start, checked against `problem`.
+/// The warm plan as a flat start, checked against `problem`. With no-fly
+/// discs or a separation, its last controls are screened first
+/// ([`screen_last_controls`]).
 pub(crate) fn warm_start(problem: &Problem, warm: Option<&Plan>) -> LibResult<Option<Vec<f64>>> {
     match warm {
         Some(p) => {
             p.validate(problem)?;
-            Ok(Some(p.to_flat()))
+            Ok(Some(screen_last_controls(problem, p).to_flat()))
         }
         None => Ok(None),
     }
+}
+
+/// Cheap feasibility screening of a warm plan: in a receding horizon the
+/// warm plan is the previous plan shifted by one step, whose last control
+/// is a guess (the previous last one repeated) that may fly into a no-fly
+/// disc or towards another UAV. Every joint choice of the UAVs' bank for
+/// the last two steps (the last position depends on the control before
+/// the last) among the plan's last, `0` and `±bank_max` (accelerations as
+/// planned) is rolled out, and the least-violating plan is kept (ties: the earlier
+/// choice, the plan itself first). Without constraints, or when the plan
+/// is feasible, it is returned as it is.
+pub fn screen_last_controls(problem: &Problem, plan: &Plan) -> Plan {
+    let n = plan.controls.len();
+    if !problem.environment.has_constraints() || n == 0 || n > 4 {
+        return plan.clone();
+    }
+    let mut best = plan.clone();
+    let mut best_v = problem.violation(plan);
+    if best_v == 0.0 {
+        return best;
+    }
+    let banks: Vec<[f64; 4]> = plan
+        .controls
+        .iter()
+        .zip(&problem.uavs)
+        .map(|(row, u)| {
+            let own = row.last().map_or(0.0, |c| c.bank);
+            [own, 0.0, u.limits.bank_max, -u.limits.bank_max]
+        })
+        .collect();
+    let mut cand = plan.clone();
+    for choice in 1..4usize.pow(n as u32) {
+        let mut c = choice;
+        for (j, row) in cand.controls.iter_mut().enumerate() {
+            // The last position depends on the control before the last.
+            let h = row.len();
+            for u in &mut row[h.saturating_sub(2)..] {
+                u.bank = banks[j][c % 4];
+            }
+            c /= 4;
+        }
+        let v = problem.violation(&cand);
+        if v < best_v {
+            best_v = v;
+            best = cand.clone();
+            if v == 0.0 {
+                break;
+            }
+        }
+    }
+    best
 }
 
 /// The solver of `slot` pointed at `problem`: reused when the shape is the
@@ -859,7 +1023,10 @@ impl Planner for LocalPlanner {
         let deadline = Deadline::after(self.settings.time_limit);
         let x0 = warm_start(problem, warm)?.unwrap_or_else(|| vec![0.0; problem.dim()]);
         let solver = local_solver(&mut self.workspace, problem, &self.settings)?;
-        let r = solver.solve_until(&x0, deadline);
+        // With a warm plan (the previous plan shifted, in a receding
+        // horizon) the multipliers of the previous solve warm-start this one.
+        let pen = warm.and(solver.last_penalty().cloned());
+        let r = solver.solve_warm(&x0, deadline, pen.as_ref());
         Ok(PlanOutcome {
             solver: "local".into(),
             plan: Plan::from_flat(&r.x, problem.uavs.len()),

@@ -25,6 +25,7 @@ use super::local::{
 };
 use crate::error::{InputError, Result as LibResult};
 use crate::limits::{MAX_START_RECORDS, MAX_STARTS, MAX_THREADS, check_size};
+use crate::objective::constraints::Penalty;
 use crate::plan::Plan;
 use crate::planner::{
     Deadline, MultistartStats, PlanOutcome, Planner, ProblemShape, SolveStatus, SolverStats,
@@ -113,6 +114,10 @@ pub struct MultistartResult {
     pub total_evaluations: u64,
     /// Wall-clock time of the whole solve.
     pub time: Duration,
+    /// The penalty (multipliers, `ρ`) at the end of start 0's solve, for a
+    /// warm start of the next receding-horizon step; `None` without
+    /// constraints.
+    pub first_penalty: Option<Penalty>,
 }
 
 impl MultistartResult {
@@ -225,7 +230,7 @@ pub fn multistart(
     let mut solvers = Vec::new();
     let pool = make_pool(settings.threads);
     install(pool.as_ref(), || {
-        run(problem, settings, first, &mut solvers, deadline)
+        run(problem, settings, first, None, &mut solvers, deadline)
     })
 }
 
@@ -249,10 +254,12 @@ fn install<R: Send>(pool: Option<&rayon::ThreadPool>, f: impl FnOnce() -> R + Se
 
 /// The solve proper on the current pool, with `solvers` as the workers'
 /// workspaces (grown to the pool's size and pointed at `problem`).
+/// Start 0 is warm-started from `warm_penalty` ([`LocalSolver::solve_warm`]).
 fn run(
     problem: &Problem,
     settings: &MultistartSettings,
     first: Option<&[f64]>,
+    warm_penalty: Option<&Penalty>,
     solvers: &mut Vec<LocalSolver>,
     deadline: Deadline,
 ) -> MultistartResult {
@@ -271,6 +278,7 @@ fn run(
     let mut run_count = 0usize;
     let mut timed_out = false;
     let mut next = 0usize;
+    let mut first_penalty = None;
     while next < settings.starts {
         if next > 0 && deadline.expired() {
             timed_out = true;
@@ -280,7 +288,7 @@ fn run(
         let batch: Vec<Vec<f64>> = stream.by_ref().take(n).collect();
         let chunk = n.div_ceil(workers);
         let base = next;
-        let results: Vec<Vec<Option<LocalResult>>> = solvers[..workers]
+        let results: Vec<Vec<(Option<LocalResult>, Option<Penalty>)>> = solvers[..workers]
             .par_iter_mut()
             .zip(batch.par_chunks(chunk))
             .enumerate()
@@ -290,17 +298,25 @@ fn run(
                     .enumerate()
                     .map(|(k, x0)| {
                         let index = base + c * chunk + k;
-                        (index == 0 || !deadline.expired())
-                            .then(|| solver.solve_until(x0, deadline))
+                        if index == 0 {
+                            let r = solver.solve_warm(x0, deadline, warm_penalty);
+                            (Some(r), solver.last_penalty().cloned())
+                        } else {
+                            let r = (!deadline.expired()).then(|| solver.solve_until(x0, deadline));
+                            (r, None)
+                        }
                     })
                     .collect()
             })
             .collect();
-        for (k, (initial, r)) in batch
+        for (k, (initial, (r, pen))) in batch
             .into_iter()
             .zip(results.into_iter().flatten())
             .enumerate()
         {
+            if base + k == 0 {
+                first_penalty = pen;
+            }
             let Some(result) = r else {
                 timed_out = true;
                 continue;
@@ -339,18 +355,29 @@ fn run(
         total_iterations: iterations,
         total_evaluations: evaluations,
         time: t0.elapsed(),
+        first_penalty,
     }
 }
 
 /// `multistart`: local solves from the warm plan and seeded random starts;
 /// the best is returned. The planner keeps one [`LocalSolver`] per worker
 /// (and its thread pool, if [`MultistartSettings::threads`] is set) across
-/// calls.
+/// calls. Given a warm plan (in a receding horizon, the previous plan
+/// shifted), its last controls are screened for feasibility
+/// ([`super::local::screen_last_controls`]) and start 0 is warm-started
+/// from start 0's multipliers of the previous call
+/// ([`LocalSolver::solve_warm`]); the random starts run the cold
+/// continuation, so the result depends on the previous call only through
+/// the warm plan and start 0's multipliers (a fresh planner per run keeps
+/// runs independent of each other and of the thread count).
 #[derive(Debug)]
 pub struct MultistartPlanner {
     settings: MultistartSettings,
     workspace: Option<(ProblemShape, Vec<LocalSolver>)>,
     pool: Option<rayon::ThreadPool>,
+    /// Start 0's penalty at the end of the last call: the warm start of
+    /// the multipliers when the next call is given a warm plan.
+    warm_penalty: Option<Penalty>,
 }
 
 impl MultistartPlanner {
@@ -360,6 +387,7 @@ impl MultistartPlanner {
             pool: make_pool(settings.threads),
             settings,
             workspace: None,
+            warm_penalty: None,
         }
     }
 
@@ -396,9 +424,21 @@ impl Planner for MultistartPlanner {
                 &mut self.workspace.insert((shape, solver)).1
             }
         };
+        // The multipliers of the previous call warm-start start 0 only
+        // with a warm plan (the previous plan shifted, in a receding
+        // horizon).
+        let warm_penalty = self.warm_penalty.take().filter(|_| first.is_some());
         let res = install(self.pool.as_ref(), || {
-            run(problem, s, first.as_deref(), solvers, deadline)
+            run(
+                problem,
+                s,
+                first.as_deref(),
+                warm_penalty.as_ref(),
+                solvers,
+                deadline,
+            )
         });
+        self.warm_penalty = res.first_penalty.clone();
         let n_uav = problem.uavs.len();
         let best = res.best_result();
         let stats = MultistartStats {

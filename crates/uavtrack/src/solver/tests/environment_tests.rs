@@ -221,3 +221,59 @@ fn environment_results_are_exact_and_thread_independent() {
     }
     assert!(a.best_result().feasible());
 }
+
+/// The multipliers of the step before, shifted by one step: per UAV and
+/// disc block and per pair block, step k + 1's multiplier moves to step k,
+/// the last step keeps its own.
+#[test]
+fn multipliers_shift_by_one_step() {
+    let p = Scenario::preset("urban").unwrap().problem;
+    let obj = NboObjective::new(&p);
+    let c = obj.constraints();
+    let (h, nu) = (p.horizon, p.uavs.len());
+    let nd = p.environment.obstacles.iter().filter(|o| o.no_fly).count();
+    assert_eq!(c.len(), h * (nu * nd + 1));
+    let mut lambda: Vec<f64> = (0..c.len()).map(|i| i as f64).collect();
+    c.shift_multipliers(&mut lambda);
+    for j in 0..nu {
+        for k in 0..h {
+            for o in 0..nd {
+                let from = (j * h + (k + 1).min(h - 1)) * nd + o;
+                assert_eq!(lambda[(j * h + k) * nd + o], from as f64);
+            }
+        }
+    }
+    let base = nu * h * nd;
+    for k in 0..h {
+        assert_eq!(lambda[base + k], (base + (k + 1).min(h - 1)) as f64);
+    }
+}
+
+/// The screening of a warm plan's last controls: on `urban`, flying
+/// straight enters a no-fly disc; screening never raises the violation,
+/// changes only the last two steps' banks, and leaves a feasible plan as
+/// it is.
+#[test]
+fn screening_the_last_controls_never_raises_the_violation() {
+    use crate::model::Control;
+    use crate::solver::local::screen_last_controls;
+    let p = Scenario::preset("urban").unwrap().problem;
+    let straight = Plan {
+        controls: vec![vec![Control::default(); p.horizon]; 2],
+    };
+    let v = p.violation(&straight);
+    assert!(v > 0.0);
+    let s = screen_last_controls(&p, &straight);
+    assert!(p.violation(&s) <= v);
+    for (a, b) in s.controls.iter().zip(&straight.controls) {
+        assert_eq!(a[..p.horizon - 2], b[..p.horizon - 2]);
+        assert!(a.iter().all(|u| u.accel == 0.0));
+    }
+    let free = p.without_environment();
+    assert_eq!(screen_last_controls(&free, &straight), straight);
+    let mut ms = MultistartPlanner::default();
+    let out = crate::planner::Planner::plan(&mut ms, &p, None).unwrap();
+    if p.violation(&out.plan) == 0.0 {
+        assert_eq!(screen_last_controls(&p, &out.plan), out.plan);
+    }
+}

@@ -417,6 +417,10 @@ fn settings_are_validated() {
             max_stages: 0,
             ..Default::default()
         },
+        LocalSettings {
+            stage_iter: 0,
+            ..Default::default()
+        },
     ];
     let keys = [
         "tolerance",
@@ -430,6 +434,7 @@ fn settings_are_validated() {
         "penalty_initial",
         "polish_iter",
         "max_stages",
+        "stage_iter",
     ];
     for (s, key) in bad.iter().zip(keys) {
         assert_eq!(s.validate().unwrap_err().key, key);

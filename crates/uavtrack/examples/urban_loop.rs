@@ -1,0 +1,146 @@
+//! The closed loop on `urban`, aware and blind side by side, for the
+//! planning-time measurements of the environment (bench/notes; also a
+//! driver for `valgrind --tool=callgrind`, whose counts do not depend on
+//! the load).
+//!
+//! `urban_loop SOLVER STEPS [VIEW]`: `SOLVER` is `multistart` or `local`
+//! (default settings, one thread), `STEPS` closed-loop steps (seed 1, run
+//! 0, warm start), `VIEW` `aware`, `blind` or `both` (the default). Prints,
+//! per view, the mean and median planning time per step, the mean
+//! target-location error, the smallest clearance and separation margin
+//! (spec §9 v3: over the segments flown), the steps with an incursion or a
+//! breach, and the mean local iterations, evaluations and stages per step.
+//! The environment variables `URBAN_STAGE_ITER`, `URBAN_POLISH` and
+//! `URBAN_MARGIN` override [`LocalSettings::stage_iter`],
+//! [`LocalSettings::polish`] and [`LocalSettings::constraint_margin`].
+
+use std::time::Duration;
+use uavtrack::planner::{PlanOutcome, SolverStats};
+use uavtrack::sim::{PlannerView, SimSettings, simulate};
+use uavtrack::solver::{LocalPlanner, LocalSettings, MultistartPlanner, MultistartSettings};
+use uavtrack::{Plan, Planner, Problem, Scenario};
+
+/// A planner that counts the work of the planner it wraps.
+struct Counting {
+    inner: Box<dyn Planner>,
+    iterations: u64,
+    evaluations: u64,
+    stages: u64,
+    calls: u64,
+    warm_best: u64,
+}
+
+impl Planner for Counting {
+    fn name(&self) -> String {
+        self.inner.name()
+    }
+
+    fn plan(&mut self, problem: &Problem, warm: Option<&Plan>) -> uavtrack::Result<PlanOutcome> {
+        let out = self.inner.plan(problem, warm)?;
+        self.calls += 1;
+        match &out.stats {
+            SolverStats::Multistart(m) => {
+                self.iterations += m.iterations;
+                self.evaluations += m.evaluations;
+                self.stages += m.local.stages as u64;
+                self.warm_best += u64::from(m.best_start == 0);
+            }
+            SolverStats::Local(l) => {
+                self.iterations += l.iterations as u64;
+                self.evaluations += l.evaluations as u64;
+                self.stages += l.stages as u64;
+            }
+            _ => {}
+        }
+        Ok(out)
+    }
+
+    fn fresh(&self) -> Box<dyn Planner> {
+        self.inner.fresh()
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let solver = args.get(1).map_or("multistart", String::as_str);
+    let steps: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(100);
+    let views = match args.get(3).map_or("both", String::as_str) {
+        "aware" => vec![PlannerView::Aware],
+        "blind" => vec![PlannerView::Blind],
+        _ => vec![PlannerView::Aware, PlannerView::Blind],
+    };
+    let p = Scenario::preset("urban").unwrap().problem;
+    // Overrides of the local settings, for experiments.
+    let mut local = LocalSettings::default();
+    if let Some(v) = std::env::var("URBAN_STAGE_ITER")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        local.stage_iter = v;
+    }
+    if let Some(v) = std::env::var("URBAN_MARGIN")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        local.constraint_margin = v;
+    }
+    if let Some(v) = std::env::var("URBAN_POLISH")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        local.polish = v;
+    }
+    for view in views {
+        let inner: Box<dyn Planner> = match solver {
+            "local" => Box::new(LocalPlanner::new(local.clone())),
+            _ => Box::new(MultistartPlanner::new(MultistartSettings {
+                local: local.clone(),
+                threads: 1,
+                ..MultistartSettings::default()
+            })),
+        };
+        let mut planner = Counting {
+            inner,
+            iterations: 0,
+            evaluations: 0,
+            stages: 0,
+            calls: 0,
+            warm_best: 0,
+        };
+        let settings = SimSettings {
+            steps,
+            planner_view: view,
+            ..SimSettings::default()
+        };
+        let r = simulate(&p, &mut planner, &settings, 1, 0).unwrap();
+        let mut times: Vec<Duration> = r.plan_times().collect();
+        times.sort();
+        let incursions = r
+            .records
+            .iter()
+            .filter(|x| x.clearance.is_some_and(|c| c < 0.0))
+            .count();
+        let breaches = r
+            .records
+            .iter()
+            .filter(|x| x.separation_margin.is_some_and(|c| c < 0.0))
+            .count();
+        let n = planner.calls.max(1) as f64;
+        println!(
+            "{solver} {}: mean {:.3} ms, median {:.3} ms, max {:.3} ms per step; mean error {:.4} m; \
+             min clearance {:.4} m, min separation margin {:.4} m; incursion steps {incursions}, breach steps {breaches}; \
+             per step: {:.1} iterations, {:.1} evaluations, {:.2} stages (best start); the warm start best at {} steps",
+            view.name(),
+            r.mean_plan_time().as_secs_f64() * 1e3,
+            times[times.len() / 2].as_secs_f64() * 1e3,
+            r.max_plan_time().as_secs_f64() * 1e3,
+            r.mean_error(),
+            r.min_clearance().unwrap_or(f64::NAN),
+            r.min_separation_margin().unwrap_or(f64::NAN),
+            planner.iterations as f64 / n,
+            planner.evaluations as f64 / n,
+            planner.stages as f64 / n,
+            planner.warm_best,
+        );
+    }
+}
