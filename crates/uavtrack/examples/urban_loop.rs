@@ -11,7 +11,7 @@
 //! (spec §9 v3: over the segments flown), the steps with an incursion or a
 //! breach, and the mean local iterations, evaluations and stages per step.
 //! The environment variables `URBAN_STAGE_ITER`, `URBAN_POLISH` and
-//! `URBAN_MARGIN` override [`LocalSettings::stage_iter`],
+//! `URBAN_MARGIN` override (and `URBAN_RUN` picks the run index) [`LocalSettings::stage_iter`],
 //! [`LocalSettings::polish`] and [`LocalSettings::constraint_margin`].
 
 use std::time::Duration;
@@ -112,7 +112,11 @@ fn main() {
             planner_view: view,
             ..SimSettings::default()
         };
-        let r = simulate(&p, &mut planner, &settings, 1, 0).unwrap();
+        let run = std::env::var("URBAN_RUN")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(0);
+        let r = simulate(&p, &mut planner, &settings, 1, run).unwrap();
         let mut times: Vec<Duration> = r.plan_times().collect();
         times.sort();
         let incursions = r

@@ -25,10 +25,9 @@
 //!   can be found. The stages before the last kind only steer: at most
 //!   [`LocalSettings::stage_iter`] iterations each. The last kind of stage
 //!   is the finest smoothing stage, or, with [`LocalSettings::polish`], the
-//!   exact visibility (each such run limited to
-//!   [`LocalSettings::polish_iter`] iterations: on the piecewise-constant
-//!   visibility a quasi-Newton run polishes within one piece, mostly in
-//!   failing line searches);
+//!   exact visibility (on the piecewise-constant visibility a quasi-Newton
+//!   run polishes within one piece, mostly in failing line searches); each
+//!   of its runs is limited to [`LocalSettings::polish_iter`] iterations;
 //! * **augmented Lagrangian on the constraints.** With no-fly discs or a
 //!   separation, every stage minimises `J + Ψ(p; λ, ρ)`
 //!   ([`crate::objective::constraints`]: the UAVs' segments against the
@@ -220,10 +219,12 @@ pub struct LocalSettings {
     /// Initial penalty parameter `ρ` of the augmented Lagrangian (per m² of
     /// violation): finite, > 0. Default `1`.
     pub penalty_initial: f64,
-    /// Iteration limit of the runs on the exact visibility after the
-    /// smoothing stages (occluded scenarios; the smaller of it and
-    /// [`Self::max_iter`]): there `J` is piecewise smooth and a run polishes
-    /// within one piece. At least `1`. Default `100`.
+    /// Iteration limit of every run of the last kind of stage with an
+    /// environment (the finest smoothing stage, or the exact visibility
+    /// with [`Self::polish`]; the smaller of it and [`Self::max_iter`]):
+    /// the steering stages brought the plan near a solution, and on the
+    /// exact visibility `J` is only piecewise smooth (a run polishes within
+    /// one piece). At least `1`. Default `100`.
     pub polish_iter: usize,
     /// Stages at most (smoothing stages and multiplier updates) with an
     /// environment: at least `1`. Default `20`.
@@ -595,14 +596,15 @@ impl LocalSolver {
         assert_eq!(x0.len(), self.dim(), "start has the wrong length");
         let deadline = deadline.min(Deadline::after(self.settings.time_limit));
         if self.obj.has_occluders() || !self.obj.constraints().is_empty() {
-            let r = self.solve_staged(x0, deadline, warm);
+            let r = self.solve_staged(x0, deadline, warm, self.settings.polish_iter);
             if warm.is_none() || r.feasible() || deadline.expired() {
                 return r;
             }
             // The warm multipliers led to no feasible plan (the shifted
             // plan can start deep inside a constraint): the cold
-            // continuation from the same start, the better of both kept.
-            let cold = self.solve_staged(x0, deadline, None);
+            // continuation from the same start, its last stages with the
+            // full iteration budget, the better of both kept.
+            let cold = self.solve_staged(x0, deadline, None, self.settings.max_iter);
             let (iterations, evaluations, stages) = (
                 r.iterations + cold.iterations,
                 r.evaluations + cold.evaluations,
@@ -628,6 +630,7 @@ impl LocalSolver {
         x0: &[f64],
         deadline: Deadline,
         warm: Option<&Penalty>,
+        last_iter: usize,
     ) -> LocalResult {
         let t0 = Instant::now();
         let s = self.settings.clone();
@@ -687,12 +690,14 @@ impl LocalSolver {
             // On the exact visibility of an occluded scenario `J` is only
             // piecewise smooth: those runs polish within a budget; the
             // intermediate stages only steer.
+            // The steering stages stop early; every run of the last kind
+            // polishes within a budget (on the exact visibility `J` is only
+            // piecewise smooth; a repeated stage starts near its
+            // predecessor's point).
             let max_iter = if stage < last {
                 s.max_iter.min(s.stage_iter)
-            } else if stage == stages && stages > 0 {
-                s.max_iter.min(s.polish_iter)
             } else {
-                s.max_iter
+                s.max_iter.min(last_iter)
             };
             // The inner tolerance of the intermediate stages tightens
             // tenfold per stage from `STAGE_TOLERANCE_START` (as in OpEn's
@@ -1022,7 +1027,14 @@ impl Planner for LocalPlanner {
         self.settings.validate()?;
         let deadline = Deadline::after(self.settings.time_limit);
         let x0 = warm_start(problem, warm)?.unwrap_or_else(|| vec![0.0; problem.dim()]);
-        let solver = local_solver(&mut self.workspace, problem, &self.settings)?;
+        // A single start has no other start to fall back on: without
+        // polishing on the exact visibility its last stages get the full
+        // iteration budget (the multi-start limits them to `polish_iter`).
+        let mut settings = self.settings.clone();
+        if !settings.polish {
+            settings.polish_iter = settings.max_iter;
+        }
+        let solver = local_solver(&mut self.workspace, problem, &settings)?;
         // With a warm plan (the previous plan shifted, in a receding
         // horizon) the multipliers of the previous solve warm-start this one.
         let pen = warm.and(solver.last_penalty().cloned());
