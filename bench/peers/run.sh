@@ -7,6 +7,9 @@
 #   bash bench/peers/run.sh --setup-only # only create the Python environment
 #   bash bench/peers/run.sh --global     # SCIP vs `--solver global` on the continuous
 #                                        # problem (scip_global.py; --help for options)
+#   bash bench/peers/run.sh --constrained  # IPOPT vs the aware multi-start on the
+#                                        # constrained problem of spec §9 v3
+#                                        # (constrained.py; --help for options)
 #
 # Creates bench/peers/.venv from requirements.txt when missing (or when the
 # requirements changed), builds uavtrack with `cargo build --release` and
@@ -30,5 +33,9 @@ fi
 if [[ "${1:-}" == "--global" ]]; then
     shift
     exec "$venv/bin/python" "$here/scip_global.py" "$@"
+fi
+if [[ "${1:-}" == "--constrained" ]]; then
+    shift
+    exec "$venv/bin/python" "$here/constrained.py" "$@"
 fi
 exec "$venv/bin/python" "$here/peers.py" "$@"
