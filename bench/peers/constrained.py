@@ -37,7 +37,8 @@ scenarios of bench/peers/scenarios/constrained-*.toml):
    those `uavtrack evaluate` reports. Time: IPOPT's t_wall_total summed over
    the stages (CasADi's symbolic set-up excluded).
 3. Cross-checks: the numpy exact J (with the occlusion and the wind) and the
-   v3 violation of this module equal `uavtrack evaluate` at every plan.
+   v3 violation of this module equal `uavtrack evaluate` at every plan; the
+   CasADi J with a 0.1 mm smoothing width equals the exact J at the starts.
 
 Writes bench/peers/constrained.json (every number) and
 bench/peers/constrained.md (the table, also printed).
@@ -269,6 +270,7 @@ class Model:
         self.solver = ca.nlpsol("ipopt_constrained", "ipopt",
                                 {"x": x, "p": beta, "f": J, "g": ca.vertcat(*gs)},
                                 IPOPT_OPTIONS)
+        self.J_fn = ca.Function("J", [w, beta], [J])
         self.pos_fn = ca.Function("pos", [w], [ca.vertcat(*[ca.vertcat(*p) for s in P
                                                             for p in s])])
 
@@ -410,6 +412,14 @@ def run_scenario(name: str, path: Path, ut: peers.Uavtrack, args, plan_dir: Path
     t0 = time.perf_counter()
     model = Model(es)
     inst["ipopt_setup_s"] = time.perf_counter() - t0
+    # The CasADi model with a 0.1 mm smoothing width equals the exact J at
+    # every start (where no line of sight grazes an occluder).
+    inst["model_check_max_rel"] = 0.0
+    for s in starts:
+        u0 = nbo.plan_to_flat(s, es.sc)
+        Jc = float(model.J_fn(nbo.speeds_from_box(u0, es.sc), 1e4))
+        inst["model_check_max_rel"] = max(inst["model_check_max_rel"],
+                                          abs(Jc - exact_J(es, u0)) / exact_J(es, u0))
     runs, best = [], None
     for i, s in enumerate(starts):
         r = model.solve(nbo.plan_to_flat(s, es.sc))
@@ -474,7 +484,8 @@ def render(meta: dict, insts: list) -> str:
     xv = max(x["violation_abs"] for i in insts for x in i["xcheck"])
     w(f"Cross-check at every plan ({sum(len(i['xcheck']) for i in insts)}): numpy exact J vs "
       f"`uavtrack evaluate` max rel {xj:.1e}, v3 violation max abs {xv:.1e} m "
-      f"(tolerance {XCHECK_TOL:g}).")
+      f"(tolerance {XCHECK_TOL:g}). IPOPT's CasADi J with a 0.1 mm smoothing width vs the "
+      f"exact J at the 10 starts: max rel {max(i['model_check_max_rel'] for i in insts):.1e}.")
     return "\n".join(L) + "\n"
 
 
