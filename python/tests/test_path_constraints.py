@@ -138,17 +138,23 @@ def test_reference_on_hand_worked_cases():
 # evaluate: the segments, not only the samples
 # ---------------------------------------------------------------------------
 
-# Each cut happens in step 1 (whose segment the controls of step 0 move),
-# so a feasible plan exists; the all-zero plan cuts it.
+# Each cut happens in step 1 or 2 (whose segments the controls move), so a
+# feasible plan exists; the all-zero plan cuts it.
 CORNER = scenario("corner", [uav(0.0, 0.0, 0.0)], [disc(30.0, 3.0, 4.0)])
-CROSS = scenario("cross", [uav(-30.0, 0.0, 0.0), uav(0.0, -30.0, 90.0)], sep=10.0)
+CROSS = scenario("cross", [uav(-50.0, 0.0, 0.0), uav(0.0, -50.0, 90.0)], sep=10.0, horizon=4)
+# The same crossing one step sooner: no plan avoids it (the UAVs cannot turn
+# away in one step); the least violation, by brute force over the first
+# step's controls at a grid of 11 x 11 per UAV (the later steps do not move
+# step 1), is reached at the bounds.
+CROSS_SOON = scenario("cross-soon", [uav(-30.0, 0.0, 0.0), uav(0.0, -30.0, 90.0)], sep=10.0)
 WIND = scenario("wind-drift", [uav(0.0, 0.0, 0.0, speed=10.0, speed_min=5.0)],
                 [disc(16.0, 13.0, 2.5)], wind=(0.0, 10.0))
 
 
 @pytest.mark.parametrize("d,expected", [
     (CORNER, 1.0),                      # segment 1 passes 3 m from the centre, r = 4
-    (CROSS, 10.0),                      # the UAVs meet half-way through step 1
+    (CROSS, 10.0),                      # the UAVs meet half-way through step 2
+    (CROSS_SOON, 10.0),                 # the UAVs meet half-way through step 1
     (WIND, 2.5 - 3.0 / math.sqrt(2.0)),  # the wind pushes the path onto the line y = x
 ])
 def test_samples_clear_but_segment_not(ut, tmp_path, d, expected):
@@ -239,6 +245,34 @@ def test_plan_reports_the_reference_violation(ut, tmp_path, d, flags):
     assert_agrees(out, chk, d["name"])
     # A feasible plan exists for every one of these scenarios.
     assert out["feasible"] is True, (d["name"], out["violation"])
+
+
+def least_violation_cross_soon() -> float:
+    env = ref.env_from_dict(CROSS_SOON)
+    grid = np.linspace(-1.0, 1.0, 11)
+    rest = [{"accel": 0.0, "bank_deg": 0.0}] * (CROSS_SOON["horizon"] - 1)
+    best = math.inf
+    for a0 in grid:
+        for b0 in grid:
+            for a1 in grid:
+                for b1 in grid:
+                    plan = [[{"accel": 3.0 * a0, "bank_deg": 30.0 * b0}] + rest,
+                            [{"accel": 3.0 * a1, "bank_deg": 30.0 * b1}] + rest]
+                    best = min(best, ref.check_plan(env, plan).violation)
+    return best
+
+
+@pytest.mark.parametrize("flags", [["--solver", "multistart", "--starts", "4", "--seed", "2"],
+                                   ["--solver", "local"]], ids=["multistart", "local"])
+def test_plan_without_a_feasible_plan_reports_its_violation(ut, tmp_path, flags):
+    sc, _ = write(tmp_path, "cross-soon", CROSS_SOON)
+    out = ut("plan", "--scenario", sc, "--threads", "1", *flags)
+    chk = ref.check_plan(ref.env_from_dict(CROSS_SOON), out["controls"])
+    assert_agrees(out, chk, "cross-soon")
+    assert out["feasible"] is False
+    # No plan of the grid violates less than the one returned, beyond the
+    # grid's resolution (the least violation sits at the bounds).
+    assert out["violation"] <= least_violation_cross_soon() + 1e-6
 
 
 # ---------------------------------------------------------------------------
