@@ -70,6 +70,7 @@ URBAN = ROOT / "crates" / "uavtrack" / "src" / "scenario" / "presets" / "urban.t
 MARGIN = 1e-3                       # uavtrack's LocalSettings::constraint_margin (m)
 WIDTHS = (10.0, 2.5, 0.625, 0.15625)  # smoothing widths of the stages (m)
 XCHECK_TOL = 1e-9
+GRAZE_TIE = 1e-9  # a line of sight this close to an occluder's edge: a tie (sight_graze)
 TARGET_SPEEDUP = 10.0
 IPOPT_OPTIONS = {
     "ipopt.print_level": 0,
@@ -171,6 +172,24 @@ def exact_J(es: EnvScenario, u) -> float:
             P = np.linalg.inv(info)
             J += float(np.trace(P) if sc.kind == "trace" else P[0, 0] + P[1, 1])
     return J
+
+
+def sight_graze(es: EnvScenario, u) -> float:
+    """Smallest |dist(c, [uav, target]) - r| over the lines of sight of the
+    plan and the occluders (m): where it is at rounding level, the exact
+    visibility (and J) is a tie that two correct implementations may break
+    differently."""
+    sc = es.sc
+    pos = positions(es, u)
+    m = math.inf
+    for tgt in sc.targets:
+        xi = tgt.xi0
+        for k in range(sc.horizon):
+            xi = sc.F @ xi
+            for j in range(sc.n_uav):
+                for o in es.occluders:
+                    m = min(m, abs(seg_dist(o.c, pos[j, k + 1], xi[:2]) - o.r))
+    return m
 
 
 def violation(es: EnvScenario, u) -> float:
@@ -390,7 +409,9 @@ def run_scenario(name: str, path: Path, ut: peers.Uavtrack, args, plan_dir: Path
         r = ut.json("evaluate", "--scenario", path, "--plan", f)
         u = nbo.plan_to_flat(controls, es.sc)
         Jn, vn = exact_J(es, u), violation(es, u)
+        graze = sight_graze(es, u)
         inst["xcheck"].append({"what": label, "J_uavtrack": r["objective"], "J_numpy": Jn,
+                               "sight_graze_m": graze, "tie": graze <= GRAZE_TIE,
                                "J_rel": abs(Jn - r["objective"]) / abs(r["objective"]),
                                "violation_uavtrack": r["violation"], "violation_numpy": vn,
                                "violation_abs": abs(vn - r["violation"])})
@@ -480,11 +501,17 @@ def render(meta: dict, insts: list) -> str:
       f"min {min(sp):.1f}×. uavtrack's J equal (1e-6 relative) or better with a feasible plan "
       f"on {ok}/{len(insts)} scenarios. Target: ≥ {TARGET_SPEEDUP:g}× at equal or better J: "
       f"{'met' if min(sp) >= TARGET_SPEEDUP and ok == len(insts) else 'not met'}.")
-    xj = max(x["J_rel"] for i in insts for x in i["xcheck"])
+    xs = [x for i in insts for x in i["xcheck"]]
+    ties = [x for x in xs if x["tie"]]
+    xj = max((x["J_rel"] for x in xs if not x["tie"]), default=0.0)
     xv = max(x["violation_abs"] for i in insts for x in i["xcheck"])
     w(f"Cross-check at every plan ({sum(len(i['xcheck']) for i in insts)}): numpy exact J vs "
       f"`uavtrack evaluate` max rel {xj:.1e}, v3 violation max abs {xv:.1e} m "
-      f"(tolerance {XCHECK_TOL:g}). IPOPT's CasADi J with a 0.1 mm smoothing width vs the "
+      f"(tolerance {XCHECK_TOL:g}); J not compared at {len(ties)} plans whose line of sight "
+      f"grazes an occluder to within {GRAZE_TIE:g} m (a tie of the exact visibility"
+      + (": " + ", ".join(f"{x['what']} J {x['J_uavtrack']:.6f} vs numpy {x['J_numpy']:.6f}, "
+                           f"graze {x['sight_graze_m']:.1e} m" for x in ties) if ties else "")
+      + f"). IPOPT's CasADi J with a 0.1 mm smoothing width vs the "
       f"exact J at the 10 starts: max rel {max(i['model_check_max_rel'] for i in insts):.1e}.")
     return "\n".join(L) + "\n"
 
@@ -541,7 +568,7 @@ def main() -> int:
     args.out.with_suffix(".md").write_text(text)
     print(text)
     bad = [x for i in insts for x in i["xcheck"]
-           if x["J_rel"] > XCHECK_TOL or x["violation_abs"] > XCHECK_TOL]
+           if (x["J_rel"] > XCHECK_TOL and not x["tie"]) or x["violation_abs"] > XCHECK_TOL]
     if bad:
         print(f"cross-check failed at {len(bad)} plans: {bad[:3]}", file=sys.stderr)
         return 1
