@@ -424,6 +424,7 @@ def run_scenario(name: str, path: Path, ut: peers.Uavtrack, args, plan_dir: Path
         "objective": ev["objective"], "feasible": ev["feasible"], "violation": ev["violation"],
         "reported_objective": ms["objective"], "reported_feasible": ms["feasible"],
         "total_time_s": float(ms["solve_time_s"]), "status": ms["status"],
+        "total_times_s": [float(ms["solve_time_s"])],
         "runs": [{"objective": s["objective"], "feasible": s["feasible"],
                   "violation": s["violation"], "time_s": float(s["solve_time_s"]),
                   "status": s["status"], "iterations": s["iterations"]} for s in ms["starts"]],
@@ -453,6 +454,19 @@ def run_scenario(name: str, path: Path, ut: peers.Uavtrack, args, plan_dir: Path
         key = (not ev["feasible"], ev["violation"] if not ev["feasible"] else ev["objective"])
         if best is None or key < best[0]:
             best = (key, run)
+    # uavtrack again after IPOPT (the load of a shared machine drifts): the
+    # same plan (deterministic), its time the median of the runs.
+    for _ in range(args.repeats - 1):
+        again = ut.json("plan", "--scenario", path, "--solver", "multistart", "--starts",
+                        args.starts, "--seed", args.seed)
+        if again["controls"] != ms["controls"]:
+            raise peers.PeerError(f"{name}: uavtrack's plan changed between runs")
+        inst["uavtrack"]["total_times_s"].append(float(again["solve_time_s"]))
+        for r, s in zip(inst["uavtrack"]["runs"], again["starts"]):
+            r.setdefault("times_s", [r["time_s"]]).append(float(s["solve_time_s"]))
+    inst["uavtrack"]["total_time_s"] = float(np.median(inst["uavtrack"]["total_times_s"]))
+    for r in inst["uavtrack"]["runs"]:
+        r["time_s"] = float(np.median(r.get("times_s", [r["time_s"]])))
     inst["ipopt"] = {"runs": runs, "objective": best[1]["objective"],
                      "feasible": best[1]["feasible"], "violation": best[1]["violation"],
                      "total_time_s": float(sum(r["time_s"] for r in runs))}
@@ -480,7 +494,9 @@ def render(meta: dict, insts: list) -> str:
     w("Both from the same 10 starts (uavtrack's `--starts 10 --seed 1`); J is the exact J of "
       "`uavtrack evaluate` at each method's best plan (feasible first), feasibility the v3 "
       "one (whole path). Time: uavtrack's `solve_time_s` (one thread), IPOPT's "
-      "`t_wall_total` summed over its stages; per start (median) and for all 10 starts.\n")
+      "`t_wall_total` summed over its stages; per start (median) and for all 10 starts; "
+      f"uavtrack's times are medians of {meta['repeats']} runs (one before IPOPT, the rest "
+      "after).\n")
     w("| scenario | UAVs/targets/no-fly/occluders/sep | uavtrack J | feasible | IPOPT J | "
       "feasible | ΔJ rel | uavtrack feasible starts | IPOPT feasible starts | "
       "uavtrack median / total | IPOPT median / total | speed-up median / total |")
@@ -501,6 +517,14 @@ def render(meta: dict, insts: list) -> str:
       f"min {min(sp):.1f}×. uavtrack's J equal (1e-6 relative) or better with a feasible plan "
       f"on {ok}/{len(insts)} scenarios. Target: ≥ {TARGET_SPEEDUP:g}× at equal or better J: "
       f"{'met' if min(sp) >= TARGET_SPEEDUP and ok == len(insts) else 'not met'}.")
+    diff = [i for i in insts if abs(i["uavtrack"]["reported_objective"] - i["uavtrack"]["objective"])
+            > XCHECK_TOL * abs(i["uavtrack"]["objective"])]
+    if diff:
+        w("`uavtrack plan` reported another J than `uavtrack evaluate` gives for the plan it "
+          "printed on: " + ", ".join(f"{i['name']} ({i['uavtrack']['reported_objective']:.6f} "
+                                     f"reported, {i['uavtrack']['objective']:.6f} evaluated)"
+                                     for i in diff)
+          + " (the table has the evaluated J).")
     xs = [x for i in insts for x in i["xcheck"]]
     ties = [x for x in xs if x["tie"]]
     xj = max((x["J_rel"] for x in xs if not x["tie"]), default=0.0)
@@ -522,6 +546,9 @@ def main() -> int:
     ap.add_argument("--binary", type=Path, default=ROOT / "target" / "release" / "uavtrack")
     ap.add_argument("--starts", type=int, default=10)
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--repeats", type=int, default=3,
+                    help="uavtrack runs per scenario (one before IPOPT, the rest after); "
+                         "its times are their medians")
     ap.add_argument("--only", default=None, help="comma-separated scenario names")
     ap.add_argument("--out", type=Path, default=HERE / "constrained.json")
     args = ap.parse_args()
@@ -562,7 +589,7 @@ def main() -> int:
                          "casadi": casadi.__version__, "ipopt": peers.ipopt_version(),
                          "numpy": np.__version__},
             "command": "bash bench/peers/run.sh --constrained " + " ".join(sys.argv[1:]),
-            "ipopt_options": IPOPT_OPTIONS, "widths_m": WIDTHS, "margin_m": MARGIN}
+            "repeats": args.repeats, "ipopt_options": IPOPT_OPTIONS, "widths_m": WIDTHS, "margin_m": MARGIN}
     text = render(meta, insts)
     args.out.write_text(json.dumps({"meta": meta, "scenarios": insts}, indent=1))
     args.out.with_suffix(".md").write_text(text)
