@@ -65,6 +65,7 @@ def disc(x: float, y: float, r: float, no_fly: bool = True, occludes: bool = Tru
 
 def scenario(name: str, uavs, obstacles=(), horizon=3, wind=None, sep=None, targets=None):
     d: Dict[str, Any] = dict(name=name, dt=1.0, horizon=horizon)
+    d["discrete"] = dict(accels=[-3.0, 0.0, 3.0], banks_deg=[-30.0, 0.0, 30.0])
     if wind is not None:
         d["wind"] = dict(vx=wind[0], vy=wind[1])
     if sep is not None:
@@ -273,6 +274,20 @@ def test_plan_without_a_feasible_plan_reports_its_violation(ut, tmp_path, flags)
     # No plan of the grid violates less than the one returned, beyond the
     # grid's resolution (the least violation sits at the bounds).
     assert out["violation"] <= least_violation_cross_soon() + 1e-6
+
+
+@pytest.mark.parametrize("d", [CORNER, WIND], ids=lambda d: d["name"])
+@pytest.mark.parametrize("solver", ["tree", "beam"])
+def test_discrete_solvers_keep_only_whole_path_feasible_nodes(ut, tmp_path, d, solver):
+    """The tree (every node, H = 3, 9 actions a step) and the beam return a
+    plan whose every segment is clear, though the all-zero plan of the
+    action set cuts the disc between two clear samples."""
+    sc, _ = write(tmp_path, d["name"], d)
+    flags = ["--k", "4"] if solver == "beam" else []
+    out = ut("plan", "--scenario", sc, "--solver", solver, *flags)
+    chk = ref.check_plan(ref.env_from_dict(d), out["controls"])
+    assert_agrees(out, chk, d["name"])
+    assert out["feasible"] is True and chk.feasible
 
 
 # ---------------------------------------------------------------------------
