@@ -1,5 +1,5 @@
 //! The closed loop on `urban`, aware and blind side by side, for the
-//! planning-time measurements of the environment (bench/notes; also a
+//! planning-time measurements of the environment (BENCHMARKS.md; also a
 //! driver for `valgrind --tool=callgrind`, whose counts do not depend on
 //! the load).
 //!
