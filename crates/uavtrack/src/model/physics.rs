@@ -277,6 +277,18 @@ impl Physics {
         })
     }
 
+    /// How near the line of sight from `uav` to `target` passes an
+    /// occluder's edge: `min_o |dist(c_o, [uav, target]) − r_o|` (m; `+∞`
+    /// without occluders). Near 0 the exact visibility of [`Self::sees`]
+    /// turns on the last bits of the positions.
+    #[inline]
+    pub fn sight_graze(&self, uav: Vector2<f64>, target: Vector2<f64>) -> f64 {
+        self.occluders
+            .iter()
+            .map(|o| (segment_distance(uav, target, o.center) - o.radius).abs())
+            .fold(f64::INFINITY, f64::min)
+    }
+
     /// Whether a UAV at `uav` sees a target at `target` (the line-of-sight
     /// test of [`Environment::sees`]).
     #[inline]

@@ -262,6 +262,26 @@ impl NboObjective {
         self.constraints.violation(&self.states)
     }
 
+    /// The smallest [`Physics::sight_graze`] (m) over the lines of sight of
+    /// the measurements (every UAV, target and step) at the trajectories of
+    /// the last evaluation; `+∞` without occluders.
+    pub fn last_sight_graze(&self) -> f64 {
+        let (h, nu) = (self.h, self.uavs.len());
+        let mut g = f64::INFINITY;
+        if !self.physics.has_occluders() {
+            return g;
+        }
+        for t in &self.targets {
+            for (k, tp) in t.positions.iter().enumerate().take(h) {
+                for j in 0..nu {
+                    let s = &self.states[j * (h + 1) + k + 1];
+                    g = g.min(self.physics.sight_graze(Vector2::new(s.x, s.y), *tp));
+                }
+            }
+        }
+        g
+    }
+
     /// The smallest slack `min_c (−g_c)` (m) of the constraints at the
     /// trajectories of the last evaluation: ≥ 0 when feasible, `+∞`
     /// without constraints.

@@ -426,6 +426,23 @@ fn better(a: Rank, b: Rank) -> bool {
     a.objective < b.objective || !b.objective.is_finite() && a.objective.is_finite()
 }
 
+/// Distance (m) from an occluder's edge below which a line of sight of a
+/// polished plan counts as touching it ([`LocalSolver::polish`]).
+pub const SIGHT_GRAZE: f64 = 1e-6;
+
+/// Where a staged solve begins.
+#[derive(Debug, Clone, Copy)]
+enum Begin<'a> {
+    /// The first smoothing stage, a fresh penalty.
+    Cold,
+    /// The last kind of stage, the penalty of the solve one
+    /// receding-horizon step before, shifted by one step.
+    Warm(&'a Penalty),
+    /// The exact visibility, the penalty of an earlier solve of the same
+    /// problem (not shifted) or a fresh one.
+    Polish(Option<&'a Penalty>),
+}
+
 /// A local solver for one problem: the objective and every algorithm's
 /// workspace, allocated once and reused by every [`LocalSolver::solve`].
 pub struct LocalSolver {
@@ -550,6 +567,12 @@ impl LocalSolver {
         self.last_penalty.as_ref()
     }
 
+    /// Whether the problem has occluders (its staged solve then has
+    /// smoothing stages, module docs).
+    pub fn has_occluders(&self) -> bool {
+        self.obj.has_occluders()
+    }
+
     /// Length of the decision vector.
     pub fn dim(&self) -> usize {
         self.z.len()
@@ -596,7 +619,8 @@ impl LocalSolver {
         assert_eq!(x0.len(), self.dim(), "start has the wrong length");
         let deadline = deadline.min(Deadline::after(self.settings.time_limit));
         if self.obj.has_occluders() || !self.obj.constraints().is_empty() {
-            let r = self.solve_staged(x0, deadline, warm, self.settings.polish_iter);
+            let begin = warm.map(Begin::Warm).unwrap_or(Begin::Cold);
+            let r = self.solve_staged(x0, deadline, begin, self.settings.polish_iter);
             if warm.is_none() || r.feasible() || deadline.expired() {
                 return r;
             }
@@ -604,7 +628,7 @@ impl LocalSolver {
             // plan can start deep inside a constraint): the cold
             // continuation from the same start, its last stages with the
             // full iteration budget, the better of both kept.
-            let cold = self.solve_staged(x0, deadline, None, self.settings.max_iter);
+            let cold = self.solve_staged(x0, deadline, Begin::Cold, self.settings.max_iter);
             let (iterations, evaluations, stages) = (
                 r.iterations + cold.iterations,
                 r.evaluations + cold.evaluations,
@@ -624,12 +648,92 @@ impl LocalSolver {
         }
     }
 
+    /// The exact-visibility polish of a plan found by an earlier solve of
+    /// this problem: stages on the exact visibility from the controls `x0`
+    /// (each limited to [`LocalSettings::polish_iter`] iterations), with
+    /// the earlier solve's penalty `penalty` (its [`LocalSolver::last_penalty`],
+    /// not shifted; `None`: a fresh one) until the multipliers settle, as
+    /// the last stages of a solve with [`LocalSettings::polish`]. The
+    /// result is the best plan met, `x0` included (ranked as
+    /// [`LocalResult::better_than`]); without occluders it is the staged
+    /// solve from `x0` without smoothing stages. The multi-start polishes
+    /// its best starts with it ([`super::MultistartSettings::polished_starts`]).
+    ///
+    /// # Panics
+    /// If `x0.len() != self.dim()`.
+    pub fn polish(
+        &mut self,
+        x0: &[f64],
+        deadline: Deadline,
+        penalty: Option<&Penalty>,
+    ) -> LocalResult {
+        assert_eq!(x0.len(), self.dim(), "start has the wrong length");
+        let deadline = deadline.min(Deadline::after(self.settings.time_limit));
+        let t0 = Instant::now();
+        let iter = self.settings.polish_iter;
+        let mut r = self.solve_staged(x0, deadline, Begin::Polish(penalty), iter);
+        self.off_sight_edge(&mut r, x0);
+        r.time = t0.elapsed();
+        r
+    }
+
+    /// Moves the plan of `r` off a visibility edge, if it is on one: the
+    /// exact-visibility stages tend to end where a line of sight touches an
+    /// occluder (`J` drops up to the edge), so that the last bits of the
+    /// plan decide whether a measurement counts. When the smallest
+    /// [`crate::objective::NboObjective::last_sight_graze`] at `r.x` is
+    /// below [`SIGHT_GRAZE`], the first plan `r.x + t (x0 − r.x)`,
+    /// `t = 10⁻⁶, 10⁻⁵, …, 10⁻¹`, whose lines of sight keep
+    /// [`SIGHT_GRAZE`] from every edge and which still ranks before `x0`
+    /// replaces it (its exact `J` and violation); if none does, `r` stays.
+    fn off_sight_edge(&mut self, r: &mut LocalResult, x0: &[f64]) {
+        let s = &self.settings;
+        let margin = s.constraint_margin;
+        self.obj.exact_value(&r.x, Parametrization::Controls);
+        r.evaluations += 1;
+        if self.obj.last_sight_graze() >= SIGHT_GRAZE {
+            return;
+        }
+        let mut start = x0.to_vec();
+        self.control_box.project(&mut start);
+        let j0 = self.obj.exact_value(&start, Parametrization::Controls);
+        let rank0 = Rank::of(
+            j0,
+            self.obj.last_violation(),
+            self.obj.last_slack() >= 0.5 * margin,
+        );
+        r.evaluations += 1;
+        for e in 1..=6 {
+            let t = 10f64.powi(e - 7);
+            let mut x: Vec<f64> =
+                r.x.iter()
+                    .zip(&start)
+                    .map(|(a, b)| a + t * (b - a))
+                    .collect();
+            self.control_box.project(&mut x);
+            let j = self.obj.exact_value(&x, Parametrization::Controls);
+            r.evaluations += 1;
+            let rank = Rank::of(
+                j,
+                self.obj.last_violation(),
+                self.obj.last_slack() >= 0.5 * margin,
+            );
+            if self.obj.last_sight_graze() >= SIGHT_GRAZE && better(rank, rank0) {
+                r.x = x;
+                r.objective = rank.objective;
+                r.violation = rank.violation;
+                r.keeps_margin = rank.tier == 0;
+                return;
+            }
+        }
+    }
+
     /// The staged solve of a problem with an environment (module docs).
     fn solve_staged(
         &mut self,
         x0: &[f64],
         deadline: Deadline,
-        warm: Option<&Penalty>,
+        begin: Begin<'_>,
         last_iter: usize,
     ) -> LocalResult {
         let t0 = Instant::now();
@@ -639,20 +743,33 @@ impl LocalSolver {
         } else {
             0
         };
+        let polish_only = matches!(begin, Begin::Polish(_));
         // The last kind of stage: the exact visibility (stage `stages`)
         // with polishing or without occluders, else the finest smoothing.
-        let last = if stages > 0 && !s.polish {
+        let last = if stages > 0 && !s.polish && !polish_only {
             stages - 1
         } else {
             stages
         };
         let nc = self.obj.constraints().len();
-        let warm = warm.filter(|w| w.lambda.len() == nc && w.rho > 0.0 && w.rho.is_finite());
-        let first = if warm.is_some() { last } else { 0 };
+        let usable = |w: &&Penalty| w.lambda.len() == nc && w.rho > 0.0 && w.rho.is_finite();
+        // The penalty to start from and whether to shift it by one step.
+        let (warm, shift) = match begin {
+            Begin::Cold => (None, false),
+            Begin::Warm(w) => (Some(w).filter(usable), true),
+            Begin::Polish(w) => (w.filter(usable), false),
+        };
+        let first = if warm.is_some() || polish_only {
+            last
+        } else {
+            0
+        };
         self.obj.set_penalty((nc > 0).then(|| match warm {
             Some(w) => {
                 let mut lambda = w.lambda.clone();
-                self.obj.constraints().shift_multipliers(&mut lambda);
+                if shift {
+                    self.obj.constraints().shift_multipliers(&mut lambda);
+                }
                 Penalty {
                     rho: w.rho,
                     margin: s.constraint_margin,

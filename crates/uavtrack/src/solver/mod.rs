@@ -32,7 +32,7 @@ pub mod qn;
 pub use crate::outcome::SolveStatus;
 pub use local::{
     Algorithm, LocalPlanner, LocalResult, LocalSettings, LocalSolver, MAX_SMOOTHING_STAGES,
-    local_stats,
+    SIGHT_GRAZE, local_stats,
 };
 pub use multistart::{
     MultistartPlanner, MultistartResult, MultistartSettings, StartResult, StartStream, multistart,

@@ -15,6 +15,16 @@
 //! bit-identical whatever the number of threads, as long as no time limit
 //! is set.
 //!
+//! **Shared polish.** With occluders every start ends on the finest
+//! smoothing stage of the smoothed occlusion (unless
+//! [`LocalSettings::polish`]); the exact-visibility stages, most of the
+//! time of a polished solve, then run only on the
+//! [`MultistartSettings::polished_starts`] best starts, once every start
+//! is solved ([`LocalSolver::polish`], from the start's plan and its
+//! multipliers, with the plan moved off a visibility edge if it ends on
+//! one); each of them keeps the better of its plans before and after, and
+//! the best is chosen again among them.
+//!
 //! With a time limit ([`MultistartSettings::time_limit`]) the deadline is
 //! checked before every start (start 0 always runs) and inside every
 //! start's local solve; the best of the starts solved so far is returned
@@ -55,6 +65,15 @@ pub struct MultistartSettings {
     pub threads: usize,
     /// Wall-clock limit of the whole multi-start call; default none.
     pub time_limit: Option<Duration>,
+    /// With occluders and without [`LocalSettings::polish`]: how many of
+    /// the best starts (by [`LocalResult::better_than`], after every start
+    /// has ended on the finest smoothing stage) are polished on the exact
+    /// visibility ([`LocalSolver::polish`], from the start's plan and
+    /// multipliers); each keeps the better of its plan before and after.
+    /// `0` polishes none; at most [`MAX_STARTS`]. Default `2` (bench/notes/polish.md: on the
+    /// constrained peer scenarios 3 found no better plan, 1 a worse one
+    /// on `three`).
+    pub polished_starts: usize,
 }
 
 impl Default for MultistartSettings {
@@ -65,6 +84,7 @@ impl Default for MultistartSettings {
             seed: 1,
             threads: 0,
             time_limit: None,
+            polished_starts: 2,
         }
     }
 }
@@ -74,6 +94,12 @@ impl MultistartSettings {
     pub fn validate(&self) -> Result<(), InputError> {
         self.local.validate()?;
         check_size("starts", self.starts as u64, MAX_STARTS as u64)?;
+        if self.polished_starts > MAX_STARTS {
+            return Err(InputError::new(
+                "polished_starts",
+                format!("must be at most {MAX_STARTS}, got {}", self.polished_starts),
+            ));
+        }
         if self.threads > MAX_THREADS {
             return Err(InputError::new(
                 "threads",
@@ -279,6 +305,11 @@ fn run(
     let mut timed_out = false;
     let mut next = 0usize;
     let mut first_penalty = None;
+    // The exact-visibility polish of the best starts (module docs).
+    let polish = settings.polished_starts > 0
+        && !settings.local.polish
+        && solvers.first().is_some_and(LocalSolver::has_occluders);
+    let mut candidates: Vec<(StartResult, Option<Penalty>)> = Vec::new();
     while next < settings.starts {
         if next > 0 && deadline.expired() {
             timed_out = true;
@@ -303,7 +334,12 @@ fn run(
                             (Some(r), solver.last_penalty().cloned())
                         } else {
                             let r = (!deadline.expired()).then(|| solver.solve_until(x0, deadline));
-                            (r, None)
+                            let pen = if polish && r.is_some() {
+                                solver.last_penalty().cloned()
+                            } else {
+                                None
+                            };
+                            (r, pen)
                         }
                     })
                     .collect()
@@ -315,7 +351,7 @@ fn run(
             .enumerate()
         {
             if base + k == 0 {
-                first_penalty = pen;
+                first_penalty.clone_from(&pen);
             }
             let Some(result) = r else {
                 timed_out = true;
@@ -335,6 +371,18 @@ fn run(
             if records.len() < MAX_START_RECORDS {
                 records.push(start.clone());
             }
+            if polish {
+                // The best `polished_starts` so far, best first (ties: the
+                // lower index first).
+                let at = candidates
+                    .iter()
+                    .position(|(c, _): &(StartResult, _)| start.result.better_than(&c.result))
+                    .unwrap_or(candidates.len());
+                if at < settings.polished_starts {
+                    candidates.insert(at, (start.clone(), pen));
+                    candidates.truncate(settings.polished_starts);
+                }
+            }
             let better = match &best {
                 None => true,
                 Some(b) => start.result.better_than(&b.result),
@@ -344,6 +392,54 @@ fn run(
             }
         }
         next += n;
+    }
+    if polish && !candidates.is_empty() && !deadline.expired() {
+        // The exact-visibility polish of the best starts, shared out over
+        // the workers; each start keeps the better of its two plans.
+        let chunk = candidates.len().div_ceil(workers);
+        let polished: Vec<Vec<LocalResult>> = solvers[..workers]
+            .par_iter_mut()
+            .zip(candidates.par_chunks(chunk))
+            .map(|(solver, cands)| {
+                cands
+                    .iter()
+                    .map(|(c, pen)| solver.polish(&c.result.x, deadline, pen.as_ref()))
+                    .collect()
+            })
+            .collect();
+        for ((mut start, _), p) in candidates.into_iter().zip(polished.into_iter().flatten()) {
+            iterations += p.iterations as u64;
+            evaluations += p.evaluations as u64;
+            if p.status == SolveStatus::TimeLimit {
+                timed_out = true;
+            }
+            let r = &mut start.result;
+            let (it, ev, st, time) = (
+                r.iterations + p.iterations,
+                r.evaluations + p.evaluations,
+                r.stages + p.stages,
+                r.time + p.time,
+            );
+            if p.better_than(r) {
+                *r = p;
+            }
+            r.iterations = it;
+            r.evaluations = ev;
+            r.stages = st;
+            r.time = time;
+            if let Some(rec) = records.iter_mut().find(|x| x.index == start.index) {
+                *rec = start.clone();
+            }
+            // The best before the polish was the first candidate: the
+            // best after it is the best of the polished ones.
+            let better = match &best {
+                Some(b) if b.index != start.index => start.result.better_than(&b.result),
+                _ => true,
+            };
+            if better {
+                best = Some(start);
+            }
+        }
     }
     let best_start = best.expect("start 0 always runs");
     MultistartResult {

@@ -1219,6 +1219,7 @@ pub fn solve_in_box(
                 d.saturating_duration_since(Instant::now())
                     .max(Duration::from_micros(1))
             }),
+            ..MultistartSettings::default()
         };
         let res = multistart(problem, &ms, warm.as_deref());
         stats.local_solves += res.starts_run as u64;

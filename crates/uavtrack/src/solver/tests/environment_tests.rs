@@ -277,3 +277,33 @@ fn screening_the_last_controls_never_raises_the_violation() {
         assert_eq!(screen_last_controls(&p, &out.plan), out.plan);
     }
 }
+
+/// The shared exact-visibility polish of the best starts: on `urban` the
+/// best plan ranks no worse than without it, keeps every line of sight off
+/// an occluder's edge, and is the same with one or two threads.
+#[test]
+fn polish_of_the_best_starts_helps_and_keeps_off_edges() {
+    let p = Scenario::preset("urban").unwrap().problem;
+    let ms = |polished_starts, threads| MultistartSettings {
+        starts: 6,
+        threads,
+        polished_starts,
+        ..Default::default()
+    };
+    let before = multistart(&p, &ms(0, 1), None);
+    let after = multistart(&p, &ms(2, 1), None);
+    let (b, a) = (before.best_result(), after.best_result());
+    check_exact(&p, a);
+    assert!(
+        !b.better_than(a),
+        "polished {} vs {}",
+        a.objective,
+        b.objective
+    );
+    let mut obj = NboObjective::new(&p);
+    obj.exact_value(&a.x, Parametrization::Controls);
+    assert!(obj.last_sight_graze() >= SIGHT_GRAZE);
+    let two = multistart(&p, &ms(2, 2), None);
+    assert_eq!(two.best_result().x, a.x);
+    assert!(after.total_iterations > before.total_iterations);
+}

@@ -189,6 +189,7 @@ fn algorithms_reach_the_same_best_value_on_paper() {
             seed: 1,
             threads: 0,
             time_limit: None,
+            polished_starts: 2,
         };
         let res = multistart(&p, &ms, None);
         bests.push(res.best_result().objective);
