@@ -70,9 +70,14 @@ pub struct MultistartSettings {
     /// has ended on the finest smoothing stage) are polished on the exact
     /// visibility ([`LocalSolver::polish`], from the start's plan and
     /// multipliers); each keeps the better of its plan before and after.
-    /// `0` polishes none; at most [`MAX_STARTS`]. Default `2` (bench/notes/polish.md: on the
-    /// constrained peer scenarios 3 found no better plan, 1 a worse one
-    /// on `three`).
+    /// `0` polishes none; at most [`MAX_STARTS`]. Default `0`: in the
+    /// receding-horizon loop on `urban` polishing 2 starts made the aware
+    /// planning 15.5× the blind one's instead of 5.1× with a worse mean
+    /// error in the run measured (4.09 m against 3.22 m); for a one-shot
+    /// plan, `2` reaches a better exact `J` (BENCHMARKS.md, "Shared
+    /// polish": better than IPOPT's on `urban` and `occluded`, 15–18×
+    /// faster on `urban`; 3 found no better plan, 1 a worse one on
+    /// `three`).
     pub polished_starts: usize,
 }
 
@@ -84,7 +89,7 @@ impl Default for MultistartSettings {
             seed: 1,
             threads: 0,
             time_limit: None,
-            polished_starts: 2,
+            polished_starts: 0,
         }
     }
 }
