@@ -243,17 +243,7 @@ class Model:
         self.P = P
         J = self._objective(P, beta)
         # Linear rate constraints.
-        gs, lbg, ubg = [], [], []
-        lbw, ubw = [], []
-        for j, uav in enumerate(sc.uavs):
-            lbw += [uav.speed_min] * H + [-uav.bank_max] * H
-            ubw += [uav.speed_max] * H + [uav.bank_max] * H
-            prev = uav.speed
-            for k in range(H):
-                gs.append(w[j * 2 * H + k] - prev)
-                prev = w[j * 2 * H + k]
-                lbg.append(-uav.accel_max * T)
-                ubg.append(uav.accel_max * T)
+        gs, lbw, ubw, lbg, ubg = nbo.speed_rate_constraints(sc, w)
         # Separating lines: (segment end a, end b, centre c, radius r).
         self.lines = []
         for j in range(sc.n_uav):

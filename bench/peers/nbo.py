@@ -498,6 +498,27 @@ def casadi_box(sc: Scenario):
     return u, J, steps
 
 
+def speed_rate_constraints(sc, w):
+    """The box and the rate constraints of the speeds parametrisation.
+
+    `w` holds per UAV its H speeds, then its H banks. Returns the lists
+    `(g, lbw, ubw, lbg, ubg)`: the bounds of `w` (speed limits, bank
+    limits) and the speed changes `g` with their bounds `±accel_max T`.
+    """
+    H, T = sc.horizon, sc.dt
+    gs, lbw, ubw, lbg, ubg = [], [], [], [], []
+    for j, uav in enumerate(sc.uavs):
+        lbw += [uav.speed_min] * H + [-uav.bank_max] * H
+        ubw += [uav.speed_max] * H + [uav.bank_max] * H
+        prev = uav.speed
+        for k in range(H):
+            gs.append(w[j * 2 * H + k] - prev)
+            prev = w[j * 2 * H + k]
+            lbg.append(-uav.accel_max * T)
+            ubg.append(uav.accel_max * T)
+    return gs, lbw, ubw, lbg, ubg
+
+
 def casadi_speeds(sc: Scenario):
     """(w, J, g, lbw, ubw, lbg, ubg) for the speeds-as-variables form.
 
@@ -511,16 +532,7 @@ def casadi_speeds(sc: Scenario):
     pos = _casadi_kinematics(sc, lambda j, k: w[j * 2 * H + k],
                              lambda j, k: w[j * 2 * H + H + k], False)
     J, _ = _casadi_filter(sc, pos)
-    gs, lbw, ubw, lbg, ubg = [], [], [], [], []
-    for j, uav in enumerate(sc.uavs):
-        lbw += [uav.speed_min] * H + [-uav.bank_max] * H
-        ubw += [uav.speed_max] * H + [uav.bank_max] * H
-        prev = uav.speed
-        for k in range(H):
-            gs.append(w[j * 2 * H + k] - prev)
-            prev = w[j * 2 * H + k]
-            lbg.append(-uav.accel_max * T)
-            ubg.append(uav.accel_max * T)
+    gs, lbw, ubw, lbg, ubg = speed_rate_constraints(sc, w)
     return (w, J, ca.vertcat(*gs), np.array(lbw), np.array(ubw),
             np.array(lbg), np.array(ubg))
 
