@@ -97,6 +97,51 @@ pub struct Problem {
     pub targets: Vec<TargetBelief>,
     /// Wind, obstacles and separation (spec §9); empty by default.
     pub environment: Environment,
+    /// The closed loop's tracker (spec §10); labelled measurements by
+    /// default.
+    pub tracker: TrackerSettings,
+}
+
+/// How the closed loop's tracker associates a scan's measurements with its
+/// tracks (spec §10).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Association {
+    /// Every measurement carries its target's label (spec §5; no false
+    /// alarm can exist).
+    #[default]
+    Known,
+    /// An unlabelled scan: chi-square gate, then the optimal
+    /// global-nearest-neighbour assignment.
+    Gnn,
+}
+
+impl Association {
+    /// The name of a scenario file (`"known"`, `"gnn"`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Association::Known => "known",
+            Association::Gnn => "gnn",
+        }
+    }
+}
+
+/// The `[tracker]` section of a scenario (spec §10).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackerSettings {
+    /// The association of measurements with tracks.
+    pub association: Association,
+    /// Probability mass `P_G` of the chi-square gate of
+    /// [`Association::Gnn`], in `(0, 1)` (default 0.99).
+    pub gate_probability: f64,
+}
+
+impl Default for TrackerSettings {
+    fn default() -> Self {
+        Self {
+            association: Association::Known,
+            gate_probability: 0.99,
+        }
+    }
 }
 
 impl Problem {
@@ -121,9 +166,27 @@ impl Problem {
             uavs,
             targets,
             environment: Environment::default(),
+            tracker: TrackerSettings::default(),
         };
         p.validate()?;
         Ok(p)
+    }
+
+    /// The problem with the tracker `tracker` (spec §10), with the
+    /// invariants re-checked: `gate_probability` in `(0, 1)`, and false
+    /// alarms (`clutter_rate > 0`) only with the `gnn` association
+    /// ([`Self::validate_tracker`]).
+    pub fn with_tracker(mut self, tracker: TrackerSettings) -> Result<Self, InputError> {
+        self.tracker = tracker;
+        self.validate()?;
+        self.validate_tracker()?;
+        Ok(self)
+    }
+
+    /// Whether some sensor has a footprint or a detection probability below
+    /// 1 (spec §10).
+    pub fn has_sensing_limits(&self) -> bool {
+        self.uavs.iter().any(|u| u.sensor.is_limited())
     }
 
     /// The problem in the environment `env` (spec §9), with the invariants
@@ -147,8 +210,78 @@ impl Problem {
         }
     }
 
+    /// The sensing limits of UAV `j`'s sensor against spec §10.
+    fn validate_sensing(&self, j: usize) -> Result<(), InputError> {
+        let key = |k: &str| format!("uav[{j}].sensor.{k}");
+        let sp = &self.uavs[j].sensor;
+        let f = &sp.footprint;
+        if !(f.max_range > 0.0) {
+            return Err(InputError::new(
+                key("max_range"),
+                format!("must be > 0, got {}", f.max_range),
+            ));
+        }
+        if !(f.fov > 0.0 && f.fov <= std::f64::consts::TAU) {
+            return Err(InputError::new(
+                key("fov_deg"),
+                format!("must be in (0, 360], got {}", f.fov.to_degrees()),
+            ));
+        }
+        if !f.fov_center.is_finite() {
+            return Err(InputError::new(
+                key("fov_center_deg"),
+                format!("must be finite, got {}", f.fov_center),
+            ));
+        }
+        let pd = sp.detection_probability;
+        if !(pd > 0.0 && pd <= 1.0) {
+            return Err(InputError::new(
+                key("detection_probability"),
+                format!("must be in (0, 1], got {pd}"),
+            ));
+        }
+        let c = sp.clutter_rate;
+        if !(c.is_finite() && c >= 0.0) {
+            return Err(InputError::new(
+                key("clutter_rate"),
+                format!("must be finite and >= 0, got {c}"),
+            ));
+        }
+        if c > 0.0 && f.max_range == f64::INFINITY {
+            return Err(InputError::new(
+                key("clutter_rate"),
+                "false alarms (clutter_rate > 0) need a bounded footprint: set max_range",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Checks that the tracker can take the sensors' scans (spec §10):
+    /// false alarms (`clutter_rate > 0`) only with [`Association::Gnn`]
+    /// (labelled measurements cannot hold a false alarm). The planning
+    /// model ignores false alarms; the closed loop and the scenario parser
+    /// check this.
+    pub fn validate_tracker(&self) -> Result<(), InputError> {
+        if self.tracker.association == Association::Known {
+            if let Some(j) = self.uavs.iter().position(|u| u.sensor.clutter_rate > 0.0) {
+                return Err(InputError::new(
+                    format!("uav[{j}].sensor.clutter_rate"),
+                    "false alarms (clutter_rate > 0) need unlabelled measurements: set [tracker] association = \"gnn\"",
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// Checks the invariants of the module documentation.
     pub fn validate(&self) -> Result<(), InputError> {
+        let g = self.tracker.gate_probability;
+        if !(g > 0.0 && g < 1.0) {
+            return Err(InputError::new(
+                "tracker.gate_probability",
+                format!("must be in (0, 1), got {g}"),
+            ));
+        }
         let bad = |key: String, msg: String| Err(InputError::new(key, msg));
         if self.horizon == 0 {
             return bad("horizon".into(), "must be >= 1, got 0".into());
@@ -240,6 +373,7 @@ impl Problem {
                     "must be > 0 when range_noise or bearing_noise is 0 (the measurement covariance would be singular)".into(),
                 );
             }
+            self.validate_sensing(j)?;
         }
         for (i, t) in self.targets.iter().enumerate() {
             let key = |k: &str| format!("target[{i}].{k}");

@@ -323,7 +323,10 @@ fn write_lp(
                     let n = &level[idx];
                     (0..nt).map(move |i| {
                         tree.information(
-                            |j| nalgebra::Vector2::new(n.states[j].x, n.states[j].y),
+                            |j| {
+                                let s = &n.states[j];
+                                (nalgebra::Vector2::new(s.x, s.y), s.heading)
+                            },
                             i,
                             k0 + 1,
                         )

@@ -15,6 +15,6 @@ pub mod target;
 pub mod uav;
 
 pub use physics::{Physics, StepTrig};
-pub use sensor::{SensorParams, Sym2};
+pub use sensor::{Footprint, SensorParams, Sym2};
 pub use target::TargetModel;
 pub use uav::{Control, UavLimits, UavState};

@@ -168,24 +168,53 @@ impl Physics {
         self.step(s, v, u.bank.tan()).0
     }
 
-    /// What a sensor at ground position `uav` (altitude `altitude`) observes
-    /// of a target at ground position `target`: its measurement covariance
-    /// `R` (packed), or `None` when it does not see the target: the ground
-    /// segment from `uav` to `target` passes through an occluding disc,
-    /// `dist(c, [uav, target]) < r` (spec §9; a grazing line of sight is
-    /// clear). Never `None` without occluders.
+    /// What a sensor at ground position `uav` (altitude `altitude`, UAV
+    /// heading `heading`, rad) observes of a target at ground position
+    /// `target`: its measurement covariance `R` (packed), or `None` when it
+    /// does not cover the target ([`Self::covers`]: outside its footprint,
+    /// spec §10, or behind an occluder, spec §9). Never `None` without
+    /// occluders and footprints. The detection probability is not applied
+    /// here: the planning model weights the information by it, the closed
+    /// loop draws the detection.
     #[inline]
     pub fn observe(
         &self,
         sensor: &SensorParams,
         altitude: f64,
         uav: Vector2<f64>,
+        heading: f64,
         target: Vector2<f64>,
     ) -> Option<Sym2> {
-        if !self.occluders.is_empty() && !self.sees(uav, target) {
+        if !self.covers(sensor, uav, heading, target) {
             return None;
         }
         Some(self.noise(sensor, altitude, uav, target))
+    }
+
+    /// Whether a sensor at `uav` on a UAV of heading `heading` (rad) covers
+    /// a target at `target`: inside the sensor's footprint (spec §10) and
+    /// with a clear line of sight (spec §9): the ground segment from `uav`
+    /// to `target` does not pass through an occluding disc,
+    /// `dist(c, [uav, target]) < r` (a grazing line of sight is clear).
+    #[inline]
+    pub fn covers(
+        &self,
+        sensor: &SensorParams,
+        uav: Vector2<f64>,
+        heading: f64,
+        target: Vector2<f64>,
+    ) -> bool {
+        (sensor.footprint.is_unlimited() || sensor.footprint.covers(target - uav, heading))
+            && (self.occluders.is_empty() || self.sees(uav, target))
+    }
+
+    /// The planning model's sensor term of a covering sensor (spec §10): the
+    /// covariance `R / Pd` of the expected information `Pd R⁻¹`, `R` itself
+    /// when `Pd = 1`.
+    #[inline]
+    pub fn expected_noise(sensor: &SensorParams, r: Sym2) -> Sym2 {
+        let pd = sensor.detection_probability;
+        if pd < 1.0 { r.map(|e| e / pd) } else { r }
     }
 
     /// The measurement covariance `R` (packed) of a sensor at `uav` for a

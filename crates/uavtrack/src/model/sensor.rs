@@ -12,10 +12,86 @@
 //!
 //! `R` is isotropic when the UAV is directly above the target; its smallest
 //! eigenvalue is at least `min(σ_a, σ_c)²`.
+//!
+//! **Sensing limits (spec §10).** A sensor may have a [`Footprint`] (a
+//! ground range and an angular sector around an axis fixed to the UAV's
+//! heading) and a detection probability `Pd`: it *covers* a target inside
+//! its footprint, and detects a covered target with probability `Pd`. The
+//! planning model adds the expected information `Pd R⁻¹` of a covering
+//! sensor and nothing of another; the closed loop draws the detections
+//! and the false alarms (`clutter_rate` per scan in the footprint).
 
 use nalgebra::{Matrix2, Vector2};
+use std::f64::consts::{PI, TAU};
 
-/// Noise parameters of one sensor.
+/// The ground footprint of a sensor (spec §10): the targets within ground
+/// range `max_range` whose bearing, relative to the axis `heading +
+/// fov_center`, lies within `± fov / 2`. The default covers everything.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Footprint {
+    /// Largest ground range `|d|` (m; `+∞`: unlimited).
+    pub max_range: f64,
+    /// Full angular width (rad, in `(0, 2π]`; `2π`: every direction).
+    pub fov: f64,
+    /// Axis of the sector relative to the heading (rad, counter-clockwise;
+    /// 0 looks ahead, `π/2` to the left).
+    pub fov_center: f64,
+}
+
+impl Default for Footprint {
+    /// Unlimited: every range, every direction.
+    fn default() -> Self {
+        Self {
+            max_range: f64::INFINITY,
+            fov: TAU,
+            fov_center: 0.0,
+        }
+    }
+}
+
+impl Footprint {
+    /// Whether the footprint covers every ground position (no range limit,
+    /// a full circle).
+    #[inline]
+    pub fn is_unlimited(&self) -> bool {
+        self.max_range == f64::INFINITY && !self.has_sector()
+    }
+
+    /// Whether the angular width is less than a full circle.
+    #[inline]
+    pub fn has_sector(&self) -> bool {
+        self.fov < TAU
+    }
+
+    /// Bearing of the ground offset `d` (UAV → target) relative to the
+    /// footprint's axis for a UAV of heading `heading` (rad, in `(−π, π]`):
+    /// `atan2` of `d` in the frame of the axis. A target directly below
+    /// (`d = 0`) is at bearing 0.
+    #[inline]
+    pub fn relative_bearing(&self, d: Vector2<f64>, heading: f64) -> f64 {
+        let (sn, cs) = (heading + self.fov_center).sin_cos();
+        let along = cs * d.x + sn * d.y;
+        let across = cs * d.y - sn * d.x;
+        let b = across.atan2(along);
+        // atan2 returns −π for (−0, negative x); the spec's wrap is (−π, π].
+        if b == -PI { PI } else { b }
+    }
+
+    /// Whether a UAV of heading `heading` (rad) covers a target at ground
+    /// offset `d` (UAV → target, m): `|d| ≤ max_range` and the relative
+    /// bearing within `± fov / 2` (spec §10; the edges are inside). The
+    /// line of sight (spec §9) is the physics' test, not this one.
+    #[inline]
+    pub fn covers(&self, d: Vector2<f64>, heading: f64) -> bool {
+        if self.max_range < f64::INFINITY && d.norm() > self.max_range {
+            return false;
+        }
+        !self.has_sector() || self.relative_bearing(d, heading).abs() <= 0.5 * self.fov
+    }
+}
+
+/// Parameters of one sensor: its noise (spec §2), footprint and detection
+/// (spec §10).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SensorParams {
     /// Along-line-of-sight standard deviation per metre of slant range.
@@ -24,15 +100,26 @@ pub struct SensorParams {
     pub bearing_noise: f64,
     /// Standard deviation floor (m).
     pub floor: f64,
+    /// The ground footprint (default: unlimited).
+    pub footprint: Footprint,
+    /// Probability `Pd` of detecting a covered target at a scan, in `(0, 1]`
+    /// (default 1).
+    pub detection_probability: f64,
+    /// Mean number of false alarms per scan, uniform over the footprint
+    /// (closed loop only; default 0).
+    pub clutter_rate: f64,
 }
 
 impl Default for SensorParams {
-    /// The spec's defaults: 0.1, 0.0314, 1.0 m.
+    /// The spec's defaults: 0.1, 0.0314, 1.0 m; no sensing limit.
     fn default() -> Self {
         Self {
             range_noise: 0.1,
             bearing_noise: 0.0314,
             floor: 1.0,
+            footprint: Footprint::default(),
+            detection_probability: 1.0,
+            clutter_rate: 0.0,
         }
     }
 }
@@ -42,6 +129,13 @@ impl Default for SensorParams {
 pub type Sym2 = [f64; 3];
 
 impl SensorParams {
+    /// Whether the sensor may miss a target it would see: a footprint or
+    /// `Pd < 1` (spec §10).
+    #[inline]
+    pub fn is_limited(&self) -> bool {
+        !self.footprint.is_unlimited() || self.detection_probability < 1.0
+    }
+
     /// Standard deviations `(σ_a, σ_c)` at slant range `rho`.
     #[inline]
     pub fn sigmas(&self, rho: f64) -> (f64, f64) {

@@ -126,6 +126,9 @@ pub struct NboObjective {
     penalty: Option<Penalty>,
     /// Smoothed visibility `v` and `∂v/∂p_uav` per (target, step, UAV).
     vis: Vec<(f64, Vector2<f64>)>,
+    /// Whether some pair may not observe, or observes with `Pd < 1`:
+    /// occluders, footprints or detection probabilities (spec §9, §10).
+    limited: bool,
 }
 
 /// Smoothed visibilities below this are taken as no measurement (the
@@ -142,21 +145,35 @@ fn sensor_term<const OCCLUSION: bool, const SMOOTH: bool>(
     physics: &Physics,
     fusion: Fusion,
     u: &Uav,
-    (pos, tp): (Vector2<f64>, Vector2<f64>),
+    (pos, heading, tp): (Vector2<f64>, f64, Vector2<f64>),
     beta: f64,
     vis: &mut [(f64, Vector2<f64>)],
     idx: usize,
 ) -> Option<Sym2> {
     if SMOOTH {
         let (r, v, dv) = physics.observe_smoothed(&u.sensor, u.altitude, pos, tp, beta);
+        // Spec §10: the information is `Pd` times; the footprint's coverage
+        // is held at its exact value (like the exact visibility: it adds
+        // nothing to the gradient).
+        let sensor = &u.sensor;
+        let pd = sensor.detection_probability;
+        let (v, dv) =
+            if sensor.footprint.is_unlimited() || sensor.footprint.covers(tp - pos, heading) {
+                (v * pd, dv * pd)
+            } else {
+                (0.0, Vector2::zeros())
+            };
         vis[idx] = (v, dv);
         (v >= MIN_VISIBILITY).then(|| fusion.weighted_term(r, v))
+    } else if OCCLUSION {
+        // Spec §10: a covering UAV adds `Pd R⁻¹`, another nothing.
+        fusion.term(
+            physics
+                .observe(&u.sensor, u.altitude, pos, heading, tp)
+                .map(|r| Physics::expected_noise(&u.sensor, r)),
+        )
     } else {
-        fusion.term(if OCCLUSION {
-            physics.observe(&u.sensor, u.altitude, pos, tp)
-        } else {
-            Some(physics.noise(&u.sensor, u.altitude, pos, tp))
-        })
+        fusion.term(Some(physics.noise(&u.sensor, u.altitude, pos, tp)))
     }
 }
 
@@ -198,6 +215,8 @@ impl NboObjective {
             constraints: PositionConstraints::new(problem),
             penalty: None,
             vis: Vec::new(),
+            limited: problem.physics().has_occluders()
+                || problem.uavs.iter().any(|u| u.sensor.is_limited()),
         }
     }
 
@@ -441,7 +460,7 @@ impl NboObjective {
         // compiler drops the fusion's `None` paths.
         if let Some(beta) = self.smoothed() {
             self.filter_forward_in::<true, true>(adjoint, beta)
-        } else if self.physics.has_occluders() {
+        } else if self.limited {
             self.filter_forward_in::<true, false>(adjoint, 0.0)
         } else {
             self.filter_forward_in::<false, false>(adjoint, 0.0)
@@ -449,7 +468,7 @@ impl NboObjective {
     }
 
     /// [`Self::filter_forward`]; `OCCLUSION`: some obstacle may block a
-    /// line of sight; `SMOOTH`: with the smoothed visibility of sharpness
+    /// line of sight or some sensor has a footprint or `Pd < 1` (spec §10); `SMOOTH`: with the smoothed visibility of sharpness
     /// `beta` (module docs).
     fn filter_forward_in<const OCCLUSION: bool, const SMOOTH: bool>(
         &mut self,
@@ -478,7 +497,7 @@ impl NboObjective {
                         &self.physics,
                         fusion,
                         u,
-                        (pos, tp),
+                        (pos, s.heading, tp),
                         beta,
                         &mut self.vis,
                         base,
@@ -503,7 +522,7 @@ impl NboObjective {
                             physics,
                             fusion,
                             u,
-                            (pos, tp),
+                            (pos, s.heading, tp),
                             beta,
                             vis,
                             base + j,
@@ -564,7 +583,13 @@ impl NboObjective {
                         let vbar = sbar.component_mul(&rinv).sum() / v;
                         self.pos_bar[j * h + k] += dv * vbar - gd;
                     } else {
-                        let rbar = -(rinv * sbar * rinv);
+                        // With `Pd < 1` the term is `W = Pd R⁻¹` (spec §10):
+                        // `R̄ = −W S̄ W / Pd`.
+                        let pd = u.sensor.detection_probability;
+                        let mut rbar = -(rinv * sbar * rinv);
+                        if pd < 1.0 {
+                            rbar /= pd;
+                        }
                         let gd = u
                             .sensor
                             .covariance_adjoint(self.offsets[idx], u.altitude, &rbar);

@@ -354,3 +354,143 @@ proptest! {
         }
     }
 }
+
+/// `p` with every sensor's detection probability set to `pd` (spec §10).
+fn with_detection(mut p: Problem, pd: f64) -> Problem {
+    for u in &mut p.uavs {
+        u.sensor.detection_probability = pd;
+    }
+    p
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+
+    /// Spec §10: a covering sensor of detection probability `Pd` adds the
+    /// information `Pd R⁻¹`, the same as a sensor of covariance `R / Pd`:
+    /// with every standard deviation scaled by `1/√Pd`. Also the exact
+    /// objective's gradient with `Pd < 1` against finite differences.
+    #[test]
+    fn detection_probability_scales_the_information(
+        nu in 1usize..=3, nt in 1usize..=2, h in 1usize..=8,
+        r in proptest::collection::vec(0.0f64..1.0, 40),
+        xs in proptest::collection::vec(-1.0f64..1.0, 48),
+        pd in 0.05f64..1.0,
+    ) {
+        let p = random_problem(nu, nt, h, "trace", &r);
+        let mut scaled = p.clone();
+        let k = 1.0 / pd.sqrt();
+        for u in &mut scaled.uavs {
+            u.sensor.range_noise *= k;
+            u.sensor.bearing_noise *= k;
+            u.sensor.floor *= k;
+        }
+        let mut a = NboObjective::new(&with_detection(p, pd));
+        let mut b = NboObjective::new(&scaled);
+        let (x, param) = interior_point(&a, &xs, false);
+        let (ja, jb) = (a.value(&x, param), b.value(&x, param));
+        prop_assert!((ja - jb).abs() <= 1e-10 * jb, "{ja} vs {jb}");
+        let mut g = vec![0.0; a.dim()];
+        let j = a.value_and_gradient(&x, param, &mut g);
+        check_gradient(&mut a, &x, param, &g, j, 1e-5)?;
+    }
+}
+
+/// A sensor whose footprint covers nothing adds nothing: `J` is that of
+/// the prior predictions alone, whatever the plan; and one whose range
+/// covers everything the horizon can reach is the sensor without limits.
+#[test]
+fn footprints_that_cover_nothing_or_everything() {
+    let p = Scenario::preset("team").unwrap().problem;
+    let x: Vec<f64> = (0..2 * p.horizon * p.uavs.len())
+        .map(|i| if i % 2 == 0 { 0.0 } else { 0.03 })
+        .collect();
+    let j_free = NboObjective::new(&p).value(&x, Parametrization::Controls);
+    // Blind: a 1 mm range.
+    let mut blind = p.clone();
+    for u in &mut blind.uavs {
+        u.sensor.footprint.max_range = 1e-3;
+    }
+    let j_blind = NboObjective::new(&blind).value(&x, Parametrization::Controls);
+    let mut prior = 0.0;
+    for (i, t) in p.targets.iter().enumerate() {
+        let model = p.target_model(i);
+        let mut c = crate::filter::Sym4::from_matrix(&t.cov);
+        for _ in 0..p.horizon {
+            c = model.predict(&c);
+            prior += c.cost(p.objective);
+        }
+    }
+    assert!(
+        (j_blind - prior).abs() <= 1e-12 * prior,
+        "{j_blind} vs {prior}"
+    );
+    assert!(j_blind > j_free);
+    // Covering everything: a range far beyond the scene, a full circle.
+    let mut wide = p.clone();
+    for u in &mut wide.uavs {
+        u.sensor.footprint.max_range = 1e6;
+        u.sensor.footprint.fov = std::f64::consts::TAU;
+    }
+    assert_eq!(
+        NboObjective::new(&wide).value(&x, Parametrization::Controls),
+        j_free
+    );
+    // A sector looking backwards from UAVs that fly away from the targets
+    // sees less than the full circle, and a sector is never better.
+    let mut sector = p.clone();
+    for u in &mut sector.uavs {
+        u.sensor.footprint.fov = 60f64.to_radians();
+        u.sensor.footprint.fov_center = std::f64::consts::PI;
+    }
+    let j_sector = NboObjective::new(&sector).value(&x, Parametrization::Controls);
+    assert!(j_sector >= j_free && j_sector <= j_blind);
+}
+
+/// The coverage test of spec §10 on hand cases: the range and the edges
+/// of the sector are inside; the axis turns with the heading and with
+/// `fov_center`.
+#[test]
+fn footprint_coverage_hand_cases() {
+    use crate::model::Footprint;
+    use nalgebra::Vector2;
+    let deg = f64::to_radians;
+    let f = Footprint {
+        max_range: 100.0,
+        fov: deg(90.0),
+        fov_center: 0.0,
+    };
+    let v = Vector2::new;
+    assert!(f.covers(v(100.0, 0.0), 0.0));
+    assert!(!f.covers(v(100.0 + 1e-9, 0.0), 0.0));
+    assert!(f.covers(v(50.0, 49.0), 0.0));
+    assert!(!f.covers(v(50.0, 51.0), 0.0));
+    assert!(!f.covers(v(-10.0, 0.0), 0.0));
+    // Heading 90 deg (north): a target to the north is ahead.
+    assert!(f.covers(v(0.0, 80.0), deg(90.0)));
+    assert!(!f.covers(v(80.0, 0.0), deg(90.0)));
+    // Looking left of a UAV heading east.
+    let left = Footprint {
+        fov_center: deg(90.0),
+        ..f
+    };
+    assert!(left.covers(v(0.0, 80.0), 0.0));
+    assert!(!left.covers(v(80.0, 0.0), 0.0));
+    // Wrapping: the axis at 350 deg + 20 deg = 10 deg.
+    let wrap = Footprint {
+        fov_center: deg(20.0),
+        fov: deg(30.0),
+        ..f
+    };
+    assert!(wrap.covers(v(50.0, 50.0 * deg(20.0).tan()), deg(350.0)));
+    assert!(!wrap.covers(v(50.0, -50.0 * deg(10.0).tan()), deg(350.0)));
+    // A target directly below is at bearing 0.
+    assert!(f.covers(v(0.0, 0.0), deg(123.0)));
+    // Behind, exactly opposite the axis: bearing π (the wrap is (−π, π]).
+    assert_eq!(f.relative_bearing(v(-1.0, -0.0), 0.0), std::f64::consts::PI);
+    let full = Footprint {
+        max_range: 100.0,
+        ..Footprint::default()
+    };
+    assert!(full.covers(v(-70.0, -70.0), 1.0) && !full.covers(v(-71.0, -71.0), 1.0));
+}

@@ -80,6 +80,11 @@ pub const MAX_OBSTACLES: usize = 1_000;
 /// the scale of [`MAX_POSITION`].
 pub const MAX_DISTANCE: f64 = 1e9;
 
+/// Largest `clutter_rate` of a sensor (mean false alarms per scan, spec
+/// §10): the closed loop holds one scan's false alarms and its assignment
+/// matrix in memory.
+pub const MAX_CLUTTER_RATE: f64 = 1000.0;
+
 /// Largest number of levels in each `[discrete]` list (`accels`,
 /// `banks_deg`); the tree searches bound the joint branching separately.
 pub const MAX_LEVELS: usize = 1_024;

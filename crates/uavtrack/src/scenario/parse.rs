@@ -5,8 +5,10 @@ use super::limits::{self, *};
 use crate::error::InputError;
 use crate::filter::ObjectiveKind;
 use crate::model::environment::{Environment, Obstacle};
-use crate::model::{SensorParams, UavLimits, UavState};
-use crate::problem::{DiscreteActions, Problem, TargetBelief, Uav, initial_cov};
+use crate::model::{Footprint, SensorParams, UavLimits, UavState};
+use crate::problem::{
+    Association, DiscreteActions, Problem, TargetBelief, TrackerSettings, Uav, initial_cov,
+};
 use nalgebra::{Vector2, Vector4};
 use toml::{Table, Value};
 
@@ -315,6 +317,7 @@ pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
         "wind",
         "constraints",
         "obstacle",
+        "tracker",
     ])?;
 
     let name = match top.get("name") {
@@ -410,6 +413,7 @@ pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
     let target_tables = array_of_tables(&mut top, "target", MAX_TARGETS, "MAX_TARGETS")?;
     let wind_table = top.opt_table("wind")?;
     let constraints_table = top.opt_table("constraints")?;
+    let tracker_table = top.opt_table("tracker")?;
     let obstacle_tables = if table.contains_key("obstacle") {
         array_of_tables(&mut top, "obstacle", MAX_OBSTACLES, "MAX_OBSTACLES")?
     } else {
@@ -491,7 +495,16 @@ pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
             Some(st) => {
                 let d = SensorParams::default();
                 let mut ss = Section::new(format!("uav[{j}].sensor"), st);
-                ss.known(&["range_noise", "bearing_noise", "floor"])?;
+                ss.known(&[
+                    "range_noise",
+                    "bearing_noise",
+                    "floor",
+                    "max_range",
+                    "fov_deg",
+                    "fov_center_deg",
+                    "detection_probability",
+                    "clutter_rate",
+                ])?;
                 let read = |ss: &mut Section,
                             name: &'static str,
                             default: f64|
@@ -529,11 +542,15 @@ pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
                         ),
                     ));
                 }
+                let (footprint, detection_probability, clutter_rate) = parse_sensing(&mut ss)?;
                 ss.finish()?;
                 SensorParams {
                     range_noise,
                     bearing_noise,
                     floor,
+                    footprint,
+                    detection_probability,
+                    clutter_rate,
                 }
             }
         };
@@ -626,10 +643,110 @@ pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
     };
 
     let environment = parse_environment(wind_table, constraints_table, &obstacle_tables)?;
+    let tracker = parse_tracker(tracker_table)?;
     let problem = Problem::new(dt, horizon, gravity, objective, discrete, uavs, targets)?
-        .with_environment(environment)?;
+        .with_environment(environment)?
+        .with_tracker(tracker)?;
     check_sensor_conditioning(&problem)?;
     Ok(Scenario { name, problem })
+}
+
+/// The sensing limits of a `[uav.sensor]` section (spec §10): footprint,
+/// detection probability and clutter rate. (Their combination with the
+/// tracker is checked by [`Problem::with_tracker`].)
+fn parse_sensing(ss: &mut Section) -> Result<(Footprint, f64, f64), InputError> {
+    let d = Footprint::default();
+    let max_range = match ss.opt_f64("max_range")? {
+        None => d.max_range,
+        Some(r) => {
+            let r = ss.check("max_range", r, |v| v > 0.0, POS)?;
+            ss.within(
+                "max_range",
+                r,
+                (0.0, MAX_DISTANCE),
+                "scenario::limits::MAX_DISTANCE",
+            )?
+        }
+    };
+    let fov = match ss.opt_f64("fov_deg")? {
+        None => d.fov,
+        Some(f) => ss
+            .check("fov_deg", f, |v| v > 0.0 && v <= 360.0, "in (0, 360]")?
+            .to_radians(),
+    };
+    let fov_center = match ss.opt_f64("fov_center_deg")? {
+        None => d.fov_center,
+        Some(c) => ss
+            .magnitude("fov_center_deg", c, 360.0, "one turn either way")?
+            .to_radians(),
+    };
+    let pd = match ss.opt_f64("detection_probability")? {
+        None => 1.0,
+        Some(p) => ss.check(
+            "detection_probability",
+            p,
+            |v| v > 0.0 && v <= 1.0,
+            "in (0, 1]",
+        )?,
+    };
+    let clutter = match ss.opt_f64("clutter_rate")? {
+        None => 0.0,
+        Some(c) => {
+            let c = ss.check("clutter_rate", c, |v| v >= 0.0, NONNEG)?;
+            ss.within(
+                "clutter_rate",
+                c,
+                (0.0, MAX_CLUTTER_RATE),
+                "scenario::limits::MAX_CLUTTER_RATE; the false alarms of one scan are held in memory",
+            )?
+        }
+    };
+    Ok((
+        Footprint {
+            max_range,
+            fov,
+            fov_center,
+        },
+        pd,
+        clutter,
+    ))
+}
+
+/// The `[tracker]` section (spec §10): the association and its gate.
+fn parse_tracker(t: Option<&Table>) -> Result<TrackerSettings, InputError> {
+    let mut out = TrackerSettings::default();
+    let Some(t) = t else {
+        return Ok(out);
+    };
+    let mut s = Section::new("tracker", t);
+    s.known(&["association", "gate_probability"])?;
+    match s.get("association") {
+        None => {}
+        Some(Value::String(a)) => {
+            out.association = match a.as_str() {
+                "known" => Association::Known,
+                "gnn" => Association::Gnn,
+                other => {
+                    return Err(s.err(
+                        "association",
+                        format!("must be \"known\" or \"gnn\", got {}", shown(other)),
+                    ));
+                }
+            }
+        }
+        Some(other) => {
+            return Err(s.err(
+                "association",
+                format!("expected a string, got {}", type_name(other)),
+            ));
+        }
+    }
+    if let Some(g) = s.opt_f64("gate_probability")? {
+        out.gate_probability =
+            s.check("gate_probability", g, |v| v > 0.0 && v < 1.0, "in (0, 1)")?;
+    }
+    s.finish()?;
+    Ok(out)
 }
 
 /// The `[wind]`, `[constraints]` and `[[obstacle]]` sections (spec §9).

@@ -423,3 +423,155 @@ fn urban_preset_has_every_part_and_starts_feasible() {
     assert!(p.discrete.is_some());
     assert!(presets::names().contains(&"urban"));
 }
+
+/// The `team` preset with `extra` appended to UAV 0's `[uav.sensor]` (a
+/// table the preset does not have) and `tail` at the end of the file.
+fn team_with_sensing(extra: &str, tail: &str) -> String {
+    let base = super::presets::toml("team").unwrap();
+    let at = base.find("[[uav]]").unwrap();
+    let second = at + 7 + base[at + 7..].find("[[uav]]").unwrap();
+    format!(
+        "{}[uav.sensor]\n{extra}\n{}\n{tail}\n",
+        &base[..second],
+        &base[second..]
+    )
+}
+
+#[test]
+fn sensing_keys_parse_into_the_footprint_and_the_tracker() {
+    let text = team_with_sensing(
+        "max_range = 400.0\nfov_deg = 90\nfov_center_deg = -30\ndetection_probability = 0.9\nclutter_rate = 2.0",
+        "[tracker]\nassociation = \"gnn\"\ngate_probability = 0.95",
+    );
+    let p = Scenario::from_toml_str(&text).unwrap().problem;
+    let s = &p.uavs[0].sensor;
+    assert_eq!(s.footprint.max_range, 400.0);
+    assert!((s.footprint.fov - 90f64.to_radians()).abs() < 1e-15);
+    assert!((s.footprint.fov_center + 30f64.to_radians()).abs() < 1e-15);
+    assert_eq!((s.detection_probability, s.clutter_rate), (0.9, 2.0));
+    assert_eq!(p.tracker.association, crate::problem::Association::Gnn);
+    assert_eq!(p.tracker.gate_probability, 0.95);
+    // UAV 1 keeps the defaults.
+    assert!(!p.uavs[1].sensor.is_limited());
+    assert!(p.has_sensing_limits());
+    // Without the keys nothing changes; the defaults written out are the same.
+    let plain = Scenario::preset("team").unwrap().problem;
+    assert!(!plain.has_sensing_limits());
+    assert_eq!(plain.tracker, crate::problem::TrackerSettings::default());
+    let explicit = team_with_sensing(
+        "fov_deg = 360\nfov_center_deg = 0\ndetection_probability = 1\nclutter_rate = 0",
+        "[tracker]\nassociation = \"known\"\ngate_probability = 0.99",
+    );
+    assert_eq!(Scenario::from_toml_str(&explicit).unwrap().problem, plain);
+}
+
+#[test]
+fn bad_sensing_keys_name_the_key() {
+    let cases = [
+        ("max_range = 0", "", "uav[0].sensor.max_range", "> 0"),
+        ("max_range = -5", "", "uav[0].sensor.max_range", "> 0"),
+        ("fov_deg = 0", "", "uav[0].sensor.fov_deg", "(0, 360]"),
+        ("fov_deg = 360.5", "", "uav[0].sensor.fov_deg", "(0, 360]"),
+        (
+            "fov_center_deg = 1e9",
+            "",
+            "uav[0].sensor.fov_center_deg",
+            "±360",
+        ),
+        (
+            "detection_probability = 0",
+            "",
+            "uav[0].sensor.detection_probability",
+            "(0, 1]",
+        ),
+        (
+            "detection_probability = 1.01",
+            "",
+            "uav[0].sensor.detection_probability",
+            "(0, 1]",
+        ),
+        (
+            "clutter_rate = -1",
+            "",
+            "uav[0].sensor.clutter_rate",
+            ">= 0",
+        ),
+        (
+            "clutter_rate = nan",
+            "",
+            "uav[0].sensor.clutter_rate",
+            "finite",
+        ),
+        (
+            "clutter_rate = inf",
+            "",
+            "uav[0].sensor.clutter_rate",
+            "finite",
+        ),
+        (
+            "clutter_rate = 1",
+            "[tracker]\nassociation = \"gnn\"",
+            "uav[0].sensor.clutter_rate",
+            "max_range",
+        ),
+        (
+            "max_range = 100\nclutter_rate = 1",
+            "",
+            "uav[0].sensor.clutter_rate",
+            "gnn",
+        ),
+        (
+            "max_range = 100\nclutter_rate = 1",
+            "[tracker]\nassociation = \"known\"",
+            "uav[0].sensor.clutter_rate",
+            "gnn",
+        ),
+        (
+            "",
+            "[tracker]\ngate_probability = 1",
+            "tracker.gate_probability",
+            "(0, 1)",
+        ),
+        (
+            "",
+            "[tracker]\ngate_probability = 0",
+            "tracker.gate_probability",
+            "(0, 1)",
+        ),
+        (
+            "",
+            "[tracker]\nassociation = \"jpda\"",
+            "tracker.association",
+            "\"known\" or \"gnn\"",
+        ),
+        (
+            "",
+            "[tracker]\nassociation = 3",
+            "tracker.association",
+            "string",
+        ),
+        ("", "[tracker]\ngate = 0.9", "tracker.gate", "unknown"),
+        ("fov = 90", "", "uav[0].sensor.fov", "unknown"),
+    ];
+    for (sensor, tail, key, needle) in cases {
+        let text = team_with_sensing(sensor, tail);
+        let e = Scenario::from_toml_str(&text).unwrap_err();
+        assert_eq!(&e.key, key, "{sensor} {tail}: {e}");
+        assert!(e.message.contains(needle), "{sensor} {tail}: {e}");
+    }
+    // The edges of the domains are accepted.
+    for (sensor, tail) in [
+        ("fov_deg = 360", ""),
+        ("fov_deg = 1e-3", ""),
+        ("detection_probability = 1e-6", ""),
+        ("max_range = 1e-3\nclutter_rate = 0", ""),
+        (
+            "max_range = 10\nclutter_rate = 5",
+            "[tracker]\nassociation = \"gnn\"",
+        ),
+        ("", "[tracker]\ngate_probability = 0.999999"),
+    ] {
+        let text = team_with_sensing(sensor, tail);
+        Scenario::from_toml_str(&text).unwrap_or_else(|e| panic!("{sensor} {tail}: {e}"));
+    }
+}

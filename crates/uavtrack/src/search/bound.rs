@@ -226,7 +226,8 @@ impl RootBound {
         }
         let mut step = vec![0.0; (h + 1) * nt];
         for (i, t) in tree.targets.iter().enumerate() {
-            let r1 = tree.effective_r(|j| tree.sensor_term(j, roots[j].1, i, 1));
+            let r1 =
+                tree.effective_r(|j| tree.sensor_term(j, roots[j].1, roots[j].0.heading, i, 1));
             let mut p = t.p0.predict(tree.dt, &t.q).update(r1);
             for k in 2..=h {
                 let w = iota[(k - 2) * nt + i];

@@ -178,7 +178,7 @@ impl ActionTree {
             .iter()
             .enumerate()
             .map(|(i, t)| {
-                let r = self.effective_r(|j| self.sensor_term(j, next[j], i, 1));
+                let r = self.effective_r(|j| self.sensor_term(j, next[j], states[j].heading, i, 1));
                 let p = t.p0.predict(self.dt, &t.q).update(r);
                 g += p.cost(self.kind);
                 p
@@ -211,7 +211,7 @@ impl ActionTree {
                 out.ustate[idx] = s;
                 out.unext[idx] = next;
                 for i in 0..nt {
-                    out.uterm[idx * nt + i] = self.sensor_term(j, next, i, d + 2);
+                    out.uterm[idx * nt + i] = self.sensor_term(j, next, s.heading, i, d + 2);
                 }
             }
         }

@@ -224,7 +224,7 @@ pub(crate) fn build_until(
                 break;
             }
             let pos: Vec<Vector2<f64>> = states.iter().map(|s| tree.next_position(s)).collect();
-            let t = tree.trace_r(|j| pos[j], depth);
+            let t = tree.trace_r(|j| (pos[j], states[j].heading), depth);
             let score = match rule {
                 None | Some(PruneRule::A) => t,
                 Some(PruneRule::B { weight }) => weight * t + (1.0 - weight) * bc,
@@ -269,7 +269,9 @@ pub(crate) fn build_until(
                 .map(|j| tree.step(&pstates[j], pos[j], j, tree.uav_action(b as usize, j)))
                 .collect();
             let r_eff = (0..nt)
-                .map(|i| tree.effective_r(|j| tree.sensor_term(j, pos[j], i, depth)))
+                .map(|i| {
+                    tree.effective_r(|j| tree.sensor_term(j, pos[j], states[j].heading, i, depth))
+                })
                 .collect();
             level.push(PNode {
                 parent: p,

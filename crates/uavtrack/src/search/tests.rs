@@ -542,7 +542,7 @@ proptest! {
         cx in -300.0f64..300.0, cy in -300.0f64..300.0, r in 0.0f64..200.0,
         samples in proptest::collection::vec((0.0f64..1.0, 0.0f64..std::f64::consts::TAU), 64),
     ) {
-        let sensor = crate::model::SensorParams { range_noise: rn, bearing_noise: bn, floor };
+        let sensor = crate::model::SensorParams { range_noise: rn, bearing_noise: bn, floor, ..Default::default() };
         let target = nalgebra::Vector2::new(10.0, -20.0);
         let centre = nalgebra::Vector2::new(cx, cy);
         let u = super::bound::info_bound(&sensor, alt * alt, target - centre, r);

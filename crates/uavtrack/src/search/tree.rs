@@ -166,6 +166,16 @@ impl ActionTree {
                 "the tree needs at least one UAV and one target",
             ));
         }
+        if let Some(j) = problem
+            .uavs
+            .iter()
+            .position(|u| u.sensor.footprint.has_sector())
+        {
+            return Err(InputError::new(
+                format!("uav[{j}].sensor.fov_deg"),
+                "the tree solvers do not support a field of view narrower than 360 degrees yet (the coverage at step k turns on the heading after the action of step k - 1); use a continuous solver",
+            ));
+        }
         let n = problem.uavs.len();
         let a = disc.len();
         let branching = (a as u64)
@@ -392,22 +402,46 @@ impl ActionTree {
         self.physics.next_position(s).0
     }
 
-    /// Sensor term ([`Fusion::term`]) of UAV `j` at `pos` for target `i` at
-    /// step `k` (1-based): `R` when there is one UAV, `R⁻¹` otherwise
-    /// (packed), `None` when the UAV does not see the target.
+    /// The planning covariance (spec §10: `R / Pd`, packed) of UAV `j` at
+    /// `pos` with heading `heading` for target `i` at step `k` (1-based), or
+    /// `None` when the UAV does not cover the target.
+    #[inline]
+    fn planning_noise(
+        &self,
+        j: usize,
+        pos: Vector2<f64>,
+        heading: f64,
+        i: usize,
+        k: usize,
+    ) -> Option<Sym2> {
+        let u = &self.uavs[j];
+        self.physics
+            .observe(
+                &u.sensor,
+                u.altitude,
+                pos,
+                heading,
+                self.targets[i].positions[k - 1],
+            )
+            .map(|r| Physics::expected_noise(&u.sensor, r))
+    }
+
+    /// Sensor term ([`Fusion::term`]) of UAV `j` at `pos` with heading
+    /// `heading` for target `i` at step `k` (1-based): `R / Pd` when there
+    /// is one UAV, `Pd R⁻¹` otherwise (packed), `None` when the UAV does not
+    /// cover the target. (The tree refuses sector footprints, so the
+    /// heading does not change the coverage; callers pass the heading they
+    /// have.)
     #[inline]
     pub(crate) fn sensor_term(
         &self,
         j: usize,
         pos: Vector2<f64>,
+        heading: f64,
         i: usize,
         k: usize,
     ) -> Option<Sym2> {
-        let u = &self.uavs[j];
-        let r = self
-            .physics
-            .observe(&u.sensor, u.altitude, pos, self.targets[i].positions[k - 1]);
-        self.fusion.term(r)
+        self.fusion.term(self.planning_noise(j, pos, heading, i, k))
     }
 
     /// Effective measurement covariance ([`Fusion::r_eff`]) from the
@@ -417,24 +451,20 @@ impl ActionTree {
         self.fusion.r_eff((0..self.uavs.len()).map(terms))
     }
 
-    /// Information `Σ_j R_j⁻¹` (packed) of UAV positions `pos(j)` for target
-    /// `i` at step `k` (what the MINLP export adds through the binaries);
-    /// UAVs that do not see the target add nothing.
+    /// Information `Σ_j Pd_j R_j⁻¹` (packed) of UAV states `pos(j)`
+    /// (position, heading) for target `i` at step `k` (what the MINLP export
+    /// adds through the binaries); UAVs that do not cover the target add
+    /// nothing.
     pub(crate) fn information(
         &self,
-        pos: impl Fn(usize) -> Vector2<f64>,
+        pos: impl Fn(usize) -> (Vector2<f64>, f64),
         i: usize,
         k: usize,
     ) -> Sym2 {
         let mut w = [0.0; 3];
-        for (j, u) in self.uavs.iter().enumerate() {
-            let r = self.physics.observe(
-                &u.sensor,
-                u.altitude,
-                pos(j),
-                self.targets[i].positions[k - 1],
-            );
-            if let Some(r) = r {
+        for j in 0..self.uavs.len() {
+            let (p, heading) = pos(j);
+            if let Some(r) = self.planning_noise(j, p, heading, i, k) {
                 let t = crate::model::sensor::inverse_sym2(r);
                 w[0] += t[0];
                 w[1] += t[1];
@@ -444,17 +474,15 @@ impl ActionTree {
         w
     }
 
-    /// `Σ_{j,i} tr(R_{ij})` of UAV positions `pos(j)` at step `k`: the score
-    /// of the pruning rules.
-    pub(crate) fn trace_r(&self, pos: impl Fn(usize) -> Vector2<f64>, k: usize) -> f64 {
+    /// `Σ_{j,i} tr(R_{ij})` of UAV states `pos(j)` (position, heading) at
+    /// step `k`, over the covering pairs and with the planning covariance
+    /// `R / Pd` (spec §10): the score of the pruning rules.
+    pub(crate) fn trace_r(&self, pos: impl Fn(usize) -> (Vector2<f64>, f64), k: usize) -> f64 {
         let mut s = 0.0;
-        for (j, u) in self.uavs.iter().enumerate() {
-            let p = pos(j);
-            for t in &self.targets {
-                if let Some(r) = self
-                    .physics
-                    .observe(&u.sensor, u.altitude, p, t.positions[k - 1])
-                {
+        for j in 0..self.uavs.len() {
+            let (p, heading) = pos(j);
+            for i in 0..self.targets.len() {
+                if let Some(r) = self.planning_noise(j, p, heading, i, k) {
                     s += r[0] + r[2];
                 }
             }
@@ -478,7 +506,7 @@ impl ActionTree {
                 states[j] = self.step(&states[j], next[j], j, self.uav_action(b, j));
             }
             for (i, t) in self.targets.iter().enumerate() {
-                let r = self.effective_r(|j| self.sensor_term(j, next[j], i, k));
+                let r = self.effective_r(|j| self.sensor_term(j, next[j], states[j].heading, i, k));
                 posts[i] = posts[i].predict(self.dt, &t.q).update(r);
                 j_total += posts[i].cost(self.kind);
             }

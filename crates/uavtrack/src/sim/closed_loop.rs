@@ -549,10 +549,11 @@ impl ClosedLoop {
                 .enumerate()
                 .map(|(j, uav)| {
                     let pos = Vector2::new(uav.state.x, uav.state.y);
-                    // Visibility at the true position (spec §9): an
-                    // occluded UAV gets no measurement.
+                    // Coverage at the true position (spec §9, §10): an
+                    // occluded UAV, or one whose footprint misses the
+                    // target, gets no measurement.
                     let z = physics
-                        .observe(&uav.sensor, uav.altitude, pos, p_true)
+                        .observe(&uav.sensor, uav.altitude, pos, uav.state.heading, p_true)
                         .map(|r| p_true + cholesky2(&unpack2(r)) * noise.measurement[i * nu + j]);
                     match z {
                         Some(z) => {

@@ -993,6 +993,26 @@ fn check_problem(problem: &Problem) -> Result<(), InputError> {
     if env.min_separation > 0.0 {
         return refuse("constraints.min_separation", "a minimum separation");
     }
+    // Spec §10: a footprint or `Pd < 1` changes the information the bounds
+    // assume; refused rather than certified wrongly.
+    for (j, u) in problem.uavs.iter().enumerate() {
+        let sp = &u.sensor;
+        let limit = if sp.footprint.max_range < f64::INFINITY {
+            Some("max_range")
+        } else if sp.footprint.has_sector() {
+            Some("fov_deg")
+        } else if sp.detection_probability < 1.0 {
+            Some("detection_probability")
+        } else {
+            None
+        };
+        if let Some(k) = limit {
+            return Err(InputError::new(
+                format!("uav[{j}].sensor.{k}"),
+                "the certified global solver does not support sensing limits (footprints, detection probability < 1; spec §10) yet; use another solver",
+            ));
+        }
+    }
     Ok(())
 }
 

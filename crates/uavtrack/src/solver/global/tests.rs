@@ -70,7 +70,7 @@ proptest! {
         rn in 0.0..0.3f64, bn in 0.0..0.1f64, floor in 0.1..3.0f64,
         seed in 0u64..1000,
     ) {
-        let sensor = SensorParams { range_noise: rn, bearing_noise: bn, floor };
+        let sensor = SensorParams { range_noise: rn, bearing_noise: bn, floor, ..Default::default() };
         let target = Vector2::new(10.0, -20.0);
         let centre = Vector2::new(cx, cy);
         let u = info_bound(&sensor, alt * alt, target - centre, r);
