@@ -215,7 +215,7 @@ impl Problem {
         let key = |k: &str| format!("uav[{j}].sensor.{k}");
         let sp = &self.uavs[j].sensor;
         let f = &sp.footprint;
-        if !(f.max_range > 0.0) {
+        if f.max_range.is_nan() || f.max_range <= 0.0 {
             return Err(InputError::new(
                 key("max_range"),
                 format!("must be > 0, got {}", f.max_range),
