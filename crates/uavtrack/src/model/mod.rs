@@ -14,7 +14,7 @@ pub mod sensor;
 pub mod target;
 pub mod uav;
 
-pub use physics::{Physics, StepTrig};
-pub use sensor::{Footprint, SensorParams, Sym2};
+pub use physics::{Physics, SmoothedObservation, StepTrig};
+pub use sensor::{Footprint, SensorParams, SmoothedCoverage, Sym2};
 pub use target::TargetModel;
 pub use uav::{Control, UavLimits, UavState};

@@ -63,6 +63,19 @@ pub struct StepTrig {
     pub cos_heading: f64,
 }
 
+/// What [`Physics::observe_smoothed`] returns.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SmoothedObservation {
+    /// The measurement covariance `R` (packed).
+    pub noise: Sym2,
+    /// The smoothed coverage `v` in `[0, 1]` (occlusion and footprint).
+    pub coverage: f64,
+    /// `∂v/∂(x, y)` of the UAV.
+    pub d_position: Vector2<f64>,
+    /// `∂v/∂θ` of the UAV.
+    pub d_heading: f64,
+}
+
 impl Physics {
     /// Physics of step `dt` (s) under gravity `gravity` (m/s²).
     /// (No wind, no obstacle.)
@@ -233,22 +246,28 @@ impl Physics {
     }
 
     /// The smoothed observation of the gradient-based solvers: the
-    /// measurement covariance `R` (packed) of a sensor at `uav` for a
-    /// target at `target`, the smoothed visibility
-    /// `v = Π_o σ(β (dist(c_o, [uav, target]) − r_o))` over the occluders
-    /// (1 without occluders; `σ` of [`smooth_visibility`]) and its gradient
-    /// `∂v/∂uav`. The information of the measurement is weighted by `v`
-    /// (`v R⁻¹`); as `β → ∞`, `v` tends to the exact 0/1 visibility of
-    /// [`Self::observe`] away from grazing lines of sight.
+    /// measurement covariance `R` (packed) of a sensor at `uav`, on a UAV
+    /// of heading `heading` (rad), for a target at `target`, and the
+    /// smoothed coverage `v = v_fp · Π_o σ(β (dist(c_o, [uav, target]) −
+    /// r_o))` with its derivatives in the UAV's position and heading: the
+    /// product over the occluders (spec §9; `σ` of [`smooth_visibility`])
+    /// and the sensor's smoothed footprint `v_fp`
+    /// ([`crate::model::Footprint::smoothed`], spec §10; 1 when unlimited).
+    /// The information of the measurement is weighted by `v` (`v R⁻¹`; the
+    /// detection probability is the planning model's, as in
+    /// [`Self::observe`]); as `β → ∞`, `v` tends to the exact 0/1 coverage
+    /// of [`Self::covers`] away from grazing lines of sight and the
+    /// footprint's edges.
     #[inline]
     pub fn observe_smoothed(
         &self,
         sensor: &SensorParams,
         altitude: f64,
         uav: Vector2<f64>,
+        heading: f64,
         target: Vector2<f64>,
         beta: f64,
-    ) -> (Sym2, f64, Vector2<f64>) {
+    ) -> SmoothedObservation {
         let mut v = 1.0;
         // Σ_o σ'(z_o)/σ(z_o) ∂d_o/∂uav; ∂v/∂uav = v times it.
         let mut dlog = Vector2::zeros();
@@ -260,7 +279,47 @@ impl Physics {
                 dlog += dd * (dsig / sig);
             }
         }
-        (self.noise(sensor, altitude, uav, target), v, dlog * v)
+        let noise = self.noise(sensor, altitude, uav, target);
+        let dv = dlog * v;
+        let fp = &sensor.footprint;
+        if fp.is_unlimited() {
+            return SmoothedObservation {
+                noise,
+                coverage: v,
+                d_position: dv,
+                d_heading: 0.0,
+            };
+        }
+        let c = fp.smoothed(target - uav, heading, beta);
+        SmoothedObservation {
+            noise,
+            coverage: v * c.value,
+            // d = target − uav: ∂/∂uav = −∂/∂d.
+            d_position: dv * c.value - c.d_offset * v,
+            d_heading: v * c.d_heading,
+        }
+    }
+
+    /// How near the coverage of a target at `target` by a sensor at `uav`
+    /// on a UAV of heading `heading` is to switching: the smaller of
+    /// [`Self::sight_graze`] and the footprint's
+    /// [`crate::model::Footprint::edge_margin`] (m; `+∞` without occluders
+    /// and footprint).
+    #[inline]
+    pub fn coverage_graze(
+        &self,
+        sensor: &SensorParams,
+        uav: Vector2<f64>,
+        heading: f64,
+        target: Vector2<f64>,
+    ) -> f64 {
+        let fp = &sensor.footprint;
+        let m = if fp.is_unlimited() {
+            f64::INFINITY
+        } else {
+            fp.edge_margin(target - uav, heading)
+        };
+        m.min(self.sight_graze(uav, target))
     }
 
     /// Whether no position in the disc of centre `center` and radius

@@ -21,6 +21,7 @@
 //! sensor and nothing of another; the closed loop draws the detections
 //! and the false alarms (`clutter_rate` per scan in the footprint).
 
+use super::environment::smooth_visibility;
 use nalgebra::{Matrix2, Vector2};
 use std::f64::consts::{PI, TAU};
 
@@ -87,6 +88,101 @@ impl Footprint {
             return false;
         }
         !self.has_sector() || self.relative_bearing(d, heading).abs() <= 0.5 * self.fov
+    }
+}
+
+/// The smoothed coverage of a footprint ([`Footprint::smoothed`]): `v` in
+/// `[0, 1]` and its derivatives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SmoothedCoverage {
+    /// The smoothed coverage `v`.
+    pub value: f64,
+    /// `∂v/∂d` (d the ground offset UAV → target; `∂v/∂uav = −∂v/∂d`).
+    pub d_offset: Vector2<f64>,
+    /// `∂v/∂θ`, θ the UAV's heading.
+    pub d_heading: f64,
+}
+
+impl Footprint {
+    /// The smoothed coverage of the gradient-based solvers, of sharpness
+    /// `beta` (1/m), for a target at ground offset `d` from a UAV of
+    /// heading `heading`: `v = σ(β (max_range − |d|)) · v_a` (the range
+    /// factor 1 without a range limit), with `σ` the logistic of
+    /// [`smooth_visibility`] and `v_a` the smoothed sector:
+    ///
+    /// ```text
+    /// m₁ = d · n₁,  m₂ = d · n₂          signed distances (m) to the lines of
+    ///                                    the two edge rays, n the inward normals
+    /// v_a = σ(β m₁) σ(β m₂)               fov ≤ 180° (the sector is the
+    ///                                    intersection of the two half-planes)
+    /// v_a = 1 − (1 − σ(β m₁))(1 − σ(β m₂))  fov > 180° (their union)
+    /// ```
+    ///
+    /// and `v_a = 1` for a full circle. `v` is smooth in `d` and `heading`
+    /// (away from `d = 0`, where the range factor's gradient is taken as
+    /// 0) and, as `β → ∞`, tends to the exact 0/1 coverage of
+    /// [`Footprint::covers`] everywhere except on the footprint's edges.
+    /// The edges rotate with the heading: `∂m₁/∂θ = d · e₁`,
+    /// `∂m₂/∂θ = −d · e₂` (e the edge rays' unit directions).
+    pub fn smoothed(&self, d: Vector2<f64>, heading: f64, beta: f64) -> SmoothedCoverage {
+        let (mut v, mut dd, mut dth) = (1.0, Vector2::zeros(), 0.0);
+        if self.max_range < f64::INFINITY {
+            let r = d.norm();
+            let (sig, dsig) = smooth_visibility(self.max_range - r, beta);
+            v = sig;
+            if r > 0.0 {
+                dd = d * (-dsig / r);
+            }
+        }
+        if self.has_sector() {
+            let axis = heading + self.fov_center;
+            let half = 0.5 * self.fov;
+            // Edge 1 at axis + fov/2 (inward normal: e₁ turned clockwise),
+            // edge 2 at axis − fov/2 (inward normal: e₂ turned ccw).
+            let (s1, c1) = (axis + half).sin_cos();
+            let (s2, c2) = (axis - half).sin_cos();
+            let (n1, n2) = (Vector2::new(s1, -c1), Vector2::new(-s2, c2));
+            let (m1, m2) = (d.dot(&n1), d.dot(&n2));
+            let (dm1_th, dm2_th) = (d.x * c1 + d.y * s1, -(d.x * c2 + d.y * s2));
+            let (g1, dg1) = smooth_visibility(m1, beta);
+            let (g2, dg2) = smooth_visibility(m2, beta);
+            let (va, w1, w2) = if self.fov <= PI {
+                (g1 * g2, dg1 * g2, g1 * dg2)
+            } else {
+                (
+                    1.0 - (1.0 - g1) * (1.0 - g2),
+                    dg1 * (1.0 - g2),
+                    (1.0 - g1) * dg2,
+                )
+            };
+            let dva = n1 * w1 + n2 * w2;
+            dd = dd * va + dva * v;
+            dth = v * (w1 * dm1_th + w2 * dm2_th);
+            v *= va;
+        }
+        SmoothedCoverage {
+            value: v,
+            d_offset: dd,
+            d_heading: dth,
+        }
+    }
+
+    /// How near a target at ground offset `d` from a UAV of heading
+    /// `heading` is to the footprint's edge: the smaller of `|max_range −
+    /// |d||` and, with a sector, the arc `|d| · | |bearing| − fov/2 |` (m;
+    /// `+∞` when unlimited). Near 0 the exact coverage of
+    /// [`Footprint::covers`] turns on the last bits of the positions.
+    pub fn edge_margin(&self, d: Vector2<f64>, heading: f64) -> f64 {
+        let r = d.norm();
+        let mut m = f64::INFINITY;
+        if self.max_range < f64::INFINITY {
+            m = (self.max_range - r).abs();
+        }
+        if self.has_sector() {
+            let b = self.relative_bearing(d, heading).abs();
+            m = m.min(r * (b - 0.5 * self.fov).abs());
+        }
+        m
     }
 }
 

@@ -30,7 +30,9 @@
 //! sight touches a disc. The gradient returned is that of the smooth piece
 //! the plan lies in: visibility is held constant (a pair blocked at `u`
 //! contributes nothing to `∇J`), which is exact away from the switching
-//! surfaces and does not see them.
+//! surfaces and does not see them. The same holds for the sensing limits
+//! (spec §10): a pair outside a footprint has no term, a covering one the
+//! term `Pd R⁻¹` (the adjoint divides `R̄` by `Pd`).
 //!
 //! **Working objective of the continuous solvers.** Two optional
 //! augmentations turn `J` into the objective the gradient-based solvers
@@ -39,13 +41,20 @@
 //! and `value_and_gradient` are the exact `J`, and
 //! [`NboObjective::exact_value`] always is:
 //!
-//! * *smoothed occlusion*: the information `R_{ij,k}⁻¹` of every pair is
-//!   weighted by the smoothed visibility `v_{ij,k} = Π_o σ(β (d_o − r_o))`
-//!   ([`crate::model::Physics::observe_smoothed`]) instead of the exact 0/1,
-//!   so that `J_β` is smooth and its gradient sees the occluders (a detour
-//!   that clears a line of sight lowers `J_β`); with `W = v R⁻¹` and
-//!   `S̄ = ∂J/∂W`, the adjoint gains `R̄ = −W S̄ W / v` and
-//!   `∂J/∂v = ⟨S̄, W⟩ / v`;
+//! * *smoothed coverage* (with occluders or footprints,
+//!   [`NboObjective::has_coverage_edges`]): the information `R_{ij,k}⁻¹`
+//!   of every pair is weighted by `v_{ij,k} = Pd · v_fp · Π_o σ(β (d_o −
+//!   r_o))` ([`crate::model::Physics::observe_smoothed`]: the smoothed
+//!   visibility and the smoothed footprint
+//!   [`crate::model::Footprint::smoothed`]) instead of the exact 0/1 (times
+//!   `Pd`), so that `J_β` is smooth and its gradient sees the occluders and
+//!   the footprints' edges (a detour that clears a line of sight, a turn
+//!   that brings a target into the sector lowers `J_β`); with `W = v R⁻¹`
+//!   and `S̄ = ∂J/∂W`, the adjoint gains `R̄ = −W S̄ W / v` and
+//!   `∂J/∂v = ⟨S̄, W⟩ / v`, which reaches the UAV's position through
+//!   `∂v/∂(x, y)` and, for a footprint, its heading at the observing step
+//!   through `∂v/∂θ` (the kinematics' backward pass adds it to the
+//!   heading's adjoint);
 //! * *constraint penalty*: the augmented-Lagrangian term of the no-fly
 //!   discs and the separation ([`constraints`]), added to `J` with its
 //!   gradient through the same position adjoints.
@@ -117,15 +126,22 @@ pub struct NboObjective {
     step_costs: Vec<f64>,
     /// `∂J/∂(x, y)` per UAV and step 1..=H (index k-1).
     pos_bar: Vec<Vector2<f64>>,
+    /// `∂J/∂θ` through the smoothed footprints per UAV and step 1..=H
+    /// (index k-1; written only by the smoothed adjoint).
+    head_bar: Vec<f64>,
     // --- working objective (module docs) ---
-    /// Sharpness `β` (1/m) of the smoothed occlusion; `None`: exact.
+    /// Sharpness `β` (1/m) of the smoothed coverage; `None`: exact.
     smoothing: Option<f64>,
     /// The no-fly discs and separation.
     constraints: PositionConstraints,
     /// The augmented-Lagrangian penalty of the constraints; `None`: none.
     penalty: Option<Penalty>,
-    /// Smoothed visibility `v` and `∂v/∂p_uav` per (target, step, UAV).
-    vis: Vec<(f64, Vector2<f64>)>,
+    /// Smoothed weight `v`, `∂v/∂p_uav` and `∂v/∂θ_uav` per (target,
+    /// step, UAV).
+    vis: Vec<(f64, Vector2<f64>, f64)>,
+    /// Whether some pair's coverage can switch: occluders (spec §9) or
+    /// footprints (spec §10); the smoothing applies only then.
+    edges: bool,
     /// Whether some pair may not observe, or observes with `Pd < 1`:
     /// occluders, footprints or detection probabilities (spec §9, §10).
     limited: bool,
@@ -136,10 +152,11 @@ pub struct NboObjective {
 const MIN_VISIBILITY: f64 = 1e-12;
 
 /// The sensor term ([`Fusion::term`]) of UAV `u` at `pos` for a target at
-/// `tp`: with `SMOOTH` the smoothed one of sharpness `beta` (module docs),
-/// writing the visibility `v` and `∂v/∂pos` into `vis[idx]` for the
-/// adjoint; else the exact one, with the line-of-sight test when
-/// `OCCLUSION` (`vis` untouched).
+/// `tp` (UAV heading `heading`): with `SMOOTH` the smoothed one of
+/// sharpness `beta` (module docs), writing the weight `v` (smoothed
+/// coverage times `Pd`), `∂v/∂pos` and `∂v/∂heading` into `vis[idx]` for
+/// the adjoint; else the exact one, with the coverage test (line of sight,
+/// footprint) and `Pd` when `OCCLUSION` (`vis` untouched).
 #[inline(always)]
 fn sensor_term<const OCCLUSION: bool, const SMOOTH: bool>(
     physics: &Physics,
@@ -147,24 +164,20 @@ fn sensor_term<const OCCLUSION: bool, const SMOOTH: bool>(
     u: &Uav,
     (pos, heading, tp): (Vector2<f64>, f64, Vector2<f64>),
     beta: f64,
-    vis: &mut [(f64, Vector2<f64>)],
+    vis: &mut [(f64, Vector2<f64>, f64)],
     idx: usize,
 ) -> Option<Sym2> {
     if SMOOTH {
-        let (r, v, dv) = physics.observe_smoothed(&u.sensor, u.altitude, pos, tp, beta);
-        // Spec §10: the information is `Pd` times; the footprint's coverage
-        // is held at its exact value (like the exact visibility: it adds
-        // nothing to the gradient).
-        let sensor = &u.sensor;
-        let pd = sensor.detection_probability;
-        let (v, dv) =
-            if sensor.footprint.is_unlimited() || sensor.footprint.covers(tp - pos, heading) {
-                (v * pd, dv * pd)
-            } else {
-                (0.0, Vector2::zeros())
-            };
-        vis[idx] = (v, dv);
-        (v >= MIN_VISIBILITY).then(|| fusion.weighted_term(r, v))
+        let o = physics.observe_smoothed(&u.sensor, u.altitude, pos, heading, tp, beta);
+        // Spec §10: the expected information is `Pd` times.
+        let pd = u.sensor.detection_probability;
+        let (v, dv, dh) = if pd < 1.0 {
+            (o.coverage * pd, o.d_position * pd, o.d_heading * pd)
+        } else {
+            (o.coverage, o.d_position, o.d_heading)
+        };
+        vis[idx] = (v, dv, dh);
+        (v >= MIN_VISIBILITY).then(|| fusion.weighted_term(o.noise, v))
     } else if OCCLUSION {
         // Spec §10: a covering UAV adds `Pd R⁻¹`, another nothing.
         fusion.term(
@@ -211,12 +224,15 @@ impl NboObjective {
             gains: vec![Gain::zeros(); nt * h],
             step_costs: vec![0.0; h],
             pos_bar: vec![Vector2::zeros(); nu * h],
+            head_bar: vec![0.0; nu * h],
             smoothing: None,
             constraints: PositionConstraints::new(problem),
             penalty: None,
             vis: Vec::new(),
             limited: problem.physics().has_occluders()
                 || problem.uavs.iter().any(|u| u.sensor.is_limited()),
+            edges: problem.physics().has_occluders()
+                || problem.uavs.iter().any(|u| !u.sensor.footprint.is_unlimited()),
         }
     }
 
@@ -230,14 +246,23 @@ impl NboObjective {
         self.physics.has_occluders()
     }
 
-    /// Sets the smoothed occlusion of the working objective (module docs):
+    /// Whether the coverage of some pair can switch along a plan: some
+    /// obstacle occludes (spec §9) or some sensor has a footprint (spec
+    /// §10). Only then does [`Self::set_smoothing`] change the working
+    /// objective.
+    pub fn has_coverage_edges(&self) -> bool {
+        self.edges
+    }
+
+    /// Sets the smoothed coverage of the working objective (module docs):
     /// sharpness `β` (1/m, finite and > 0), or `None` for the exact
-    /// visibility. Without occluders it changes nothing.
+    /// coverage. Without occluders and footprints
+    /// ([`Self::has_coverage_edges`]) it changes nothing.
     pub fn set_smoothing(&mut self, beta: Option<f64>) {
         debug_assert!(beta.is_none_or(|b| b.is_finite() && b > 0.0));
         self.smoothing = beta;
         if beta.is_some() && self.vis.is_empty() {
-            self.vis = vec![(1.0, Vector2::zeros()); self.terms.len()];
+            self.vis = vec![(1.0, Vector2::zeros(), 0.0); self.terms.len()];
         }
     }
 
@@ -281,20 +306,23 @@ impl NboObjective {
         self.constraints.violation(&self.states)
     }
 
-    /// The smallest [`Physics::sight_graze`] (m) over the lines of sight of
-    /// the measurements (every UAV, target and step) at the trajectories of
-    /// the last evaluation; `+∞` without occluders.
+    /// The smallest [`Physics::coverage_graze`] (m) over the measurements
+    /// (every UAV, target and step) at the trajectories of the last
+    /// evaluation: how near a line of sight passes an occluder's edge or a
+    /// target lies to a footprint's edge; `+∞` without occluders and
+    /// footprints.
     pub fn last_sight_graze(&self) -> f64 {
-        let (h, nu) = (self.h, self.uavs.len());
+        let h = self.h;
         let mut g = f64::INFINITY;
-        if !self.physics.has_occluders() {
+        if !self.edges {
             return g;
         }
         for t in &self.targets {
             for (k, tp) in t.positions.iter().enumerate().take(h) {
-                for j in 0..nu {
+                for (j, u) in self.uavs.iter().enumerate() {
                     let s = &self.states[j * (h + 1) + k + 1];
-                    g = g.min(self.physics.sight_graze(Vector2::new(s.x, s.y), *tp));
+                    let p = Vector2::new(s.x, s.y);
+                    g = g.min(self.physics.coverage_graze(&u.sensor, p, s.heading, *tp));
                 }
             }
         }
@@ -318,7 +346,7 @@ impl NboObjective {
     }
 
     fn smoothed(&self) -> Option<f64> {
-        self.smoothing.filter(|_| self.physics.has_occluders())
+        self.smoothing.filter(|_| self.edges)
     }
 
     /// The penalty at the last rollout, adding its position gradient into
@@ -550,6 +578,9 @@ impl NboObjective {
         let (h, nu) = (self.h, self.uavs.len());
         let smooth = self.smoothed().is_some();
         self.pos_bar.iter_mut().for_each(|v| *v = Vector2::zeros());
+        if smooth {
+            self.head_bar.iter_mut().for_each(|v| *v = 0.0);
+        }
         for (ti, t) in self.targets.iter().enumerate() {
             let f = &t.f;
             let mut pbar = Matrix4::zeros();
@@ -575,13 +606,14 @@ impl NboObjective {
                     if smooth {
                         // W = v R⁻¹ (`rinv` here): R̄ = −W S̄ W / v and
                         // ∂J/∂v = ⟨S̄, W⟩ / v (module docs).
-                        let (v, dv) = self.vis[idx];
+                        let (v, dv, dh) = self.vis[idx];
                         let rbar = -(rinv * sbar * rinv) / v;
                         let gd = u
                             .sensor
                             .covariance_adjoint(self.offsets[idx], u.altitude, &rbar);
                         let vbar = sbar.component_mul(&rinv).sum() / v;
                         self.pos_bar[j * h + k] += dv * vbar - gd;
+                        self.head_bar[j * h + k] += dh * vbar;
                     } else {
                         // With `Pd < 1` the term is `W = Pd R⁻¹` (spec §10):
                         // `R̄ = −W S̄ W / Pd`.
@@ -611,13 +643,18 @@ impl NboObjective {
 
     fn kinematics_backward(&self, param: Parametrization, grad: &mut [f64]) {
         let (h, dt, g) = (self.h, self.physics.dt, self.physics.gravity);
+        // The smoothed footprints see the heading of the observing state.
+        let heading_seen = self.smoothed().is_some();
         for j in 0..self.uavs.len() {
             let (mut xb, mut yb, mut thb, mut vb) = (0.0, 0.0, 0.0, 0.0);
             for k in (0..h).rev() {
-                // Step k → k+1; position k+1 observed.
+                // Step k → k+1; state k+1 observes.
                 let pb = self.pos_bar[j * h + k];
                 xb += pb.x;
                 yb += pb.y;
+                if heading_seen {
+                    thb += self.head_bar[j * h + k];
+                }
                 let s = &self.states[j * (h + 1) + k];
                 let i = (j * h + k) * 2;
                 let [sn, cs, tb] = self.trig[j * h + k];

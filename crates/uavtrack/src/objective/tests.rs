@@ -494,3 +494,188 @@ fn footprint_coverage_hand_cases() {
     };
     assert!(full.covers(v(-70.0, -70.0), 1.0) && !full.covers(v(-71.0, -71.0), 1.0));
 }
+
+/// `p` with sensing limits drawn from `r` (spec §10): UAV `j` gets a range
+/// of 60–260 m, a sector of 40–320° (a full circle for every third UAV)
+/// turned by a `fov_center` of −180–180°, and `Pd` in 0.3–1.
+fn with_footprints(mut p: Problem, r: &[f64]) -> Problem {
+    for (j, u) in p.uavs.iter_mut().enumerate() {
+        let o = 3 * j;
+        let f = &mut u.sensor.footprint;
+        f.max_range = 60.0 + 200.0 * r[o];
+        f.fov = if j % 3 == 2 {
+            std::f64::consts::TAU
+        } else {
+            (40.0 + 280.0 * r[o + 1]).to_radians()
+        };
+        f.fov_center = (360.0 * r[o + 2] - 180.0).to_radians();
+        u.sensor.detection_probability = 0.3 + 0.7 * r[o + 1] * r[o];
+    }
+    p
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    /// The working objective with smoothed footprints (spec §10: range and
+    /// sector, `fov_center ≠ 0`, `Pd < 1`), with or without occluders, a
+    /// penalty and wind, has the adjoint gradient of central finite
+    /// differences: the gradient reaches the headings through `∂v/∂θ`.
+    #[test]
+    fn working_objective_gradient_with_footprints(
+        nu in 1usize..=3, nt in 1usize..=2, h in 1usize..=8, occluders in any::<bool>(),
+        r in proptest::collection::vec(0.0f64..1.0, 40),
+        rf in proptest::collection::vec(0.0f64..1.0, 9),
+        xs in proptest::collection::vec(-1.0f64..1.0, 48),
+        width in 3.0f64..40.0, speeds in any::<bool>(),
+    ) {
+        let p = if occluders {
+            environment_problem(nu, nt, h, &r)
+        } else {
+            Some(random_problem(nu, nt, h, "trace", &r))
+        };
+        prop_assume!(p.is_some());
+        let p = with_footprints(p.unwrap(), &rf);
+        let mut obj = NboObjective::new(&p);
+        prop_assert!(obj.has_coverage_edges());
+        let n = obj.dim();
+        let nc = obj.constraints().len();
+        obj.set_smoothing(Some(1.0 / width));
+        if nc > 0 {
+            obj.set_penalty(Some(constraints::Penalty {
+                rho: 1.0,
+                margin: 0.5,
+                lambda: vec![0.5; nc],
+            }));
+        }
+        let (x, param) = interior_point(&obj, &xs, speeds);
+        let mut g = vec![0.0; n];
+        let j = obj.value_and_gradient(&x, param, &mut g);
+        prop_assert!(j.is_finite());
+        prop_assert_eq!(obj.value(&x, param), j);
+        check_gradient(&mut obj, &x, param, &g, j, 2e-5)?;
+    }
+
+    /// Sharpening the smoothing recovers the exact J of the footprints
+    /// (and occluders) wherever no target lies within 0.5 m of a footprint's
+    /// edge and no line of sight grazes an occluder; the exact J is never
+    /// changed by the smoothing setting.
+    #[test]
+    fn smoothed_footprints_tend_to_the_exact_objective(
+        nu in 1usize..=3, nt in 1usize..=2, h in 1usize..=6, occluders in any::<bool>(),
+        r in proptest::collection::vec(0.0f64..1.0, 40),
+        rf in proptest::collection::vec(0.0f64..1.0, 9),
+        xs in proptest::collection::vec(-1.0f64..1.0, 48),
+    ) {
+        let p = if occluders {
+            environment_problem(nu, nt, h, &r)
+        } else {
+            Some(random_problem(nu, nt, h, "trace", &r))
+        };
+        prop_assume!(p.is_some());
+        let p = with_footprints(p.unwrap(), &rf);
+        let mut obj = NboObjective::new(&p);
+        let n = obj.dim();
+        let x: Vec<f64> = (0..n).map(|i| 0.3 * xs[i]).collect();
+        let exact = obj.value(&x, Parametrization::Controls);
+        prop_assume!(obj.last_sight_graze() > 0.5);
+        let mut errors = Vec::new();
+        for beta in [0.05, 0.5, 5.0, 200.0] {
+            obj.set_smoothing(Some(beta));
+            errors.push((obj.value(&x, Parametrization::Controls) - exact).abs());
+            prop_assert_eq!(obj.exact_value(&x, Parametrization::Controls), exact);
+        }
+        prop_assert!(errors[3] <= 1e-9 * exact, "{errors:?} at J = {exact}");
+    }
+}
+
+/// The smoothed footprint against its exact coverage and its own
+/// derivatives on hand cases: ranges and sectors (narrow, half-plane,
+/// reflex), turned by `fov_center`; `∂v/∂d` and `∂v/∂θ` against central
+/// differences, and the limit `β → ∞` away from the edges.
+#[test]
+fn smoothed_footprint_hand_cases() {
+    use crate::model::Footprint;
+    use nalgebra::Vector2;
+    let deg = f64::to_radians;
+    let feet = [
+        Footprint {
+            max_range: 100.0,
+            fov: deg(60.0),
+            fov_center: deg(30.0),
+        },
+        Footprint {
+            max_range: f64::INFINITY,
+            fov: deg(180.0),
+            fov_center: deg(-90.0),
+        },
+        Footprint {
+            max_range: 150.0,
+            fov: deg(270.0),
+            fov_center: deg(180.0),
+        },
+        Footprint {
+            max_range: 80.0,
+            ..Footprint::default()
+        },
+    ];
+    let mut checked = 0;
+    for f in &feet {
+        for a in 0..24 {
+            for &r in &[5.0, 40.0, 79.0, 99.0, 120.0, 149.0, 200.0] {
+                let ang = deg(15.0 * a as f64 + 1.0);
+                let d = Vector2::new(r * ang.cos(), r * ang.sin());
+                let heading = deg(37.0);
+                let beta = 0.2;
+                let c = f.smoothed(d, heading, beta);
+                assert!((0.0..=1.0).contains(&c.value));
+                let e = 1e-5;
+                let dx = Vector2::new(e, 0.0);
+                let dy = Vector2::new(0.0, e);
+                let fd = Vector2::new(
+                    (f.smoothed(d + dx, heading, beta).value
+                        - f.smoothed(d - dx, heading, beta).value)
+                        / (2.0 * e),
+                    (f.smoothed(d + dy, heading, beta).value
+                        - f.smoothed(d - dy, heading, beta).value)
+                        / (2.0 * e),
+                );
+                let fh = (f.smoothed(d, heading + e, beta).value
+                    - f.smoothed(d, heading - e, beta).value)
+                    / (2.0 * e);
+                assert!(
+                    (fd - c.d_offset).norm() <= 1e-7,
+                    "{f:?} d {d:?}: {fd:?} vs {:?}",
+                    c.d_offset
+                );
+                assert!((fh - c.d_heading).abs() <= 1e-6 * (1.0 + r), "{fh} vs {}", c.d_heading);
+                if f.edge_margin(d, heading) > 0.5 {
+                    let sharp = f.smoothed(d, heading, 200.0).value;
+                    let exact = if f.covers(d, heading) { 1.0 } else { 0.0 };
+                    assert!((sharp - exact).abs() < 1e-12, "{f:?} d {d:?}: {sharp}");
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert!(checked > 500, "{checked}");
+    // The full circle without a range limit is not smoothed at all.
+    let c = Footprint::default().smoothed(Vector2::new(3.0, 4.0), 0.3, 1.0);
+    assert_eq!((c.value, c.d_heading), (1.0, 0.0));
+}
+
+/// Without footprints and occluders the smoothing changes nothing: the
+/// working objective and its gradient are bit-identical to the exact ones.
+#[test]
+fn smoothing_without_coverage_edges_changes_nothing() {
+    let p = with_detection(Scenario::preset("team").unwrap().problem, 0.7);
+    let mut obj = NboObjective::new(&p);
+    assert!(!obj.has_coverage_edges());
+    let n = obj.dim();
+    let x: Vec<f64> = (0..n).map(|i| 0.01 * (i as f64).sin()).collect();
+    let (mut g0, mut g1) = (vec![0.0; n], vec![0.0; n]);
+    let j0 = obj.value_and_gradient(&x, Parametrization::Controls, &mut g0);
+    obj.set_smoothing(Some(0.1));
+    let j1 = obj.value_and_gradient(&x, Parametrization::Controls, &mut g1);
+    assert_eq!((j0, &g0), (j1, &g1));
+}

@@ -10,19 +10,22 @@
 //! mapped back with `a_k = (V_{k+1} − V_k) / T`, clamped into `±a_max`
 //! against rounding, and `J` is re-evaluated on the returned controls.
 //!
-//! # Environment: occluders, no-fly discs, separation (spec §9)
+//! # Environment: occluders, no-fly discs, separation (spec §9), footprints (spec §10)
 //!
 //! Without them a solve is one run of the algorithm on `J`. With them it is
 //! a sequence of *stages* ([`LocalSolver::solve_until`]), each a run of the
 //! algorithm from the previous stage's point on the working objective of
 //! [`crate::objective`]:
 //!
-//! * **continuation on the occlusion.** With occluders, the
+//! * **continuation on the coverage.** With occluders or footprints, the
 //!   [`LocalSettings::smoothing_stages`] smoothing stages use the smoothed
-//!   visibility `σ((d − r)/w)` of widths `w = w₀, w₀/4, w₀/16, …`
-//!   ([`LocalSettings::occlusion_smoothing`] `= w₀`), so that the gradient
-//!   sees the occluders from afar and a detour that clears a line of sight
-//!   can be found. The stages before the last kind only steer: at most
+//!   visibility `σ((d − r)/w)` and the smoothed footprint (the same
+//!   logistic of the margins to its range and its edge rays,
+//!   [`crate::model::Footprint::smoothed`]) of widths `w = w₀, w₀/4,
+//!   w₀/16, …` ([`LocalSettings::occlusion_smoothing`] `= w₀`), so that
+//!   the gradient sees the occluders and the footprints' edges from afar
+//!   and a detour that clears a line of sight, or a turn that brings a
+//!   target into the footprint, can be found. The stages before the last kind only steer: at most
 //!   [`LocalSettings::stage_iter`] iterations each. The last kind of stage
 //!   is the finest smoothing stage, or, with [`LocalSettings::polish`], the
 //!   exact visibility (on the piecewise-constant visibility a quasi-Newton
@@ -567,10 +570,11 @@ impl LocalSolver {
         self.last_penalty.as_ref()
     }
 
-    /// Whether the problem has occluders (its staged solve then has
-    /// smoothing stages, module docs).
-    pub fn has_occluders(&self) -> bool {
-        self.obj.has_occluders()
+    /// Whether the problem has occluders or footprints (its staged solve
+    /// then has smoothing stages, module docs;
+    /// [`NboObjective::has_coverage_edges`]).
+    pub fn has_coverage_edges(&self) -> bool {
+        self.obj.has_coverage_edges()
     }
 
     /// Length of the decision vector.
@@ -618,7 +622,7 @@ impl LocalSolver {
     ) -> LocalResult {
         assert_eq!(x0.len(), self.dim(), "start has the wrong length");
         let deadline = deadline.min(Deadline::after(self.settings.time_limit));
-        if self.obj.has_occluders() || !self.obj.constraints().is_empty() {
+        if self.obj.has_coverage_edges() || !self.obj.constraints().is_empty() {
             let begin = warm.map(Begin::Warm).unwrap_or(Begin::Cold);
             let r = self.solve_staged(x0, deadline, begin, self.settings.polish_iter);
             if warm.is_none() || r.feasible() || deadline.expired() {
@@ -738,7 +742,7 @@ impl LocalSolver {
     ) -> LocalResult {
         let t0 = Instant::now();
         let s = self.settings.clone();
-        let stages = if self.obj.has_occluders() {
+        let stages = if self.obj.has_coverage_edges() {
             s.smoothing_stages
         } else {
             0

@@ -15,8 +15,8 @@
 //! bit-identical whatever the number of threads, as long as no time limit
 //! is set.
 //!
-//! **Shared polish.** With occluders every start ends on the finest
-//! smoothing stage of the smoothed occlusion (unless
+//! **Shared polish.** With occluders or footprints every start ends on the
+//! finest smoothing stage of the smoothed coverage (unless
 //! [`LocalSettings::polish`]); the exact-visibility stages, most of the
 //! time of a polished solve, then run only on the
 //! [`MultistartSettings::polished_starts`] best starts, once every start
@@ -65,7 +65,7 @@ pub struct MultistartSettings {
     pub threads: usize,
     /// Wall-clock limit of the whole multi-start call; default none.
     pub time_limit: Option<Duration>,
-    /// With occluders and without [`LocalSettings::polish`]: how many of
+    /// With occluders or footprints and without [`LocalSettings::polish`]: how many of
     /// the best starts (by [`LocalResult::better_than`], after every start
     /// has ended on the finest smoothing stage) are polished on the exact
     /// visibility ([`LocalSolver::polish`], from the start's plan and
@@ -313,7 +313,7 @@ fn run(
     // The exact-visibility polish of the best starts (module docs).
     let polish = settings.polished_starts > 0
         && !settings.local.polish
-        && solvers.first().is_some_and(LocalSolver::has_occluders);
+        && solvers.first().is_some_and(LocalSolver::has_coverage_edges);
     let mut candidates: Vec<(StartResult, Option<Penalty>)> = Vec::new();
     while next < settings.starts {
         if next > 0 && deadline.expired() {
