@@ -679,3 +679,64 @@ fn smoothing_without_coverage_edges_changes_nothing() {
     let j1 = obj.value_and_gradient(&x, Parametrization::Controls, &mut g1);
     assert_eq!((j0, &g0), (j1, &g1));
 }
+
+/// `p` with every UAV's footprint set to `f` (ranges in m, angles in deg)
+/// and detection probability `pd`.
+fn with_footprint(mut p: Problem, range: f64, fov_deg: f64, center_deg: f64, pd: f64) -> Problem {
+    for u in &mut p.uavs {
+        u.sensor.footprint.max_range = range;
+        u.sensor.footprint.fov = fov_deg.to_radians();
+        u.sensor.footprint.fov_center = center_deg.to_radians();
+        u.sensor.detection_probability = pd;
+    }
+    p
+}
+
+/// The working objective's adjoint gradient against central differences
+/// on named footprints of the presets (spec §10): a range alone, a forward
+/// sector, a side-looking sector (`fov_center ≠ 0`), a reflex sector
+/// looking back, on one UAV ("paper") and two ("team"), at two smoothing
+/// widths and both parametrisations. The heading channel `∂v/∂θ` carries
+/// part of the gradient in every sector case (it is not zero), and the
+/// smoothed value differs from the exact J (some target near an edge).
+#[test]
+fn working_objective_gradient_with_named_footprints() {
+    let cases = [
+        ("paper", 70.0, 360.0, 0.0, 1.0),
+        ("paper", f64::INFINITY, 90.0, 0.0, 1.0),
+        ("paper", 120.0, 60.0, 75.0, 0.8),
+        ("team", 90.0, 100.0, -40.0, 0.9),
+        ("team", 150.0, 270.0, 180.0, 1.0),
+        ("team", 80.0, 360.0, 0.0, 0.6),
+    ];
+    for (preset, range, fov, center, pd) in cases {
+        let p = with_footprint(
+            Scenario::preset(preset).unwrap().problem,
+            range,
+            fov,
+            center,
+            pd,
+        );
+        let mut obj = NboObjective::new(&p);
+        assert!(obj.has_coverage_edges());
+        let n = obj.dim();
+        let xs: Vec<f64> = (0..n).map(|i| ((i * 7 + 3) as f64).sin()).collect();
+        for width in [5.0, 25.0] {
+            for speeds in [false, true] {
+                obj.set_smoothing(None);
+                let (x, param) = interior_point(&obj, &xs, speeds);
+                let exact = obj.value(&x, param);
+                obj.set_smoothing(Some(1.0 / width));
+                let mut g = vec![0.0; n];
+                let j = obj.value_and_gradient(&x, param, &mut g);
+                assert!(j.is_finite() && (j - exact).abs() > 1e-9 * exact);
+                assert_eq!(obj.exact_value(&x, param), exact);
+                let heading = obj.head_bar.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                assert_eq!(heading > 0.0, fov < 360.0, "{preset} fov {fov}: {heading}");
+                check_gradient(&mut obj, &x, param, &g, j, 2e-6).unwrap_or_else(|e| {
+                    panic!("{preset} range {range} fov {fov} centre {center} width {width}: {e}")
+                });
+            }
+        }
+    }
+}
