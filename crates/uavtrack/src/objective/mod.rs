@@ -232,7 +232,10 @@ impl NboObjective {
             limited: problem.physics().has_occluders()
                 || problem.uavs.iter().any(|u| u.sensor.is_limited()),
             edges: problem.physics().has_occluders()
-                || problem.uavs.iter().any(|u| !u.sensor.footprint.is_unlimited()),
+                || problem
+                    .uavs
+                    .iter()
+                    .any(|u| !u.sensor.footprint.is_unlimited()),
         }
     }
 

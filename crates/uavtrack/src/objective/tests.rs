@@ -648,7 +648,11 @@ fn smoothed_footprint_hand_cases() {
                     "{f:?} d {d:?}: {fd:?} vs {:?}",
                     c.d_offset
                 );
-                assert!((fh - c.d_heading).abs() <= 1e-6 * (1.0 + r), "{fh} vs {}", c.d_heading);
+                assert!(
+                    (fh - c.d_heading).abs() <= 1e-6 * (1.0 + r),
+                    "{fh} vs {}",
+                    c.d_heading
+                );
                 if f.edge_margin(d, heading) > 0.5 {
                     let sharp = f.smoothed(d, heading, 200.0).value;
                     let exact = if f.covers(d, heading) { 1.0 } else { 0.0 };
