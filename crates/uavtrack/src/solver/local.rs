@@ -25,8 +25,9 @@
 //!   w₀/16, …` ([`LocalSettings::occlusion_smoothing`] `= w₀`), so that
 //!   the gradient sees the occluders and the footprints' edges from afar
 //!   and a detour that clears a line of sight, or a turn that brings a
-//!   target into the footprint, can be found. The stages before the last kind only steer: at most
-//!   [`LocalSettings::stage_iter`] iterations each. The last kind of stage
+//!   target into the footprint, can be found. The stages before the last
+//!   kind only steer: at most [`LocalSettings::stage_iter`] iterations
+//!   each. The last kind of stage
 //!   is the finest smoothing stage, or, with [`LocalSettings::polish`], the
 //!   exact visibility (on the piecewise-constant visibility a quasi-Newton
 //!   run polishes within one piece, mostly in failing line searches); each
