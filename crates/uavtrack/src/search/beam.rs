@@ -114,9 +114,9 @@ impl Ord for Cand {
     }
 }
 
-/// The final level of a beam: nodes at depth `H − 1` (their `g` is the
-/// objective of their leaves) with their action sequences, in
-/// lexicographic order.
+/// The final level of a beam: nodes at the final depth (`H − 1`, or `H`
+/// with a sector footprint; their `g` is the objective of their leaves)
+/// with their action sequences, in lexicographic order.
 pub(crate) struct BeamLevel {
     pub nodes: Vec<Node>,
     pub paths: Vec<Vec<usize>>,
@@ -133,7 +133,7 @@ pub(crate) fn search(
 
 /// Beam search of width `k`; also returns the `keep` best leaves of the
 /// final level with distinct objective values (the lexicographically first
-/// of each, last action 0), best first.
+/// of each, padded with action 0 to `H`), best first.
 pub fn solve_top(
     tree: &ActionTree,
     k: usize,
@@ -178,7 +178,7 @@ pub fn solve_top_until(
         .take(keep)
         .map(|&t| {
             let mut a = level.paths[t].clone();
-            a.push(0);
+            a.resize(tree.horizon(), 0);
             (a, level.nodes[t].g)
         })
         .collect();
@@ -211,7 +211,7 @@ pub(crate) fn run(
     k: usize,
     deadline: Deadline,
 ) -> (BeamLevel, SearchStats, bool, bool) {
-    let (h, bn) = (tree.horizon(), tree.branching());
+    let (f, bn) = (tree.final_depth(), tree.branching());
     let mut stats = SearchStats {
         leaves_total: tree.total_leaves(),
         ..SearchStats::default()
@@ -225,7 +225,7 @@ pub(crate) fn run(
     let root = RootBound::new(tree);
     let mut k = k;
     let mut timed_out = false;
-    for _depth in 1..h {
+    for _depth in 1..=f {
         // Score every child of every kept node; keep the k best.
         heap.clear();
         for (p, node) in nodes.iter().enumerate() {
@@ -293,10 +293,14 @@ pub(crate) fn run(
         nodes = new_nodes;
         paths = new_paths;
     }
-    // Every kept node at depth H − 1 stands for its B leaves.
-    stats.nodes_expanded += nodes.len() as u64;
-    stats.nodes_generated += (nodes.len() * bn) as u64;
-    stats.leaves = (nodes.len() * bn) as u64;
+    if tree.lookahead {
+        // Every kept node at depth H − 1 stands for its B leaves.
+        stats.nodes_expanded += nodes.len() as u64;
+        stats.nodes_generated += (nodes.len() * bn) as u64;
+        stats.leaves = (nodes.len() * bn) as u64;
+    } else {
+        stats.leaves = nodes.len() as u64;
+    }
     (BeamLevel { nodes, paths }, stats, exact, timed_out)
 }
 

@@ -49,6 +49,27 @@
 //! the whole reachable disc of a UAV lies in an occluder's shadow seen
 //! from a target ([`crate::model::Physics::shadowed`]) its bound is no
 //! information at all.
+//!
+//! **Footprints and detection (spec §10).** A covering sensor adds
+//! `Pd R⁻¹ ⪯ Pd U` and another nothing, so `Pd U` bounds every reachable
+//! measurement (`U` itself when `Pd = 1`). A footprint only removes
+//! information; the bound is no information at all where no reachable
+//! state can cover the target:
+//!
+//! * *range*: the whole disc lies beyond `max_range` of the target
+//!   (`|v| − r > max_range`, `v` the offset centre → target);
+//! * *sector*: the heading at step `k` lies in `θ_e + [L_k, U_k]` (the
+//!   interval above, one turn further), so the footprint's axis lies within
+//!   `w = (U_k − L_k)/2` of `α = θ_e + (L_k + U_k)/2 + fov_center`, and the
+//!   direction UAV → target within `γ = asin(r / |v|)` of that of `v`
+//!   (`|v| > r`). By the triangle inequality on the circle a covering state
+//!   needs `|wrap(arg v − α)| ≤ γ + w + fov/2`; when that fails (and
+//!   `γ + w + fov/2 < π`) no reachable state covers.
+//!
+//! Without a sector the tree keeps the look-ahead and the bounds start at
+//! step `e + 2`; with one a node at depth `e` carries `P_e`, and the bound
+//! of step `e + 1` is that of the known position `p_{e+1}` (a disc of
+//! radius 0) with the heading interval of one turn.
 
 use super::tree::{ActionTree, Sym4};
 use crate::model::sensor::inverse_sym2;
@@ -58,6 +79,10 @@ use nalgebra::Vector2;
 /// Safety margin subtracted from every distance bound (m): the positions
 /// of the tree are computed in floating point.
 const DISTANCE_MARGIN: f64 = 1e-9;
+
+/// Safety margin (rad) added to the angular test of a sector footprint: the
+/// headings of the tree are computed in floating point.
+const ANGLE_MARGIN: f64 = 1e-9;
 
 /// The information bound of a pair no reachable position sees (and the
 /// fused bound when no UAV does): no update.
@@ -71,7 +96,8 @@ pub(crate) const PRUNE_MARGIN: f64 = 1e-12;
 impl ActionTree {
     /// Information bounds of UAV `j` in state `s` at depth `e` (its
     /// position at step `e + 1` is `next`): writes the packed bound `U_{ij}(k)`
-    /// for `k = e + 2 ..= H` into `out[(k − e − 2) · n_target + i]`.
+    /// for `k = e + 1 + lead ..= H` into `out[(k − e − 1 − lead) · n_target + i]`
+    /// ([`ActionTree::lead`]).
     pub(crate) fn info_bounds(
         &self,
         j: usize,
@@ -92,10 +118,29 @@ impl ActionTree {
         let mut c = next;
         let mut r = 0.0f64;
         let occluded = self.physics.has_occluders();
+        // Heading offsets one turn after the interval `(l, up)` at speeds
+        // `[lo, hi]` (the heading interval of the next step).
+        let turned = |l: f64, up: f64, lo: f64, hi: f64| {
+            (
+                l + tlo / if tlo >= 0.0 { hi } else { lo },
+                up + thi / if thi >= 0.0 { lo } else { hi },
+            )
+        };
+        let limited = sensor.is_limited();
+        if !self.lookahead && e < h {
+            // Step e + 1: the known position, the heading after one turn.
+            let (hl, hu) = turned(l, up, lo, hi);
+            let rr = DISTANCE_MARGIN * (1.0 + c.norm());
+            let row = &mut out[..nt];
+            for (i, t) in self.targets.iter().enumerate() {
+                let tp = t.positions[e];
+                row[i] = self.pair_bound(j, h2, tp, c, rr, (s.heading + hl, s.heading + hu));
+            }
+        }
+        let first = e + 1 + self.lead();
         for m in (e + 1)..h {
             // Intervals of heading offset and speed at step m.
-            l += tlo / if tlo >= 0.0 { hi } else { lo };
-            up += thi / if thi >= 0.0 { lo } else { hi };
+            (l, up) = turned(l, up, lo, hi);
             lo = lim.speed_after(lo, amin, dt).0;
             hi = lim.speed_after(hi, amax, dt).0;
             let (sn, cs) = (s.heading + 0.5 * (l + up)).sin_cos();
@@ -107,7 +152,16 @@ impl ActionTree {
             r += dt * (dv + vh * 2.0 * (0.5 * w).sin());
             let k = m + 1;
             let rr = r + DISTANCE_MARGIN * (1.0 + c.norm());
-            let row = &mut out[(k - e - 2) * nt..(k - e - 1) * nt];
+            let row = &mut out[(k - first) * nt..(k - first + 1) * nt];
+            if limited {
+                // The heading at step k: one more turn.
+                let (hl, hu) = turned(l, up, lo, hi);
+                let headings = (s.heading + hl, s.heading + hu);
+                for (i, t) in self.targets.iter().enumerate() {
+                    row[i] = self.pair_bound(j, h2, t.positions[k - 1], c, rr, headings);
+                }
+                continue;
+            }
             for (i, t) in self.targets.iter().enumerate() {
                 let tp = t.positions[k - 1];
                 // A reachable disc wholly in an occluder's shadow gets no
@@ -121,9 +175,44 @@ impl ActionTree {
         }
     }
 
+    /// Information bound of UAV `j` (with a footprint or `Pd < 1`, or at
+    /// step `e + 1` of a sector tree) over the positions of the disc of
+    /// centre `c` and radius `rr` (margins included) and the headings in
+    /// `headings` (rad, absolute), for a target at `tp`: no information
+    /// where the disc lies in an occluder's shadow, beyond `max_range` or
+    /// where no heading's sector can hold the target (see the module docs),
+    /// else `Pd U`.
+    #[inline]
+    fn pair_bound(
+        &self,
+        j: usize,
+        h2: f64,
+        tp: Vector2<f64>,
+        c: Vector2<f64>,
+        rr: f64,
+        headings: (f64, f64),
+    ) -> [f64; 3] {
+        let sensor = &self.uavs[j].sensor;
+        let fp = &sensor.footprint;
+        let v = tp - c;
+        if self.physics.has_occluders() && self.physics.shadowed(c, rr, tp) {
+            return NO_INFORMATION;
+        }
+        if fp.max_range < f64::INFINITY && v.norm() - rr > fp.max_range * (1.0 + 1e-12) {
+            return NO_INFORMATION;
+        }
+        if fp.has_sector() && !sector_may_cover(fp, v, rr, headings) {
+            return NO_INFORMATION;
+        }
+        let w = info_bound(sensor, h2, v, rr);
+        let pd = sensor.detection_probability;
+        if pd < 1.0 { w.map(|x| x * pd) } else { w }
+    }
+
     /// Lower bound of `J` over the leaves below a node at depth `e` with
-    /// cost `g` and look-ahead posteriors `posts` (`P_{e+1}`), given the
-    /// information bounds `info(k, i)` of target `i` at step `k`.
+    /// cost `g` and posteriors `posts` (`P_{e+lead}`), given the
+    /// information bounds `info(k, i)` of target `i` at step `k`
+    /// (`k = e + 1 + lead ..= H`).
     ///
     /// Per step and target the larger of the node's own bound `c(P̲_k)` and
     /// the root's `root.step` is used (both are lower bounds of `c(P_k)`
@@ -145,7 +234,7 @@ impl ActionTree {
         let nt = self.targets.len();
         scratch[..nt].copy_from_slice(&posts[..nt]);
         let mut lb = g;
-        for k in (e + 2)..=self.h {
+        for k in (e + 1 + self.lead())..=self.h {
             for (i, t) in self.targets.iter().enumerate() {
                 let w = info(k, i);
                 let p = scratch[i]
@@ -190,27 +279,60 @@ pub(crate) fn info_bound(sensor: &SensorParams, h2: f64, v: Vector2<f64>, r: f64
     [u2 + du * dx * dx, du * dx * dy, u2 + du * dy * dy]
 }
 
+/// Whether a sector footprint `fp` on a UAV somewhere in the disc of
+/// radius `r` whose centre is at offset `v` from the target
+/// (`v = p_target − centre`), with a heading in `headings` (rad), may cover
+/// the target (module docs: `false` only when no such state does).
+// `!(x > y)` is meant: a NaN must take the safe branch (may cover).
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
+#[inline]
+pub(crate) fn sector_may_cover(
+    fp: &crate::model::sensor::Footprint,
+    v: Vector2<f64>,
+    r: f64,
+    headings: (f64, f64),
+) -> bool {
+    use std::f64::consts::{PI, TAU};
+    let dist = v.norm();
+    if !(dist > r) {
+        return true;
+    }
+    let gamma = (r / dist).asin();
+    let slack = 0.5 * (headings.1 - headings.0) + gamma + 0.5 * fp.fov + ANGLE_MARGIN;
+    if !(slack < PI) {
+        return true;
+    }
+    let axis = 0.5 * (headings.0 + headings.1) + fp.fov_center;
+    let mut diff = (v.y.atan2(v.x) - axis).rem_euclid(TAU);
+    if diff > PI {
+        diff = TAU - diff;
+    }
+    !(diff > slack)
+}
+
 /// Per-depth bound from the root, valid for every node of a depth.
 #[derive(Debug, Clone)]
 pub(crate) struct RootBound {
-    /// `rest[d]`: lower bound of `Σ_{k=d+2..H} c(P_k)` for every node at
-    /// depth `d` (0 for `d ≥ H − 1`).
+    /// `rest[d]`: lower bound of `Σ_{k=d+1+lead..H} c(P_k)` for every node
+    /// at depth `d` (0 for `d ≥` [`ActionTree::final_depth`]).
     pub rest: Vec<f64>,
     /// `step[k n_target + i]`: lower bound of `c(P_{i,k})` for every leaf
-    /// (`k = 2..=H`; 0 for `k < 2`).
+    /// (`k = 1 + lead..=H`; 0 below).
     pub step: Vec<f64>,
     /// `tail[k] = Σ_{k' ≥ k} Σ_i step[k' n_target + i]` (`k = 0..=H + 1`).
     pub tail: Vec<f64>,
 }
 
 impl RootBound {
-    /// Bounds from the root's reachable sets: `P̲_1 = P_1` (exact), then
-    /// `P̲_k = Φ(P̲_{k−1}, U_k)` with `U_k` the information bound over every
-    /// position reachable from the root at step `k`.
+    /// Bounds from the root's reachable sets: `P̲_1 = P_1` (exact; with a
+    /// sector footprint `P̲_0 = P_0`), then `P̲_k = Φ(P̲_{k−1}, U_k)` with
+    /// `U_k` the information bound over every position reachable from the
+    /// root at step `k`.
     pub(crate) fn new(tree: &ActionTree) -> Self {
-        let (h, nt) = (tree.h, tree.targets.len());
-        let mut iota = vec![[0.0; 3]; h.saturating_sub(1) * nt];
-        let mut scratch = vec![[0.0; 3]; h.saturating_sub(1) * nt];
+        let (h, nt, lead) = (tree.h, tree.targets.len(), tree.lead());
+        let steps = tree.final_depth();
+        let mut iota = vec![[0.0; 3]; steps * nt];
+        let mut scratch = vec![[0.0; 3]; steps * nt];
         let roots: Vec<(UavState, Vector2<f64>)> = tree
             .uavs
             .iter()
@@ -226,11 +348,15 @@ impl RootBound {
         }
         let mut step = vec![0.0; (h + 1) * nt];
         for (i, t) in tree.targets.iter().enumerate() {
-            let r1 =
-                tree.effective_r(|j| tree.sensor_term(j, roots[j].1, roots[j].0.heading, i, 1));
-            let mut p = t.p0.predict(tree.dt, &t.q).update(r1);
-            for k in 2..=h {
-                let w = iota[(k - 2) * nt + i];
+            let mut p = if tree.lookahead {
+                let r1 = tree
+                    .effective_r(|j| tree.sensor_term(j, roots[j].1, roots[j].0.heading, i, 1));
+                t.p0.predict(tree.dt, &t.q).update(r1)
+            } else {
+                t.p0
+            };
+            for k in (1 + lead)..=h {
+                let w = iota[(k - 1 - lead) * nt + i];
                 p = p
                     .predict(tree.dt, &t.q)
                     .update((w != NO_INFORMATION).then(|| inverse_sym2(w)));
@@ -242,7 +368,7 @@ impl RootBound {
             tail[k] = tail[k + 1] + step[k * nt..(k + 1) * nt].iter().sum::<f64>();
         }
         let rest = (0..=h)
-            .map(|d| if d + 2 <= h { tail[d + 2] } else { 0.0 })
+            .map(|d| if d + 1 + lead <= h { tail[d + 1 + lead] } else { 0.0 })
             .collect();
         Self { rest, step, tail }
     }

@@ -25,7 +25,7 @@
 //! ([`ExactSettings::max_expansions`], status `iteration_limit`) or at the
 //! deadline ([`ExactSettings::time_limit`], status `time_limit`), but only
 //! once a leaf is known (the first dive reaches one after `H − 1`
-//! expansions), and returns the incumbent. When both have tripped at the
+//! expansions, `H` with a sector footprint), and returns the incumbent. When both have tripped at the
 //! same check, `iteration_limit` wins: it is the deterministic one — the
 //! same search without a time limit stops at the same node with the same
 //! plan.
@@ -202,13 +202,12 @@ pub fn solve_top_until(
         check_budget(tree, settings.node_budget, "the full tree")?;
     }
     let h = tree.horizon();
+    let f = tree.final_depth();
     let b = tree.branching();
-    super::expand::check_buffers(tree, h.saturating_sub(1))?;
+    super::expand::check_buffers(tree, f)?;
     let mut dfs = Dfs {
         tree,
-        levels: (0..h.saturating_sub(1))
-            .map(|_| Children::new(tree))
-            .collect(),
+        levels: (0..f).map(|_| Children::new(tree)).collect(),
         node: tree.root(),
         path: vec![0; h],
         keep,
@@ -232,7 +231,7 @@ pub fn solve_top_until(
         dfs.root = Some(RootBound::new(tree));
     }
     let mut warm_stats = None;
-    if dfs.use_bound && settings.warm_beam > 0 && h >= 2 {
+    if dfs.use_bound && settings.warm_beam > 0 && f >= 1 {
         let w = beam::search(tree, settings.warm_beam, deadline)?;
         // Only a feasible leaf is an incumbent.
         if tree.violation_of(&w.actions) == 0.0 {
@@ -243,8 +242,9 @@ pub fn solve_top_until(
     let precompute_time = t0.elapsed();
     let t1 = Instant::now();
     dfs.stats.nodes_expanded = 1;
-    if h == 1 {
-        // The root's children are the leaves; they all share J = g(root).
+    if f == 0 {
+        // H = 1 with the look-ahead: the root's children are the leaves;
+        // they all share J = g(root).
         dfs.stats.nodes_generated = b as u64;
         dfs.stats.leaves = b as u64;
         dfs.top = vec![(dfs.node.g, vec![0])];
@@ -260,7 +260,7 @@ pub fn solve_top_until(
         }
     }
     let mut status = dfs.stop.unwrap_or(SolveStatus::Optimal);
-    if h == 1 && dfs.node.viol > 0.0 {
+    if f == 0 && dfs.node.viol > 0.0 {
         // The one position (step 1) is fixed by the initial state and
         // infeasible: every leaf is.
         status = SolveStatus::Heuristic;
@@ -352,7 +352,23 @@ impl Dfs<'_> {
         c + PRUNE_MARGIN * c.abs()
     }
 
-    /// Offers the leaf `path[..d] + [0]` with objective `g`.
+    /// Counts a node at the final depth: with the look-ahead it stands for
+    /// its `B` leaves (counted as expanded, generated and evaluated), with a
+    /// sector footprint it is one leaf.
+    #[inline]
+    fn count_final(&mut self) {
+        if self.tree.lookahead {
+            let bn = self.tree.branching() as u64;
+            self.stats.nodes_expanded += 1;
+            self.stats.nodes_generated += bn;
+            self.stats.leaves += bn;
+        } else {
+            self.stats.leaves += 1;
+        }
+    }
+
+    /// Offers the leaf `path[..d]`, padded with action 0 to `H`, with
+    /// objective `g`.
     fn offer(&mut self, g: f64, d: usize) {
         let better = |j: f64, q: &[usize]| g < j || (g == j && self.path[..d] < q[..d]);
         // Leaves of equal objective count once (different action sequences
@@ -361,7 +377,7 @@ impl Dfs<'_> {
         if let Some(t) = self.top.iter().position(|(j, _)| *j == g) {
             if self.path[..d] < self.top[t].1[..d] {
                 self.top[t].1[..d].copy_from_slice(&self.path[..d]);
-                self.top[t].1[d] = 0;
+                self.top[t].1[d..].fill(0);
             }
             return;
         }
@@ -377,7 +393,7 @@ impl Dfs<'_> {
             .position(|(j, q)| better(*j, q))
             .unwrap_or(self.top.len());
         let mut p = self.path[..d].to_vec();
-        p.push(0);
+        p.resize(self.tree.horizon(), 0);
         self.top.insert(pos, (g, p));
         self.top.truncate(self.keep);
     }
@@ -402,7 +418,7 @@ impl Dfs<'_> {
             }
         }
         let tree = self.tree;
-        let (h, bn) = (tree.horizon(), tree.branching());
+        let (h, f, bn) = (tree.horizon(), tree.final_depth(), tree.branching());
         // The open nodes are held in memory: at most `node_budget` of them,
         // and never more than `MAX_NODE_MEMORY` bytes (checked before each
         // node is stored).
@@ -457,10 +473,8 @@ impl Dfs<'_> {
                 }
                 let g = self.levels[0].g[b];
                 self.path[d] = b;
-                if d + 1 == h - 1 {
-                    self.stats.nodes_expanded += 1;
-                    self.stats.nodes_generated += bn as u64;
-                    self.stats.leaves += bn as u64;
+                if d + 1 == f {
+                    self.count_final();
                     self.offer(g, d + 1);
                     continue;
                 }
@@ -510,12 +524,12 @@ impl Dfs<'_> {
         Ok(())
     }
 
-    /// From `node` (depth `d < H − 1`, its actions in `path[..d]`), follows
-    /// the child of smallest `g` (ties: the lowest joint action) down to
-    /// depth `H − 1` and offers that leaf.
+    /// From `node` (depth `d <` the final depth, its actions in
+    /// `path[..d]`), follows the child of smallest `g` (ties: the lowest
+    /// joint action) down to the final depth and offers that leaf.
     fn greedy_dive(&mut self, mut node: Node) {
         let tree = self.tree;
-        let (h, bn) = (tree.horizon(), tree.branching());
+        let (f, bn) = (tree.final_depth(), tree.branching());
         loop {
             let d = node.depth;
             tree.expand(&node, &mut self.levels[0]);
@@ -536,11 +550,9 @@ impl Dfs<'_> {
                 return;
             }
             self.path[d] = b;
-            if d + 1 == h - 1 {
-                self.stats.nodes_expanded += 1;
-                self.stats.nodes_generated += bn as u64;
-                self.stats.leaves += bn as u64;
+            if d + 1 == f {
                 let gb = g[b];
+                self.count_final();
                 self.offer(gb, d + 1);
                 return;
             }
@@ -551,7 +563,7 @@ impl Dfs<'_> {
     /// Visits the children held in `levels[e]` (children at depth `e + 1`).
     fn visit(&mut self, e: usize) {
         let tree = self.tree;
-        let (h, bn) = (tree.horizon(), tree.branching());
+        let (f, bn) = (tree.final_depth(), tree.branching());
         let d = e + 1;
         {
             let ch = &mut self.levels[e];
@@ -573,7 +585,7 @@ impl Dfs<'_> {
                     for (t, o) in ch.order.iter_mut().enumerate() {
                         *o = t as u32;
                     }
-                    if d < h - 1 {
+                    if d < f {
                         let root = self.root.as_ref().expect("bounds are set up");
                         for b in 0..bn {
                             tree.child_bound(ch, b, root, f64::INFINITY);
@@ -598,12 +610,11 @@ impl Dfs<'_> {
                 continue;
             }
             let g = self.levels[e].g[b];
-            if d == h - 1 {
-                // A depth H − 1 node: J of its B leaves is g (its first
-                // leaf, last action 0, is the lexicographic candidate).
-                self.stats.nodes_expanded += 1;
-                self.stats.nodes_generated += bn as u64;
-                self.stats.leaves += bn as u64;
+            if d == f {
+                // A final node: J of its B leaves is g with the look-ahead
+                // (its first leaf, last action 0, is the lexicographic
+                // candidate); a leaf itself with a sector footprint.
+                self.count_final();
                 self.path[e] = b;
                 self.offer(g, d);
                 continue;

@@ -1,13 +1,16 @@
 //! Node expansion: the kernel every search shares.
 //!
 //! A node at depth `d` is held as its UAV states `s_d`, the UAVs' positions
-//! at step `d + 1` (fixed by `s_d`), its look-ahead posteriors `P_{d+1}`
-//! (one per target) and its cost `g = Σ_{k=1..d+1} c(P_k)` (see
+//! at step `d + 1` (fixed by `s_d`), its posteriors `P_{d+ℓ}` (one per
+//! target; `ℓ` = [`ActionTree::lead`]: 1, the look-ahead posterior, or 0
+//! with a sector footprint) and its cost `g = Σ_{k=1..d+ℓ} c(P_k)` (see
 //! [`super::tree`]). Expanding it generates its `B` children at depth
-//! `d + 1` with their look-ahead posteriors `P_{d+2}`. The per-UAV parts
-//! (kinematics, sensor terms, reachable sets) are computed once per UAV
-//! action and combined per joint action, and the prediction
-//! `F P_{d+1} Fᵀ + Q` is shared by all children.
+//! `d + 1` with their posteriors `P_{d+1+ℓ}`: the sensor terms at the
+//! children's positions at step `d + 2` (look-ahead), or at step `d + 1`
+//! from each child's own position and heading (sector footprints). The
+//! per-UAV parts (kinematics, sensor terms, reachable sets) are computed
+//! once per UAV action and combined per joint action, and the prediction
+//! `F P_{d+ℓ} Fᵀ + Q` is shared by all children.
 
 use super::bound::RootBound;
 use super::tree::{ActionTree, Sym4};
@@ -23,15 +26,15 @@ pub(crate) struct Children {
     pub ustate: Vec<UavState>,
     /// Their positions at step `depth + 1`.
     pub unext: Vec<Vector2<f64>>,
-    /// Sensor terms at step `depth + 1`, index `(j A + a) n_target + i`.
+    /// Sensor terms at step `depth + lead`, index `(j A + a) n_target + i`.
     uterm: Vec<Option<Sym2>>,
-    /// Information bounds, index `((j A + a) S + (k − depth − 2)) n_target + i`
-    /// with `S = H − depth − 1` future steps.
+    /// Information bounds, index `((j A + a) S + (k − depth − 1 − lead)) n_target + i`
+    /// with `S = H − depth − lead` future steps.
     uiota: Vec<[f64; 3]>,
     iota_ready: bool,
     /// Prediction of the parent's look-ahead posteriors (per target).
     preds: Vec<Sym4>,
-    /// Look-ahead posteriors `P_{depth+1}` per joint child, index `b n_target + i`.
+    /// Posteriors `P_{depth+lead}` per joint child, index `b n_target + i`.
     pub posts: Vec<Sym4>,
     /// Costs `g` per joint child.
     pub g: Vec<f64>,
@@ -44,9 +47,9 @@ pub(crate) struct Children {
     /// Visiting order (joint action indices).
     pub order: Vec<u32>,
     /// Violation (spec §9) of the path to each joint child, its positions
-    /// at step `depth + 1` included: the parent's violation or more; all 0
-    /// without constraints. A child with a violation `> 0` is infeasible,
-    /// and so is its subtree.
+    /// at step `depth + 1` included (at most step `H`): the parent's
+    /// violation or more; all 0 without constraints. A child with a
+    /// violation `> 0` is infeasible, and so is its subtree.
     pub viol: Vec<f64>,
     /// Scratch positions of one joint child.
     pos: Vec<Vector2<f64>>,
@@ -158,32 +161,38 @@ pub(crate) struct Node {
     pub states: Vec<UavState>,
     /// UAV positions at step `d + 1`.
     pub next: Vec<Vector2<f64>>,
-    /// Look-ahead posteriors `P_{d+1}` per target.
+    /// Posteriors `P_{d+lead}` per target.
     pub posts: Vec<Sym4>,
-    /// `g = Σ_{k=1..d+1} c(P_k)`.
+    /// `g = Σ_{k=1..d+lead} c(P_k)`.
     pub g: f64,
     /// Violation (spec §9) of the steps `0..=d` (the segments up to the
-    /// positions at step `d + 1`); 0 when feasible or without constraints.
+    /// positions at step `d + 1`, at most `H`); 0 when feasible or without
+    /// constraints.
     pub viol: f64,
 }
 
 impl ActionTree {
-    /// The root (depth 0) with its look-ahead posteriors `P_1`.
+    /// The root (depth 0) with its look-ahead posteriors `P_1`, or `P_0`
+    /// with a sector footprint.
     pub(crate) fn root(&self) -> Node {
         let states: Vec<UavState> = self.uavs.iter().map(|u| u.init).collect();
         let next: Vec<Vector2<f64>> = states.iter().map(|s| self.next_position(s)).collect();
         let mut g = 0.0;
-        let posts = self
-            .targets
-            .iter()
-            .enumerate()
-            .map(|(i, t)| {
-                let r = self.effective_r(|j| self.sensor_term(j, next[j], states[j].heading, i, 1));
-                let p = t.p0.predict(self.dt, &t.q).update(r);
-                g += p.cost(self.kind);
-                p
-            })
-            .collect();
+        let posts = if self.lookahead {
+            self.targets
+                .iter()
+                .enumerate()
+                .map(|(i, t)| {
+                    let r =
+                        self.effective_r(|j| self.sensor_term(j, next[j], states[j].heading, i, 1));
+                    let p = t.p0.predict(self.dt, &t.q).update(r);
+                    g += p.cost(self.kind);
+                    p
+                })
+                .collect()
+        } else {
+            self.targets.iter().map(|t| t.p0).collect()
+        };
         let from: Vec<Vector2<f64>> = states.iter().map(|s| Vector2::new(s.x, s.y)).collect();
         let viol = self.step_violation(&from, &next);
         Node {
@@ -196,11 +205,12 @@ impl ActionTree {
         }
     }
 
-    /// Generates the children of `node` (depth `d ≤ H − 2`) into `out`.
+    /// Generates the children of `node` (depth `d <` [`Self::final_depth`])
+    /// into `out`.
     pub(crate) fn expand(&self, node: &Node, out: &mut Children) {
         let (n, a, nt) = (self.n_uav(), self.n_act, self.n_target());
         let d = node.depth;
-        debug_assert!(d + 2 <= self.h);
+        debug_assert!(d < self.final_depth());
         out.depth = d + 1;
         out.iota_ready = false;
         for j in 0..n {
@@ -210,8 +220,17 @@ impl ActionTree {
                 let next = self.next_position(&s);
                 out.ustate[idx] = s;
                 out.unext[idx] = next;
-                for i in 0..nt {
-                    out.uterm[idx * nt + i] = self.sensor_term(j, next, s.heading, i, d + 2);
+                if self.lookahead {
+                    for i in 0..nt {
+                        out.uterm[idx * nt + i] = self.sensor_term(j, next, s.heading, i, d + 2);
+                    }
+                } else {
+                    // The child's own measurement at step d + 1: its
+                    // position (the parent's next) and its heading.
+                    for i in 0..nt {
+                        out.uterm[idx * nt + i] =
+                            self.sensor_term(j, node.next[j], s.heading, i, d + 1);
+                    }
                 }
             }
         }
@@ -236,7 +255,10 @@ impl ActionTree {
             out.g[b] = g;
             out.lb[b] = f64::NAN;
         }
-        if self.constrained {
+        if self.constrained && d + 1 == self.h {
+            // Leaves at depth H (sector footprints): no step after them.
+            out.viol[..self.branching].fill(node.viol);
+        } else if self.constrained {
             for b in 0..self.branching {
                 let joint = &self.joint[b * n..(b + 1) * n];
                 for (j, &aj) in joint.iter().enumerate() {
@@ -249,13 +271,13 @@ impl ActionTree {
 
     /// The least-violating leaf found greedily: from the root, the child of
     /// smallest violation, then smallest `g` (ties: the lowest joint
-    /// action), down to depth `H − 1`; returns its actions (last action 0),
-    /// `J` and violation. What a search returns when it found no feasible
-    /// leaf.
+    /// action), down to [`Self::final_depth`]; returns its actions (padded
+    /// with action 0 to `H`), `J` and violation. What a search returns when
+    /// it found no feasible leaf.
     pub(crate) fn least_violating(&self) -> (Vec<usize>, f64, f64) {
         let mut node = self.root();
         let mut path = Vec::with_capacity(self.h);
-        if self.h >= 2 {
+        if self.final_depth() >= 1 {
             let mut ch = Children::new(self);
             loop {
                 let d = node.depth;
@@ -271,12 +293,12 @@ impl ActionTree {
                 });
                 path.push(best);
                 ch.node(self, best, &mut node);
-                if d + 1 == self.h - 1 {
+                if d + 1 == self.final_depth() {
                     break;
                 }
             }
         }
-        path.push(0);
+        path.resize(self.h, 0);
         (path, node.g, node.viol)
     }
 
@@ -295,14 +317,14 @@ impl ActionTree {
         if !lb.is_nan() && (ch.lb_complete[b] || lb > thr) {
             return lb;
         }
-        let (n, a, nt, h) = (self.n_uav(), self.n_act, self.n_target(), self.h);
+        let (n, a, nt) = (self.n_uav(), self.n_act, self.n_target());
         let d = ch.depth;
-        if d + 2 > h {
+        if d >= self.final_depth() {
             ch.lb[b] = ch.g[b];
             ch.lb_complete[b] = true;
             return ch.g[b];
         }
-        let steps = h - d - 1;
+        let (lead, steps) = (self.lead(), self.final_depth() - d);
         if !ch.iota_ready {
             for idx in 0..n * a {
                 let j = idx / a;
@@ -316,11 +338,11 @@ impl ActionTree {
         let joint = &self.joint[b * n..(b + 1) * n];
         let info = |k: usize, i: usize| {
             if n == 1 {
-                return uiota[(joint[0] as usize * steps + (k - d - 2)) * nt + i];
+                return uiota[(joint[0] as usize * steps + (k - d - 1 - lead)) * nt + i];
             }
             let mut s = [0.0; 3];
             for (j, &aj) in joint.iter().enumerate() {
-                let w = uiota[(((j * a) + aj as usize) * steps + (k - d - 2)) * nt + i];
+                let w = uiota[(((j * a) + aj as usize) * steps + (k - d - 1 - lead)) * nt + i];
                 s[0] += w[0];
                 s[1] += w[1];
                 s[2] += w[2];
@@ -344,12 +366,12 @@ impl ActionTree {
     /// Complete lower bound of `J` over the leaves below `node`.
     #[cfg(test)]
     pub(crate) fn node_bound(&self, node: &Node, root: &RootBound) -> f64 {
-        let (n, nt, h) = (self.n_uav(), self.n_target(), self.h);
+        let (n, nt) = (self.n_uav(), self.n_target());
         let d = node.depth;
-        if d + 2 > h {
+        if d >= self.final_depth() {
             return node.g;
         }
-        let steps = h - d - 1;
+        let (lead, steps) = (self.lead(), self.final_depth() - d);
         let mut iota = vec![[0.0; 3]; steps * nt];
         let mut scratch = vec![[0.0; 3]; steps * nt];
         for j in 0..n {
@@ -365,7 +387,7 @@ impl ActionTree {
             d,
             node.g,
             &node.posts,
-            |k, i| iota[(k - d - 2) * nt + i],
+            |k, i| iota[(k - d - 1 - lead) * nt + i],
             root,
             f64::INFINITY,
             &mut posts,

@@ -27,7 +27,10 @@
 //! Because the position at depth `k` depends on the actions up to depth
 //! `k − 2` (see [`super::tree`]), siblings share their `R`: at depth 1 all
 //! children of the root tie, and the `K` kept are the first `K` joint
-//! actions.
+//! actions — unless a UAV has a sector footprint (spec §10): its coverage
+//! at depth `k` turns on the node's own heading, so each child is scored
+//! with its own state (covering pairs only, `R / Pd`), and branch costs
+//! sum the children's own traces.
 
 use super::exact::fmt_count;
 use super::tree::{ActionTree, DEFAULT_NODE_BUDGET, Sym4};
@@ -197,12 +200,14 @@ pub(crate) fn build_until(
     let mut levels: Vec<Vec<PNode>> = Vec::with_capacity(h);
     let mut generated = 0u64;
     let mut discarded = 0u64;
-    // Candidates of one depth: (score, parent, action); `pviol` holds the
-    // violation per parent index of the depth.
-    let mut cands: Vec<(f64, u32, u32)> = Vec::new();
+    // Candidates of one depth: (score, parent, action, Σ tr(R) of the
+    // child); `pviol` holds the violation per parent index of the depth.
+    let mut cands: Vec<(f64, u32, u32, f64)> = Vec::new();
+    // Per-UAV child states of one parent (sector footprints), index j A + a.
+    let a = tree.n_act;
+    let mut ustates: Vec<UavState> = Vec::new();
     let mut pviol: Vec<f64> = Vec::new();
     let mut next: Vec<Vec<Vector2<f64>>> = Vec::new();
-    let mut tr: Vec<f64> = Vec::new();
     for depth in 1..=h {
         let parents: Vec<(&[UavState], f64, f64)> = if depth == 1 {
             vec![(&root_states[..], 0.0, 0.0)]
@@ -212,9 +217,8 @@ pub(crate) fn build_until(
                 .map(|p| (&p.states[..], p.branch_cost, p.viol))
                 .collect()
         };
-        // Per parent: the children's positions (shared) and Σ tr(R) there.
+        // Per parent: the children's positions (shared) and their Σ tr(R).
         next.clear();
-        tr.clear();
         cands.clear();
         pviol.clear();
         for (p, (states, bc, pv)) in parents.iter().enumerate() {
@@ -224,8 +228,7 @@ pub(crate) fn build_until(
                 break;
             }
             let pos: Vec<Vector2<f64>> = states.iter().map(|s| tree.next_position(s)).collect();
-            let t = tree.trace_r(|j| (pos[j], states[j].heading), depth);
-            let score = match rule {
+            let score_of = |t: f64| match rule {
                 None | Some(PruneRule::A) => t,
                 Some(PruneRule::B { weight }) => weight * t + (1.0 - weight) * bc,
             };
@@ -235,11 +238,29 @@ pub(crate) fn build_until(
             // infeasible ones only when fewer than K feasible exist.
             let from: Vec<Vector2<f64>> = states.iter().map(|s| Vector2::new(s.x, s.y)).collect();
             pviol.push(pv.max(tree.step_violation(&from, &pos)));
-            for b in 0..bn {
-                cands.push((score, p as u32, b as u32));
+            if tree.lookahead {
+                let t = tree.trace_r(|j| (pos[j], states[j].heading), depth);
+                let score = score_of(t);
+                for b in 0..bn {
+                    cands.push((score, p as u32, b as u32, t));
+                }
+            } else {
+                // Each child's R at its own heading.
+                ustates.clear();
+                for j in 0..n {
+                    for act in 0..a {
+                        ustates.push(tree.step(&states[j], pos[j], j, act));
+                    }
+                }
+                for b in 0..bn {
+                    let t = tree.trace_r(
+                        |j| (pos[j], ustates[j * a + tree.uav_action(b, j)].heading),
+                        depth,
+                    );
+                    cands.push((score_of(t), p as u32, b as u32, t));
+                }
             }
             next.push(pos);
-            tr.push(t);
         }
         generated += cands.len() as u64;
         if timed_out {
@@ -262,7 +283,7 @@ pub(crate) fn build_until(
             cands.sort_unstable_by(|x, y| x.1.cmp(&y.1).then(x.2.cmp(&y.2)));
         }
         let mut level = Vec::with_capacity(cands.len());
-        for &(_, p, b) in &cands {
+        for &(_, p, b, t) in &cands {
             let (pstates, pbc, _) = parents[p as usize];
             let pos = &next[p as usize];
             let states: Vec<UavState> = (0..n)
@@ -277,7 +298,7 @@ pub(crate) fn build_until(
                 parent: p,
                 action: b,
                 states,
-                branch_cost: pbc + tr[p as usize],
+                branch_cost: pbc + t,
                 r_eff,
                 survives: depth == h,
                 viol: pviol[p as usize],

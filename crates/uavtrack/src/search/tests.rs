@@ -374,8 +374,9 @@ proptest! {
 
 /// Direct implementation of PrunMethod-A/B (spec §4) over explicit action
 /// sequences: positions by rolling out [`crate::model::Physics::step_control`], scores from
-/// [`crate::model::SensorParams::covariance`], leaves scored by
-/// [`NboObjective`].
+/// [`crate::model::SensorParams::covariance`] over the covering pairs
+/// ([`crate::model::Physics::covers`] at the node's own position and
+/// heading), divided by `Pd` (spec §10), leaves scored by [`NboObjective`].
 fn reference_prune(p: &Problem, tree: &ActionTree, rule: PruneRule, k: usize) -> (Vec<usize>, f64) {
     let disc = p.discrete.as_ref().unwrap();
     let (a, n, h) = (disc.len(), p.uavs.len(), p.horizon);
@@ -397,10 +398,18 @@ fn reference_prune(p: &Problem, tree: &ActionTree, rule: PruneRule, k: usize) ->
             let s = position(seq, j);
             let u = &p.uavs[j];
             for m in &means {
-                let d = nalgebra::Vector2::new(m[depth - 1][0], m[depth - 1][1])
-                    - nalgebra::Vector2::new(s.x, s.y);
-                let r = u.sensor.covariance(d, u.altitude);
-                t += r[(0, 0)] + r[(1, 1)];
+                let tp = nalgebra::Vector2::new(m[depth - 1][0], m[depth - 1][1]);
+                let pos = nalgebra::Vector2::new(s.x, s.y);
+                if !p.physics().covers(&u.sensor, pos, s.heading, tp) {
+                    continue;
+                }
+                let r = u.sensor.covariance(tp - pos, u.altitude);
+                let pd = u.sensor.detection_probability;
+                t += if pd < 1.0 {
+                    r[(0, 0)] / pd + r[(1, 1)] / pd
+                } else {
+                    r[(0, 0)] + r[(1, 1)]
+                };
             }
         }
         t
@@ -1434,4 +1443,231 @@ fn the_tree_sees_two_uavs_crossing_between_samples() {
     let res = exact::solve(&tree, &ExactSettings::default()).unwrap();
     assert!(tree.violation_of(&res.actions) > 0.0);
     assert_eq!(res.status, crate::planner::SolveStatus::Heuristic);
+}
+
+/// Random sensing limits (spec §10) on every UAV of `p` from `f` (values in
+/// [0, 1), 6 per UAV): a sector (30° to 270°, any axis) with probability
+/// `sector` (UAV 0 always when `sector = 1`), a range limit of 40 to 240 m
+/// and `Pd` in [0.3, 1) each with probability 0.6.
+pub(crate) fn with_footprints(mut p: Problem, f: &[f64], sector: f64) -> Problem {
+    use crate::model::sensor::Footprint;
+    for (j, u) in p.uavs.iter_mut().enumerate() {
+        let o = 6 * j;
+        let fov = if f[o] < sector {
+            (30.0 + 240.0 * f[o + 1]).to_radians()
+        } else {
+            std::f64::consts::TAU
+        };
+        let max_range = if f[o + 2] < 0.6 {
+            40.0 + 200.0 * f[o + 3]
+        } else {
+            f64::INFINITY
+        };
+        u.sensor.footprint = Footprint {
+            max_range,
+            fov,
+            fov_center: (360.0 * f[o + 4] - 180.0).to_radians(),
+        };
+        if f[o + 5] < 0.6 {
+            u.sensor.detection_probability = 0.3 + 0.7 * f[o + 5] / 0.6;
+        }
+    }
+    p
+}
+
+/// Brute force's best `keep` leaves of distinct objective: with the
+/// look-ahead only leaves whose last action is 0 (the tied leaves' first),
+/// with a sector footprint every leaf.
+fn brute_top(tree: &ActionTree, leaves: &[(Vec<usize>, f64)], keep: usize) -> Vec<(Vec<usize>, f64)> {
+    let mut groups: Vec<(Vec<usize>, f64)> = leaves
+        .iter()
+        .filter(|(s, _)| tree.lead() == 0 || *s.last().unwrap() == 0)
+        .cloned()
+        .collect();
+    groups.sort_by(|x, y| x.1.total_cmp(&y.1).then(x.0.cmp(&y.0)));
+    groups.dedup_by(|x, y| x.1 == y.1);
+    groups.truncate(keep);
+    groups
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// With footprints (sectors, range limits) and `Pd < 1` on one or two
+    /// UAVs: every leaf's tree objective is the NBO objective of its plan;
+    /// enumeration is the brute-force optimum over every action sequence;
+    /// branch-and-bound (every child order, with and without a beam
+    /// incumbent, best-first) returns its leaf and the same best leaves;
+    /// every node's bound and the root's per-depth bound are at most the
+    /// best leaf below it; full-width pruning and beam are exact.
+    #[test]
+    fn exact_search_is_exact_with_footprints(
+        nu in 1usize..=2, nt in 1usize..=2, h in 1usize..=4, na in 0usize..=2, nb in 2usize..=3,
+        sector in prop_oneof![Just(1.0f64), Just(0.7), Just(0.0)], keep in 1usize..=4,
+        r in proptest::collection::vec(0.0f64..1.0, 48),
+        f in proptest::collection::vec(0.0f64..1.0, 12),
+    ) {
+        let p = with_footprints(random_problem(nu, nt, h, na, nb, &r), &f, sector);
+        let tree = ActionTree::new(&p).unwrap();
+        let sectored = p.uavs.iter().any(|u| u.sensor.footprint.has_sector());
+        prop_assert_eq!(tree.lead(), usize::from(!sectored));
+        prop_assume!(tree.total_leaves() <= 3000);
+        let leaves = all_leaves(&tree);
+        let mut obj = NboObjective::new(&p);
+        for (s, j) in &leaves {
+            let jn = obj.value(&tree.plan_of(s).to_flat(), Parametrization::Controls);
+            prop_assert!((jn - j).abs() <= 1e-12 * jn, "{:?}: tree {} vs NBO {}", s, j, jn);
+        }
+        let (seq, j) = argmin(&leaves);
+        let reference = enumerate(&tree);
+        prop_assert_eq!(&reference.actions, &seq);
+        prop_assert_eq!(reference.objective, j);
+        prop_assert_eq!(reference.stats.leaves, tree.total_leaves());
+        prop_assert_eq!(reference.stats.nodes_generated, tree.total_nodes());
+        let top = brute_top(&tree, &leaves, keep);
+        let enum_settings = ExactSettings { method: ExactMethod::Enumerate, ..ExactSettings::default() };
+        prop_assert_eq!(&exact::solve_top(&tree, &enum_settings, keep).unwrap().1, &top);
+        for order in [ChildOrder::Lexicographic, ChildOrder::PartialCost, ChildOrder::Bound] {
+            for warm_beam in [0, 2] {
+                let s = ExactSettings { method: ExactMethod::BranchAndBound, order, warm_beam, ..ExactSettings::default() };
+                let (res, t) = exact::solve_top(&tree, &s, keep).unwrap();
+                prop_assert_eq!(&res.actions, &seq, "{:?} warm {}", order, warm_beam);
+                prop_assert_eq!(res.objective, j);
+                prop_assert_eq!(&t, &top);
+                prop_assert!(res.stats.leaves <= reference.stats.leaves);
+            }
+        }
+        let s = ExactSettings { method: ExactMethod::BestFirst, warm_beam: 1, ..ExactSettings::default() };
+        let (res, t) = exact::solve_top(&tree, &s, keep).unwrap();
+        prop_assert_eq!(&res.actions, &seq);
+        prop_assert_eq!(&t, &top);
+        // Bounds: every node of every depth up to the final one.
+        let root = super::bound::RootBound::new(&tree);
+        let b = tree.branching();
+        for d in 0..=tree.final_depth() {
+            for chunk in leaves.chunks(b.pow((h - d) as u32)) {
+                let best = chunk.iter().map(|l| l.1).fold(f64::INFINITY, f64::min);
+                let node = node_of(&tree, &chunk[0].0[..d]);
+                let lb = tree.node_bound(&node, &root);
+                prop_assert!(lb <= best * (1.0 + 1e-13), "depth {}: bound {} > best {}", d, lb, best);
+                prop_assert!(node.g + root.rest[d] <= best * (1.0 + 1e-13));
+                if d == tree.final_depth() {
+                    prop_assert_eq!(node.g, best);
+                }
+            }
+        }
+        // Full width: pruning and beam keep everything.
+        let k = tree.total_leaves() as usize;
+        for rule in [PruneRule::A, PruneRule::B { weight: 0.5 }] {
+            let res = prune::solve(&tree, &PruneSettings { rule, k, ..PruneSettings::default() }).unwrap();
+            prop_assert_eq!(&res.actions, &seq);
+            prop_assert_eq!(res.objective, j);
+        }
+        let res = beam::solve(&tree, &BeamSettings { k, ..BeamSettings::default() }).unwrap();
+        prop_assert_eq!(&res.actions, &seq);
+        prop_assert_eq!(res.objective, j);
+        prop_assert_eq!(res.status, crate::outcome::SolveStatus::Optimal);
+    }
+
+    /// PrunMethod-A and -B with footprints agree with the direct
+    /// implementation scoring each node at its own position and heading
+    /// (covering pairs only, `R / Pd`).
+    #[test]
+    fn pruning_matches_reference_with_footprints(
+        nu in 1usize..=2, nt in 1usize..=2, h in 1usize..=5, na in 0usize..=2, nb in 2usize..=3,
+        k in 1usize..=12, wsel in 0usize..=3,
+        r in proptest::collection::vec(0.0f64..1.0, 48),
+        f in proptest::collection::vec(0.0f64..1.0, 12),
+    ) {
+        let p = with_footprints(random_problem(nu, nt, h, na, nb, &r), &f, 0.8);
+        let tree = ActionTree::new(&p).unwrap();
+        prop_assume!(tree.branching() <= 36);
+        for rule in [PruneRule::A, PruneRule::B { weight: [0.0, 0.3, 0.5, 1.0][wsel] }] {
+            let res = prune::solve(&tree, &PruneSettings { rule, k, ..PruneSettings::default() }).unwrap();
+            let (seq, j) = reference_prune(&p, &tree, rule, k);
+            prop_assert_eq!(&res.actions, &seq, "{:?}", rule);
+            prop_assert!((res.objective - j).abs() <= 1e-12 * j);
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+
+    /// The sector test of the bound never rules out a covering state: when
+    /// it says no state of the disc and heading interval covers the target,
+    /// no sampled state does (random sectors, discs, intervals).
+    #[test]
+    fn sector_test_never_misses_a_covering_state(
+        fov in 0.1f64..6.2, centre_axis in -3.2f64..3.2, cx in -300.0f64..300.0, cy in -300.0f64..300.0,
+        r in 0.0f64..150.0, h0 in -10.0f64..10.0, hw in 0.0f64..1.5,
+        samples in proptest::collection::vec((0.0f64..1.0, 0.0f64..std::f64::consts::TAU, 0.0f64..1.0), 96),
+    ) {
+        let fp = crate::model::sensor::Footprint { max_range: f64::INFINITY, fov, fov_center: centre_axis };
+        let target = nalgebra::Vector2::new(10.0, -20.0);
+        let centre = nalgebra::Vector2::new(cx, cy);
+        let headings = (h0, h0 + hw);
+        if super::bound::sector_may_cover(&fp, target - centre, r, headings) {
+            return Ok(());
+        }
+        for &(t, ang, u) in &samples {
+            let rad = r * if t > 0.8 { 1.0 } else { t.sqrt() };
+            let pos = centre + nalgebra::Vector2::new(ang.cos(), ang.sin()) * rad;
+            let heading = if u > 0.9 { headings.1 } else if u < 0.1 { headings.0 } else { h0 + hw * u };
+            prop_assert!(!fp.covers(target - pos, heading), "covered at {:?}, heading {}", pos, heading);
+        }
+    }
+}
+
+/// The paper tree with a forward-looking 80° sector (the target starts at
+/// 45°, outside it), a 150 m range and `Pd = 0.8`: the tree drops the
+/// look-ahead, branch-and-bound and best-first return the leaf of
+/// enumeration (brute force over every action sequence, scored by the
+/// NBO objective), the optimum differs from the one without footprint
+/// and turns towards the target, and every search's statistics count the
+/// `B^H` leaves of the full tree.
+#[test]
+fn paper_tree_with_a_forward_sector() {
+    let s = Scenario::preset("paper").unwrap().with_horizon(4).unwrap();
+    let free = s.problem.clone();
+    let mut p = s.problem;
+    p.uavs[0].sensor.footprint = crate::model::sensor::Footprint {
+        max_range: 150.0,
+        fov: 80f64.to_radians(),
+        fov_center: 0.0,
+    };
+    p.uavs[0].sensor.detection_probability = 0.8;
+    let tree = ActionTree::new(&p).unwrap();
+    assert_eq!((tree.lead(), tree.final_depth()), (0, 4));
+    let leaves = all_leaves(&tree);
+    let mut obj = NboObjective::new(&p);
+    let nbo: Vec<f64> = leaves
+        .iter()
+        .map(|(s, _)| obj.value(&tree.plan_of(s).to_flat(), Parametrization::Controls))
+        .collect();
+    let best = (0..leaves.len()).fold(0, |m, t| if nbo[t] < nbo[m] { t } else { m });
+    let e = enumerate(&tree);
+    assert_eq!(e.actions, leaves[best].0);
+    assert!((e.objective - nbo[best]).abs() <= 1e-12 * nbo[best]);
+    assert_eq!(e.stats.leaves, 6u64.pow(4));
+    assert_eq!(e.stats.nodes_generated, 6 + 36 + 216 + 1296);
+    assert_eq!(e.stats.nodes_expanded, 1 + 6 + 36 + 216);
+    let b = exact::solve(&tree, &ExactSettings::default()).unwrap();
+    assert_eq!((&b.actions, b.objective), (&e.actions, e.objective));
+    assert!(b.stats.nodes_expanded < e.stats.nodes_expanded);
+    let bf = exact::solve(
+        &tree,
+        &ExactSettings {
+            method: ExactMethod::BestFirst,
+            ..ExactSettings::default()
+        },
+    )
+    .unwrap();
+    assert_eq!((&bf.actions, bf.objective), (&e.actions, e.objective));
+    // The footprint changes the plan: the first action banks left (the
+    // positive bank levels are actions 3..=5), towards the target at 45°.
+    let f = enumerate(&ActionTree::new(&free).unwrap());
+    assert_ne!(f.actions, e.actions);
+    assert!(e.actions[0] >= 3, "{:?}", e.actions);
+    assert!(e.objective > f.objective);
 }

@@ -23,6 +23,21 @@
 //! `J`; among these tied leaves the lexicographically first, last action
 //! 0, is reported).
 //!
+//! **Sector footprints (spec §10).** A sensor whose field of view is
+//! narrower than 360° covers a target at step `k` depending on the heading
+//! `θ_k = θ_{k−1} + g T tan φ_{k−1} / V_{k−1}` (the measurement is taken
+//! from the state at step `k`), i.e. on the action of step `k − 1`: the
+//! children of a node no longer share their measurement. When any UAV has
+//! a sector the tree drops the look-ahead ([`ActionTree::lead`] = 0): a
+//! node at depth `d` carries its *own* posterior `P_d` (the root `P_0`) and
+//! `g = Σ_{k=1..d} c(P_k)`, each child's measurement at step `d + 1` is
+//! taken from its own state (position `p_{d+1}`, heading `θ_{d+1}`), and
+//! the leaves are the nodes at depth `H`, whose last action matters. In
+//! both cases a node at depth `d` holds the posterior `P_{d + lead}` and
+//! the nodes at depth [`ActionTree::final_depth`] `= H − lead` carry the
+//! objective of their leaves. Range limits and `Pd < 1` do not depend on
+//! the heading and keep the look-ahead (and its numbers, bit for bit).
+//!
 //! The covariances are kept packed ([`Sym4`]) and propagated with the
 //! structure of `F = [[I, T I], [0, I]]`; the UAV step, the sensor model,
 //! the fusion and the Kalman step are the ones of
@@ -96,6 +111,9 @@ pub struct ActionTree {
     /// Whether `env` constrains positions; when not, no feasibility test is
     /// made anywhere (the searches run as without an environment).
     pub(crate) constrained: bool,
+    /// Whether a node carries the look-ahead posterior of its children (no
+    /// UAV has a sector footprint; see the module docs).
+    pub(crate) lookahead: bool,
 }
 
 /// Largest number of joint actions per node the searches accept (their
@@ -164,16 +182,6 @@ impl ActionTree {
             return Err(InputError::new(
                 "uav",
                 "the tree needs at least one UAV and one target",
-            ));
-        }
-        if let Some(j) = problem
-            .uavs
-            .iter()
-            .position(|u| u.sensor.footprint.has_sector())
-        {
-            return Err(InputError::new(
-                format!("uav[{j}].sensor.fov_deg"),
-                "the tree solvers do not support a field of view narrower than 360 degrees yet (the coverage at step k turns on the heading after the action of step k - 1); use a continuous solver",
             ));
         }
         let n = problem.uavs.len();
@@ -278,12 +286,29 @@ impl ActionTree {
             joint,
             env: problem.environment.clone(),
             constrained: problem.environment.has_constraints(),
+            lookahead: !problem.uavs.iter().any(|u| u.sensor.footprint.has_sector()),
         })
     }
 
     /// Horizon `H` (depth of the leaves).
     pub fn horizon(&self) -> usize {
         self.h
+    }
+
+    /// Steps a node's posterior runs ahead of its depth: 1 (a node at depth
+    /// `d` carries `P_{d+1}`) unless some UAV has a sector footprint, then 0
+    /// (it carries `P_d`; see the module docs).
+    #[inline]
+    pub fn lead(&self) -> usize {
+        usize::from(self.lookahead)
+    }
+
+    /// Depth `H − lead` of the nodes whose cost `g` is the objective of
+    /// their leaves: `H − 1` (each stands for its `B` tied leaves, last
+    /// action 0) or, with a sector footprint, `H` (the leaves themselves).
+    #[inline]
+    pub fn final_depth(&self) -> usize {
+        self.h - self.lead()
     }
 
     /// Joint actions per node `B = (M N)^n`.
@@ -429,9 +454,9 @@ impl ActionTree {
     /// Sensor term ([`Fusion::term`]) of UAV `j` at `pos` with heading
     /// `heading` for target `i` at step `k` (1-based): `R / Pd` when there
     /// is one UAV, `Pd R⁻¹` otherwise (packed), `None` when the UAV does not
-    /// cover the target. (The tree refuses sector footprints, so the
-    /// heading does not change the coverage; callers pass the heading they
-    /// have.)
+    /// cover the target. Without a sector footprint the heading does not
+    /// change the coverage (the look-ahead passes the heading of the step
+    /// before); with one it is the UAV's heading at step `k`.
     #[inline]
     pub(crate) fn sensor_term(
         &self,
