@@ -8,8 +8,9 @@
 //! same packed Kalman step ([`Sym4`]).
 //!
 //! For a tree whose surviving nodes at depth `k` are `n ∈ N_k`, each with a
-//! pre-computed information `W_{n,i} = Σ_j R_{j,n,i}⁻¹` per target `i` (the
-//! UAVs' positions at that node, the target's nominal position), the
+//! pre-computed information `W_{n,i} = Σ_j Pd_j R_{j,n,i}⁻¹` per target `i`
+//! (over the UAVs that cover it at that node's positions and headings; the
+//! target's nominal position), the
 //! program is
 //!
 //! ```text
@@ -39,6 +40,16 @@
 //! `|X_ab| ≤ √(U_aa U_bb)`; the bounds are widened by a relative `1e−6`.
 //! Without finite bounds a spatial branch-and-bound has no relaxation of the
 //! bilinear terms.
+//!
+//! **Sensing limits (spec §10).** The positions and headings of the UAVs
+//! are not variables of this program: every node of the written tree fixes
+//! them, so coverage is decided exactly when the tree is built. A UAV that
+//! covers target `i` at node `n` (range, sector at the node's own heading,
+//! visibility) adds `Pd R⁻¹` to `W_{n,i}`, one that does not adds nothing
+//! (`W_{n,i} = 0` when none does), which is the planning `J` of §10 at every
+//! leaf; no coverage indicator or big-M is needed, and the entry bounds
+//! above stay valid (`w⁻_k = 0` when some node of depth `k` covers nothing,
+//! no update at the lower end when none covers anything).
 
 use crate::error::{Error, InputError};
 use crate::filter::ObjectiveKind;
@@ -442,7 +453,9 @@ fn write_lp(
             // The one Kalman step, at the extreme informations.
             let pp_lo_s = models[i].predict(&p_lo);
             let pp_hi_s = models[i].predict(&p_hi);
-            let new_lo_s = pp_lo_s.update(Some([1.0 / wh, 0.0, 1.0 / wh]));
+            // No node of the depth covers the target (footprints, spec
+            // §10, or occlusion): no information at all, no update.
+            let new_lo_s = pp_lo_s.update((wh > 0.0).then_some([1.0 / wh, 0.0, 1.0 / wh]));
             let new_hi_s = pp_hi_s.update((wl > 0.0).then_some([1.0 / wl, 0.0, 1.0 / wl]));
             let (pp_lo, pp_hi) = (pp_lo_s.to_matrix(), pp_hi_s.to_matrix());
             let (new_lo, new_hi) = (new_lo_s.to_matrix(), new_hi_s.to_matrix());

@@ -349,8 +349,8 @@ impl RootBound {
         let mut step = vec![0.0; (h + 1) * nt];
         for (i, t) in tree.targets.iter().enumerate() {
             let mut p = if tree.lookahead {
-                let r1 = tree
-                    .effective_r(|j| tree.sensor_term(j, roots[j].1, roots[j].0.heading, i, 1));
+                let r1 =
+                    tree.effective_r(|j| tree.sensor_term(j, roots[j].1, roots[j].0.heading, i, 1));
                 t.p0.predict(tree.dt, &t.q).update(r1)
             } else {
                 t.p0
@@ -368,7 +368,13 @@ impl RootBound {
             tail[k] = tail[k + 1] + step[k * nt..(k + 1) * nt].iter().sum::<f64>();
         }
         let rest = (0..=h)
-            .map(|d| if d + 1 + lead <= h { tail[d + 1 + lead] } else { 0.0 })
+            .map(|d| {
+                if d + 1 + lead <= h {
+                    tail[d + 1 + lead]
+                } else {
+                    0.0
+                }
+            })
             .collect();
         Self { rest, step, tail }
     }

@@ -734,6 +734,28 @@ fn exported_minlp_is_well_formed_and_contains_the_optimum() {
         .problem;
     pos.objective = crate::filter::ObjectiveKind::Position;
     cases.push((pos, ExportMethod::PruneA { k: 4 }));
+    // Footprints (spec §10): a side-looking sector with Pd < 1 on paper,
+    // and on team a forward sector on one UAV and a range limit that some
+    // nodes exceed on the other.
+    let mut side = Scenario::preset("paper")
+        .unwrap()
+        .with_horizon(4)
+        .unwrap()
+        .problem;
+    side.uavs[0].sensor.footprint.fov = 60f64.to_radians();
+    side.uavs[0].sensor.footprint.fov_center = 90f64.to_radians();
+    side.uavs[0].sensor.detection_probability = 0.8;
+    cases.push((side.clone(), ExportMethod::Full));
+    cases.push((side, ExportMethod::PruneB { k: 7, w: 0.5 }));
+    let mut team = Scenario::preset("team")
+        .unwrap()
+        .with_horizon(3)
+        .unwrap()
+        .problem;
+    team.uavs[0].sensor.footprint.fov = 120f64.to_radians();
+    team.uavs[1].sensor.footprint.max_range = 60.0;
+    team.uavs[1].sensor.detection_probability = 0.6;
+    cases.push((team, ExportMethod::Full));
     for (p, method) in cases {
         let (text, summary) = minlp_lp_with_summary(&p, &ExportOptions::new(method)).unwrap();
         let (obj, rows, bounds, bins) = parse_lp(&text);
@@ -844,11 +866,19 @@ fn exported_minlp_is_well_formed_and_contains_the_optimum() {
                 let node = &et.levels[k - 1][path_idx[k - 1]];
                 let mut w = nalgebra::Matrix2::zeros();
                 for (j, u) in p.uavs.iter().enumerate() {
-                    let d = nalgebra::Vector2::new(
-                        means[k - 1][0] - node.states[j].x,
-                        means[k - 1][1] - node.states[j].y,
+                    // Spec §10: covering UAVs add Pd R⁻¹ (at the node's
+                    // own position and heading), the others nothing.
+                    let s = &node.states[j];
+                    let (tp, pos) = (
+                        nalgebra::Vector2::new(means[k - 1][0], means[k - 1][1]),
+                        nalgebra::Vector2::new(s.x, s.y),
                     );
-                    w += crate::model::sensor::unpack2(u.sensor.information(d, u.altitude));
+                    if !p.physics().covers(&u.sensor, pos, s.heading, tp) {
+                        continue;
+                    }
+                    let info =
+                        crate::model::sensor::unpack2(u.sensor.information(tp - pos, u.altitude));
+                    w += info * u.sensor.detection_probability;
                 }
                 let mut a = m;
                 for r in 0..2 {
@@ -1478,7 +1508,11 @@ pub(crate) fn with_footprints(mut p: Problem, f: &[f64], sector: f64) -> Problem
 /// Brute force's best `keep` leaves of distinct objective: with the
 /// look-ahead only leaves whose last action is 0 (the tied leaves' first),
 /// with a sector footprint every leaf.
-fn brute_top(tree: &ActionTree, leaves: &[(Vec<usize>, f64)], keep: usize) -> Vec<(Vec<usize>, f64)> {
+fn brute_top(
+    tree: &ActionTree,
+    leaves: &[(Vec<usize>, f64)],
+    keep: usize,
+) -> Vec<(Vec<usize>, f64)> {
     let mut groups: Vec<(Vec<usize>, f64)> = leaves
         .iter()
         .filter(|(s, _)| tree.lead() == 0 || *s.last().unwrap() == 0)
@@ -1619,22 +1653,23 @@ proptest! {
     }
 }
 
-/// The paper tree with a forward-looking 80° sector (the target starts at
-/// 45°, outside it), a 150 m range and `Pd = 0.8`: the tree drops the
-/// look-ahead, branch-and-bound and best-first return the leaf of
-/// enumeration (brute force over every action sequence, scored by the
-/// NBO objective), the optimum differs from the one without footprint
-/// and turns towards the target, and every search's statistics count the
-/// `B^H` leaves of the full tree.
+/// The paper tree with a side-looking 60° sector (its axis 90° left of the
+/// heading; the target starts ahead on the left, at 45°), a 150 m range and
+/// `Pd = 0.8`: the tree drops the look-ahead, branch-and-bound and
+/// best-first return the leaf of enumeration (brute force over every action
+/// sequence, scored by the NBO objective) with fewer expansions, the
+/// optimum differs from the one without footprint (which the footprint
+/// makes worse), and every search's statistics count the `B^H` leaves of
+/// the full tree.
 #[test]
-fn paper_tree_with_a_forward_sector() {
+fn paper_tree_with_a_side_looking_sector() {
     let s = Scenario::preset("paper").unwrap().with_horizon(4).unwrap();
     let free = s.problem.clone();
     let mut p = s.problem;
     p.uavs[0].sensor.footprint = crate::model::sensor::Footprint {
         max_range: 150.0,
-        fov: 80f64.to_radians(),
-        fov_center: 0.0,
+        fov: 60f64.to_radians(),
+        fov_center: 90f64.to_radians(),
     };
     p.uavs[0].sensor.detection_probability = 0.8;
     let tree = ActionTree::new(&p).unwrap();
@@ -1664,10 +1699,74 @@ fn paper_tree_with_a_forward_sector() {
     )
     .unwrap();
     assert_eq!((&bf.actions, bf.objective), (&e.actions, e.objective));
-    // The footprint changes the plan: the first action banks left (the
-    // positive bank levels are actions 3..=5), towards the target at 45°.
+    // The footprint changes the plan; the free optimum is worse under it.
     let f = enumerate(&ActionTree::new(&free).unwrap());
     assert_ne!(f.actions, e.actions);
-    assert!(e.actions[0] >= 3, "{:?}", e.actions);
     assert!(e.objective > f.objective);
+    assert!(tree.objective_of(&f.actions) > e.objective);
+    assert_eq!(b.stats.leaves_total, 6u64.pow(4));
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// With footprints (sectors, range limits, `Pd < 1`), with and without
+    /// no-fly discs and a separation: pruning (A and B, any K) and beam
+    /// return a plan whose reported objective is its exact `J` (the tree's
+    /// forward pass, the NBO objective), never below the brute-force
+    /// optimum over the feasible leaves when the plan is feasible, and a
+    /// feasible plan whenever the tree they keep holds a feasible leaf;
+    /// branch-and-bound returns the brute-force optimum over the feasible
+    /// leaves.
+    #[test]
+    fn pruning_and_beam_with_footprints_are_feasible_and_never_beat_the_optimum(
+        nu in 1usize..=2, nt in 1usize..=2, h in 1usize..=4, na in 0usize..=2, nb in 2usize..=3,
+        k in 1usize..=8, constrained in proptest::bool::ANY,
+        r in proptest::collection::vec(0.0f64..1.0, 48),
+        f in proptest::collection::vec(0.0f64..1.0, 12),
+    ) {
+        let p = with_footprints(random_problem(nu, nt, h, na, nb, &r), &f, 0.7);
+        let p = if constrained { constrained_problem(p, &r) } else { Some(p) };
+        prop_assume!(p.is_some());
+        let p = p.unwrap();
+        let tree = ActionTree::new(&p).unwrap();
+        prop_assume!(tree.total_leaves() <= 3000);
+        let feasible = feasible_leaves(&p, &tree);
+        let optimum = feasible.iter().map(|l| l.1).fold(f64::INFINITY, f64::min);
+        let exact = exact::solve(&tree, &ExactSettings::default()).unwrap();
+        if feasible.is_empty() {
+            prop_assert!(p.violation(&tree.plan_of(&exact.actions)) > 0.0);
+        } else {
+            prop_assert_eq!(&exact.actions, &argmin(&feasible).0);
+            prop_assert_eq!(exact.objective, optimum);
+        }
+        let mut obj = NboObjective::new(&p);
+        let mut check = |name: &str, res: &super::SearchResult, kept_feasible: bool| -> Result<(), TestCaseError> {
+            prop_assert_eq!(res.actions.len(), h);
+            prop_assert_eq!(res.objective, tree.objective_of(&res.actions), "{}", name);
+            let jn = obj.value(&tree.plan_of(&res.actions).to_flat(), Parametrization::Controls);
+            prop_assert!((jn - res.objective).abs() <= 1e-12 * jn, "{}: {} vs NBO {}", name, res.objective, jn);
+            let v = p.violation(&tree.plan_of(&res.actions));
+            prop_assert!(!kept_feasible || v == 0.0, "{}: violation {}", name, v);
+            if v == 0.0 {
+                prop_assert!(res.objective >= optimum, "{}: {} below the optimum {}", name, res.objective, optimum);
+            }
+            Ok(())
+        };
+        for rule in [PruneRule::A, PruneRule::B { weight: 0.5 }] {
+            let et = prune::build(&tree, Some(rule), k);
+            let kept_feasible = (0..et.levels[h - 1].len())
+                .any(|idx| p.violation(&tree.plan_of(&et.path(h, idx))) == 0.0);
+            let res = prune::solve(&tree, &PruneSettings { rule, k, ..PruneSettings::default() }).unwrap();
+            check(rule.name(), &res, kept_feasible)?;
+        }
+        let (level, _, _, _) = beam::run(&tree, k, crate::outcome::Deadline::NONE);
+        let kept_feasible = level.paths.iter().any(|s| {
+            let mut s = s.clone();
+            s.resize(h, 0);
+            p.violation(&tree.plan_of(&s)) == 0.0
+        });
+        let res = beam::solve(&tree, &BeamSettings { k, ..BeamSettings::default() }).unwrap();
+        check("beam", &res, kept_feasible)?;
+    }
 }

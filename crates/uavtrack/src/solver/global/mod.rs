@@ -993,8 +993,12 @@ fn check_problem(problem: &Problem) -> Result<(), InputError> {
     if env.min_separation > 0.0 {
         return refuse("constraints.min_separation", "a minimum separation");
     }
-    // Spec §10: a footprint or `Pd < 1` changes the information the bounds
-    // assume; refused rather than certified wrongly.
+    // Spec §10: the interval, Taylor and mean-value bounds assume that
+    // every UAV measures every target at every step with full information;
+    // a footprint makes J discontinuous in the controls (coverage switches
+    // with position and heading) and `Pd < 1` scales the information. The
+    // scenario is refused rather than certified wrongly; the tree solvers
+    // plan such scenarios exactly over the discrete actions.
     for (j, u) in problem.uavs.iter().enumerate() {
         let sp = &u.sensor;
         let limit = if sp.footprint.max_range < f64::INFINITY {
@@ -1009,7 +1013,7 @@ fn check_problem(problem: &Problem) -> Result<(), InputError> {
         if let Some(k) = limit {
             return Err(InputError::new(
                 format!("uav[{j}].sensor.{k}"),
-                "the certified global solver does not support sensing limits (footprints, detection probability < 1; spec §10) yet; use another solver",
+                "the certified global solver does not support sensing limits (a range or field-of-view footprint, detection probability < 1; spec §10): its bounds assume full coverage; use the tree solvers (--solver tree, beam, prune-a, prune-b), which plan footprints exactly over the discrete actions, or a local solver",
             ));
         }
     }

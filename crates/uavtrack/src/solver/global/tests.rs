@@ -1668,3 +1668,37 @@ fn point_box_bound_holds_with_huge_heading_increments() {
         }
     }
 }
+
+/// Spec §10: the certified solver refuses every sensing limit (its bounds
+/// assume full coverage) with an input error naming the key of the first
+/// limited UAV, and points to the tree solvers.
+#[test]
+fn sensing_limits_are_refused_naming_the_key() {
+    let settings = GlobalSettings {
+        root_starts: 0,
+        local_every: 0,
+        max_nodes: Some(1),
+        threads: 1,
+        ..Default::default()
+    };
+    for (j, limit) in [
+        (0, "max_range"),
+        (1, "fov_deg"),
+        (1, "detection_probability"),
+    ] {
+        let mut p = preset("team", 2);
+        let s = &mut p.uavs[j].sensor;
+        match limit {
+            "max_range" => s.footprint.max_range = 500.0,
+            "fov_deg" => s.footprint.fov = 120f64.to_radians(),
+            _ => s.detection_probability = 0.9,
+        }
+        match solve(&p, &settings, None, None).unwrap_err() {
+            crate::Error::Input(e) => {
+                assert_eq!(e.key, format!("uav[{j}].sensor.{limit}"), "{e}");
+                assert!(e.message.contains("--solver tree"), "{e}");
+            }
+            other => panic!("expected an input error, got {other}"),
+        }
+    }
+}
