@@ -8,8 +8,8 @@
 //!
 //! * [`ExactMethod::Enumerate`] visits every node in lexicographic order —
 //!   the full tree of the seed's MINLP (§III.B). Every node's state and
-//!   covariance is computed; siblings share their covariance (see
-//!   [`super::tree`]), which is computed once.
+//!   covariance is computed; siblings share their covariance (without a
+//!   sector footprint, see [`super::tree`]), which is computed once.
 //! * [`ExactMethod::BranchAndBound`] discards a node when an admissible
 //!   lower bound of every leaf below it ([`super::bound`]) exceeds the best
 //!   leaf found so far. Two tests, cheapest first: the node's exact cost so
@@ -25,8 +25,9 @@
 //! ([`ExactSettings::max_expansions`], status `iteration_limit`) or at the
 //! deadline ([`ExactSettings::time_limit`], status `time_limit`), but only
 //! once a leaf is known (the first dive reaches one after `H − 1`
-//! expansions, `H` with a sector footprint), and returns the incumbent. When both have tripped at the
-//! same check, `iteration_limit` wins: it is the deterministic one — the
+//! expansions, `H` with a sector footprint), and returns the incumbent.
+//! When both have tripped at the same check, `iteration_limit` wins: it is
+//! the deterministic one — the
 //! same search without a time limit stops at the same node with the same
 //! plan.
 

@@ -46,6 +46,16 @@
 //! last measurement — are broken by the lexicographic joint action sequence
 //! (spec §4), so every method returns the same plan for the same optimum;
 //! the last step's action comes out as action 0.
+//!
+//! **Sensing limits** (spec §10). Every search plans with the exact `J` of
+//! §10 (a covering UAV adds `Pd R⁻¹`, another nothing), coverage decided at
+//! each node's own position and heading. Range limits and `Pd < 1` keep the
+//! tree as above; with a sector footprint the last action turns the UAV
+//! before the last measurement, so the tree drops its look-ahead and its
+//! leaves are the nodes at depth `H` ([`tree`]). The bounds of [`bound`]
+//! stay admissible (a footprint only removes information). The MINLP
+//! export decides coverage per node of the written tree; the certified
+//! `global` solver refuses sensing limits, naming the key.
 
 pub mod beam;
 pub mod bound;
@@ -75,7 +85,9 @@ pub type Leaves = Vec<(Vec<usize>, f64)>;
 /// Node counts of a tree search.
 ///
 /// A node at depth `H − 1` stands for its `B` leaves, which share its
-/// objective: they are counted as generated and evaluated when it is.
+/// objective: they are counted as generated and evaluated when it is
+/// (with a sector footprint, spec §10, the leaves at depth `H` are nodes
+/// of their own).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct SearchStats {
     /// Nodes whose state and covariances were computed (leaves included).
