@@ -409,3 +409,81 @@ fn global_solver_never_claims_optimal_above_its_gap_target() {
     assert_eq!(v["global_status"], "resolution_limit");
     assert!(lb <= j, "bound {lb} above J {j}");
 }
+
+/// Spec §10 through the binary: on a side-looking sector with `Pd < 1` the
+/// tree solvers plan (the reported objective is `evaluate`'s exact J of the
+/// plan, and the MINLP export's best leaf is the tree's optimum), while the
+/// certified solver refuses with exit 2, naming the key, nothing on stdout.
+#[test]
+fn tree_plans_a_sector_footprint_and_global_refuses_it() {
+    let dir = common::scratch("sector");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("s.toml");
+    std::fs::write(
+        &path,
+        "name = \"side\"\ndt = 1.0\nhorizon = 4\n[objective]\nkind = \"trace\"\n\
+         [discrete]\naccels = [0.0]\nbanks_deg = [-5.0, -3.0, -1.0, 1.0, 3.0, 5.0]\n\
+         [[uav]]\nx = 0.0\ny = 0.0\nspeed = 10.0\nheading_deg = 0.0\naltitude = 50.0\n\
+         speed_min = 5.0\nspeed_max = 15.0\naccel_max = 5.0\nbank_max_deg = 5.0\n\
+         [uav.sensor]\nmax_range = 150.0\nfov_deg = 60.0\nfov_center_deg = 90.0\n\
+         detection_probability = 0.8\n\
+         [[target]]\nx = 40.0\ny = 40.0\nvx = 1.0\nvy = 0.5\nprocess_noise = 0.5\n\
+         pos_std = 10.0\nvel_std = 2.0\n",
+    )
+    .unwrap();
+    let s = path.to_str().unwrap();
+    let mut objectives = Vec::new();
+    for solver in ["tree", "beam", "prune-b"] {
+        let o = run(&["plan", "--scenario", s, "--solver", solver, "--json"]);
+        assert!(o.status.success(), "{solver}: {}", stderr(&o));
+        let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+        let plan = dir.join(format!("{solver}.json"));
+        std::fs::write(
+            &plan,
+            serde_json::json!({"controls": v["controls"]}).to_string(),
+        )
+        .unwrap();
+        let o = run(&[
+            "evaluate",
+            "--scenario",
+            s,
+            "--plan",
+            plan.to_str().unwrap(),
+            "--json",
+        ]);
+        let e: Value = serde_json::from_slice(&o.stdout).unwrap();
+        let (jp, je) = (
+            v["objective"].as_f64().unwrap(),
+            e["objective"].as_f64().unwrap(),
+        );
+        assert!((jp - je).abs() <= 1e-9 * je, "{solver}: {jp} vs {je}");
+        objectives.push(jp);
+    }
+    // The exact optimum is never beaten by the heuristics.
+    assert!(objectives[1..].iter().all(|&j| j >= objectives[0]));
+    let lp = dir.join("m.lp");
+    let o = run(&[
+        "export-minlp",
+        "--scenario",
+        s,
+        "--out",
+        lp.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&lp).unwrap();
+    let best = text
+        .lines()
+        .find_map(|l| l.strip_prefix("\\ best leaf of this tree: J = "))
+        .unwrap();
+    let best: f64 = best.trim().parse().unwrap();
+    assert!((best - objectives[0]).abs() <= 1e-9 * best);
+    let o = run(&["plan", "--scenario", s, "--solver", "global", "--json"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(o.stdout.is_empty());
+    assert!(
+        stderr(&o).contains("uav[0].sensor.max_range"),
+        "{}",
+        stderr(&o)
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
