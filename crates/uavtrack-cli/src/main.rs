@@ -41,6 +41,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    restore_sigpipe();
     let cli = Cli::parse();
     if let Err(e) = configure_threads(cli.threads) {
         return report(e);
@@ -57,6 +58,19 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => report(e),
+    }
+}
+
+/// Gives SIGPIPE back its default action, as every Unix filter has it: when
+/// the reader of stdout goes away (`uavtrack plan --json | head -1`) the
+/// process ends quietly instead of panicking in `println!`. Output files are
+/// written atomically elsewhere, so nothing partial is left behind.
+fn restore_sigpipe() {
+    #[cfg(unix)]
+    // SAFETY: called first thing in `main`, before any thread exists;
+    // setting a signal's disposition to SIG_DFL has no other precondition.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }
 

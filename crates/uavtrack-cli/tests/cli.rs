@@ -487,3 +487,25 @@ fn tree_plans_a_sector_footprint_and_global_refuses_it() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A reader that goes away (`uavtrack plan --json | head -1`) ends the
+/// process quietly by SIGPIPE, never with a panic.
+#[cfg(unix)]
+#[test]
+fn closed_stdout_ends_quietly() {
+    use std::os::unix::process::ExitStatusExt;
+    use std::process::Stdio;
+    let mut child = bin()
+        .args(["plan", "--preset", "paper", "--solver", "tree", "--json"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Close the read end before the planner prints.
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "stderr: {stderr}");
+    // SIGPIPE is 13 on Linux, macOS and the BSDs.
+    assert_eq!(out.status.signal(), Some(13), "{:?}", out.status);
+}
