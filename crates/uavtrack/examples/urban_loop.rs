@@ -28,6 +28,9 @@ struct Counting {
     stages: u64,
     calls: u64,
     warm_best: u64,
+    /// Evaluations of start 0 (the warm start) and of the other starts.
+    warm_evaluations: u64,
+    random_evaluations: u64,
 }
 
 impl Planner for Counting {
@@ -44,6 +47,13 @@ impl Planner for Counting {
                 self.evaluations += m.evaluations;
                 self.stages += m.local.stages as u64;
                 self.warm_best += u64::from(m.best_start == 0);
+                for r in &m.records {
+                    if r.index == 0 {
+                        self.warm_evaluations += r.evaluations as u64;
+                    } else {
+                        self.random_evaluations += r.evaluations as u64;
+                    }
+                }
             }
             SolverStats::Local(l) => {
                 self.iterations += l.iterations as u64;
@@ -90,12 +100,47 @@ fn main() {
     {
         local.polish = v;
     }
+    if let Some(v) = std::env::var("URBAN_STAGES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        local.smoothing_stages = v;
+    }
+    if let Some(v) = std::env::var("URBAN_POLISH_ITER")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        local.polish_iter = v;
+    }
+    if let Some(v) = std::env::var("URBAN_SMOOTHING")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        local.occlusion_smoothing = v;
+    }
+    if let Some(v) = std::env::var("URBAN_STALL")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        local.stall_tolerance = v;
+    }
+    let refined = std::env::var("URBAN_REFINED")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(MultistartSettings::default().refined_starts);
+    if let Some(v) = std::env::var("URBAN_TOL")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        local.tolerance = v;
+    }
     for view in views {
         let inner: Box<dyn Planner> = match solver {
             "local" => Box::new(LocalPlanner::new(local.clone())),
             _ => Box::new(MultistartPlanner::new(MultistartSettings {
                 local: local.clone(),
                 threads: 1,
+                refined_starts: refined,
                 ..MultistartSettings::default()
             })),
         };
@@ -106,6 +151,8 @@ fn main() {
             stages: 0,
             calls: 0,
             warm_best: 0,
+            warm_evaluations: 0,
+            random_evaluations: 0,
         };
         let settings = SimSettings {
             steps,
@@ -133,7 +180,8 @@ fn main() {
         println!(
             "{solver} {}: mean {:.3} ms, median {:.3} ms, max {:.3} ms per step; mean error {:.4} m; \
              min clearance {:.4} m, min separation margin {:.4} m; incursion steps {incursions}, breach steps {breaches}; \
-             per step: {:.1} iterations, {:.1} evaluations, {:.2} stages (best start); the warm start best at {} steps",
+             per step: {:.1} iterations, {:.1} evaluations, {:.2} stages (best start); the warm start best at {} steps; \
+             evaluations per step: {:.1} of the warm start, {:.1} of the others",
             view.name(),
             r.mean_plan_time().as_secs_f64() * 1e3,
             times[times.len() / 2].as_secs_f64() * 1e3,
@@ -145,6 +193,8 @@ fn main() {
             planner.evaluations as f64 / n,
             planner.stages as f64 / n,
             planner.warm_best,
+            planner.warm_evaluations as f64 / n,
+            planner.random_evaluations as f64 / n,
         );
     }
 }

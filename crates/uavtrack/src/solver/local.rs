@@ -226,6 +226,16 @@ pub struct LocalSettings {
     /// exact visibility `J` is only piecewise smooth (a run polishes within
     /// one piece). At least `1`. Default `100`.
     pub polish_iter: usize,
+    /// Progress test of the stages with an environment (`pqn`, `box`): a
+    /// run also ends (status [`SolveStatus::Stalled`] unless it meets the
+    /// tolerance) when its last five iterations lowered the working
+    /// objective by at most `stall_tolerance · max(1, |f|)` in all; `0`
+    /// turns it off. Finite, ≥ 0. Default `1e-7`: on the finest smoothing
+    /// stage and near an active constraint the projected quasi-Newton
+    /// steps can zig-zag between faces for hundreds of evaluations at
+    /// relative decreases of `1e-10` per iteration. Without an environment
+    /// (one run on `J`) it is not used.
+    pub stall_tolerance: f64,
     /// Stages at most (smoothing stages and multiplier updates) with an
     /// environment: at least `1`. Default `20`.
     pub max_stages: usize,
@@ -256,6 +266,7 @@ impl Default for LocalSettings {
             constraint_margin: 1e-3,
             penalty_initial: 1.0,
             polish_iter: 100,
+            stall_tolerance: 1e-7,
             max_stages: 20,
             stage_iter: 20,
             polish: false,
@@ -304,6 +315,12 @@ impl LocalSettings {
             return Err(InputError::new(
                 "penalty_initial",
                 format!("must be finite and > 0, got {}", self.penalty_initial),
+            ));
+        }
+        if !(self.stall_tolerance.is_finite() && self.stall_tolerance >= 0.0) {
+            return Err(InputError::new(
+                "stall_tolerance",
+                format!("must be finite and >= 0, got {}", self.stall_tolerance),
             ));
         }
         if self.polish_iter == 0 {
@@ -443,6 +460,76 @@ enum Begin<'a> {
     Polish(Option<&'a Penalty>),
 }
 
+/// A staged solve between two of its stages (module docs): the point, the
+/// penalty, the best plan met so far and the counters, so that it can be
+/// resumed on any [`LocalSolver`] of the same problem
+/// ([`LocalSolver::screen`], [`LocalSolver::resume`]).
+#[derive(Debug, Clone)]
+pub struct Staged {
+    /// The current point (controls).
+    x: Vec<f64>,
+    /// The penalty at the current point; `None` without constraints.
+    penalty: Option<Penalty>,
+    /// The best plan met (the start's and every stage's) and its rank.
+    best: (Vec<f64>, Rank),
+    /// Smoothing stages of the problem, the first and the last kind of
+    /// stage (module docs).
+    stages: usize,
+    first: usize,
+    last: usize,
+    /// Iteration limit of the last kind of stage.
+    last_iter: usize,
+    /// Stages run.
+    run: usize,
+    iterations: usize,
+    evaluations: usize,
+    status: SolveStatus,
+    stationarity: f64,
+    /// The largest tightened violation after the previous stage (for the
+    /// growth of `ρ`).
+    prev_worst: f64,
+    /// The working objective at the current point.
+    value: f64,
+    /// Whether the solve has ended.
+    done: bool,
+    time: Duration,
+}
+
+impl Staged {
+    /// The working objective (smoothed `J` plus the penalty of the stage
+    /// just run) at the current point: `+∞` before the first stage.
+    pub fn value(&self) -> f64 {
+        self.value
+    }
+
+    /// Whether the solve has ended (a time limit, numerical trouble, or
+    /// its end was reached before the pause).
+    pub fn done(&self) -> bool {
+        self.done
+    }
+
+    /// The solve stopped where it is: its best plan so far (the start's
+    /// and every stage's, ranked as [`LocalResult::better_than`]), with
+    /// status [`SolveStatus::IterationLimit`] unless it ended with its own,
+    /// and its penalty (multipliers, `ρ`; `None` without constraints).
+    pub fn into_result(self) -> (LocalResult, Option<Penalty>) {
+        let (x, rank) = self.best;
+        let r = LocalResult {
+            x,
+            objective: rank.objective,
+            violation: rank.violation,
+            keeps_margin: rank.tier == 0,
+            status: self.status,
+            iterations: self.iterations,
+            evaluations: self.evaluations,
+            stationarity: self.stationarity,
+            time: self.time,
+            stages: self.run,
+        };
+        (r, self.penalty)
+    }
+}
+
 /// A local solver for one problem: the objective and every algorithm's
 /// workspace, allocated once and reused by every [`LocalSolver::solve`].
 pub struct LocalSolver {
@@ -573,6 +660,12 @@ impl LocalSolver {
         self.obj.has_occluders()
     }
 
+    /// Whether the problem has an environment that makes its solve staged
+    /// (occluders, no-fly discs or a separation; module docs).
+    pub fn is_staged(&self) -> bool {
+        self.obj.has_occluders() || !self.obj.constraints().is_empty()
+    }
+
     /// Length of the decision vector.
     pub fn dim(&self) -> usize {
         self.z.len()
@@ -644,9 +737,61 @@ impl LocalSolver {
         } else {
             let s = &self.settings;
             let (tolerance, max_iter) = (s.tolerance, s.max_iter);
-            self.solve_stage(x0, deadline, tolerance, max_iter)
+            self.solve_stage(x0, deadline, tolerance, max_iter, 0.0)
         }
     }
+
+    /// The first `stages` stages of the cold staged solve from `x0` (module
+    /// docs; the whole solve without an environment), paused so that it
+    /// can be resumed with [`LocalSolver::resume`] — or stopped there, its
+    /// best plan so far taken with [`Staged::into_result`]: the
+    /// multi-start screens its random starts so
+    /// ([`super::MultistartSettings::refined_starts`]). Resuming gives the
+    /// same result as [`LocalSolver::solve_until`] from `x0`.
+    ///
+    /// # Panics
+    /// If `x0.len() != self.dim()`.
+    pub fn screen(&mut self, x0: &[f64], deadline: Deadline, stages: usize) -> Staged {
+        assert_eq!(x0.len(), self.dim(), "start has the wrong length");
+        let deadline = deadline.min(Deadline::after(self.settings.time_limit));
+        if !self.is_staged() {
+            let r = self.solve_until(x0, deadline);
+            let rank = Rank::of(r.objective, r.violation, r.keeps_margin);
+            return Staged {
+                x: r.x.clone(),
+                penalty: None,
+                best: (r.x, rank),
+                stages: 0,
+                first: 0,
+                last: 0,
+                last_iter: 0,
+                run: r.stages,
+                iterations: r.iterations,
+                evaluations: r.evaluations,
+                status: r.status,
+                stationarity: r.stationarity,
+                prev_worst: 0.0,
+                value: r.objective,
+                done: true,
+                time: r.time,
+            };
+        }
+        let mut st = self.staged_start(x0, Begin::Cold, self.settings.polish_iter);
+        self.staged_run(&mut st, deadline, Some(stages.max(1)));
+        st
+    }
+
+    /// Resumes a staged solve paused by [`LocalSolver::screen`] (of this
+    /// problem) until it ends; its result (and [`LocalSolver::last_penalty`]
+    /// its penalty).
+    pub fn resume(&mut self, mut st: Staged, deadline: Deadline) -> LocalResult {
+        let deadline = deadline.min(Deadline::after(self.settings.time_limit));
+        if !st.done {
+            self.staged_run(&mut st, deadline, None);
+        }
+        self.staged_end(st)
+    }
+
 
     /// The exact-visibility polish of a plan found by an earlier solve of
     /// this problem: stages on the exact visibility from the controls `x0`
@@ -736,8 +881,16 @@ impl LocalSolver {
         begin: Begin<'_>,
         last_iter: usize,
     ) -> LocalResult {
+        let mut st = self.staged_start(x0, begin, last_iter);
+        self.staged_run(&mut st, deadline, None);
+        self.staged_end(st)
+    }
+
+    /// The state of a staged solve from `x0` before its first stage: the
+    /// stages to run and the penalty to start from (module docs).
+    fn staged_start(&mut self, x0: &[f64], begin: Begin<'_>, last_iter: usize) -> Staged {
         let t0 = Instant::now();
-        let s = self.settings.clone();
+        let s = &self.settings;
         let stages = if self.obj.has_occluders() {
             s.smoothing_stages
         } else {
@@ -764,7 +917,7 @@ impl LocalSolver {
         } else {
             0
         };
-        self.obj.set_penalty((nc > 0).then(|| match warm {
+        let penalty = (nc > 0).then(|| match warm {
             Some(w) => {
                 let mut lambda = w.lambda.clone();
                 if shift {
@@ -781,32 +934,56 @@ impl LocalSolver {
                 margin: s.constraint_margin,
                 lambda: vec![0.0; nc],
             },
-        }));
+        });
         // The start as every stage sees it: finite, inside the box.
         let mut x: Vec<f64> = x0
             .iter()
             .map(|v| if v.is_finite() { *v } else { 0.0 })
             .collect();
         self.control_box.project(&mut x);
-        let keeps = |obj: &NboObjective| obj.last_slack() >= 0.5 * s.constraint_margin;
+        let margin = s.constraint_margin;
         let j0 = self.obj.exact_value(&x, Parametrization::Controls);
-        let mut best = (
-            x.clone(),
-            Rank::of(j0, self.obj.last_violation(), keeps(&self.obj)),
+        let rank = Rank::of(
+            j0,
+            self.obj.last_violation(),
+            self.obj.last_slack() >= 0.5 * margin,
         );
-        let (mut iterations, mut evaluations) = (0usize, 1usize);
-        let (mut status, mut stationarity) = (SolveStatus::IterationLimit, f64::NAN);
-        let mut prev_worst = f64::INFINITY;
-        let mut run = 0;
-        while run < s.max_stages {
-            let stage = (first + run).min(last);
-            run += 1;
+        Staged {
+            best: (x.clone(), rank),
+            x,
+            penalty,
+            stages,
+            first,
+            last,
+            last_iter,
+            run: 0,
+            iterations: 0,
+            evaluations: 1,
+            status: SolveStatus::IterationLimit,
+            stationarity: f64::NAN,
+            prev_worst: f64::INFINITY,
+            value: f64::INFINITY,
+            done: false,
+            time: t0.elapsed(),
+        }
+    }
+
+    /// Runs the stages of `st` until the solve ends (`st.done`) or, with
+    /// `pause = Some(n)`, until `n` stages have run in all.
+    fn staged_run(&mut self, st: &mut Staged, deadline: Deadline, pause: Option<usize>) {
+        let t0 = Instant::now();
+        let s = self.settings.clone();
+        self.obj.set_penalty(st.penalty.take());
+        let keeps = |obj: &NboObjective| obj.last_slack() >= 0.5 * s.constraint_margin;
+        let (stages, last) = (st.stages, st.last);
+        let stop = pause.unwrap_or(s.max_stages).min(s.max_stages);
+        while st.run < stop {
+            let stage = (st.first + st.run).min(last);
+            st.run += 1;
+            let run = st.run;
             self.obj.set_smoothing(
                 (stage < stages).then(|| 4f64.powi(stage as i32) / s.occlusion_smoothing),
             );
-            // On the exact visibility of an occluded scenario `J` is only
-            // piecewise smooth: those runs polish within a budget; the
-            // intermediate stages only steer.
             // The steering stages stop early; every run of the last kind
             // polishes within a budget (on the exact visibility `J` is only
             // piecewise smooth; a repeated stage starts near its
@@ -814,7 +991,7 @@ impl LocalSolver {
             let max_iter = if stage < last {
                 s.max_iter.min(s.stage_iter)
             } else {
-                s.max_iter.min(last_iter)
+                s.max_iter.min(st.last_iter)
             };
             // The inner tolerance of the intermediate stages tightens
             // tenfold per stage from `STAGE_TOLERANCE_START` (as in OpEn's
@@ -825,65 +1002,69 @@ impl LocalSolver {
             } else {
                 s.tolerance
             };
-            let r = self.solve_stage(&x, deadline, tolerance, max_iter);
-            iterations += r.iterations;
-            evaluations += r.evaluations + 1;
-            stationarity = r.stationarity;
-            x = r.x;
+            let r = self.solve_stage(&st.x, deadline, tolerance, max_iter, s.stall_tolerance);
+            st.iterations += r.iterations;
+            st.evaluations += r.evaluations + 1;
+            st.stationarity = r.stationarity;
+            st.value = r.objective;
+            st.x = r.x;
             // The exact model at the stage's plan (its rollout also serves
             // the multiplier update).
-            let j = self.obj.exact_value(&x, Parametrization::Controls);
+            let j = self.obj.exact_value(&st.x, Parametrization::Controls);
             let rank = Rank::of(j, self.obj.last_violation(), keeps(&self.obj));
-            if better(rank, best.1) {
-                best = (x.clone(), rank);
+            if better(rank, st.best.1) {
+                st.best = (st.x.clone(), rank);
             }
             if matches!(
                 r.status,
                 SolveStatus::TimeLimit | SolveStatus::NumericalTrouble
             ) || deadline.expired()
             {
-                status = if r.status == SolveStatus::NumericalTrouble {
+                st.status = if r.status == SolveStatus::NumericalTrouble {
                     r.status
                 } else {
                     SolveStatus::TimeLimit
                 };
+                st.done = true;
                 break;
             }
             let (worst, residual) = self
                 .obj
                 .update_multipliers()
                 .unwrap_or((f64::NEG_INFINITY, 0.0));
-            // On the last kind of stage with the multipliers settled the
-            // solve ends, with the run's own status: a run that could not
-            // converge on the piecewise-smooth J would not from the same
-            // point again.
-            if stage == last && residual <= 0.5 * s.constraint_margin.max(f64::EPSILON) {
-                status = r.status;
+            // On the last kind of stage the solve ends, with the run's own
+            // status (a run that could not converge on the piecewise-smooth
+            // J would not from the same point again), once the tightened
+            // constraints hold to `δ/2` (the plan keeps `δ/2` from every
+            // constraint) or the multipliers have settled.
+            let half = 0.5 * s.constraint_margin.max(f64::EPSILON);
+            if stage == last && (worst <= half || residual <= half) {
+                st.status = r.status;
+                st.done = true;
                 break;
             }
-            if worst > 0.0 && worst > 0.25 * prev_worst {
+            if worst > 0.0 && worst > 0.25 * st.prev_worst {
                 if let Some(pen) = self.obj.penalty_mut() {
                     pen.rho = (pen.rho * PENALTY_GROWTH).min(PENALTY_MAX);
                 }
             }
-            prev_worst = worst.max(0.0);
+            st.prev_worst = worst.max(0.0);
+        }
+        if st.run >= s.max_stages {
+            st.done = true;
         }
         self.obj.set_smoothing(None);
-        self.last_penalty = self.obj.penalty().cloned();
+        st.penalty = self.obj.penalty().cloned();
         self.obj.set_penalty(None);
-        let (x, rank) = best;
-        LocalResult {
-            x,
-            objective: rank.objective,
-            violation: rank.violation,
-            keeps_margin: rank.tier == 0,
-            status,
-            iterations,
-            evaluations,
-            stationarity,
-            time: t0.elapsed(),
-            stages: run,
-        }
+        st.time += t0.elapsed();
+    }
+
+    /// The result of a staged solve (ended or paused): its best plan; its
+    /// penalty becomes [`LocalSolver::last_penalty`].
+    fn staged_end(&mut self, st: Staged) -> LocalResult {
+        let (r, penalty) = st.into_result();
+        self.last_penalty = penalty;
+        r
     }
 
     /// One run of the algorithm on the current (working) objective from the
@@ -895,6 +1076,7 @@ impl LocalSolver {
         deadline: Deadline,
         tolerance: f64,
         max_iter: usize,
+        stall: f64,
     ) -> LocalResult {
         let start = Instant::now();
         let s = &self.settings;
@@ -948,6 +1130,7 @@ impl LocalSolver {
                     tolerance,
                     max_iter,
                     deadline,
+                    stall,
                 };
                 let mut evals = 0usize;
                 let (obj, z, scale) = (&mut self.obj, &mut self.z, &self.scale);

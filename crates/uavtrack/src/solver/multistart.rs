@@ -31,7 +31,7 @@
 //! with status [`SolveStatus::TimeLimit`].
 
 use super::local::{
-    LocalResult, LocalSettings, LocalSolver, local_solver, local_stats, warm_start,
+    LocalResult, LocalSettings, LocalSolver, Staged, local_solver, local_stats, warm_start,
 };
 use crate::error::{InputError, Result as LibResult};
 use crate::limits::{MAX_START_RECORDS, MAX_STARTS, MAX_THREADS, check_size};
@@ -79,7 +79,27 @@ pub struct MultistartSettings {
     /// faster on `urban`; 3 found no better plan, 1 a worse one on
     /// `three`).
     pub polished_starts: usize,
+    /// With an environment (occluders, no-fly discs or a separation) and
+    /// a given first start (a warm plan: in a receding horizon, the
+    /// previous plan shifted): how many of the random starts (starts
+    /// `1..N`) run their staged solve to its end. Every random start first
+    /// runs [`SCREEN_STAGES`] stage(s) of it ([`LocalSolver::screen`]); the
+    /// `refined_starts` with the lowest working objective there (ties: the
+    /// lower index) are resumed ([`LocalSolver::resume`]), the others end
+    /// there with their best plan so far (status
+    /// [`SolveStatus::IterationLimit`]). Start 0 always runs to its end.
+    /// `0`, or at least `N − 1`, refines every start (no screening);
+    /// without a first start (a one-shot plan) or without an environment
+    /// every start is refined. Default `3`: in the receding-horizon loop
+    /// on `urban` (one thread, 20 runs of 100 steps) it cut the aware
+    /// multi-start's evaluations per step from 1400 to 550 at the same
+    /// mean error within its noise (bench/notes/perf25.md).
+    pub refined_starts: usize,
 }
+
+/// Stages of the staged solve every random start runs before the
+/// screening of [`MultistartSettings::refined_starts`].
+pub const SCREEN_STAGES: usize = 1;
 
 impl Default for MultistartSettings {
     fn default() -> Self {
@@ -90,6 +110,7 @@ impl Default for MultistartSettings {
             threads: 0,
             time_limit: None,
             polished_starts: 0,
+            refined_starts: 3,
         }
     }
 }
@@ -303,10 +324,7 @@ fn run(
         solvers.push(LocalSolver::new(problem, settings.local.clone()));
     }
     let mut stream = StartStream::new(problem, settings.seed, first);
-    let mut best: Option<StartResult> = None;
-    let mut records = Vec::new();
-    let (mut iterations, mut evaluations) = (0u64, 0u64);
-    let mut run_count = 0usize;
+    let mut acc = Collected::default();
     let mut timed_out = false;
     let mut next = 0usize;
     let mut first_penalty = None;
@@ -314,7 +332,15 @@ fn run(
     let polish = settings.polished_starts > 0
         && !settings.local.polish
         && solvers.first().is_some_and(LocalSolver::has_occluders);
-    let mut candidates: Vec<(StartResult, Option<Penalty>)> = Vec::new();
+    acc.polish = if polish { settings.polished_starts } else { 0 };
+    // The screening of the random starts (module docs).
+    let refined = settings.refined_starts;
+    let screen = first.is_some()
+        && refined > 0
+        && refined + 1 < settings.starts
+        && solvers.first().is_some_and(LocalSolver::is_staged);
+    // The screened starts to refine, best first: (index, start, state).
+    let mut kept: Vec<(usize, Vec<f64>, Staged)> = Vec::new();
     while next < settings.starts {
         if next > 0 && deadline.expired() {
             timed_out = true;
@@ -324,7 +350,7 @@ fn run(
         let batch: Vec<Vec<f64>> = stream.by_ref().take(n).collect();
         let chunk = n.div_ceil(workers);
         let base = next;
-        let results: Vec<Vec<(Option<LocalResult>, Option<Penalty>)>> = solvers[..workers]
+        let results: Vec<Vec<Solved>> = solvers[..workers]
             .par_iter_mut()
             .zip(batch.par_chunks(chunk))
             .enumerate()
@@ -336,68 +362,134 @@ fn run(
                         let index = base + c * chunk + k;
                         if index == 0 {
                             let r = solver.solve_warm(x0, deadline, warm_penalty);
-                            (Some(r), solver.last_penalty().cloned())
+                            Solved::Done(Some(r), solver.last_penalty().cloned())
+                        } else if deadline.expired() {
+                            Solved::Done(None, None)
+                        } else if screen {
+                            let st = solver.screen(x0, deadline, SCREEN_STAGES);
+                            if st.done() {
+                                let (r, pen) = st.into_result();
+                                Solved::Done(Some(r), pen.filter(|_| polish))
+                            } else {
+                                Solved::Paused(st)
+                            }
                         } else {
-                            let r = (!deadline.expired()).then(|| solver.solve_until(x0, deadline));
-                            let pen = if polish && r.is_some() {
+                            let r = solver.solve_until(x0, deadline);
+                            let pen = if polish {
                                 solver.last_penalty().cloned()
                             } else {
                                 None
                             };
-                            (r, pen)
+                            Solved::Done(Some(r), pen)
                         }
                     })
                     .collect()
             })
             .collect();
-        for (k, (initial, (r, pen))) in batch
+        for (k, (initial, solved)) in batch
             .into_iter()
             .zip(results.into_iter().flatten())
             .enumerate()
         {
-            if base + k == 0 {
-                first_penalty.clone_from(&pen);
-            }
-            let Some(result) = r else {
-                timed_out = true;
-                continue;
-            };
-            run_count += 1;
-            iterations += result.iterations as u64;
-            evaluations += result.evaluations as u64;
-            if result.status == SolveStatus::TimeLimit {
-                timed_out = true;
-            }
-            let start = StartResult {
-                index: base + k,
-                initial,
-                result,
-            };
-            if records.len() < MAX_START_RECORDS {
-                records.push(start.clone());
-            }
-            if polish {
-                // The best `polished_starts` so far, best first (ties: the
-                // lower index first).
-                let at = candidates
-                    .iter()
-                    .position(|(c, _): &(StartResult, _)| start.result.better_than(&c.result))
-                    .unwrap_or(candidates.len());
-                if at < settings.polished_starts {
-                    candidates.insert(at, (start.clone(), pen));
-                    candidates.truncate(settings.polished_starts);
+            let index = base + k;
+            match solved {
+                Solved::Done(r, pen) => {
+                    if index == 0 {
+                        first_penalty.clone_from(&pen);
+                    }
+                    let Some(result) = r else {
+                        timed_out = true;
+                        continue;
+                    };
+                    acc.add(
+                        StartResult {
+                            index,
+                            initial,
+                            result,
+                        },
+                        pen,
+                    );
                 }
-            }
-            let better = match &best {
-                None => true,
-                Some(b) => start.result.better_than(&b.result),
-            };
-            if better {
-                best = Some(start);
+                Solved::Paused(st) => {
+                    // Kept in order of the working objective (ties: the
+                    // lower index); the one pushed out ends where it is.
+                    let v = st.value();
+                    let at = kept
+                        .iter()
+                        .position(|(_, _, o)| v < o.value() || o.value().is_nan() && !v.is_nan())
+                        .unwrap_or(kept.len());
+                    kept.insert(at, (index, initial, st));
+                    if kept.len() > refined {
+                        let (index, initial, st) = kept.pop().expect("longer than refined");
+                        let (result, pen) = st.into_result();
+                        acc.add(
+                            StartResult {
+                                index,
+                                initial,
+                                result,
+                            },
+                            pen.filter(|_| polish),
+                        );
+                    }
+                }
             }
         }
         next += n;
     }
+    if !kept.is_empty() {
+        // The screened starts kept are resumed, shared out over the
+        // workers (a time limit that has passed ends them where they are).
+        let chunk = kept.len().div_ceil(workers);
+        let mut parts: Vec<Vec<(usize, Vec<f64>, Staged)>> = Vec::new();
+        let mut it = kept.into_iter();
+        loop {
+            let part: Vec<_> = it.by_ref().take(chunk).collect();
+            if part.is_empty() {
+                break;
+            }
+            parts.push(part);
+        }
+        let expired = deadline.expired();
+        timed_out |= expired;
+        let done: Vec<Vec<(StartResult, Option<Penalty>)>> = solvers[..workers]
+            .par_iter_mut()
+            .zip(parts.into_par_iter())
+            .map(|(solver, part)| {
+                part.into_iter()
+                    .map(|(index, initial, st)| {
+                        let (result, pen) = if expired {
+                            st.into_result()
+                        } else {
+                            let r = solver.resume(st, deadline);
+                            (r, solver.last_penalty().cloned())
+                        };
+                        let start = StartResult {
+                            index,
+                            initial,
+                            result,
+                        };
+                        (start, pen.filter(|_| polish))
+                    })
+                    .collect()
+            })
+            .collect();
+        for (start, pen) in done.into_iter().flatten() {
+            if start.result.status == SolveStatus::TimeLimit {
+                timed_out = true;
+            }
+            acc.add(start, pen);
+        }
+    }
+    timed_out |= acc.timed_out;
+    let Collected {
+        mut best,
+        mut records,
+        candidates,
+        mut iterations,
+        mut evaluations,
+        solved: run_count,
+        ..
+    } = acc;
     if polish && !candidates.is_empty() && !deadline.expired() {
         // The exact-visibility polish of the best starts, shared out over
         // the workers; each start keeps the better of its two plans.
@@ -438,7 +530,7 @@ fn run(
             // The best before the polish was the first candidate: the
             // best after it is the best of the polished ones.
             let better = match &best {
-                Some(b) if b.index != start.index => start.result.better_than(&b.result),
+                Some(b) if b.index != start.index => ranks_before(&start, b),
                 _ => true,
             };
             if better {
@@ -457,6 +549,76 @@ fn run(
         total_evaluations: evaluations,
         time: t0.elapsed(),
         first_penalty,
+    }
+}
+
+/// How a start's solve in a batch ended.
+enum Solved {
+    /// Solved (`None`: not run, the time limit had passed), with its
+    /// penalty when it is needed (start 0's, or for the polish).
+    Done(Option<LocalResult>, Option<Penalty>),
+    /// Screened: paused after [`SCREEN_STAGES`] stages.
+    Paused(Staged),
+}
+
+/// Whether start `a` ranks before start `b`: better
+/// ([`LocalResult::better_than`]), or as good with the lower index.
+fn ranks_before(a: &StartResult, b: &StartResult) -> bool {
+    a.result.better_than(&b.result) || !b.result.better_than(&a.result) && a.index < b.index
+}
+
+/// The starts solved so far: the best, the records, the polish candidates
+/// and the totals (starts may end out of order: the screened ones last).
+#[derive(Default)]
+struct Collected {
+    best: Option<StartResult>,
+    records: Vec<StartResult>,
+    /// The best [`MultistartSettings::polished_starts`] so far, best first
+    /// (none when `polish` is 0).
+    candidates: Vec<(StartResult, Option<Penalty>)>,
+    polish: usize,
+    iterations: u64,
+    evaluations: u64,
+    solved: usize,
+    timed_out: bool,
+}
+
+impl Collected {
+    fn add(&mut self, start: StartResult, pen: Option<Penalty>) {
+        self.solved += 1;
+        self.iterations += start.result.iterations as u64;
+        self.evaluations += start.result.evaluations as u64;
+        if start.result.status == SolveStatus::TimeLimit {
+            self.timed_out = true;
+        }
+        // The first `MAX_START_RECORDS` starts solved, in start order.
+        let at = self
+            .records
+            .iter()
+            .position(|r| r.index > start.index)
+            .unwrap_or(self.records.len());
+        if at < MAX_START_RECORDS {
+            self.records.insert(at, start.clone());
+            self.records.truncate(MAX_START_RECORDS);
+        }
+        if self.polish > 0 {
+            let at = self
+                .candidates
+                .iter()
+                .position(|(c, _)| ranks_before(&start, c))
+                .unwrap_or(self.candidates.len());
+            if at < self.polish {
+                self.candidates.insert(at, (start.clone(), pen));
+                self.candidates.truncate(self.polish);
+            }
+        }
+        let better = match &self.best {
+            None => true,
+            Some(b) => ranks_before(&start, b),
+        };
+        if better {
+            self.best = Some(start);
+        }
     }
 }
 

@@ -46,7 +46,14 @@ pub(crate) struct QnLimits {
     pub max_iter: usize,
     /// Checked before every iteration and every line-search evaluation.
     pub deadline: Deadline,
+    /// Progress test: the run stops ([`SolveStatus::Stalled`]) when the
+    /// last [`STALL_WINDOW`] iterations lowered `f` by at most
+    /// `stall · max(1, |f|)` in all; `0` never stops on it.
+    pub stall: f64,
 }
+
+/// Iterations over which [`QnLimits::stall`] measures the progress.
+pub(crate) const STALL_WINDOW: usize = 5;
 
 /// Outcome of one line search.
 enum Search {
@@ -274,6 +281,8 @@ impl QnWorkspace {
         self.reset_model(1.0 / gamma);
         let mut scaled = false;
         let mut fresh_model = true;
+        // The values of the last `STALL_WINDOW` iterates (a ring).
+        let mut history = [f; STALL_WINDOW];
         for it in 0..limits.max_iter {
             // 1. Gradient projection point.
             for ((y, x), g) in self.ypt.iter_mut().zip(x.iter()).zip(&self.g) {
@@ -415,6 +424,21 @@ impl QnWorkspace {
             x.copy_from_slice(&self.xt);
             self.g.copy_from_slice(&self.gt);
             f = ft;
+            // `history[it % W]` holds the value `W` iterations back.
+            let slot = it % STALL_WINDOW;
+            if limits.stall > 0.0
+                && it + 1 >= STALL_WINDOW
+                && history[slot] - f <= limits.stall * f.abs().max(1.0)
+            {
+                let exact = projected_gradient_norm(set, x, &self.g, &mut self.scratch);
+                let status = if exact <= limits.tolerance {
+                    SolveStatus::Converged
+                } else {
+                    SolveStatus::Stalled
+                };
+                return report(status, it + 1, exact);
+            }
+            history[slot] = f;
         }
         let stationarity = projected_gradient_norm(set, x, &self.g, &mut self.scratch);
         let status = if stationarity <= limits.tolerance {

@@ -97,9 +97,25 @@ fn the_local_solver_goes_around_a_no_fly_disc_on_the_free_optimum() {
         check_exact(&p, &r);
         assert!(r.feasible(), "{algorithm}: violation {}", r.violation);
         // PANOC's own residual tolerance (0.1 × 1e-8) is not always met
-        // on the penalised objective within 1000 iterations.
+        // on the penalised objective within 1000 iterations; `pqn` meets
+        // it, or ends on the progress test (`stall_tolerance`).
         if algorithm == Algorithm::Pqn {
-            assert_eq!(r.status, SolveStatus::Converged);
+            assert!(
+                matches!(r.status, SolveStatus::Converged | SolveStatus::Stalled),
+                "{:?}",
+                r.status
+            );
+            // Without the progress test it converges.
+            let strict = LocalSettings {
+                stall_tolerance: 0.0,
+                ..settings.clone()
+            };
+            let rs = solve(&p, &strict);
+            assert!(rs.feasible());
+            assert_eq!(rs.status, SolveStatus::Converged);
+            assert!(rs.objective >= r0.objective * (1.0 - 1e-9));
+            // The progress test costs little in J here.
+            assert!(r.objective <= rs.objective * (1.0 + 1e-6), "{} {}", r.objective, rs.objective);
         }
         assert!(r.objective >= r0.objective * (1.0 - 1e-9));
         assert!(r.stages > 1);

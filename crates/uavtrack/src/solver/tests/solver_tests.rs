@@ -190,6 +190,7 @@ fn algorithms_reach_the_same_best_value_on_paper() {
             threads: 0,
             time_limit: None,
             polished_starts: 2,
+            refined_starts: 3,
         };
         let res = multistart(&p, &ms, None);
         bests.push(res.best_result().objective);
@@ -594,6 +595,7 @@ fn no_possible_decrease_is_stalled_not_numerical_trouble() {
         tolerance: 1e-8,
         max_iter: 100,
         deadline: crate::outcome::Deadline::NONE,
+        stall: 0.0,
     };
     let rep = QnWorkspace::new(n).solve(&set, &mut eval, &mut x, limits);
     assert_eq!(rep.status, SolveStatus::Stalled);
