@@ -39,8 +39,23 @@ impl Planner for Counting {
     }
 
     fn plan(&mut self, problem: &Problem, warm: Option<&Plan>) -> uavtrack::Result<PlanOutcome> {
+        let t0 = std::time::Instant::now();
         let out = self.inner.plan(problem, warm)?;
         self.calls += 1;
+        if std::env::var_os("URBAN_TRACE").is_some() {
+            let (evaluations, stages) = match &out.stats {
+                SolverStats::Multistart(m) => (m.evaluations, m.local.stages as u64),
+                SolverStats::Local(l) => (l.evaluations as u64, l.stages as u64),
+                _ => (0, 0),
+            };
+            eprintln!(
+                "step {}: {:.3} ms, {evaluations} evaluations, {stages} stages, {:?}, J {:.6e}",
+                self.calls - 1,
+                t0.elapsed().as_secs_f64() * 1e3,
+                out.status,
+                out.objective
+            );
+        }
         match &out.stats {
             SolverStats::Multistart(m) => {
                 self.iterations += m.iterations;
@@ -128,10 +143,7 @@ fn main() {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(MultistartSettings::default().refined_starts);
-    if let Some(v) = std::env::var("URBAN_TOL")
-        .ok()
-        .and_then(|v| v.parse().ok())
-    {
+    if let Some(v) = std::env::var("URBAN_TOL").ok().and_then(|v| v.parse().ok()) {
         local.tolerance = v;
     }
     for view in views {
@@ -176,6 +188,18 @@ fn main() {
             .iter()
             .filter(|x| x.separation_margin.is_some_and(|c| c < 0.0))
             .count();
+        if std::env::var_os("URBAN_TRACE").is_some() {
+            for (k, x) in r.records.iter().enumerate() {
+                if x.clearance.is_some_and(|c| c < 0.0)
+                    || x.separation_margin.is_some_and(|c| c < 0.0)
+                {
+                    eprintln!(
+                        "record {k}: clearance {:?}, separation margin {:?}",
+                        x.clearance, x.separation_margin
+                    );
+                }
+            }
+        }
         let n = planner.calls.max(1) as f64;
         println!(
             "{solver} {}: mean {:.3} ms, median {:.3} ms, max {:.3} ms per step; mean error {:.4} m; \

@@ -95,6 +95,14 @@ use std::fmt;
 use std::str::FromStr;
 use std::time::{Duration, Instant};
 
+/// The smallest [`LocalSettings::stall_tolerance`] of the `local` planner
+/// ([`LocalPlanner`]), whose single start gets the full iteration budget
+/// on its last stages: in the receding-horizon loop on `urban` (runs 0–11
+/// of 100 steps, one thread) `1e-5` cut its evaluations per step from
+/// about 1800 (no progress test) and 220 (`1e-7`) to 51 at the same mean
+/// error, 2.46 m (bench/notes/perf25.md).
+pub const LOCAL_PLANNER_STALL: f64 = 1e-5;
+
 /// PANOC's fixed-point residual `‖w − P(w − γ∇J)‖₂` is compared with this
 /// fraction of [`LocalSettings::tolerance`] (its step `γ ≈ 0.95 / L` is
 /// below one on these problems, so its residual is smaller than the unit-step
@@ -234,7 +242,9 @@ pub struct LocalSettings {
     /// stage and near an active constraint the projected quasi-Newton
     /// steps can zig-zag between faces for hundreds of evaluations at
     /// relative decreases of `1e-10` per iteration. Without an environment
-    /// (one run on `J`) it is not used.
+    /// (one run on `J`) it is not used. The `local` planner
+    /// ([`LocalPlanner`]) uses at least [`LOCAL_PLANNER_STALL`] (unless
+    /// `0`).
     pub stall_tolerance: f64,
     /// Stages at most (smoothing stages and multiplier updates) with an
     /// environment: at least `1`. Default `20`.
@@ -792,7 +802,6 @@ impl LocalSolver {
         self.staged_end(st)
     }
 
-
     /// The exact-visibility polish of a plan found by an earlier solve of
     /// this problem: stages on the exact visibility from the controls `x0`
     /// (each limited to [`LocalSettings::polish_iter`] iterations), with
@@ -1333,6 +1342,12 @@ impl Planner for LocalPlanner {
         let mut settings = self.settings.clone();
         if !settings.polish {
             settings.polish_iter = settings.max_iter;
+        }
+        // That budget is mostly spent crawling along an active constraint
+        // or the finest smoothed occlusion edge: the progress test stops
+        // it sooner (module docs, `LOCAL_PLANNER_STALL`).
+        if settings.stall_tolerance > 0.0 {
+            settings.stall_tolerance = settings.stall_tolerance.max(LOCAL_PLANNER_STALL);
         }
         let solver = local_solver(&mut self.workspace, problem, &settings)?;
         // With a warm plan (the previous plan shifted, in a receding

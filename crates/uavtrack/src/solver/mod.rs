@@ -31,12 +31,12 @@ pub mod qn;
 
 pub use crate::outcome::SolveStatus;
 pub use local::{
-    Algorithm, LocalPlanner, LocalResult, LocalSettings, LocalSolver, MAX_SMOOTHING_STAGES,
-    SIGHT_GRAZE, local_stats,
+    Algorithm, LOCAL_PLANNER_STALL, LocalPlanner, LocalResult, LocalSettings, LocalSolver,
+    MAX_SMOOTHING_STAGES, SIGHT_GRAZE, Staged, local_stats,
 };
 pub use multistart::{
-    MultistartPlanner, MultistartResult, MultistartSettings, StartResult, StartStream, multistart,
-    start_points,
+    MultistartPlanner, MultistartResult, MultistartSettings, SCREEN_STAGES, StartResult,
+    StartStream, multistart, start_points,
 };
 
 #[cfg(test)]

@@ -90,10 +90,11 @@ pub struct MultistartSettings {
     /// [`SolveStatus::IterationLimit`]). Start 0 always runs to its end.
     /// `0`, or at least `N − 1`, refines every start (no screening);
     /// without a first start (a one-shot plan) or without an environment
-    /// every start is refined. Default `3`: in the receding-horizon loop
-    /// on `urban` (one thread, 20 runs of 100 steps) it cut the aware
-    /// multi-start's evaluations per step from 1400 to 550 at the same
-    /// mean error within its noise (bench/notes/perf25.md).
+    /// every start is refined. Default `5`: in the receding-horizon loop
+    /// on `urban` (one thread, runs 0–3 of 100 steps) it cut the aware
+    /// multi-start's evaluations per step from 1811 to 844 at a mean error
+    /// of 2.33 m against 2.36 m; `3` cut them to 629 but at 2.39 m, and
+    /// 3.31 m against 3.22 m on run 0 (bench/notes/perf25.md).
     pub refined_starts: usize,
 }
 
@@ -110,7 +111,7 @@ impl Default for MultistartSettings {
             threads: 0,
             time_limit: None,
             polished_starts: 0,
-            refined_starts: 3,
+            refined_starts: 5,
         }
     }
 }

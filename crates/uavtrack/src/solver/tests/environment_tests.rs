@@ -115,7 +115,12 @@ fn the_local_solver_goes_around_a_no_fly_disc_on_the_free_optimum() {
             assert_eq!(rs.status, SolveStatus::Converged);
             assert!(rs.objective >= r0.objective * (1.0 - 1e-9));
             // The progress test costs little in J here.
-            assert!(r.objective <= rs.objective * (1.0 + 1e-6), "{} {}", r.objective, rs.objective);
+            assert!(
+                r.objective <= rs.objective * (1.0 + 1e-6),
+                "{} {}",
+                r.objective,
+                rs.objective
+            );
         }
         assert!(r.objective >= r0.objective * (1.0 - 1e-9));
         assert!(r.stages > 1);
