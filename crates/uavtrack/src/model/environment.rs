@@ -255,6 +255,7 @@ impl Environment {
 /// reported objective uses the exact visibility.
 #[inline]
 pub fn smooth_visibility(s: f64, beta: f64) -> (f64, f64) {
+    // (Above `SMOOTH_VISIBILITY_ONE` the result is (1, 0) to the last bit.)
     let z = beta * s;
     // Both branches are exact; each avoids overflow of exp for large |z|.
     let sig = if z >= 0.0 {
@@ -266,9 +267,31 @@ pub fn smooth_visibility(s: f64, beta: f64) -> (f64, f64) {
     (sig, beta * sig * (1.0 - sig))
 }
 
+/// The `z = β s` above which [`smooth_visibility`] is exactly `(1, 0)`:
+/// `e^{−37} < 2⁻⁵³`, so `1 + e^{−z}` rounds to 1. A product of visibility
+/// factors may skip such factors without changing a bit.
+pub const SMOOTH_VISIBILITY_ONE: f64 = 37.0;
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn smooth_visibility_is_exactly_one_above_its_threshold() {
+        for &beta in &[0.1, 0.4, 1.6, 1e3] {
+            for k in 0..200 {
+                let s = SMOOTH_VISIBILITY_ONE / beta * (1.0 + 1e-15 + k as f64 * 1e-3);
+                assert!(beta * s > SMOOTH_VISIBILITY_ONE);
+                assert_eq!(
+                    smooth_visibility(s, beta),
+                    (1.0, 0.0),
+                    "s = {s}, beta = {beta}"
+                );
+            }
+        }
+        // Just below it the factor is not yet 1.
+        assert!(smooth_visibility(30.0, 1.0).0 < 1.0);
+    }
 
     fn v(x: f64, y: f64) -> Vector2<f64> {
         Vector2::new(x, y)

@@ -27,7 +27,8 @@
 //! nowhere else.
 
 use super::environment::{
-    Environment, Obstacle, segment_distance, segment_distance_grad, smooth_visibility,
+    Environment, Obstacle, SMOOTH_VISIBILITY_ONE, segment_distance, segment_distance_grad,
+    smooth_visibility,
 };
 use super::sensor::{SensorParams, Sym2};
 use super::uav::{Control, UavLimits, UavState};
@@ -225,6 +226,11 @@ impl Physics {
         let mut dlog = Vector2::zeros();
         for o in self.occluders.iter() {
             let (d, dd) = segment_distance_grad(uav, target, o.center);
+            // Far from the occluder `σ` rounds to 1 and `σ'` to 0 exactly
+            // (`e^{−z} < 2⁻⁵³` for `z > 37`): its factor changes nothing.
+            if beta * (d - o.radius) > SMOOTH_VISIBILITY_ONE {
+                continue;
+            }
             let (sig, dsig) = smooth_visibility(d - o.radius, beta);
             v *= sig;
             if sig > 0.0 {
