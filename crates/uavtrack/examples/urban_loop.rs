@@ -10,9 +10,17 @@
 //! target-location error, the smallest clearance and separation margin
 //! (spec §9 v3: over the segments flown), the steps with an incursion or a
 //! breach, and the mean local iterations, evaluations and stages per step.
-//! The environment variables `URBAN_STAGE_ITER`, `URBAN_POLISH` and
-//! `URBAN_MARGIN` override (and `URBAN_RUN` picks the run index) [`LocalSettings::stage_iter`],
-//! [`LocalSettings::polish`] and [`LocalSettings::constraint_margin`].
+//! The environment variables `URBAN_STAGE_ITER`, `URBAN_POLISH`,
+//! `URBAN_MARGIN`, `URBAN_STAGES`, `URBAN_POLISH_ITER`, `URBAN_SMOOTHING`,
+//! `URBAN_STALL` and `URBAN_TOL` override [`LocalSettings::stage_iter`],
+//! [`LocalSettings::polish`], [`LocalSettings::constraint_margin`],
+//! [`LocalSettings::smoothing_stages`], [`LocalSettings::polish_iter`],
+//! [`LocalSettings::occlusion_smoothing`], [`LocalSettings::stall_tolerance`]
+//! and [`LocalSettings::tolerance`], `URBAN_REFINED`
+//! [`MultistartSettings::refined_starts`]; `URBAN_RUN` picks the run index;
+//! with `URBAN_TRACE` set every step's planning time, evaluations, stages,
+//! status and `J`, and the steps with an incursion or a breach, go to
+//! stderr.
 
 use std::time::Duration;
 use uavtrack::planner::{PlanOutcome, SolverStats};

@@ -39,10 +39,13 @@
 //!
 //! The inner tolerance of the steering stages tightens tenfold per stage
 //! from `1e-4`, as in OpEn's ALM: they need not be solved accurately; the
-//! last kind of stage is solved to [`LocalSettings::tolerance`]. The solve
-//! ends at the first stage of the last kind after which
-//! `max_c |Δλ_c| / ρ ≤ δ/2` (the tightened constraints hold to `δ/2`: that
-//! stage's plan keeps a margin of at least `δ/2` from every constraint),
+//! last kind of stage is solved to [`LocalSettings::tolerance`]. Every
+//! stage also ends on the progress test of
+//! [`LocalSettings::stall_tolerance`] (five iterations that lower the
+//! working objective by a negligible fraction). The solve ends at the
+//! first stage of the last kind after which the tightened constraints hold
+//! to `δ/2` (that stage's plan keeps a margin of at least `δ/2` from every
+//! constraint) or the multipliers have settled, `max_c |Δλ_c| / ρ ≤ δ/2`,
 //! with that run's status, or after [`LocalSettings::max_stages`] stages
 //! with status `iteration_limit`.
 //!
