@@ -328,3 +328,63 @@ fn polish_of_the_best_starts_helps_and_keeps_off_edges() {
     assert_eq!(two.best_result().x, a.x);
     assert!(after.total_iterations > before.total_iterations);
 }
+
+/// The screening of the random starts of a warm multi-start with an
+/// environment (`refined_starts`): the same result bit for bit with one,
+/// two and three threads, fewer evaluations than refining every start,
+/// the exact `J` of every reported plan, and the best no worse than the
+/// warm start's own solve.
+#[test]
+fn screened_multistart_is_exact_and_independent_of_threads() {
+    let p = Scenario::preset("urban").unwrap().problem;
+    let first = vec![0.0; p.dim()];
+    let ms = MultistartSettings::default();
+    assert!(ms.refined_starts > 0 && ms.refined_starts + 1 < ms.starts);
+    let run = |threads: usize, refined: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let s = MultistartSettings {
+            refined_starts: refined,
+            ..ms.clone()
+        };
+        pool.install(|| multistart(&p, &s, Some(&first)))
+    };
+    let a = run(1, ms.refined_starts);
+    for threads in [2, 3] {
+        let b = run(threads, ms.refined_starts);
+        assert_eq!(a.best, b.best, "{threads} threads");
+        assert_eq!(a.starts.len(), b.starts.len());
+        for (sa, sb) in a.starts.iter().zip(&b.starts) {
+            assert_eq!(sa.index, sb.index);
+            assert_eq!(sa.result.x, sb.result.x);
+            assert_eq!(sa.result.objective.to_bits(), sb.result.objective.to_bits());
+            assert_eq!(sa.result.evaluations, sb.result.evaluations);
+            assert_eq!(sa.result.status, sb.result.status);
+        }
+    }
+    // The screened starts end after their first stage.
+    let screened = a
+        .starts
+        .iter()
+        .filter(|s| s.index > 0 && s.result.stages == 1)
+        .count();
+    assert!(screened >= ms.starts - 1 - ms.refined_starts, "{screened}");
+    let all = run(1, 0);
+    let evals = |r: &MultistartResult| r.starts.iter().map(|s| s.result.evaluations).sum::<usize>();
+    assert!(evals(&a) < evals(&all), "{} vs {}", evals(&a), evals(&all));
+    // Every reported objective is the exact J of its plan.
+    let mut obj = NboObjective::new(&p);
+    for s in &a.starts {
+        let j = obj.exact_value(&s.result.x, Parametrization::Controls);
+        assert_eq!(
+            j.to_bits(),
+            s.result.objective.to_bits(),
+            "start {}",
+            s.index
+        );
+    }
+    let warm = a.starts.iter().find(|s| s.index == 0).unwrap();
+    assert!(!warm.result.better_than(&a.best_result()));
+}
