@@ -386,5 +386,5 @@ fn screened_multistart_is_exact_and_independent_of_threads() {
         );
     }
     let warm = a.starts.iter().find(|s| s.index == 0).unwrap();
-    assert!(!warm.result.better_than(&a.best_result()));
+    assert!(!warm.result.better_than(a.best_result()));
 }
