@@ -10,9 +10,17 @@
 //! target-location error, the smallest clearance and separation margin
 //! (spec §9 v3: over the segments flown), the steps with an incursion or a
 //! breach, and the mean local iterations, evaluations and stages per step.
-//! The environment variables `URBAN_STAGE_ITER`, `URBAN_POLISH` and
-//! `URBAN_MARGIN` override (and `URBAN_RUN` picks the run index) [`LocalSettings::stage_iter`],
-//! [`LocalSettings::polish`] and [`LocalSettings::constraint_margin`].
+//! The environment variables `URBAN_STAGE_ITER`, `URBAN_POLISH`,
+//! `URBAN_MARGIN`, `URBAN_STAGES`, `URBAN_POLISH_ITER`, `URBAN_SMOOTHING`,
+//! `URBAN_STALL` and `URBAN_TOL` override [`LocalSettings::stage_iter`],
+//! [`LocalSettings::polish`], [`LocalSettings::constraint_margin`],
+//! [`LocalSettings::smoothing_stages`], [`LocalSettings::polish_iter`],
+//! [`LocalSettings::occlusion_smoothing`], [`LocalSettings::stall_tolerance`]
+//! and [`LocalSettings::tolerance`], `URBAN_REFINED`
+//! [`MultistartSettings::refined_starts`]; `URBAN_RUN` picks the run index;
+//! with `URBAN_TRACE` set every step's planning time, evaluations, stages,
+//! status and `J`, and the steps with an incursion or a breach, go to
+//! stderr.
 
 use std::time::Duration;
 use uavtrack::planner::{PlanOutcome, SolverStats};
@@ -28,6 +36,9 @@ struct Counting {
     stages: u64,
     calls: u64,
     warm_best: u64,
+    /// Evaluations of start 0 (the warm start) and of the other starts.
+    warm_evaluations: u64,
+    random_evaluations: u64,
 }
 
 impl Planner for Counting {
@@ -36,14 +47,36 @@ impl Planner for Counting {
     }
 
     fn plan(&mut self, problem: &Problem, warm: Option<&Plan>) -> uavtrack::Result<PlanOutcome> {
+        let t0 = std::time::Instant::now();
         let out = self.inner.plan(problem, warm)?;
         self.calls += 1;
+        if std::env::var_os("URBAN_TRACE").is_some() {
+            let (evaluations, stages) = match &out.stats {
+                SolverStats::Multistart(m) => (m.evaluations, m.local.stages as u64),
+                SolverStats::Local(l) => (l.evaluations as u64, l.stages as u64),
+                _ => (0, 0),
+            };
+            eprintln!(
+                "step {}: {:.3} ms, {evaluations} evaluations, {stages} stages, {:?}, J {:.6e}",
+                self.calls - 1,
+                t0.elapsed().as_secs_f64() * 1e3,
+                out.status,
+                out.objective
+            );
+        }
         match &out.stats {
             SolverStats::Multistart(m) => {
                 self.iterations += m.iterations;
                 self.evaluations += m.evaluations;
                 self.stages += m.local.stages as u64;
                 self.warm_best += u64::from(m.best_start == 0);
+                for r in &m.records {
+                    if r.index == 0 {
+                        self.warm_evaluations += r.evaluations as u64;
+                    } else {
+                        self.random_evaluations += r.evaluations as u64;
+                    }
+                }
             }
             SolverStats::Local(l) => {
                 self.iterations += l.iterations as u64;
@@ -90,12 +123,44 @@ fn main() {
     {
         local.polish = v;
     }
+    if let Some(v) = std::env::var("URBAN_STAGES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        local.smoothing_stages = v;
+    }
+    if let Some(v) = std::env::var("URBAN_POLISH_ITER")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        local.polish_iter = v;
+    }
+    if let Some(v) = std::env::var("URBAN_SMOOTHING")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        local.occlusion_smoothing = v;
+    }
+    if let Some(v) = std::env::var("URBAN_STALL")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        local.stall_tolerance = v;
+    }
+    let refined = std::env::var("URBAN_REFINED")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(MultistartSettings::default().refined_starts);
+    if let Some(v) = std::env::var("URBAN_TOL").ok().and_then(|v| v.parse().ok()) {
+        local.tolerance = v;
+    }
     for view in views {
         let inner: Box<dyn Planner> = match solver {
             "local" => Box::new(LocalPlanner::new(local.clone())),
             _ => Box::new(MultistartPlanner::new(MultistartSettings {
                 local: local.clone(),
                 threads: 1,
+                refined_starts: refined,
                 ..MultistartSettings::default()
             })),
         };
@@ -106,6 +171,8 @@ fn main() {
             stages: 0,
             calls: 0,
             warm_best: 0,
+            warm_evaluations: 0,
+            random_evaluations: 0,
         };
         let settings = SimSettings {
             steps,
@@ -129,11 +196,24 @@ fn main() {
             .iter()
             .filter(|x| x.separation_margin.is_some_and(|c| c < 0.0))
             .count();
+        if std::env::var_os("URBAN_TRACE").is_some() {
+            for (k, x) in r.records.iter().enumerate() {
+                if x.clearance.is_some_and(|c| c < 0.0)
+                    || x.separation_margin.is_some_and(|c| c < 0.0)
+                {
+                    eprintln!(
+                        "record {k}: clearance {:?}, separation margin {:?}",
+                        x.clearance, x.separation_margin
+                    );
+                }
+            }
+        }
         let n = planner.calls.max(1) as f64;
         println!(
             "{solver} {}: mean {:.3} ms, median {:.3} ms, max {:.3} ms per step; mean error {:.4} m; \
              min clearance {:.4} m, min separation margin {:.4} m; incursion steps {incursions}, breach steps {breaches}; \
-             per step: {:.1} iterations, {:.1} evaluations, {:.2} stages (best start); the warm start best at {} steps",
+             per step: {:.1} iterations, {:.1} evaluations, {:.2} stages (best start); the warm start best at {} steps; \
+             evaluations per step: {:.1} of the warm start, {:.1} of the others",
             view.name(),
             r.mean_plan_time().as_secs_f64() * 1e3,
             times[times.len() / 2].as_secs_f64() * 1e3,
@@ -145,6 +225,8 @@ fn main() {
             planner.evaluations as f64 / n,
             planner.stages as f64 / n,
             planner.warm_best,
+            planner.warm_evaluations as f64 / n,
+            planner.random_evaluations as f64 / n,
         );
     }
 }

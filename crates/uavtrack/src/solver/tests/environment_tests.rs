@@ -97,9 +97,30 @@ fn the_local_solver_goes_around_a_no_fly_disc_on_the_free_optimum() {
         check_exact(&p, &r);
         assert!(r.feasible(), "{algorithm}: violation {}", r.violation);
         // PANOC's own residual tolerance (0.1 × 1e-8) is not always met
-        // on the penalised objective within 1000 iterations.
+        // on the penalised objective within 1000 iterations; `pqn` meets
+        // it, or ends on the progress test (`stall_tolerance`).
         if algorithm == Algorithm::Pqn {
-            assert_eq!(r.status, SolveStatus::Converged);
+            assert!(
+                matches!(r.status, SolveStatus::Converged | SolveStatus::Stalled),
+                "{:?}",
+                r.status
+            );
+            // Without the progress test it converges.
+            let strict = LocalSettings {
+                stall_tolerance: 0.0,
+                ..settings.clone()
+            };
+            let rs = solve(&p, &strict);
+            assert!(rs.feasible());
+            assert_eq!(rs.status, SolveStatus::Converged);
+            assert!(rs.objective >= r0.objective * (1.0 - 1e-9));
+            // The progress test costs little in J here.
+            assert!(
+                r.objective <= rs.objective * (1.0 + 1e-6),
+                "{} {}",
+                r.objective,
+                rs.objective
+            );
         }
         assert!(r.objective >= r0.objective * (1.0 - 1e-9));
         assert!(r.stages > 1);
@@ -306,4 +327,64 @@ fn polish_of_the_best_starts_helps_and_keeps_off_edges() {
     let two = multistart(&p, &ms(2, 2), None);
     assert_eq!(two.best_result().x, a.x);
     assert!(after.total_iterations > before.total_iterations);
+}
+
+/// The screening of the random starts of a warm multi-start with an
+/// environment (`refined_starts`): the same result bit for bit with one,
+/// two and three threads, fewer evaluations than refining every start,
+/// the exact `J` of every reported plan, and the best no worse than the
+/// warm start's own solve.
+#[test]
+fn screened_multistart_is_exact_and_independent_of_threads() {
+    let p = Scenario::preset("urban").unwrap().problem;
+    let first = vec![0.0; p.dim()];
+    let ms = MultistartSettings::default();
+    assert!(ms.refined_starts > 0 && ms.refined_starts + 1 < ms.starts);
+    let run = |threads: usize, refined: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let s = MultistartSettings {
+            refined_starts: refined,
+            ..ms.clone()
+        };
+        pool.install(|| multistart(&p, &s, Some(&first)))
+    };
+    let a = run(1, ms.refined_starts);
+    for threads in [2, 3] {
+        let b = run(threads, ms.refined_starts);
+        assert_eq!(a.best, b.best, "{threads} threads");
+        assert_eq!(a.starts.len(), b.starts.len());
+        for (sa, sb) in a.starts.iter().zip(&b.starts) {
+            assert_eq!(sa.index, sb.index);
+            assert_eq!(sa.result.x, sb.result.x);
+            assert_eq!(sa.result.objective.to_bits(), sb.result.objective.to_bits());
+            assert_eq!(sa.result.evaluations, sb.result.evaluations);
+            assert_eq!(sa.result.status, sb.result.status);
+        }
+    }
+    // The screened starts end after their first stage.
+    let screened = a
+        .starts
+        .iter()
+        .filter(|s| s.index > 0 && s.result.stages == 1)
+        .count();
+    assert!(screened >= ms.starts - 1 - ms.refined_starts, "{screened}");
+    let all = run(1, 0);
+    let evals = |r: &MultistartResult| r.starts.iter().map(|s| s.result.evaluations).sum::<usize>();
+    assert!(evals(&a) < evals(&all), "{} vs {}", evals(&a), evals(&all));
+    // Every reported objective is the exact J of its plan.
+    let mut obj = NboObjective::new(&p);
+    for s in &a.starts {
+        let j = obj.exact_value(&s.result.x, Parametrization::Controls);
+        assert_eq!(
+            j.to_bits(),
+            s.result.objective.to_bits(),
+            "start {}",
+            s.index
+        );
+    }
+    let warm = a.starts.iter().find(|s| s.index == 0).unwrap();
+    assert!(!warm.result.better_than(a.best_result()));
 }
