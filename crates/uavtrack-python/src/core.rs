@@ -749,6 +749,15 @@ pub struct SimData {
     /// Separation margin of each record `(N+1,)` (m; NaN without a
     /// separation constraint).
     pub separation_margin_m: Vec<f64>,
+    /// OSPA distance of each record `(N+1,)` (m; spec §10).
+    pub ospa_m: Vec<f64>,
+    /// Swap (1) or not (0) at each record `(N+1,)`.
+    pub swaps: Vec<i64>,
+    /// Missed share of each record `(N+1,)` (NaN where no pair was covered,
+    /// e.g. at step 0).
+    pub missed_share: Vec<f64>,
+    /// False alarms that updated a track at each record `(N+1,)`.
+    pub false_updates: Vec<i64>,
     /// Smallest clearance over the run (NaN without no-fly discs).
     pub min_clearance_m: f64,
     /// Smallest separation margin over the run (NaN without one).
@@ -759,6 +768,14 @@ pub struct SimData {
     pub final_error_m: f64,
     /// Mean of `Σ tr(P_k)` over steps `1..=N`.
     pub mean_cov_trace: f64,
+    /// Mean OSPA distance over steps `1..=N` (m).
+    pub mean_ospa_m: f64,
+    /// Steps with a swap.
+    pub total_swaps: usize,
+    /// Missed share of the run (NaN where no pair was covered).
+    pub run_missed_share: f64,
+    /// False alarms that updated a track over the run.
+    pub total_false_updates: usize,
     /// Wall time of the run (s).
     pub wall_time_s: f64,
 }
@@ -820,6 +837,14 @@ pub fn simulate(
         plan_time_s: Vec::new(),
         clearance_m: Vec::new(),
         separation_margin_m: Vec::new(),
+        ospa_m: Vec::new(),
+        swaps: Vec::new(),
+        missed_share: Vec::new(),
+        false_updates: Vec::new(),
+        mean_ospa_m: r.mean_ospa(),
+        total_swaps: r.swaps(),
+        run_missed_share: r.missed_share().unwrap_or(f64::NAN),
+        total_false_updates: r.false_updates(),
         min_clearance_m: r.min_clearance().unwrap_or(f64::NAN),
         min_separation_margin_m: r.min_separation_margin().unwrap_or(f64::NAN),
         mean_error_m: r.mean_error(),
@@ -832,6 +857,11 @@ pub fn simulate(
         d.clearance_m.push(rec.clearance.unwrap_or(f64::NAN));
         d.separation_margin_m
             .push(rec.separation_margin.unwrap_or(f64::NAN));
+        d.ospa_m.push(rec.ospa);
+        d.swaps.push(i64::from(rec.swap));
+        d.missed_share
+            .push(rec.scans.missed_share().unwrap_or(f64::NAN));
+        d.false_updates.push(rec.scans.false_updates as i64);
         for t in &rec.targets {
             d.truth.extend(t.truth.iter());
             d.estimate.extend(t.estimate.iter());
@@ -882,6 +912,15 @@ pub struct RunRow {
     pub min_clearance_m: f64,
     /// Smallest separation margin (m); NaN without a separation.
     pub min_separation_margin_m: f64,
+    /// Mean OSPA distance (m; spec §10).
+    pub ospa_m: f64,
+    /// Steps with a swap.
+    pub swaps: usize,
+    /// Share of the covered (UAV, target) pairs missed; NaN where none was
+    /// covered (the CLI's empty `missed_share`).
+    pub missed_share: f64,
+    /// False alarms that updated a track.
+    pub false_updates: usize,
 }
 
 /// The planner name of `opts` (as in the Monte Carlo table).
@@ -902,12 +941,16 @@ pub fn row_of(s: &RunSummary) -> RunRow {
         wall_time_s: s.wall_time.as_secs_f64(),
         min_clearance_m: s.min_clearance.unwrap_or(f64::NAN),
         min_separation_margin_m: s.min_separation_margin.unwrap_or(f64::NAN),
+        ospa_m: s.mean_ospa,
+        swaps: s.swaps,
+        missed_share: s.missed_share.unwrap_or(f64::NAN),
+        false_updates: s.false_updates,
     }
 }
 
 /// One record of a run's per-step table: step `k = 0..=N`, its time (s),
-/// the target-location error averaged over the targets (m) and
-/// `Σ_targets tr(P_k)`.
+/// the target-location error averaged over the targets (m),
+/// `Σ_targets tr(P_k)` and the sensing metrics of spec §10.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepRow {
     /// Step index.
@@ -918,6 +961,14 @@ pub struct StepRow {
     pub error_m: f64,
     /// Sum of the covariance traces.
     pub cov_trace: f64,
+    /// OSPA distance (m; spec §10).
+    pub ospa_m: f64,
+    /// Swap (1) or not (0).
+    pub swaps: usize,
+    /// Missed share (NaN where no pair was covered).
+    pub missed_share: f64,
+    /// False alarms that updated a track.
+    pub false_updates: usize,
 }
 
 /// One finished run: its summary and, when asked, its per-step table.
@@ -979,6 +1030,10 @@ pub fn monte_carlo_runs(
                                 time_s: rec.step as f64 * dt,
                                 error_m: rec.mean_error(),
                                 cov_trace: rec.total_cov_trace(),
+                                ospa_m: rec.ospa,
+                                swaps: usize::from(rec.swap),
+                                missed_share: rec.scans.missed_share().unwrap_or(f64::NAN),
+                                false_updates: rec.scans.false_updates,
                             })
                             .collect()
                     } else {

@@ -628,8 +628,16 @@ fn simulate<'py>(
         "separation_margin_m",
         array(py, r.separation_margin_m, &[n + 1])?,
     )?;
+    d.set_item("ospa_m", array(py, r.ospa_m, &[n + 1])?)?;
+    d.set_item("swaps", PyArray1::from_vec(py, r.swaps))?;
+    d.set_item("missed_share", array(py, r.missed_share, &[n + 1])?)?;
+    d.set_item("false_updates", PyArray1::from_vec(py, r.false_updates))?;
     d.set_item("min_clearance_m", r.min_clearance_m)?;
     d.set_item("min_separation_margin_m", r.min_separation_margin_m)?;
+    d.set_item("mean_ospa_m", r.mean_ospa_m)?;
+    d.set_item("total_swaps", r.total_swaps)?;
+    d.set_item("run_missed_share", r.run_missed_share)?;
+    d.set_item("total_false_updates", r.total_false_updates)?;
     d.set_item("mean_error_m", r.mean_error_m)?;
     d.set_item("final_error_m", r.final_error_m)?;
     d.set_item("mean_cov_trace", r.mean_cov_trace)?;
@@ -663,6 +671,16 @@ fn run_columns<'py>(py: Python<'py>, rows: &[core::RunRow]) -> PyResult<Bound<'p
         "min_separation_margin_m",
         col(|r| r.min_separation_margin_m)?,
     )?;
+    d.set_item("ospa_m", col(|r| r.ospa_m)?)?;
+    d.set_item(
+        "swaps",
+        PyArray1::from_vec(py, rows.iter().map(|r| r.swaps as i64).collect()),
+    )?;
+    d.set_item("missed_share", col(|r| r.missed_share)?)?;
+    d.set_item(
+        "false_updates",
+        PyArray1::from_vec(py, rows.iter().map(|r| r.false_updates as i64).collect()),
+    )?;
     Ok(d)
 }
 
@@ -684,7 +702,8 @@ fn loop_options(
 /// Runs the given run indices of a Monte Carlo study; returns the planner
 /// name, a dict of columns (the CLI's `runs.csv`) and, with `per_step`, a
 /// dict of the per-step columns (`run`, `step`, `time_s`, `error_m`,
-/// `cov_trace`; `None` without).
+/// `cov_trace`, `ospa_m`, `swaps`, `missed_share`, `false_updates`; `None`
+/// without).
 #[pyfunction]
 #[pyo3(signature = (scenario, options, steps, warm_start, runs, blind=false, per_step=false))]
 #[allow(clippy::too_many_arguments)]
@@ -740,6 +759,25 @@ fn montecarlo_runs<'py>(
         t.set_item(
             "cov_trace",
             array(py, all.iter().map(|(_, s)| s.cov_trace).collect(), &[n])?,
+        )?;
+        t.set_item(
+            "ospa_m",
+            array(py, all.iter().map(|(_, s)| s.ospa_m).collect(), &[n])?,
+        )?;
+        t.set_item(
+            "swaps",
+            PyArray1::from_vec(py, all.iter().map(|(_, s)| s.swaps as i64).collect()),
+        )?;
+        t.set_item(
+            "missed_share",
+            array(py, all.iter().map(|(_, s)| s.missed_share).collect(), &[n])?,
+        )?;
+        t.set_item(
+            "false_updates",
+            PyArray1::from_vec(
+                py,
+                all.iter().map(|(_, s)| s.false_updates as i64).collect(),
+            ),
         )?;
         Some(t)
     } else {

@@ -258,6 +258,13 @@ struct Line {
     /// Absent in journals of scenarios without a separation.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     min_separation_margin: Option<String>,
+    /// The sensing metrics (spec §10).
+    mean_ospa: String,
+    swaps: usize,
+    /// Absent when no (UAV, target) pair was covered.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    missed_share: Option<String>,
+    false_updates: usize,
 }
 
 fn nanos(d: Duration) -> u64 {
@@ -281,6 +288,10 @@ impl RunRecord {
             wall_time_ns: nanos(s.wall_time),
             min_clearance: s.min_clearance.map(|v| format!("{v}")),
             min_separation_margin: s.min_separation_margin.map(|v| format!("{v}")),
+            mean_ospa: format!("{}", s.mean_ospa),
+            swaps: s.swaps,
+            missed_share: s.missed_share.map(|v| format!("{v}")),
+            false_updates: s.false_updates,
         };
         let json = serde_json::to_string(&line).unwrap_or_default();
         let crc = crc32fast::hash(json.as_bytes());
@@ -315,6 +326,13 @@ impl RunRecord {
                     Some(v) => Some(v.parse().ok()?),
                     None => None,
                 },
+                mean_ospa: l.mean_ospa.parse().ok()?,
+                swaps: l.swaps,
+                missed_share: match l.missed_share {
+                    Some(v) => Some(v.parse().ok()?),
+                    None => None,
+                },
+                false_updates: l.false_updates,
             },
         })
     }
@@ -513,6 +531,10 @@ mod tests {
             wall_time: Duration::from_nanos(1),
             min_clearance: (run % 2 == 1).then_some(-0.25 * run as f64),
             min_separation_margin: None,
+            mean_ospa: 0.7 * run as f64,
+            swaps: run,
+            missed_share: (run % 3 != 0).then_some(1.0 / 7.0),
+            false_updates: 2 * run,
         }
     }
 

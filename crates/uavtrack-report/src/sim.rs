@@ -9,9 +9,19 @@ fn heading_deg(rad: f64) -> f64 {
     rad.to_degrees().rem_euclid(360.0)
 }
 
+/// The columns of the sensing metrics (spec §10), last in the per-step and
+/// the per-run tables: the OSPA distance (m; per run its mean over steps
+/// `1..=N`), the swaps (per step 0 or 1, per run the number of steps with
+/// one), the share of the covered (UAV, target) pairs whose detection was
+/// missed (empty where no pair was covered, e.g. at step 0) and the number
+/// of false alarms that updated a track.
+pub const SENSING_COLUMNS: [&str; 4] = ["ospa_m", "swaps", "missed_share", "false_updates"];
+
 /// The per-step table of one run: step, time, per target truth / estimate /
 /// `tr(P)` / error, per UAV state and applied control, the planner's `J`,
-/// status and planning time. Row 0 is the initial state (no decision).
+/// status and planning time, then the constraint margins of a scenario
+/// with constraints (spec §9) and the [`SENSING_COLUMNS`] (spec §10). Row 0
+/// is the initial state (no decision).
 pub fn run_table(run: &RunResult, dt: f64) -> Table {
     let first = &run.records[0];
     let (nt, nu) = (first.targets.len(), first.uavs.len());
@@ -54,6 +64,8 @@ pub fn run_table(run: &RunResult, dt: f64) -> Table {
     if separation {
         header.push("separation_margin_m".into());
     }
+    // Spec §10: in every scenario.
+    header.extend(SENSING_COLUMNS.map(String::from));
     let mut t = Table {
         header,
         rows: Vec::with_capacity(run.records.len()),
@@ -96,6 +108,12 @@ pub fn run_table(run: &RunResult, dt: f64) -> Table {
         if separation {
             row.push(rec.separation_margin.map(num).unwrap_or_default());
         }
+        row.extend([
+            num(rec.ospa),
+            u8::from(rec.swap).to_string(),
+            rec.scans.missed_share().map(num).unwrap_or_default(),
+            rec.scans.false_updates.to_string(),
+        ]);
         t.push(row);
     }
     t
@@ -171,6 +189,10 @@ pub fn monte_carlo_table(results: &[(&str, &MonteCarloResult)]) -> Table {
         "wall_time_s",
         "min_clearance_m",
         "min_separation_margin_m",
+        "ospa_m",
+        "swaps",
+        "missed_share",
+        "false_updates",
     ]);
     for (name, mc) in results {
         for r in &mc.runs {
@@ -186,6 +208,10 @@ pub fn monte_carlo_table(results: &[(&str, &MonteCarloResult)]) -> Table {
                 num(r.wall_time.as_secs_f64()),
                 r.min_clearance.map(num).unwrap_or_default(),
                 r.min_separation_margin.map(num).unwrap_or_default(),
+                num(r.mean_ospa),
+                r.swaps.to_string(),
+                r.missed_share.map(num).unwrap_or_default(),
+                r.false_updates.to_string(),
             ]);
         }
     }

@@ -184,6 +184,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 "mean_error_m": s.mean,
                 "median_error_m": s.median,
                 "p90_error_m": s.p90,
+                "mean_ospa_m": m.mean_ospa(),
+                "mean_swaps": m.mean_swaps(),
+                "mean_missed_share": m.mean_missed_share(),
+                "mean_false_updates": m.mean_false_updates(),
                 "mean_plan_time_s": m.mean_plan_time().as_secs_f64(),
                 "wall_time_s": m.wall_time.as_secs_f64(),
             })

@@ -42,6 +42,7 @@
 //! the errors after each of the `N` measurement updates (the prior error at
 //! `k = 0` does not depend on the planner and is left out).
 
+use super::metrics::{self, OSPA_CUTOFF};
 use super::noise::{StepNoise, cholesky2, run_seed, sqrt_psd4, standard_normal4};
 use crate::error::{InputError, NumericalError, Result};
 use crate::filter::{Fusion, Sym4, update_mean};
@@ -181,6 +182,46 @@ pub struct StepRecord {
     /// during the step − min_separation` (m; the UAVs move linearly within
     /// the step), `None` without a separation constraint (or with one UAV).
     pub separation_margin: Option<f64>,
+    /// OSPA distance (order 2, cut-off [`OSPA_CUTOFF`], m) between the
+    /// tracks' positions `G ξ_k` and the true positions `G χ_k` (spec §10).
+    pub ospa: f64,
+    /// Whether some track is closer to another target's true position than
+    /// to its own (spec §10).
+    pub swap: bool,
+    /// What the scans of the step flown held and did (zero at step 0).
+    pub scans: ScanCounts,
+}
+
+/// What the UAVs' scans of one step held and did (spec §10).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ScanCounts {
+    /// (UAV, target) pairs where the UAV covers the target at its true
+    /// position (footprint and line of sight): the detections of a sensor
+    /// with `Pd = 1`.
+    pub covered: usize,
+    /// Covered pairs whose detection was missed (probability `1 − Pd`).
+    pub missed: usize,
+    /// False alarms in the scans (`Poisson(clutter_rate)` per UAV).
+    pub false_alarms: usize,
+    /// False alarms that updated a track (association `gnn`).
+    pub false_updates: usize,
+}
+
+impl ScanCounts {
+    /// Missed detections over covered pairs; `None` when no pair was
+    /// covered.
+    pub fn missed_share(&self) -> Option<f64> {
+        (self.covered > 0).then(|| self.missed as f64 / self.covered as f64)
+    }
+}
+
+impl std::ops::AddAssign for ScanCounts {
+    fn add_assign(&mut self, o: Self) {
+        self.covered += o.covered;
+        self.missed += o.missed;
+        self.false_alarms += o.false_alarms;
+        self.false_updates += o.false_updates;
+    }
 }
 
 impl StepRecord {
@@ -263,6 +304,37 @@ impl RunResult {
             .filter_map(|r| r.separation_margin)
             .reduce(f64::min)
     }
+
+    /// Mean over steps `1..=N` of the OSPA distance (m; spec §10).
+    pub fn mean_ospa(&self) -> f64 {
+        let steps = &self.records[1..];
+        steps.iter().map(|r| r.ospa).sum::<f64>() / steps.len().max(1) as f64
+    }
+
+    /// Number of steps among `1..=N` with a swap (spec §10).
+    pub fn swaps(&self) -> usize {
+        self.records[1..].iter().filter(|r| r.swap).count()
+    }
+
+    /// The scans of steps `1..=N` added up.
+    pub fn scans(&self) -> ScanCounts {
+        let mut c = ScanCounts::default();
+        for r in &self.records[1..] {
+            c += r.scans;
+        }
+        c
+    }
+
+    /// Share of the covered (UAV, target) pairs of steps `1..=N` whose
+    /// detection was missed; `None` when no pair was ever covered.
+    pub fn missed_share(&self) -> Option<f64> {
+        self.scans().missed_share()
+    }
+
+    /// Number of false alarms that updated a track over steps `1..=N`.
+    pub fn false_updates(&self) -> usize {
+        self.scans().false_updates
+    }
 }
 
 /// The UAVs' ground positions in `problem`.
@@ -290,6 +362,8 @@ pub struct ClosedLoop {
     /// UAV positions at the start of the last step flown (the current ones
     /// before the first step).
     previous: Vec<Vector2<f64>>,
+    /// The scans of the last step flown (zero before the first step).
+    scans: ScanCounts,
 }
 
 impl ClosedLoop {
@@ -330,6 +404,7 @@ impl ClosedLoop {
             view: PlannerView::Aware,
             step: 0,
             previous: positions(initial),
+            scans: ScanCounts::default(),
         })
     }
 
@@ -395,6 +470,17 @@ impl ClosedLoop {
     pub fn record(&self) -> StepRecord {
         let env = &self.problem.environment;
         let now = positions(&self.problem);
+        let tracks: Vec<Vector2<f64>> = self
+            .problem
+            .targets
+            .iter()
+            .map(|b| Vector2::new(b.mean[0], b.mean[1]))
+            .collect();
+        let truths: Vec<Vector2<f64>> = self
+            .truth
+            .iter()
+            .map(|t| Vector2::new(t[0], t[1]))
+            .collect();
         StepRecord {
             step: self.step,
             targets: self
@@ -417,6 +503,9 @@ impl ClosedLoop {
                 .filter_map(|(a, b)| env.path_clearance(*a, *b))
                 .reduce(f64::min),
             separation_margin: env.separation_margin(&self.previous, &now),
+            ospa: metrics::ospa(&tracks, &truths, OSPA_CUTOFF),
+            swap: metrics::has_swap(&tracks, &truths),
+            scans: self.scans,
         }
     }
 
@@ -530,6 +619,7 @@ impl ClosedLoop {
         }
         // 4.–5. Measure, predict, update.
         let uavs = &self.problem.uavs;
+        let mut scans = ScanCounts::default();
         for (i, (belief, model)) in self
             .problem
             .targets
@@ -565,6 +655,7 @@ impl ClosedLoop {
                     }
                 })
                 .collect();
+            scans.covered += terms.iter().filter(|(t, _)| t.is_some()).count();
             let fused = fusion.fuse_measurements(&terms);
             let (post, gain) = cov_p.update_with_gain(fused.map(|(r, _)| r));
             belief.mean = match fused {
@@ -578,6 +669,7 @@ impl ClosedLoop {
                 return Err(NumericalError::NotFinite("tracker state").into());
             }
         }
+        self.scans = scans;
         Ok(applied)
     }
 }

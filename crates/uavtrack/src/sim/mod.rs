@@ -11,11 +11,13 @@
 //! several.
 
 pub mod closed_loop;
+pub mod metrics;
 pub mod monte_carlo;
 pub mod noise;
 
 pub use closed_loop::{
-    ClosedLoop, Decision, PlannerView, RunResult, SimSettings, StepRecord, TargetRecord, shift,
+    ClosedLoop, Decision, PlannerView, RunResult, ScanCounts, SimSettings, StepRecord, TargetRecord,
+    shift,
     simulate, simulate_seeded,
 };
 pub use monte_carlo::{

@@ -87,6 +87,16 @@ pub struct RunSummary {
     /// Smallest separation margin (m), `None` without a separation
     /// constraint ([`RunResult::min_separation_margin`]).
     pub min_separation_margin: Option<f64>,
+    /// Mean OSPA distance over steps `1..=N` (m; spec §10,
+    /// [`RunResult::mean_ospa`]).
+    pub mean_ospa: f64,
+    /// Steps with a swap ([`RunResult::swaps`]).
+    pub swaps: usize,
+    /// Share of the covered (UAV, target) pairs whose detection was missed,
+    /// `None` when none was covered ([`RunResult::missed_share`]).
+    pub missed_share: Option<f64>,
+    /// False alarms that updated a track ([`RunResult::false_updates`]).
+    pub false_updates: usize,
 }
 
 impl From<&RunResult> for RunSummary {
@@ -102,6 +112,10 @@ impl From<&RunResult> for RunSummary {
             wall_time: r.wall_time,
             min_clearance: r.min_clearance(),
             min_separation_margin: r.min_separation_margin(),
+            mean_ospa: r.mean_ospa(),
+            swaps: r.swaps(),
+            missed_share: r.missed_share(),
+            false_updates: r.false_updates(),
         }
     }
 }
@@ -126,6 +140,29 @@ impl MonteCarloResult {
     /// Average of the runs' mean errors (m).
     pub fn average_error(&self) -> f64 {
         self.runs.iter().map(|r| r.mean_error).sum::<f64>() / self.runs.len().max(1) as f64
+    }
+
+    /// Average of the runs' mean OSPA distances (m; spec §10).
+    pub fn mean_ospa(&self) -> f64 {
+        self.runs.iter().map(|r| r.mean_ospa).sum::<f64>() / self.runs.len().max(1) as f64
+    }
+
+    /// Average number of steps with a swap per run.
+    pub fn mean_swaps(&self) -> f64 {
+        self.runs.iter().map(|r| r.swaps as f64).sum::<f64>() / self.runs.len().max(1) as f64
+    }
+
+    /// Average of the runs' missed shares over the runs that have one
+    /// (`None` when none has).
+    pub fn mean_missed_share(&self) -> Option<f64> {
+        let v: Vec<f64> = self.runs.iter().filter_map(|r| r.missed_share).collect();
+        (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+    }
+
+    /// Average number of false alarms that updated a track per run.
+    pub fn mean_false_updates(&self) -> f64 {
+        self.runs.iter().map(|r| r.false_updates as f64).sum::<f64>()
+            / self.runs.len().max(1) as f64
     }
 
     /// Average planning time per step over all runs.
