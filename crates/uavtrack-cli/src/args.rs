@@ -118,6 +118,35 @@ pub fn check_flag(flag: &str, value: u64, max: u64) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// What the planner of the closed loop is blind to (`--blind`,
+/// `--blind-to`; spec §9, §10). The truth keeps everything either way.
+#[derive(Debug, Clone, clap::Args)]
+pub struct BlindArgs {
+    /// Plan blind to the environment: the planner is given the scenario
+    /// without wind, obstacles or separation, while the truth (the UAVs'
+    /// motion in the wind, occlusion, clearance and separation margins)
+    /// keeps them. The same as `--blind-to environment`.
+    #[arg(long, conflicts_with = "blind_to")]
+    pub blind: bool,
+    /// Plan blind to: `environment` (as `--blind`), `sensing` (the planner
+    /// is given the scenario without sensing limits: unlimited footprints,
+    /// detection probability 1, while the scans keep their footprints,
+    /// missed detections and false alarms; spec §10) or `all` (both).
+    #[arg(long, value_name = "WHAT", value_parser = ["environment", "sensing", "all"])]
+    pub blind_to: Option<String>,
+}
+
+impl BlindArgs {
+    /// The planner's view of the problem.
+    pub fn view(&self) -> uavtrack::sim::PlannerView {
+        use uavtrack::sim::PlannerView;
+        match self.blind_to.as_deref() {
+            Some(w) => PlannerView::blind_to(w).unwrap_or(PlannerView::Aware),
+            None => PlannerView::blind_if(self.blind),
+        }
+    }
+}
+
 /// Checks `--steps` (closed-loop steps per run).
 pub fn check_steps(steps: u64) -> anyhow::Result<usize> {
     check_flag("--steps", steps, MAX_STEPS as u64)?;

@@ -787,8 +787,8 @@ pub struct LoopOptions {
     pub steps: usize,
     /// Warm-start each solve with the previous plan shifted.
     pub warm_start: bool,
-    /// Plan blind to the environment (the truth keeps it).
-    pub blind: bool,
+    /// What the planner is blind to (the truth keeps everything).
+    pub view: uavtrack::sim::PlannerView,
 }
 
 impl LoopOptions {
@@ -799,7 +799,7 @@ impl LoopOptions {
         Ok(SimSettings {
             steps: self.steps,
             warm_start: self.warm_start,
-            planner_view: uavtrack::sim::PlannerView::blind_if(self.blind),
+            planner_view: self.view,
         })
     }
 }
@@ -1112,8 +1112,8 @@ pub fn monte_carlo_study(
         .with("steps", lo.steps)
         .with("warm_start", lo.warm_start)
         .with("seed", first.seed);
-    if lo.blind {
-        manifest = manifest.with("planner_view", "blind");
+    if lo.view != uavtrack::sim::PlannerView::Aware {
+        manifest = manifest.with("planner_view", lo.view.name());
     }
     let mode = if resume { Mode::Resume } else { Mode::Fresh };
     let study = resume::open_study(dir, &manifest, runs * opts.len(), mode).map_err(report_err)?;

@@ -583,7 +583,7 @@ fn evaluate<'py>(
 
 /// One closed-loop run; returns a dict of arrays and summary figures.
 #[pyfunction]
-#[pyo3(signature = (scenario, options, steps, run, warm_start, blind=false))]
+#[pyo3(signature = (scenario, options, steps, run, warm_start, blind=None))]
 fn simulate<'py>(
     py: Python<'py>,
     scenario: &Bound<'py, NativeScenario>,
@@ -591,7 +591,7 @@ fn simulate<'py>(
     steps: i128,
     run: i128,
     warm_start: bool,
-    blind: bool,
+    blind: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let opts = self::options(py, options)?;
     let steps = usize::try_from(steps)
@@ -602,7 +602,7 @@ fn simulate<'py>(
     let lo = LoopOptions {
         steps,
         warm_start,
-        blind,
+        view: planner_view(py, blind.as_ref())?,
     };
     let threads = opts.threads;
     let r = run_detached(py, threads, move |c| {
@@ -684,18 +684,47 @@ fn run_columns<'py>(py: Python<'py>, rows: &[core::RunRow]) -> PyResult<Bound<'p
     Ok(d)
 }
 
+/// The planner's view of a front end's `blind`: `None` / `False` (aware),
+/// `True` (blind to the environment, the CLI's `--blind`) or the CLI's
+/// `--blind-to` values `"environment"`, `"sensing"`, `"all"`.
+fn planner_view(
+    py: Python<'_>,
+    blind: Option<&Bound<'_, PyAny>>,
+) -> PyResult<uavtrack::sim::PlannerView> {
+    use uavtrack::sim::PlannerView;
+    let Some(b) = blind.filter(|b| !b.is_none()) else {
+        return Ok(PlannerView::Aware);
+    };
+    if let Ok(flag) = b.extract::<bool>() {
+        return Ok(PlannerView::blind_if(flag));
+    }
+    let what = b.extract::<String>().ok();
+    what.as_deref()
+        .and_then(PlannerView::blind_to)
+        .ok_or_else(|| {
+            input_err(
+                py,
+                "blind",
+                format!(
+                    "must be False, True, 'environment', 'sensing' or 'all', got {}",
+                    b.repr().map_or_else(|_| "?".into(), |r| r.to_string())
+                ),
+            )
+        })
+}
+
 fn loop_options(
     py: Python<'_>,
     steps: i128,
     warm_start: bool,
-    blind: bool,
+    blind: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<LoopOptions> {
     let steps = usize::try_from(steps)
         .map_err(|_| input_err(py, "steps", format!("must be >= 1, got {steps}")))?;
     Ok(LoopOptions {
         steps,
         warm_start,
-        blind,
+        view: planner_view(py, blind)?,
     })
 }
 
@@ -705,7 +734,7 @@ fn loop_options(
 /// `cov_trace`, `ospa_m`, `swaps`, `missed_share`, `false_updates`; `None`
 /// without).
 #[pyfunction]
-#[pyo3(signature = (scenario, options, steps, warm_start, runs, blind=false, per_step=false))]
+#[pyo3(signature = (scenario, options, steps, warm_start, runs, blind=None, per_step=false))]
 #[allow(clippy::too_many_arguments)]
 fn montecarlo_runs<'py>(
     py: Python<'py>,
@@ -714,11 +743,11 @@ fn montecarlo_runs<'py>(
     steps: i128,
     warm_start: bool,
     runs: Vec<i128>,
-    blind: bool,
+    blind: Option<Bound<'py, PyAny>>,
     per_step: bool,
 ) -> PyResult<(String, Bound<'py, PyDict>, Option<Bound<'py, PyDict>>)> {
     let opts = self::options(py, options)?;
-    let lo = loop_options(py, steps, warm_start, blind)?;
+    let lo = loop_options(py, steps, warm_start, blind.as_ref())?;
     let runs = runs
         .into_iter()
         .map(|r| {
@@ -791,7 +820,7 @@ fn montecarlo_runs<'py>(
 /// the planner names, one dict of columns per planner, the number of runs
 /// taken from the journal and the files written.
 #[pyfunction]
-#[pyo3(signature = (scenario, options_list, steps, warm_start, runs, out, resume, blind=false))]
+#[pyo3(signature = (scenario, options_list, steps, warm_start, runs, out, resume, blind=None))]
 #[allow(clippy::too_many_arguments, clippy::type_complexity)]
 fn montecarlo_study<'py>(
     py: Python<'py>,
@@ -802,13 +831,13 @@ fn montecarlo_study<'py>(
     runs: i128,
     out: &str,
     resume: bool,
-    blind: bool,
+    blind: Option<Bound<'py, PyAny>>,
 ) -> PyResult<(Vec<String>, Vec<Bound<'py, PyDict>>, usize, Vec<String>)> {
     let opts = options_list
         .iter()
         .map(|d| self::options(py, d))
         .collect::<PyResult<Vec<_>>>()?;
-    let lo = loop_options(py, steps, warm_start, blind)?;
+    let lo = loop_options(py, steps, warm_start, blind.as_ref())?;
     let runs = usize::try_from(runs)
         .map_err(|_| input_err(py, "runs", format!("must be >= 1, got {runs}")))?;
     let data = scenario.get().data.clone();

@@ -153,7 +153,8 @@ pub fn soak(
         .map(|_| standard_normal4(&mut rng))
         .collect();
     let mut cl = ClosedLoop::new(initial, &draws, settings.warm_start)?;
-    let mut noise = StepNoise::zeros(initial.targets.len(), initial.uavs.len());
+    let sensors: Vec<_> = initial.uavs.iter().map(|u| u.sensor).collect();
+    let mut noise = StepNoise::for_sensors(initial.targets.len(), &sensors);
     let mut acc = Acc {
         max_asym: 0.0,
         min_eig: f64::INFINITY,

@@ -210,6 +210,21 @@ impl Problem {
         }
     }
 
+    /// The same problem with every sensor's sensing limits removed (spec
+    /// §10): unlimited footprint, `Pd = 1`, no false alarm — what a planner
+    /// blind to sensing sees (it plans as if every UAV saw every visible
+    /// target). The noise model, the environment and the tracker are kept;
+    /// every invariant of `self` still holds.
+    pub fn without_sensing_limits(&self) -> Self {
+        let mut p = self.clone();
+        for u in &mut p.uavs {
+            u.sensor.footprint = crate::model::Footprint::default();
+            u.sensor.detection_probability = 1.0;
+            u.sensor.clutter_rate = 0.0;
+        }
+        p
+    }
+
     /// The sensing limits of UAV `j`'s sensor against spec §10.
     fn validate_sensing(&self, j: usize) -> Result<(), InputError> {
         let key = |k: &str| format!("uav[{j}].sensor.{k}");

@@ -17,7 +17,7 @@
 //! study is refused (exit 2) and a finished one is replaced.
 
 use super::simulate::lift;
-use crate::args::{PlannerArgs, ScenarioArgs, check_runs, check_steps};
+use crate::args::{BlindArgs, PlannerArgs, ScenarioArgs, check_runs, check_steps};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 use std::collections::HashMap;
@@ -51,12 +51,8 @@ pub struct Args {
     /// Do not warm-start each solve with the shifted previous plan.
     #[arg(long)]
     pub no_warm_start: bool,
-    /// Plan blind to the environment: the planner is given the scenario
-    /// without wind, obstacles or separation, while the truth (the UAVs'
-    /// motion in the wind, occlusion, clearance and separation margins)
-    /// keeps them.
-    #[arg(long)]
-    pub blind: bool,
+    #[command(flatten)]
+    pub blind: BlindArgs,
     /// Output directory.
     #[arg(long, default_value = "results/montecarlo", value_name = "DIR")]
     pub out: PathBuf,
@@ -109,7 +105,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         sim: SimSettings {
             steps,
             warm_start: !args.no_warm_start,
-            planner_view: PlannerView::blind_if(args.blind),
+            planner_view: args.blind.view(),
         },
         seed,
         threads: 0,
@@ -200,7 +196,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             "runs": args.runs,
             "steps": args.steps,
             "seed": seed,
-            "planner_view": PlannerView::blind_if(args.blind).name(),
+            "planner_view": args.blind.view().name(),
             "time_limit_s": time_limit.map(|t| t.as_secs_f64()),
             "resumed_runs": resumed,
             "planners": rows,
@@ -246,7 +242,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 
 /// The arguments that fix the study's numbers: the scenario's content
 /// (SHA-256 of its parsed form, after `--horizon`), the planners and every
-/// planner setting, runs, steps, warm start, seed and `--blind`.
+/// planner setting, runs, steps, warm start, seed and `--blind` /
+/// `--blind-to`.
 fn manifest(args: &Args, scenario: &Scenario, planners: &[Box<dyn Planner>]) -> Manifest {
     let names: Vec<String> = planners.iter().map(|p| p.name()).collect();
     let m = Manifest::new()
@@ -264,9 +261,8 @@ fn manifest(args: &Args, scenario: &Scenario, planners: &[Box<dyn Planner>]) -> 
         .with("warm_start", !args.no_warm_start)
         .with("seed", args.planner.seed);
     // Recorded only when blind, so the studies of earlier versions resume.
-    if args.blind {
-        m.with("planner_view", "blind")
-    } else {
-        m
+    match args.blind.view() {
+        PlannerView::Aware => m,
+        view => m.with("planner_view", view.name()),
     }
 }

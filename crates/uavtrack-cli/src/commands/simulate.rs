@@ -4,10 +4,10 @@
 //! states, controls, planning time per step) and `DIR/trajectory.png` /
 //! `.svg`, then prints a summary.
 
-use crate::args::{PlannerArgs, ScenarioArgs, check_steps};
+use crate::args::{BlindArgs, PlannerArgs, ScenarioArgs, check_steps};
 use serde_json::json;
 use std::path::PathBuf;
-use uavtrack::sim::{self, PlannerView, SimSettings};
+use uavtrack::sim::{self, SimSettings};
 use uavtrack_report::{ReportError, sim as report};
 
 /// Arguments of `simulate`.
@@ -27,12 +27,8 @@ pub struct Args {
     /// Do not warm-start each solve with the shifted previous plan.
     #[arg(long)]
     pub no_warm_start: bool,
-    /// Plan blind to the environment: the planner is given the scenario
-    /// without wind, obstacles or separation, while the truth (the UAVs'
-    /// motion in the wind, occlusion, clearance and separation margins)
-    /// keeps them.
-    #[arg(long)]
-    pub blind: bool,
+    #[command(flatten)]
+    pub blind: BlindArgs,
     /// Output directory.
     #[arg(long, default_value = "results/simulate", value_name = "DIR")]
     pub out: PathBuf,
@@ -60,7 +56,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let settings = SimSettings {
         steps,
         warm_start: !args.no_warm_start,
-        planner_view: PlannerView::blind_if(args.blind),
+        planner_view: args.blind.view(),
     };
     let result = sim::simulate(
         &scenario.problem,
@@ -92,7 +88,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         "steps_time_limit": result.records.iter().filter(|r| r.decision.as_ref().is_some_and(|d| d.status == uavtrack::SolveStatus::TimeLimit)).count(),
         "run": args.run,
         "run_seed": result.seed,
-        "planner_view": PlannerView::blind_if(args.blind).name(),
+        "planner_view": args.blind.view().name(),
         "min_clearance_m": result.min_clearance(),
         "min_separation_margin_m": result.min_separation_margin(),
         "mean_error_m": result.mean_error(),

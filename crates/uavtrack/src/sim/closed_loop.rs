@@ -30,7 +30,22 @@
 //! obstacle or separation. The truth is the same either way: the UAVs fly
 //! in the wind, occlusion is decided at the true target positions and the
 //! clearance and separation margins are measured against the real
-//! environment.
+//! environment. [`PlannerView::BlindSensing`] likewise hides the sensing
+//! limits of spec §10 ([`Problem::without_sensing_limits`]: the planner
+//! expects every UAV to see every visible target with `Pd = 1`) while the
+//! scans keep their footprints, misses and false alarms;
+//! [`PlannerView::BlindAll`] hides both.
+//!
+//! **Sensing (spec §10).** Step 4 only measures the targets a UAV covers
+//! at their true positions (footprint and line of sight), each detected
+//! with probability `Pd` (the step's detection draws), and adds the UAV's
+//! false alarms, area-uniform over its footprint. With the `known`
+//! association step 5 is the fused update above. With `gnn` each UAV's
+//! scan, in UAV order, is associated with the tracks as the previous
+//! UAVs' scans left them (chi-square gate, optimal global nearest
+//! neighbour; [`super::association`]) and each track with a measurement is
+//! updated with it (`R` at the track's position); without sensing limits
+//! and with `known` the draws and the numbers are those of spec §5.
 //!
 //! Steps 2–5 are [`ClosedLoop::apply`], which can also be driven with given
 //! controls: with zero noise and the truth at the beliefs' means it
@@ -42,30 +57,37 @@
 //! the errors after each of the `N` measurement updates (the prior error at
 //! `k = 0` does not depend on the planner and is left out).
 
+use super::association::{self, TrackGate};
 use super::metrics::{self, OSPA_CUTOFF};
 use super::noise::{StepNoise, cholesky2, run_seed, sqrt_psd4, standard_normal4};
 use crate::error::{InputError, NumericalError, Result};
 use crate::filter::{Fusion, Sym4, update_mean};
-use crate::model::sensor::unpack2;
-use crate::model::{Control, Physics, TargetModel, UavState};
+use crate::model::sensor::{Sym2, unpack2};
+use crate::model::{Control, Footprint, Physics, TargetModel, UavState};
 use crate::outcome::{Planner, SolveStatus};
 use crate::plan::Plan;
-use crate::problem::Problem;
+use crate::problem::{Association, Problem};
 use nalgebra::{Matrix4, Vector2, Vector4};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::time::{Duration, Instant};
 
-/// What the planner of the closed loop knows of the environment (spec §9).
+/// What the planner of the closed loop knows of the environment (spec §9)
+/// and of the sensing limits (spec §10).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum PlannerView {
-    /// The planner solves the problem in the scenario's environment (the
-    /// default).
+    /// The planner solves the problem as it is (the default).
     #[default]
     Aware,
     /// The planner solves the problem without wind, obstacles or separation
     /// ([`Problem::without_environment`]); the truth still has them.
     Blind,
+    /// The planner solves the problem without sensing limits
+    /// ([`Problem::without_sensing_limits`]: unlimited footprints, `Pd = 1`);
+    /// the scans still have them.
+    BlindSensing,
+    /// Both: no environment and no sensing limits.
+    BlindAll,
 }
 
 impl PlannerView {
@@ -75,11 +97,46 @@ impl PlannerView {
         if blind { Self::Blind } else { Self::Aware }
     }
 
-    /// `"aware"` or `"blind"`.
+    /// `"aware"`, `"blind"` (to the environment), `"blind-sensing"` or
+    /// `"blind-all"`.
     pub fn name(self) -> &'static str {
         match self {
             Self::Aware => "aware",
             Self::Blind => "blind",
+            Self::BlindSensing => "blind-sensing",
+            Self::BlindAll => "blind-all",
+        }
+    }
+
+    /// The view of a front end's `--blind-to` value: `"environment"`,
+    /// `"sensing"` or `"all"` (`None` for anything else).
+    pub fn blind_to(what: &str) -> Option<Self> {
+        match what {
+            "environment" => Some(Self::Blind),
+            "sensing" => Some(Self::BlindSensing),
+            "all" => Some(Self::BlindAll),
+            _ => None,
+        }
+    }
+
+    /// Whether the planner ignores the environment.
+    pub fn ignores_environment(self) -> bool {
+        matches!(self, Self::Blind | Self::BlindAll)
+    }
+
+    /// Whether the planner ignores the sensing limits.
+    pub fn ignores_sensing(self) -> bool {
+        matches!(self, Self::BlindSensing | Self::BlindAll)
+    }
+
+    /// The problem a planner of this view solves for the true `problem`.
+    /// `None` for [`PlannerView::Aware`] (the problem itself).
+    pub fn seen(self, problem: &Problem) -> Option<Problem> {
+        match self {
+            Self::Aware => None,
+            Self::Blind => Some(problem.without_environment()),
+            Self::BlindSensing => Some(problem.without_sensing_limits()),
+            Self::BlindAll => Some(problem.without_environment().without_sensing_limits()),
         }
     }
 }
@@ -387,6 +444,7 @@ impl ClosedLoop {
         if truth.iter().any(|t| !t.iter().all(|v| v.is_finite())) {
             return Err(InputError::new("truth", "must be finite"));
         }
+        initial.validate_tracker()?;
         let models: Vec<TargetModel> = (0..initial.targets.len())
             .map(|i| initial.target_model(i))
             .collect();
@@ -530,14 +588,8 @@ impl ClosedLoop {
         } else {
             None
         };
-        let blind;
-        let seen = match self.view {
-            PlannerView::Aware => &self.problem,
-            PlannerView::Blind => {
-                blind = self.problem.without_environment();
-                &blind
-            }
-        };
+        let blind = self.view.seen(&self.problem);
+        let seen = blind.as_ref().unwrap_or(&self.problem);
         let t0 = Instant::now();
         let outcome = planner.plan(seen, warm)?;
         let plan_time = t0.elapsed();
@@ -591,8 +643,14 @@ impl ClosedLoop {
             )
             .into());
         }
+        if noise.detection.len() != nt * nu || noise.clutter.len() != nu {
+            return Err(InputError::new(
+                "noise",
+                format!("expected {} detection draws and {nu} scans", nt * nu),
+            )
+            .into());
+        }
         let physics: Physics = self.problem.physics();
-        let fusion = Fusion::new(nu);
         self.previous = positions(&self.problem);
         // 2. Apply the controls (inside the control box).
         let mut applied = Vec::with_capacity(nu);
@@ -618,15 +676,30 @@ impl ClosedLoop {
             *t = m.propagate(t) + l * n;
         }
         // 4.–5. Measure, predict, update.
-        let uavs = &self.problem.uavs;
+        self.scans = match self.problem.tracker.association {
+            Association::Known => self.update_labelled(&physics, noise)?,
+            Association::Gnn => self.update_unlabelled(&physics, noise)?,
+        };
+        Ok(applied)
+    }
+
+    /// Whether UAV `j`'s scan detects target `i` it covers: the step's
+    /// detection draw below `Pd` (always with `Pd = 1`; spec §10).
+    fn detected(&self, noise: &StepNoise, i: usize, j: usize) -> bool {
+        let pd = self.problem.uavs[j].sensor.detection_probability;
+        pd >= 1.0 || noise.detection[i * self.problem.uavs.len() + j] < pd
+    }
+
+    /// Steps 4–5 with labelled measurements (spec §5): each target's
+    /// detections fused into one update of its track.
+    fn update_labelled(&mut self, physics: &Physics, noise: &StepNoise) -> Result<ScanCounts> {
+        let nu = self.problem.uavs.len();
+        let fusion = Fusion::new(nu);
         let mut scans = ScanCounts::default();
-        for (i, (belief, model)) in self
-            .problem
-            .targets
-            .iter_mut()
-            .zip(&self.models)
-            .enumerate()
-        {
+        let mut terms = Vec::with_capacity(nu);
+        for i in 0..self.problem.targets.len() {
+            let model = &self.models[i];
+            let belief = &self.problem.targets[i];
             let mean_p = model.propagate(&belief.mean);
             let cov_p = model.predict(&Sym4::from_matrix(&belief.cov));
             let p_true = Vector2::new(self.truth[i][0], self.truth[i][1]);
@@ -634,30 +707,39 @@ impl ClosedLoop {
             // Each UAV: its measurement of the truth (R at the true
             // position) and its term in the tracker's fusion (R at the
             // predicted position).
-            let terms: Vec<_> = uavs
-                .iter()
-                .enumerate()
-                .map(|(j, uav)| {
-                    let pos = Vector2::new(uav.state.x, uav.state.y);
-                    // Coverage at the true position (spec §9, §10): an
-                    // occluded UAV, or one whose footprint misses the
-                    // target, gets no measurement.
-                    let z = physics
-                        .observe(&uav.sensor, uav.altitude, pos, uav.state.heading, p_true)
-                        .map(|r| p_true + cholesky2(&unpack2(r)) * noise.measurement[i * nu + j]);
-                    match z {
-                        Some(z) => {
-                            let r = physics.noise(&uav.sensor, uav.altitude, pos, p_pred);
-                            (fusion.term(Some(r)), z)
+            terms.clear();
+            for (j, uav) in self.problem.uavs.iter().enumerate() {
+                let pos = Vector2::new(uav.state.x, uav.state.y);
+                // Coverage at the true position (spec §9, §10): an
+                // occluded UAV, or one whose footprint misses the target,
+                // gets no measurement; a covering one detects it with
+                // probability Pd.
+                let covered =
+                    physics.observe(&uav.sensor, uav.altitude, pos, uav.state.heading, p_true);
+                let z = match covered {
+                    Some(r) => {
+                        scans.covered += 1;
+                        if self.detected(noise, i, j) {
+                            Some(p_true + cholesky2(&unpack2(r)) * noise.measurement[i * nu + j])
+                        } else {
+                            scans.missed += 1;
+                            None
                         }
-                        // No measurement: the tracker skips this update.
-                        None => (None, Vector2::zeros()),
                     }
-                })
-                .collect();
-            scans.covered += terms.iter().filter(|(t, _)| t.is_some()).count();
+                    None => None,
+                };
+                terms.push(match z {
+                    Some(z) => {
+                        let r = physics.noise(&uav.sensor, uav.altitude, pos, p_pred);
+                        (fusion.term(Some(r)), z)
+                    }
+                    // No measurement: the tracker skips this update.
+                    None => (None, Vector2::zeros()),
+                });
+            }
             let fused = fusion.fuse_measurements(&terms);
             let (post, gain) = cov_p.update_with_gain(fused.map(|(r, _)| r));
+            let belief = &mut self.problem.targets[i];
             belief.mean = match fused {
                 Some((_, z_eff)) => update_mean(&mean_p, &gain, &z_eff),
                 None => mean_p,
@@ -669,9 +751,105 @@ impl ClosedLoop {
                 return Err(NumericalError::NotFinite("tracker state").into());
             }
         }
-        self.scans = scans;
-        Ok(applied)
+        Ok(scans)
     }
+
+    /// Steps 4–5 with unlabelled scans (spec §10): every track predicted,
+    /// then each UAV's scan (its detections and false alarms) associated
+    /// by global nearest neighbour with the tracks as the previous UAVs'
+    /// scans left them, and each track updated with its measurement.
+    fn update_unlabelled(&mut self, physics: &Physics, noise: &StepNoise) -> Result<ScanCounts> {
+        let nt = self.problem.targets.len();
+        let nu = self.problem.uavs.len();
+        let gamma = association::gate(self.problem.tracker.gate_probability);
+        let mut means: Vec<Vector4<f64>> = Vec::with_capacity(nt);
+        let mut covs: Vec<Sym4> = Vec::with_capacity(nt);
+        for (belief, model) in self.problem.targets.iter().zip(&self.models) {
+            means.push(model.propagate(&belief.mean));
+            covs.push(model.predict(&Sym4::from_matrix(&belief.cov)));
+        }
+        let mut scans = ScanCounts::default();
+        let mut scan: Vec<Vector2<f64>> = Vec::new();
+        // The target of each measurement of the scan (`None`: false alarm).
+        let mut origin: Vec<Option<usize>> = Vec::new();
+        let mut gates: Vec<TrackGate> = Vec::with_capacity(nt);
+        let mut noises: Vec<Sym2> = Vec::with_capacity(nt);
+        for (j, uav) in self.problem.uavs.iter().enumerate() {
+            let pos = Vector2::new(uav.state.x, uav.state.y);
+            let heading = uav.state.heading;
+            scan.clear();
+            origin.clear();
+            for i in 0..nt {
+                let p_true = Vector2::new(self.truth[i][0], self.truth[i][1]);
+                if let Some(r) = physics.observe(&uav.sensor, uav.altitude, pos, heading, p_true) {
+                    scans.covered += 1;
+                    if self.detected(noise, i, j) {
+                        scan.push(p_true + cholesky2(&unpack2(r)) * noise.measurement[i * nu + j]);
+                        origin.push(Some(i));
+                    } else {
+                        scans.missed += 1;
+                    }
+                }
+            }
+            for uv in &noise.clutter[j] {
+                scan.push(false_alarm(&uav.sensor.footprint, pos, heading, *uv));
+                origin.push(None);
+                scans.false_alarms += 1;
+            }
+            if scan.is_empty() {
+                continue;
+            }
+            gates.clear();
+            noises.clear();
+            for (m, c) in means.iter().zip(&covs) {
+                let p = Vector2::new(m[0], m[1]);
+                let r = physics.noise(&uav.sensor, uav.altitude, pos, p);
+                gates.push(TrackGate {
+                    position: p,
+                    s: [c.0[0] + r[0], c.0[1] + r[1], c.0[4] + r[2]],
+                });
+                noises.push(r);
+            }
+            for (i, k) in association::gnn(&gates, &scan, gamma)
+                .into_iter()
+                .enumerate()
+            {
+                let Some(k) = k else { continue };
+                let (post, gain) = covs[i].update_with_gain(Some(noises[i]));
+                means[i] = update_mean(&means[i], &gain, &scan[k]);
+                covs[i] = post;
+                if origin[k].is_none() {
+                    scans.false_updates += 1;
+                }
+            }
+        }
+        for ((belief, m), c) in self.problem.targets.iter_mut().zip(means).zip(covs) {
+            belief.mean = m;
+            belief.cov = c.to_matrix();
+            if !(belief.mean.iter().all(|v| v.is_finite())
+                && belief.cov.iter().all(|v| v.is_finite()))
+            {
+                return Err(NumericalError::NotFinite("tracker state").into());
+            }
+        }
+        Ok(scans)
+    }
+}
+
+/// The ground position of a false alarm of a sensor with footprint `fp`
+/// at ground position `uav` on a UAV of heading `heading` (rad), from its
+/// two uniforms `uv` in `[0, 1)` ([`StepNoise::clutter`]): ground range
+/// `max_range √u` and bearing `fov (v − ½)` about the footprint's axis, so
+/// that the false alarms are area-uniform over the sector (spec §10).
+pub fn false_alarm(
+    fp: &Footprint,
+    uav: Vector2<f64>,
+    heading: f64,
+    uv: Vector2<f64>,
+) -> Vector2<f64> {
+    let range = fp.max_range * uv.x.sqrt();
+    let bearing = heading + fp.fov_center + fp.fov * (uv.y - 0.5);
+    uav + range * Vector2::new(bearing.cos(), bearing.sin())
 }
 
 /// The plan advanced by one step: controls `1..H` followed by a copy of the
@@ -715,7 +893,8 @@ pub fn simulate_seeded(
     // (`settings.steps` is at most MAX_STEPS; grown as the run goes.)
     let mut records = Vec::with_capacity(settings.steps.min(4096) + 1);
     records.push(cl.record());
-    let mut noise = StepNoise::zeros(initial.targets.len(), initial.uavs.len());
+    let sensors: Vec<_> = initial.uavs.iter().map(|u| u.sensor).collect();
+    let mut noise = StepNoise::for_sensors(initial.targets.len(), &sensors);
     for _ in 0..settings.steps {
         noise.fill(&mut rng);
         records.push(cl.advance(planner, &noise)?);

@@ -118,7 +118,10 @@ mod tests {
             assert_eq!(seen.len(), rows);
             let got: f64 = a.iter().enumerate().map(|(i, &j)| cost[i * cols + j]).sum();
             let best = brute_force(rows, cols, &cost);
-            assert!((got - best).abs() <= 1e-9 * best.abs().max(1.0), "{got} vs {best}");
+            assert!(
+                (got - best).abs() <= 1e-9 * best.abs().max(1.0),
+                "{got} vs {best}"
+            );
         }
         assert_eq!(assignment(2, 1, &[0.0, 1.0]), None);
         assert_eq!(assignment(1, 2, &[0.0, f64::INFINITY]), None);
@@ -150,7 +153,10 @@ mod tests {
                 .fold(f64::INFINITY, f64::min);
             let want = (best / n as f64).sqrt();
             let got = ospa(&x, &y, c);
-            assert!((got - want).abs() <= 1e-12 * want.max(1.0), "{got} vs {want}");
+            assert!(
+                (got - want).abs() <= 1e-12 * want.max(1.0),
+                "{got} vs {want}"
+            );
             assert!(got <= c);
         }
         // Hand case: two tracks swapped onto each other's targets.

@@ -161,7 +161,10 @@ impl MonteCarloResult {
 
     /// Average number of false alarms that updated a track per run.
     pub fn mean_false_updates(&self) -> f64 {
-        self.runs.iter().map(|r| r.false_updates as f64).sum::<f64>()
+        self.runs
+            .iter()
+            .map(|r| r.false_updates as f64)
+            .sum::<f64>()
             / self.runs.len().max(1) as f64
     }
 

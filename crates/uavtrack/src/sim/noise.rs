@@ -12,10 +12,11 @@
 //! same standardised measurement noise (common random numbers), which makes
 //! their comparison sharper.
 
+use crate::model::SensorParams;
 use nalgebra::{Matrix2, Matrix4, Vector2, Vector4};
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
-use rand_distr::StandardNormal;
+use rand_distr::{Poisson, StandardNormal};
 
 /// The SplitMix64 finaliser: a bijective 64-bit mixing function.
 #[inline]
@@ -34,7 +35,9 @@ pub fn run_seed(master: u64, run: usize) -> u64 {
     master ^ splitmix64(run as u64)
 }
 
-/// Standard-normal draws of one closed-loop step.
+/// The random draws of one closed-loop step: standard normals for the
+/// process and measurement noise and, only for sensors with sensing limits
+/// (spec §10), the uniforms of the detections and the false alarms.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StepNoise {
     /// Process noise, one standard-normal 4-vector per target
@@ -44,26 +47,83 @@ pub struct StepNoise {
     /// UAV `j`) at index `i n_uav + j` (scaled by the Cholesky factor of `R`
     /// at the true target position).
     pub measurement: Vec<Vector2<f64>>,
+    /// Detection draws, uniform in `[0, 1)`, one per (target `i`, UAV `j`)
+    /// at index `i n_uav + j`: a covering UAV detects the target when its
+    /// draw is below `Pd`. Drawn only for UAVs with `Pd < 1`; the others'
+    /// stay 0 (always detected).
+    pub detection: Vec<f64>,
+    /// The false alarms of each UAV's scan, each as two uniforms `(u, v)`
+    /// in `[0, 1)` that the loop places in the footprint (ground range
+    /// `max_range √u`, bearing `fov (v − ½)` about the footprint's axis:
+    /// area-uniform over the sector). Drawn only for UAVs with
+    /// `clutter_rate > 0` (a `Poisson(clutter_rate)` count, then the
+    /// pairs); empty for the others.
+    pub clutter: Vec<Vec<Vector2<f64>>>,
+    /// The UAVs whose detections are drawn (`Pd < 1`).
+    detecting: Vec<usize>,
+    /// The clutter rate of each UAV (0: no false alarm drawn).
+    clutter_rates: Vec<f64>,
 }
 
 impl StepNoise {
-    /// All-zero draws (noise-free truth and measurements).
+    /// All-zero draws (noise-free truth and measurements, every covered
+    /// target detected, no false alarm); [`Self::fill`] then draws the
+    /// normals only, as for sensors without sensing limits.
     pub fn zeros(n_targets: usize, n_uavs: usize) -> Self {
         Self {
             process: vec![Vector4::zeros(); n_targets],
             measurement: vec![Vector2::zeros(); n_targets * n_uavs],
+            detection: vec![0.0; n_targets * n_uavs],
+            clutter: vec![Vec::new(); n_uavs],
+            detecting: Vec::new(),
+            clutter_rates: vec![0.0; n_uavs],
         }
     }
 
-    /// Overwrites every draw with fresh standard normals from `rng`
-    /// (process noise of all targets first, then the measurements in
-    /// index order).
+    /// All-zero draws for `n_targets` targets and the UAVs of sensors
+    /// `sensors`: [`Self::fill`] also draws the detections of the sensors
+    /// with `Pd < 1` and the false alarms of those with `clutter_rate > 0`
+    /// (spec §10). With no sensing limit this is [`Self::zeros`]: the same
+    /// draws, in the same order.
+    pub fn for_sensors(n_targets: usize, sensors: &[SensorParams]) -> Self {
+        let mut n = Self::zeros(n_targets, sensors.len());
+        n.detecting = (0..sensors.len())
+            .filter(|&j| sensors[j].detection_probability < 1.0)
+            .collect();
+        n.clutter_rates = sensors.iter().map(|s| s.clutter_rate).collect();
+        n
+    }
+
+    /// Overwrites every draw with fresh ones from `rng`: the process noise
+    /// of all targets, then the measurements in index order (standard
+    /// normals), then per UAV in order: its detections (one uniform per
+    /// target, only with `Pd < 1`) and its false alarms (a Poisson count
+    /// and two uniforms each, only with `clutter_rate > 0`).
     pub fn fill(&mut self, rng: &mut ChaCha8Rng) {
         for v in &mut self.process {
             *v = standard_normal4(rng);
         }
         for v in &mut self.measurement {
             *v = Vector2::new(rng.sample(StandardNormal), rng.sample(StandardNormal));
+        }
+        let nu = self.clutter.len();
+        let nt = self.process.len();
+        for j in 0..nu {
+            if self.detecting.contains(&j) {
+                for i in 0..nt {
+                    self.detection[i * nu + j] = rng.random::<f64>();
+                }
+            }
+            let rate = self.clutter_rates.get(j).copied().unwrap_or(0.0);
+            let scan = &mut self.clutter[j];
+            scan.clear();
+            if rate > 0.0 {
+                // `rate` is finite and at most MAX_CLUTTER_RATE (validated).
+                let count = Poisson::new(rate).map_or(0.0, |p| rng.sample(p)) as usize;
+                for _ in 0..count {
+                    scan.push(Vector2::new(rng.random::<f64>(), rng.random::<f64>()));
+                }
+            }
         }
     }
 }

@@ -601,3 +601,321 @@ fn the_aware_multistart_keeps_the_urban_constraints_in_the_closed_loop() {
     let b = simulate(&p, planner().as_mut(), &blind, 7, 0).unwrap();
     assert!(b.min_clearance().unwrap() < 0.0 || b.min_separation_margin().unwrap() < 0.0);
 }
+
+/// Spec §10: a scenario without sensing keys gives the numbers it gave
+/// before sensing limits, detection draws and association existed (the
+/// references are the `simulate --json` output of the previous release:
+/// `--preset paper --horizon 6 --solver local --steps 10 --seed 1` and
+/// `--preset team --horizon 3 --solver local --steps 10 --seed 3 --run 2`).
+#[test]
+fn runs_without_sensing_keys_are_unchanged() {
+    let settings = SimSettings {
+        steps: 10,
+        ..Default::default()
+    };
+    let r = simulate(&paper(), local_planner().as_mut(), &settings, 1, 0).unwrap();
+    assert_eq!(r.mean_error(), 3.6742298622735463);
+    assert_eq!(r.final_error(), 3.115859084169183);
+    assert_eq!(r.mean_cov_trace(), 19.349078482684654);
+    let team = Scenario::preset("team")
+        .unwrap()
+        .with_horizon(3)
+        .unwrap()
+        .problem;
+    let r = simulate(&team, local_planner().as_mut(), &settings, 3, 2).unwrap();
+    assert_eq!(r.mean_error(), 3.678557735442381);
+    assert_eq!(r.final_error(), 4.009912546178239);
+    assert_eq!(r.mean_cov_trace(), 93.5409049991262);
+    // Every covered pair detected, no false alarm; the metrics are there.
+    let scans = r.scans();
+    assert_eq!(scans.covered, 10 * 2 * 3);
+    assert_eq!(
+        (scans.missed, scans.false_alarms, scans.false_updates),
+        (0, 0, 0)
+    );
+    assert_eq!(r.missed_share(), Some(0.0));
+    // OSPA: at most the root mean square of the (capped) errors of the
+    // labelled pairing, which is one of the assignments it minimises over.
+    for rec in &r.records {
+        let n = rec.targets.len() as f64;
+        let rms = (rec
+            .targets
+            .iter()
+            .map(|t| t.position_error().min(100.0).powi(2))
+            .sum::<f64>()
+            / n)
+            .sqrt();
+        assert!(rec.ospa <= rms + 1e-12, "{} vs {rms}", rec.ospa);
+    }
+    assert!(r.mean_ospa() > 0.0);
+}
+
+/// The team preset with two targets and limited sensors: range 150 m,
+/// 240° wide, `Pd = 0.8`, `clutter_rate` false alarms per scan, `gnn`.
+fn sensing_team(clutter_rate: f64) -> Problem {
+    let mut p = Scenario::preset("team")
+        .unwrap()
+        .with_horizon(3)
+        .unwrap()
+        .problem;
+    p.targets.truncate(2);
+    for u in &mut p.uavs {
+        u.sensor.footprint = crate::model::Footprint {
+            max_range: 150.0,
+            fov: 240f64.to_radians(),
+            fov_center: 0.0,
+        };
+        u.sensor.detection_probability = 0.8;
+        u.sensor.clutter_rate = clutter_rate;
+    }
+    p.with_tracker(crate::problem::TrackerSettings {
+        association: crate::problem::Association::Gnn,
+        gate_probability: 0.99,
+    })
+    .unwrap()
+}
+
+#[test]
+fn closed_loop_with_clutter_is_deterministic_for_one_and_two_threads() {
+    let p = sensing_team(3.0);
+    let mut s = MonteCarloSettings {
+        runs: 6,
+        seed: 9,
+        threads: 1,
+        ..Default::default()
+    };
+    s.sim.steps = 40;
+    let a = monte_carlo(&p, &PursuitPlanner, &s, &|_| {}).unwrap();
+    s.threads = 2;
+    let b = monte_carlo(&p, &PursuitPlanner, &s, &|_| {}).unwrap();
+    let key = |m: &MonteCarloResult| -> Vec<_> {
+        m.runs
+            .iter()
+            .map(|r| {
+                (
+                    r.run,
+                    r.mean_error.to_bits(),
+                    r.mean_ospa.to_bits(),
+                    r.swaps,
+                    r.missed_share.map(f64::to_bits),
+                    r.false_updates,
+                )
+            })
+            .collect()
+    };
+    assert_eq!(key(&a), key(&b));
+    // The same seed twice: the same records, step by step.
+    let one = simulate(&p, &mut PursuitPlanner, &s.sim, 9, 3).unwrap();
+    let two = simulate(&p, &mut PursuitPlanner, &s.sim, 9, 3).unwrap();
+    assert_eq!(untimed(&one), untimed(&two));
+    assert_eq!(one.mean_ospa().to_bits(), a.runs[3].mean_ospa.to_bits());
+    // The scans did hold misses and false alarms.
+    let scans = one.scans();
+    assert!(scans.covered > 0 && scans.missed > 0, "{scans:?}");
+    assert!(scans.false_alarms > 0, "{scans:?}");
+    // A different seed changes them.
+    let other = simulate(&p, &mut PursuitPlanner, &s.sim, 10, 3).unwrap();
+    assert_ne!(untimed(&one), untimed(&other));
+}
+
+/// With `Pd = 1`, no clutter and well-separated targets, `gnn` associates
+/// every detection with its own track. With one UAV its update is the
+/// labelled one; with two, the second UAV's `R` is taken at the track as
+/// the first left it (spec §10) instead of the prediction, a small change.
+#[test]
+fn gnn_without_clutter_matches_the_labelled_tracker() {
+    let team = Scenario::preset("team")
+        .unwrap()
+        .with_horizon(3)
+        .unwrap()
+        .problem;
+    let mut solo = team.clone();
+    solo.uavs.truncate(1);
+    // A wide gate: a true detection falls outside it with probability 1e-9
+    // (the 0.99 gate would miss one of the 90 detections in most runs).
+    let gnn_of = |p: &Problem| {
+        p.clone()
+            .with_tracker(crate::problem::TrackerSettings {
+                association: crate::problem::Association::Gnn,
+                gate_probability: 1.0 - 1e-9,
+            })
+            .unwrap()
+    };
+    let settings = SimSettings {
+        steps: 30,
+        ..Default::default()
+    };
+    let fixed = Control {
+        accel: 0.0,
+        bank: 0.1,
+    };
+    for (known, tol) in [(&solo, 0.0), (&team, 0.1)] {
+        let a = simulate(known, &mut FixedPlanner(fixed), &settings, 4, 0).unwrap();
+        let b = simulate(&gnn_of(known), &mut FixedPlanner(fixed), &settings, 4, 0).unwrap();
+        for (ra, rb) in a.records.iter().zip(&b.records) {
+            for (ta, tb) in ra.targets.iter().zip(&rb.targets) {
+                assert_eq!(ta.truth, tb.truth);
+                let sd = ta.cov_trace().sqrt();
+                let (de, dc) = (
+                    (ta.estimate - tb.estimate).abs().max(),
+                    (ta.cov - tb.cov).abs().max(),
+                );
+                assert!(de <= tol * sd, "step {}: {de} vs sd {sd}", ra.step);
+                assert!(dc <= tol * sd * sd, "step {}: {dc} vs sd {sd}", ra.step);
+            }
+            assert_eq!(ra.scans, rb.scans);
+            assert_eq!(ra.swap, rb.swap);
+        }
+        assert_eq!(b.false_updates(), 0);
+    }
+}
+
+/// The share of missed detections is `1 − Pd` in the long run, and every
+/// false alarm lies in its sensor's footprint, area-uniform.
+#[test]
+fn misses_and_false_alarms_follow_their_laws() {
+    let mut p = sensing_team(0.0);
+    for u in &mut p.uavs {
+        u.sensor.footprint = crate::model::Footprint::default();
+        u.sensor.detection_probability = 0.7;
+    }
+    let settings = SimSettings {
+        steps: 300,
+        ..Default::default()
+    };
+    let r = simulate(&p, &mut PursuitPlanner, &settings, 2, 0).unwrap();
+    let scans = r.scans();
+    // 2 UAVs × 2 targets × 300 steps, all covered; sd of the share 0.013.
+    assert_eq!(scans.covered, 1200);
+    let share = r.missed_share().unwrap();
+    assert!((share - 0.3).abs() < 0.05, "{share}");
+    assert_eq!(scans.false_alarms, 0);
+
+    let fp = crate::model::Footprint {
+        max_range: 200.0,
+        fov: 90f64.to_radians(),
+        fov_center: 30f64.to_radians(),
+    };
+    let sensor = crate::model::SensorParams {
+        footprint: fp,
+        clutter_rate: 4.0,
+        ..Default::default()
+    };
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(1);
+    let mut noise = StepNoise::for_sensors(1, &[sensor]);
+    let (uav, heading) = (Vector2::new(50.0, -20.0), 0.7);
+    let (mut count, mut inner) = (0usize, 0usize);
+    for _ in 0..2000 {
+        noise.fill(&mut rng);
+        for uv in &noise.clutter[0] {
+            let z = false_alarm(&fp, uav, heading, *uv);
+            assert!(fp.covers(z - uav, heading), "{z:?}");
+            count += 1;
+            inner += usize::from((z - uav).norm() < 200.0 / 2f64.sqrt());
+        }
+    }
+    // Poisson(4) per scan: mean count 8000 (sd 89); half the area inside
+    // radius max_range / √2 (sd of the share 0.006).
+    assert!((count as f64 - 8000.0).abs() < 400.0, "{count}");
+    let half = inner as f64 / count as f64;
+    assert!((half - 0.5).abs() < 0.03, "{half}");
+}
+
+/// Sensors without limits draw exactly the numbers of [`StepNoise::zeros`]:
+/// the generator is left in the same state.
+#[test]
+fn no_sensing_limit_no_extra_draw() {
+    use rand::RngExt;
+    let sensors = [crate::model::SensorParams::default(); 2];
+    let mut r1 = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(5);
+    let mut r2 = r1.clone();
+    let mut a = StepNoise::zeros(3, 2);
+    let mut b = StepNoise::for_sensors(3, &sensors);
+    a.fill(&mut r1);
+    b.fill(&mut r2);
+    assert_eq!(a, b);
+    assert_eq!(r1.random::<u64>(), r2.random::<u64>());
+    // With Pd < 1 on one sensor: one more uniform per target.
+    let mut limited = sensors;
+    limited[1].detection_probability = 0.5;
+    let mut c = StepNoise::for_sensors(3, &limited);
+    let mut r3 = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(5);
+    c.fill(&mut r3);
+    assert_eq!(c.process, a.process);
+    assert_eq!(c.measurement, a.measurement);
+    assert!(c.detection.iter().step_by(2).all(|&u| u == 0.0));
+    assert!(
+        c.detection
+            .iter()
+            .skip(1)
+            .step_by(2)
+            .all(|&u| u > 0.0 && u < 1.0)
+    );
+}
+
+#[test]
+fn false_alarms_need_the_gnn_tracker() {
+    let mut p = sensing_team(1.0);
+    p.tracker.association = crate::problem::Association::Known;
+    let err = ClosedLoop::new(&p, &[Vector4::zeros(); 2], true).unwrap_err();
+    assert_eq!(err.key, "uav[0].sensor.clutter_rate");
+}
+
+/// A planner blind to sensing plans the problem without sensing limits;
+/// the scans keep them. Without limits it is the aware planner.
+#[test]
+fn a_planner_blind_to_sensing_plans_without_the_limits() {
+    let settings = |view| SimSettings {
+        steps: 5,
+        planner_view: view,
+        ..Default::default()
+    };
+    let p = paper();
+    let a = simulate(
+        &p,
+        local_planner().as_mut(),
+        &settings(PlannerView::Aware),
+        3,
+        0,
+    )
+    .unwrap();
+    let b = simulate(
+        &p,
+        local_planner().as_mut(),
+        &settings(PlannerView::BlindSensing),
+        3,
+        0,
+    )
+    .unwrap();
+    assert_eq!(untimed(&a), untimed(&b));
+
+    let limited = sensing_team(1.0);
+    assert!(limited.has_sensing_limits());
+    let free = limited.without_sensing_limits();
+    assert!(!free.has_sensing_limits());
+    assert_eq!(free.environment, limited.environment);
+    let blind = simulate(
+        &limited,
+        local_planner().as_mut(),
+        &settings(PlannerView::BlindSensing),
+        3,
+        0,
+    )
+    .unwrap();
+    let first = blind.records[1].decision.as_ref().unwrap();
+    let plan = local_planner().plan(&free, None).unwrap();
+    assert_eq!(first.objective, plan.objective);
+    // The scans still miss: Pd = 0.8.
+    assert!(blind.scans().missed > 0 || blind.scans().false_alarms > 0);
+    assert_eq!(
+        PlannerView::blind_to("sensing"),
+        Some(PlannerView::BlindSensing)
+    );
+    assert_eq!(PlannerView::blind_to("all"), Some(PlannerView::BlindAll));
+    assert_eq!(
+        PlannerView::blind_to("environment"),
+        Some(PlannerView::Blind)
+    );
+    assert_eq!(PlannerView::blind_to("nothing"), None);
+    assert!(PlannerView::BlindAll.ignores_environment() && PlannerView::BlindAll.ignores_sensing());
+}
