@@ -100,11 +100,25 @@ RUN_COLUMNS: Tuple[str, ...] = (
     "wall_time_s",
     "min_clearance_m",
     "min_separation_margin_m",
+    "ospa_m",
+    "swaps",
+    "missed_share",
+    "false_updates",
 )
 
 #: Columns that measure time: they differ from run to run of the same study;
 #: every other column is identical, bit for bit, wherever the runs execute.
 TIMING_COLUMNS: Tuple[str, ...] = ("mean_plan_time_s", "max_plan_time_s", "wall_time_s")
+
+
+def _blind(blind: Union[bool, str]) -> Union[bool, str]:
+    """``blind=`` as the native functions take it: a bool (``--blind``) or
+    one of ``"environment"``, ``"sensing"``, ``"all"`` (``--blind-to``)."""
+    if isinstance(blind, (bool, np.bool_)):
+        return bool(blind)
+    if isinstance(blind, str):
+        return blind
+    raise TypeError(f"blind must be a bool or 'environment', 'sensing', 'all', got {blind!r}")
 
 
 # --------------------------------------------------------------- scenarios
@@ -680,7 +694,16 @@ class SimResult:
     no-fly discs and separation margin at each record (m, negative: a
     violation; NaN when the scenario has no discs / no separation), and
     ``min_clearance_m``, ``min_separation_margin_m`` their minima (the
-    Monte Carlo table's columns).
+    Monte Carlo table's columns). The sensing metrics of spec §10 at each
+    record ``(N+1,)``: ``ospa_m`` (OSPA distance, p = 2, c = 100 m, between
+    the tracks and the true positions), ``swaps`` (1 where some track is
+    closer to another target than to its own), ``missed_share`` (share of
+    the covered (UAV, target) pairs whose detection was missed; NaN where
+    none was covered, e.g. at ``k = 0``) and ``false_updates`` (false alarms
+    that updated a track); over the run ``mean_ospa_m`` (mean over steps
+    ``1..N``), ``total_swaps``, ``run_missed_share`` and
+    ``total_false_updates`` (the Monte Carlo table's ``ospa_m``, ``swaps``,
+    ``missed_share``, ``false_updates``).
     """
 
     solver: str
@@ -704,6 +727,14 @@ class SimResult:
     separation_margin_m: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
     min_clearance_m: float = math.nan
     min_separation_margin_m: float = math.nan
+    ospa_m: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
+    swaps: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    missed_share: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
+    false_updates: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    mean_ospa_m: float = math.nan
+    total_swaps: int = 0
+    run_missed_share: float = math.nan
+    total_false_updates: int = 0
 
 
 # ---------------------------------------------------------------- functions
@@ -830,7 +861,7 @@ def simulate(
     steps: int = 100,
     run: int = 0,
     warm_start: bool = True,
-    blind: bool = False,
+    blind: Union[bool, str] = False,
     starts: int = 10,
     seed: int = 1,
     algorithm: AlgorithmName = "pqn",
@@ -853,7 +884,10 @@ def simulate(
     planner keywords are those of :func:`plan`. ``warm_start=False`` is the
     command-line tool's ``--no-warm-start``; ``blind=True`` its ``--blind``
     (the planner is given the scenario without wind, obstacles or
-    separation, the truth keeps them).
+    separation, the truth keeps them) and ``blind="environment"``,
+    ``"sensing"`` or ``"all"`` its ``--blind-to`` (``"sensing"``: the
+    planner is given the scenario without sensing limits, unlimited
+    footprints and detection probability 1, while the scans keep them).
     """
     sc = _scenario(scenario)
     opts = _options(
@@ -869,7 +903,7 @@ def simulate(
         tree_method=tree_method,
         leaves=leaves,
     )
-    d = _native.simulate(sc._native, opts, int(steps), int(run), bool(warm_start), bool(blind))
+    d = _native.simulate(sc._native, opts, int(steps), int(run), bool(warm_start), _blind(blind))
     return SimResult(**d)
 
 
@@ -914,7 +948,7 @@ def _mc_chunk(
     steps: int,
     warm_start: bool,
     runs: List[int],
-    blind: bool = False,
+    blind: Union[bool, str] = False,
     per_step: bool = False,
 ) -> Dict[str, Any]:
     """Runs the given run indices of one Monte Carlo study (the unit of work
@@ -923,7 +957,7 @@ def _mc_chunk(
     dict of numpy arrays; with ``per_step`` its ``"__steps__"`` entry holds
     the per-step table)."""
     name, cols, step_cols = _native.montecarlo_runs(
-        scenario._native, options, steps, warm_start, runs, bool(blind), bool(per_step)
+        scenario._native, options, steps, warm_start, runs, _blind(blind), bool(per_step)
     )
     out: Dict[str, Any] = {"planner": np.array([name] * len(runs), dtype=object)}
     out.update(cols)
@@ -976,7 +1010,7 @@ def montecarlo(
     runs: int = 100,
     steps: int = 100,
     warm_start: bool = True,
-    blind: bool = False,
+    blind: Union[bool, str] = False,
     starts: int = 10,
     seed: int = 1,
     algorithm: AlgorithmName = "pqn",
@@ -1015,13 +1049,16 @@ def montecarlo(
     tool's ``runs.csv`` (:data:`RUN_COLUMNS`): a pandas DataFrame where
     pandas is installed (or ``as_frame=True``), else a dict of numpy arrays.
     ``blind=True`` plans blind to the environment (the command-line tool's
-    ``--blind``).
+    ``--blind``); ``blind="environment"``, ``"sensing"`` or ``"all"`` is
+    its ``--blind-to`` (see :func:`simulate`).
 
     ``per_step=True`` also returns the per-step table (error over time):
     the pair ``(runs_table, steps_table)``, the latter with one row per
     planner, run and record ``k = 0..steps``: ``planner``, ``run``,
     ``step``, ``time_s``, ``error_m`` (target-location error averaged over
-    the targets) and ``cov_trace`` (``Σ tr(P_k)``).
+    the targets), ``cov_trace`` (``Σ tr(P_k)``) and the sensing metrics
+    ``ospa_m``, ``swaps``, ``missed_share``, ``false_updates`` (see
+    :class:`SimResult`).
 
     ``out`` records the study in a folder as the command-line tool's
     ``montecarlo --out DIR`` does (in-process only, not with ``client`` or
@@ -1058,7 +1095,7 @@ def montecarlo(
             raise InputError("out: a recorded study runs in-process, without client or per_step")
         names_out, cols, _, _ = _native.montecarlo_study(
             sc._native, optss, int(steps), bool(warm_start), int(runs), os.fspath(out),
-            bool(resume), bool(blind)
+            bool(resume), _blind(blind)
         )
         parts_out = []
         for name, c in zip(names_out, cols):
@@ -1071,7 +1108,7 @@ def montecarlo(
     jobs = [(sc, o) for o in optss]
     parts, step_parts = _split_steps(
         _run_jobs(
-            jobs, int(runs), int(steps), bool(warm_start), client, chunk_size, bool(blind),
+            jobs, int(runs), int(steps), bool(warm_start), client, chunk_size, _blind(blind),
             bool(per_step)
         )
     )
@@ -1088,7 +1125,7 @@ def _run_jobs(
     warm_start: bool,
     client: Any,
     chunk_size: Optional[int],
-    blind: bool = False,
+    blind: Union[bool, str] = False,
     per_step: bool = False,
 ) -> List[Dict[str, Any]]:
     if client is None:
