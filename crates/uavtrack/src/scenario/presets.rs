@@ -22,6 +22,11 @@ pub const PRESETS: &[(&str, &str, &str)] = &[
         "2 UAVs, 2 targets, H = 6 in a town: wind, buildings, a no-fly park, 40 m separation",
         include_str!("presets/urban.toml"),
     ),
+    (
+        "camera",
+        "1 UAV with a forward camera (90 deg, 400 m, Pd 0.8, clutter), 2 crossing cars, GNN, H = 6",
+        include_str!("presets/camera.toml"),
+    ),
 ];
 
 /// The TOML text of preset `name`.

@@ -424,6 +424,54 @@ fn urban_preset_has_every_part_and_starts_feasible() {
     assert!(presets::names().contains(&"urban"));
 }
 
+/// Issue 26: the `camera` preset has a forward-looking footprint, `Pd < 1`,
+/// clutter and GNN association; both cars start in the wedge, their nominal
+/// tracks cross within a 100-step run, and the footprint decides what is
+/// seen: right above and past a car the wedge misses it, from behind the
+/// pair it holds both.
+#[test]
+fn camera_preset_has_a_forward_footprint_and_crossing_cars() {
+    use crate::problem::Association;
+    use nalgebra::Vector2;
+    let s = Scenario::preset("camera").unwrap();
+    assert_eq!(s.name, "camera");
+    let p = &s.problem;
+    assert_eq!((p.uavs.len(), p.targets.len(), p.horizon), (1, 2, 6));
+    assert!(p.has_sensing_limits());
+    assert_eq!(p.tracker.association, Association::Gnn);
+    let u = &p.uavs[0];
+    let f = &u.sensor.footprint;
+    assert!(f.fov >= 60f64.to_radians() && f.fov <= 90f64.to_radians());
+    assert!(f.max_range >= 200.0 && f.max_range <= 500.0);
+    assert_eq!(f.fov_center, 0.0);
+    assert!(u.sensor.detection_probability < 1.0);
+    assert!(u.sensor.clutter_rate > 0.0);
+    // Both cars in the wedge at the start.
+    let at = Vector2::new(u.state.x, u.state.y);
+    let pos = |i: usize, k: usize| p.nominal_positions(i)[k];
+    for i in 0..2 {
+        assert!(f.covers(pos(i, 0) - at, u.state.heading), "car {i}");
+    }
+    // The nominal tracks cross within 100 steps (the across-road offset
+    // changes sign) and are 100 m apart at the end.
+    let mut long = p.clone();
+    long.horizon = 100;
+    let gap = |k: usize| long.nominal_positions(0)[k].y - long.nominal_positions(1)[k].y;
+    let cross = (1..=100).find(|&k| gap(k - 1) < 0.0 && gap(k) >= 0.0);
+    assert_eq!(cross, Some(38));
+    assert!((gap(100) - 100.0).abs() < 1e-9);
+    // Flying east 10 m past car 0 (above it, as a planner that sees all
+    // around would like), the wedge misses car 0; 100 m behind the
+    // crossing point it holds both cars.
+    let c0 = long.nominal_positions(0)[38];
+    let c1 = long.nominal_positions(1)[38];
+    assert!(!f.covers(c0 - (c0 + Vector2::new(10.0, 0.0)), 0.0));
+    let behind = 0.5 * (c0 + c1) - Vector2::new(100.0, 0.0);
+    assert!(f.covers(c0 - behind, 0.0) && f.covers(c1 - behind, 0.0));
+    assert!(p.discrete.is_some());
+    assert!(presets::names().contains(&"camera"));
+}
+
 /// The `team` preset with `extra` appended to UAV 0's `[uav.sensor]` (a
 /// table the preset does not have) and `tail` at the end of the file.
 fn team_with_sensing(extra: &str, tail: &str) -> String {
