@@ -29,15 +29,16 @@ pub struct Args {
     #[arg(long, default_value_t = 1, value_name = "S")]
     pub seed: u64,
     /// Monte Carlo runs of Fig. 5, the resolution study and the environment
-    /// study (default: 100, or the quick size).
+    /// study (default: 100, or the quick size; the sensing study `camera`
+    /// keeps its 20 runs per planner and per Pd level).
     #[arg(long, value_name = "R")]
     pub runs: Option<usize>,
-    /// Closed-loop steps per run of Fig. 5 and the environment study
-    /// (default: 100, or the quick size).
+    /// Closed-loop steps per run of Fig. 5, the environment study and the
+    /// sensing study (default: 100, or the quick size).
     #[arg(long, value_name = "N")]
     pub steps: Option<usize>,
     /// Run only these experiments (comma-separated: local, closed,
-    /// discrete, resolution, global, environment).
+    /// discrete, resolution, global, environment, camera).
     #[arg(long, value_delimiter = ',', value_name = "NAMES")]
     pub only: Vec<String>,
     /// Skip the experiments an earlier, interrupted run into --out finished
@@ -80,6 +81,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if let Some(n) = args.steps {
         cfg.steps = n;
         cfg.environment_steps = n;
+        cfg.camera_steps = n;
     }
     if !args.only.is_empty() {
         for n in &args.only {

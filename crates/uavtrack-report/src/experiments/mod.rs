@@ -14,8 +14,12 @@
 //!   against the continuous solvers, open and closed loop;
 //! * [`global`] — the certified global optimum against the multi-start;
 //! * [`environment`] — beyond the paper: obstacles, occlusion and wind on
-//!   `urban`, an environment-aware planner against the same planner blind.
+//!   `urban`, an environment-aware planner against the same planner blind;
+//! * [`camera`] — beyond the paper: a forward-looking footprint, missed
+//!   detections and clutter on `camera`, a footprint-aware planner against
+//!   the same planner blind, and the mean error on `paper` as `Pd` falls.
 
+pub mod camera;
 pub mod closed;
 pub mod discrete;
 pub mod environment;
@@ -45,6 +49,7 @@ pub const EXPERIMENTS: &[&str] = &[
     "resolution",
     "global",
     "environment",
+    "camera",
 ];
 
 /// Sizes of every experiment. [`ReproduceConfig::full`] are the paper's
@@ -128,6 +133,16 @@ pub struct ReproduceConfig {
     /// Steps of each closed-loop run of the environment experiment
     /// (default 100, as the closed loop of Figs. 4–5).
     pub environment_steps: usize,
+    /// Monte Carlo runs per planner of the sensing experiment on `camera`,
+    /// and per detection probability of its `Pd` sweep on `paper` (default
+    /// 20; not changed by `reproduce --runs`).
+    pub camera_runs: usize,
+    /// Steps of each closed-loop run of the sensing experiment (default
+    /// 100).
+    pub camera_steps: usize,
+    /// Detection probabilities of the sweep on `paper` (default 1, 0.9, …,
+    /// 0.5; each in `(0, 1]`).
+    pub pd_levels: Vec<f64>,
     /// Run only these experiments (names of [`EXPERIMENTS`]); `None` = all.
     pub only: Option<Vec<String>>,
 }
@@ -165,6 +180,9 @@ impl ReproduceConfig {
             global_hard_time_limit: 60.0,
             environment_runs: 100,
             environment_steps: 100,
+            camera_runs: 20,
+            camera_steps: 100,
+            pd_levels: vec![1.0, 0.9, 0.8, 0.7, 0.6, 0.5],
             only: None,
         }
     }
@@ -194,6 +212,9 @@ impl ReproduceConfig {
             global_hard_time_limit: 0.5,
             environment_runs: 4,
             environment_steps: 20,
+            camera_runs: 4,
+            camera_steps: 20,
+            pd_levels: vec![1.0, 0.7, 0.5],
             ..Self::full()
         }
     }
@@ -219,6 +240,14 @@ impl ReproduceConfig {
         pos(self.resolution_runs, "resolution_runs")?;
         pos(self.environment_runs, "environment_runs")?;
         pos(self.environment_steps, "environment_steps")?;
+        pos(self.camera_runs, "camera_runs")?;
+        pos(self.camera_steps, "camera_steps")?;
+        if self.pd_levels.is_empty() || !self.pd_levels.iter().all(|&p| p > 0.0 && p <= 1.0) {
+            return Err(InputError::new(
+                "pd_levels",
+                "must be a non-empty list of probabilities in (0, 1]",
+            ));
+        }
         for (list, key) in [
             (&self.table_starts, "table_starts"),
             (&self.prune_ks, "prune_ks"),
@@ -683,6 +712,10 @@ pub fn reproduce_with(
                 let r = environment::run(cfg, &mut outputs, progress)?;
                 rep.environment(&r, t.elapsed())
             }
+            "camera" => {
+                let r = camera::run(cfg, &mut outputs, progress)?;
+                rep.camera(&r, t.elapsed())
+            }
             _ => {
                 let r = resolution::run(cfg, closed_result.as_ref(), &mut outputs, progress)?;
                 rep.resolution(&r, t.elapsed())
@@ -755,5 +788,12 @@ mod tests {
             ..ReproduceConfig::quick()
         };
         assert_eq!(bad.validate().unwrap_err().key, "only");
+        for pd in [vec![], vec![1.0, 0.0], vec![1.2], vec![f64::NAN]] {
+            let bad = ReproduceConfig {
+                pd_levels: pd,
+                ..ReproduceConfig::quick()
+            };
+            assert_eq!(bad.validate().unwrap_err().key, "pd_levels");
+        }
     }
 }

@@ -446,25 +446,30 @@ fn camera_preset_has_a_forward_footprint_and_crossing_cars() {
     assert_eq!(f.fov_center, 0.0);
     assert!(u.sensor.detection_probability < 1.0);
     assert!(u.sensor.clutter_rate > 0.0);
+    // Nominal position of car i at step k (constant velocity, dt = 1 s).
+    let pos = |i: usize, k: usize| {
+        let m = &p.targets[i].mean;
+        Vector2::new(m[0] + k as f64 * p.dt * m[2], m[1] + k as f64 * p.dt * m[3])
+    };
     // Both cars in the wedge at the start.
     let at = Vector2::new(u.state.x, u.state.y);
-    let pos = |i: usize, k: usize| p.nominal_positions(i)[k];
     for i in 0..2 {
         assert!(f.covers(pos(i, 0) - at, u.state.heading), "car {i}");
     }
     // The nominal tracks cross within 100 steps (the across-road offset
-    // changes sign) and are 100 m apart at the end.
-    let mut long = p.clone();
-    long.horizon = 100;
-    let gap = |k: usize| long.nominal_positions(0)[k].y - long.nominal_positions(1)[k].y;
+    // changes sign between steps 37 and 38) and are 100 m apart at step
+    // 100; `nominal_positions` (steps 1..=H) agrees.
+    let gap = |k: usize| pos(0, k).y - pos(1, k).y;
     let cross = (1..=100).find(|&k| gap(k - 1) < 0.0 && gap(k) >= 0.0);
     assert_eq!(cross, Some(38));
     assert!((gap(100) - 100.0).abs() < 1e-9);
+    let mut long = p.clone();
+    long.horizon = 100;
+    assert!((long.nominal_positions(0)[99] - pos(0, 100)).norm() < 1e-9);
     // Flying east 10 m past car 0 (above it, as a planner that sees all
     // around would like), the wedge misses car 0; 100 m behind the
     // crossing point it holds both cars.
-    let c0 = long.nominal_positions(0)[38];
-    let c1 = long.nominal_positions(1)[38];
+    let (c0, c1) = (pos(0, 38), pos(1, 38));
     assert!(!f.covers(c0 - (c0 + Vector2::new(10.0, 0.0)), 0.0));
     let behind = 0.5 * (c0 + c1) - Vector2::new(100.0, 0.0);
     assert!(f.covers(c0 - behind, 0.0) && f.covers(c1 - behind, 0.0));

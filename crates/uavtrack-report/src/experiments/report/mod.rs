@@ -11,8 +11,11 @@
 //! * `discrete.rs` — Figs. 7–8;
 //! * `resolution.rs` — the resolution study and its verdict;
 //! * `global.rs` — the certified global optimum;
-//! * `environment.rs` — obstacles, occlusion and wind on `urban`.
+//! * `environment.rs` — obstacles, occlusion and wind on `urban`;
+//! * `camera.rs` — limited footprints, missed detections and clutter on
+//!   `camera`, and the mean error on `paper` as `Pd` falls.
 
+mod camera;
 mod closed;
 mod discrete;
 mod environment;
@@ -291,6 +294,14 @@ impl<'a> Report<'a> {
         environment::headline(e, &mut t);
         environment::section(&mut s, e, took);
         Self::part("environment", t, s)
+    }
+
+    /// Renders the sensing study on `camera` and the `Pd` sweep.
+    pub fn camera(&self, c: &crate::experiments::camera::CameraResult, took: Duration) -> Part {
+        let (mut t, mut s) = (Table::new(&HEADLINE), String::new());
+        camera::headline(c, &mut t);
+        camera::section(&mut s, c, took);
+        Self::part("camera", t, s)
     }
 
     /// Renders the resolution study.

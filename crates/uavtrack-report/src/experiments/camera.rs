@@ -1,0 +1,584 @@
+//! Beyond the paper: limited footprints, missed detections and clutter
+//! (spec §10, issue 26).
+//!
+//! * On the `camera` preset (a UAV with a forward-looking 90° camera of
+//!   400 m ground range, `Pd < 1`, clutter, two cars whose roads cross,
+//!   global-nearest-neighbour association) the closed loop is flown twice
+//!   with the same planner: *aware* — it plans with the footprint and the
+//!   detection probability — and *blind* — it plans as if its sensor saw
+//!   every target with `Pd = 1` ([`SensingBlind`]). The truth is the same in
+//!   both: a target outside the footprint is not seen, a covered one is
+//!   detected with probability `Pd`, the scans hold false alarms. Run `r`
+//!   of both studies sees the same truth and noise draws, so their runs
+//!   compare in pairs.
+//! * On the `paper` preset, the closed loop of the exact discrete planner
+//!   as the detection probability falls from 1 to 0.5 (the planner knows
+//!   `Pd`; the same seeds at every level).
+//!
+//! Outputs: the trajectories of run 0 of both loops on `camera` with the
+//! footprint wedges drawn at a few steps
+//! (`camera_trajectories_{aware,blind}`), their per-step CSV, the per-run
+//! CSV, the summary table, the CDF of the runs' mean error, and the `Pd`
+//! sweep (`camera_pd_sweep.csv`, `camera_pd_sweep.png`).
+
+use super::{Outputs, PlannerConfig, Progress, ReproduceConfig, config, paper_problem};
+use crate::ReportError;
+use crate::experiments::environment::environment_chart;
+use crate::plot::{Chart, Legend, Series, Style};
+use crate::sim::{Stats, cdf_chart, monte_carlo_table, run_table};
+use crate::table::{Table, num};
+use std::time::Instant;
+use uavtrack::sim::{
+    MonteCarloResult, MonteCarloSettings, RunResult, RunSummary, SimSettings, monte_carlo,
+    monte_carlo_runs, simulate,
+};
+use uavtrack::{Plan, PlanOutcome, Planner, Problem, Scenario};
+
+/// The preset of the footprint study.
+pub const PRESET: &str = "camera";
+
+/// A planner that plans as if every sensor saw every target with
+/// `Pd = 1` (no footprint, no missed detections): the problem it is given
+/// is replaced by [`blind_to_sensing`] before `inner` plans it. The closed
+/// loop still measures with the true sensors.
+pub struct SensingBlind(pub Box<dyn Planner>);
+
+/// `problem` without its sensing limits: every footprint unlimited,
+/// `Pd = 1`, no clutter (spec §1–9 sensing).
+pub fn blind_to_sensing(problem: &Problem) -> Problem {
+    let mut p = problem.clone();
+    for u in &mut p.uavs {
+        u.sensor.footprint = Default::default();
+        u.sensor.detection_probability = 1.0;
+        u.sensor.clutter_rate = 0.0;
+    }
+    p
+}
+
+impl Planner for SensingBlind {
+    fn name(&self) -> String {
+        format!("{} (blind to sensing)", self.0.name())
+    }
+
+    fn plan(&mut self, problem: &Problem, warm: Option<&Plan>) -> uavtrack::Result<PlanOutcome> {
+        self.0.plan(&blind_to_sensing(problem), warm)
+    }
+
+    fn fresh(&self) -> Box<dyn Planner> {
+        Box::new(SensingBlind(self.0.fresh()))
+    }
+}
+
+/// One Monte Carlo study on `camera`.
+#[derive(Debug, Clone)]
+pub struct CameraStudy {
+    /// Legend label.
+    pub label: String,
+    /// `aware` or `blind` (file names).
+    pub view: &'static str,
+    /// Per-run summaries (run order) and the study's wall time.
+    pub result: MonteCarloResult,
+}
+
+impl CameraStudy {
+    /// Statistics of the runs' mean errors.
+    pub fn stats(&self) -> Stats {
+        Stats::of(&self.result.mean_errors())
+    }
+}
+
+/// One level of the `Pd` sweep on `paper`.
+#[derive(Debug, Clone)]
+pub struct PdLevel {
+    /// Detection probability of the sensor (truth and planner).
+    pub pd: f64,
+    /// The Monte Carlo study.
+    pub result: MonteCarloResult,
+}
+
+/// Everything the section needs.
+#[derive(Debug, Clone)]
+pub struct CameraResult {
+    /// The `camera` problem.
+    pub problem: Problem,
+    /// Steps per run.
+    pub steps: usize,
+    /// Runs per study (and per `Pd` level).
+    pub runs: usize,
+    /// The planner of both studies.
+    pub config: PlannerConfig,
+    /// Run 0 of each study (label, run).
+    pub trajectories: Vec<(String, RunResult)>,
+    /// The aware and the blind study, in that order.
+    pub studies: Vec<CameraStudy>,
+    /// Horizon of the `Pd` sweep's loop on `paper`.
+    pub pd_horizon: usize,
+    /// The planner of the `Pd` sweep.
+    pub pd_config: PlannerConfig,
+    /// The `Pd` sweep, in the order of [`ReproduceConfig::pd_levels`].
+    pub pd_levels: Vec<PdLevel>,
+}
+
+impl CameraResult {
+    /// The study with view `view` (`aware`, `blind`).
+    pub fn study(&self, view: &str) -> Option<&CameraStudy> {
+        self.studies.iter().find(|s| s.view == view)
+    }
+}
+
+/// The `camera` problem.
+pub fn camera_problem() -> Result<Problem, ReportError> {
+    Ok(Scenario::preset(PRESET)?.problem)
+}
+
+/// Runs `0..runs` of a study of `planner` (run 0 in full, for its
+/// trajectory; the others in parallel through
+/// [`monte_carlo_runs`], which gives run `r` the same numbers whatever
+/// runs are run with it).
+fn study(
+    problem: &Problem,
+    planner: &dyn Planner,
+    sim: &SimSettings,
+    runs: usize,
+    seed: u64,
+    progress: &dyn Progress,
+) -> Result<(MonteCarloResult, RunResult), ReportError> {
+    let t0 = Instant::now();
+    let settings = MonteCarloSettings {
+        runs,
+        sim: *sim,
+        seed,
+        threads: 0,
+    };
+    let first = simulate(problem, planner.fresh().as_mut(), sim, seed, 0)?;
+    progress.inc(1);
+    let rest: Vec<usize> = (1..runs).collect();
+    let mut summaries = vec![RunSummary::from(&first)];
+    summaries.extend(monte_carlo_runs(
+        problem,
+        planner,
+        &settings,
+        &rest,
+        &|_| progress.inc(1),
+    )?);
+    let result = MonteCarloResult {
+        planner: planner.name(),
+        runs: summaries,
+        wall_time: t0.elapsed(),
+    };
+    Ok((result, first))
+}
+
+/// Runs the experiment and writes its files.
+pub fn run(
+    cfg: &ReproduceConfig,
+    out: &mut Outputs,
+    progress: &dyn Progress,
+) -> Result<CameraResult, ReportError> {
+    let problem = camera_problem()?;
+    let pc = PlannerConfig {
+        algorithm: cfg.algorithm.clone(),
+        starts: cfg.starts,
+        ..config("multistart", cfg.seed)
+    };
+    let sim = SimSettings {
+        steps: cfg.camera_steps,
+        ..SimSettings::default()
+    };
+    let mut studies = Vec::new();
+    let mut trajectories = Vec::new();
+    for view in ["aware", "blind"] {
+        let planner: Box<dyn Planner> = if view == "aware" {
+            pc.build()?
+        } else {
+            Box::new(SensingBlind(pc.build()?))
+        };
+        let label = format!("multi-start n = {}, {view}", cfg.starts);
+        progress.stage(&format!("Sensing (camera): {label}"), cfg.camera_runs as u64);
+        let (result, first) = study(
+            &problem,
+            planner.as_ref(),
+            &sim,
+            cfg.camera_runs,
+            cfg.seed,
+            progress,
+        )?;
+        trajectories.push((label.clone(), first));
+        studies.push(CameraStudy {
+            label,
+            view,
+            result,
+        });
+    }
+    // The Pd sweep on `paper`: the exact discrete planner of Fig. 5.
+    let pd_config = PlannerConfig {
+        node_budget: cfg.node_budget,
+        ..config("tree", cfg.seed)
+    };
+    let tree = pd_config.build()?;
+    let base = paper_problem(cfg.closed_horizon)?;
+    let mut pd_levels = Vec::new();
+    for &pd in &cfg.pd_levels {
+        let mut p = base.clone();
+        for u in &mut p.uavs {
+            u.sensor.detection_probability = pd;
+        }
+        p.validate()?;
+        progress.stage(
+            &format!("Sensing (paper): Pd = {pd}"),
+            cfg.camera_runs as u64,
+        );
+        let settings = MonteCarloSettings {
+            runs: cfg.camera_runs,
+            sim,
+            seed: cfg.seed,
+            threads: 0,
+        };
+        let result = monte_carlo(&p, tree.as_ref(), &settings, &|_| progress.inc(1))?;
+        pd_levels.push(PdLevel { pd, result });
+    }
+    let res = CameraResult {
+        problem,
+        steps: cfg.camera_steps,
+        runs: cfg.camera_runs,
+        config: pc,
+        trajectories,
+        studies,
+        pd_horizon: cfg.closed_horizon,
+        pd_config,
+        pd_levels,
+    };
+    write(&res, out)?;
+    Ok(res)
+}
+
+/// Steps shown in the trajectory charts (the crossing at step 38 and
+/// what follows it).
+pub const TRAJECTORY_WINDOW: usize = 60;
+
+/// Steps between the footprint wedges drawn.
+pub const WEDGE_EVERY: usize = 15;
+
+/// Points of UAV `j`'s footprint at `rec` (the UAV's position, then the
+/// arc at `max_range` from one edge of the sector to the other), closed by
+/// the chart; empty for an unlimited footprint, a disc for a 360° one.
+pub fn wedge(problem: &Problem, j: usize, u: &uavtrack::model::UavState) -> Vec<(f64, f64)> {
+    let f = &problem.uavs[j].sensor.footprint;
+    if f.max_range == f64::INFINITY {
+        return Vec::new();
+    }
+    let axis = u.heading + f.fov_center;
+    let n = 36;
+    let arc = (0..=n).map(|i| {
+        let a = axis - 0.5 * f.fov + f.fov * i as f64 / n as f64;
+        (u.x + f.max_range * a.cos(), u.y + f.max_range * a.sin())
+    });
+    if f.has_sector() {
+        std::iter::once((u.x, u.y)).chain(arc).collect()
+    } else {
+        arc.take(n).collect()
+    }
+}
+
+/// Steps `0, WEDGE_EVERY, …` up to `window` at which wedges are drawn.
+fn wedge_steps(window: usize) -> Vec<usize> {
+    (0..=window).step_by(WEDGE_EVERY).collect()
+}
+
+/// Bounding box of the UAV paths, true target tracks and wedges of steps
+/// `0..=window` of the runs.
+fn extent(
+    problem: &Problem,
+    runs: &[(String, RunResult)],
+    window: usize,
+) -> ((f64, f64), (f64, f64)) {
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    let mut add = |x: f64, y: f64| {
+        if x.is_finite() && y.is_finite() {
+            (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
+        }
+    };
+    let marks = wedge_steps(window);
+    for (_, r) in runs {
+        for rec in r.records.iter().take(window + 1) {
+            rec.uavs.iter().for_each(|u| add(u.x, u.y));
+            rec.targets.iter().for_each(|t| add(t.truth[0], t.truth[1]));
+            if marks.contains(&rec.step) {
+                for (j, u) in rec.uavs.iter().enumerate() {
+                    wedge(problem, j, u).into_iter().for_each(|(x, y)| add(x, y));
+                }
+            }
+        }
+    }
+    let (mx, my) = (0.05 * (x1 - x0).max(1.0), 0.05 * (y1 - y0).max(1.0));
+    ((x0 - mx, x1 + mx), (y0 - my, y1 + my))
+}
+
+/// Trajectory chart of steps `0..=window` of one run on `camera`: the
+/// true car tracks, the UAV path with its time marks, and the footprint
+/// wedges at steps `0, WEDGE_EVERY, …`.
+pub fn camera_chart(
+    title: &str,
+    problem: &Problem,
+    run: &RunResult,
+    ranges: ((f64, f64), (f64, f64)),
+    window: usize,
+) -> Chart {
+    let mut chart = environment_chart(title, &problem.environment, run, ranges, window);
+    let marks = wedge_steps(window);
+    let mut wedges = Vec::new();
+    for rec in run.records.iter().take(window + 1) {
+        if !marks.contains(&rec.step) {
+            continue;
+        }
+        for (j, u) in rec.uavs.iter().enumerate() {
+            let pts = wedge(problem, j, u);
+            if pts.is_empty() {
+                continue;
+            }
+            let name = if wedges.is_empty() {
+                let steps: Vec<String> = marks.iter().map(|k| k.to_string()).collect();
+                format!("footprint at steps {}", steps.join(", "))
+            } else {
+                String::new()
+            };
+            wedges.push(Series::new(name, pts, Style::Filled).color(j));
+        }
+    }
+    // Under the paths.
+    chart.series.splice(0..0, wedges);
+    chart.legend = Legend::Right;
+    chart
+}
+
+/// Per-study summary table (also `camera_summary.csv`).
+pub fn summary_table(res: &CameraResult) -> Table {
+    let mut t = Table::new(&[
+        "planner",
+        "runs",
+        "mean_error_m",
+        "median_error_m",
+        "p90_error_m",
+        "mean_plan_time_s",
+        "wall_time_s",
+    ]);
+    for s in &res.studies {
+        let st = s.stats();
+        t.push(vec![
+            s.label.clone(),
+            st.n.to_string(),
+            num(st.mean),
+            num(st.median),
+            num(st.p90),
+            num(s.result.mean_plan_time().as_secs_f64()),
+            num(s.result.wall_time.as_secs_f64()),
+        ]);
+    }
+    t
+}
+
+/// Mean and standard error of the paired differences `a[i] − b[i]`.
+pub fn paired(a: &[f64], b: &[f64]) -> (f64, f64) {
+    let d: Vec<f64> = a.iter().zip(b).map(|(x, y)| x - y).collect();
+    let n = d.len();
+    if n == 0 {
+        return (f64::NAN, f64::NAN);
+    }
+    let m = d.iter().sum::<f64>() / n as f64;
+    let var = if n > 1 {
+        d.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1) as f64
+    } else {
+        f64::NAN
+    };
+    (m, (var / n as f64).sqrt())
+}
+
+impl CameraResult {
+    /// The level of the sweep the others are compared with: `Pd = 1` if
+    /// swept, else the first.
+    pub fn pd_reference(&self) -> Option<&PdLevel> {
+        self.pd_levels
+            .iter()
+            .find(|l| l.pd == 1.0)
+            .or(self.pd_levels.first())
+    }
+}
+
+/// The `Pd` sweep table (also `camera_pd_sweep.csv`): per level the runs'
+/// mean error and its paired difference to the reference level.
+pub fn pd_table(res: &CameraResult) -> Table {
+    let mut t = Table::new(&[
+        "detection_probability",
+        "runs",
+        "mean_error_m",
+        "median_error_m",
+        "diff_to_reference_m",
+        "diff_se_m",
+        "mean_plan_time_s",
+    ]);
+    let reference = res.pd_reference().map(|l| l.result.mean_errors());
+    for l in &res.pd_levels {
+        let e = l.result.mean_errors();
+        let st = Stats::of(&e);
+        let (d, se) = reference
+            .as_ref()
+            .map_or((f64::NAN, f64::NAN), |r| paired(&e, r));
+        t.push(vec![
+            num(l.pd),
+            st.n.to_string(),
+            num(st.mean),
+            num(st.median),
+            num(d),
+            num(se),
+            num(l.result.mean_plan_time().as_secs_f64()),
+        ]);
+    }
+    t
+}
+
+fn pd_chart(res: &CameraResult) -> Chart {
+    let mut chart = Chart {
+        legend: Legend::Right,
+        size: (1000, 600),
+        ..Chart::new(
+            format!(
+                "paper, H = {}: mean target-location error against Pd, {} runs × {} steps per level",
+                res.pd_horizon, res.runs, res.steps
+            ),
+            "detection probability Pd",
+            "mean target-location error (m)",
+        )
+    };
+    let mean: Vec<(f64, f64)> = res
+        .pd_levels
+        .iter()
+        .map(|l| (l.pd, Stats::of(&l.result.mean_errors()).mean))
+        .collect();
+    let median: Vec<(f64, f64)> = res
+        .pd_levels
+        .iter()
+        .map(|l| (l.pd, Stats::of(&l.result.mean_errors()).median))
+        .collect();
+    chart.series.push(
+        Series::new(
+            "mean over runs (tree, exact discrete)",
+            mean,
+            Style::LinePoints,
+        )
+        .color(0),
+    );
+    chart
+        .series
+        .push(Series::new("median over runs", median, Style::LinePoints).color(1));
+    chart
+}
+
+fn write(res: &CameraResult, out: &mut Outputs) -> Result<(), ReportError> {
+    let dt = res.problem.dt;
+    // Per-step table of run 0 of both studies, a `planner` column first.
+    let mut steps: Option<Table> = None;
+    for (label, run) in &res.trajectories {
+        let t = run_table(run, dt);
+        let all = steps.get_or_insert_with(|| {
+            let mut h = vec!["planner".to_string()];
+            h.extend(t.header.iter().cloned());
+            Table {
+                header: h,
+                rows: Vec::new(),
+            }
+        });
+        for row in t.rows {
+            let mut r = vec![label.clone()];
+            r.extend(row);
+            all.push(r);
+        }
+    }
+    if let Some(t) = steps {
+        out.csv("camera_trajectories", &t)?;
+    }
+    let window = TRAJECTORY_WINDOW.min(res.steps);
+    let ranges = extent(&res.problem, &res.trajectories, window);
+    for ((label, run), s) in res.trajectories.iter().zip(&res.studies) {
+        let chart = camera_chart(
+            &format!(
+                "camera, run 0: {label} (steps 0–{window} of {}, H = {})",
+                res.steps, res.problem.horizon
+            ),
+            &res.problem,
+            run,
+            ranges,
+            window,
+        );
+        out.chart(&format!("camera_trajectories_{}", s.view), &chart)?;
+    }
+    let studies: Vec<(&str, &MonteCarloResult)> = res
+        .studies
+        .iter()
+        .map(|s| (s.label.as_str(), &s.result))
+        .collect();
+    out.csv("camera_monte_carlo_runs", &monte_carlo_table(&studies))?;
+    out.csv("camera_summary", &summary_table(res))?;
+    let chart = cdf_chart(
+        &format!(
+            "camera: CDF of the mean target-location error, {} runs × {} steps",
+            res.runs, res.steps
+        ),
+        &studies,
+    );
+    out.chart("camera_cdf", &chart)?;
+    out.csv("camera_pd_sweep", &pd_table(res))?;
+    out.chart("camera_pd_sweep", &pd_chart(res))?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wedge_is_the_sector_of_the_footprint() {
+        let p = camera_problem().unwrap();
+        let f = p.uavs[0].sensor.footprint;
+        let u = uavtrack::model::UavState {
+            x: 10.0,
+            y: -5.0,
+            speed: 6.0,
+            heading: 0.3,
+        };
+        let w = wedge(&p, 0, &u);
+        assert_eq!(w[0], (10.0, -5.0));
+        for &(x, y) in &w[1..] {
+            let d = nalgebra::Vector2::new(x - u.x, y - u.y);
+            assert!((d.norm() - f.max_range).abs() < 1e-9);
+            // On the arc: inside the sector up to rounding at its edges.
+            let b = f.relative_bearing(d, u.heading);
+            assert!(b.abs() <= 0.5 * f.fov + 1e-9);
+        }
+        // The arc runs from one edge to the other.
+        let first = nalgebra::Vector2::new(w[1].0 - u.x, w[1].1 - u.y);
+        let last = nalgebra::Vector2::new(w[w.len() - 1].0 - u.x, w[w.len() - 1].1 - u.y);
+        assert!((f.relative_bearing(first, u.heading) + 0.5 * f.fov).abs() < 1e-9);
+        assert!((f.relative_bearing(last, u.heading) - 0.5 * f.fov).abs() < 1e-9);
+        // No wedge for an unlimited footprint.
+        assert!(wedge(&blind_to_sensing(&p), 0, &u).is_empty());
+    }
+
+    #[test]
+    fn blind_problem_drops_every_sensing_limit_and_nothing_else() {
+        let p = camera_problem().unwrap();
+        let b = blind_to_sensing(&p);
+        assert!(p.has_sensing_limits() && !b.has_sensing_limits());
+        assert_eq!(b.uavs[0].sensor.clutter_rate, 0.0);
+        assert_eq!(b.uavs[0].state, p.uavs[0].state);
+        assert_eq!(b.targets, p.targets);
+        assert_eq!(b.horizon, p.horizon);
+    }
+
+    #[test]
+    fn paired_differences() {
+        let (m, se) = paired(&[3.0, 5.0, 4.0], &[1.0, 2.0, 3.0]);
+        assert!((m - 2.0).abs() < 1e-12);
+        assert!((se - (1.0f64 / 3.0).sqrt()).abs() < 1e-12);
+        assert!(paired(&[], &[]).0.is_nan());
+    }
+}

@@ -1,0 +1,184 @@
+//! Report section "Beyond the paper: limited footprints, missed
+//! detections and clutter": the `camera` closed loop with a
+//! footprint-aware planner and the same planner blind to its sensing
+//! limits, and the mean error on `paper` as `Pd` falls.
+
+use super::{compare, img};
+use crate::experiments::camera::{CameraResult, CameraStudy, paired};
+use crate::sim::Stats;
+use crate::table::{Table, fixed, secs};
+use std::fmt::Write;
+use std::time::Duration;
+
+fn brief(s: &CameraStudy) -> String {
+    format!("{}: {} m", s.view, fixed(s.stats().mean, 2))
+}
+
+/// Row of the headline table.
+pub(super) fn headline(c: &CameraResult, t: &mut Table) {
+    let mut parts: Vec<String> = c.studies.iter().map(brief).collect();
+    if let (Some(a), Some(b)) = (c.study("aware"), c.study("blind")) {
+        let (m, se) = paired(&a.result.mean_errors(), &b.result.mean_errors());
+        parts.push(format!("aware − blind = {m:+.2} ± {se:.2} m"));
+    }
+    t.push(vec![
+        format!(
+            "Beyond: a forward camera (footprint, Pd < 1, clutter) on `camera`, mean target-location error, {} runs × {} steps (H = {})",
+            c.runs, c.steps, c.problem.horizon
+        ),
+        "not studied (its sensor sees every target at every step)".into(),
+        parts.join("; "),
+        "– (beyond the paper)".into(),
+    ]);
+}
+
+pub(super) fn section(s: &mut String, c: &CameraResult, took: Duration) {
+    let p = &c.problem;
+    let u = &p.uavs[0];
+    let f = &u.sensor.footprint;
+    let _ = writeln!(
+        s,
+        "## Beyond the paper: limited footprints, missed detections and clutter\n"
+    );
+    let _ = writeln!(
+        s,
+        "**Set-up.** The `camera` preset (spec §10): {} UAV(s) at {} m altitude and {}–{} m/s, each with a \
+         forward-looking camera whose footprint is a {}° wedge about the heading out to {} m of ground range; a car \
+         inside it is detected with probability Pd = {} per scan, and each scan holds on average {} false alarm(s) \
+         uniform in the wedge. The detections carry no label: the tracker associates them by global nearest \
+         neighbour inside a {} % gate. Two cars drive east on roads that cross (their nominal tracks cross between \
+         steps 37 and 38). The closed loop (H = {}, {} steps, {} Monte Carlo runs) is flown with the multi-start \
+         planner (n = {}) twice: **aware**, planning with the footprint and Pd (the planning model's expected \
+         information Pd·R⁻¹ for a covered target, nothing for one outside), and **blind**, planning the same \
+         problem as if the camera saw all around with Pd = 1. The truth is the same for both; run r of both \
+         studies sees the same truth and noise, so the runs are compared in pairs.\n",
+        p.uavs.len(),
+        u.altitude,
+        u.limits.speed_min,
+        u.limits.speed_max,
+        fixed(f.fov.to_degrees(), 0),
+        f.max_range,
+        u.sensor.detection_probability,
+        u.sensor.clutter_rate,
+        fixed(100.0 * p.tracker.gate_probability, 0),
+        p.horizon,
+        c.steps,
+        c.runs,
+        c.config.starts
+    );
+    for (st, (label, run)) in c.studies.iter().zip(&c.trajectories) {
+        let _ = writeln!(
+            s,
+            "**Run 0, {label}:** mean error {} m, final error {} m.\n",
+            fixed(run.mean_error(), 2),
+            fixed(run.final_error(), 2)
+        );
+        img(
+            s,
+            &format!("camera_trajectories_{}", st.view),
+            "camera_trajectories",
+            &format!(
+                "Trajectories of run 0, {} planner, with the camera's footprint (shaded wedges) at a few steps",
+                st.view
+            ),
+        );
+    }
+    let mut t = Table::new(&[
+        "planner",
+        "mean error",
+        "median",
+        "90 % quantile",
+        "planning time / step",
+    ]);
+    for st in &c.studies {
+        let x = st.stats();
+        t.push(vec![
+            st.label.clone(),
+            format!("{} m", fixed(x.mean, 3)),
+            format!("{} m", fixed(x.median, 3)),
+            format!("{} m", fixed(x.p90, 3)),
+            secs(st.result.mean_plan_time().as_secs_f64()),
+        ]);
+    }
+    let _ = writeln!(
+        s,
+        "**This run** ({} runs × {} steps per planner, runs in parallel; the whole section {:.1} s):\n\n{}",
+        c.runs,
+        c.steps,
+        took.as_secs_f64(),
+        t.to_markdown()
+    );
+    if let (Some(a), Some(b)) = (c.study("aware"), c.study("blind")) {
+        let (ea, eb) = (a.result.mean_errors(), b.result.mean_errors());
+        let wins = ea.iter().zip(&eb).filter(|(x, y)| x < y).count();
+        let (m, se) = paired(&ea, &eb);
+        let _ = writeln!(
+            s,
+            "The aware planner's mean error ({} m) is {} the blind planner's ({} m), and lower in {wins} of {} \
+             paired runs (aware − blind = {m:+.2} ± {se:.2} m, mean ± standard error of the paired differences).\n",
+            fixed(a.stats().mean, 3),
+            compare(a.stats().mean, b.stats().mean),
+            fixed(b.stats().mean, 3),
+            ea.len().min(eb.len())
+        );
+    }
+    img(
+        s,
+        "camera_cdf",
+        "camera_monte_carlo_runs",
+        "CDF of the runs' mean target-location error on camera, aware and blind planner",
+    );
+    let _ = writeln!(
+        s,
+        "Summary table: [`camera_summary.csv`](camera_summary.csv).\n"
+    );
+    pd_sweep(s, c);
+}
+
+fn pd_sweep(s: &mut String, c: &CameraResult) {
+    let Some(reference) = c.pd_reference() else {
+        return;
+    };
+    let r = reference.result.mean_errors();
+    let mut t = Table::new(&[
+        "Pd",
+        "mean error",
+        "median",
+        &format!("paired difference to Pd = {}", reference.pd),
+        "planning time / step",
+    ]);
+    for l in &c.pd_levels {
+        let e = l.result.mean_errors();
+        let x = Stats::of(&e);
+        let (d, se) = paired(&e, &r);
+        t.push(vec![
+            format!("{}", l.pd),
+            format!("{} m", fixed(x.mean, 3)),
+            format!("{} m", fixed(x.median, 3)),
+            if l.pd == reference.pd {
+                "–".into()
+            } else {
+                format!("{d:+.2} ± {se:.2} m")
+            },
+            secs(l.result.mean_plan_time().as_secs_f64()),
+        ]);
+    }
+    let _ = writeln!(
+        s,
+        "**Missed detections on `paper`.** The closed loop of Figs. 4–5 (H = {}, {} steps, {} runs per level, the \
+         same seeds at every level) with the exact discrete planner (`tree`, paper action set), as the sensor's \
+         detection probability falls; the planner plans with the Pd of its sensor (expected information Pd·R⁻¹) and \
+         the loop detects the target with probability Pd at each step (a missed step has no update). Paired \
+         differences are mean ± standard error over the runs:\n\n{}",
+        c.pd_horizon,
+        c.steps,
+        c.runs,
+        t.to_markdown()
+    );
+    img(
+        s,
+        "camera_pd_sweep",
+        "camera_pd_sweep",
+        "Mean and median over the runs of the mean target-location error on paper against the detection probability",
+    );
+}
