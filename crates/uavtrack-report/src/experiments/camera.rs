@@ -4,7 +4,8 @@
 //! * On the `camera` preset (a UAV with a forward-looking 90° camera of
 //!   400 m ground range, `Pd < 1`, clutter, two cars whose roads cross,
 //!   global-nearest-neighbour association) the closed loop is flown twice
-//!   with the same planner: *aware* — it plans with the footprint and the
+//!   with the same planner (the beam search over the preset's action
+//!   set): *aware* — it plans with the footprint and the
 //!   detection probability — and *blind* — it plans as if its sensor saw
 //!   every target with `Pd = 1` ([`SensingBlind`]). The truth is the same in
 //!   both: a target outside the footprint is not seen, a covered one is
@@ -107,6 +108,8 @@ pub struct CameraResult {
     pub runs: usize,
     /// The planner of both studies.
     pub config: PlannerConfig,
+    /// Its name in the report (`beam K = 16`).
+    pub planner_label: String,
     /// Run 0 of each study (label, run).
     pub trajectories: Vec<(String, RunResult)>,
     /// The aware and the blind study, in that order.
@@ -176,11 +179,14 @@ pub fn run(
     progress: &dyn Progress,
 ) -> Result<CameraResult, ReportError> {
     let problem = camera_problem()?;
+    // The beam search over the preset's action set: it scores every child
+    // with the exact J at its own heading (spec §10), so it sees the
+    // footprint as it is, and is cheap enough per step for the loop.
     let pc = PlannerConfig {
-        algorithm: cfg.algorithm.clone(),
-        starts: cfg.starts,
-        ..config("multistart", cfg.seed)
+        k: cfg.camera_beam_k,
+        ..config("beam", cfg.seed)
     };
+    let planner_label = format!("beam K = {}", cfg.camera_beam_k);
     let sim = SimSettings {
         steps: cfg.camera_steps,
         ..SimSettings::default()
@@ -193,7 +199,7 @@ pub fn run(
         } else {
             Box::new(SensingBlind(pc.build()?))
         };
-        let label = format!("multi-start n = {}, {view}", cfg.starts);
+        let label = format!("{planner_label}, {view}");
         progress.stage(&format!("Sensing (camera): {label}"), cfg.camera_runs as u64);
         let (result, first) = study(
             &problem,
@@ -242,6 +248,7 @@ pub fn run(
         steps: cfg.camera_steps,
         runs: cfg.camera_runs,
         config: pc,
+        planner_label,
         trajectories,
         studies,
         pd_horizon: cfg.closed_horizon,

@@ -140,6 +140,9 @@ pub struct ReproduceConfig {
     /// Steps of each closed-loop run of the sensing experiment (default
     /// 100).
     pub camera_steps: usize,
+    /// Beam width of the planner of the sensing experiment on `camera`
+    /// (default 16, as the resolution study's closed loop).
+    pub camera_beam_k: usize,
     /// Detection probabilities of the sweep on `paper` (default 1, 0.9, …,
     /// 0.5; each in `(0, 1]`).
     pub pd_levels: Vec<f64>,
@@ -182,6 +185,7 @@ impl ReproduceConfig {
             environment_steps: 100,
             camera_runs: 20,
             camera_steps: 100,
+            camera_beam_k: 16,
             pd_levels: vec![1.0, 0.9, 0.8, 0.7, 0.6, 0.5],
             only: None,
         }
@@ -242,6 +246,7 @@ impl ReproduceConfig {
         pos(self.environment_steps, "environment_steps")?;
         pos(self.camera_runs, "camera_runs")?;
         pos(self.camera_steps, "camera_steps")?;
+        pos(self.camera_beam_k, "camera_beam_k")?;
         if self.pd_levels.is_empty() || !self.pd_levels.iter().all(|&p| p > 0.0 && p <= 1.0) {
             return Err(InputError::new(
                 "pd_levels",

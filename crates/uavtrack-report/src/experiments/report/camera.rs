@@ -47,8 +47,9 @@ pub(super) fn section(s: &mut String, c: &CameraResult, took: Duration) {
          inside it is detected with probability Pd = {} per scan, and each scan holds on average {} false alarm(s) \
          uniform in the wedge. The detections carry no label: the tracker associates them by global nearest \
          neighbour inside a {} % gate. Two cars drive east on roads that cross (their nominal tracks cross between \
-         steps 37 and 38). The closed loop (H = {}, {} steps, {} Monte Carlo runs) is flown with the multi-start \
-         planner (n = {}) twice: **aware**, planning with the footprint and Pd (the planning model's expected \
+         steps 37 and 38). The closed loop (H = {}, {} steps, {} Monte Carlo runs) is flown with the `{}` planner \
+         (the beam search over the preset's {} actions per step, every child scored with the exact J at its own \
+         heading) twice: **aware**, planning with the footprint and Pd (the planning model's expected \
          information Pd·R⁻¹ for a covered target, nothing for one outside), and **blind**, planning the same \
          problem as if the camera saw all around with Pd = 1. The truth is the same for both; run r of both \
          studies sees the same truth and noise, so the runs are compared in pairs.\n",
@@ -64,7 +65,8 @@ pub(super) fn section(s: &mut String, c: &CameraResult, took: Duration) {
         p.horizon,
         c.steps,
         c.runs,
-        c.config.starts
+        c.planner_label,
+        p.discrete.as_ref().map_or(0, |d| d.len())
     );
     for (st, (label, run)) in c.studies.iter().zip(&c.trajectories) {
         let _ = writeln!(
