@@ -287,6 +287,29 @@ fn quick_reproduce_writes_every_file_and_a_consistent_report() {
     ] {
         check_chart(&dir, name);
     }
+    // Sensing on `camera`: aware and blind planner with the footprint
+    // wedges; the Pd sweep on `paper`, one row per level of the quick
+    // sizes (1, 0.7, 0.5).
+    let (hs, sum) = csv_rows(&dir.join("camera_summary.csv"), 2);
+    assert!(hs.contains(&"mean_error_m".to_string()), "{hs:?}");
+    let labels: Vec<&str> = sum.iter().map(|r| r.get(0).unwrap()).collect();
+    assert!(labels[0].ends_with("aware") && labels[1].ends_with("blind"));
+    csv_rows(&dir.join("camera_monte_carlo_runs.csv"), 8);
+    csv_rows(&dir.join("camera_trajectories.csv"), 2 * 21);
+    let (hp, pd) = csv_rows(&dir.join("camera_pd_sweep.csv"), 3);
+    assert_eq!(hp[0], "detection_probability");
+    let levels: Vec<f64> = pd.iter().map(|r| r.get(0).unwrap().parse().unwrap()).collect();
+    assert_eq!(levels, [1.0, 0.7, 0.5]);
+    for name in [
+        "camera_trajectories_aware",
+        "camera_trajectories_blind",
+        "camera_cdf",
+        "camera_pd_sweep",
+    ] {
+        check_chart(&dir, name);
+    }
+    let wedges = std::fs::read_to_string(dir.join("camera_trajectories_aware.svg")).unwrap();
+    assert!(wedges.contains("footprint at steps 0, 15"), "no wedge legend");
     // The report: every section, the paper's Table I numbers, links to
     // files that exist, and no experiment left out for a missing planner.
     let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
@@ -299,6 +322,8 @@ fn quick_reproduce_writes_every_file_and_a_consistent_report() {
         "## Figs. 7–8",
         "## Beyond the paper",
         "## Beyond the paper: obstacles, occlusion and wind",
+        "## Beyond the paper: limited footprints, missed detections and clutter",
+        "**Missed detections on `paper`.**",
         "**Answer.**",
         "18.07",
         "15.08",
@@ -333,7 +358,7 @@ fn quick_reproduce_writes_every_file_and_a_consistent_report() {
             svgs += 1;
         }
     }
-    assert!(svgs >= 19, "only {svgs} SVG files");
+    assert!(svgs >= 23, "only {svgs} SVG files");
     // No temporary file left behind.
     for e in std::fs::read_dir(&dir).unwrap() {
         let name = e.unwrap().file_name().to_string_lossy().into_owned();
