@@ -298,7 +298,10 @@ fn quick_reproduce_writes_every_file_and_a_consistent_report() {
     csv_rows(&dir.join("camera_trajectories.csv"), 2 * 21);
     let (hp, pd) = csv_rows(&dir.join("camera_pd_sweep.csv"), 3);
     assert_eq!(hp[0], "detection_probability");
-    let levels: Vec<f64> = pd.iter().map(|r| r.get(0).unwrap().parse().unwrap()).collect();
+    let levels: Vec<f64> = pd
+        .iter()
+        .map(|r| r.get(0).unwrap().parse().unwrap())
+        .collect();
     assert_eq!(levels, [1.0, 0.7, 0.5]);
     for name in [
         "camera_trajectories_aware",
@@ -309,7 +312,10 @@ fn quick_reproduce_writes_every_file_and_a_consistent_report() {
         check_chart(&dir, name);
     }
     let wedges = std::fs::read_to_string(dir.join("camera_trajectories_aware.svg")).unwrap();
-    assert!(wedges.contains("footprint at steps 0, 15"), "no wedge legend");
+    assert!(
+        wedges.contains("footprint at steps 0, 15"),
+        "no wedge legend"
+    );
     // The report: every section, the paper's Table I numbers, links to
     // files that exist, and no experiment left out for a missing planner.
     let report = std::fs::read_to_string(dir.join("report.md")).unwrap();

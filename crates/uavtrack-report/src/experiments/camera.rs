@@ -200,7 +200,10 @@ pub fn run(
             Box::new(SensingBlind(pc.build()?))
         };
         let label = format!("{planner_label}, {view}");
-        progress.stage(&format!("Sensing (camera): {label}"), cfg.camera_runs as u64);
+        progress.stage(
+            &format!("Sensing (camera): {label}"),
+            cfg.camera_runs as u64,
+        );
         let (result, first) = study(
             &problem,
             planner.as_ref(),
@@ -312,7 +315,9 @@ fn extent(
             rec.targets.iter().for_each(|t| add(t.truth[0], t.truth[1]));
             if marks.contains(&rec.step) {
                 for (j, u) in rec.uavs.iter().enumerate() {
-                    wedge(problem, j, u).into_iter().for_each(|(x, y)| add(x, y));
+                    wedge(problem, j, u)
+                        .into_iter()
+                        .for_each(|(x, y)| add(x, y));
                 }
             }
         }
