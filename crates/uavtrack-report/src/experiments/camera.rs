@@ -7,7 +7,7 @@
 //!   with the same planner (the beam search over the preset's action
 //!   set): *aware* — it plans with the footprint and the
 //!   detection probability — and *blind* — it plans as if its sensor saw
-//!   every target with `Pd = 1` ([`SensingBlind`]). The truth is the same in
+//!   every target with `Pd = 1` ([`PlannerView::BlindSensing`]). The truth is the same in
 //!   both: a target outside the footprint is not seen, a covered one is
 //!   detected with probability `Pd`, the scans hold false alarms. Run `r`
 //!   of both studies sees the same truth and noise draws, so their runs
@@ -19,56 +19,25 @@
 //! Outputs: the trajectories of run 0 of both loops on `camera` with the
 //! footprint wedges drawn at a few steps
 //! (`camera_trajectories_{aware,blind}`), their per-step CSV, the per-run
-//! CSV, the summary table, the CDF of the runs' mean error, and the `Pd`
+//! CSV (mean error, OSPA, swaps, missed share, false updates), the summary
+//! table, the CDFs of the runs' mean error and mean OSPA, and the `Pd`
 //! sweep (`camera_pd_sweep.csv`, `camera_pd_sweep.png`).
 
 use super::{Outputs, PlannerConfig, Progress, ReproduceConfig, config, paper_problem};
 use crate::ReportError;
 use crate::experiments::environment::environment_chart;
-use crate::plot::{Chart, Legend, Series, Style};
+use crate::plot::{Chart, Legend, Series, Style, ecdf_steps};
 use crate::sim::{Stats, cdf_chart, monte_carlo_table, run_table};
 use crate::table::{Table, num};
 use std::time::Instant;
 use uavtrack::sim::{
-    MonteCarloResult, MonteCarloSettings, RunResult, RunSummary, SimSettings, monte_carlo,
-    monte_carlo_runs, simulate,
+    MonteCarloResult, MonteCarloSettings, PlannerView, RunResult, RunSummary, SimSettings,
+    monte_carlo, monte_carlo_runs, simulate,
 };
-use uavtrack::{Plan, PlanOutcome, Planner, Problem, Scenario};
+use uavtrack::{Planner, Problem, Scenario};
 
 /// The preset of the footprint study.
 pub const PRESET: &str = "camera";
-
-/// A planner that plans as if every sensor saw every target with
-/// `Pd = 1` (no footprint, no missed detections): the problem it is given
-/// is replaced by [`blind_to_sensing`] before `inner` plans it. The closed
-/// loop still measures with the true sensors.
-pub struct SensingBlind(pub Box<dyn Planner>);
-
-/// `problem` without its sensing limits: every footprint unlimited,
-/// `Pd = 1`, no clutter (spec §1–9 sensing).
-pub fn blind_to_sensing(problem: &Problem) -> Problem {
-    let mut p = problem.clone();
-    for u in &mut p.uavs {
-        u.sensor.footprint = Default::default();
-        u.sensor.detection_probability = 1.0;
-        u.sensor.clutter_rate = 0.0;
-    }
-    p
-}
-
-impl Planner for SensingBlind {
-    fn name(&self) -> String {
-        format!("{} (blind to sensing)", self.0.name())
-    }
-
-    fn plan(&mut self, problem: &Problem, warm: Option<&Plan>) -> uavtrack::Result<PlanOutcome> {
-        self.0.plan(&blind_to_sensing(problem), warm)
-    }
-
-    fn fresh(&self) -> Box<dyn Planner> {
-        Box::new(SensingBlind(self.0.fresh()))
-    }
-}
 
 /// One Monte Carlo study on `camera`.
 #[derive(Debug, Clone)]
@@ -77,6 +46,8 @@ pub struct CameraStudy {
     pub label: String,
     /// `aware` or `blind` (file names).
     pub view: &'static str,
+    /// What the planner knew of the sensing limits.
+    pub planner_view: PlannerView,
     /// Per-run summaries (run order) and the study's wall time.
     pub result: MonteCarloResult,
 }
@@ -85,6 +56,11 @@ impl CameraStudy {
     /// Statistics of the runs' mean errors.
     pub fn stats(&self) -> Stats {
         Stats::of(&self.result.mean_errors())
+    }
+
+    /// The runs' mean OSPA distances (run order).
+    pub fn ospas(&self) -> Vec<f64> {
+        self.result.runs.iter().map(|r| r.mean_ospa).collect()
     }
 }
 
@@ -187,17 +163,17 @@ pub fn run(
         ..config("beam", cfg.seed)
     };
     let planner_label = format!("beam K = {}", cfg.camera_beam_k);
-    let sim = SimSettings {
-        steps: cfg.camera_steps,
-        ..SimSettings::default()
-    };
+    let planner = pc.build()?;
     let mut studies = Vec::new();
     let mut trajectories = Vec::new();
-    for view in ["aware", "blind"] {
-        let planner: Box<dyn Planner> = if view == "aware" {
-            pc.build()?
-        } else {
-            Box::new(SensingBlind(pc.build()?))
+    for (view, planner_view) in [
+        ("aware", PlannerView::Aware),
+        ("blind", PlannerView::BlindSensing),
+    ] {
+        let sim = SimSettings {
+            steps: cfg.camera_steps,
+            planner_view,
+            ..SimSettings::default()
         };
         let label = format!("{planner_label}, {view}");
         progress.stage(
@@ -216,6 +192,7 @@ pub fn run(
         studies.push(CameraStudy {
             label,
             view,
+            planner_view,
             result,
         });
     }
@@ -239,7 +216,10 @@ pub fn run(
         );
         let settings = MonteCarloSettings {
             runs: cfg.camera_runs,
-            sim,
+            sim: SimSettings {
+                steps: cfg.camera_steps,
+                ..SimSettings::default()
+            },
             seed: cfg.seed,
             threads: 0,
         };
@@ -371,17 +351,26 @@ pub fn summary_table(res: &CameraResult) -> Table {
         "mean_error_m",
         "median_error_m",
         "p90_error_m",
+        "mean_ospa_m",
+        "mean_swaps",
+        "missed_share",
+        "mean_false_updates",
         "mean_plan_time_s",
         "wall_time_s",
     ]);
     for s in &res.studies {
         let st = s.stats();
+        let r = &s.result;
         t.push(vec![
             s.label.clone(),
             st.n.to_string(),
             num(st.mean),
             num(st.median),
             num(st.p90),
+            num(r.mean_ospa()),
+            num(r.mean_swaps()),
+            r.mean_missed_share().map(num).unwrap_or_default(),
+            num(r.mean_false_updates()),
             num(s.result.mean_plan_time().as_secs_f64()),
             num(s.result.wall_time.as_secs_f64()),
         ]);
@@ -426,6 +415,7 @@ pub fn pd_table(res: &CameraResult) -> Table {
         "median_error_m",
         "diff_to_reference_m",
         "diff_se_m",
+        "missed_share",
         "mean_plan_time_s",
     ]);
     let reference = res.pd_reference().map(|l| l.result.mean_errors());
@@ -442,6 +432,7 @@ pub fn pd_table(res: &CameraResult) -> Table {
             num(st.median),
             num(d),
             num(se),
+            l.result.mean_missed_share().map(num).unwrap_or_default(),
             num(l.result.mean_plan_time().as_secs_f64()),
         ]);
     }
@@ -482,6 +473,33 @@ fn pd_chart(res: &CameraResult) -> Chart {
     chart
         .series
         .push(Series::new("median over runs", median, Style::LinePoints).color(1));
+    chart
+}
+
+/// CDF of the runs' mean OSPA distance, one curve per study.
+fn ospa_cdf_chart(res: &CameraResult) -> Chart {
+    let mut chart = Chart {
+        legend: Legend::Right,
+        y_range: Some((0.0, 1.02)),
+        size: (1100, 600),
+        ..Chart::new(
+            format!(
+                "camera: CDF of the mean OSPA distance (p = 2, c = {} m), {} runs × {} steps",
+                uavtrack::sim::metrics::OSPA_CUTOFF,
+                res.runs,
+                res.steps
+            ),
+            "mean OSPA distance of a run (m)",
+            "empirical CDF (fraction of runs)",
+        )
+    };
+    for (i, s) in res.studies.iter().enumerate() {
+        chart.series.push(
+            Series::new(s.label.clone(), ecdf_steps(&s.ospas()), Style::Line)
+                .styled(i)
+                .width(2),
+        );
+    }
     chart
 }
 
@@ -538,6 +556,7 @@ fn write(res: &CameraResult, out: &mut Outputs) -> Result<(), ReportError> {
         &studies,
     );
     out.chart("camera_cdf", &chart)?;
+    out.chart("camera_ospa_cdf", &ospa_cdf_chart(res))?;
     out.csv("camera_pd_sweep", &pd_table(res))?;
     out.chart("camera_pd_sweep", &pd_chart(res))?;
     Ok(())
@@ -572,18 +591,7 @@ mod tests {
         assert!((f.relative_bearing(first, u.heading) + 0.5 * f.fov).abs() < 1e-9);
         assert!((f.relative_bearing(last, u.heading) - 0.5 * f.fov).abs() < 1e-9);
         // No wedge for an unlimited footprint.
-        assert!(wedge(&blind_to_sensing(&p), 0, &u).is_empty());
-    }
-
-    #[test]
-    fn blind_problem_drops_every_sensing_limit_and_nothing_else() {
-        let p = camera_problem().unwrap();
-        let b = blind_to_sensing(&p);
-        assert!(p.has_sensing_limits() && !b.has_sensing_limits());
-        assert_eq!(b.uavs[0].sensor.clutter_rate, 0.0);
-        assert_eq!(b.uavs[0].state, p.uavs[0].state);
-        assert_eq!(b.targets, p.targets);
-        assert_eq!(b.horizon, p.horizon);
+        assert!(wedge(&p.without_sensing_limits(), 0, &u).is_empty());
     }
 
     #[test]

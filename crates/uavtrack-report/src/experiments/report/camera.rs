@@ -90,21 +90,34 @@ pub(super) fn section(s: &mut String, c: &CameraResult, took: Duration) {
         "mean error",
         "median",
         "90 % quantile",
+        "mean OSPA",
+        "swap steps / run",
+        "detections missed",
+        "false alarms that updated a track / run",
         "planning time / step",
     ]);
     for st in &c.studies {
         let x = st.stats();
+        let r = &st.result;
         t.push(vec![
             st.label.clone(),
             format!("{} m", fixed(x.mean, 3)),
             format!("{} m", fixed(x.median, 3)),
             format!("{} m", fixed(x.p90, 3)),
-            secs(st.result.mean_plan_time().as_secs_f64()),
+            format!("{} m", fixed(r.mean_ospa(), 3)),
+            fixed(r.mean_swaps(), 2),
+            r.mean_missed_share()
+                .map_or_else(|| "–".into(), |m| format!("{} %", fixed(100.0 * m, 1))),
+            fixed(r.mean_false_updates(), 2),
+            secs(r.mean_plan_time().as_secs_f64()),
         ]);
     }
     let _ = writeln!(
         s,
-        "**This run** ({} runs × {} steps per planner, runs in parallel; the whole section {:.1} s):\n\n{}",
+        "**This run** ({} runs × {} steps per planner, runs in parallel; the whole section {:.1} s; OSPA of order 2 \
+         with a 100 m cut-off between the tracks and the true positions, averaged over steps 1..N; a swap step is one \
+         at which some track is closer to the other car than to its own; *detections missed* is the share of the \
+         covered (UAV, car) pairs that went undetected):\n\n{}",
         c.runs,
         c.steps,
         took.as_secs_f64(),
@@ -123,6 +136,7 @@ pub(super) fn section(s: &mut String, c: &CameraResult, took: Duration) {
             fixed(b.stats().mean, 3),
             ea.len().min(eb.len())
         );
+        paired_table(s, a, b);
     }
     img(
         s,
@@ -130,11 +144,62 @@ pub(super) fn section(s: &mut String, c: &CameraResult, took: Duration) {
         "camera_monte_carlo_runs",
         "CDF of the runs' mean target-location error on camera, aware and blind planner",
     );
+    img(
+        s,
+        "camera_ospa_cdf",
+        "camera_monte_carlo_runs",
+        "CDF of the runs' mean OSPA distance on camera, aware and blind planner",
+    );
     let _ = writeln!(
         s,
         "Summary table: [`camera_summary.csv`](camera_summary.csv).\n"
     );
     pd_sweep(s, c);
+}
+
+/// The paired differences aware − blind of every per-run metric.
+fn paired_table(s: &mut String, a: &CameraStudy, b: &CameraStudy) {
+    type Metric = fn(&uavtrack::sim::RunSummary) -> Option<f64>;
+    let metrics: [(&str, &str, Metric); 4] = [
+        ("mean target-location error", " m", |r| Some(r.mean_error)),
+        ("mean OSPA", " m", |r| Some(r.mean_ospa)),
+        ("swap steps", "", |r| Some(r.swaps as f64)),
+        ("detections missed (share)", "", |r| r.missed_share),
+    ];
+    let mut t = Table::new(&[
+        "per-run metric",
+        "aware",
+        "blind",
+        "aware − blind (mean ± s.e.)",
+        "pairs",
+    ]);
+    for (name, unit, f) in metrics {
+        let (xa, xb): (Vec<f64>, Vec<f64>) = a
+            .result
+            .runs
+            .iter()
+            .zip(&b.result.runs)
+            .filter_map(|(x, y)| Some((f(x)?, f(y)?)))
+            .unzip();
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+        let (m, se) = paired(&xa, &xb);
+        t.push(vec![
+            name.into(),
+            format!("{}{unit}", fixed(mean(&xa), 3)),
+            format!("{}{unit}", fixed(mean(&xb), 3)),
+            if m.is_finite() {
+                format!("{m:+.3} ± {}{unit}", fixed(se, 3))
+            } else {
+                "–".into()
+            },
+            xa.len().to_string(),
+        ]);
+    }
+    let _ = writeln!(
+        s,
+        "Paired differences over the runs (run r of both studies has the same truth and noise):\n\n{}",
+        t.to_markdown()
+    );
 }
 
 fn pd_sweep(s: &mut String, c: &CameraResult) {
@@ -147,6 +212,7 @@ fn pd_sweep(s: &mut String, c: &CameraResult) {
         "mean error",
         "median",
         &format!("paired difference to Pd = {}", reference.pd),
+        "detections missed",
         "planning time / step",
     ]);
     for l in &c.pd_levels {
@@ -162,6 +228,9 @@ fn pd_sweep(s: &mut String, c: &CameraResult) {
             } else {
                 format!("{d:+.2} ± {se:.2} m")
             },
+            l.result
+                .mean_missed_share()
+                .map_or_else(|| "–".into(), |m| format!("{} %", fixed(100.0 * m, 1))),
             secs(l.result.mean_plan_time().as_secs_f64()),
         ]);
     }
