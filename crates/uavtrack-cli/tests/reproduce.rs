@@ -291,7 +291,9 @@ fn quick_reproduce_writes_every_file_and_a_consistent_report() {
     // wedges; the Pd sweep on `paper`, one row per level of the quick
     // sizes (1, 0.7, 0.5).
     let (hs, sum) = csv_rows(&dir.join("camera_summary.csv"), 2);
-    assert!(hs.contains(&"mean_error_m".to_string()), "{hs:?}");
+    for col in ["mean_error_m", "mean_ospa_m", "mean_swaps", "missed_share"] {
+        assert!(hs.contains(&col.to_string()), "{col} missing: {hs:?}");
+    }
     let labels: Vec<&str> = sum.iter().map(|r| r.get(0).unwrap()).collect();
     assert!(labels[0].ends_with("aware") && labels[1].ends_with("blind"));
     csv_rows(&dir.join("camera_monte_carlo_runs.csv"), 8);
@@ -307,6 +309,7 @@ fn quick_reproduce_writes_every_file_and_a_consistent_report() {
         "camera_trajectories_aware",
         "camera_trajectories_blind",
         "camera_cdf",
+        "camera_ospa_cdf",
         "camera_pd_sweep",
     ] {
         check_chart(&dir, name);
@@ -364,7 +367,7 @@ fn quick_reproduce_writes_every_file_and_a_consistent_report() {
             svgs += 1;
         }
     }
-    assert!(svgs >= 23, "only {svgs} SVG files");
+    assert!(svgs >= 24, "only {svgs} SVG files");
     // No temporary file left behind.
     for e in std::fs::read_dir(&dir).unwrap() {
         let name = e.unwrap().file_name().to_string_lossy().into_owned();
