@@ -242,6 +242,24 @@ pub fn run(
     Ok(res)
 }
 
+/// The first step `k ≥ 1` at which the nominal tracks of targets 0 and 1
+/// (constant velocity from their prior means) have crossed: the sign of
+/// their offset along the line between their starts has changed (`None`
+/// with fewer than two targets, or no crossing within `steps`).
+pub fn crossing_step(problem: &Problem, steps: usize) -> Option<usize> {
+    let [a, b] = [problem.targets.first()?, problem.targets.get(1)?].map(|t| t.mean);
+    let axis = nalgebra::Vector2::new(a[0] - b[0], a[1] - b[1]);
+    let offset = |k: usize| {
+        let t = k as f64 * problem.dt;
+        let d = nalgebra::Vector2::new(
+            a[0] - b[0] + t * (a[2] - b[2]),
+            a[1] - b[1] + t * (a[3] - b[3]),
+        );
+        d.dot(&axis)
+    };
+    (1..=steps).find(|&k| offset(k - 1) > 0.0 && offset(k) <= 0.0)
+}
+
 /// Steps shown in the trajectory charts (the crossing at step 38 and
 /// what follows it).
 pub const TRAJECTORY_WINDOW: usize = 60;
@@ -592,6 +610,14 @@ mod tests {
         assert!((f.relative_bearing(last, u.heading) - 0.5 * f.fov).abs() < 1e-9);
         // No wedge for an unlimited footprint.
         assert!(wedge(&p.without_sensing_limits(), 0, &u).is_empty());
+    }
+
+    #[test]
+    fn the_cars_of_camera_cross_between_steps_37_and_38() {
+        let p = camera_problem().unwrap();
+        assert_eq!(crossing_step(&p, 100), Some(38));
+        assert_eq!(crossing_step(&p, 37), None);
+        assert_eq!(crossing_step(&paper_problem(6).unwrap(), 100), None);
     }
 
     #[test]

@@ -4,7 +4,7 @@
 //! limits, and the mean error on `paper` as `Pd` falls.
 
 use super::{compare, img};
-use crate::experiments::camera::{CameraResult, CameraStudy, paired};
+use crate::experiments::camera::{CameraResult, CameraStudy, crossing_step, paired};
 use crate::sim::Stats;
 use crate::table::{Table, fixed, secs};
 use std::fmt::Write;
@@ -46,8 +46,7 @@ pub(super) fn section(s: &mut String, c: &CameraResult, took: Duration) {
          forward-looking camera whose footprint is a {}° wedge about the heading out to {} m of ground range; a car \
          inside it is detected with probability Pd = {} per scan, and each scan holds on average {} false alarm(s) \
          uniform in the wedge. The detections carry no label: the tracker associates them by global nearest \
-         neighbour inside a {} % gate. Two cars drive east on roads that cross (their nominal tracks cross between \
-         steps 37 and 38). The closed loop (H = {}, {} steps, {} Monte Carlo runs) is flown with the `{}` planner \
+         neighbour inside a {} % gate. Two cars drive east on roads that cross ({}). The closed loop (H = {}, {} steps, {} Monte Carlo runs) is flown with the `{}` planner \
          (the beam search over the preset's {} actions per step, every child scored with the exact J at its own \
          heading) twice: **aware**, planning with the footprint and Pd (the planning model's expected \
          information Pd·R⁻¹ for a covered target, nothing for one outside), and **blind**, planning the same \
@@ -62,6 +61,10 @@ pub(super) fn section(s: &mut String, c: &CameraResult, took: Duration) {
         u.sensor.detection_probability,
         u.sensor.clutter_rate,
         fixed(100.0 * p.tracker.gate_probability, 0),
+        crossing_step(p, c.steps).map_or_else(
+            || format!("not within the {} steps", c.steps),
+            |k| format!("their nominal tracks cross between steps {} and {k}", k - 1)
+        ),
         p.horizon,
         c.steps,
         c.runs,
