@@ -620,6 +620,41 @@ mod tests {
         assert_eq!(crossing_step(&paper_problem(6).unwrap(), 100), None);
     }
 
+    /// Issue 26, done-when: on `camera`, the footprint-aware planner's mean
+    /// error is below the footprint-blind one's over 20 paired runs (the
+    /// section's planner and sizes; about 4 s of CPU in release).
+    #[test]
+    fn issue_26_the_aware_beam_beats_the_blind_one_on_camera() {
+        let p = camera_problem().unwrap();
+        let cfg = ReproduceConfig::full();
+        let planner = PlannerConfig {
+            k: cfg.camera_beam_k,
+            ..config("beam", cfg.seed)
+        }
+        .build()
+        .unwrap();
+        let errors = |planner_view| {
+            let settings = MonteCarloSettings {
+                runs: cfg.camera_runs,
+                sim: SimSettings {
+                    steps: cfg.camera_steps,
+                    planner_view,
+                    ..SimSettings::default()
+                },
+                seed: cfg.seed,
+                threads: 0,
+            };
+            monte_carlo(&p, planner.as_ref(), &settings, &|_| {})
+                .unwrap()
+                .mean_errors()
+        };
+        let aware = errors(PlannerView::Aware);
+        let blind = errors(PlannerView::BlindSensing);
+        assert_eq!((aware.len(), blind.len()), (20, 20));
+        let (d, se) = paired(&aware, &blind);
+        assert!(d < 0.0, "aware − blind = {d} ± {se} m");
+    }
+
     #[test]
     fn paired_differences() {
         let (m, se) = paired(&[3.0, 5.0, 4.0], &[1.0, 2.0, 3.0]);
