@@ -215,6 +215,10 @@ def in_footprint(s: Sensor, uav_state: np.ndarray, p: np.ndarray) -> bool:
         return False
     if s.fov_deg >= 360.0:
         return True
+    # A target directly below the UAV is at relative bearing 0 (the
+    # project's documented choice where the spec is silent).
+    if d[0] == 0.0 and d[1] == 0.0:
+        return True
     rel = wrap_deg(math.degrees(math.atan2(d[1], d[0]))
                    - math.degrees(uav_state[3]) - s.fov_center_deg)
     return abs(rel) <= s.fov_deg / 2.0

@@ -432,20 +432,22 @@ def test_the_footprint_axis_across_the_180_degree_seam(ut, tmp_path):
 
 
 def test_the_heading_is_the_one_at_the_measurement_step(ut, tmp_path):
-    # A hard turn in step 0 moves the heading at step 1 by ~23 degrees; a
-    # narrow footprint straight ahead of the step-1 heading covers the
-    # target only with the step-1 heading, not with the initial one.
-    d = scenario("turn", [uav(0.0, 0.0, 0.0, fov_deg=10.0)], [target(0.0, 0.0)], horizon=2)
-    plan = [[{"accel": 0.0, "bank_deg": 30.0}, {"accel": 0.0, "bank_deg": 0.0}]]
-    m = ref.model_from_dict(d)
-    st = ref.rollout(m, plan)
-    # The target straight ahead of the UAV's step-2 state.
-    x, y, _, th = st[0, 2]
-    d["target"] = [target(x + 80 * math.cos(th), y + 80 * math.sin(th))]
-    m = ref.model_from_dict(d)
-    want = ref.evaluate(m, plan)
-    assert want.coverage[1, 0, 0] and not want.coverage[0, 0, 0]
-    assert rel(_j(ut, tmp_path, d, plan), want.objective) <= TOL
+    # A hard turn in step 0 leaves the UAV at (10, 0) at step 1 with its
+    # heading turned by ~32 degrees; a 10-degree footprint straight ahead of
+    # the step-1 heading covers a target that the initial heading (0) would
+    # not.
+    d = scenario("turn", [uav(0.0, 0.0, 0.0, fov_deg=10.0)], [target(0.0, 0.0)])
+    plan = [[{"accel": 0.0, "bank_deg": 30.0}]]
+    x, y, _, th = ref.rollout(ref.model_from_dict(d), plan)[0, 1]
+    assert (x, y) == (10.0, 0.0) and math.degrees(th) > 30.0
+    d["target"] = [target(float(x + 80 * math.cos(th)), float(y + 80 * math.sin(th)))]
+    want = ref.evaluate(ref.model_from_dict(d), plan)
+    assert want.coverage[0, 0, 0]
+    j = _j(ut, tmp_path, d, plan)
+    assert rel(j, want.objective) <= TOL
+    assert j < 0.9 * _unseen(d)
+    # Flown straight, the same target lies 32 degrees off the axis.
+    assert rel(_j(ut, tmp_path, d, zero_plan(d)), _unseen(d)) <= TOL
 
 
 def test_fov_360_with_max_range_only_covers_every_direction(ut, tmp_path):
@@ -524,7 +526,7 @@ BAD_SENSOR = [
     ("max_range", 0.0), ("max_range", -10.0), ("max_range", math.nan),
     ("fov_deg", 0.0), ("fov_deg", -30.0), ("fov_deg", 360.0001), ("fov_deg", 720.0),
     ("fov_deg", math.inf),
-    ("fov_center_deg", math.nan), ("fov_center_deg", math.inf),
+    ("fov_center_deg", math.nan), ("fov_center_deg", math.inf), ("fov_center_deg", 400.0),
     ("detection_probability", 0.0), ("detection_probability", -0.2),
     ("detection_probability", 1.0000001), ("detection_probability", math.nan),
     ("clutter_rate", -0.5), ("clutter_rate", math.nan), ("clutter_rate", math.inf),
@@ -573,7 +575,7 @@ def test_an_unknown_tracker_key_is_named(raw, tmp_path):
 
 
 def test_good_sensing_keys_are_accepted(ut, tmp_path):
-    d = _base("good", {"max_range": 300.0, "fov_deg": 360.0, "fov_center_deg": -90.0,
+    d = _base("good", {"max_range": 300.0, "fov_deg": 360.0, "fov_center_deg": -360.0,
                        "detection_probability": 1.0, "clutter_rate": 0.0},
               {"association": "gnn", "gate_probability": 0.5})
     d["uav"][0]["sensor"] = {"max_range": 1e-3, "fov_deg": 1e-3, "detection_probability": 1e-3,
@@ -654,7 +656,7 @@ def crossing(name: str = "crossing", clutter: float = 1.5, pd: float = 0.8,
 
 
 def simulate(ut: Any, tmp: pathlib.Path, d: Dict[str, Any], steps: int, run: int = 0,
-             solver: str = "tree") -> tuple:
+             solver: str = "local") -> tuple:
     sc, _ = write(tmp, d["name"], d)
     out = tmp / f"{d['name']}-sim-{run}"
     summary = ut("simulate", "--scenario", sc, "--steps", steps, "--seed", 1, "--run", run,
@@ -705,7 +707,7 @@ def test_per_run_metrics_agree_with_the_per_step_tables(ut, tmp_path):
     steps = 15
     mc = tmp_path / "mc"
     ut("montecarlo", "--scenario", sc, "--runs", 2, "--steps", steps, "--seed", 1,
-       "--solver", "tree", "--out", mc, "--quiet")
+       "--solver", "local", "--out", mc, "--quiet")
     runs = read_csv(mc / "runs.csv")
     assert len(runs) == 2
     for r, row in enumerate(runs):

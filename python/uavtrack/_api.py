@@ -211,7 +211,11 @@ class Scenario:
         ``uav_limits`` ``(n_uavs, 5)`` = ``[accel_max, bank_max_deg,
         speed_min, speed_max, altitude]``, ``uav_states`` ``(n_uavs, 4)`` =
         ``[x, y, speed, heading_deg]``, ``uav_sensors`` ``(n_uavs, 3)`` =
-        ``[range_noise, bearing_noise, floor]``, ``process_noise``
+        ``[range_noise, bearing_noise, floor]``, ``uav_footprints``
+        ``(n_uavs, 5)`` = ``[max_range, fov_deg, fov_center_deg,
+        detection_probability, clutter_rate]`` (``max_range`` ``inf`` when
+        unlimited; spec §10), the closed loop's ``association``
+        (``"known"`` or ``"gnn"``) and ``gate_probability``, ``process_noise``
         ``(n_targets,)``, the target beliefs ``target_means``
         ``(n_targets, 4)`` and ``target_covs`` ``(n_targets, 4, 4)``, the
         discrete action levels ``discrete_accels`` and
@@ -242,6 +246,7 @@ class Scenario:
         wind: Optional[Any] = None,
         obstacles: Optional[Sequence[Mapping[str, Any]]] = None,
         min_separation: Optional[float] = None,
+        tracker: Optional[Mapping[str, Any]] = None,
     ) -> "Scenario":
         """A scenario from keyword arguments and one record per UAV and per
         target, validated exactly as scenario TOML is (errors name the key,
@@ -250,11 +255,15 @@ class Scenario:
         Records are mappings with the keys of the TOML format: a UAV
         ``x, y, speed, heading_deg, altitude, speed_min, speed_max,
         accel_max, bank_max_deg`` and its sensor ``range_noise,
-        bearing_noise, floor`` (flat, or under ``"sensor"``); a target
+        bearing_noise, floor`` and footprint ``max_range, fov_deg,
+        fov_center_deg, detection_probability, clutter_rate`` (flat, or
+        under ``"sensor"``; spec §10); a target
         ``x, y, vx, vy, process_noise, pos_std, vel_std``; an obstacle ``x,
         y, radius, no_fly, occludes``. ``discrete`` is ``{"accels": [...],
-        "banks_deg": [...]}``, ``wind`` a pair ``(vx, vy)`` (m/s) and
-        ``objective`` ``"trace"`` or ``"position"``. Keys are required or
+        "banks_deg": [...]}``, ``wind`` a pair ``(vx, vy)`` (m/s),
+        ``objective`` ``"trace"`` or ``"position"`` and ``tracker``
+        ``{"association": "known" | "gnn", "gate_probability": ...}`` (the
+        closed loop's data association, spec §10). Keys are required or
         optional as in the TOML format (``dt``, ``horizon`` and every UAV
         and target key are required; the sensor, ``gravity``, ``objective``
         and the environment have defaults); ``None`` leaves a keyword out.
@@ -284,6 +293,8 @@ class Scenario:
             table["constraints"] = {"min_separation": min_separation}
         if obstacles:
             table["obstacle"] = [dict(o) for o in obstacles]
+        if tracker is not None:
+            table["tracker"] = _tracker(tracker)
         table["uav"] = [_uav_record(u, f"uavs[{j}]") for j, u in enumerate(uavs)]
         table["target"] = [dict(t) for t in targets]
         return cls._from_table(table)
@@ -307,9 +318,10 @@ class Scenario:
     def replace(self, **fields: Any) -> "Scenario":
         """A variant with top-level fields replaced: ``name``, ``dt``,
         ``horizon``, ``gravity``, ``objective``, ``discrete``, ``wind``,
-        ``obstacles``, ``min_separation``, ``uavs``, ``targets`` (the
-        keywords of :meth:`build`; ``None`` removes the optional
-        ``discrete``, ``wind``, ``obstacles``, ``min_separation``).
+        ``obstacles``, ``min_separation``, ``tracker``, ``uavs``,
+        ``targets`` (the keywords of :meth:`build`; ``None`` removes the
+        optional ``discrete``, ``wind``, ``obstacles``, ``min_separation``,
+        ``tracker``).
         Validated as TOML."""
         t = self.table()
         for key, val in fields.items():
@@ -331,6 +343,8 @@ class Scenario:
                 _set_opt(t, "constraints", None if val is None else {"min_separation": val})
             elif key == "obstacles":
                 _set_opt(t, "obstacle", [dict(o) for o in val] if val else None)
+            elif key == "tracker":
+                _set_opt(t, "tracker", None if val is None else _tracker(val))
             elif key == "uavs":
                 t["uav"] = [_uav_record(u, f"uavs[{j}]") for j, u in enumerate(val)]
             elif key == "targets":
@@ -393,14 +407,34 @@ class Scenario:
 
     def with_sensor(self, uav: Optional[int] = None, **fields: Any) -> "Scenario":
         """A variant with sensor parameters (``range_noise``,
-        ``bearing_noise``, ``floor``) of UAV ``uav``, or of every UAV."""
+        ``bearing_noise``, ``floor``, and the footprint and detection of
+        spec §10: ``max_range``, ``fov_deg``, ``fov_center_deg``,
+        ``detection_probability``, ``clutter_rate``) of UAV ``uav``, or of
+        every UAV. A field set to ``None`` is removed (its default
+        applies: no ``max_range`` is an unlimited range)."""
         t = self.table()
         uavs = [dict(u) for u in t.get("uav", [])]
         picked = range(len(uavs)) if uav is None else [_index(uav, len(uavs), "uav")]
         for j in picked:
-            uavs[j]["sensor"] = {**uavs[j].get("sensor", {}), **fields}
+            sensor = {**uavs[j].get("sensor", {}), **fields}
+            uavs[j]["sensor"] = {k: v for k, v in sensor.items() if v is not None}
         t["uav"] = uavs
         return Scenario._from_table(t)
+
+    def with_tracker(
+        self, association: Optional[str] = None, gate_probability: Optional[float] = None
+    ) -> "Scenario":
+        """A variant with the closed loop's data association (spec §10):
+        ``association`` ``"known"`` (labelled measurements, the default)
+        or ``"gnn"`` (global nearest neighbour over unlabelled scans), and
+        the chi-square gate's ``gate_probability`` in (0, 1) (default
+        0.99). ``None`` keeps the current value."""
+        tr = dict(self.table().get("tracker", {}))
+        if association is not None:
+            tr["association"] = association
+        if gate_probability is not None:
+            tr["gate_probability"] = gate_probability
+        return self.replace(tracker=tr)
 
     def with_wind(self, vx: float, vy: float) -> "Scenario":
         """A variant with a constant wind ``(vx, vy)`` (m/s)."""
@@ -474,11 +508,21 @@ BUILD_FIELDS: Tuple[str, ...] = (
     "wind",
     "obstacles",
     "min_separation",
+    "tracker",
     "uavs",
     "targets",
 )
 
-_SENSOR_KEYS = ("range_noise", "bearing_noise", "floor")
+_SENSOR_KEYS = (
+    "range_noise",
+    "bearing_noise",
+    "floor",
+    "max_range",
+    "fov_deg",
+    "fov_center_deg",
+    "detection_probability",
+    "clutter_rate",
+)
 
 
 def _uav_record(rec: Mapping[str, Any], where: str) -> Dict[str, Any]:
@@ -489,6 +533,15 @@ def _uav_record(rec: Mapping[str, Any], where: str) -> Dict[str, Any]:
     if flat:
         out["sensor"] = {**dict(out.get("sensor", {})), **flat}
     return out
+
+
+def _tracker(tr: Any) -> Dict[str, Any]:
+    if not isinstance(tr, Mapping):
+        raise InputError(
+            "tracker: expected a mapping {\"association\": \"known\" | \"gnn\", "
+            "\"gate_probability\": p}"
+        )
+    return dict(tr)
 
 
 def _wind(w: Any) -> Dict[str, Any]:

@@ -164,6 +164,13 @@ pub struct ScenarioFacts {
     pub uav_states: Vec<[f64; 4]>,
     /// Per UAV: `[range_noise, bearing_noise, floor]`.
     pub uav_sensors: Vec<[f64; 3]>,
+    /// Per UAV: `[max_range, fov_deg, fov_center_deg, detection_probability,
+    /// clutter_rate]` (`max_range` infinite when unlimited; spec §10).
+    pub uav_footprints: Vec<[f64; 5]>,
+    /// The closed loop's data association (`known` or `gnn`).
+    pub association: &'static str,
+    /// The chi-square gate probability of `gnn`.
+    pub gate_probability: f64,
     /// Per target: mean `(px, py, vx, vy)`, covariance (row-major 4×4), `q`.
     pub targets: Vec<([f64; 4], [f64; 16], f64)>,
     /// Gravity (m/s²).
@@ -219,6 +226,22 @@ pub fn scenario_facts(s: &ScenarioData) -> ScenarioFacts {
             .iter()
             .map(|u| [u.sensor.range_noise, u.sensor.bearing_noise, u.sensor.floor])
             .collect(),
+        uav_footprints: p
+            .uavs
+            .iter()
+            .map(|u| {
+                let f = &u.sensor.footprint;
+                [
+                    f.max_range,
+                    f.fov.to_degrees(),
+                    f.fov_center.to_degrees(),
+                    u.sensor.detection_probability,
+                    u.sensor.clutter_rate,
+                ]
+            })
+            .collect(),
+        association: p.tracker.association.name(),
+        gate_probability: p.tracker.gate_probability,
         targets: p
             .targets
             .iter()

@@ -449,6 +449,16 @@ impl NativeScenario {
                 &[nu, 3],
             )?,
         )?;
+        d.set_item(
+            "uav_footprints",
+            array(
+                py,
+                f.uav_footprints.iter().flatten().copied().collect(),
+                &[nu, 5],
+            )?,
+        )?;
+        d.set_item("association", f.association)?;
+        d.set_item("gate_probability", f.gate_probability)?;
         match &f.discrete {
             Some((a, b)) => {
                 d.set_item("discrete_accels", PyArray1::from_vec(py, a.clone()))?;

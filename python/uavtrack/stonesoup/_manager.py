@@ -10,7 +10,12 @@ How Stone Soup objects become a uavtrack planning problem (one call of
   list or tuple); a set of several platforms has no order and is refused.
   Each platform's :class:`FixedWingMovable` gives the UAV's state, limits,
   altitude, gravity and wind; its one :class:`RangeDependentPositionSensor`
-  gives the sensor parameters. The scenario gives the step ``dt``, the
+  gives the sensor parameters, and its footprint and detection probability
+  where it has them (``max_range`` in m, ``fov_angle`` in radians about the
+  axis that the yaw of its ``rotation_offset`` turns from the heading,
+  ``detection_probability``: uavtrack's ``max_range``, ``fov_deg``,
+  ``fov_center_deg`` and ``detection_probability``, spec §10), so the plan
+  keeps the targets in the footprint. The scenario gives the step ``dt``, the
   horizon, the objective, the discrete action levels, the obstacles and the
   separation; its UAV count must equal the number of platforms.
 - **Tracks → targets, every track that exists at the call.** Each track's
@@ -97,8 +102,11 @@ def make_platform(scenario: Any, j: int, timestamp: Any,
     """A Stone Soup platform for UAV ``j`` of ``scenario``: a
     :class:`FixedWingMovable` with the UAV's state, limits and the
     scenario's wind at ``timestamp``, carrying a
-    :class:`RangeDependentPositionSensor` with its sensor parameters (noise
-    drawn from ``rng``) whose line of sight ``obstacles`` block (default:
+    :class:`RangeDependentPositionSensor` with its sensor parameters and
+    footprint (``max_range``, ``fov_angle`` in radians, the
+    ``rotation_offset`` yaw of ``fov_center_deg``, ``detection_probability``;
+    noise and detections drawn from ``rng``) whose line of sight
+    ``obstacles`` block (default:
     :func:`make_obstacles` of the scenario). The generators iterate over
     ``bank_levels_deg`` / ``accel_levels`` (default: the scenario's
     ``[discrete]`` levels, if any)."""
@@ -121,8 +129,11 @@ def make_platform(scenario: Any, j: int, timestamp: Any,
         bank_levels_deg=bank_levels_deg, accel_levels=accel_levels)
     if obstacles is None:
         obstacles = make_obstacles(sc)
-    sensor = RangeDependentPositionSensor(range_noise=rn, bearing_noise=bn, floor=fl, rng=rng,
-                                          obstacles=set(obstacles))
+    max_range, fov_deg, fov_center_deg, pd, _ = (float(c) for c in f["uav_footprints"][j])
+    sensor = RangeDependentPositionSensor(
+        range_noise=rn, bearing_noise=bn, floor=fl, rng=rng, obstacles=set(obstacles),
+        max_range=max_range, fov_angle=float(np.radians(fov_deg)), detection_probability=pd,
+        rotation_offset=StateVector([0.0, 0.0, float(np.radians(fov_center_deg))]))
     return MovingPlatform(movement_controller=movable, sensors=[sensor])
 
 
@@ -215,6 +226,9 @@ def _uav_rows(platforms: List[Any], n_uavs: int, where: str) -> Tuple[List[Dict[
                 f"{where}[{j}]: carries sensors [{kinds}]; uavtrack plans with exactly one "
                 "RangeDependentPositionSensor per UAV")
         s = ours[0]
+        sensor = dict(range_noise=float(s.range_noise), bearing_noise=float(s.bearing_noise),
+                      floor=float(s.floor))
+        sensor.update(_footprint(s, f"{where}[{j}]"))
         times.append(mc.states[-1].timestamp)
         rows.append(dict(
             state=[float(mc.state_vector[0, 0]), float(mc.state_vector[1, 0]),
@@ -222,8 +236,7 @@ def _uav_rows(platforms: List[Any], n_uavs: int, where: str) -> Tuple[List[Dict[
             altitude=float(mc.altitude), speed_min=float(mc.speed_min),
             speed_max=float(mc.speed_max), accel_max=float(mc.accel_max),
             bank_max_deg=float(mc.bank_max_deg),
-            sensor=dict(range_noise=float(s.range_noise), bearing_noise=float(s.bearing_noise),
-                        floor=float(s.floor)),
+            sensor=sensor,
             gravity=float(mc.gravity), wind=(float(mc.wind_x), float(mc.wind_y))))
     t0 = times[0]
     for j, t in enumerate(times):
@@ -232,6 +245,51 @@ def _uav_rows(platforms: List[Any], n_uavs: int, where: str) -> Tuple[List[Dict[
                 f"{where}[{j}]: its state is at {t}, platform 0's at {t0}; the platforms must "
                 "share one time")
     return rows, t0
+
+
+def _footprint(sensor: Any, where: str) -> Dict[str, float]:
+    """The §10 sensor keys of a Stone Soup sensor, from the attributes it
+    has: ``max_range`` (m), ``fov_angle`` (rad, full width), the yaw of
+    ``rotation_offset`` (the axis from the heading) and
+    ``detection_probability``. Absent attributes (or an unlimited range, a
+    full circle) leave the key out."""
+    out: Dict[str, float] = {}
+    rng = getattr(sensor, "max_range", None)
+    if rng is not None and not np.isposinf(float(rng)):
+        if not float(rng) > 0.0 or not np.isfinite(float(rng)):
+            raise uavtrack.InputError(
+                f"{where}: the sensor's max_range must be > 0 m (or inf), got {rng}")
+        out["max_range"] = float(rng)
+    fov = getattr(sensor, "fov_angle", None)
+    if fov is not None:
+        if not float(fov) > 0.0 or not np.isfinite(float(fov)):
+            raise uavtrack.InputError(
+                f"{where}: the sensor's fov_angle must be in (0, 2 pi] rad, got {fov}")
+        # A full circle (or more; 2 pi to rounding) sees every direction.
+        if float(fov) < 2 * np.pi * (1.0 - 1e-12):
+            out["fov_deg"] = float(np.degrees(float(fov)))
+    off = getattr(sensor, "rotation_offset", None)
+    if off is not None:
+        o = np.asarray(off, dtype=float).ravel()
+        if o.size >= 3:
+            if o[0] != 0.0 or o[1] != 0.0:
+                raise uavtrack.InputError(
+                    f"{where}: the sensor's rotation_offset has roll {o[0]} and pitch {o[1]} "
+                    "rad; uavtrack's footprint is a sector on the ground about the heading "
+                    "turned by the yaw only (roll and pitch must be 0)")
+            if not np.isfinite(o[2]):
+                raise uavtrack.InputError(
+                    f"{where}: the sensor's rotation_offset yaw must be finite, got {o[2]}")
+            yaw = float(np.degrees(o[2]))
+            if yaw != 0.0:
+                out["fov_center_deg"] = float((yaw + 180.0) % 360.0 - 180.0)
+    pd = getattr(sensor, "detection_probability", None)
+    if pd is not None and float(pd) != 1.0:
+        if not 0.0 < float(pd) <= 1.0:
+            raise uavtrack.InputError(
+                f"{where}: the sensor's detection_probability must be in (0, 1], got {pd}")
+        out["detection_probability"] = float(pd)
+    return out
 
 
 def _targets(tracks: Any, t_now: Any, default_model: Any, mapping: Sequence[int],

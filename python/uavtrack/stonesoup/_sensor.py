@@ -13,11 +13,22 @@ A target hidden behind one of the sensor's :attr:`obstacles` (Stone Soup
 :class:`~stonesoup.platform.Obstacle` platforms: the ground segment from
 the UAV to the target crosses the obstacle's polygon) gives no detection,
 as an occluding disc does in uavtrack (spec §9).
+
+The footprint and detection of spec §10, with Stone Soup's names and
+units: a target is detectable when its ground range ``|d|`` is at most
+:attr:`max_range` (m) and the angle of ``d`` from the sensor's axis lies
+within ``+-fov_angle / 2`` (radians, the full width as in Stone Soup's
+radars); the axis is the platform's heading turned by the yaw of the
+sensor's ``rotation_offset`` (Stone Soup's mounting rotation; uavtrack's
+``fov_center_deg``). A detectable target is detected with probability
+:attr:`detection_probability` (drawn from :attr:`rng`; with 1, the
+default, no draw is made, so the noise stream is the same as without).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+import math
 from typing import Any, Iterable, Set, Union
 
 import numpy as np
@@ -45,6 +56,14 @@ class RangeDependentPositionSensor(Sensor):
     obstacles: Any = Property(
         default=None,
         doc="Stone Soup Obstacle platforms that block the line of sight (default: none).")
+    max_range: float = Property(
+        default=math.inf, doc="Largest ground range of a detection (m; default unlimited).")
+    fov_angle: float = Property(
+        default=2 * math.pi,
+        doc="Full width of the angular footprint about the sensor's axis (radians, in "
+            "(0, 2 pi]; default 2 pi: every direction).")
+    detection_probability: float = Property(
+        default=1.0, doc="Probability of detecting a target inside the footprint, in (0, 1].")
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
@@ -73,6 +92,33 @@ class RangeDependentPositionSensor(Sensor):
             r = r + (sa * sa - sc * sc) * np.outer(d, d) / rho2
         return np.asarray(r, dtype=float)
 
+    def axis(self) -> float:
+        """Direction of the footprint's axis (rad, counter-clockwise from
+        +x): the platform's heading plus the yaw of ``rotation_offset``."""
+        heading = float(np.asarray(self.movement_controller.orientation, dtype=float).ravel()[2])
+        return heading + self.fov_center()
+
+    def fov_center(self) -> float:
+        """Yaw of the sensor's ``rotation_offset`` (rad): the footprint's
+        axis relative to the heading."""
+        if self.rotation_offset is None:
+            return 0.0
+        return float(np.asarray(self.rotation_offset, dtype=float).ravel()[2])
+
+    def covers(self, target_xy: np.ndarray) -> bool:
+        """Whether ``target_xy`` lies in the footprint (range and angle) and
+        in sight."""
+        uav = np.asarray(self.movement_controller.position, dtype=float).ravel()[:2]
+        d = np.asarray(target_xy, dtype=float).ravel()[:2] - uav
+        if math.hypot(d[0], d[1]) > self.max_range:
+            return False
+        if self.fov_angle < 2 * math.pi:
+            rel = math.atan2(d[1], d[0]) - self.axis()
+            rel = math.atan2(math.sin(rel), math.cos(rel))
+            if abs(rel) > self.fov_angle / 2:
+                return False
+        return self.sees(target_xy)
+
     def sees(self, target_xy: np.ndarray) -> bool:
         """Whether the ground segment from the UAV to ``target_xy`` misses
         every obstacle polygon (and neither end lies inside one)."""
@@ -88,13 +134,17 @@ class RangeDependentPositionSensor(Sensor):
 
     def measure(self, ground_truths: Iterable[Any], noise: Union[np.ndarray, bool] = True,
                 **kwargs: Any) -> Set[Any]:
-        """One detection per ground truth, in the order given (so a list
-        gives reproducible noise draws)."""
+        """One detection per ground truth in the footprint, in the order
+        given (so a list gives reproducible noise draws), each kept with
+        probability :attr:`detection_probability`."""
         uav = np.asarray(self.movement_controller.position, dtype=float).ravel()[:2]
         out = set()
         for truth in ground_truths:
             p = np.asarray(truth.state_vector, dtype=float).ravel()[list(self.mapping)]
-            if not self.sees(p):
+            if not self.covers(p):
+                continue
+            if self.detection_probability < 1.0 and \
+                    self.rng.random() >= self.detection_probability:
                 continue
             r = self.covariance(p - uav)
             model = LinearGaussian(ndim_state=self.ndim_state, mapping=self.mapping,
