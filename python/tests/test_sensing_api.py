@@ -190,7 +190,8 @@ def test_evaluate_equals_the_reference_with_footprints() -> None:
 
 
 def test_sweep_over_a_sensing_key() -> None:
-    s = camera_like().replace(tracker=None).with_sensor(0, clutter_rate=None)
+    # Range limits and Pd (the tree refuses sectors narrower than 360 deg).
+    s = camera_like().with_sensor(None, clutter_rate=None, fov_deg=None).replace(tracker=None)
     t = uavtrack.sweep(s, {"uav.detection_probability": [0.5, 1.0]}, runs=1, steps=2,
                        solver="tree", as_frame=False)
     assert list(t["uav.detection_probability"]) == [0.5, 1.0]
@@ -303,29 +304,63 @@ def test_the_manager_plans_with_the_sensors_footprint_and_pd() -> None:
         assert uavtrack.evaluate(problem, c).objective == pytest.approx(want, rel=1e-9)
 
 
-def test_planning_for_the_footprint_beats_planning_blind_to_it() -> None:
-    """The exact (tree) optimum of the footprint-aware problem, evaluated
-    with the footprint, is no worse than the optimum of the problem built
-    from a sensor without limits, and here strictly better."""
-    _stonesoup()
+def _aware_and_blind(solver: str, options: Dict[str, Any], **sensor: Any) -> tuple:
+    """The J, under the problem built from a platform whose sensor has
+    ``sensor``'s attributes, of the plan of a manager of that platform and
+    of the plan of a manager of a platform without them; and that
+    problem's planned objective."""
     from uavtrack.stonesoup import NboSensorManager, make_platform
 
     s = _blind_scenario()
     tracks = {_track(s, 0), _track(s, 1)}
-    aware_p = make_platform(s, 0, T0)
-    aware_p.sensors[0].max_range = 120.0
-    aware_p.sensors[0].fov_angle = math.radians(50.0)
-    blind_p = make_platform(s, 0, T0)
-    aware = NboSensorManager(scenario=s, platforms=[aware_p], solver="tree")
-    blind = NboSensorManager(scenario=s, platforms=[blind_p], solver="tree")
-    aware.choose_actions(tracks, T0 + DT)
+    aware_p, blind_p = make_platform(s, 0, T0), make_platform(s, 0, T0)
+    for k, v in sensor.items():
+        setattr(aware_p.sensors[0], k, v)
+    aware = NboSensorManager(scenario=s, platforms=[aware_p], solver=solver,
+                             planner_options=dict(options))
+    blind = NboSensorManager(scenario=s, platforms=[blind_p], solver=solver,
+                             planner_options=dict(options))
+    (cfg,) = aware.choose_actions(tracks, T0 + DT)
     blind.choose_actions(tracks, T0 + DT)
     assert aware.last_result is not None and blind.last_result is not None
     problem = aware.last_problem
+    # The actions are the first step of the plan made with the footprint.
+    (actions,) = cfg.values()
+    first = {a.generator.attribute: a.target_value for a in actions}
+    np.testing.assert_allclose([first["accel"], first["bank_deg"]],
+                               aware.last_result.controls[0, 0], atol=1e-9)
     j_aware = uavtrack.evaluate(problem, aware.last_result.controls).objective
     j_blind = uavtrack.evaluate(problem, blind.last_result.controls).objective
-    assert j_aware == pytest.approx(aware.last_result.objective, rel=1e-12)
-    assert j_aware < j_blind
+    return j_aware, j_blind, aware.last_result.objective
+
+
+def test_planning_for_the_range_and_pd_beats_planning_blind_to_them() -> None:
+    """The exact (tree) optimum of the problem with the sensor's range
+    limit and Pd, evaluated with them, is no worse than the optimum of the
+    problem built from a sensor without limits, and here strictly better
+    (the blind plan flies the target at 65 m out of range)."""
+    _stonesoup()
+    j_aware, j_blind, planned = _aware_and_blind("tree", {}, max_range=65.0,
+                                                 detection_probability=0.6)
+    assert j_aware == pytest.approx(planned, rel=1e-12)
+    assert j_aware < 0.9 * j_blind
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_planning_for_the_field_of_view_keeps_targets_in_it(seed: int) -> None:
+    """A Stone Soup sensor with a 50 deg field of view (the tree solvers
+    refuse sectors): the plan of a manager blind to it sees no target
+    (J is the prior's propagation), the multi-start plan made with it sees
+    some. J is the exact one of the problem with the field of view."""
+    _stonesoup()
+    j_aware, j_blind, planned = _aware_and_blind(
+        "multistart", {"seed": seed}, fov_angle=math.radians(50.0))
+    assert j_aware == pytest.approx(planned, rel=1e-12)
+    d = _blind_scenario().table()
+    d["uav"][0]["sensor"] = {"max_range": 1e-6}  # covers nothing
+    unseen = ref.evaluate(ref.model_from_dict(d), [[{"accel": 0.0, "bank_deg": 0.0}] * 3])
+    assert j_blind == pytest.approx(unseen.objective, rel=1e-9)
+    assert j_aware < 0.7 * j_blind
 
 
 @pytest.mark.parametrize("attr,value,match", [
@@ -357,5 +392,8 @@ def test_make_platform_carries_the_scenarios_footprint() -> None:
     assert float(np.asarray(a.rotation_offset).ravel()[2]) == pytest.approx(math.radians(30.0))
     assert math.isinf(ps[1].sensors[0].max_range)
     problem = build_problem(s, ps, {_track(s, 0), _track(s, 1)}, T0 + DT)
-    np.testing.assert_allclose(problem.facts()["uav_footprints"], s.facts()["uav_footprints"],
-                               rtol=1e-12)
+    # The footprint and Pd come back from the sensors; the planning problem
+    # has no false alarms (they do not enter the planning J, spec §10).
+    got, want = (np.asarray(x.facts()["uav_footprints"]) for x in (problem, s))
+    np.testing.assert_allclose(got[:, :4], want[:, :4], rtol=1e-12)
+    np.testing.assert_array_equal(got[:, 4], [0.0, 0.0])

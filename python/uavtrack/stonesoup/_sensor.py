@@ -113,8 +113,10 @@ class RangeDependentPositionSensor(Sensor):
         if math.hypot(d[0], d[1]) > self.max_range:
             return False
         if self.fov_angle < 2 * math.pi:
-            rel = math.atan2(d[1], d[0]) - self.axis()
-            rel = math.atan2(math.sin(rel), math.cos(rel))
+            # The bearing of d in the frame of the axis, in (-pi, pi] (a
+            # target directly below is at bearing 0), as uavtrack's core.
+            sn, cs = math.sin(self.axis()), math.cos(self.axis())
+            rel = math.atan2(cs * d[1] - sn * d[0], cs * d[0] + sn * d[1])
             if abs(rel) > self.fov_angle / 2:
                 return False
         return self.sees(target_xy)
