@@ -149,6 +149,48 @@ def test_variants_set_and_remove_the_sensing_keys() -> None:
         s.with_tracker("known")
 
 
+def test_none_leaves_a_sensing_key_out_and_with_uav_removes_it() -> None:
+    s = camera_like()
+    built = Scenario.build(
+        name="fp", dt=1.0, horizon=4,
+        uavs=[{**UAV, **FOOTPRINT, "fov_center_deg": None},
+              {**UAV, "y": 80.0, "sensor": {"fov_deg": 60.0, "max_range": None}}],
+        targets=[TARGET, {**TARGET, "y": -30.0}],
+        tracker={"association": "gnn", "gate_probability": 0.95, "x": None},
+        discrete={"accels": [0.0], "banks_deg": [-20.0, 0.0, 20.0]})
+    assert built == s.with_sensor(0, fov_center_deg=None)
+    assert built.table()["uav"][1]["sensor"] == {"fov_deg": 60.0}
+    assert built.table()["tracker"] == {"association": "gnn", "gate_probability": 0.95}
+    # with_uav: None removes the key, the last one removes the sensor table.
+    assert "sensor" not in s.with_uav(1, fov_deg=None).table()["uav"][1]
+    assert s.with_uav(0, max_range=None, clutter_rate=None) == \
+        s.with_sensor(0, max_range=None, clutter_rate=None)
+    assert s.with_uav(0, sensor={"fov_deg": None}).table()["uav"][0]["sensor"] == \
+        {k: v for k, v in FOOTPRINT.items() if k != "fov_deg"}
+
+
+@pytest.mark.parametrize("make,key", [
+    (lambda: Scenario.build(name="x", dt=1.0, horizon=2,
+                            uavs=[{**UAV, "fov_deg": 90.0, "sensor": {"fov_deg": 80.0}}],
+                            targets=[TARGET]), r"uavs\[0\]\.fov_deg: given both"),
+    (lambda: Scenario.build(name="x", dt=1.0, horizon=2, uavs=[{**UAV, "sensor": 3.0}],
+                            targets=[TARGET]), r"uavs\[0\]\.sensor"),
+    (lambda: Scenario.build(name="x", dt=1.0, horizon=2, uavs=[{**UAV, "x": None}],
+                            targets=[TARGET]), r"uav\[0\]\.x"),
+    (lambda: Scenario.build(name="x", dt=1.0, horizon=2, uavs=[{**UAV, "fov_deg": "wide"}],
+                            targets=[TARGET]), r"uav\[0\]\.sensor\.fov_deg"),
+    (lambda: camera_like().with_tracker(gate_probability=True), r"tracker\.gate_probability"),
+    (lambda: camera_like().replace(tracker={"association": 3}), r"tracker\.association"),
+    (lambda: camera_like().with_sensor(0, max_range=math.inf), r"uav\[0\]\.sensor\.max_range"),
+    (lambda: camera_like().with_sensor(0, fov_center_deg=-720.0),
+     r"uav\[0\]\.sensor\.fov_center_deg"),
+    (lambda: camera_like().with_sensor(0, max_range=None), r"uav\[0\]\.sensor\.clutter_rate"),
+])
+def test_malformed_sensing_records_are_named(make, key) -> None:
+    with pytest.raises(InputError, match=key):
+        make()
+
+
 @pytest.mark.parametrize("make,key", [
     (lambda: camera_like().with_sensor(0, max_range=0.0), r"uav\[0\]\.sensor\.max_range"),
     (lambda: camera_like().with_sensor(1, fov_deg=361.0), r"uav\[1\]\.sensor\.fov_deg"),

@@ -358,7 +358,8 @@ class Scenario:
     def with_uav(self, index: Optional[int] = None, **fields: Any) -> "Scenario":
         """A variant with UAV ``index``'s fields changed (the record keys of
         :meth:`build`, sensor keys included), or with ``index=None`` a new
-        UAV appended with ``fields``."""
+        UAV appended with ``fields``. A sensor key set to ``None`` is
+        removed (its default applies)."""
         t = self.table()
         uavs = list(t.get("uav", []))
         rec = _uav_record(fields, "uav")
@@ -368,8 +369,15 @@ class Scenario:
             i = _index(index, len(uavs), "uav")
             merged = dict(uavs[i])
             sensor = dict(merged.get("sensor", {}))
+            nested = fields.get("sensor")
+            removed = [k for k in _SENSOR_KEYS if k in fields and fields[k] is None]
+            if isinstance(nested, Mapping):
+                removed += [k for k, v in nested.items() if v is None]
+            for k in removed:
+                sensor.pop(k, None)
             sensor.update(rec.pop("sensor", {}))
             merged.update(rec)
+            merged.pop("sensor", None)
             if sensor:
                 merged["sensor"] = sensor
             uavs[i] = merged
@@ -529,9 +537,21 @@ def _uav_record(rec: Mapping[str, Any], where: str) -> Dict[str, Any]:
     if not isinstance(rec, Mapping):
         raise InputError(f"{where}: expected a mapping of UAV fields, got {type(rec).__name__}")
     out = {k: v for k, v in rec.items() if k not in _SENSOR_KEYS}
-    flat = {k: rec[k] for k in _SENSOR_KEYS if k in rec}
-    if flat:
-        out["sensor"] = {**dict(out.get("sensor", {})), **flat}
+    nested = out.get("sensor")
+    if nested is not None and not isinstance(nested, Mapping):
+        raise InputError(
+            f"{where}.sensor: expected a mapping of sensor fields, got {type(nested).__name__}")
+    sensor = dict(nested or {})
+    for k in _SENSOR_KEYS:
+        if k in rec:
+            if k in sensor:
+                raise InputError(f"{where}.{k}: given both flat and under \"sensor\"")
+            sensor[k] = rec[k]
+    # A sensor key of None is left out (its default applies).
+    sensor = {k: v for k, v in sensor.items() if v is not None}
+    out.pop("sensor", None)
+    if sensor:
+        out["sensor"] = sensor
     return out
 
 
@@ -541,7 +561,8 @@ def _tracker(tr: Any) -> Dict[str, Any]:
             "tracker: expected a mapping {\"association\": \"known\" | \"gnn\", "
             "\"gate_probability\": p}"
         )
-    return dict(tr)
+    # A key of None is left out (its default applies).
+    return {k: v for k, v in tr.items() if v is not None}
 
 
 def _wind(w: Any) -> Dict[str, Any]:
@@ -598,6 +619,8 @@ def _check_finite(v: Any, path: str) -> None:
             _check_finite(x, f"{path}[{i}]")
     elif isinstance(v, (float, np.floating)) and not math.isfinite(float(v)):
         raise InputError(f"{path}: must be finite, got {float(v)}")
+    elif v is None:
+        raise InputError(f"{path}: expected a value, got None")
 
 
 def _record_key(key: str) -> Optional[Tuple[str, Optional[int], str]]:
