@@ -439,3 +439,43 @@ def test_make_platform_carries_the_scenarios_footprint() -> None:
     got, want = (np.asarray(x.facts()["uav_footprints"]) for x in (problem, s))
     np.testing.assert_allclose(got[:, :4], want[:, :4], rtol=1e-12)
     np.testing.assert_array_equal(got[:, 4], [0.0, 0.0])
+
+
+def test_the_reward_function_ranks_by_the_j_with_the_field_of_view() -> None:
+    """Stone Soup's BruteForceSensorManager with NboRewardFunction, on a
+    platform whose sensor has a 60 deg field of view turned 20 deg left and
+    Pd 0.7: each configuration's reward is -J of the reference with that
+    footprint (the bank held over the horizon), and the chosen one the
+    best; without the field of view the ranking differs."""
+    _stonesoup()
+    from stonesoup.sensormanager import BruteForceSensorManager
+
+    from uavtrack.stonesoup import NboRewardFunction, make_platform
+
+    s = _blind_scenario()
+    tracks = {_track(s, 0), _track(s, 1)}
+    d = s.table()
+    d["horizon"] = 2
+    d["uav"][0]["sensor"] = dict(fov_deg=60.0, fov_center_deg=20.0, detection_probability=0.7)
+    m = ref.model_from_dict(d)
+    chosen = {}
+    for fov in (True, False):
+        p = make_platform(s, 0, T0)
+        if fov:
+            p.sensors[0].fov_angle = math.radians(60.0)
+            p.sensors[0].rotation_offset = np.array([[0.0], [0.0], [math.radians(20.0)]])
+            p.sensors[0].detection_probability = 0.7
+        reward = NboRewardFunction(scenario=s, uav_platforms=[p], horizon=2)
+        sm = BruteForceSensorManager(platforms={p}, reward_function=reward)
+        configs, rewards = sm.choose_actions(tracks, T0 + DT, return_reward=True)
+        actions = configs[0][p]
+        bank = next(a.target_value for a in actions if a.generator.attribute == "bank_deg")
+        chosen[fov] = bank
+        if fov:
+            banks = sorted(a.target_value for a in next(
+                g for g in p.actions(T0 + DT) if g.attribute == "bank_deg"))
+            js = {b: ref.evaluate(m, [[{"accel": 0.0, "bank_deg": b}] * 2]).objective
+                  for b in banks}
+            assert rewards[0] == pytest.approx(-min(js.values()), rel=1e-9)
+            assert js[bank] == min(js.values())
+    assert chosen[True] != chosen[False]
