@@ -772,6 +772,15 @@ pub struct SimData {
     /// Separation margin of each record `(N+1,)` (m; NaN without a
     /// separation constraint).
     pub separation_margin_m: Vec<f64>,
+    /// OSPA distance of each record `(N+1,)` (m; spec §10).
+    pub ospa_m: Vec<f64>,
+    /// Swap (1) or not (0) at each record `(N+1,)`.
+    pub swaps: Vec<i64>,
+    /// Missed share of each record `(N+1,)` (NaN where no pair was covered,
+    /// e.g. at step 0).
+    pub missed_share: Vec<f64>,
+    /// False alarms that updated a track at each record `(N+1,)`.
+    pub false_updates: Vec<i64>,
     /// Smallest clearance over the run (NaN without no-fly discs).
     pub min_clearance_m: f64,
     /// Smallest separation margin over the run (NaN without one).
@@ -782,6 +791,14 @@ pub struct SimData {
     pub final_error_m: f64,
     /// Mean of `Σ tr(P_k)` over steps `1..=N`.
     pub mean_cov_trace: f64,
+    /// Mean OSPA distance over steps `1..=N` (m).
+    pub mean_ospa_m: f64,
+    /// Steps with a swap.
+    pub total_swaps: usize,
+    /// Missed share of the run (NaN where no pair was covered).
+    pub run_missed_share: f64,
+    /// False alarms that updated a track over the run.
+    pub total_false_updates: usize,
     /// Wall time of the run (s).
     pub wall_time_s: f64,
 }
@@ -793,8 +810,8 @@ pub struct LoopOptions {
     pub steps: usize,
     /// Warm-start each solve with the previous plan shifted.
     pub warm_start: bool,
-    /// Plan blind to the environment (the truth keeps it).
-    pub blind: bool,
+    /// What the planner is blind to (the truth keeps everything).
+    pub view: uavtrack::sim::PlannerView,
 }
 
 impl LoopOptions {
@@ -805,7 +822,7 @@ impl LoopOptions {
         Ok(SimSettings {
             steps: self.steps,
             warm_start: self.warm_start,
-            planner_view: uavtrack::sim::PlannerView::blind_if(self.blind),
+            planner_view: self.view,
         })
     }
 }
@@ -843,6 +860,14 @@ pub fn simulate(
         plan_time_s: Vec::new(),
         clearance_m: Vec::new(),
         separation_margin_m: Vec::new(),
+        ospa_m: Vec::new(),
+        swaps: Vec::new(),
+        missed_share: Vec::new(),
+        false_updates: Vec::new(),
+        mean_ospa_m: r.mean_ospa(),
+        total_swaps: r.swaps(),
+        run_missed_share: r.missed_share().unwrap_or(f64::NAN),
+        total_false_updates: r.false_updates(),
         min_clearance_m: r.min_clearance().unwrap_or(f64::NAN),
         min_separation_margin_m: r.min_separation_margin().unwrap_or(f64::NAN),
         mean_error_m: r.mean_error(),
@@ -855,6 +880,11 @@ pub fn simulate(
         d.clearance_m.push(rec.clearance.unwrap_or(f64::NAN));
         d.separation_margin_m
             .push(rec.separation_margin.unwrap_or(f64::NAN));
+        d.ospa_m.push(rec.ospa);
+        d.swaps.push(i64::from(rec.swap));
+        d.missed_share
+            .push(rec.scans.missed_share().unwrap_or(f64::NAN));
+        d.false_updates.push(rec.scans.false_updates as i64);
         for t in &rec.targets {
             d.truth.extend(t.truth.iter());
             d.estimate.extend(t.estimate.iter());
@@ -905,6 +935,15 @@ pub struct RunRow {
     pub min_clearance_m: f64,
     /// Smallest separation margin (m); NaN without a separation.
     pub min_separation_margin_m: f64,
+    /// Mean OSPA distance (m; spec §10).
+    pub ospa_m: f64,
+    /// Steps with a swap.
+    pub swaps: usize,
+    /// Share of the covered (UAV, target) pairs missed; NaN where none was
+    /// covered (the CLI's empty `missed_share`).
+    pub missed_share: f64,
+    /// False alarms that updated a track.
+    pub false_updates: usize,
 }
 
 /// The planner name of `opts` (as in the Monte Carlo table).
@@ -925,12 +964,16 @@ pub fn row_of(s: &RunSummary) -> RunRow {
         wall_time_s: s.wall_time.as_secs_f64(),
         min_clearance_m: s.min_clearance.unwrap_or(f64::NAN),
         min_separation_margin_m: s.min_separation_margin.unwrap_or(f64::NAN),
+        ospa_m: s.mean_ospa,
+        swaps: s.swaps,
+        missed_share: s.missed_share.unwrap_or(f64::NAN),
+        false_updates: s.false_updates,
     }
 }
 
 /// One record of a run's per-step table: step `k = 0..=N`, its time (s),
-/// the target-location error averaged over the targets (m) and
-/// `Σ_targets tr(P_k)`.
+/// the target-location error averaged over the targets (m),
+/// `Σ_targets tr(P_k)` and the sensing metrics of spec §10.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepRow {
     /// Step index.
@@ -941,6 +984,14 @@ pub struct StepRow {
     pub error_m: f64,
     /// Sum of the covariance traces.
     pub cov_trace: f64,
+    /// OSPA distance (m; spec §10).
+    pub ospa_m: f64,
+    /// Swap (1) or not (0).
+    pub swaps: usize,
+    /// Missed share (NaN where no pair was covered).
+    pub missed_share: f64,
+    /// False alarms that updated a track.
+    pub false_updates: usize,
 }
 
 /// One finished run: its summary and, when asked, its per-step table.
@@ -1002,6 +1053,10 @@ pub fn monte_carlo_runs(
                                 time_s: rec.step as f64 * dt,
                                 error_m: rec.mean_error(),
                                 cov_trace: rec.total_cov_trace(),
+                                ospa_m: rec.ospa,
+                                swaps: usize::from(rec.swap),
+                                missed_share: rec.scans.missed_share().unwrap_or(f64::NAN),
+                                false_updates: rec.scans.false_updates,
                             })
                             .collect()
                     } else {
@@ -1080,8 +1135,8 @@ pub fn monte_carlo_study(
         .with("steps", lo.steps)
         .with("warm_start", lo.warm_start)
         .with("seed", first.seed);
-    if lo.blind {
-        manifest = manifest.with("planner_view", "blind");
+    if lo.view != uavtrack::sim::PlannerView::Aware {
+        manifest = manifest.with("planner_view", lo.view.name());
     }
     let mode = if resume { Mode::Resume } else { Mode::Fresh };
     let study = resume::open_study(dir, &manifest, runs * opts.len(), mode).map_err(report_err)?;
