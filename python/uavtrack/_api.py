@@ -100,6 +100,10 @@ RUN_COLUMNS: Tuple[str, ...] = (
     "wall_time_s",
     "min_clearance_m",
     "min_separation_margin_m",
+    "ospa_m",
+    "swaps",
+    "missed_share",
+    "false_updates",
 )
 
 #: Columns that measure time: they differ from run to run of the same study;
@@ -649,6 +653,18 @@ def _apply_field(s: Scenario, key: str, val: Any) -> Scenario:
     return out
 
 
+def _blind(b: Any) -> Union[bool, str]:
+    """What the closed loop's planner is blind to: ``False`` (nothing),
+    ``True`` (the environment), or ``"environment"``, ``"sensing"``,
+    ``"all"`` (the command-line tool's ``--blind-to``; checked natively)."""
+    if isinstance(b, (bool, np.bool_)):
+        return bool(b)
+    if isinstance(b, str):
+        return b
+    raise InputError(
+        f"blind: must be False, True, 'environment', 'sensing' or 'all', got {b!r}")
+
+
 def _scenario(s: Any) -> Scenario:
     if isinstance(s, Scenario):
         return s
@@ -757,6 +773,18 @@ class SimResult:
     violation; NaN when the scenario has no discs / no separation), and
     ``min_clearance_m``, ``min_separation_margin_m`` their minima (the
     Monte Carlo table's columns).
+
+    The sensing metrics of spec §10, in every run, at each record
+    ``(N+1,)``: ``ospa_m`` (OSPA distance of order 2, cut-off 100 m,
+    between the track and the true positions), ``swaps`` (1 when some
+    track is closer to another target than to its own, else 0),
+    ``missed_share`` (share of the covered UAV-target pairs whose detection
+    was missed; NaN where no pair was covered, as at ``k = 0``) and
+    ``false_updates`` (false alarms that updated a track); over the run
+    (the Monte Carlo table's ``ospa_m``, ``swaps``, ``missed_share``,
+    ``false_updates``): ``mean_ospa_m`` (mean over ``1..N``),
+    ``total_swaps`` (steps with a swap), ``run_missed_share`` (share over
+    the run; NaN where no pair was covered) and ``total_false_updates``.
     """
 
     solver: str
@@ -780,6 +808,15 @@ class SimResult:
     separation_margin_m: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
     min_clearance_m: float = math.nan
     min_separation_margin_m: float = math.nan
+    ospa_m: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
+    swaps: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    missed_share: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
+    false_updates: np.ndarray = dataclasses.field(
+        default_factory=lambda: np.zeros(0, dtype=np.int64))
+    mean_ospa_m: float = math.nan
+    total_swaps: int = 0
+    run_missed_share: float = math.nan
+    total_false_updates: int = 0
 
 
 # ---------------------------------------------------------------- functions
@@ -906,7 +943,7 @@ def simulate(
     steps: int = 100,
     run: int = 0,
     warm_start: bool = True,
-    blind: bool = False,
+    blind: Union[bool, str] = False,
     starts: int = 10,
     seed: int = 1,
     algorithm: AlgorithmName = "pqn",
@@ -929,7 +966,9 @@ def simulate(
     planner keywords are those of :func:`plan`. ``warm_start=False`` is the
     command-line tool's ``--no-warm-start``; ``blind=True`` its ``--blind``
     (the planner is given the scenario without wind, obstacles or
-    separation, the truth keeps them).
+    separation, the truth keeps them), ``blind="sensing"`` its ``--blind-to
+    sensing`` (the planner is given the scenario without the sensing limits
+    of spec §10) and ``blind="all"`` both (``"environment"`` is ``True``).
     """
     sc = _scenario(scenario)
     opts = _options(
@@ -945,7 +984,7 @@ def simulate(
         tree_method=tree_method,
         leaves=leaves,
     )
-    d = _native.simulate(sc._native, opts, int(steps), int(run), bool(warm_start), bool(blind))
+    d = _native.simulate(sc._native, opts, int(steps), int(run), bool(warm_start), _blind(blind))
     return SimResult(**d)
 
 
@@ -990,7 +1029,7 @@ def _mc_chunk(
     steps: int,
     warm_start: bool,
     runs: List[int],
-    blind: bool = False,
+    blind: Union[bool, str] = False,
     per_step: bool = False,
 ) -> Dict[str, Any]:
     """Runs the given run indices of one Monte Carlo study (the unit of work
@@ -999,7 +1038,7 @@ def _mc_chunk(
     dict of numpy arrays; with ``per_step`` its ``"__steps__"`` entry holds
     the per-step table)."""
     name, cols, step_cols = _native.montecarlo_runs(
-        scenario._native, options, steps, warm_start, runs, bool(blind), bool(per_step)
+        scenario._native, options, steps, warm_start, runs, _blind(blind), bool(per_step)
     )
     out: Dict[str, Any] = {"planner": np.array([name] * len(runs), dtype=object)}
     out.update(cols)
@@ -1052,7 +1091,7 @@ def montecarlo(
     runs: int = 100,
     steps: int = 100,
     warm_start: bool = True,
-    blind: bool = False,
+    blind: Union[bool, str] = False,
     starts: int = 10,
     seed: int = 1,
     algorithm: AlgorithmName = "pqn",
@@ -1091,13 +1130,16 @@ def montecarlo(
     tool's ``runs.csv`` (:data:`RUN_COLUMNS`): a pandas DataFrame where
     pandas is installed (or ``as_frame=True``), else a dict of numpy arrays.
     ``blind=True`` plans blind to the environment (the command-line tool's
-    ``--blind``).
+    ``--blind``), ``blind="sensing"`` blind to the sensing limits (its
+    ``--blind-to sensing``), ``blind="all"`` to both (see :func:`simulate`).
 
     ``per_step=True`` also returns the per-step table (error over time):
     the pair ``(runs_table, steps_table)``, the latter with one row per
     planner, run and record ``k = 0..steps``: ``planner``, ``run``,
     ``step``, ``time_s``, ``error_m`` (target-location error averaged over
-    the targets) and ``cov_trace`` (``Σ tr(P_k)``).
+    the targets), ``cov_trace`` (``Σ tr(P_k)``) and the sensing metrics of
+    spec §10 (``ospa_m``, ``swaps``, ``missed_share``, ``false_updates``,
+    as :class:`SimResult`'s per-record arrays).
 
     ``out`` records the study in a folder as the command-line tool's
     ``montecarlo --out DIR`` does (in-process only, not with ``client`` or
@@ -1134,7 +1176,7 @@ def montecarlo(
             raise InputError("out: a recorded study runs in-process, without client or per_step")
         names_out, cols, _, _ = _native.montecarlo_study(
             sc._native, optss, int(steps), bool(warm_start), int(runs), os.fspath(out),
-            bool(resume), bool(blind)
+            bool(resume), _blind(blind)
         )
         parts_out = []
         for name, c in zip(names_out, cols):
@@ -1147,7 +1189,7 @@ def montecarlo(
     jobs = [(sc, o) for o in optss]
     parts, step_parts = _split_steps(
         _run_jobs(
-            jobs, int(runs), int(steps), bool(warm_start), client, chunk_size, bool(blind),
+            jobs, int(runs), int(steps), bool(warm_start), client, chunk_size, _blind(blind),
             bool(per_step)
         )
     )
@@ -1164,7 +1206,7 @@ def _run_jobs(
     warm_start: bool,
     client: Any,
     chunk_size: Optional[int],
-    blind: bool = False,
+    blind: Union[bool, str] = False,
     per_step: bool = False,
 ) -> List[Dict[str, Any]]:
     if client is None:

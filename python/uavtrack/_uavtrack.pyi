@@ -1,7 +1,7 @@
 # Type stubs of the native module `uavtrack._uavtrack` (checked against the
 # built module by `mypy.stubtest` in the tests). The documented public API
 # is in `uavtrack/_api.py`; this module is private.
-from typing import Any, Dict, List, Optional, Tuple, final
+from typing import Any, Dict, List, Optional, Tuple, Union, final
 
 import numpy as np
 import numpy.typing as npt
@@ -71,7 +71,7 @@ def simulate(
     steps: int,
     run: int,
     warm_start: bool,
-    blind: bool = False,
+    blind: Union[bool, str, None] = None,
 ) -> Dict[str, Any]: ...
 def montecarlo_runs(
     scenario: NativeScenario,
@@ -79,7 +79,7 @@ def montecarlo_runs(
     steps: int,
     warm_start: bool,
     runs: List[int],
-    blind: bool = False,
+    blind: Union[bool, str, None] = None,
     per_step: bool = False,
 ) -> Tuple[str, Dict[str, Any], Optional[Dict[str, Any]]]: ...
 def montecarlo_study(
@@ -90,7 +90,7 @@ def montecarlo_study(
     runs: int,
     out: str,
     resume: bool,
-    blind: bool = False,
+    blind: Union[bool, str, None] = None,
 ) -> Tuple[List[str], List[Dict[str, Any]], int, List[str]]: ...
 def check_options(options: Dict[str, Any]) -> str: ...
 def run_seed(master: int, run: int) -> int: ...
