@@ -225,7 +225,11 @@ class Scenario:
         ``uav_limits`` ``(n_uavs, 5)`` = ``[accel_max, bank_max_deg,
         speed_min, speed_max, altitude]``, ``uav_states`` ``(n_uavs, 4)`` =
         ``[x, y, speed, heading_deg]``, ``uav_sensors`` ``(n_uavs, 3)`` =
-        ``[range_noise, bearing_noise, floor]``, ``process_noise``
+        ``[range_noise, bearing_noise, floor]``, ``uav_footprints``
+        ``(n_uavs, 5)`` = ``[max_range, fov_deg, fov_center_deg,
+        detection_probability, clutter_rate]`` (``max_range`` ``inf`` when
+        unlimited; spec §10), the closed loop's ``association``
+        (``"known"`` or ``"gnn"``) and ``gate_probability``, ``process_noise``
         ``(n_targets,)``, the target beliefs ``target_means``
         ``(n_targets, 4)`` and ``target_covs`` ``(n_targets, 4, 4)``, the
         discrete action levels ``discrete_accels`` and
@@ -256,6 +260,7 @@ class Scenario:
         wind: Optional[Any] = None,
         obstacles: Optional[Sequence[Mapping[str, Any]]] = None,
         min_separation: Optional[float] = None,
+        tracker: Optional[Mapping[str, Any]] = None,
     ) -> "Scenario":
         """A scenario from keyword arguments and one record per UAV and per
         target, validated exactly as scenario TOML is (errors name the key,
@@ -264,11 +269,15 @@ class Scenario:
         Records are mappings with the keys of the TOML format: a UAV
         ``x, y, speed, heading_deg, altitude, speed_min, speed_max,
         accel_max, bank_max_deg`` and its sensor ``range_noise,
-        bearing_noise, floor`` (flat, or under ``"sensor"``); a target
+        bearing_noise, floor`` and footprint ``max_range, fov_deg,
+        fov_center_deg, detection_probability, clutter_rate`` (flat, or
+        under ``"sensor"``; spec §10); a target
         ``x, y, vx, vy, process_noise, pos_std, vel_std``; an obstacle ``x,
         y, radius, no_fly, occludes``. ``discrete`` is ``{"accels": [...],
-        "banks_deg": [...]}``, ``wind`` a pair ``(vx, vy)`` (m/s) and
-        ``objective`` ``"trace"`` or ``"position"``. Keys are required or
+        "banks_deg": [...]}``, ``wind`` a pair ``(vx, vy)`` (m/s),
+        ``objective`` ``"trace"`` or ``"position"`` and ``tracker``
+        ``{"association": "known" | "gnn", "gate_probability": ...}`` (the
+        closed loop's data association, spec §10). Keys are required or
         optional as in the TOML format (``dt``, ``horizon`` and every UAV
         and target key are required; the sensor, ``gravity``, ``objective``
         and the environment have defaults); ``None`` leaves a keyword out.
@@ -298,6 +307,8 @@ class Scenario:
             table["constraints"] = {"min_separation": min_separation}
         if obstacles:
             table["obstacle"] = [dict(o) for o in obstacles]
+        if tracker is not None:
+            table["tracker"] = _tracker(tracker)
         table["uav"] = [_uav_record(u, f"uavs[{j}]") for j, u in enumerate(uavs)]
         table["target"] = [dict(t) for t in targets]
         return cls._from_table(table)
@@ -321,9 +332,10 @@ class Scenario:
     def replace(self, **fields: Any) -> "Scenario":
         """A variant with top-level fields replaced: ``name``, ``dt``,
         ``horizon``, ``gravity``, ``objective``, ``discrete``, ``wind``,
-        ``obstacles``, ``min_separation``, ``uavs``, ``targets`` (the
-        keywords of :meth:`build`; ``None`` removes the optional
-        ``discrete``, ``wind``, ``obstacles``, ``min_separation``).
+        ``obstacles``, ``min_separation``, ``tracker``, ``uavs``,
+        ``targets`` (the keywords of :meth:`build`; ``None`` removes the
+        optional ``discrete``, ``wind``, ``obstacles``, ``min_separation``,
+        ``tracker``).
         Validated as TOML."""
         t = self.table()
         for key, val in fields.items():
@@ -345,6 +357,8 @@ class Scenario:
                 _set_opt(t, "constraints", None if val is None else {"min_separation": val})
             elif key == "obstacles":
                 _set_opt(t, "obstacle", [dict(o) for o in val] if val else None)
+            elif key == "tracker":
+                _set_opt(t, "tracker", None if val is None else _tracker(val))
             elif key == "uavs":
                 t["uav"] = [_uav_record(u, f"uavs[{j}]") for j, u in enumerate(val)]
             elif key == "targets":
@@ -358,7 +372,8 @@ class Scenario:
     def with_uav(self, index: Optional[int] = None, **fields: Any) -> "Scenario":
         """A variant with UAV ``index``'s fields changed (the record keys of
         :meth:`build`, sensor keys included), or with ``index=None`` a new
-        UAV appended with ``fields``."""
+        UAV appended with ``fields``. A sensor key set to ``None`` is
+        removed (its default applies)."""
         t = self.table()
         uavs = list(t.get("uav", []))
         rec = _uav_record(fields, "uav")
@@ -368,8 +383,15 @@ class Scenario:
             i = _index(index, len(uavs), "uav")
             merged = dict(uavs[i])
             sensor = dict(merged.get("sensor", {}))
+            nested = fields.get("sensor")
+            removed = [k for k in _SENSOR_KEYS if k in fields and fields[k] is None]
+            if isinstance(nested, Mapping):
+                removed += [k for k, v in nested.items() if v is None]
+            for k in removed:
+                sensor.pop(k, None)
             sensor.update(rec.pop("sensor", {}))
             merged.update(rec)
+            merged.pop("sensor", None)
             if sensor:
                 merged["sensor"] = sensor
             uavs[i] = merged
@@ -407,14 +429,34 @@ class Scenario:
 
     def with_sensor(self, uav: Optional[int] = None, **fields: Any) -> "Scenario":
         """A variant with sensor parameters (``range_noise``,
-        ``bearing_noise``, ``floor``) of UAV ``uav``, or of every UAV."""
+        ``bearing_noise``, ``floor``, and the footprint and detection of
+        spec §10: ``max_range``, ``fov_deg``, ``fov_center_deg``,
+        ``detection_probability``, ``clutter_rate``) of UAV ``uav``, or of
+        every UAV. A field set to ``None`` is removed (its default
+        applies: no ``max_range`` is an unlimited range)."""
         t = self.table()
         uavs = [dict(u) for u in t.get("uav", [])]
         picked = range(len(uavs)) if uav is None else [_index(uav, len(uavs), "uav")]
         for j in picked:
-            uavs[j]["sensor"] = {**uavs[j].get("sensor", {}), **fields}
+            sensor = {**uavs[j].get("sensor", {}), **fields}
+            uavs[j]["sensor"] = {k: v for k, v in sensor.items() if v is not None}
         t["uav"] = uavs
         return Scenario._from_table(t)
+
+    def with_tracker(
+        self, association: Optional[str] = None, gate_probability: Optional[float] = None
+    ) -> "Scenario":
+        """A variant with the closed loop's data association (spec §10):
+        ``association`` ``"known"`` (labelled measurements, the default)
+        or ``"gnn"`` (global nearest neighbour over unlabelled scans), and
+        the chi-square gate's ``gate_probability`` in (0, 1) (default
+        0.99). ``None`` keeps the current value."""
+        tr = dict(self.table().get("tracker", {}))
+        if association is not None:
+            tr["association"] = association
+        if gate_probability is not None:
+            tr["gate_probability"] = gate_probability
+        return self.replace(tracker=tr)
 
     def with_wind(self, vx: float, vy: float) -> "Scenario":
         """A variant with a constant wind ``(vx, vy)`` (m/s)."""
@@ -488,21 +530,53 @@ BUILD_FIELDS: Tuple[str, ...] = (
     "wind",
     "obstacles",
     "min_separation",
+    "tracker",
     "uavs",
     "targets",
 )
 
-_SENSOR_KEYS = ("range_noise", "bearing_noise", "floor")
+_SENSOR_KEYS = (
+    "range_noise",
+    "bearing_noise",
+    "floor",
+    "max_range",
+    "fov_deg",
+    "fov_center_deg",
+    "detection_probability",
+    "clutter_rate",
+)
 
 
 def _uav_record(rec: Mapping[str, Any], where: str) -> Dict[str, Any]:
     if not isinstance(rec, Mapping):
         raise InputError(f"{where}: expected a mapping of UAV fields, got {type(rec).__name__}")
     out = {k: v for k, v in rec.items() if k not in _SENSOR_KEYS}
-    flat = {k: rec[k] for k in _SENSOR_KEYS if k in rec}
-    if flat:
-        out["sensor"] = {**dict(out.get("sensor", {})), **flat}
+    nested = out.get("sensor")
+    if nested is not None and not isinstance(nested, Mapping):
+        raise InputError(
+            f"{where}.sensor: expected a mapping of sensor fields, got {type(nested).__name__}")
+    sensor = dict(nested or {})
+    for k in _SENSOR_KEYS:
+        if k in rec:
+            if k in sensor:
+                raise InputError(f"{where}.{k}: given both flat and under \"sensor\"")
+            sensor[k] = rec[k]
+    # A sensor key of None is left out (its default applies).
+    sensor = {k: v for k, v in sensor.items() if v is not None}
+    out.pop("sensor", None)
+    if sensor:
+        out["sensor"] = sensor
     return out
+
+
+def _tracker(tr: Any) -> Dict[str, Any]:
+    if not isinstance(tr, Mapping):
+        raise InputError(
+            "tracker: expected a mapping {\"association\": \"known\" | \"gnn\", "
+            "\"gate_probability\": p}"
+        )
+    # A key of None is left out (its default applies).
+    return {k: v for k, v in tr.items() if v is not None}
 
 
 def _wind(w: Any) -> Dict[str, Any]:
@@ -559,6 +633,8 @@ def _check_finite(v: Any, path: str) -> None:
             _check_finite(x, f"{path}[{i}]")
     elif isinstance(v, (float, np.floating)) and not math.isfinite(float(v)):
         raise InputError(f"{path}: must be finite, got {float(v)}")
+    elif v is None:
+        raise InputError(f"{path}: expected a value, got None")
 
 
 def _record_key(key: str) -> Optional[Tuple[str, Optional[int], str]]:
@@ -585,6 +661,18 @@ def _apply_field(s: Scenario, key: str, val: Any) -> Scenario:
         else:
             out = out.with_target(i, **{field: val})
     return out
+
+
+def _blind(b: Any) -> Union[bool, str]:
+    """What the closed loop's planner is blind to: ``False`` (nothing),
+    ``True`` (the environment), or ``"environment"``, ``"sensing"``,
+    ``"all"`` (the command-line tool's ``--blind-to``; checked natively)."""
+    if isinstance(b, (bool, np.bool_)):
+        return bool(b)
+    if isinstance(b, str):
+        return b
+    raise InputError(
+        f"blind: must be False, True, 'environment', 'sensing' or 'all', got {b!r}")
 
 
 def _scenario(s: Any) -> Scenario:
@@ -694,16 +782,19 @@ class SimResult:
     no-fly discs and separation margin at each record (m, negative: a
     violation; NaN when the scenario has no discs / no separation), and
     ``min_clearance_m``, ``min_separation_margin_m`` their minima (the
-    Monte Carlo table's columns). The sensing metrics of spec §10 at each
-    record ``(N+1,)``: ``ospa_m`` (OSPA distance, p = 2, c = 100 m, between
-    the tracks and the true positions), ``swaps`` (1 where some track is
-    closer to another target than to its own), ``missed_share`` (share of
-    the covered (UAV, target) pairs whose detection was missed; NaN where
-    none was covered, e.g. at ``k = 0``) and ``false_updates`` (false alarms
-    that updated a track); over the run ``mean_ospa_m`` (mean over steps
-    ``1..N``), ``total_swaps``, ``run_missed_share`` and
-    ``total_false_updates`` (the Monte Carlo table's ``ospa_m``, ``swaps``,
-    ``missed_share``, ``false_updates``).
+    Monte Carlo table's columns).
+
+    The sensing metrics of spec §10, in every run, at each record
+    ``(N+1,)``: ``ospa_m`` (OSPA distance of order 2, cut-off 100 m,
+    between the track and the true positions), ``swaps`` (1 when some
+    track is closer to another target than to its own, else 0),
+    ``missed_share`` (share of the covered UAV-target pairs whose detection
+    was missed; NaN where no pair was covered, as at ``k = 0``) and
+    ``false_updates`` (false alarms that updated a track); over the run
+    (the Monte Carlo table's ``ospa_m``, ``swaps``, ``missed_share``,
+    ``false_updates``): ``mean_ospa_m`` (mean over ``1..N``),
+    ``total_swaps`` (steps with a swap), ``run_missed_share`` (share over
+    the run; NaN where no pair was covered) and ``total_false_updates``.
     """
 
     solver: str
@@ -730,7 +821,8 @@ class SimResult:
     ospa_m: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
     swaps: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     missed_share: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
-    false_updates: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    false_updates: np.ndarray = dataclasses.field(
+        default_factory=lambda: np.zeros(0, dtype=np.int64))
     mean_ospa_m: float = math.nan
     total_swaps: int = 0
     run_missed_share: float = math.nan
@@ -884,10 +976,9 @@ def simulate(
     planner keywords are those of :func:`plan`. ``warm_start=False`` is the
     command-line tool's ``--no-warm-start``; ``blind=True`` its ``--blind``
     (the planner is given the scenario without wind, obstacles or
-    separation, the truth keeps them) and ``blind="environment"``,
-    ``"sensing"`` or ``"all"`` its ``--blind-to`` (``"sensing"``: the
-    planner is given the scenario without sensing limits, unlimited
-    footprints and detection probability 1, while the scans keep them).
+    separation, the truth keeps them), ``blind="sensing"`` its ``--blind-to
+    sensing`` (the planner is given the scenario without the sensing limits
+    of spec §10) and ``blind="all"`` both (``"environment"`` is ``True``).
     """
     sc = _scenario(scenario)
     opts = _options(
@@ -1049,16 +1140,16 @@ def montecarlo(
     tool's ``runs.csv`` (:data:`RUN_COLUMNS`): a pandas DataFrame where
     pandas is installed (or ``as_frame=True``), else a dict of numpy arrays.
     ``blind=True`` plans blind to the environment (the command-line tool's
-    ``--blind``); ``blind="environment"``, ``"sensing"`` or ``"all"`` is
-    its ``--blind-to`` (see :func:`simulate`).
+    ``--blind``), ``blind="sensing"`` blind to the sensing limits (its
+    ``--blind-to sensing``), ``blind="all"`` to both (see :func:`simulate`).
 
     ``per_step=True`` also returns the per-step table (error over time):
     the pair ``(runs_table, steps_table)``, the latter with one row per
     planner, run and record ``k = 0..steps``: ``planner``, ``run``,
     ``step``, ``time_s``, ``error_m`` (target-location error averaged over
-    the targets), ``cov_trace`` (``Σ tr(P_k)``) and the sensing metrics
-    ``ospa_m``, ``swaps``, ``missed_share``, ``false_updates`` (see
-    :class:`SimResult`).
+    the targets), ``cov_trace`` (``Σ tr(P_k)``) and the sensing metrics of
+    spec §10 (``ospa_m``, ``swaps``, ``missed_share``, ``false_updates``,
+    as :class:`SimResult`'s per-record arrays).
 
     ``out`` records the study in a folder as the command-line tool's
     ``montecarlo --out DIR`` does (in-process only, not with ``client`` or
