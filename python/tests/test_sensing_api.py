@@ -232,7 +232,7 @@ def test_evaluate_equals_the_reference_with_footprints() -> None:
 
 
 def test_sweep_over_a_sensing_key() -> None:
-    # Range limits and Pd (the tree refuses sectors narrower than 360 deg).
+    # Range limits and Pd over the exact tree.
     s = camera_like().with_sensor(None, clutter_rate=None, fov_deg=None).replace(tracker=None)
     t = uavtrack.sweep(s, {"uav.detection_probability": [0.5, 1.0]}, runs=1, steps=2,
                        solver="tree", as_frame=False)
@@ -388,21 +388,29 @@ def test_planning_for_the_range_and_pd_beats_planning_blind_to_them() -> None:
     assert j_aware < 0.9 * j_blind
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2, 3])
-def test_planning_for_the_field_of_view_keeps_targets_in_it(seed: int) -> None:
-    """A Stone Soup sensor with a 50 deg field of view (the tree solvers
-    refuse sectors): the plan of a manager blind to it sees no target
-    (J is the prior's propagation), the multi-start plan made with it sees
-    some. J is the exact one of the problem with the field of view."""
+@pytest.mark.parametrize("solver,opts", [
+    ("multistart", {"seed": 0}), ("multistart", {"seed": 1}),
+    ("multistart", {"seed": 2}), ("multistart", {"seed": 3}), ("tree", {}),
+])
+def test_planning_for_the_field_of_view_keeps_targets_in_it(solver: str, opts: dict) -> None:
+    """A Stone Soup sensor with a 50 deg field of view: the multi-start
+    plan of a manager blind to it sees no target (J is the prior's
+    propagation), the plan made with it sees some; the exact tree's plan
+    made with it is at least as good as the tree's plan made without it (a
+    plan over the same actions). J is the exact one of the problem with the
+    field of view."""
     _stonesoup()
     j_aware, j_blind, planned = _aware_and_blind(
-        "multistart", {"seed": seed}, fov_angle=math.radians(50.0))
+        solver, opts, fov_angle=math.radians(50.0))
     assert j_aware == pytest.approx(planned, rel=1e-12)
     d = _blind_scenario().table()
     d["uav"][0]["sensor"] = {"max_range": 1e-6}  # covers nothing
     unseen = ref.evaluate(ref.model_from_dict(d), [[{"accel": 0.0, "bank_deg": 0.0}] * 3])
-    assert j_blind == pytest.approx(unseen.objective, rel=1e-9)
-    assert j_aware < 0.7 * j_blind
+    if solver == "tree":
+        assert j_aware <= j_blind * (1.0 + 1e-12)
+    else:
+        assert j_blind == pytest.approx(unseen.objective, rel=1e-9)
+    assert j_aware < 0.7 * unseen.objective
 
 
 @pytest.mark.parametrize("attr,value,match", [

@@ -111,16 +111,6 @@ RUN_COLUMNS: Tuple[str, ...] = (
 TIMING_COLUMNS: Tuple[str, ...] = ("mean_plan_time_s", "max_plan_time_s", "wall_time_s")
 
 
-def _blind(blind: Union[bool, str]) -> Union[bool, str]:
-    """``blind=`` as the native functions take it: a bool (``--blind``) or
-    one of ``"environment"``, ``"sensing"``, ``"all"`` (``--blind-to``)."""
-    if isinstance(blind, (bool, np.bool_)):
-        return bool(blind)
-    if isinstance(blind, str):
-        return blind
-    raise TypeError(f"blind must be a bool or 'environment', 'sensing', 'all', got {blind!r}")
-
-
 # --------------------------------------------------------------- scenarios
 
 
