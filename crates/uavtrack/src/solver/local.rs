@@ -107,7 +107,7 @@ use std::time::{Duration, Instant};
 /// on its last stages: in the receding-horizon loop on `urban` (runs 0–11
 /// of 100 steps, one thread) `1e-5` cut its evaluations per step from
 /// about 1800 (no progress test) and 220 (`1e-7`) to 51 at the same mean
-/// error, 2.46 m (bench/notes/perf25.md).
+/// error, 2.46 m (BENCHMARKS.md, "Fast constrained planning").
 pub const LOCAL_PLANNER_STALL: f64 = 1e-5;
 
 /// PANOC's fixed-point residual `‖w − P(w − γ∇J)‖₂` is compared with this

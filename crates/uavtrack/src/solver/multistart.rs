@@ -94,7 +94,7 @@ pub struct MultistartSettings {
     /// on `urban` (one thread, runs 0–3 of 100 steps) it cut the aware
     /// multi-start's evaluations per step from 1811 to 844 at a mean error
     /// of 2.33 m against 2.36 m; `3` cut them to 629 but at 2.39 m, and
-    /// 3.31 m against 3.22 m on run 0 (bench/notes/perf25.md).
+    /// 3.31 m against 3.22 m on run 0 (BENCHMARKS.md, "Fast constrained planning").
     pub refined_starts: usize,
 }
 

@@ -2,9 +2,9 @@
 # Tree / branch-and-bound time with and without sensing limits (spec §10),
 # side by side: median of 5 runs of `uavtrack plan --solver tree --json
 # --threads 1` per row (time_s = pre-computation + search). Usage, from
-# the repository root: sh bench/notes/tree26/measure.sh [path/to/uavtrack]
+# the repository root: sh bench/sensing/measure.sh [path/to/uavtrack]
 bin=${1:-target/release/uavtrack}
-dir=bench/notes/tree26
+dir=bench/sensing
 row() { # scenario horizon method
     for r in 1 2 3 4 5; do
         "$bin" plan --scenario "$dir/$1.toml" --horizon "$2" --solver tree \
