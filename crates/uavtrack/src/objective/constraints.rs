@@ -96,6 +96,18 @@ impl Grads {
     }
 }
 
+/// Whether the point `c` is farther than `reach` (m) from the box
+/// `[lo, hi]` by a margin far above the rounding of a point–segment
+/// distance: then the distance from `c` to any segment inside the box,
+/// as computed by [`segment_distance_grads`], exceeds `reach`, and
+/// `reach − d` is negative. A NaN answers `false`.
+#[inline]
+fn far_from_box(lo: Vector2<f64>, hi: Vector2<f64>, c: Vector2<f64>, reach: f64) -> bool {
+    let scale = c.abs().max() + lo.abs().max().max(hi.abs().max());
+    let need = reach * (1.0 + 1e-9) + 1e-9 * (1.0 + scale);
+    c.x + need < lo.x || c.x - need > hi.x || c.y + need < lo.y || c.y - need > hi.y
+}
+
 impl PositionConstraints {
     /// The constraints of `problem` (its no-fly discs and separation) over
     /// its horizon.
@@ -149,13 +161,21 @@ impl PositionConstraints {
         &self,
         states: &[UavState],
         mut f: impl FnMut(usize, f64, &[(usize, Vector2<f64>)]),
+        skip: Option<&Penalty>,
     ) {
         let h = self.h;
         let mut c = 0;
         for j in 0..self.n_uav {
             for k in 0..h {
                 let (a, b) = (self.pos(states, j, k), self.pos(states, j, k + 1));
+                let (lo, hi) = (a.inf(&b), a.sup(&b));
                 for &(centre, r) in &self.discs {
+                    if let Some(pen) = skip {
+                        if pen.lambda[c] == 0.0 && far_from_box(lo, hi, centre, r + pen.margin) {
+                            c += 1;
+                            continue;
+                        }
+                    }
                     let (d, ga, gb) = segment_distance_grads(a, b, centre);
                     let mut gr = Grads::new();
                     if GRAD {
@@ -215,7 +235,7 @@ impl PositionConstraints {
     /// The values `g_c` (m; > 0: violated) at `states`, into `out`.
     pub fn values(&self, states: &[UavState], out: &mut [f64]) {
         debug_assert_eq!(out.len(), self.len());
-        self.for_each::<false>(states, |c, g, _| out[c] = g);
+        self.for_each::<false>(states, |c, g, _| out[c] = g, None);
     }
 
     /// The violation `max(0, max_c g_c)` (m) at `states` (spec §9).
@@ -227,7 +247,7 @@ impl PositionConstraints {
     /// when every constraint holds (its negative is the smallest slack).
     pub fn worst(&self, states: &[UavState]) -> f64 {
         let mut v = f64::NEG_INFINITY;
-        self.for_each::<false>(states, |_, g, _| v = v.max(g));
+        self.for_each::<false>(states, |_, g, _| v = v.max(g), None);
         v
     }
 
@@ -257,9 +277,9 @@ impl PositionConstraints {
             }
         };
         if with_grad {
-            self.for_each::<true>(states, &mut body);
+            self.for_each::<true>(states, &mut body, Some(pen));
         } else {
-            self.for_each::<false>(states, &mut body);
+            self.for_each::<false>(states, &mut body, Some(pen));
         }
         total
     }
@@ -272,13 +292,17 @@ impl PositionConstraints {
         let (mut worst, mut residual) = (f64::NEG_INFINITY, 0.0f64);
         let (rho, margin) = (pen.rho, pen.margin);
         let lambda = &mut pen.lambda;
-        self.for_each::<false>(states, |c, g, _| {
-            let gh = g + margin;
-            worst = worst.max(gh);
-            let new = (lambda[c] + rho * gh).max(0.0);
-            residual = residual.max((new - lambda[c]).abs() / rho);
-            lambda[c] = new;
-        });
+        self.for_each::<false>(
+            states,
+            |c, g, _| {
+                let gh = g + margin;
+                worst = worst.max(gh);
+                let new = (lambda[c] + rho * gh).max(0.0);
+                residual = residual.max((new - lambda[c]).abs() / rho);
+                lambda[c] = new;
+            },
+            None,
+        );
         (worst, residual)
     }
 }
