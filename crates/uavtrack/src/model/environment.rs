@@ -52,7 +52,11 @@ pub struct Environment {
 /// The point of the segment `[a, b]` nearest to `c`: its parameter
 /// `t ∈ [0, 1]` (`q = a + t (b − a)`) and the offset `q − c`.
 #[inline]
-fn nearest_on_segment(a: Vector2<f64>, b: Vector2<f64>, c: Vector2<f64>) -> (f64, Vector2<f64>) {
+pub(crate) fn nearest_on_segment(
+    a: Vector2<f64>,
+    b: Vector2<f64>,
+    c: Vector2<f64>,
+) -> (f64, Vector2<f64>) {
     let ab = b - a;
     let len2 = ab.norm_squared();
     let t = if len2 > 0.0 {

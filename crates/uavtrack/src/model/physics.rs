@@ -27,7 +27,7 @@
 //! nowhere else.
 
 use super::environment::{
-    Environment, Obstacle, SMOOTH_VISIBILITY_ONE, segment_distance, segment_distance_grad,
+    Environment, Obstacle, SMOOTH_VISIBILITY_ONE, nearest_on_segment, segment_distance,
     smooth_visibility,
 };
 use super::sensor::{SensorParams, Sym2};
@@ -273,12 +273,19 @@ impl Physics {
         // Σ_o σ'(z_o)/σ(z_o) ∂d_o/∂uav; ∂v/∂uav = v times it.
         let mut dlog = Vector2::zeros();
         for o in self.occluders.iter() {
-            let (d, dd) = segment_distance_grad(uav, target, o.center);
+            // `segment_distance_grad`, its gradient only where it is used.
+            let (t, qc) = nearest_on_segment(uav, target, o.center);
+            let d = qc.norm();
             // Far from the occluder `σ` rounds to 1 and `σ'` to 0 exactly
             // (`e^{−z} < 2⁻⁵³` for `z > 37`): its factor changes nothing.
             if beta * (d - o.radius) > SMOOTH_VISIBILITY_ONE {
                 continue;
             }
+            let dd = if d > 0.0 {
+                qc * ((1.0 - t) / d)
+            } else {
+                Vector2::zeros()
+            };
             let (sig, dsig) = smooth_visibility(d - o.radius, beta);
             v *= sig;
             if sig > 0.0 {

@@ -38,7 +38,7 @@
 //! gradient is taken in a fixed direction).
 
 use crate::model::UavState;
-use crate::model::environment::segment_distance_grads;
+use crate::model::environment::{nearest_on_segment, segment_distance_grads};
 use crate::problem::Problem;
 use nalgebra::Vector2;
 
@@ -161,21 +161,13 @@ impl PositionConstraints {
         &self,
         states: &[UavState],
         mut f: impl FnMut(usize, f64, &[(usize, Vector2<f64>)]),
-        skip: Option<&Penalty>,
     ) {
         let h = self.h;
         let mut c = 0;
         for j in 0..self.n_uav {
             for k in 0..h {
                 let (a, b) = (self.pos(states, j, k), self.pos(states, j, k + 1));
-                let (lo, hi) = (a.inf(&b), a.sup(&b));
                 for &(centre, r) in &self.discs {
-                    if let Some(pen) = skip {
-                        if pen.lambda[c] == 0.0 && far_from_box(lo, hi, centre, r + pen.margin) {
-                            c += 1;
-                            continue;
-                        }
-                    }
                     let (d, ga, gb) = segment_distance_grads(a, b, centre);
                     let mut gr = Grads::new();
                     if GRAD {
@@ -235,7 +227,7 @@ impl PositionConstraints {
     /// The values `g_c` (m; > 0: violated) at `states`, into `out`.
     pub fn values(&self, states: &[UavState], out: &mut [f64]) {
         debug_assert_eq!(out.len(), self.len());
-        self.for_each::<false>(states, |c, g, _| out[c] = g, None);
+        self.for_each::<false>(states, |c, g, _| out[c] = g);
     }
 
     /// The violation `max(0, max_c g_c)` (m) at `states` (spec §9).
@@ -247,7 +239,7 @@ impl PositionConstraints {
     /// when every constraint holds (its negative is the smallest slack).
     pub fn worst(&self, states: &[UavState]) -> f64 {
         let mut v = f64::NEG_INFINITY;
-        self.for_each::<false>(states, |_, g, _| v = v.max(g), None);
+        self.for_each::<false>(states, |_, g, _| v = v.max(g));
         v
     }
 
@@ -261,25 +253,76 @@ impl PositionConstraints {
         mut grad: Option<&mut [Vector2<f64>]>,
     ) -> f64 {
         debug_assert_eq!(pen.lambda.len(), self.len());
-        let rho = pen.rho;
-        let with_grad = grad.is_some();
+        let (h, rho, margin) = (self.h, pen.rho, pen.margin);
         let mut total = 0.0;
-        let mut body = |c: usize, g: f64, grads: &[(usize, Vector2<f64>)]| {
-            let lam = pen.lambda[c];
-            let m = (lam + rho * (g + pen.margin)).max(0.0);
-            total += (m * m - lam * lam) / (2.0 * rho);
-            if m > 0.0 {
-                if let Some(gr) = grad.as_deref_mut() {
-                    for &(i, gi) in grads {
-                        gr[i] += gi * m;
+        // The term of constraint `c` of value `r − d` (the distance `d` of
+        // offset `qc` from the nearest point of parameter `t`); `push` adds
+        // its gradients, computed only where the term has one
+        // (`segment_distance_grads`). A term of `λ_c = m = 0` is exactly
+        // zero and skipped.
+        let mut term =
+            |c: usize,
+             r: f64,
+             (t, qc): (f64, Vector2<f64>),
+             grad: &mut Option<&mut [Vector2<f64>]>,
+             push: &dyn Fn(&mut [Vector2<f64>], Vector2<f64>, Vector2<f64>)| {
+                let d = qc.norm();
+                let lam = pen.lambda[c];
+                let m = (lam + rho * ((r - d) + margin)).max(0.0);
+                if m == 0.0 && lam == 0.0 {
+                    return;
+                }
+                total += (m * m - lam * lam) / (2.0 * rho);
+                if m > 0.0 {
+                    if let Some(gr) = grad.as_deref_mut() {
+                        let u = if d > 0.0 {
+                            qc / d
+                        } else {
+                            Vector2::new(1.0, 0.0)
+                        };
+                        push(gr, -(u * (1.0 - t)) * m, -(u * t) * m);
+                    }
+                }
+            };
+        let mut c = 0;
+        for j in 0..self.n_uav {
+            for k in 0..h {
+                let (a, b) = (self.pos(states, j, k), self.pos(states, j, k + 1));
+                let (lo, hi) = (a.inf(&b), a.sup(&b));
+                let push = |gr: &mut [Vector2<f64>], ga: Vector2<f64>, gb: Vector2<f64>| {
+                    if k > 0 {
+                        gr[j * h + k - 1] += ga;
+                    }
+                    gr[j * h + k] += gb;
+                };
+                for &(centre, r) in &self.discs {
+                    if !(pen.lambda[c] == 0.0 && far_from_box(lo, hi, centre, r + margin)) {
+                        term(c, r, nearest_on_segment(a, b, centre), &mut grad, &push);
+                    }
+                    c += 1;
+                }
+            }
+        }
+        if self.pairs() > 0 {
+            for k in 0..h {
+                for j in 0..self.n_uav {
+                    let (aj, bj) = (self.pos(states, j, k), self.pos(states, j, k + 1));
+                    for l in j + 1..self.n_uav {
+                        let (al, bl) = (self.pos(states, l, k), self.pos(states, l, k + 1));
+                        let push = |gr: &mut [Vector2<f64>], g0: Vector2<f64>, g1: Vector2<f64>| {
+                            if k > 0 {
+                                gr[j * h + k - 1] += g0;
+                                gr[l * h + k - 1] -= g0;
+                            }
+                            gr[j * h + k] += g1;
+                            gr[l * h + k] -= g1;
+                        };
+                        let near = nearest_on_segment(aj - al, bj - bl, Vector2::zeros());
+                        term(c, self.min_separation, near, &mut grad, &push);
+                        c += 1;
                     }
                 }
             }
-        };
-        if with_grad {
-            self.for_each::<true>(states, &mut body, Some(pen));
-        } else {
-            self.for_each::<false>(states, &mut body, Some(pen));
         }
         total
     }
@@ -292,17 +335,13 @@ impl PositionConstraints {
         let (mut worst, mut residual) = (f64::NEG_INFINITY, 0.0f64);
         let (rho, margin) = (pen.rho, pen.margin);
         let lambda = &mut pen.lambda;
-        self.for_each::<false>(
-            states,
-            |c, g, _| {
-                let gh = g + margin;
-                worst = worst.max(gh);
-                let new = (lambda[c] + rho * gh).max(0.0);
-                residual = residual.max((new - lambda[c]).abs() / rho);
-                lambda[c] = new;
-            },
-            None,
-        );
+        self.for_each::<false>(states, |c, g, _| {
+            let gh = g + margin;
+            worst = worst.max(gh);
+            let new = (lambda[c] + rho * gh).max(0.0);
+            residual = residual.max((new - lambda[c]).abs() / rho);
+            lambda[c] = new;
+        });
         (worst, residual)
     }
 }
