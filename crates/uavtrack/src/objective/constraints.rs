@@ -345,3 +345,86 @@ impl PositionConstraints {
         (worst, residual)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The penalty of the module docs term by term over every constraint,
+    /// the gradients from [`PositionConstraints::for_each`].
+    fn reference(
+        pc: &PositionConstraints,
+        states: &[UavState],
+        pen: &Penalty,
+        grad: &mut [Vector2<f64>],
+    ) -> f64 {
+        let mut total = 0.0;
+        pc.for_each::<true>(states, |c, g, grads| {
+            let lam = pen.lambda[c];
+            let m = (lam + pen.rho * (g + pen.margin)).max(0.0);
+            total += (m * m - lam * lam) / (2.0 * pen.rho);
+            if m > 0.0 {
+                for &(i, gi) in grads {
+                    grad[i] += gi * m;
+                }
+            }
+        });
+        total
+    }
+
+    #[test]
+    fn penalty_is_its_definition_to_the_last_bit() {
+        let (n_uav, h) = (3, 5);
+        let pc = PositionConstraints {
+            discs: vec![
+                (Vector2::new(40.0, 10.0), 12.0),
+                (Vector2::new(-30.0, 60.0), 20.0),
+                (Vector2::new(300.0, -250.0), 15.0),
+            ],
+            min_separation: 25.0,
+            n_uav,
+            h,
+        };
+        // A small linear congruential generator: paths near and far from
+        // the discs and from each other.
+        let mut seed = 12345u64;
+        let mut next = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for trial in 0..200 {
+            let states: Vec<UavState> = (0..n_uav * (h + 1))
+                .map(|_| UavState {
+                    x: -80.0 + 160.0 * next(),
+                    y: -40.0 + 140.0 * next(),
+                    speed: 10.0,
+                    heading: 0.0,
+                })
+                .collect();
+            let lambda: Vec<f64> = (0..pc.len())
+                .map(|_| if next() < 0.6 { 0.0 } else { 3.0 * next() })
+                .collect();
+            let pen = Penalty {
+                rho: 0.5 + 10.0 * next(),
+                margin: if trial % 2 == 0 { 0.0 } else { 2.0 * next() },
+                lambda,
+            };
+            let mut g_ref = vec![Vector2::zeros(); n_uav * h];
+            let mut g = vec![Vector2::zeros(); n_uav * h];
+            let v_ref = reference(&pc, &states, &pen, &mut g_ref);
+            assert_eq!(
+                pc.penalty(&states, &pen, Some(&mut g)).to_bits(),
+                v_ref.to_bits()
+            );
+            assert_eq!(pc.penalty(&states, &pen, None).to_bits(), v_ref.to_bits());
+            for (a, b) in g.iter().zip(&g_ref) {
+                assert_eq!(
+                    (a.x.to_bits(), a.y.to_bits()),
+                    (b.x.to_bits(), b.y.to_bits())
+                );
+            }
+        }
+    }
+}
