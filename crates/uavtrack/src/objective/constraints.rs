@@ -96,6 +96,10 @@ impl Grads {
     }
 }
 
+/// Adds the two gradients of one constraint term (those of the ends of a
+/// segment) into the position gradient.
+type AddGrads<'a> = &'a dyn Fn(&mut [Vector2<f64>], Vector2<f64>, Vector2<f64>);
+
 /// Whether the point `c` is farther than `reach` (m) from the box
 /// `[lo, hi]` by a margin far above the rounding of a point–segment
 /// distance: then the distance from `c` to any segment inside the box,
@@ -260,30 +264,29 @@ impl PositionConstraints {
         // its gradients, computed only where the term has one
         // (`segment_distance_grads`). A term of `λ_c = m = 0` is exactly
         // zero and skipped.
-        let mut term =
-            |c: usize,
-             r: f64,
-             (t, qc): (f64, Vector2<f64>),
-             grad: &mut Option<&mut [Vector2<f64>]>,
-             push: &dyn Fn(&mut [Vector2<f64>], Vector2<f64>, Vector2<f64>)| {
-                let d = qc.norm();
-                let lam = pen.lambda[c];
-                let m = (lam + rho * ((r - d) + margin)).max(0.0);
-                if m == 0.0 && lam == 0.0 {
-                    return;
+        let mut term = |c: usize,
+                        r: f64,
+                        (t, qc): (f64, Vector2<f64>),
+                        grad: &mut Option<&mut [Vector2<f64>]>,
+                        push: AddGrads<'_>| {
+            let d = qc.norm();
+            let lam = pen.lambda[c];
+            let m = (lam + rho * ((r - d) + margin)).max(0.0);
+            if m == 0.0 && lam == 0.0 {
+                return;
+            }
+            total += (m * m - lam * lam) / (2.0 * rho);
+            if m > 0.0 {
+                if let Some(gr) = grad.as_deref_mut() {
+                    let u = if d > 0.0 {
+                        qc / d
+                    } else {
+                        Vector2::new(1.0, 0.0)
+                    };
+                    push(gr, -(u * (1.0 - t)) * m, -(u * t) * m);
                 }
-                total += (m * m - lam * lam) / (2.0 * rho);
-                if m > 0.0 {
-                    if let Some(gr) = grad.as_deref_mut() {
-                        let u = if d > 0.0 {
-                            qc / d
-                        } else {
-                            Vector2::new(1.0, 0.0)
-                        };
-                        push(gr, -(u * (1.0 - t)) * m, -(u * t) * m);
-                    }
-                }
-            };
+            }
+        };
         let mut c = 0;
         for j in 0..self.n_uav {
             for k in 0..h {
