@@ -38,7 +38,7 @@
 //! gradient is taken in a fixed direction).
 
 use crate::model::UavState;
-use crate::model::environment::segment_distance_grads;
+use crate::model::environment::{nearest_on_segment, segment_distance_grads};
 use crate::problem::Problem;
 use nalgebra::Vector2;
 
@@ -94,6 +94,22 @@ impl Grads {
     fn as_slice(&self) -> &[(usize, Vector2<f64>)] {
         &self.entries[..self.len]
     }
+}
+
+/// Adds the two gradients of one constraint term (those of the ends of a
+/// segment) into the position gradient.
+type AddGrads<'a> = &'a dyn Fn(&mut [Vector2<f64>], Vector2<f64>, Vector2<f64>);
+
+/// Whether the point `c` is farther than `reach` (m) from the box
+/// `[lo, hi]` by a margin far above the rounding of a point–segment
+/// distance: then the distance from `c` to any segment inside the box,
+/// as computed by [`segment_distance_grads`], exceeds `reach`, and
+/// `reach − d` is negative. A NaN answers `false`.
+#[inline]
+fn far_from_box(lo: Vector2<f64>, hi: Vector2<f64>, c: Vector2<f64>, reach: f64) -> bool {
+    let scale = c.abs().max() + lo.abs().max().max(hi.abs().max());
+    let need = reach * (1.0 + 1e-9) + 1e-9 * (1.0 + scale);
+    c.x + need < lo.x || c.x - need > hi.x || c.y + need < lo.y || c.y - need > hi.y
 }
 
 impl PositionConstraints {
@@ -241,25 +257,75 @@ impl PositionConstraints {
         mut grad: Option<&mut [Vector2<f64>]>,
     ) -> f64 {
         debug_assert_eq!(pen.lambda.len(), self.len());
-        let rho = pen.rho;
-        let with_grad = grad.is_some();
+        let (h, rho, margin) = (self.h, pen.rho, pen.margin);
         let mut total = 0.0;
-        let mut body = |c: usize, g: f64, grads: &[(usize, Vector2<f64>)]| {
+        // The term of constraint `c` of value `r − d` (the distance `d` of
+        // offset `qc` from the nearest point of parameter `t`); `push` adds
+        // its gradients, computed only where the term has one
+        // (`segment_distance_grads`). A term of `λ_c = m = 0` is exactly
+        // zero and skipped.
+        let mut term = |c: usize,
+                        r: f64,
+                        (t, qc): (f64, Vector2<f64>),
+                        grad: &mut Option<&mut [Vector2<f64>]>,
+                        push: AddGrads<'_>| {
+            let d = qc.norm();
             let lam = pen.lambda[c];
-            let m = (lam + rho * (g + pen.margin)).max(0.0);
+            let m = (lam + rho * ((r - d) + margin)).max(0.0);
+            if m == 0.0 && lam == 0.0 {
+                return;
+            }
             total += (m * m - lam * lam) / (2.0 * rho);
             if m > 0.0 {
                 if let Some(gr) = grad.as_deref_mut() {
-                    for &(i, gi) in grads {
-                        gr[i] += gi * m;
-                    }
+                    let u = if d > 0.0 {
+                        qc / d
+                    } else {
+                        Vector2::new(1.0, 0.0)
+                    };
+                    push(gr, -(u * (1.0 - t)) * m, -(u * t) * m);
                 }
             }
         };
-        if with_grad {
-            self.for_each::<true>(states, &mut body);
-        } else {
-            self.for_each::<false>(states, &mut body);
+        let mut c = 0;
+        for j in 0..self.n_uav {
+            for k in 0..h {
+                let (a, b) = (self.pos(states, j, k), self.pos(states, j, k + 1));
+                let (lo, hi) = (a.inf(&b), a.sup(&b));
+                let push = |gr: &mut [Vector2<f64>], ga: Vector2<f64>, gb: Vector2<f64>| {
+                    if k > 0 {
+                        gr[j * h + k - 1] += ga;
+                    }
+                    gr[j * h + k] += gb;
+                };
+                for &(centre, r) in &self.discs {
+                    if !(pen.lambda[c] == 0.0 && far_from_box(lo, hi, centre, r + margin)) {
+                        term(c, r, nearest_on_segment(a, b, centre), &mut grad, &push);
+                    }
+                    c += 1;
+                }
+            }
+        }
+        if self.pairs() > 0 {
+            for k in 0..h {
+                for j in 0..self.n_uav {
+                    let (aj, bj) = (self.pos(states, j, k), self.pos(states, j, k + 1));
+                    for l in j + 1..self.n_uav {
+                        let (al, bl) = (self.pos(states, l, k), self.pos(states, l, k + 1));
+                        let push = |gr: &mut [Vector2<f64>], g0: Vector2<f64>, g1: Vector2<f64>| {
+                            if k > 0 {
+                                gr[j * h + k - 1] += g0;
+                                gr[l * h + k - 1] -= g0;
+                            }
+                            gr[j * h + k] += g1;
+                            gr[l * h + k] -= g1;
+                        };
+                        let near = nearest_on_segment(aj - al, bj - bl, Vector2::zeros());
+                        term(c, self.min_separation, near, &mut grad, &push);
+                        c += 1;
+                    }
+                }
+            }
         }
         total
     }
@@ -280,5 +346,88 @@ impl PositionConstraints {
             lambda[c] = new;
         });
         (worst, residual)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The penalty of the module docs term by term over every constraint,
+    /// the gradients from [`PositionConstraints::for_each`].
+    fn reference(
+        pc: &PositionConstraints,
+        states: &[UavState],
+        pen: &Penalty,
+        grad: &mut [Vector2<f64>],
+    ) -> f64 {
+        let mut total = 0.0;
+        pc.for_each::<true>(states, |c, g, grads| {
+            let lam = pen.lambda[c];
+            let m = (lam + pen.rho * (g + pen.margin)).max(0.0);
+            total += (m * m - lam * lam) / (2.0 * pen.rho);
+            if m > 0.0 {
+                for &(i, gi) in grads {
+                    grad[i] += gi * m;
+                }
+            }
+        });
+        total
+    }
+
+    #[test]
+    fn penalty_is_its_definition_to_the_last_bit() {
+        let (n_uav, h) = (3, 5);
+        let pc = PositionConstraints {
+            discs: vec![
+                (Vector2::new(40.0, 10.0), 12.0),
+                (Vector2::new(-30.0, 60.0), 20.0),
+                (Vector2::new(300.0, -250.0), 15.0),
+            ],
+            min_separation: 25.0,
+            n_uav,
+            h,
+        };
+        // A small linear congruential generator: paths near and far from
+        // the discs and from each other.
+        let mut seed = 12345u64;
+        let mut next = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for trial in 0..200 {
+            let states: Vec<UavState> = (0..n_uav * (h + 1))
+                .map(|_| UavState {
+                    x: -80.0 + 160.0 * next(),
+                    y: -40.0 + 140.0 * next(),
+                    speed: 10.0,
+                    heading: 0.0,
+                })
+                .collect();
+            let lambda: Vec<f64> = (0..pc.len())
+                .map(|_| if next() < 0.6 { 0.0 } else { 3.0 * next() })
+                .collect();
+            let pen = Penalty {
+                rho: 0.5 + 10.0 * next(),
+                margin: if trial % 2 == 0 { 0.0 } else { 2.0 * next() },
+                lambda,
+            };
+            let mut g_ref = vec![Vector2::zeros(); n_uav * h];
+            let mut g = vec![Vector2::zeros(); n_uav * h];
+            let v_ref = reference(&pc, &states, &pen, &mut g_ref);
+            assert_eq!(
+                pc.penalty(&states, &pen, Some(&mut g)).to_bits(),
+                v_ref.to_bits()
+            );
+            assert_eq!(pc.penalty(&states, &pen, None).to_bits(), v_ref.to_bits());
+            for (a, b) in g.iter().zip(&g_ref) {
+                assert_eq!(
+                    (a.x.to_bits(), a.y.to_bits()),
+                    (b.x.to_bits(), b.y.to_bits())
+                );
+            }
+        }
     }
 }
