@@ -396,20 +396,12 @@ pub fn summary_table(res: &CameraResult) -> Table {
     t
 }
 
-/// Mean and standard error of the paired differences `a[i] − b[i]`.
+/// Mean and standard error of the paired differences `a[i] − b[i]`
+/// (`report::mean_se` of the differences).
 pub fn paired(a: &[f64], b: &[f64]) -> (f64, f64) {
     let d: Vec<f64> = a.iter().zip(b).map(|(x, y)| x - y).collect();
-    let n = d.len();
-    if n == 0 {
-        return (f64::NAN, f64::NAN);
-    }
-    let m = d.iter().sum::<f64>() / n as f64;
-    let var = if n > 1 {
-        d.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1) as f64
-    } else {
-        f64::NAN
-    };
-    (m, (var / n as f64).sqrt())
+    let (m, se, _) = super::report::mean_se(&d);
+    (m, se)
 }
 
 impl CameraResult {
