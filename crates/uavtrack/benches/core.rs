@@ -4,13 +4,12 @@
 //! gradient-based solvers.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use std::hint::black_box;
 use std::time::Duration;
-use uavtrack::{NboObjective, Parametrization, Scenario};
+use uavtrack::{NboObjective, Scenario};
 
 mod common;
 
-use common::plan;
+use common::bench_objective;
 
 fn objective(c: &mut Criterion) {
     let mut group = c.benchmark_group("objective");
@@ -19,15 +18,7 @@ fn objective(c: &mut Criterion) {
         .warm_up_time(Duration::from_secs(1));
     for name in ["paper", "team"] {
         let s = Scenario::preset(name).unwrap();
-        let mut obj = NboObjective::new(&s.problem);
-        let x = plan(obj.dim());
-        let mut g = vec![0.0; obj.dim()];
-        group.bench_function(format!("J/{name}"), |b| {
-            b.iter(|| obj.value(black_box(&x), Parametrization::Controls))
-        });
-        group.bench_function(format!("J+grad/{name}"), |b| {
-            b.iter(|| obj.value_and_gradient(black_box(&x), Parametrization::Controls, &mut g))
-        });
+        bench_objective(&mut group, name, &mut NboObjective::new(&s.problem));
     }
     group.finish();
 }
@@ -61,14 +52,7 @@ fn objective_footprints(c: &mut Criterion) {
     for (name, p, beta) in cases {
         let mut obj = NboObjective::new(p);
         obj.set_smoothing(beta);
-        let x = plan(obj.dim());
-        let mut g = vec![0.0; obj.dim()];
-        group.bench_function(format!("J/{name}"), |b| {
-            b.iter(|| obj.value(black_box(&x), Parametrization::Controls))
-        });
-        group.bench_function(format!("J+grad/{name}"), |b| {
-            b.iter(|| obj.value_and_gradient(black_box(&x), Parametrization::Controls, &mut g))
-        });
+        bench_objective(&mut group, name, &mut obj);
     }
     group.finish();
 }

@@ -18,7 +18,7 @@ use uavtrack::{NboObjective, Parametrization, Plan, Problem, Scenario};
 
 mod common;
 
-use common::plan;
+use common::{bench_objective, plan};
 
 fn urban(c: &mut Criterion) {
     let mut group = c.benchmark_group("urban");
@@ -29,14 +29,8 @@ fn urban(c: &mut Criterion) {
     let blind = aware.without_environment();
     for (name, p) in [("urban", &aware), ("urban-blind", &blind)] {
         let mut obj = NboObjective::new(p);
-        let x = plan(obj.dim());
+        let x = bench_objective(&mut group, name, &mut obj);
         let mut g = vec![0.0; obj.dim()];
-        group.bench_function(format!("J/{name}"), |b| {
-            b.iter(|| obj.value(black_box(&x), Parametrization::Controls))
-        });
-        group.bench_function(format!("J+grad/{name}"), |b| {
-            b.iter(|| obj.value_and_gradient(black_box(&x), Parametrization::Controls, &mut g))
-        });
         let pl = Plan::from_flat(&x, p.uavs.len());
         group.bench_function(format!("violation/{name}"), |b| {
             b.iter(|| p.violation(black_box(&pl)))

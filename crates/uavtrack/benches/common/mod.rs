@@ -41,3 +41,23 @@ pub fn preset(name: &str, h: usize) -> uavtrack::Problem {
         .expect("a valid horizon")
         .problem
 }
+
+/// Benchmarks `J/{name}` and `J+grad/{name}` of `obj` at the fixed plan
+/// [`plan`] (controls), in `group`; returns that plan.
+pub fn bench_objective(
+    group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    name: &str,
+    obj: &mut uavtrack::NboObjective,
+) -> Vec<f64> {
+    use std::hint::black_box;
+    use uavtrack::Parametrization;
+    let x = plan(obj.dim());
+    let mut g = vec![0.0; obj.dim()];
+    group.bench_function(format!("J/{name}"), |b| {
+        b.iter(|| obj.value(black_box(&x), Parametrization::Controls))
+    });
+    group.bench_function(format!("J+grad/{name}"), |b| {
+        b.iter(|| obj.value_and_gradient(black_box(&x), Parametrization::Controls, &mut g))
+    });
+    x
+}
