@@ -20,7 +20,6 @@ from __future__ import annotations
 import csv
 import json
 import math
-import os
 import pathlib
 import subprocess
 from typing import Any, Dict, List, Optional, Sequence
@@ -31,39 +30,28 @@ import pytest
 import sensing_ref as ref
 from path_constraints_ref import to_toml
 
-REPO = pathlib.Path(__file__).resolve().parents[2]
 DATA = pathlib.Path(__file__).resolve().parent / "data" / "closed_loop_today"
 TOL = 1e-9
 
 
-def _binary() -> pathlib.Path:
-    env = os.environ.get("UAVTRACK_BIN")
-    return pathlib.Path(env) if env else REPO / "target" / "release" / "uavtrack"
-
-
 @pytest.fixture(scope="module")
-def raw() -> Any:
-    """Runs `uavtrack ARGS`; returns the completed process."""
-    path = _binary()
-    if not path.exists():
-        pytest.skip(f"the uavtrack binary is not built ({path}); run `cargo build --release`")
+def raw(cli: Any) -> Any:
+    """Runs `uavtrack ARGS` (conftest's `cli`, unchecked); returns the
+    completed process."""
 
     def run(*args: Any) -> subprocess.CompletedProcess:
-        return subprocess.run([str(path), *map(str, args)], capture_output=True, text=True,
-                              timeout=600)
+        return cli(*map(str, args), check=False)
 
     return run
 
 
 @pytest.fixture(scope="module")
-def ut(raw: Any) -> Any:
-    """Runs `uavtrack ARGS --json` and parses its output."""
+def ut(cli_json: Any) -> Any:
+    """Runs `uavtrack ARGS --json` and parses its output (conftest's
+    `cli_json`)."""
 
     def run(*args: Any) -> Dict[str, Any]:
-        p = raw(*args, "--json")
-        if p.returncode != 0:
-            raise AssertionError(f"uavtrack {' '.join(map(str, args))} failed: {p.stderr}")
-        return json.loads(p.stdout)
+        return cli_json(*map(str, args))
 
     return run
 
