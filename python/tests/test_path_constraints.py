@@ -10,9 +10,7 @@ from __future__ import annotations
 import csv
 import json
 import math
-import os
 import pathlib
-import subprocess
 from typing import Any, Dict, List
 
 import numpy as np
@@ -25,24 +23,13 @@ URBAN = REPO / "crates" / "uavtrack" / "src" / "scenario" / "presets" / "urban.t
 TOL = 1e-9
 
 
-def _binary() -> pathlib.Path:
-    env = os.environ.get("UAVTRACK_BIN")
-    return pathlib.Path(env) if env else REPO / "target" / "release" / "uavtrack"
-
-
 @pytest.fixture(scope="module")
-def ut() -> Any:
-    """Runs `uavtrack ARGS --json` and parses its output."""
-    path = _binary()
-    if not path.exists():
-        pytest.skip(f"the uavtrack binary is not built ({path}); run `cargo build --release`")
+def ut(cli_json: Any) -> Any:
+    """Runs `uavtrack ARGS --json` and parses its output (conftest's
+    `cli_json`)."""
 
-    def run(*args: str) -> Dict[str, Any]:
-        p = subprocess.run([str(path), *map(str, args), "--json"], capture_output=True,
-                           text=True, timeout=600)
-        if p.returncode != 0:
-            raise AssertionError(f"uavtrack {' '.join(map(str, args))} failed: {p.stderr}")
-        return json.loads(p.stdout)
+    def run(*args: Any) -> Dict[str, Any]:
+        return cli_json(*map(str, args))
 
     return run
 
