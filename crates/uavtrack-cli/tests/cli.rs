@@ -490,19 +490,42 @@ fn tree_plans_a_sector_footprint_and_global_refuses_it() {
 
 /// A reader that goes away (`uavtrack plan --json | head -1`) ends the
 /// process quietly by SIGPIPE, never with a panic.
+///
+/// The read end of the pipe is closed before the child starts, so the
+/// child's write always meets a pipe without a reader. (Closing it after
+/// `spawn` raced with the child: a loaded machine could let the child
+/// write into the pipe buffer first and exit 0.)
 #[cfg(unix)]
 #[test]
 fn closed_stdout_ends_quietly() {
+    use std::os::fd::{FromRawFd, OwnedFd};
     use std::os::unix::process::ExitStatusExt;
     use std::process::Stdio;
-    let mut child = bin()
+    let mut fds = [0 as libc::c_int; 2];
+    // Close-on-exec, so that a child another test spawns meanwhile cannot
+    // inherit the read end and keep the pipe open.
+    // SAFETY: `fds` has room for the two descriptors `pipe` writes; `fcntl`
+    // only sets a flag on descriptors this call owns.
+    unsafe {
+        assert_eq!(libc::pipe(fds.as_mut_ptr()), 0, "pipe failed");
+        for fd in fds {
+            assert_eq!(
+                libc::fcntl(fd, libc::F_SETFD, libc::FD_CLOEXEC),
+                0,
+                "fcntl failed"
+            );
+        }
+    }
+    // SAFETY: both descriptors were just created by `pipe` and are owned
+    // by nothing else.
+    let (reader, writer) = unsafe { (OwnedFd::from_raw_fd(fds[0]), OwnedFd::from_raw_fd(fds[1])) };
+    drop(reader);
+    let child = bin()
         .args(["plan", "--preset", "paper", "--solver", "tree", "--json"])
-        .stdout(Stdio::piped())
+        .stdout(Stdio::from(writer))
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    // Close the read end before the planner prints.
-    drop(child.stdout.take());
     let out = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!stderr.contains("panicked"), "stderr: {stderr}");
