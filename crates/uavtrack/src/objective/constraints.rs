@@ -20,7 +20,8 @@
 //! The distance from a point to a segment is smooth where the nearest
 //! point is inside the segment and where it is an end, with gradients
 //! `(1 − t) u` and `t u` with respect to the ends (`t` the nearest point's
-//! parameter, `u` the unit offset, [`segment_distance_grads`]); at the
+//! parameter, `u` the unit offset,
+//! [`segment_distance_grads`](crate::model::environment::segment_distance_grads)); at the
 //! switch between the two the gradient is continuous (the nearest point
 //! moves continuously), so the distance is C¹ away from `d = 0`.
 //!
@@ -38,7 +39,7 @@
 //! gradient is taken in a fixed direction).
 
 use crate::model::UavState;
-use crate::model::environment::{nearest_on_segment, segment_distance_grads};
+use crate::model::environment::nearest_on_segment;
 use crate::problem::Problem;
 use nalgebra::Vector2;
 
@@ -64,46 +65,66 @@ pub struct Penalty {
     pub lambda: Vec<f64>,
 }
 
-/// The gradients of one constraint: up to four `(position index, ∂g/∂p)`
-/// (index `j H + k − 1` of `p_jk`, `k ≥ 1`; the fixed `p_j0` has none).
+/// One constraint as [`PositionConstraints::for_each`] hands it over:
+/// its value, the nearest point it comes from, and the positions its
+/// gradient goes to, the gradient itself computed only on request
+/// ([`Term::add_grad`]).
 #[derive(Debug, Clone, Copy)]
-struct Grads {
-    entries: [(usize, Vector2<f64>); 4],
-    len: usize,
+struct Term {
+    /// Index of the constraint (the order of the module docs).
+    c: usize,
+    /// `g_c = r − d` (m): the disc's radius or the separation minus `d`.
+    g: f64,
+    /// The distance `d = |q − c|` (m) from the centre (or the origin of
+    /// the relative motion) to the segment, `q` its nearest point.
+    d: f64,
+    /// The nearest point's parameter `t ∈ [0, 1]` on the segment.
+    t: f64,
+    /// The offset `q − c`.
+    qc: Vector2<f64>,
+    /// Steps of the objective.
+    h: usize,
+    /// UAV `j` and step `k`: the segment `[p_jk, p_j,k+1]`.
+    j: usize,
+    k: usize,
+    /// The other UAV `l > j` of a separation pair (the segment is that of
+    /// `p_j − p_l`); `None` for a disc.
+    l: Option<usize>,
 }
 
-impl Grads {
+impl Term {
+    /// Adds `s ∂g_c/∂p` into `grad` (index `j H + k − 1` of `p_jk`, as the
+    /// objective's position adjoints; the fixed `p_j0` has none): with the
+    /// unit offset `u = (q − c)/d` (`(1, 0)` at `d = 0`), `−s (1 − t) u`
+    /// for `p_jk` and `−s t u` for `p_j,k+1` (the gradients of
+    /// [`segment_distance_grads`](crate::model::environment::segment_distance_grads)),
+    /// and the opposite for the other UAV of a pair.
     #[inline]
-    fn new() -> Self {
-        Self {
-            entries: [(0, Vector2::zeros()); 4],
-            len: 0,
-        }
-    }
-
-    /// Adds `g` for `p_jk` (nothing at `k = 0`).
-    #[inline]
-    fn push(&mut self, h: usize, j: usize, k: usize, g: Vector2<f64>) {
+    fn add_grad(&self, grad: &mut [Vector2<f64>], s: f64) {
+        let u = if self.d > 0.0 {
+            self.qc / self.d
+        } else {
+            Vector2::new(1.0, 0.0)
+        };
+        let (ga, gb) = (-(u * (1.0 - self.t)) * s, -(u * self.t) * s);
+        let (h, k) = (self.h, self.k);
         if k > 0 {
-            self.entries[self.len] = (j * h + k - 1, g);
-            self.len += 1;
+            grad[self.j * h + k - 1] += ga;
+        }
+        grad[self.j * h + k] += gb;
+        if let Some(l) = self.l {
+            if k > 0 {
+                grad[l * h + k - 1] -= ga;
+            }
+            grad[l * h + k] -= gb;
         }
     }
-
-    #[inline]
-    fn as_slice(&self) -> &[(usize, Vector2<f64>)] {
-        &self.entries[..self.len]
-    }
 }
-
-/// Adds the two gradients of one constraint term (those of the ends of a
-/// segment) into the position gradient.
-type AddGrads<'a> = &'a dyn Fn(&mut [Vector2<f64>], Vector2<f64>, Vector2<f64>);
 
 /// Whether the point `c` is farther than `reach` (m) from the box
 /// `[lo, hi]` by a margin far above the rounding of a point–segment
 /// distance: then the distance from `c` to any segment inside the box,
-/// as computed by [`segment_distance_grads`], exceeds `reach`, and
+/// as computed by [`nearest_on_segment`], exceeds `reach`, and
 /// `reach − d` is negative. A NaN answers `false`.
 #[inline]
 fn far_from_box(lo: Vector2<f64>, hi: Vector2<f64>, c: Vector2<f64>, reach: f64) -> bool {
@@ -157,28 +178,44 @@ impl PositionConstraints {
         Vector2::new(s.x, s.y)
     }
 
-    /// Calls `f(c, g_c, grads)` for every constraint in order, `grads` the
-    /// nonzero `(position index, ∂g_c/∂p)` ([`Grads`]); without `GRAD` the
-    /// gradients are not computed (`grads` is empty).
+    /// Calls `f` with the [`Term`] of every constraint in order, except
+    /// the no-fly discs that `skip` lets it leave out: where `skip(c)` is
+    /// `Some(δ)`, disc constraint `c` (of radius `r`) is left out when its
+    /// centre is farther than `r + δ` from the bounding box of the
+    /// segment, so that certainly `g_c + δ < 0` ([`far_from_box`]); with
+    /// `None` it is visited. The one loop of [`values`](Self::values),
+    /// [`worst`](Self::worst), [`penalty`](Self::penalty) and
+    /// [`update_multipliers`](Self::update_multipliers).
     #[inline]
-    fn for_each<const GRAD: bool>(
+    fn for_each(
         &self,
         states: &[UavState],
-        mut f: impl FnMut(usize, f64, &[(usize, Vector2<f64>)]),
+        skip: impl Fn(usize) -> Option<f64>,
+        mut f: impl FnMut(Term),
     ) {
         let h = self.h;
         let mut c = 0;
         for j in 0..self.n_uav {
             for k in 0..h {
                 let (a, b) = (self.pos(states, j, k), self.pos(states, j, k + 1));
+                let (lo, hi) = (a.inf(&b), a.sup(&b));
                 for &(centre, r) in &self.discs {
-                    let (d, ga, gb) = segment_distance_grads(a, b, centre);
-                    let mut gr = Grads::new();
-                    if GRAD {
-                        gr.push(h, j, k, -ga);
-                        gr.push(h, j, k + 1, -gb);
+                    if !skip(c).is_some_and(|m| far_from_box(lo, hi, centre, r + m)) {
+                        let (t, qc) = nearest_on_segment(a, b, centre);
+                        let d = qc.norm();
+                        let (g, l) = (r - d, None);
+                        f(Term {
+                            c,
+                            g,
+                            d,
+                            t,
+                            qc,
+                            h,
+                            j,
+                            k,
+                            l,
+                        });
                     }
-                    f(c, r - d, gr.as_slice());
                     c += 1;
                 }
             }
@@ -189,16 +226,20 @@ impl PositionConstraints {
                     let (aj, bj) = (self.pos(states, j, k), self.pos(states, j, k + 1));
                     for l in j + 1..self.n_uav {
                         let (al, bl) = (self.pos(states, l, k), self.pos(states, l, k + 1));
-                        let (d, g0, g1) =
-                            segment_distance_grads(aj - al, bj - bl, Vector2::zeros());
-                        let mut gr = Grads::new();
-                        if GRAD {
-                            gr.push(h, j, k, -g0);
-                            gr.push(h, l, k, g0);
-                            gr.push(h, j, k + 1, -g1);
-                            gr.push(h, l, k + 1, g1);
-                        }
-                        f(c, self.min_separation - d, gr.as_slice());
+                        let (t, qc) = nearest_on_segment(aj - al, bj - bl, Vector2::zeros());
+                        let d = qc.norm();
+                        let (g, l) = (self.min_separation - d, Some(l));
+                        f(Term {
+                            c,
+                            g,
+                            d,
+                            t,
+                            qc,
+                            h,
+                            j,
+                            k,
+                            l,
+                        });
                         c += 1;
                     }
                 }
@@ -231,7 +272,7 @@ impl PositionConstraints {
     /// The values `g_c` (m; > 0: violated) at `states`, into `out`.
     pub fn values(&self, states: &[UavState], out: &mut [f64]) {
         debug_assert_eq!(out.len(), self.len());
-        self.for_each::<false>(states, |c, g, _| out[c] = g);
+        self.for_each(states, |_| None, |term| out[term.c] = term.g);
     }
 
     /// The violation `max(0, max_c g_c)` (m) at `states` (spec §9).
@@ -243,7 +284,7 @@ impl PositionConstraints {
     /// when every constraint holds (its negative is the smallest slack).
     pub fn worst(&self, states: &[UavState]) -> f64 {
         let mut v = f64::NEG_INFINITY;
-        self.for_each::<false>(states, |_, g, _| v = v.max(g));
+        self.for_each(states, |_| None, |term| v = v.max(term.g));
         v
     }
 
@@ -257,76 +298,29 @@ impl PositionConstraints {
         mut grad: Option<&mut [Vector2<f64>]>,
     ) -> f64 {
         debug_assert_eq!(pen.lambda.len(), self.len());
-        let (h, rho, margin) = (self.h, pen.rho, pen.margin);
+        let (rho, margin) = (pen.rho, pen.margin);
+        let lambda = &pen.lambda;
         let mut total = 0.0;
-        // The term of constraint `c` of value `r − d` (the distance `d` of
-        // offset `qc` from the nearest point of parameter `t`); `push` adds
-        // its gradients, computed only where the term has one
-        // (`segment_distance_grads`). A term of `λ_c = m = 0` is exactly
-        // zero and skipped.
-        let mut term = |c: usize,
-                        r: f64,
-                        (t, qc): (f64, Vector2<f64>),
-                        grad: &mut Option<&mut [Vector2<f64>]>,
-                        push: AddGrads<'_>| {
-            let d = qc.norm();
-            let lam = pen.lambda[c];
-            let m = (lam + rho * ((r - d) + margin)).max(0.0);
-            if m == 0.0 && lam == 0.0 {
-                return;
-            }
-            total += (m * m - lam * lam) / (2.0 * rho);
-            if m > 0.0 {
-                if let Some(gr) = grad.as_deref_mut() {
-                    let u = if d > 0.0 {
-                        qc / d
-                    } else {
-                        Vector2::new(1.0, 0.0)
-                    };
-                    push(gr, -(u * (1.0 - t)) * m, -(u * t) * m);
+        // A term of `λ_c = m = 0` is exactly zero: left out, and so are the
+        // far discs of `λ_c = 0` (`ĝ_c < 0`, so `m = 0`); its gradient only
+        // where it has one (`m > 0`).
+        self.for_each(
+            states,
+            |c| (lambda[c] == 0.0).then_some(margin),
+            |term| {
+                let lam = lambda[term.c];
+                let m = (lam + rho * (term.g + margin)).max(0.0);
+                if m == 0.0 && lam == 0.0 {
+                    return;
                 }
-            }
-        };
-        let mut c = 0;
-        for j in 0..self.n_uav {
-            for k in 0..h {
-                let (a, b) = (self.pos(states, j, k), self.pos(states, j, k + 1));
-                let (lo, hi) = (a.inf(&b), a.sup(&b));
-                let push = |gr: &mut [Vector2<f64>], ga: Vector2<f64>, gb: Vector2<f64>| {
-                    if k > 0 {
-                        gr[j * h + k - 1] += ga;
-                    }
-                    gr[j * h + k] += gb;
-                };
-                for &(centre, r) in &self.discs {
-                    if !(pen.lambda[c] == 0.0 && far_from_box(lo, hi, centre, r + margin)) {
-                        term(c, r, nearest_on_segment(a, b, centre), &mut grad, &push);
-                    }
-                    c += 1;
-                }
-            }
-        }
-        if self.pairs() > 0 {
-            for k in 0..h {
-                for j in 0..self.n_uav {
-                    let (aj, bj) = (self.pos(states, j, k), self.pos(states, j, k + 1));
-                    for l in j + 1..self.n_uav {
-                        let (al, bl) = (self.pos(states, l, k), self.pos(states, l, k + 1));
-                        let push = |gr: &mut [Vector2<f64>], g0: Vector2<f64>, g1: Vector2<f64>| {
-                            if k > 0 {
-                                gr[j * h + k - 1] += g0;
-                                gr[l * h + k - 1] -= g0;
-                            }
-                            gr[j * h + k] += g1;
-                            gr[l * h + k] -= g1;
-                        };
-                        let near = nearest_on_segment(aj - al, bj - bl, Vector2::zeros());
-                        term(c, self.min_separation, near, &mut grad, &push);
-                        c += 1;
+                total += (m * m - lam * lam) / (2.0 * rho);
+                if m > 0.0 {
+                    if let Some(gr) = grad.as_deref_mut() {
+                        term.add_grad(gr, m);
                     }
                 }
-            }
-        }
+            },
+        );
         total
     }
 
@@ -338,13 +332,17 @@ impl PositionConstraints {
         let (mut worst, mut residual) = (f64::NEG_INFINITY, 0.0f64);
         let (rho, margin) = (pen.rho, pen.margin);
         let lambda = &mut pen.lambda;
-        self.for_each::<false>(states, |c, g, _| {
-            let gh = g + margin;
-            worst = worst.max(gh);
-            let new = (lambda[c] + rho * gh).max(0.0);
-            residual = residual.max((new - lambda[c]).abs() / rho);
-            lambda[c] = new;
-        });
+        self.for_each(
+            states,
+            |_| None,
+            |Term { c, g, .. }| {
+                let gh = g + margin;
+                worst = worst.max(gh);
+                let new = (lambda[c] + rho * gh).max(0.0);
+                residual = residual.max((new - lambda[c]).abs() / rho);
+                lambda[c] = new;
+            },
+        );
         (worst, residual)
     }
 }
@@ -352,9 +350,57 @@ impl PositionConstraints {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::environment::segment_distance_grads;
 
-    /// The penalty of the module docs term by term over every constraint,
-    /// the gradients from [`PositionConstraints::for_each`].
+    /// Every constraint in the order of the module docs, straight from
+    /// [`segment_distance_grads`]: `g_c` and its `(position index,
+    /// ∂g_c/∂p)` (index `j H + k − 1` of `p_jk`; none for the fixed `p_j0`).
+    #[allow(clippy::type_complexity)]
+    fn definition(
+        pc: &PositionConstraints,
+        states: &[UavState],
+    ) -> Vec<(f64, Vec<(usize, Vector2<f64>)>)> {
+        let (h, n) = (pc.h, pc.n_uav);
+        let pos = |j: usize, k: usize| {
+            let s = &states[j * (h + 1) + k];
+            Vector2::new(s.x, s.y)
+        };
+        let grads = |entries: &[(usize, usize, Vector2<f64>)]| {
+            entries
+                .iter()
+                .filter(|&&(_, k, _)| k > 0)
+                .map(|&(j, k, g)| (j * h + k - 1, g))
+                .collect::<Vec<_>>()
+        };
+        let mut out = Vec::new();
+        for j in 0..n {
+            for k in 0..h {
+                for &(centre, r) in &pc.discs {
+                    let (d, ga, gb) = segment_distance_grads(pos(j, k), pos(j, k + 1), centre);
+                    out.push((r - d, grads(&[(j, k, -ga), (j, k + 1, -gb)])));
+                }
+            }
+        }
+        if pc.min_separation > 0.0 {
+            for k in 0..h {
+                for j in 0..n {
+                    for l in j + 1..n {
+                        let (d, g0, g1) = segment_distance_grads(
+                            pos(j, k) - pos(l, k),
+                            pos(j, k + 1) - pos(l, k + 1),
+                            Vector2::zeros(),
+                        );
+                        let g = [(j, k, -g0), (l, k, g0), (j, k + 1, -g1), (l, k + 1, g1)];
+                        out.push((pc.min_separation - d, grads(&g)));
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// The penalty of the module docs term by term over every constraint
+    /// of [`definition`], its gradient added into `grad`.
     fn reference(
         pc: &PositionConstraints,
         states: &[UavState],
@@ -362,34 +408,26 @@ mod tests {
         grad: &mut [Vector2<f64>],
     ) -> f64 {
         let mut total = 0.0;
-        pc.for_each::<true>(states, |c, g, grads| {
+        for (c, (g, grads)) in definition(pc, states).into_iter().enumerate() {
             let lam = pen.lambda[c];
             let m = (lam + pen.rho * (g + pen.margin)).max(0.0);
             total += (m * m - lam * lam) / (2.0 * pen.rho);
             if m > 0.0 {
-                for &(i, gi) in grads {
+                for (i, gi) in grads {
                     grad[i] += gi * m;
                 }
             }
-        });
+        }
         total
     }
 
-    #[test]
-    fn penalty_is_its_definition_to_the_last_bit() {
+    /// Seeded random cases: three UAVs over five steps near and far from
+    /// three discs (one always far) and from each other, with and without
+    /// the separation, some of them all far from the discs; multipliers
+    /// zero or not, margins zero or not.
+    fn cases() -> Vec<(PositionConstraints, Vec<UavState>, Penalty)> {
         let (n_uav, h) = (3, 5);
-        let pc = PositionConstraints {
-            discs: vec![
-                (Vector2::new(40.0, 10.0), 12.0),
-                (Vector2::new(-30.0, 60.0), 20.0),
-                (Vector2::new(300.0, -250.0), 15.0),
-            ],
-            min_separation: 25.0,
-            n_uav,
-            h,
-        };
-        // A small linear congruential generator: paths near and far from
-        // the discs and from each other.
+        // A small linear congruential generator.
         let mut seed = 12345u64;
         let mut next = move || {
             seed = seed
@@ -397,25 +435,46 @@ mod tests {
                 .wrapping_add(1442695040888963407);
             (seed >> 11) as f64 / (1u64 << 53) as f64
         };
-        for trial in 0..200 {
-            let states: Vec<UavState> = (0..n_uav * (h + 1))
-                .map(|_| UavState {
-                    x: -80.0 + 160.0 * next(),
-                    y: -40.0 + 140.0 * next(),
-                    speed: 10.0,
-                    heading: 0.0,
-                })
-                .collect();
-            let lambda: Vec<f64> = (0..pc.len())
-                .map(|_| if next() < 0.6 { 0.0 } else { 3.0 * next() })
-                .collect();
-            let pen = Penalty {
-                rho: 0.5 + 10.0 * next(),
-                margin: if trial % 2 == 0 { 0.0 } else { 2.0 * next() },
-                lambda,
-            };
-            let mut g_ref = vec![Vector2::zeros(); n_uav * h];
-            let mut g = vec![Vector2::zeros(); n_uav * h];
+        (0..200)
+            .map(|trial| {
+                let pc = PositionConstraints {
+                    discs: vec![
+                        (Vector2::new(40.0, 10.0), 12.0),
+                        (Vector2::new(-30.0, 60.0), 20.0),
+                        (Vector2::new(300.0, -250.0), 15.0),
+                    ],
+                    min_separation: if trial % 4 == 3 { 0.0 } else { 25.0 },
+                    n_uav,
+                    h,
+                };
+                let shift = if trial % 5 == 4 { 1000.0 } else { 0.0 };
+                let states: Vec<UavState> = (0..n_uav * (h + 1))
+                    .map(|_| UavState {
+                        x: shift - 80.0 + 160.0 * next(),
+                        y: -40.0 + 140.0 * next(),
+                        speed: 10.0,
+                        heading: 0.0,
+                    })
+                    .collect();
+                let lambda: Vec<f64> = (0..pc.len())
+                    .map(|_| if next() < 0.6 { 0.0 } else { 3.0 * next() })
+                    .collect();
+                let pen = Penalty {
+                    rho: 0.5 + 10.0 * next(),
+                    margin: if trial % 2 == 0 { 0.0 } else { 2.0 * next() },
+                    lambda,
+                };
+                (pc, states, pen)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn penalty_is_its_definition_to_the_last_bit() {
+        for (pc, states, pen) in cases() {
+            let n = pc.n_uav * pc.h;
+            let mut g_ref = vec![Vector2::zeros(); n];
+            let mut g = vec![Vector2::zeros(); n];
             let v_ref = reference(&pc, &states, &pen, &mut g_ref);
             assert_eq!(
                 pc.penalty(&states, &pen, Some(&mut g)).to_bits(),
@@ -428,6 +487,36 @@ mod tests {
                     (b.x.to_bits(), b.y.to_bits())
                 );
             }
+        }
+    }
+
+    #[test]
+    fn values_and_multipliers_are_their_definition_to_the_last_bit() {
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for (pc, states, mut pen) in cases() {
+            let g_ref: Vec<f64> = definition(&pc, &states).into_iter().map(|t| t.0).collect();
+            let mut g = vec![f64::NAN; pc.len()];
+            pc.values(&states, &mut g);
+            assert_eq!(bits(&g), bits(&g_ref));
+            let worst = g_ref.iter().fold(f64::NEG_INFINITY, |w, &x| w.max(x));
+            assert_eq!(pc.worst(&states).to_bits(), worst.to_bits());
+            assert_eq!(pc.violation(&states).to_bits(), worst.max(0.0).to_bits());
+            // The update of its doc comment, constraint by constraint.
+            let (mut lambda, mut worst, mut residual) =
+                (pen.lambda.clone(), f64::NEG_INFINITY, 0.0f64);
+            for (c, gc) in g_ref.iter().enumerate() {
+                let gh = gc + pen.margin;
+                worst = worst.max(gh);
+                let new = (lambda[c] + pen.rho * gh).max(0.0);
+                residual = residual.max((new - lambda[c]).abs() / pen.rho);
+                lambda[c] = new;
+            }
+            let (w, r) = pc.update_multipliers(&states, &mut pen);
+            assert_eq!(
+                (w.to_bits(), r.to_bits()),
+                (worst.to_bits(), residual.to_bits())
+            );
+            assert_eq!(bits(&pen.lambda), bits(&lambda));
         }
     }
 }
