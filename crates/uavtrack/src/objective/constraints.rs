@@ -307,6 +307,8 @@ impl PositionConstraints {
         self.for_each(
             states,
             |c| (lambda[c] == 0.0).then_some(margin),
+            // Inlined into both loops (the separation's too).
+            #[inline(always)]
             |term| {
                 let lam = lambda[term.c];
                 let m = (lam + rho * (term.g + margin)).max(0.0);
