@@ -196,6 +196,12 @@ pub struct PlannerArgs {
     /// `--seeds` is an old name of this flag.
     #[arg(long = "hybrid-leaves", alias = "seeds", value_name = "L")]
     pub hybrid_leaves: Option<u64>,
+    /// Best starts of a one-shot `multistart` plan (no `--plan` given)
+    /// polished on a finer smoothing stage and the exact visibility, with
+    /// occluders or footprints (default 2; 0 polishes none; at most
+    /// 1000000). Receding-horizon steps polish none.
+    #[arg(long, value_name = "N")]
+    pub polished_starts: Option<u64>,
     /// Target relative gap of `global`, (objective - lower_bound) /
     /// objective, in [0, 1) (default 1e-4).
     #[arg(long, value_name = "G")]
@@ -219,6 +225,7 @@ impl PlannerArgs {
             node_budget: self.node_budget,
             tree_method: Some(self.tree_method.clone()),
             hybrid_leaves: self.hybrid_leaves,
+            polished_starts: self.polished_starts,
             gap: self.gap,
             time_limit: self.time_limit,
         }

@@ -417,6 +417,7 @@ impl Options {
             node_budget: self.node_budget,
             tree_method: Some(self.tree_method.clone()),
             hybrid_leaves: Some(self.leaves as u64),
+            polished_starts: None,
             gap: self.gap,
             time_limit: self.time_limit,
         };

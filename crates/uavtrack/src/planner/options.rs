@@ -40,6 +40,10 @@ pub struct PlannerOptions {
     pub tree_method: Option<String>,
     /// Discrete leaves refined by `hybrid`.
     pub hybrid_leaves: Option<u64>,
+    /// Best starts of a one-shot `multistart` plan polished on the exact
+    /// visibility (`0` to [`MAX_STARTS`];
+    /// [`crate::solver::MultistartSettings::polished_starts`]).
+    pub polished_starts: Option<u64>,
     /// Relative gap target of `global`, in `[0, 1)`.
     pub gap: Option<f64>,
     /// Wall-clock limit of one planning call (s): finite, > 0, at most
@@ -99,6 +103,14 @@ impl PlannerOptions {
             if let Some(v) = value {
                 check_size(&key(name), v, max)?;
             }
+        }
+        if let Some(n) = self.polished_starts
+            && n > MAX_STARTS as u64
+        {
+            return Err(InputError::new(
+                key("polished_starts"),
+                format!("must be at most {MAX_STARTS}, got {n}"),
+            ));
         }
         if let Some(w) = self.weight
             && !(0.0..=1.0).contains(&w)
@@ -167,6 +179,11 @@ impl PlannerOptions {
                     h.leaves = l as usize;
                 }
             }
+            PlannerSettings::Multistart(m) => {
+                if let Some(n) = self.polished_starts {
+                    m.polished_starts = n as usize;
+                }
+            }
             _ => {}
         }
         s.validate()?;
@@ -197,10 +214,13 @@ mod tests {
             seed: Some(7),
             tree_method: Some("enumerate".into()),
             hybrid_leaves: Some(2),
+            polished_starts: Some(0),
             ..Default::default()
         };
         match o.settings("multistart").unwrap() {
-            PlannerSettings::Multistart(m) => assert_eq!((m.starts, m.seed), (3, 7)),
+            PlannerSettings::Multistart(m) => {
+                assert_eq!((m.starts, m.seed, m.polished_starts), (3, 7, 0));
+            }
             other => panic!("{other:?}"),
         }
         match o.settings("tree").unwrap() {
@@ -219,6 +239,14 @@ mod tests {
         assert_eq!(
             bad.settings_with("tree", &flag).unwrap_err().key,
             "--node-budget"
+        );
+        let bad = PlannerOptions {
+            polished_starts: Some(MAX_STARTS as u64 + 1),
+            ..Default::default()
+        };
+        assert_eq!(
+            bad.settings_with("multistart", &flag).unwrap_err().key,
+            "--polished-starts"
         );
         let bad = PlannerOptions {
             time_limit: Some(f64::NAN),

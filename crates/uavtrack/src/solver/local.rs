@@ -475,6 +475,11 @@ enum Begin<'a> {
     /// The exact visibility, the penalty of an earlier solve of the same
     /// problem (not shifted) or a fresh one.
     Polish(Option<&'a Penalty>),
+    /// The smoothing stage one finer than the finest of the continuation
+    /// (width `w₀ / 4^S`, `S` = [`LocalSettings::smoothing_stages`]) as the
+    /// last kind of stage, with a penalty as [`Begin::Polish`]: the first
+    /// part of [`LocalSolver::polish`].
+    FinePolish(Option<&'a Penalty>),
 }
 
 /// A staged solve between two of its stages (module docs): the point, the
@@ -811,15 +816,24 @@ impl LocalSolver {
         self.staged_end(st)
     }
 
-    /// The exact-visibility polish of a plan found by an earlier solve of
-    /// this problem: stages on the exact visibility from the controls `x0`
-    /// (each limited to [`LocalSettings::polish_iter`] iterations), with
-    /// the earlier solve's penalty `penalty` (its [`LocalSolver::last_penalty`],
-    /// not shifted; `None`: a fresh one) until the multipliers settle, as
-    /// the last stages of a solve with [`LocalSettings::polish`]. The
-    /// result is the best plan met, `x0` included (ranked as
-    /// [`LocalResult::better_than`]); without occluders it is the staged
-    /// solve from `x0` without smoothing stages. The multi-start polishes
+    /// The polish of a plan found by an earlier solve of this problem:
+    /// from the controls `x0`, with the earlier solve's penalty `penalty`
+    /// (its [`LocalSolver::last_penalty`], not shifted; `None`: a fresh
+    /// one), stages on the smoothed coverage one smoothing stage finer
+    /// than the continuation's finest (width `w₀ / 4^S`, `S` =
+    /// [`LocalSettings::smoothing_stages`]) until the multipliers settle,
+    /// then, from their plan and penalty, stages on the exact visibility
+    /// until they settle again, as the last stages of a solve with
+    /// [`LocalSettings::polish`]; each run is limited to
+    /// [`LocalSettings::polish_iter`] iterations. The finer stage moves
+    /// lines of sight onto an occluder's edge smoothly, which the
+    /// piecewise-constant exact visibility cannot (on the IPOPT side by
+    /// side it is what closed the gap to IPOPT's `J`, whose continuation
+    /// has that stage; bench/notes/ipopt25.md). The result is the best
+    /// plan met, `x0` included (ranked as [`LocalResult::better_than`]);
+    /// with `S = 0` only the exact stages run, and without occluders or
+    /// footprints it is the staged solve from `x0` without smoothing
+    /// stages. The multi-start polishes
     /// its best starts with it ([`super::MultistartSettings::polished_starts`]).
     ///
     /// # Panics
@@ -834,7 +848,34 @@ impl LocalSolver {
         let deadline = deadline.min(Deadline::after(self.settings.time_limit));
         let t0 = Instant::now();
         let iter = self.settings.polish_iter;
-        let mut r = self.solve_staged(x0, deadline, Begin::Polish(penalty), iter);
+        let mut r = if self.obj.has_coverage_edges() && self.settings.smoothing_stages > 0 {
+            // One finer smoothing stage first (it moves the lines of sight
+            // to the occluders' edges smoothly, where the exact visibility
+            // cannot), then the exact visibility from its plan and penalty.
+            let fine = self.solve_staged(x0, deadline, Begin::FinePolish(penalty), iter);
+            if deadline.expired() || fine.status == SolveStatus::NumericalTrouble {
+                fine
+            } else {
+                let pen = self.last_penalty.take();
+                let exact = self.solve_staged(&fine.x, deadline, Begin::Polish(pen.as_ref()), iter);
+                let (iterations, evaluations, stages) = (
+                    fine.iterations + exact.iterations,
+                    fine.evaluations + exact.evaluations,
+                    fine.stages + exact.stages,
+                );
+                let mut best = if fine.better_than(&exact) {
+                    fine
+                } else {
+                    exact
+                };
+                best.iterations = iterations;
+                best.evaluations = evaluations;
+                best.stages = stages;
+                best
+            }
+        } else {
+            self.solve_staged(x0, deadline, Begin::Polish(penalty), iter)
+        };
         self.off_sight_edge(&mut r, x0);
         r.time = t0.elapsed();
         r
@@ -909,15 +950,17 @@ impl LocalSolver {
     fn staged_start(&mut self, x0: &[f64], begin: Begin<'_>, last_iter: usize) -> Staged {
         let t0 = Instant::now();
         let s = &self.settings;
+        let fine = matches!(begin, Begin::FinePolish(_)) && s.smoothing_stages > 0;
         let stages = if self.obj.has_coverage_edges() {
-            s.smoothing_stages
+            s.smoothing_stages + usize::from(fine)
         } else {
             0
         };
-        let polish_only = matches!(begin, Begin::Polish(_));
+        let polish_only = matches!(begin, Begin::Polish(_) | Begin::FinePolish(_));
         // The last kind of stage: the exact visibility (stage `stages`)
-        // with polishing or without occluders, else the finest smoothing.
-        let last = if stages > 0 && !s.polish && !polish_only {
+        // with polishing or without occluders, else the finest smoothing
+        // (the one finer than the continuation's for `FinePolish`).
+        let last = if stages > 0 && (!s.polish && !polish_only || fine) {
             stages - 1
         } else {
             stages
@@ -928,7 +971,7 @@ impl LocalSolver {
         let (warm, shift) = match begin {
             Begin::Cold => (None, false),
             Begin::Warm(w) => (Some(w).filter(usable), true),
-            Begin::Polish(w) => (w.filter(usable), false),
+            Begin::Polish(w) | Begin::FinePolish(w) => (w.filter(usable), false),
         };
         let first = if warm.is_some() || polish_only {
             last

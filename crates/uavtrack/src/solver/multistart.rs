@@ -17,13 +17,14 @@
 //!
 //! **Shared polish.** With occluders or footprints every start ends on the
 //! finest smoothing stage of the smoothed coverage (unless
-//! [`LocalSettings::polish`]); the exact-visibility stages, most of the
-//! time of a polished solve, then run only on the
-//! [`MultistartSettings::polished_starts`] best starts, once every start
-//! is solved ([`LocalSolver::polish`], from the start's plan and its
-//! multipliers, with the plan moved off a visibility edge if it ends on
-//! one); each of them keeps the better of its plans before and after, and
-//! the best is chosen again among them.
+//! [`LocalSettings::polish`]); a finer smoothing stage and the
+//! exact-visibility stages then run only on the
+//! [`MultistartSettings::polished_starts`] best starts of a one-shot plan
+//! (no first start given; [`MultistartSettings::warm_polished_starts`]
+//! with one), once every start is solved ([`LocalSolver::polish`], from
+//! the start's plan and its multipliers, with the plan moved off a
+//! visibility edge if it ends on one); each of them keeps the better of
+//! its plans before and after, and the best is chosen again among them.
 //!
 //! With a time limit ([`MultistartSettings::time_limit`]) the deadline is
 //! checked before every start (start 0 always runs) and inside every
@@ -65,20 +66,30 @@ pub struct MultistartSettings {
     pub threads: usize,
     /// Wall-clock limit of the whole multi-start call; default none.
     pub time_limit: Option<Duration>,
-    /// With occluders or footprints and without [`LocalSettings::polish`]: how many of
-    /// the best starts (by [`LocalResult::better_than`], after every start
-    /// has ended on the finest smoothing stage) are polished on the exact
-    /// visibility ([`LocalSolver::polish`], from the start's plan and
-    /// multipliers); each keeps the better of its plan before and after.
-    /// `0` polishes none; at most [`MAX_STARTS`]. Default `0`: in the
-    /// receding-horizon loop on `urban` polishing 2 starts made the aware
-    /// planning 15.5× the blind one's instead of 5.1× with a worse mean
-    /// error in the run measured (4.09 m against 3.22 m); for a one-shot
-    /// plan, `2` reaches a better exact `J` (BENCHMARKS.md, "Shared
-    /// polish": better than IPOPT's on `urban` and `occluded`, 15–18×
-    /// faster on `urban`; 3 found no better plan, 1 a worse one on
-    /// `three`).
+    /// With occluders or footprints and without [`LocalSettings::polish`],
+    /// in a one-shot plan (no first start given): how many of the best
+    /// starts (by [`LocalResult::better_than`], after every start has
+    /// ended on the finest smoothing stage) are polished
+    /// ([`LocalSolver::polish`]: one smoothing stage finer, then the exact
+    /// visibility, from the start's plan and multipliers); each keeps the
+    /// better of its plan before and after. `0` polishes none; at most
+    /// [`MAX_STARTS`]. Calls given a first start (a warm plan: a
+    /// receding-horizon step) polish [`Self::warm_polished_starts`]
+    /// instead. Default `2`: on the nine constrained scenarios of the
+    /// IPOPT side by side (bench/peers, `--starts 10`) it reaches an exact
+    /// `J` at least as good as IPOPT's best of the same 10 starts on every
+    /// one, where polishing none was up to 0.6 % worse; `1` stayed 0.01 %
+    /// worse than IPOPT on `plaza`, `3` and `10` found no better plan
+    /// (but for 2e-7 relative on `wind`) at more time
+    /// (bench/notes/ipopt25.md).
     pub polished_starts: usize,
+    /// [`Self::polished_starts`] of the calls given a first start (a warm
+    /// plan: in a receding horizon, the previous plan shifted). Default
+    /// `0`: in the receding-horizon loop on `urban` polishing 2 starts
+    /// made the aware planning 15.5× the blind one's instead of 5.1×,
+    /// with a worse mean error in the run measured (4.09 m against
+    /// 3.22 m; BENCHMARKS.md, "Shared polish"). At most [`MAX_STARTS`].
+    pub warm_polished_starts: usize,
     /// With an environment (occluders, no-fly discs or a separation) and
     /// a given first start (a warm plan: in a receding horizon, the
     /// previous plan shifted): how many of the random starts (starts
@@ -110,7 +121,8 @@ impl Default for MultistartSettings {
             seed: 1,
             threads: 0,
             time_limit: None,
-            polished_starts: 0,
+            polished_starts: 2,
+            warm_polished_starts: 0,
             refined_starts: 5,
         }
     }
@@ -121,11 +133,16 @@ impl MultistartSettings {
     pub fn validate(&self) -> Result<(), InputError> {
         self.local.validate()?;
         check_size("starts", self.starts as u64, MAX_STARTS as u64)?;
-        if self.polished_starts > MAX_STARTS {
-            return Err(InputError::new(
-                "polished_starts",
-                format!("must be at most {MAX_STARTS}, got {}", self.polished_starts),
-            ));
+        for (key, n) in [
+            ("polished_starts", self.polished_starts),
+            ("warm_polished_starts", self.warm_polished_starts),
+        ] {
+            if n > MAX_STARTS {
+                return Err(InputError::new(
+                    key,
+                    format!("must be at most {MAX_STARTS}, got {n}"),
+                ));
+            }
         }
         if self.threads > MAX_THREADS {
             return Err(InputError::new(
@@ -329,11 +346,17 @@ fn run(
     let mut timed_out = false;
     let mut next = 0usize;
     let mut first_penalty = None;
-    // The exact-visibility polish of the best starts (module docs).
-    let polish = settings.polished_starts > 0
+    // The polish of the best starts (module docs): one-shot plans and
+    // warm ones each have their number.
+    let polished = if first.is_some() {
+        settings.warm_polished_starts
+    } else {
+        settings.polished_starts
+    };
+    let polish = polished > 0
         && !settings.local.polish
         && solvers.first().is_some_and(LocalSolver::has_coverage_edges);
-    acc.polish = if polish { settings.polished_starts } else { 0 };
+    acc.polish = if polish { polished } else { 0 };
     // The screening of the random starts (module docs).
     let refined = settings.refined_starts;
     let screen = first.is_some()
@@ -574,8 +597,8 @@ fn ranks_before(a: &StartResult, b: &StartResult) -> bool {
 struct Collected {
     best: Option<StartResult>,
     records: Vec<StartResult>,
-    /// The best [`MultistartSettings::polished_starts`] so far, best first
-    /// (none when `polish` is 0).
+    /// The best `polish` starts so far, best first (none when `polish`
+    /// is 0).
     candidates: Vec<(StartResult, Option<Penalty>)>,
     polish: usize,
     iterations: u64,

@@ -190,6 +190,7 @@ fn algorithms_reach_the_same_best_value_on_paper() {
             threads: 0,
             time_limit: None,
             polished_starts: 2,
+            warm_polished_starts: 0,
             refined_starts: 3,
         };
         let res = multistart(&p, &ms, None);
