@@ -379,6 +379,59 @@ fn plan_reports_feasibility_and_global_refuses_environments() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// `plan --polished-starts`: a one-shot multi-start on `urban` polishes 2
+/// starts by default, to an exact J no worse than with `--polished-starts
+/// 0` (and `evaluate` of its plan gives the J it reports); given a first
+/// plan (`--plan`, as a receding-horizon step) it polishes none, whatever
+/// the flag.
+#[test]
+fn plan_polishes_one_shot_multistarts_only() {
+    let dir = common::scratch("env-polish");
+    std::fs::create_dir_all(&dir).unwrap();
+    let plan_json = |extra: &[&str]| -> Value {
+        let o = Command::new(env!("CARGO_BIN_EXE_uavtrack"))
+            .args([
+                "plan",
+                "--preset",
+                "urban",
+                "--starts",
+                "4",
+                "--threads",
+                "1",
+                "--json",
+            ])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let default = plan_json(&[]);
+    let none = plan_json(&["--polished-starts", "0"]);
+    let j = |v: &Value| v["objective"].as_f64().unwrap();
+    assert!(j(&default) <= j(&none), "{} vs {}", j(&default), j(&none));
+    assert_eq!(default["feasible"].as_bool(), Some(true));
+    let plan = dir.join("p.json");
+    std::fs::write(
+        &plan,
+        serde_json::json!({"controls": default["controls"]}).to_string(),
+    )
+    .unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_uavtrack"))
+        .args(["evaluate", "--preset", "urban", "--json", "--plan"])
+        .arg(&plan)
+        .output()
+        .unwrap();
+    let e: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(e["objective"], default["objective"]);
+    let p = plan.to_str().unwrap();
+    let warm = plan_json(&["--plan", p]);
+    let warm_flag = plan_json(&["--plan", p, "--polished-starts", "3"]);
+    assert_eq!(warm["controls"], warm_flag["controls"]);
+    assert_eq!(warm["objective"], warm_flag["objective"]);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 /// Every plan infeasible (the position at step 1, fixed by the initial
 /// state, is inside a no-fly disc): every discrete and continuous solver
 /// still returns a plan, exit 0, with `"feasible": false` and its

@@ -61,6 +61,11 @@ fn issue_8_size_commands_are_refused_up_front() {
         "10000",
     );
     assert_refused(
+        &["plan", "--preset", "urban", "--polished-starts", "1000001"],
+        "--polished-starts",
+        "1000000",
+    );
+    assert_refused(
         &["simulate", "--solver", "local", "--steps", "100000000000"],
         "--steps",
         "100000",

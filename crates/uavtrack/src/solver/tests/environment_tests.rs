@@ -329,6 +329,72 @@ fn polish_of_the_best_starts_helps_and_keeps_off_edges() {
     assert!(after.total_iterations > before.total_iterations);
 }
 
+/// The default polish: a one-shot multi-start (no first start) polishes
+/// its best starts — on `urban` a strictly better exact `J` than without,
+/// the same bit for bit with one and two threads — while one given a first
+/// start (a receding-horizon step) polishes none: bit for bit the run with
+/// no polish at all, unless `warm_polished_starts` asks for it.
+#[test]
+fn one_shot_plans_are_polished_by_default_and_warm_ones_are_not() {
+    let p = Scenario::preset("urban").unwrap().problem;
+    let d = MultistartSettings {
+        starts: 6,
+        threads: 1,
+        ..Default::default()
+    };
+    assert!(d.polished_starts > 0);
+    assert_eq!(d.warm_polished_starts, 0);
+    let none = MultistartSettings {
+        polished_starts: 0,
+        ..d.clone()
+    };
+    let a = multistart(&p, &d, None);
+    let b = multistart(&p, &none, None);
+    check_exact(&p, a.best_result());
+    assert!(
+        a.best_result().better_than(b.best_result()),
+        "polished {} vs {}",
+        a.best_result().objective,
+        b.best_result().objective
+    );
+    assert!(a.total_evaluations > b.total_evaluations);
+    let two = multistart(
+        &p,
+        &MultistartSettings {
+            threads: 2,
+            ..d.clone()
+        },
+        None,
+    );
+    assert_eq!(two.best, a.best);
+    assert_eq!(two.best_result().x, a.best_result().x);
+    assert_eq!(two.total_evaluations, a.total_evaluations);
+    for (sa, sb) in a.starts.iter().zip(&two.starts) {
+        assert_eq!(sa.result.x, sb.result.x);
+        assert_eq!(sa.result.evaluations, sb.result.evaluations);
+    }
+    // A first start given: the default polishes none.
+    let first = vec![0.0; p.dim()];
+    let w = multistart(&p, &d, Some(&first));
+    let w0 = multistart(&p, &none, Some(&first));
+    assert_eq!(w.best, w0.best);
+    assert_eq!(w.best_result().x, w0.best_result().x);
+    assert_eq!(w.total_evaluations, w0.total_evaluations);
+    let wp = MultistartSettings {
+        warm_polished_starts: 2,
+        ..d.clone()
+    };
+    let w2 = multistart(&p, &wp, Some(&first));
+    assert!(w2.total_evaluations > w.total_evaluations);
+    assert!(!w.best_result().better_than(w2.best_result()));
+    // Without occluders or footprints nothing is polished.
+    let open = p.without_environment();
+    let o = multistart(&open, &d, None);
+    let o0 = multistart(&open, &none, None);
+    assert_eq!(o.best_result().x, o0.best_result().x);
+    assert_eq!(o.total_evaluations, o0.total_evaluations);
+}
+
 /// The screening of the random starts of a warm multi-start with an
 /// environment (`refined_starts`): the same result bit for bit with one,
 /// two and three threads, fewer evaluations than refining every start,
