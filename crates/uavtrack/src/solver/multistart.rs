@@ -79,9 +79,9 @@ pub struct MultistartSettings {
     /// IPOPT side by side (bench/peers, `--starts 10`) it reaches an exact
     /// `J` at least as good as IPOPT's best of the same 10 starts on every
     /// one, where polishing none was up to 0.6 % worse; `1` stayed 0.01 %
-    /// worse than IPOPT on `plaza`, `3` and `10` found no better plan
-    /// (but for 2e-7 relative on `wind`) at more time
-    /// (bench/notes/ipopt25.md).
+    /// worse than IPOPT on `plaza`; `3` and `10` found no better plan
+    /// (but for at most 6e-7 relative, on `wind` and `urban`) at more
+    /// time (bench/notes/ipopt25.md).
     pub polished_starts: usize,
     /// [`Self::polished_starts`] of the calls given a first start (a warm
     /// plan: in a receding horizon, the previous plan shifted). Default
