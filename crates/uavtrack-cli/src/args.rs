@@ -196,10 +196,12 @@ pub struct PlannerArgs {
     /// `--seeds` is an old name of this flag.
     #[arg(long = "hybrid-leaves", alias = "seeds", value_name = "L")]
     pub hybrid_leaves: Option<u64>,
-    /// Best starts of a one-shot `multistart` plan (no `--plan` given)
-    /// polished on a finer smoothing stage and the exact visibility, with
-    /// occluders or footprints (default 2; 0 polishes none; at most
-    /// 1000000). Receding-horizon steps polish none.
+    /// Best starts of a one-shot `multistart` plan (no warm plan: no
+    /// `--plan`, or a closed loop's first step) polished on a finer
+    /// smoothing stage and the exact visibility, with occluders or
+    /// footprints (default 2; 0 polishes none; at most 1000000). Calls
+    /// given a warm plan (`--plan`, the closed loop's later steps) polish
+    /// none.
     #[arg(long, value_name = "N")]
     pub polished_starts: Option<u64>,
     /// Target relative gap of `global`, (objective - lower_bound) /
