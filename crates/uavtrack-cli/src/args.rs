@@ -196,12 +196,11 @@ pub struct PlannerArgs {
     /// `--seeds` is an old name of this flag.
     #[arg(long = "hybrid-leaves", alias = "seeds", value_name = "L")]
     pub hybrid_leaves: Option<u64>,
-    /// Best starts of a one-shot `multistart` plan (no warm plan: no
-    /// `--plan`, or a closed loop's first step) polished on a finer
-    /// smoothing stage and the exact visibility, with occluders or
-    /// footprints (default 2; 0 polishes none; at most 1000000). Calls
-    /// given a warm plan (`--plan`, the closed loop's later steps) polish
-    /// none.
+    /// Best starts of a `multistart` call polished on a finer smoothing
+    /// stage and the exact visibility, with occluders or footprints (0 to
+    /// 1000000). Default: 2 for a one-shot `plan` (without `--plan`), 0
+    /// for a call given a warm plan (`--plan`) and at every step of a
+    /// closed loop (`simulate`, `montecarlo`); the flag sets every call's.
     #[arg(long, value_name = "N")]
     pub polished_starts: Option<u64>,
     /// Target relative gap of `global`, (objective - lower_bound) /

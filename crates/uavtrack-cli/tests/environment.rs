@@ -382,8 +382,8 @@ fn plan_reports_feasibility_and_global_refuses_environments() {
 /// `plan --polished-starts`: a one-shot multi-start on `urban` polishes 2
 /// starts by default, to an exact J no worse than with `--polished-starts
 /// 0` (and `evaluate` of its plan gives the J it reports); given a first
-/// plan (`--plan`, as a receding-horizon step) it polishes none, whatever
-/// the flag.
+/// plan (`--plan`, as a receding-horizon step) it polishes none unless the
+/// flag asks.
 #[test]
 fn plan_polishes_one_shot_multistarts_only() {
     let dir = common::scratch("env-polish");
@@ -426,9 +426,16 @@ fn plan_polishes_one_shot_multistarts_only() {
     assert_eq!(e["objective"], default["objective"]);
     let p = plan.to_str().unwrap();
     let warm = plan_json(&["--plan", p]);
+    let warm_none = plan_json(&["--plan", p, "--polished-starts", "0"]);
+    assert_eq!(warm["controls"], warm_none["controls"]);
+    assert_eq!(warm["objective"], warm_none["objective"]);
     let warm_flag = plan_json(&["--plan", p, "--polished-starts", "3"]);
-    assert_eq!(warm["controls"], warm_flag["controls"]);
-    assert_eq!(warm["objective"], warm_flag["objective"]);
+    assert!(
+        j(&warm_flag) <= j(&warm),
+        "{} vs {}",
+        j(&warm_flag),
+        j(&warm)
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 

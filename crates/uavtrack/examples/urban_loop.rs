@@ -49,6 +49,27 @@ impl Planner for Counting {
     fn plan(&mut self, problem: &Problem, warm: Option<&Plan>) -> uavtrack::Result<PlanOutcome> {
         let t0 = std::time::Instant::now();
         let out = self.inner.plan(problem, warm)?;
+        Ok(self.count(t0, out))
+    }
+
+    fn plan_step(
+        &mut self,
+        problem: &Problem,
+        warm: Option<&Plan>,
+    ) -> uavtrack::Result<PlanOutcome> {
+        let t0 = std::time::Instant::now();
+        let out = self.inner.plan_step(problem, warm)?;
+        Ok(self.count(t0, out))
+    }
+
+    fn fresh(&self) -> Box<dyn Planner> {
+        self.inner.fresh()
+    }
+}
+
+impl Counting {
+    /// Adds the work of `out` (planned since `t0`) to the counts.
+    fn count(&mut self, t0: std::time::Instant, out: PlanOutcome) -> PlanOutcome {
         self.calls += 1;
         if std::env::var_os("URBAN_TRACE").is_some() {
             let (evaluations, stages) = match &out.stats {
@@ -85,11 +106,7 @@ impl Planner for Counting {
             }
             _ => {}
         }
-        Ok(out)
-    }
-
-    fn fresh(&self) -> Box<dyn Planner> {
-        self.inner.fresh()
+        out
     }
 }
 

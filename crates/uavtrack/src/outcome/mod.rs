@@ -174,6 +174,20 @@ pub trait Planner: Send {
     /// workspace of the previous call when `problem` has the same shape.
     fn plan(&mut self, problem: &Problem, warm: Option<&Plan>) -> Result<PlanOutcome>;
 
+    /// Plans one step of a receding horizon: the closed loop
+    /// ([`crate::sim`]) calls this at every step, the first included, with
+    /// the shifted previous plan as `warm` when it has one. A planner may
+    /// spend less here than on a one-shot [`Planner::plan`], since the plan
+    /// is applied for one step and replanned at the next (the multi-start
+    /// polishes [`crate::solver::MultistartSettings::warm_polished_starts`]
+    /// starts at every step instead of
+    /// [`crate::solver::MultistartSettings::polished_starts`]). Default:
+    /// [`Planner::plan`]. A planner that wraps another forwards this to
+    /// the inner planner's `plan_step`.
+    fn plan_step(&mut self, problem: &Problem, warm: Option<&Plan>) -> Result<PlanOutcome> {
+        self.plan(problem, warm)
+    }
+
     /// A planner with the same settings and an empty workspace (one per
     /// worker of a parallel study).
     fn fresh(&self) -> Box<dyn Planner>;

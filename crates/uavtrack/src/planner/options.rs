@@ -40,9 +40,12 @@ pub struct PlannerOptions {
     pub tree_method: Option<String>,
     /// Discrete leaves refined by `hybrid`.
     pub hybrid_leaves: Option<u64>,
-    /// Best starts of a one-shot `multistart` plan polished on the exact
-    /// visibility (`0` to [`MAX_STARTS`];
-    /// [`crate::solver::MultistartSettings::polished_starts`]).
+    /// Best starts of every `multistart` call polished on a finer smoothing
+    /// stage and the exact visibility (`0` to [`MAX_STARTS`]): sets both
+    /// [`crate::solver::MultistartSettings::polished_starts`] (one-shot
+    /// plans; default 2) and
+    /// [`crate::solver::MultistartSettings::warm_polished_starts`] (calls
+    /// given a warm plan and receding-horizon steps; default 0).
     pub polished_starts: Option<u64>,
     /// Relative gap target of `global`, in `[0, 1)`.
     pub gap: Option<f64>,
@@ -182,6 +185,7 @@ impl PlannerOptions {
             PlannerSettings::Multistart(m) => {
                 if let Some(n) = self.polished_starts {
                     m.polished_starts = n as usize;
+                    m.warm_polished_starts = n as usize;
                 }
             }
             _ => {}
@@ -214,12 +218,15 @@ mod tests {
             seed: Some(7),
             tree_method: Some("enumerate".into()),
             hybrid_leaves: Some(2),
-            polished_starts: Some(0),
+            polished_starts: Some(3),
             ..Default::default()
         };
         match o.settings("multistart").unwrap() {
             PlannerSettings::Multistart(m) => {
-                assert_eq!((m.starts, m.seed, m.polished_starts), (3, 7, 0));
+                assert_eq!(
+                    (m.starts, m.seed, m.polished_starts, m.warm_polished_starts),
+                    (3, 7, 3, 3)
+                );
             }
             other => panic!("{other:?}"),
         }

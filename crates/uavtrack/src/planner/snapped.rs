@@ -24,20 +24,30 @@ impl Planner for Snapped {
     }
 
     fn plan(&mut self, problem: &Problem, warm: Option<&Plan>) -> Result<PlanOutcome> {
-        let mut out = self.0.plan(problem, warm)?;
-        if out.plan.snap_to_degrees() {
-            let j =
-                NboObjective::new(problem).value(&out.plan.to_flat(), Parametrization::Controls);
-            if j.is_finite() {
-                out.objective = j;
-            }
-        }
-        Ok(out)
+        let out = self.0.plan(problem, warm)?;
+        Ok(snap(problem, out))
+    }
+
+    fn plan_step(&mut self, problem: &Problem, warm: Option<&Plan>) -> Result<PlanOutcome> {
+        let out = self.0.plan_step(problem, warm)?;
+        Ok(snap(problem, out))
     }
 
     fn fresh(&self) -> Box<dyn Planner> {
         Box::new(Snapped(self.0.fresh()))
     }
+}
+
+/// `out` with its plan snapped to its degrees and, if that moved it, the
+/// objective re-evaluated.
+fn snap(problem: &Problem, mut out: PlanOutcome) -> PlanOutcome {
+    if out.plan.snap_to_degrees() {
+        let j = NboObjective::new(problem).value(&out.plan.to_flat(), Parametrization::Controls);
+        if j.is_finite() {
+            out.objective = j;
+        }
+    }
+    out
 }
 
 #[cfg(test)]

@@ -569,7 +569,7 @@ impl ClosedLoop {
 
     /// One step of the loop with the given standard-normal draws (see the
     /// module documentation). Returns the record of the new step.
-    /// The planner is called once per step with the current problem and
+    /// The planner is called once per step ([`Planner::plan_step`]) with the current problem and
     /// keeps its workspace between the calls; a step whose planner stopped
     /// at its time limit still applies the first control of the best plan
     /// it returned (the status is in the step's [`Decision`]).
@@ -591,7 +591,7 @@ impl ClosedLoop {
         let blind = self.view.seen(&self.problem);
         let seen = blind.as_ref().unwrap_or(&self.problem);
         let t0 = Instant::now();
-        let outcome = planner.plan(seen, warm)?;
+        let outcome = planner.plan_step(seen, warm)?;
         let plan_time = t0.elapsed();
         let plan = outcome.plan;
         if plan.controls.len() != nu || plan.controls.iter().any(|row| row.is_empty()) {

@@ -21,7 +21,8 @@
 //! exact-visibility stages then run only on the
 //! [`MultistartSettings::polished_starts`] best starts of a one-shot plan
 //! (no first start given; [`MultistartSettings::warm_polished_starts`]
-//! with one), once every start is solved ([`LocalSolver::polish`], from
+//! with one, and at every receding-horizon step, [`Planner::plan_step`]),
+//! once every start is solved ([`LocalSolver::polish`], from
 //! the start's plan and its multipliers, with the plan moved off a
 //! visibility edge if it ends on one); each of them keeps the better of
 //! its plans before and after, and the best is chosen again among them.
@@ -84,7 +85,9 @@ pub struct MultistartSettings {
     /// time (bench/notes/ipopt25.md).
     pub polished_starts: usize,
     /// [`Self::polished_starts`] of the calls given a first start (a warm
-    /// plan: in a receding horizon, the previous plan shifted). Default
+    /// plan: in a receding horizon, the previous plan shifted) and of
+    /// every receding-horizon step ([`Planner::plan_step`], the closed
+    /// loop's first step included, which has no warm plan). Default
     /// `0`: in the receding-horizon loop on `urban` polishing 2 starts
     /// made the aware planning 15.5× the blind one's instead of 5.1×,
     /// with a worse mean error in the run measured (4.09 m against
@@ -300,7 +303,15 @@ pub fn multistart(
     let mut solvers = Vec::new();
     let pool = make_pool(settings.threads);
     install(pool.as_ref(), || {
-        run(problem, settings, first, None, &mut solvers, deadline)
+        run(
+            problem,
+            settings,
+            first,
+            None,
+            &mut solvers,
+            deadline,
+            false,
+        )
     })
 }
 
@@ -332,6 +343,7 @@ fn run(
     warm_penalty: Option<&Penalty>,
     solvers: &mut Vec<LocalSolver>,
     deadline: Deadline,
+    receding: bool,
 ) -> MultistartResult {
     let t0 = Instant::now();
     let workers = rayon::current_num_threads().clamp(1, settings.starts.max(1));
@@ -348,7 +360,7 @@ fn run(
     let mut first_penalty = None;
     // The polish of the best starts (module docs): one-shot plans and
     // warm ones each have their number.
-    let polished = if first.is_some() {
+    let polished = if receding || first.is_some() {
         settings.warm_polished_starts
     } else {
         settings.polished_starts
@@ -696,6 +708,30 @@ impl Planner for MultistartPlanner {
     }
 
     fn plan(&mut self, problem: &Problem, warm: Option<&Plan>) -> LibResult<PlanOutcome> {
+        self.solve(problem, warm, false)
+    }
+
+    /// A receding-horizon step polishes
+    /// [`MultistartSettings::warm_polished_starts`] starts, with or without
+    /// a warm plan (the first step of a closed loop has none).
+    fn plan_step(&mut self, problem: &Problem, warm: Option<&Plan>) -> LibResult<PlanOutcome> {
+        self.solve(problem, warm, true)
+    }
+
+    fn fresh(&self) -> Box<dyn Planner> {
+        Box::new(Self::new(self.settings.clone()))
+    }
+}
+
+impl MultistartPlanner {
+    /// [`Planner::plan`] (`step` false) and [`Planner::plan_step`] (`step`
+    /// true).
+    fn solve(
+        &mut self,
+        problem: &Problem,
+        warm: Option<&Plan>,
+        step: bool,
+    ) -> LibResult<PlanOutcome> {
         let s = &self.settings;
         s.validate()?;
         let deadline = Deadline::after(s.time_limit);
@@ -723,6 +759,7 @@ impl Planner for MultistartPlanner {
                 warm_penalty.as_ref(),
                 solvers,
                 deadline,
+                step,
             )
         });
         self.warm_penalty = res.first_penalty.clone();
@@ -761,9 +798,5 @@ impl Planner for MultistartPlanner {
             solve_time: res.time,
             stats: SolverStats::Multistart(stats),
         })
-    }
-
-    fn fresh(&self) -> Box<dyn Planner> {
-        Box::new(Self::new(self.settings.clone()))
     }
 }

@@ -395,6 +395,43 @@ fn one_shot_plans_are_polished_by_default_and_warm_ones_are_not() {
     assert_eq!(o.total_evaluations, o0.total_evaluations);
 }
 
+/// A receding-horizon step ([`Planner::plan_step`], what the closed loop
+/// calls) polishes `warm_polished_starts` even without a warm plan (a
+/// closed loop's first step): bit for bit the plan of a one-shot call
+/// with no polish, where a one-shot [`Planner::plan`] polishes.
+#[test]
+fn receding_steps_polish_the_warm_count_even_without_a_warm_plan() {
+    use crate::outcome::Planner;
+    use crate::solver::MultistartPlanner;
+    let p = Scenario::preset("urban").unwrap().problem;
+    let d = MultistartSettings {
+        starts: 4,
+        threads: 1,
+        ..Default::default()
+    };
+    let none = MultistartSettings {
+        polished_starts: 0,
+        ..d.clone()
+    };
+    let step = MultistartPlanner::new(d.clone())
+        .plan_step(&p, None)
+        .unwrap();
+    let unpolished = MultistartPlanner::new(none).plan(&p, None).unwrap();
+    let one_shot = MultistartPlanner::new(d.clone()).plan(&p, None).unwrap();
+    assert_eq!(step.plan, unpolished.plan);
+    assert_eq!(step.objective.to_bits(), unpolished.objective.to_bits());
+    assert_eq!(step.evaluations(), unpolished.evaluations());
+    assert!(one_shot.evaluations() > step.evaluations());
+    // With `warm_polished_starts` the step polishes.
+    let polished_step = MultistartPlanner::new(MultistartSettings {
+        warm_polished_starts: d.polished_starts,
+        ..d.clone()
+    })
+    .plan_step(&p, None)
+    .unwrap();
+    assert_eq!(polished_step.plan, one_shot.plan);
+}
+
 /// The screening of the random starts of a warm multi-start with an
 /// environment (`refined_starts`): the same result bit for bit with one,
 /// two and three threads, fewer evaluations than refining every start,
