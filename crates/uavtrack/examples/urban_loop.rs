@@ -19,8 +19,9 @@
 //! and [`LocalSettings::tolerance`], `URBAN_REFINED`
 //! [`MultistartSettings::refined_starts`]; `URBAN_RUN` picks the run index;
 //! with `URBAN_TRACE` set every step's planning time, evaluations, stages,
-//! status and `J`, and the steps with an incursion or a breach, go to
-//! stderr.
+//! status and `J` (to the last bit), the steps with an incursion or a
+//! breach, and the mean error to the last bit go to stderr (a check that
+//! a change is exact: the same trace without the times).
 
 use std::time::Duration;
 use uavtrack::planner::{PlanOutcome, SolverStats};
@@ -57,7 +58,7 @@ impl Planner for Counting {
                 _ => (0, 0),
             };
             eprintln!(
-                "step {}: {:.3} ms, {evaluations} evaluations, {stages} stages, {:?}, J {:.6e}",
+                "step {}: {:.3} ms, {evaluations} evaluations, {stages} stages, {:?}, J {:e}",
                 self.calls - 1,
                 t0.elapsed().as_secs_f64() * 1e3,
                 out.status,
@@ -207,6 +208,9 @@ fn main() {
                     );
                 }
             }
+        }
+        if std::env::var_os("URBAN_TRACE").is_some() {
+            eprintln!("mean error to the last bit: {:e} m", r.mean_error());
         }
         let n = planner.calls.max(1) as f64;
         println!(
