@@ -17,7 +17,9 @@
 //! [`LocalSettings::smoothing_stages`], [`LocalSettings::polish_iter`],
 //! [`LocalSettings::occlusion_smoothing`], [`LocalSettings::stall_tolerance`]
 //! and [`LocalSettings::tolerance`], `URBAN_REFINED`
-//! [`MultistartSettings::refined_starts`]; `URBAN_RUN` picks the run index;
+//! [`MultistartSettings::refined_starts`], `URBAN_SCREEN_ITER`
+//! [`MultistartSettings::screen_iter`] (`0`: `None`); `URBAN_RUN` picks
+//! the run index;
 //! with `URBAN_TRACE` set every step's planning time, evaluations, stages,
 //! status and `J` (to the last bit), the steps with an incursion or a
 //! breach, and the mean error to the last bit go to stderr (a check that
@@ -152,6 +154,14 @@ fn main() {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(MultistartSettings::default().refined_starts);
+    let screen_iter = match std::env::var("URBAN_SCREEN_ITER")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+    {
+        Some(0) => None,
+        Some(n) => Some(n),
+        None => MultistartSettings::default().screen_iter,
+    };
     if let Some(v) = std::env::var("URBAN_TOL").ok().and_then(|v| v.parse().ok()) {
         local.tolerance = v;
     }
@@ -162,6 +172,7 @@ fn main() {
                 local: local.clone(),
                 threads: 1,
                 refined_starts: refined,
+                screen_iter,
                 ..MultistartSettings::default()
             })),
         };

@@ -422,6 +422,30 @@ impl NboObjective {
         j
     }
 
+    /// [`Self::value_and_gradient`] in two halves, for a line search that
+    /// needs the gradient only at the points it accepts: `J(x)` (the
+    /// working objective, as [`Self::value`]), keeping the forward pass for
+    /// [`Self::gradient_of_last`]. The two together compute the same value
+    /// and gradient as `value_and_gradient`, to the last bit.
+    pub fn value_keeping_adjoint(&mut self, x: &[f64], param: Parametrization) -> f64 {
+        debug_assert_eq!(x.len(), self.dim());
+        self.rollout(x, param, true);
+        let j = self.filter_forward(true);
+        j + self.penalty_term(false)
+    }
+
+    /// `∇J` at the point of the last [`Self::value_keeping_adjoint`] (with
+    /// the same `param`, no evaluation in between), written into `grad`.
+    pub fn gradient_of_last(&mut self, param: Parametrization, grad: &mut [f64]) {
+        debug_assert_eq!(grad.len(), self.dim());
+        self.filter_backward();
+        // The penalty's value is the one already added; its gradient goes
+        // into the position adjoints after the filter's, as in
+        // `value_and_gradient`.
+        self.penalty_term(true);
+        self.kinematics_backward(param, grad);
+    }
+
     /// Converts a control vector into the speeds parametrisation (the speeds
     /// the clamped model flies).
     pub fn controls_to_speeds(&self, u: &[f64], z: &mut [f64]) {

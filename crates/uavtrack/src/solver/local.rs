@@ -86,7 +86,7 @@
 
 use super::panoc::{self, Guard};
 use super::projection::{ControlBox, FeasibleSet, SpeedsSet, projected_gradient_norm};
-use super::qn::{QnLimits, QnWorkspace};
+use super::qn::{QnLimits, QnObjective, QnWorkspace};
 use crate::error::InputError;
 use crate::error::Result as LibResult;
 use crate::objective::constraints::Penalty;
@@ -765,12 +765,23 @@ impl LocalSolver {
     /// can be resumed with [`LocalSolver::resume`] — or stopped there, its
     /// best plan so far taken with [`Staged::into_result`]: the
     /// multi-start screens its random starts so
-    /// ([`super::MultistartSettings::refined_starts`]). Resuming gives the
-    /// same result as [`LocalSolver::solve_until`] from `x0`.
+    /// ([`super::MultistartSettings::refined_starts`]). The steering stages
+    /// among them (the stages before the last kind, module docs) run at
+    /// most `stage_iter` iterations each (and at most
+    /// [`LocalSettings::max_iter`]); with `stage_iter` =
+    /// [`LocalSettings::stage_iter`], resuming gives the same result as
+    /// [`LocalSolver::solve_until`] from `x0`.
     ///
     /// # Panics
-    /// If `x0.len() != self.dim()`.
-    pub fn screen(&mut self, x0: &[f64], deadline: Deadline, stages: usize) -> Staged {
+    /// If `x0.len() != self.dim()` or `stage_iter` is 0.
+    pub fn screen(
+        &mut self,
+        x0: &[f64],
+        deadline: Deadline,
+        stages: usize,
+        stage_iter: usize,
+    ) -> Staged {
+        assert!(stage_iter > 0, "stage_iter must be at least 1");
         assert_eq!(x0.len(), self.dim(), "start has the wrong length");
         let deadline = deadline.min(Deadline::after(self.settings.time_limit));
         if !self.is_staged() {
@@ -796,7 +807,7 @@ impl LocalSolver {
             };
         }
         let mut st = self.staged_start(x0, Begin::Cold, self.settings.polish_iter);
-        self.staged_run(&mut st, deadline, Some(stages.max(1)));
+        self.staged_run(&mut st, deadline, Some(stages.max(1)), stage_iter);
         st
     }
 
@@ -806,7 +817,7 @@ impl LocalSolver {
     pub fn resume(&mut self, mut st: Staged, deadline: Deadline) -> LocalResult {
         let deadline = deadline.min(Deadline::after(self.settings.time_limit));
         if !st.done {
-            self.staged_run(&mut st, deadline, None);
+            self.staged_run(&mut st, deadline, None, self.settings.stage_iter);
         }
         self.staged_end(st)
     }
@@ -900,7 +911,7 @@ impl LocalSolver {
         last_iter: usize,
     ) -> LocalResult {
         let mut st = self.staged_start(x0, begin, last_iter);
-        self.staged_run(&mut st, deadline, None);
+        self.staged_run(&mut st, deadline, None, self.settings.stage_iter);
         self.staged_end(st)
     }
 
@@ -987,8 +998,16 @@ impl LocalSolver {
     }
 
     /// Runs the stages of `st` until the solve ends (`st.done`) or, with
-    /// `pause = Some(n)`, until `n` stages have run in all.
-    fn staged_run(&mut self, st: &mut Staged, deadline: Deadline, pause: Option<usize>) {
+    /// `pause = Some(n)`, until `n` stages have run in all; the steering
+    /// stages run at most `stage_iter` iterations each (and at most
+    /// [`LocalSettings::max_iter`]).
+    fn staged_run(
+        &mut self,
+        st: &mut Staged,
+        deadline: Deadline,
+        pause: Option<usize>,
+        stage_iter: usize,
+    ) {
         let t0 = Instant::now();
         let s = self.settings.clone();
         self.obj.set_penalty(st.penalty.take());
@@ -1007,7 +1026,7 @@ impl LocalSolver {
             // piecewise smooth; a repeated stage starts near its
             // predecessor's point).
             let max_iter = if stage < last {
-                s.max_iter.min(s.stage_iter)
+                s.max_iter.min(stage_iter)
             } else {
                 s.max_iter.min(st.last_iter)
             };
@@ -1150,18 +1169,12 @@ impl LocalSolver {
                     deadline,
                     stall,
                 };
-                let mut evals = 0usize;
-                let (obj, z, scale) = (&mut self.obj, &mut self.z, &self.scale);
-                let mut eval = |w: &[f64], g: &mut [f64]| {
-                    evals += 1;
-                    for ((z, w), d) in z.iter_mut().zip(w).zip(scale) {
-                        *z = w / d;
-                    }
-                    let v = obj.value_and_gradient(z, param, g);
-                    for (g, d) in g.iter_mut().zip(scale) {
-                        *g /= d;
-                    }
-                    v
+                let mut eval = Scaled {
+                    obj: &mut self.obj,
+                    z: &mut self.z,
+                    scale: &self.scale,
+                    param,
+                    evaluations: 0,
                 };
                 let rep = if param == Parametrization::Speeds {
                     self.qn.solve(&self.speeds, &mut eval, &mut self.w, limits)
@@ -1169,7 +1182,7 @@ impl LocalSolver {
                     self.qn
                         .solve(&self.scaled_box, &mut eval, &mut self.w, limits)
                 };
-                (rep.status, rep.iterations, evals, rep.stationarity)
+                (rep.status, rep.iterations, eval.evaluations, rep.stationarity)
             }
         };
         let mut evaluations = evaluations;
@@ -1210,6 +1223,36 @@ impl LocalSolver {
             violation: 0.0,
             stages: 1,
             keeps_margin: true,
+        }
+    }
+}
+
+/// The working objective in the algorithm's scaled variables `w = d ∘ z`
+/// for the quasi-Newton method: the value at a trial point, its gradient
+/// (one more pass, [`NboObjective::gradient_of_last`]) only when the line
+/// search asks for it; counts the evaluations (values).
+struct Scaled<'a> {
+    obj: &'a mut NboObjective,
+    /// The point in physical units (speeds or controls).
+    z: &'a mut [f64],
+    scale: &'a [f64],
+    param: Parametrization,
+    evaluations: usize,
+}
+
+impl QnObjective for Scaled<'_> {
+    fn value(&mut self, w: &[f64], _g: &mut [f64]) -> f64 {
+        self.evaluations += 1;
+        for ((z, w), d) in self.z.iter_mut().zip(w).zip(self.scale) {
+            *z = w / d;
+        }
+        self.obj.value_keeping_adjoint(self.z, self.param)
+    }
+
+    fn gradient(&mut self, g: &mut [f64]) {
+        self.obj.gradient_of_last(self.param, g);
+        for (g, d) in g.iter_mut().zip(self.scale) {
+            *g /= d;
         }
     }
 }

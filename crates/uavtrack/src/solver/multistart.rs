@@ -90,12 +90,32 @@ pub struct MultistartSettings {
     /// [`SolveStatus::IterationLimit`]). Start 0 always runs to its end.
     /// `0`, or at least `N − 1`, refines every start (no screening);
     /// without a first start (a one-shot plan) or without an environment
-    /// every start is refined. Default `5`: in the receding-horizon loop
-    /// on `urban` (one thread, runs 0–3 of 100 steps) it cut the aware
-    /// multi-start's evaluations per step from 1811 to 844 at a mean error
-    /// of 2.33 m against 2.36 m; `3` cut them to 629 but at 2.39 m, and
-    /// 3.31 m against 3.22 m on run 0 (BENCHMARKS.md, "Fast constrained planning").
+    /// every start is refined. Default `4` (with [`Self::screen_iter`]
+    /// `Some(10)`; measured together there). Before, `5` with the full
+    /// screening stage: in the receding-horizon loop on `urban` (one
+    /// thread, runs 0–3 of 100 steps) it cut the aware multi-start's
+    /// evaluations per step from 1811 to 844 at a mean error of 2.33 m
+    /// against 2.36 m; `3` cut them to 629 but at 2.39 m, and 3.31 m
+    /// against 3.22 m on run 0 (BENCHMARKS.md, "Fast constrained
+    /// planning"). Over runs 0–15 with the full screening stage: `5` 2.55 m
+    /// and 872 evaluations, `4` 2.54 m and 741, `3` 2.63 m and 632
+    /// (bench/notes/ratio25.md).
     pub refined_starts: usize,
+    /// With the screening of [`Self::refined_starts`]: the iteration limit
+    /// of each steering stage among the [`SCREEN_STAGES`] stage(s) every
+    /// random start runs before it (the stages before the last kind,
+    /// [`LocalSolver::screen`]; the resumed starts run their later stages
+    /// with [`LocalSettings::stage_iter`]); `None` uses
+    /// [`LocalSettings::stage_iter`] (the screened stage is then the same
+    /// as the staged solve's). At least `1`. Default `Some(10)`: with
+    /// `refined_starts = 4`, in the receding-horizon loop on `urban` (one
+    /// thread, 100 steps) it cut the aware multi-start's evaluations per
+    /// step over runs 0–15 from 872 (`None`, 5 refined starts) to 635, at
+    /// a mean error of 2.50 m against 2.55 m (runs 16–31: 710 against
+    /// 931 evaluations, 2.35 m against 2.34 m), and its instructions on
+    /// run 0 to 0.72 times (bench/notes/ratio25.md; the mean errors of
+    /// these variants differ by about ±0.1 m from run set to run set).
+    pub screen_iter: Option<usize>,
 }
 
 /// Stages of the staged solve every random start runs before the
@@ -111,7 +131,8 @@ impl Default for MultistartSettings {
             threads: 0,
             time_limit: None,
             polished_starts: 0,
-            refined_starts: 5,
+            refined_starts: 4,
+            screen_iter: Some(10),
         }
     }
 }
@@ -126,6 +147,9 @@ impl MultistartSettings {
                 "polished_starts",
                 format!("must be at most {MAX_STARTS}, got {}", self.polished_starts),
             ));
+        }
+        if self.screen_iter == Some(0) {
+            return Err(InputError::new("screen_iter", "must be >= 1, got 0"));
         }
         if self.threads > MAX_THREADS {
             return Err(InputError::new(
@@ -340,6 +364,9 @@ fn run(
         && refined > 0
         && refined + 1 < settings.starts
         && solvers.first().is_some_and(LocalSolver::is_staged);
+    let screen_iter = settings
+        .screen_iter
+        .unwrap_or(settings.local.stage_iter);
     // The screened starts to refine, best first: (index, start, state).
     let mut kept: Vec<(usize, Vec<f64>, Staged)> = Vec::new();
     while next < settings.starts {
@@ -367,7 +394,7 @@ fn run(
                         } else if deadline.expired() {
                             Solved::Done(None, None)
                         } else if screen {
-                            let st = solver.screen(x0, deadline, SCREEN_STAGES);
+                            let st = solver.screen(x0, deadline, SCREEN_STAGES, screen_iter);
                             if st.done() {
                                 let (r, pen) = st.into_result();
                                 Solved::Done(Some(r), pen.filter(|_| polish))

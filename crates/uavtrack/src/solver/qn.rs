@@ -55,6 +55,28 @@ pub(crate) struct QnLimits {
 /// Iterations over which [`QnLimits::stall`] measures the progress.
 pub(crate) const STALL_WINDOW: usize = 5;
 
+/// The function the method minimises. A closure
+/// `|w, g| -> f` (value, writing the gradient) is one; an objective whose
+/// gradient costs a separate pass can defer it: the line search asks for
+/// the gradient of a trial point ([`QnObjective::gradient`]) only when the
+/// point passes the value test, so a rejected trial costs one value.
+pub(crate) trait QnObjective {
+    /// `f(w)`; may write `∇f(w)` into `g` now, or leave it to
+    /// [`QnObjective::gradient`].
+    fn value(&mut self, w: &[f64], g: &mut [f64]) -> f64;
+    /// Completes `∇f` at the point of the last [`QnObjective::value`] in
+    /// `g` (nothing when `value` wrote it).
+    fn gradient(&mut self, g: &mut [f64]);
+}
+
+impl<F: FnMut(&[f64], &mut [f64]) -> f64> QnObjective for F {
+    fn value(&mut self, w: &[f64], g: &mut [f64]) -> f64 {
+        self(w, g)
+    }
+
+    fn gradient(&mut self, _g: &mut [f64]) {}
+}
+
 /// Outcome of one line search.
 enum Search {
     /// A point was accepted with this value.
@@ -203,7 +225,7 @@ impl QnWorkspace {
     /// ([`Search::OutOfTime`]) when `deadline` passes before an evaluation.
     fn line_search(
         &mut self,
-        eval: &mut impl FnMut(&[f64], &mut [f64]) -> f64,
+        eval: &mut impl QnObjective,
         x: &[f64],
         f: f64,
         slope: f64,
@@ -217,17 +239,23 @@ impl QnWorkspace {
             for ((xt, x), d) in self.xt.iter_mut().zip(x).zip(&self.d) {
                 *xt = x + t * d;
             }
-            let ft = eval(&self.xt, &mut self.gt);
-            if ft.is_finite() && all_finite(&self.gt) {
-                if ft <= f + ARMIJO * t * slope {
-                    return Search::Accepted(ft);
-                }
-                // Near a minimiser the decrease drowns in rounding: accept
-                // the approximate Wolfe conditions of Hager and Zhang (value
-                // within noise, directional derivative not overshooting).
-                let new_slope = dot(&self.gt, &self.d);
-                if ft <= f + NOISE * f.abs() && new_slope <= (1.0 - 2.0 * WOLFE_DELTA) * (-slope) {
-                    return Search::Accepted(ft);
+            let ft = eval.value(&self.xt, &mut self.gt);
+            // A point is accepted with a finite value and gradient: by
+            // Armijo's test, or, near a minimiser, where the decrease
+            // drowns in rounding, by the approximate Wolfe conditions of
+            // Hager and Zhang (value within noise, directional derivative
+            // not overshooting). The gradient is completed only for a
+            // point whose value passes one of the two tests.
+            if ft.is_finite() {
+                let armijo = ft <= f + ARMIJO * t * slope;
+                if armijo || ft <= f + NOISE * f.abs() {
+                    eval.gradient(&mut self.gt);
+                    if all_finite(&self.gt)
+                        && (armijo
+                            || dot(&self.gt, &self.d) <= (1.0 - 2.0 * WOLFE_DELTA) * (-slope))
+                    {
+                        return Search::Accepted(ft);
+                    }
                 }
             }
             // Minimiser of the quadratic through f, slope and ft, safeguarded.
@@ -246,12 +274,12 @@ impl QnWorkspace {
         Search::Failed
     }
 
-    /// Minimises `eval` (value, writing the gradient) over `set` from `x`
+    /// Minimises `eval` ([`QnObjective`]) over `set` from `x`
     /// (projected first); `x` holds the last iterate on return.
     pub fn solve(
         &mut self,
         set: &impl FeasibleSet,
-        eval: &mut impl FnMut(&[f64], &mut [f64]) -> f64,
+        eval: &mut impl QnObjective,
         x: &mut [f64],
         limits: QnLimits,
     ) -> QnReport {
@@ -261,7 +289,8 @@ impl QnWorkspace {
             *ig = set.is_ignored(i);
         }
         set.project(x);
-        let mut f = eval(x, &mut self.g);
+        let mut f = eval.value(x, &mut self.g);
+        eval.gradient(&mut self.g);
         let report = |status, iterations, stationarity| QnReport {
             status,
             iterations,
