@@ -1182,7 +1182,12 @@ impl LocalSolver {
                     self.qn
                         .solve(&self.scaled_box, &mut eval, &mut self.w, limits)
                 };
-                (rep.status, rep.iterations, eval.evaluations, rep.stationarity)
+                (
+                    rep.status,
+                    rep.iterations,
+                    eval.evaluations,
+                    rep.stationarity,
+                )
             }
         };
         let mut evaluations = evaluations;

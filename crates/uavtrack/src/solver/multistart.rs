@@ -364,9 +364,7 @@ fn run(
         && refined > 0
         && refined + 1 < settings.starts
         && solvers.first().is_some_and(LocalSolver::is_staged);
-    let screen_iter = settings
-        .screen_iter
-        .unwrap_or(settings.local.stage_iter);
+    let screen_iter = settings.screen_iter.unwrap_or(settings.local.stage_iter);
     // The screened starts to refine, best first: (index, start, state).
     let mut kept: Vec<(usize, Vec<f64>, Staged)> = Vec::new();
     while next < settings.starts {

@@ -329,6 +329,63 @@ fn polish_of_the_best_starts_helps_and_keeps_off_edges() {
     assert!(after.total_iterations > before.total_iterations);
 }
 
+/// `screen_iter = None` screens with the staged solve's own steering
+/// stage (`stage_iter`), bit for bit `Some(stage_iter)`, and resuming a
+/// start screened so gives the staged solve's result; a shorter screening
+/// stage is also independent of the thread count (one and two threads).
+#[test]
+fn screen_iter_none_is_the_staged_solves_own_stage() {
+    let p = Scenario::preset("urban").unwrap().problem;
+    let first = vec![0.0; p.dim()];
+    let base = MultistartSettings::default();
+    let run = |threads: usize, screen_iter: Option<usize>| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let s = MultistartSettings {
+            screen_iter,
+            ..base.clone()
+        };
+        pool.install(|| multistart(&p, &s, Some(&first)))
+    };
+    let summary = |r: &MultistartResult| {
+        let starts: Vec<_> = r
+            .starts
+            .iter()
+            .map(|s| {
+                (
+                    s.index,
+                    s.result.x.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                    s.result.objective.to_bits(),
+                    s.result.iterations,
+                    s.result.evaluations,
+                    s.result.stages,
+                )
+            })
+            .collect();
+        (r.best, starts)
+    };
+    let none = run(1, None);
+    assert_eq!(
+        summary(&none),
+        summary(&run(1, Some(base.local.stage_iter)))
+    );
+    let short = run(1, Some(3));
+    assert_ne!(summary(&none), summary(&short));
+    assert_eq!(summary(&short), summary(&run(2, Some(3))));
+    // Resuming a start screened with `stage_iter` is the staged solve.
+    let mut solver = LocalSolver::new(&p, base.local.clone());
+    let x0 = start_points(&p, &base, Some(&first)).remove(3);
+    let no_deadline = crate::outcome::Deadline::NONE;
+    let st = solver.screen(&x0, no_deadline, SCREEN_STAGES, base.local.stage_iter);
+    let resumed = solver.resume(st, no_deadline);
+    let whole = solver.solve(&x0);
+    assert_eq!(resumed.x, whole.x);
+    assert_eq!(resumed.evaluations, whole.evaluations);
+    assert_eq!(resumed.objective.to_bits(), whole.objective.to_bits());
+}
+
 /// The screening of the random starts of a warm multi-start with an
 /// environment (`refined_starts`): the same result bit for bit with one,
 /// two and three threads, fewer evaluations than refining every start,
@@ -371,6 +428,16 @@ fn screened_multistart_is_exact_and_independent_of_threads() {
         .filter(|s| s.index > 0 && s.result.stages == 1)
         .count();
     assert!(screened >= ms.starts - 1 - ms.refined_starts, "{screened}");
+    // Their steering stage ran at most `screen_iter` iterations.
+    let cap = ms.screen_iter.unwrap();
+    assert!(cap < ms.local.stage_iter);
+    for s in a
+        .starts
+        .iter()
+        .filter(|s| s.index > 0 && s.result.stages == 1)
+    {
+        assert!(s.result.iterations <= cap, "start {}", s.index);
+    }
     let all = run(1, 0);
     let evals = |r: &MultistartResult| r.starts.iter().map(|s| s.result.evaluations).sum::<usize>();
     assert!(evals(&a) < evals(&all), "{} vs {}", evals(&a), evals(&all));

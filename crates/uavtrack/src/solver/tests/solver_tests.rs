@@ -191,6 +191,7 @@ fn algorithms_reach_the_same_best_value_on_paper() {
             time_limit: None,
             polished_starts: 2,
             refined_starts: 3,
+            screen_iter: None,
         };
         let res = multistart(&p, &ms, None);
         bests.push(res.best_result().objective);
@@ -447,6 +448,21 @@ fn settings_are_validated() {
         ..Default::default()
     };
     assert_eq!(ms.validate().unwrap_err().key, "starts");
+    let ms = MultistartSettings {
+        screen_iter: Some(0),
+        ..Default::default()
+    };
+    assert_eq!(ms.validate().unwrap_err().key, "screen_iter");
+    let mut planner: Box<dyn crate::Planner> = Box::new(MultistartPlanner::new(ms));
+    let e = planner.plan(&problem("paper"), None).unwrap_err();
+    assert!(e.to_string().contains("screen_iter"), "{e}");
+    for ok in [None, Some(1), Some(1000)] {
+        let ms = MultistartSettings {
+            screen_iter: ok,
+            ..Default::default()
+        };
+        assert!(ms.validate().is_ok(), "{ok:?}");
+    }
     // Names round-trip; unknown names are input errors naming the key.
     for a in Algorithm::ALL {
         assert_eq!(a.name().parse::<Algorithm>().unwrap(), *a);
@@ -608,6 +624,94 @@ fn no_possible_decrease_is_stalled_not_numerical_trouble() {
     };
     let rep = QnWorkspace::new(n).solve(&set, &mut nan, &mut x, limits);
     assert_eq!(rep.status, SolveStatus::NumericalTrouble);
+}
+
+/// The line search asks a [`crate::solver::qn::QnObjective`] for the
+/// gradient only at the trial points whose value passes its tests: the
+/// same iterates, bit for bit, as with the gradient at every trial point,
+/// with fewer gradients (here on `urban`'s working objective: the
+/// smoothed coverage and the penalty, in the speeds parametrisation, from
+/// a plan that starts inside a no-fly disc).
+#[test]
+fn deferred_gradients_give_the_same_iterates() {
+    use crate::objective::constraints::Penalty;
+    use crate::solver::qn::{QnLimits, QnObjective, QnWorkspace};
+    struct Deferred<'a> {
+        obj: &'a mut NboObjective,
+        values: usize,
+        gradients: usize,
+    }
+    impl QnObjective for Deferred<'_> {
+        fn value(&mut self, w: &[f64], _g: &mut [f64]) -> f64 {
+            self.values += 1;
+            self.obj.value_keeping_adjoint(w, Parametrization::Speeds)
+        }
+        fn gradient(&mut self, g: &mut [f64]) {
+            self.gradients += 1;
+            self.obj.gradient_of_last(Parametrization::Speeds, g);
+        }
+    }
+    let p = Scenario::preset("urban").unwrap().problem;
+    let n = p.dim();
+    let working = || {
+        let mut obj = NboObjective::new(&p);
+        obj.set_smoothing(Some(0.4));
+        let nc = obj.constraints().len();
+        obj.set_penalty(Some(Penalty {
+            rho: 10.0,
+            margin: 1e-3,
+            lambda: vec![0.5; nc],
+        }));
+        obj
+    };
+    let set = SpeedsSet::new(&p);
+    let mut x0 = vec![0.0; n];
+    working().controls_to_speeds(&vec![0.0; n], &mut x0);
+    let limits = QnLimits {
+        tolerance: 1e-10,
+        max_iter: 200,
+        deadline: crate::outcome::Deadline::NONE,
+        stall: 0.0,
+    };
+    let mut eager_obj = working();
+    let mut eager_values = 0;
+    let mut eager = |w: &[f64], g: &mut [f64]| {
+        eager_values += 1;
+        eager_obj.value_and_gradient(w, Parametrization::Speeds, g)
+    };
+    let mut xa = x0.clone();
+    let ra = QnWorkspace::new(n).solve(&set, &mut eager, &mut xa, limits);
+    let mut obj = working();
+    let mut lazy = Deferred {
+        obj: &mut obj,
+        values: 0,
+        gradients: 0,
+    };
+    let mut xb = x0.clone();
+    let rb = QnWorkspace::new(n).solve(&set, &mut lazy, &mut xb, limits);
+    assert_eq!(ra.status, rb.status);
+    assert_eq!(ra.iterations, rb.iterations);
+    assert_eq!(ra.stationarity.to_bits(), rb.stationarity.to_bits());
+    let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&xa), bits(&xb));
+    assert_eq!(eager_values, lazy.values);
+    assert!(ra.iterations > 10, "{}", ra.iterations);
+    assert!(
+        lazy.gradients < lazy.values,
+        "{} gradients, {} values",
+        lazy.gradients,
+        lazy.values
+    );
+    // The two halves are `value_and_gradient`, to the last bit.
+    let (mut a, mut b) = (working(), working());
+    let (mut ga, mut gb) = (vec![0.0; n], vec![0.0; n]);
+    for x in [&x0, &xa] {
+        let ja = a.value_and_gradient(x, Parametrization::Speeds, &mut ga);
+        let jb = b.value_keeping_adjoint(x, Parametrization::Speeds);
+        b.gradient_of_last(Parametrization::Speeds, &mut gb);
+        assert_eq!(ja.to_bits(), jb.to_bits());
+        assert_eq!(bits(&ga), bits(&gb));
+    }
 }
 
 /// Starts are drawn lazily in batches: more starts than a batch give the
