@@ -19,7 +19,7 @@
 //! and [`LocalSettings::tolerance`], `URBAN_REFINED`
 //! [`MultistartSettings::refined_starts`], `URBAN_SCREEN_ITER`
 //! [`MultistartSettings::screen_iter`] (`0`: `None`); `URBAN_RUN` picks
-//! the run index;
+//! the run index, `URBAN_PRESET` another preset than `urban`;
 //! with `URBAN_TRACE` set every step's planning time, evaluations, stages,
 //! status and `J` (to the last bit), the steps with an incursion or a
 //! breach, and the mean error to the last bit go to stderr (a check that
@@ -105,7 +105,14 @@ fn main() {
         "blind" => vec![PlannerView::Blind],
         _ => vec![PlannerView::Aware, PlannerView::Blind],
     };
-    let p = Scenario::preset("urban").unwrap().problem;
+    let preset = std::env::var("URBAN_PRESET").unwrap_or_else(|_| "urban".into());
+    let p = match Scenario::preset(&preset) {
+        Ok(s) => s.problem,
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::exit(2);
+        }
+    };
     // Overrides of the local settings, for experiments.
     let mut local = LocalSettings::default();
     if let Some(v) = std::env::var("URBAN_STAGE_ITER")
