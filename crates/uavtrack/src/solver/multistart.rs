@@ -113,8 +113,10 @@ pub struct MultistartSettings {
     /// step over runs 0–15 from 872 (`None`, 5 refined starts) to 635, at
     /// a mean error of 2.50 m against 2.55 m (runs 16–31: 710 against
     /// 931 evaluations, 2.35 m against 2.34 m), and its instructions on
-    /// run 0 to 0.72 times (bench/notes/ratio25.md; the mean errors of
-    /// these variants differ by about ±0.1 m from run set to run set).
+    /// run 0 to 0.72 times; over runs 0–63, 692 against 915 evaluations
+    /// at 2.59 m against 2.53 m, the difference one run's track loss
+    /// (bench/notes/ratio25.md; the mean errors of these variants differ
+    /// by about ±0.1 m from run set to run set).
     pub screen_iter: Option<usize>,
 }
 

@@ -16,7 +16,8 @@
 //! 3. *Line search* on the feasible segment `x + t (p − x)`, `t ∈ (0, 1]`
 //!    (Armijo, safeguarded quadratic backtracking; near a minimiser, where
 //!    decreases drown in rounding, the approximate Wolfe conditions of
-//!    Hager and Zhang); if `p − x` is not a
+//!    Hager and Zhang; a trial point's gradient is asked for only when its
+//!    value passes one of the two tests, `QnObjective`); if `p − x` is not a
 //!    descent direction, or the search fails, the gradient-projection step
 //!    `y − x` (always a descent direction) is used instead; if that fails
 //!    too, the model is reset to a scaled identity once before giving up.
