@@ -17,10 +17,13 @@
 //! [`LocalSettings::smoothing_stages`], [`LocalSettings::polish_iter`],
 //! [`LocalSettings::occlusion_smoothing`], [`LocalSettings::stall_tolerance`]
 //! and [`LocalSettings::tolerance`], `URBAN_REFINED`
-//! [`MultistartSettings::refined_starts`]; `URBAN_RUN` picks the run index;
+//! [`MultistartSettings::refined_starts`], `URBAN_SCREEN_ITER`
+//! [`MultistartSettings::screen_iter`] (`0`: `None`); `URBAN_RUN` picks
+//! the run index, `URBAN_PRESET` another preset than `urban`;
 //! with `URBAN_TRACE` set every step's planning time, evaluations, stages,
-//! status and `J`, and the steps with an incursion or a breach, go to
-//! stderr.
+//! status and `J` (to the last bit), the steps with an incursion or a
+//! breach, and the mean error to the last bit go to stderr (a check that
+//! a change is exact: the same trace without the times).
 
 use std::time::Duration;
 use uavtrack::planner::{PlanOutcome, SolverStats};
@@ -78,7 +81,7 @@ impl Counting {
                 _ => (0, 0),
             };
             eprintln!(
-                "step {}: {:.3} ms, {evaluations} evaluations, {stages} stages, {:?}, J {:.6e}",
+                "step {}: {:.3} ms, {evaluations} evaluations, {stages} stages, {:?}, J {:e}",
                 self.calls - 1,
                 t0.elapsed().as_secs_f64() * 1e3,
                 out.status,
@@ -119,7 +122,14 @@ fn main() {
         "blind" => vec![PlannerView::Blind],
         _ => vec![PlannerView::Aware, PlannerView::Blind],
     };
-    let p = Scenario::preset("urban").unwrap().problem;
+    let preset = std::env::var("URBAN_PRESET").unwrap_or_else(|_| "urban".into());
+    let p = match Scenario::preset(&preset) {
+        Ok(s) => s.problem,
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::exit(2);
+        }
+    };
     // Overrides of the local settings, for experiments.
     let mut local = LocalSettings::default();
     if let Some(v) = std::env::var("URBAN_STAGE_ITER")
@@ -168,6 +178,14 @@ fn main() {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(MultistartSettings::default().refined_starts);
+    let screen_iter = match std::env::var("URBAN_SCREEN_ITER")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+    {
+        Some(0) => None,
+        Some(n) => Some(n),
+        None => MultistartSettings::default().screen_iter,
+    };
     if let Some(v) = std::env::var("URBAN_TOL").ok().and_then(|v| v.parse().ok()) {
         local.tolerance = v;
     }
@@ -178,6 +196,7 @@ fn main() {
                 local: local.clone(),
                 threads: 1,
                 refined_starts: refined,
+                screen_iter,
                 ..MultistartSettings::default()
             })),
         };
@@ -224,6 +243,9 @@ fn main() {
                     );
                 }
             }
+        }
+        if std::env::var_os("URBAN_TRACE").is_some() {
+            eprintln!("mean error to the last bit: {:e} m", r.mean_error());
         }
         let n = planner.calls.max(1) as f64;
         println!(
