@@ -104,16 +104,19 @@ pub struct MultistartSettings {
     /// [`SolveStatus::IterationLimit`]). Start 0 always runs to its end.
     /// `0`, or at least `N − 1`, refines every start (no screening);
     /// without a first start (a one-shot plan) or without an environment
-    /// every start is refined. Default `4` (with [`Self::screen_iter`]
-    /// `Some(10)`; measured together there). Before, `5` with the full
-    /// screening stage: in the receding-horizon loop on `urban` (one
-    /// thread, runs 0–3 of 100 steps) it cut the aware multi-start's
-    /// evaluations per step from 1811 to 844 at a mean error of 2.33 m
-    /// against 2.36 m; `3` cut them to 629 but at 2.39 m, and 3.31 m
-    /// against 3.22 m on run 0 (BENCHMARKS.md, "Fast constrained
-    /// planning"). Over runs 0–15 with the full screening stage: `5` 2.55 m
-    /// and 872 evaluations, `4` 2.54 m and 741, `3` 2.63 m and 632
-    /// (bench/notes/ratio25.md).
+    /// every start is refined. Default `4` (with the full screening
+    /// stage, [`Self::screen_iter`] `None`): in the receding-horizon loop
+    /// on `urban` (one thread, 100 steps, 100 runs of `reproduce`'s
+    /// environment study) a mean error of 2.767 m against 2.793 m with `5`
+    /// and 15 % fewer evaluations per step (runs 0–99 of the `urban_loop`
+    /// example: 2.744 m against 2.760 m, paired difference −0.016 ±
+    /// 0.018 m, 803 against 945 evaluations); the aware/blind planning-time
+    /// ratio on run 0 2.72× against 3.39× (BENCHMARKS.md, "Screening of the
+    /// random starts"). Earlier, over runs 0–3: `5` cut the evaluations
+    /// per step from 1811 (no screening) to 844 at 2.33 m against 2.36 m;
+    /// `3` to 629 but at 2.39 m. Over runs 0–15: `5` 2.55 m and 872
+    /// evaluations, `4` 2.54 m and 741, `3` 2.63 m and 632
+    /// (bench/notes/ratio25.md); over runs 0–99 `3` 2.785 m.
     pub refined_starts: usize,
     /// With the screening of [`Self::refined_starts`]: the iteration limit
     /// of each steering stage among the [`SCREEN_STAGES`] stage(s) every
@@ -121,16 +124,15 @@ pub struct MultistartSettings {
     /// [`LocalSolver::screen`]; the resumed starts run their later stages
     /// with [`LocalSettings::stage_iter`]); `None` uses
     /// [`LocalSettings::stage_iter`] (the screened stage is then the same
-    /// as the staged solve's). At least `1`. Default `Some(10)`: with
-    /// `refined_starts = 4`, in the receding-horizon loop on `urban` (one
-    /// thread, 100 steps) it cut the aware multi-start's evaluations per
-    /// step over runs 0–15 from 872 (`None`, 5 refined starts) to 635, at
-    /// a mean error of 2.50 m against 2.55 m (runs 16–31: 710 against
-    /// 931 evaluations, 2.35 m against 2.34 m), and its instructions on
-    /// run 0 to 0.72 times; over runs 0–63, 692 against 915 evaluations
-    /// at 2.59 m against 2.53 m, the difference one run's track loss
-    /// (bench/notes/ratio25.md; the mean errors of these variants differ
-    /// by about ±0.1 m from run set to run set).
+    /// as the staged solve's). At least `1`. Default `None`: a cap of 10
+    /// iterations (with `refined_starts = 4`) cut the aware evaluations
+    /// per step on `urban` by another 10 % (723 against 803 over runs
+    /// 0–99 of the `urban_loop` example; aware/blind time ratio 2.39× on
+    /// run 0) but at a worse mean error: 2.809 m against 2.744 m there,
+    /// 2.871 m against 2.767 m over the 100 runs of `reproduce`'s
+    /// environment study; caps of 15 (2.833 m) and 5 refined starts with
+    /// a cap of 10 (2.836 m) were worse too (BENCHMARKS.md, "Screening of
+    /// the random starts"; bench/notes/ratio25.md for runs 0–63).
     pub screen_iter: Option<usize>,
 }
 
@@ -149,7 +151,7 @@ impl Default for MultistartSettings {
             polished_starts: 2,
             warm_polished_starts: 0,
             refined_starts: 4,
-            screen_iter: Some(10),
+            screen_iter: None,
         }
     }
 }

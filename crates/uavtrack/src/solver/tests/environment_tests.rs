@@ -476,6 +476,14 @@ fn screen_iter_none_is_the_staged_solves_own_stage() {
     );
     let short = run(1, Some(3));
     assert_ne!(summary(&none), summary(&short));
+    // The screened starts of the short screening ran at most 3 iterations.
+    let screened: Vec<_> = short
+        .starts
+        .iter()
+        .filter(|s| s.index > 0 && s.result.stages == 1)
+        .collect();
+    assert!(!screened.is_empty());
+    assert!(screened.iter().all(|s| s.result.iterations <= 3));
     assert_eq!(summary(&short), summary(&run(2, Some(3))));
     // Resuming a start screened with `stage_iter` is the staged solve.
     let mut solver = LocalSolver::new(&p, base.local.clone());
@@ -532,8 +540,7 @@ fn screened_multistart_is_exact_and_independent_of_threads() {
         .count();
     assert!(screened >= ms.starts - 1 - ms.refined_starts, "{screened}");
     // Their steering stage ran at most `screen_iter` iterations.
-    let cap = ms.screen_iter.unwrap();
-    assert!(cap < ms.local.stage_iter);
+    let cap = ms.screen_iter.unwrap_or(ms.local.stage_iter);
     for s in a
         .starts
         .iter()
