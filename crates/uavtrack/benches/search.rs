@@ -7,6 +7,13 @@
 //!   depth-first by bound, best-first) at H = 12, and
 //!   a bank-resolution sweep at H = 5 (6, 12, 24, 48, 96 levels in ±5°);
 //!   the `team` preset (2 UAVs, 3 targets, 9 joint actions) at H = 6;
+//! * `tree-sector/…` — branch-and-bound with sensing footprints (spec §10,
+//!   [`sector_cases`]): `paper` H = 10 with a side-looking 60° sector, a
+//!   forward 90° sector (the target starts at 45°, on its edge, and no
+//!   plan ever covers it), a forward 120° sector, a range limit alone (each
+//!   with `Pd = 0.8`) and none; the `camera` preset (forward 90° camera, 15 actions) at H = 5;
+//!   `team` at H = 6 with a forward 120° sector on UAV 0 and a range limit
+//!   with `Pd = 0.6` on UAV 1;
 //! * `prune/…` — PrunMethod-A/B at H = 5 with the seed's K = 10, 100, 300,
 //!   800; `beam/…` — the beam with K = 64.
 //!
@@ -17,6 +24,9 @@
 //!   paper tree by branch-and-bound for H = 10, 11, … and stop after the
 //!   first H that takes more than 60 s; likewise the bank resolution at
 //!   H = 5 (doubling from 6 levels) past 1 s;
+//! * `UAVTRACK_SEARCH_SECTOR=N` — instead of the benchmarks, solve each
+//!   case of [`sector_cases`] `N` times by branch-and-bound and print its
+//!   node counts and the median time;
 //! * `UAVTRACK_SEARCH_ONLY=H` — only solve the paper tree at horizon `H`
 //!   once by branch-and-bound and print its statistics (for peak-memory
 //!   measurements with `/usr/bin/time -v`).
@@ -25,6 +35,7 @@ use criterion::{BenchmarkId, Criterion, criterion_group};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 use uavtrack::Scenario;
+use uavtrack::model::Footprint;
 use uavtrack::problem::Problem;
 use uavtrack::search::ActionTree;
 use uavtrack::search::beam::{self, BeamSettings};
@@ -43,6 +54,101 @@ fn paper(h: usize, levels: usize) -> Problem {
             .collect();
     }
     p
+}
+
+/// `problem` with footprint `(max_range m, fov°, fov_center°)` and `Pd` on
+/// UAV `j`.
+fn with_footprint(mut p: Problem, j: usize, f: (f64, f64, f64), pd: f64) -> Problem {
+    let s = &mut p.uavs[j].sensor;
+    s.footprint = Footprint {
+        max_range: f.0,
+        fov: f.1.to_radians(),
+        fov_center: f.2.to_radians(),
+    };
+    s.detection_probability = pd;
+    p
+}
+
+/// The branch-and-bound cases with sensing footprints (spec §10), and the
+/// paper tree without one for reference.
+fn sector_cases() -> Vec<(&'static str, Problem)> {
+    let inf = f64::INFINITY;
+    let team = Scenario::preset("team")
+        .unwrap()
+        .with_horizon(6)
+        .unwrap()
+        .problem;
+    let team = with_footprint(team, 0, (inf, 120.0, 0.0), 1.0);
+    let team = with_footprint(team, 1, (60.0, 360.0, 0.0), 0.6);
+    vec![
+        ("paper-H10/none", paper(10, 6)),
+        (
+            "paper-H10/range",
+            with_footprint(paper(10, 6), 0, (50.0, 360.0, 0.0), 0.8),
+        ),
+        (
+            "paper-H10/side60",
+            with_footprint(paper(10, 6), 0, (150.0, 60.0, 90.0), 0.8),
+        ),
+        (
+            "paper-H10/forward90",
+            with_footprint(paper(10, 6), 0, (150.0, 90.0, 0.0), 0.8),
+        ),
+        (
+            "paper-H10/forward120",
+            with_footprint(paper(10, 6), 0, (150.0, 120.0, 0.0), 0.8),
+        ),
+        (
+            "camera-H5",
+            Scenario::preset("camera")
+                .unwrap()
+                .with_horizon(5)
+                .unwrap()
+                .problem,
+        ),
+        ("team-H6/sector-range", team),
+    ]
+}
+
+/// Solves each sector case `n` times by branch-and-bound, with the
+/// default child order and by partial cost; prints the counts and the
+/// median time.
+fn sector_counts(n: usize) {
+    println!("branch-and-bound with footprints, median of {n} runs:");
+    let orders = [
+        ("default", ExactSettings::default()),
+        (
+            "partial-cost",
+            ExactSettings {
+                order: ChildOrder::PartialCost,
+                ..ExactSettings::default()
+            },
+        ),
+    ];
+    for (name, p) in sector_cases() {
+        let tree = ActionTree::new(&p).unwrap();
+        for (order, s) in &orders {
+            let mut times = Vec::with_capacity(n);
+            let mut r = None;
+            for _ in 0..n.max(1) {
+                let t0 = Instant::now();
+                r = Some(exact::solve(&tree, s).unwrap());
+                times.push(t0.elapsed().as_secs_f64() * 1e3);
+            }
+            times.sort_by(f64::total_cmp);
+            let r = r.unwrap();
+            println!(
+                "{name:<21} {order:<12} J = {:<18.12} {:?}  expanded {:>8}  leaves {:>8}  bounds {:>8}  median {:>10.3} ms  {:?}",
+                r.objective,
+                r.status,
+                r.stats.nodes_expanded,
+                r.stats.leaves,
+                r.stats.bound_evaluations,
+                times[times.len() / 2],
+                r.actions
+            );
+        }
+    }
 }
 
 fn enumerate() -> ExactSettings {
@@ -154,6 +260,18 @@ fn tree(c: &mut Criterion) {
     });
     g.finish();
 
+    let mut g = c.benchmark_group("tree-sector");
+    g.sample_size(20)
+        .measurement_time(Duration::from_secs(3))
+        .warm_up_time(Duration::from_secs(1));
+    for (name, p) in sector_cases() {
+        let t = ActionTree::new(&p).unwrap();
+        g.bench_function(name, |b| {
+            b.iter(|| exact::solve(black_box(&t), &ExactSettings::default()).unwrap())
+        });
+    }
+    g.finish();
+
     let mut g = c.benchmark_group("tree-slow");
     g.sample_size(10)
         .measurement_time(Duration::from_secs(5))
@@ -255,6 +373,13 @@ fn scaling() {
 fn main() {
     if std::env::var_os("UAVTRACK_SEARCH_SCALING").is_some() {
         scaling();
+        return;
+    }
+    if let Some(n) = std::env::var("UAVTRACK_SEARCH_SECTOR")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+    {
+        sector_counts(n);
         return;
     }
     if let Some(h) = std::env::var("UAVTRACK_SEARCH_ONLY")

@@ -201,10 +201,17 @@ impl ActionTree {
         if fp.max_range < f64::INFINITY && v.norm() - rr > fp.max_range * (1.0 + 1e-12) {
             return NO_INFORMATION;
         }
-        if fp.has_sector() && !sector_may_cover(fp, v, rr, headings) {
-            return NO_INFORMATION;
-        }
-        let w = info_bound(sensor, h2, v, rr);
+        let w = if fp.has_sector() {
+            let Some(cover) = sector_cover(fp, v, rr, headings) else {
+                return NO_INFORMATION;
+            };
+            if cover.dmin > fp.max_range * (1.0 + 1e-12) {
+                return NO_INFORMATION;
+            }
+            cone_info_bound(sensor, h2, &cover)
+        } else {
+            info_bound(sensor, h2, v, rr)
+        };
         let pd = sensor.detection_probability;
         if pd < 1.0 { w.map(|x| x * pd) } else { w }
     }
@@ -279,35 +286,115 @@ pub(crate) fn info_bound(sensor: &SensorParams, h2: f64, v: Vector2<f64>, r: f64
     [u2 + du * dx * dx, du * dx * dy, u2 + du * dy * dy]
 }
 
-/// Whether a sector footprint `fp` on a UAV somewhere in the disc of
-/// radius `r` whose centre is at offset `v` from the target
-/// (`v = p_target − centre`), with a heading in `headings` (rad), may cover
-/// the target (module docs: `false` only when no such state does).
+/// Where a sector sensor may cover a target from a set of states: a lower
+/// bound `dmin` of the ground distance of every covering state and an arc
+/// holding the direction UAV → target of every covering state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Cover {
+    /// Lower bound of `|d|` (m).
+    pub dmin: f64,
+    /// `(centre, half-width)` of the arc of directions of `d` (rad); `None`:
+    /// any direction.
+    pub arc: Option<(f64, f64)>,
+}
+
+/// `x` wrapped to `(−π, π]`.
+#[inline]
+fn wrap(x: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    let y = (x + PI).rem_euclid(TAU) - PI;
+    if y == -PI { PI } else { y }
+}
+
+/// Where a sector footprint `fp` on a UAV somewhere in the disc of radius
+/// `r` whose centre is at offset `v` from the target (`v = p_target −
+/// centre`), with a heading in `headings` (rad), may cover the target:
+/// `None` when no such state does, else the [`Cover`] of the covering
+/// states (module docs). The range limit is not tested.
 // `!(x > y)` is meant: a NaN must take the safe branch (may cover).
 #[allow(clippy::neg_cmp_op_on_partial_ord)]
-#[inline]
-pub(crate) fn sector_may_cover(
+pub(crate) fn sector_cover(
     fp: &crate::model::sensor::Footprint,
     v: Vector2<f64>,
     r: f64,
     headings: (f64, f64),
-) -> bool {
-    use std::f64::consts::{PI, TAU};
+) -> Option<Cover> {
+    use std::f64::consts::{FRAC_PI_2, PI};
     let dist = v.norm();
+    let any = Some(Cover {
+        dmin: 0.0,
+        arc: None,
+    });
     if !(dist > r) {
-        return true;
+        return any;
     }
     let gamma = (r / dist).asin();
-    let slack = 0.5 * (headings.1 - headings.0) + gamma + 0.5 * fp.fov + ANGLE_MARGIN;
-    if !(slack < PI) {
-        return true;
+    let psi = v.y.atan2(v.x);
+    let cone = Cover {
+        dmin: dist - r,
+        arc: Some((psi, gamma)),
+    };
+    // Directions the footprint may look at: [off − half, off + half]
+    // relative to ψ.
+    let half = 0.5 * (headings.1 - headings.0) + 0.5 * fp.fov + ANGLE_MARGIN;
+    if !(half + gamma < PI) {
+        return Some(cone);
     }
-    let axis = 0.5 * (headings.0 + headings.1) + fp.fov_center;
-    let mut diff = (v.y.atan2(v.x) - axis).rem_euclid(TAU);
-    if diff > PI {
-        diff = TAU - diff;
+    let off = wrap(0.5 * (headings.0 + headings.1) + fp.fov_center - psi);
+    if off.abs() > half + gamma {
+        return None;
     }
-    !(diff > slack)
+    if !(half < FRAC_PI_2) {
+        // The directions span half a turn or more: the covering positions
+        // are not convex; the disc's own bounds.
+        return Some(cone);
+    }
+    let (a1, a2) = (off - half, off + half);
+    let (lo, hi) = (a1.max(-gamma), a2.min(gamma));
+    if lo > hi {
+        return None;
+    }
+    // Nearest covering point: the disc's nearest point when the direction
+    // to the centre is one the footprint may look at, else the entry of the
+    // edge ray nearest to ψ (the set of covering positions is the disc cut
+    // by a convex wedge with apex at the target).
+    let mut dmin = dist - r;
+    if a1 > 0.0 || a2 < 0.0 {
+        let beta = if a1 > 0.0 { a1 } else { a2 };
+        let (sb, cb) = beta.sin_cos();
+        let t = dist * cb - (r * r - dist * dist * sb * sb).max(0.0).sqrt();
+        if t > dmin {
+            dmin = t;
+        }
+    }
+    Some(Cover {
+        dmin,
+        arc: Some((psi + 0.5 * (lo + hi), 0.5 * (hi - lo))),
+    })
+}
+
+/// Upper bound (packed, Loewner order) of `R⁻¹` over ground distances of
+/// at least `cover.dmin` and directions UAV → target in `cover.arc` (the
+/// `U` of the module docs; isotropic without an arc or for a half-width of
+/// `π/4` or more).
+#[inline]
+pub(crate) fn cone_info_bound(sensor: &SensorParams, h2: f64, cover: &Cover) -> [f64; 3] {
+    let (a, b) = sensor.information_eigen_bounds(h2, cover.dmin.max(0.0));
+    let (psi, g) = match cover.arc {
+        Some((psi, g)) if g < std::f64::consts::FRAC_PI_4 => (psi, g.max(0.0)),
+        _ => {
+            let m = a.max(b);
+            return [m, 0.0, m];
+        }
+    };
+    let (s2, c2) = (2.0 * g).sin_cos();
+    let (g0, g1) = (0.5 * (a + b), 0.5 * (a - b));
+    let h0 = g0 + g1.abs() * s2;
+    let h1 = -g1 * c2;
+    let (u1, u2) = (h0 + h1, h0 - h1);
+    let (dy, dx) = psi.sin_cos();
+    let du = u1 - u2;
+    [u2 + du * dx * dx, du * dx * dy, u2 + du * dy * dy]
 }
 
 /// Per-depth bound from the root, valid for every node of a depth.

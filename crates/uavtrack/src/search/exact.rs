@@ -15,7 +15,8 @@
 //!   leaf found so far. Two tests, cheapest first: the node's exact cost so
 //!   far plus a per-depth bound computed once from the root; then the
 //!   node's own reachable-set bound from its actual covariances. Children
-//!   are visited in the [`ChildOrder`] of the settings; an optional beam
+//!   are visited in the [`ChildOrder`] of the settings (by default by
+//!   partial cost, or by bound in a tree without the look-ahead); an optional beam
 //!   search supplies the first incumbent.
 //!
 //! # Limits
@@ -82,12 +83,31 @@ impl ExactMethod {
 pub enum ChildOrder {
     /// Joint action order.
     Lexicographic,
-    /// Increasing exact cost so far `g` (ties in joint action order; the
-    /// default).
-    #[default]
+    /// Increasing exact cost so far `g` (ties in joint action order).
     PartialCost,
     /// Increasing lower bound (ties in joint action order).
     Bound,
+    /// [`ChildOrder::PartialCost`] in a tree with the look-ahead,
+    /// [`ChildOrder::Bound`] in one without (a sector footprint, spec §10;
+    /// the default). Without the look-ahead the children of a node share
+    /// their position and their `g` differs only by which targets each
+    /// child's heading covers at its own step: the partial cost ties
+    /// among most siblings and the first dives, in joint action order,
+    /// find poor incumbents (on `paper` H = 10 with a side-looking 60°
+    /// sector: 6,967 expansions by partial cost, 241 by bound).
+    #[default]
+    Auto,
+}
+
+impl ChildOrder {
+    /// The order used on `tree` ([`ChildOrder::Auto`] resolved).
+    pub fn resolved(self, tree: &ActionTree) -> ChildOrder {
+        match self {
+            ChildOrder::Auto if tree.lookahead => ChildOrder::PartialCost,
+            ChildOrder::Auto => ChildOrder::Bound,
+            o => o,
+        }
+    }
 }
 
 /// Settings of the exact search.
@@ -95,7 +115,7 @@ pub enum ChildOrder {
 pub struct ExactSettings {
     /// Enumeration or branch-and-bound (default branch-and-bound).
     pub method: ExactMethod,
-    /// Child order of branch-and-bound (default [`ChildOrder::PartialCost`]).
+    /// Child order of branch-and-bound (default [`ChildOrder::Auto`]).
     pub order: ChildOrder,
     /// Width of the beam search that supplies the first incumbent of
     /// branch-and-bound; 0 disables it (the default: the ordered
@@ -117,7 +137,7 @@ impl Default for ExactSettings {
     fn default() -> Self {
         Self {
             method: ExactMethod::BranchAndBound,
-            order: ChildOrder::PartialCost,
+            order: ChildOrder::Auto,
             warm_beam: 0,
             node_budget: DEFAULT_NODE_BUDGET,
             time_limit: None,
@@ -217,7 +237,7 @@ pub fn solve_top_until(
         order: if enumerate {
             ChildOrder::Lexicographic
         } else {
-            settings.order
+            settings.order.resolved(tree)
         },
         root: None,
         stats: SearchStats {
@@ -227,6 +247,7 @@ pub fn solve_top_until(
         deadline,
         max_expansions: settings.max_expansions.unwrap_or(u64::MAX),
         stop: None,
+        blind_cut: !enumerate && !tree.constrained && tree.uavs.iter().any(|u| u.sensor.is_limited()),
     };
     if dfs.use_bound {
         dfs.root = Some(RootBound::new(tree));
@@ -312,6 +333,10 @@ struct Dfs<'a> {
     max_expansions: u64,
     /// Why the search stopped early (set once, by [`Dfs::limit_reached`]).
     stop: Option<SolveStatus>,
+    /// Whether a subtree without any measurement is resolved without
+    /// expanding it (a limited sensor, spec §10, and no constraints: all its
+    /// leaves then share one `J`).
+    blind_cut: bool,
 }
 
 impl Dfs<'_> {
@@ -566,9 +591,10 @@ impl Dfs<'_> {
         let tree = self.tree;
         let (f, bn) = (tree.final_depth(), tree.branching());
         let d = e + 1;
+        let order = self.order.resolved(tree);
         {
             let ch = &mut self.levels[e];
-            match self.order {
+            match order {
                 ChildOrder::Lexicographic => {
                     for (t, o) in ch.order.iter_mut().enumerate() {
                         *o = t as u32;
@@ -582,7 +608,7 @@ impl Dfs<'_> {
                     ch.order
                         .sort_by(|&x, &y| g[x as usize].total_cmp(&g[y as usize]));
                 }
-                ChildOrder::Bound => {
+                ChildOrder::Bound | ChildOrder::Auto => {
                     for (t, o) in ch.order.iter_mut().enumerate() {
                         *o = t as u32;
                     }
@@ -624,7 +650,7 @@ impl Dfs<'_> {
                 let thr = self.threshold();
                 let root = self.root.as_ref().expect("bounds are set up");
                 if g + root.rest[d] > thr {
-                    if self.order == ChildOrder::PartialCost {
+                    if order == ChildOrder::PartialCost {
                         // Sorted by g: every later child fails this test too.
                         self.stats.nodes_pruned_by_bound += (bn - t) as u64;
                         break;
@@ -638,12 +664,24 @@ impl Dfs<'_> {
                     self.stats.bound_evaluations += 1;
                 }
                 if lb > thr {
-                    if self.order == ChildOrder::Bound {
+                    if order == ChildOrder::Bound {
                         // Sorted by bound: every later child is pruned too.
                         self.stats.nodes_pruned_by_bound += (bn - t) as u64;
                         break;
                     }
                     self.stats.nodes_pruned_by_bound += 1;
+                    continue;
+                }
+                if self.blind_cut && tree.blind_below(&self.levels[e], b) {
+                    // No measurement below: every leaf has the same J, and
+                    // the lexicographically first (actions 0 below) stands
+                    // for them.
+                    let ch = &self.levels[e];
+                    let nt = tree.n_target();
+                    let j = tree.blind_objective(d, g, &ch.posts[b * nt..(b + 1) * nt]);
+                    self.stats.leaves += 1;
+                    self.path[e] = b;
+                    self.offer(j, d);
                     continue;
                 }
             }

@@ -12,7 +12,7 @@
 //! once per UAV action and combined per joint action, and the prediction
 //! `F P_{d+ℓ} Fᵀ + Q` is shared by all children.
 
-use super::bound::RootBound;
+use super::bound::{NO_INFORMATION, RootBound};
 use super::tree::{ActionTree, Sym4};
 use crate::model::{Sym2, UavState};
 use nalgebra::Vector2;
@@ -361,6 +361,44 @@ impl ActionTree {
         ch.lb[b] = lb;
         ch.lb_complete[b] = lb <= thr;
         lb
+    }
+
+    /// Whether no leaf below child `b` of `ch` (its bound evaluated) gets
+    /// any measurement: every information bound of its UAVs over the
+    /// remaining steps is [`NO_INFORMATION`] (no reachable state covers or
+    /// sees any target). Then every leaf below has the objective
+    /// [`Self::blind_objective`].
+    pub(crate) fn blind_below(&self, ch: &Children, b: usize) -> bool {
+        let (n, a, nt) = (self.n_uav(), self.n_act, self.n_target());
+        let d = ch.depth;
+        if !ch.iota_ready || d >= self.final_depth() {
+            return false;
+        }
+        let len = (self.final_depth() - d) * nt;
+        let joint = &self.joint[b * n..(b + 1) * n];
+        joint.iter().enumerate().all(|(j, &aj)| {
+            let base = (j * a + aj as usize) * len;
+            ch.uiota[base..base + len]
+                .iter()
+                .all(|w| *w == NO_INFORMATION)
+        })
+    }
+
+    /// `J` of every leaf below a node at depth `d` with cost `g` and
+    /// posteriors `posts` when no measurement is taken below it
+    /// ([`Self::blind_below`]): the predictions alone, with the arithmetic
+    /// of [`Self::expand`] (so the value is that of each such leaf, bit for
+    /// bit).
+    pub(crate) fn blind_objective(&self, d: usize, g: f64, posts: &[Sym4]) -> f64 {
+        let mut g = g;
+        let mut p = posts.to_vec();
+        for _ in (d + 1 + self.lead())..=self.h {
+            for (i, t) in self.targets.iter().enumerate() {
+                p[i] = p[i].predict(self.dt, &t.q).update(None);
+                g += p[i].cost(self.kind);
+            }
+        }
+        g
     }
 
     /// Complete lower bound of `J` over the leaves below `node`.

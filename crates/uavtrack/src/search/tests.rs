@@ -1274,7 +1274,7 @@ proptest! {
         prop_assume!(tree.total_leaves() <= 3000);
         let feasible = feasible_leaves(&p, &tree);
         let mut results = vec![enumerate(&tree)];
-        for order in [ChildOrder::Lexicographic, ChildOrder::PartialCost, ChildOrder::Bound] {
+        for order in [ChildOrder::Auto, ChildOrder::Lexicographic, ChildOrder::PartialCost, ChildOrder::Bound] {
             for warm_beam in [0, 2] {
                 let s = ExactSettings { method: ExactMethod::BranchAndBound, order, warm_beam, ..ExactSettings::default() };
                 results.push(exact::solve(&tree, &s).unwrap());
@@ -1561,7 +1561,7 @@ proptest! {
         let top = brute_top(&tree, &leaves, keep);
         let enum_settings = ExactSettings { method: ExactMethod::Enumerate, ..ExactSettings::default() };
         prop_assert_eq!(&exact::solve_top(&tree, &enum_settings, keep).unwrap().1, &top);
-        for order in [ChildOrder::Lexicographic, ChildOrder::PartialCost, ChildOrder::Bound] {
+        for order in [ChildOrder::Auto, ChildOrder::Lexicographic, ChildOrder::PartialCost, ChildOrder::Bound] {
             for warm_beam in [0, 2] {
                 let s = ExactSettings { method: ExactMethod::BranchAndBound, order, warm_beam, ..ExactSettings::default() };
                 let (res, t) = exact::solve_top(&tree, &s, keep).unwrap();
@@ -1628,28 +1628,126 @@ proptest! {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(256))]
 
-    /// The sector test of the bound never rules out a covering state: when
-    /// it says no state of the disc and heading interval covers the target,
-    /// no sampled state does (random sectors, discs, intervals).
+    /// The sector cover of the bound never rules out a covering state and
+    /// holds every covering state: for random sectors, discs and heading
+    /// intervals, every sampled state (position in the disc, heading in the
+    /// interval; headings aimed at the target half the time) that covers
+    /// the target has a cover, a ground distance of at least its `dmin`, a
+    /// direction in its arc, and an information `R⁻¹ ⪯ U`
+    /// ([`super::bound::cone_info_bound`]).
     #[test]
-    fn sector_test_never_misses_a_covering_state(
+    fn sector_cover_holds_every_covering_state(
         fov in 0.1f64..6.2, centre_axis in -3.2f64..3.2, cx in -300.0f64..300.0, cy in -300.0f64..300.0,
         r in 0.0f64..150.0, h0 in -10.0f64..10.0, hw in 0.0f64..1.5,
-        samples in proptest::collection::vec((0.0f64..1.0, 0.0f64..std::f64::consts::TAU, 0.0f64..1.0), 96),
+        rn in 0.0f64..0.3, bn in 0.0f64..0.3, floor in 0.1f64..3.0, alt in 5.0f64..150.0,
+        samples in proptest::collection::vec((0.0f64..1.0, 0.0f64..std::f64::consts::TAU, 0.0f64..1.0, 0.0f64..1.0), 128),
     ) {
         let fp = crate::model::sensor::Footprint { max_range: f64::INFINITY, fov, fov_center: centre_axis };
+        let sensor = crate::model::SensorParams { range_noise: rn, bearing_noise: bn, floor, footprint: fp, ..Default::default() };
         let target = nalgebra::Vector2::new(10.0, -20.0);
         let centre = nalgebra::Vector2::new(cx, cy);
         let headings = (h0, h0 + hw);
-        if super::bound::sector_may_cover(&fp, target - centre, r, headings) {
-            return Ok(());
-        }
-        for &(t, ang, u) in &samples {
+        let cover = super::bound::sector_cover(&fp, target - centre, r, headings);
+        let u = cover.map(|c| super::bound::cone_info_bound(&sensor, alt * alt, &c));
+        let mut covered = 0;
+        for &(t, ang, hsel, aim) in &samples {
             let rad = r * if t > 0.8 { 1.0 } else { t.sqrt() };
             let pos = centre + nalgebra::Vector2::new(ang.cos(), ang.sin()) * rad;
-            let heading = if u > 0.9 { headings.1 } else if u < 0.1 { headings.0 } else { h0 + hw * u };
-            prop_assert!(!fp.covers(target - pos, heading), "covered at {:?}, heading {}", pos, heading);
+            let d = target - pos;
+            let heading = if aim < 0.5 {
+                // Aimed: the sector's axis within its half-width of d.
+                let want = d.y.atan2(d.x) - centre_axis + fov * (aim - 0.25) * 1.9;
+                let k = ((want - h0 - 0.5 * hw) / std::f64::consts::TAU).round();
+                (want - k * std::f64::consts::TAU).clamp(h0, h0 + hw)
+            } else if hsel > 0.9 { headings.1 } else if hsel < 0.1 { headings.0 } else { h0 + hw * hsel };
+            if !fp.covers(d, heading) {
+                continue;
+            }
+            covered += 1;
+            let c = cover.expect("a covering state without a cover");
+            prop_assert!(d.norm() >= c.dmin - 1e-9 * (1.0 + d.norm()), "distance {} below dmin {}", d.norm(), c.dmin);
+            if let Some((mid, half)) = c.arc {
+                if d.norm() > 1e-9 {
+                    let off = (d.y.atan2(d.x) - mid + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+                    prop_assert!(off.abs() <= half + 1e-9, "direction off the arc by {} (half-width {})", off, half);
+                }
+            }
+            let u = u.unwrap();
+            let um = nalgebra::Matrix2::new(u[0], u[1], u[1], u[2]);
+            let info = crate::model::sensor::unpack2(sensor.information(d, alt));
+            let eig = (um - info).symmetric_eigenvalues();
+            prop_assert!(eig.min() >= -1e-12 * info.norm(), "U − R⁻¹ has eigenvalue {}", eig.min());
         }
+        let _ = covered;
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(40))]
+
+    /// Deeper trees (H up to 6) with a sector on every UAV, some with a
+    /// range limit and `Pd < 1`: every node's bound and the root's
+    /// per-depth bound are at most the best leaf below it, and
+    /// branch-and-bound in every child order (the default included: by
+    /// bound here) and best-first return brute force's best leaves.
+    #[test]
+    fn sector_trees_bounds_are_admissible_and_exact(
+        nu in 1usize..=2, nt in 1usize..=2, h in 3usize..=6, na in 0usize..=2, nb in 2usize..=3,
+        keep in 1usize..=3,
+        r in proptest::collection::vec(0.0f64..1.0, 48),
+        f in proptest::collection::vec(0.0f64..1.0, 12),
+    ) {
+        let p = with_footprints(random_problem(nu, nt, h, na, nb, &r), &f, 1.0);
+        let tree = ActionTree::new(&p).unwrap();
+        prop_assume!(tree.total_leaves() <= 6000);
+        let leaves = all_leaves(&tree);
+        let top = brute_top(&tree, &leaves, keep);
+        for order in [ChildOrder::Auto, ChildOrder::Lexicographic, ChildOrder::PartialCost, ChildOrder::Bound] {
+            let s = ExactSettings { order, ..ExactSettings::default() };
+            let (res, t) = exact::solve_top(&tree, &s, keep).unwrap();
+            prop_assert_eq!(&t, &top, "{:?}", order);
+            prop_assert_eq!(&res.actions, &top[0].0);
+            prop_assert_eq!(res.objective, top[0].1);
+        }
+        let s = ExactSettings { method: ExactMethod::BestFirst, ..ExactSettings::default() };
+        prop_assert_eq!(&exact::solve_top(&tree, &s, keep).unwrap().1, &top);
+        let root = super::bound::RootBound::new(&tree);
+        let b = tree.branching();
+        for d in 0..=tree.final_depth() {
+            for chunk in leaves.chunks(b.pow((h - d) as u32)) {
+                let best = chunk.iter().map(|l| l.1).fold(f64::INFINITY, f64::min);
+                let node = node_of(&tree, &chunk[0].0[..d]);
+                let lb = tree.node_bound(&node, &root);
+                prop_assert!(lb <= best * (1.0 + 1e-13), "depth {}: bound {} > best {}", d, lb, best);
+                prop_assert!(node.g + root.rest[d] <= best * (1.0 + 1e-13));
+            }
+        }
+    }
+}
+
+/// A subtree without any measurement is resolved without expanding it: on
+/// `paper` with a forward 90° sector (the target starts on its edge, at
+/// 45°, and no plan ever covers it), branch-and-bound expands only the
+/// root and returns enumeration's leaf and `J` (all leaves tie; actions 0),
+/// bit for bit.
+#[test]
+fn blind_subtrees_are_resolved_without_expansion() {
+    let mut p = Scenario::preset("paper").unwrap().with_horizon(5).unwrap().problem;
+    p.uavs[0].sensor.footprint = crate::model::sensor::Footprint {
+        max_range: 150.0,
+        fov: 90f64.to_radians(),
+        fov_center: 0.0,
+    };
+    p.uavs[0].sensor.detection_probability = 0.8;
+    let tree = ActionTree::new(&p).unwrap();
+    let e = enumerate(&tree);
+    let leaves = all_leaves(&tree);
+    assert!(leaves.iter().all(|l| l.1 == e.objective));
+    for order in [ChildOrder::Auto, ChildOrder::PartialCost] {
+        let b = exact::solve(&tree, &ExactSettings { order, ..ExactSettings::default() }).unwrap();
+        assert_eq!((&b.actions, b.objective), (&e.actions, e.objective));
+        assert_eq!(b.actions, vec![0; 5]);
+        assert_eq!(b.stats.nodes_expanded, 1);
     }
 }
 
