@@ -13,7 +13,8 @@
 //!   plan ever covers it), a forward 120° sector, a range limit alone (each
 //!   with `Pd = 0.8`) and none; the `camera` preset (forward 90° camera, 15 actions) at H = 5;
 //!   `team` at H = 6 with a forward 120° sector on UAV 0 and a range limit
-//!   with `Pd = 0.6` on UAV 1;
+//!   with `Pd = 0.6` on UAV 1 (forward 90° is only counted, not timed by
+//!   criterion);
 //! * `prune/…` — PrunMethod-A/B at H = 5 with the seed's K = 10, 100, 300,
 //!   800; `beam/…` — the beam with K = 64.
 //!
@@ -265,6 +266,11 @@ fn tree(c: &mut Criterion) {
         .measurement_time(Duration::from_secs(3))
         .warm_up_time(Duration::from_secs(1));
     for (name, p) in sector_cases() {
+        if name == "paper-H10/forward90" {
+            // 15 s per solve before the blind subtrees were cut: counted
+            // only (UAVTRACK_SEARCH_SECTOR).
+            continue;
+        }
         let t = ActionTree::new(&p).unwrap();
         g.bench_function(name, |b| {
             b.iter(|| exact::solve(black_box(&t), &ExactSettings::default()).unwrap())

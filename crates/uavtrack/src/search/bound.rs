@@ -60,11 +60,46 @@
 //!   (`|v| − r > max_range`, `v` the offset centre → target);
 //! * *sector*: the heading at step `k` lies in `θ_e + [L_k, U_k]` (the
 //!   interval above, one turn further), so the footprint's axis lies within
-//!   `w = (U_k − L_k)/2` of `α = θ_e + (L_k + U_k)/2 + fov_center`, and the
-//!   direction UAV → target within `γ = asin(r / |v|)` of that of `v`
-//!   (`|v| > r`). By the triangle inequality on the circle a covering state
-//!   needs `|wrap(arg v − α)| ≤ γ + w + fov/2`; when that fails (and
-//!   `γ + w + fov/2 < π`) no reachable state covers.
+//!   `w = (U_k − L_k)/2` of `α = θ_e + (L_k + U_k)/2 + fov_center`: every
+//!   covering state sees the target in a direction `d̂` (UAV → target) of
+//!   the arc `A = α ± (w + fov/2)`. The directions from the disc lie in the
+//!   cone `ψ ± γ` (`ψ = arg v`, `γ = asin(r / |v|)`, `|v| > r`), so by the
+//!   triangle inequality on the circle a covering state needs
+//!   `|wrap(ψ − α)| ≤ γ + w + fov/2`; when that fails (and
+//!   `γ + w + fov/2 < π`) no reachable state covers (`sector_cover`).
+//!
+//!   Otherwise, when `A` is narrower than `π`, the covering positions lie
+//!   in the disc cut by the convex wedge `K = p_target − cone(A)` drawn
+//!   back from the target, and the bound uses that set (`Cover`): the
+//!   directions of `d̂` lie in the arc `A ∩ (ψ ± γ)`, and the ground
+//!   distance is at least `|v| − r` when `ψ ∈ A`, else the entry distance
+//!   of the edge ray of `K` nearest to `ψ` (at angle `β` from `ψ`):
+//!   `t = |v| cos β − √(r² − |v|² sin² β)`. (Over the convex set
+//!   `disc ∩ K` the distance to the apex is least at the disc's nearest
+//!   point when that lies in `K`, else on an edge ray, where the entry
+//!   point is nearest and the entry distance grows with the ray's angle
+//!   from `ψ`.) `U` is then built from `a⁺, b⁺` at that distance and the
+//!   cone of that arc (`cone_info_bound`; isotropic for a half-width of
+//!   `π/4` or more): both only shrink the set the bound ranges over, so
+//!   it stays admissible, and it is never looser than the disc's. A target
+//!   inside the disc keeps the disc's bound (distance 0, isotropic).
+//!
+//!   A finer split of the reachable set (the heading of step `k` cut into
+//!   sub-intervals, each bounding the earlier headings from behind, so
+//!   that each part has a smaller disc and a narrower wedge) was measured
+//!   and left out: on `paper` H = 10 with a side-looking 60° sector it
+//!   saves a quarter of the expansions (241 → 180 with 2 parts, 137 with
+//!   8) but costs more time than it saves (1.9 → 2.5 and 5.3 ms), and
+//!   nothing on the `camera` and `team` cases.
+//!
+//! **Blind subtrees.** Where every information bound below a node is
+//! "no information" (no reachable state of any UAV covers or sees any
+//! target), no leaf below takes a measurement and all share one `J`: the
+//! predictions alone. Branch-and-bound then offers the first leaf below
+//! (actions 0) with that `J`, computed with the arithmetic of the
+//! expansion (`ActionTree::blind_objective`), instead of expanding the
+//! subtree (only with a limited sensor and without constraints, whose
+//! feasibility would tell the leaves apart).
 //!
 //! Without a sector the tree keeps the look-ahead and the bounds start at
 //! step `e + 2`; with one a node at depth `e` carries `P_e`, and the bound

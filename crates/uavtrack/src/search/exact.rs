@@ -247,7 +247,9 @@ pub fn solve_top_until(
         deadline,
         max_expansions: settings.max_expansions.unwrap_or(u64::MAX),
         stop: None,
-        blind_cut: !enumerate && !tree.constrained && tree.uavs.iter().any(|u| u.sensor.is_limited()),
+        blind_cut: !enumerate
+            && !tree.constrained
+            && tree.uavs.iter().any(|u| u.sensor.is_limited()),
     };
     if dfs.use_bound {
         dfs.root = Some(RootBound::new(tree));

@@ -53,7 +53,11 @@
 //! tree as above; with a sector footprint the last action turns the UAV
 //! before the last measurement, so the tree drops its look-ahead and its
 //! leaves are the nodes at depth `H` ([`tree`]). The bounds of [`bound`]
-//! stay admissible (a footprint only removes information). The MINLP
+//! stay admissible (a footprint only removes information; with a sector
+//! they range over the reachable states the wedge can see from), and
+//! branch-and-bound then visits children by bound (siblings share their
+//! position, so their partial costs tie) and resolves a subtree without
+//! any reachable measurement by its first leaf. The MINLP
 //! export decides coverage per node of the written tree; the certified
 //! `global` solver refuses sensing limits, naming the key.
 

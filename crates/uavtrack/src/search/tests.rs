@@ -1732,7 +1732,11 @@ proptest! {
 /// bit for bit.
 #[test]
 fn blind_subtrees_are_resolved_without_expansion() {
-    let mut p = Scenario::preset("paper").unwrap().with_horizon(5).unwrap().problem;
+    let mut p = Scenario::preset("paper")
+        .unwrap()
+        .with_horizon(5)
+        .unwrap()
+        .problem;
     p.uavs[0].sensor.footprint = crate::model::sensor::Footprint {
         max_range: 150.0,
         fov: 90f64.to_radians(),
@@ -1744,7 +1748,14 @@ fn blind_subtrees_are_resolved_without_expansion() {
     let leaves = all_leaves(&tree);
     assert!(leaves.iter().all(|l| l.1 == e.objective));
     for order in [ChildOrder::Auto, ChildOrder::PartialCost] {
-        let b = exact::solve(&tree, &ExactSettings { order, ..ExactSettings::default() }).unwrap();
+        let b = exact::solve(
+            &tree,
+            &ExactSettings {
+                order,
+                ..ExactSettings::default()
+            },
+        )
+        .unwrap();
         assert_eq!((&b.actions, b.objective), (&e.actions, e.objective));
         assert_eq!(b.actions, vec![0; 5]);
         assert_eq!(b.stats.nodes_expanded, 1);
