@@ -88,9 +88,10 @@
 //!   sub-intervals, each bounding the earlier headings from behind, so
 //!   that each part has a smaller disc and a narrower wedge) was measured
 //!   and left out: on `paper` H = 10 with a side-looking 60° sector it
-//!   saves a quarter of the expansions (241 → 180 with 2 parts, 137 with
-//!   8) but costs more time than it saves (1.9 → 2.5 and 5.3 ms), and
-//!   nothing on the `camera` and `team` cases.
+//!   saves up to 43 % of the expansions (241 → 180 with 2 parts, 137 with
+//!   8) but costs more time than it saves (2.3 → 2.5 and 5.3 ms in one
+//!   series), and saves nothing on the `camera` and `team` cases
+//!   (`bench/notes/bound26.md`).
 //!
 //! **Blind subtrees.** Where every information bound below a node is
 //! "no information" (no reachable state of any UAV covers or sees any
@@ -243,7 +244,11 @@ impl ActionTree {
             if cover.dmin > fp.max_range * (1.0 + 1e-12) {
                 return NO_INFORMATION;
             }
-            cone_info_bound(sensor, h2, &cover)
+            if cover.cut {
+                cone_info_bound(sensor, h2, &cover)
+            } else {
+                info_bound(sensor, h2, v, rr)
+            }
         } else {
             info_bound(sensor, h2, v, rr)
         };
@@ -331,6 +336,10 @@ pub(crate) struct Cover {
     /// `(centre, half-width)` of the arc of directions of `d` (rad); `None`:
     /// any direction.
     pub arc: Option<(f64, f64)>,
+    /// Whether the wedge cuts the disc (a larger `dmin` or a narrower arc
+    /// than the disc's own); when not, the disc's bound [`info_bound`]
+    /// applies as it is.
+    pub cut: bool,
 }
 
 /// `x` wrapped to `(−π, π]`.
@@ -359,6 +368,7 @@ pub(crate) fn sector_cover(
     let any = Some(Cover {
         dmin: 0.0,
         arc: None,
+        cut: false,
     });
     if !(dist > r) {
         return any;
@@ -368,6 +378,7 @@ pub(crate) fn sector_cover(
     let cone = Cover {
         dmin: dist - r,
         arc: Some((psi, gamma)),
+        cut: false,
     };
     // Directions the footprint may look at: [off − half, off + half]
     // relative to ψ.
@@ -385,6 +396,10 @@ pub(crate) fn sector_cover(
         return Some(cone);
     }
     let (a1, a2) = (off - half, off + half);
+    if a1 <= -gamma && a2 >= gamma {
+        // The wedge holds the whole cone of the disc.
+        return Some(cone);
+    }
     let (lo, hi) = (a1.max(-gamma), a2.min(gamma));
     if lo > hi {
         return None;
@@ -405,6 +420,7 @@ pub(crate) fn sector_cover(
     Some(Cover {
         dmin,
         arc: Some((psi + 0.5 * (lo + hi), 0.5 * (hi - lo))),
+        cut: true,
     })
 }
 

@@ -1648,8 +1648,14 @@ proptest! {
         let centre = nalgebra::Vector2::new(cx, cy);
         let headings = (h0, h0 + hw);
         let cover = super::bound::sector_cover(&fp, target - centre, r, headings);
-        let u = cover.map(|c| super::bound::cone_info_bound(&sensor, alt * alt, &c));
-        let mut covered = 0;
+        // The bound used (the disc's own when the wedge does not cut it)
+        // and the cone bound of the cover.
+        let used = cover.map(|c| if c.cut {
+            super::bound::cone_info_bound(&sensor, alt * alt, &c)
+        } else {
+            super::bound::info_bound(&sensor, alt * alt, target - centre, r)
+        });
+        let coned = cover.map(|c| super::bound::cone_info_bound(&sensor, alt * alt, &c));
         for &(t, ang, hsel, aim) in &samples {
             let rad = r * if t > 0.8 { 1.0 } else { t.sqrt() };
             let pos = centre + nalgebra::Vector2::new(ang.cos(), ang.sin()) * rad;
@@ -1663,7 +1669,6 @@ proptest! {
             if !fp.covers(d, heading) {
                 continue;
             }
-            covered += 1;
             let c = cover.expect("a covering state without a cover");
             prop_assert!(d.norm() >= c.dmin - 1e-9 * (1.0 + d.norm()), "distance {} below dmin {}", d.norm(), c.dmin);
             if let Some((mid, half)) = c.arc {
@@ -1672,13 +1677,13 @@ proptest! {
                     prop_assert!(off.abs() <= half + 1e-9, "direction off the arc by {} (half-width {})", off, half);
                 }
             }
-            let u = u.unwrap();
-            let um = nalgebra::Matrix2::new(u[0], u[1], u[1], u[2]);
             let info = crate::model::sensor::unpack2(sensor.information(d, alt));
-            let eig = (um - info).symmetric_eigenvalues();
-            prop_assert!(eig.min() >= -1e-12 * info.norm(), "U − R⁻¹ has eigenvalue {}", eig.min());
+            for u in [used.unwrap(), coned.unwrap()] {
+                let um = nalgebra::Matrix2::new(u[0], u[1], u[1], u[2]);
+                let eig = (um - info).symmetric_eigenvalues();
+                prop_assert!(eig.min() >= -1e-12 * info.norm(), "U − R⁻¹ has eigenvalue {} (cut {})", eig.min(), c.cut);
+            }
         }
-        let _ = covered;
     }
 }
 
