@@ -219,10 +219,13 @@ pub(crate) fn run(
     let mut nodes = vec![tree.root()];
     let mut paths: Vec<Vec<usize>> = vec![Vec::new()];
     let mut ch = Children::new(tree);
+    // The beam ranks by the bound of the whole reachable disc (its plans
+    // stay those it returned before the wedge cover of the bounds).
+    ch.wedge = false;
     let mut exact = true;
     let mut heap: BinaryHeap<Cand> = BinaryHeap::with_capacity(k.min(4096) + 1);
     let mut scratch = tree.root();
-    let root = RootBound::new(tree);
+    let root = RootBound::with_wedge(tree, false);
     let mut k = k;
     let mut timed_out = false;
     for _depth in 1..=f {

@@ -81,8 +81,14 @@
 //!   from `ψ`.) `U` is then built from `a⁺, b⁺` at that distance and the
 //!   cone of that arc (`cone_info_bound`; isotropic for a half-width of
 //!   `π/4` or more): both only shrink the set the bound ranges over, so
-//!   it stays admissible, and it is never looser than the disc's. A target
-//!   inside the disc keeps the disc's bound (distance 0, isotropic).
+//!   it stays admissible; its distance is never smaller and its arc never
+//!   wider than the disc's (the matrix itself need not lie below the
+//!   disc's in the Loewner order: the arcs have different centres). A target
+//!   inside the disc keeps the disc's bound (distance 0, isotropic). The
+//!   exact searches use this cover; the beam ([`super::beam`]), which
+//!   ranks nodes by cost plus bound, keeps the disc's bound
+//!   (`sector_may_cover` and `info_bound`), so its plans are those it
+//!   returned before the cover.
 //!
 //!   A finer split of the reachable set (the heading of step `k` cut into
 //!   sub-intervals, each bounding the earlier headings from behind, so
@@ -133,13 +139,15 @@ impl ActionTree {
     /// Information bounds of UAV `j` in state `s` at depth `e` (its
     /// position at step `e + 1` is `next`): writes the packed bound `U_{ij}(k)`
     /// for `k = e + 1 + lead ..= H` into `out[(k − e − 1 − lead) · n_target + i]`
-    /// ([`ActionTree::lead`]).
+    /// ([`ActionTree::lead`]). With `wedge`, a sector's bound is that of its
+    /// wedge cover, else that of the whole disc (module docs).
     pub(crate) fn info_bounds(
         &self,
         j: usize,
         s: &UavState,
         next: Vector2<f64>,
         e: usize,
+        wedge: bool,
         out: &mut [[f64; 3]],
     ) {
         let (h, dt, nt) = (self.h, self.dt, self.targets.len());
@@ -170,7 +178,7 @@ impl ActionTree {
             let row = &mut out[..nt];
             for (i, t) in self.targets.iter().enumerate() {
                 let tp = t.positions[e];
-                row[i] = self.pair_bound(j, h2, tp, c, rr, (s.heading + hl, s.heading + hu));
+                row[i] = self.pair_bound(j, h2, tp, c, rr, (s.heading + hl, s.heading + hu), wedge);
             }
         }
         let first = e + 1 + self.lead();
@@ -194,7 +202,7 @@ impl ActionTree {
                 let (hl, hu) = turned(l, up, lo, hi);
                 let headings = (s.heading + hl, s.heading + hu);
                 for (i, t) in self.targets.iter().enumerate() {
-                    row[i] = self.pair_bound(j, h2, t.positions[k - 1], c, rr, headings);
+                    row[i] = self.pair_bound(j, h2, t.positions[k - 1], c, rr, headings, wedge);
                 }
                 continue;
             }
@@ -217,8 +225,10 @@ impl ActionTree {
     /// `headings` (rad, absolute), for a target at `tp`: no information
     /// where the disc lies in an occluder's shadow, beyond `max_range` or
     /// where no heading's sector can hold the target (see the module docs),
-    /// else `Pd U`.
+    /// else `Pd U` (with `wedge` and a sector: `U` of the wedge cover,
+    /// [`sector_cover`]).
     #[inline]
+    #[allow(clippy::too_many_arguments)] // hot internal kernel; a struct would only add copies
     fn pair_bound(
         &self,
         j: usize,
@@ -227,6 +237,7 @@ impl ActionTree {
         c: Vector2<f64>,
         rr: f64,
         headings: (f64, f64),
+        wedge: bool,
     ) -> [f64; 3] {
         let sensor = &self.uavs[j].sensor;
         let fp = &sensor.footprint;
@@ -237,7 +248,12 @@ impl ActionTree {
         if fp.max_range < f64::INFINITY && v.norm() - rr > fp.max_range * (1.0 + 1e-12) {
             return NO_INFORMATION;
         }
-        let w = if fp.has_sector() {
+        let w = if fp.has_sector() && !wedge {
+            if !sector_may_cover(fp, v, rr, headings) {
+                return NO_INFORMATION;
+            }
+            info_bound(sensor, h2, v, rr)
+        } else if fp.has_sector() {
             let Some(cover) = sector_cover(fp, v, rr, headings) else {
                 return NO_INFORMATION;
             };
@@ -324,6 +340,37 @@ pub(crate) fn info_bound(sensor: &SensorParams, h2: f64, v: Vector2<f64>, r: f64
     let (dx, dy) = (v.x / dist, v.y / dist);
     let du = u1 - u2;
     [u2 + du * dx * dx, du * dx * dy, u2 + du * dy * dy]
+}
+
+/// Whether a sector footprint `fp` on a UAV somewhere in the disc of
+/// radius `r` whose centre is at offset `v` from the target
+/// (`v = p_target − centre`), with a heading in `headings` (rad), may cover
+/// the target (module docs: `false` only when no such state does).
+// `!(x > y)` is meant: a NaN must take the safe branch (may cover).
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
+#[inline]
+pub(crate) fn sector_may_cover(
+    fp: &crate::model::sensor::Footprint,
+    v: Vector2<f64>,
+    r: f64,
+    headings: (f64, f64),
+) -> bool {
+    use std::f64::consts::{PI, TAU};
+    let dist = v.norm();
+    if !(dist > r) {
+        return true;
+    }
+    let gamma = (r / dist).asin();
+    let slack = 0.5 * (headings.1 - headings.0) + gamma + 0.5 * fp.fov + ANGLE_MARGIN;
+    if !(slack < PI) {
+        return true;
+    }
+    let axis = 0.5 * (headings.0 + headings.1) + fp.fov_center;
+    let mut diff = (v.y.atan2(v.x) - axis).rem_euclid(TAU);
+    if diff > PI {
+        diff = TAU - diff;
+    }
+    !(diff > slack)
 }
 
 /// Where a sector sensor may cover a target from a set of states: a lower
@@ -465,8 +512,14 @@ impl RootBound {
     /// Bounds from the root's reachable sets: `P̲_1 = P_1` (exact; with a
     /// sector footprint `P̲_0 = P_0`), then `P̲_k = Φ(P̲_{k−1}, U_k)` with
     /// `U_k` the information bound over every position reachable from the
-    /// root at step `k`.
+    /// root at step `k` (a sector's with its wedge cover).
     pub(crate) fn new(tree: &ActionTree) -> Self {
+        Self::with_wedge(tree, true)
+    }
+
+    /// [`Self::new`]; `wedge = false`: a sector's bound over the whole
+    /// reachable disc (the beam's ranking; see the module docs).
+    pub(crate) fn with_wedge(tree: &ActionTree, wedge: bool) -> Self {
         let (h, nt, lead) = (tree.h, tree.targets.len(), tree.lead());
         let steps = tree.final_depth();
         let mut iota = vec![[0.0; 3]; steps * nt];
@@ -477,7 +530,7 @@ impl RootBound {
             .map(|u| (u.init, tree.next_position(&u.init)))
             .collect();
         for (j, (s, next)) in roots.iter().enumerate() {
-            tree.info_bounds(j, s, *next, 0, &mut scratch);
+            tree.info_bounds(j, s, *next, 0, wedge, &mut scratch);
             for (a, b) in iota.iter_mut().zip(&scratch) {
                 for (x, y) in a.iter_mut().zip(b) {
                     *x += y;

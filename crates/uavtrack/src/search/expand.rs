@@ -53,6 +53,10 @@ pub(crate) struct Children {
     pub viol: Vec<f64>,
     /// Scratch positions of one joint child.
     pos: Vec<Vector2<f64>>,
+    /// Whether the bounds of a sector use its wedge cover (default; the
+    /// beam sets `false` and ranks by the bound over the whole reachable
+    /// disc, see [`super::bound`]).
+    pub wedge: bool,
 }
 
 /// Largest memory the per-depth child buffers of a search may take (1 GiB).
@@ -133,6 +137,7 @@ impl Children {
             order: (0..b as u32).collect(),
             viol: vec![0.0; b],
             pos: vec![Vector2::zeros(); n],
+            wedge: true,
         }
     }
 
@@ -330,7 +335,14 @@ impl ActionTree {
                 let j = idx / a;
                 let (s, next) = (ch.ustate[idx], ch.unext[idx]);
                 let base = idx * steps * nt;
-                self.info_bounds(j, &s, next, d, &mut ch.uiota[base..base + steps * nt]);
+                self.info_bounds(
+                    j,
+                    &s,
+                    next,
+                    d,
+                    ch.wedge,
+                    &mut ch.uiota[base..base + steps * nt],
+                );
             }
             ch.iota_ready = true;
         }
@@ -413,7 +425,7 @@ impl ActionTree {
         let mut iota = vec![[0.0; 3]; steps * nt];
         let mut scratch = vec![[0.0; 3]; steps * nt];
         for j in 0..n {
-            self.info_bounds(j, &node.states[j], node.next[j], d, &mut scratch);
+            self.info_bounds(j, &node.states[j], node.next[j], d, true, &mut scratch);
             for (x, y) in iota.iter_mut().zip(&scratch) {
                 for (p, q) in x.iter_mut().zip(y) {
                     *p += q;
