@@ -60,11 +60,53 @@
 //!   (`|v| − r > max_range`, `v` the offset centre → target);
 //! * *sector*: the heading at step `k` lies in `θ_e + [L_k, U_k]` (the
 //!   interval above, one turn further), so the footprint's axis lies within
-//!   `w = (U_k − L_k)/2` of `α = θ_e + (L_k + U_k)/2 + fov_center`, and the
-//!   direction UAV → target within `γ = asin(r / |v|)` of that of `v`
-//!   (`|v| > r`). By the triangle inequality on the circle a covering state
-//!   needs `|wrap(arg v − α)| ≤ γ + w + fov/2`; when that fails (and
-//!   `γ + w + fov/2 < π`) no reachable state covers.
+//!   `w = (U_k − L_k)/2` of `α = θ_e + (L_k + U_k)/2 + fov_center`: every
+//!   covering state sees the target in a direction `d̂` (UAV → target) of
+//!   the arc `A = α ± (w + fov/2)`. The directions from the disc lie in the
+//!   cone `ψ ± γ` (`ψ = arg v`, `γ = asin(r / |v|)`, `|v| > r`), so by the
+//!   triangle inequality on the circle a covering state needs
+//!   `|wrap(ψ − α)| ≤ γ + w + fov/2`; when that fails (and
+//!   `γ + w + fov/2 < π`) no reachable state covers (`sector_cover`).
+//!
+//!   Otherwise, when `A` is narrower than `π`, the covering positions lie
+//!   in the disc cut by the convex wedge `K = p_target − cone(A)` drawn
+//!   back from the target, and the bound uses that set (`Cover`): the
+//!   directions of `d̂` lie in the arc `A ∩ (ψ ± γ)`, and the ground
+//!   distance is at least `|v| − r` when `ψ ∈ A`, else the entry distance
+//!   of the edge ray of `K` nearest to `ψ` (at angle `β` from `ψ`):
+//!   `t = |v| cos β − √(r² − |v|² sin² β)`. (Over the convex set
+//!   `disc ∩ K` the distance to the apex is least at the disc's nearest
+//!   point when that lies in `K`, else on an edge ray, where the entry
+//!   point is nearest and the entry distance grows with the ray's angle
+//!   from `ψ`.) `U` is then built from `a⁺, b⁺` at that distance and the
+//!   cone of that arc (`cone_info_bound`; isotropic for a half-width of
+//!   `π/4` or more): both only shrink the set the bound ranges over, so
+//!   it stays admissible; its distance is never smaller and its arc never
+//!   wider than the disc's (the matrix itself need not lie below the
+//!   disc's in the Loewner order: the arcs have different centres). A target
+//!   inside the disc keeps the disc's bound (distance 0, isotropic). The
+//!   exact searches use this cover; the beam ([`super::beam`]), which
+//!   ranks nodes by cost plus bound, keeps the disc's bound
+//!   (`sector_may_cover` and `info_bound`), so its plans are those it
+//!   returned before the cover.
+//!
+//!   A finer split of the reachable set (the heading of step `k` cut into
+//!   sub-intervals, each bounding the earlier headings from behind, so
+//!   that each part has a smaller disc and a narrower wedge) was measured
+//!   and left out: on `paper` H = 10 with a side-looking 60° sector it
+//!   saves up to 43 % of the expansions (241 → 180 with 2 parts, 137 with
+//!   8) but costs more time than it saves (2.3 → 2.5 and 5.3 ms in one
+//!   series), and saves nothing on the `camera` and `team` cases
+//!   (`bench/notes/bound26.md`).
+//!
+//! **Blind subtrees.** Where every information bound below a node is
+//! "no information" (no reachable state of any UAV covers or sees any
+//! target), no leaf below takes a measurement and all share one `J`: the
+//! predictions alone. Branch-and-bound then offers the first leaf below
+//! (actions 0) with that `J`, computed with the arithmetic of the
+//! expansion (`ActionTree::blind_objective`), instead of expanding the
+//! subtree (only with a limited sensor and without constraints, whose
+//! feasibility would tell the leaves apart).
 //!
 //! Without a sector the tree keeps the look-ahead and the bounds start at
 //! step `e + 2`; with one a node at depth `e` carries `P_e`, and the bound
@@ -97,13 +139,15 @@ impl ActionTree {
     /// Information bounds of UAV `j` in state `s` at depth `e` (its
     /// position at step `e + 1` is `next`): writes the packed bound `U_{ij}(k)`
     /// for `k = e + 1 + lead ..= H` into `out[(k − e − 1 − lead) · n_target + i]`
-    /// ([`ActionTree::lead`]).
+    /// ([`ActionTree::lead`]). With `wedge`, a sector's bound is that of its
+    /// wedge cover, else that of the whole disc (module docs).
     pub(crate) fn info_bounds(
         &self,
         j: usize,
         s: &UavState,
         next: Vector2<f64>,
         e: usize,
+        wedge: bool,
         out: &mut [[f64; 3]],
     ) {
         let (h, dt, nt) = (self.h, self.dt, self.targets.len());
@@ -134,7 +178,7 @@ impl ActionTree {
             let row = &mut out[..nt];
             for (i, t) in self.targets.iter().enumerate() {
                 let tp = t.positions[e];
-                row[i] = self.pair_bound(j, h2, tp, c, rr, (s.heading + hl, s.heading + hu));
+                row[i] = self.pair_bound(j, h2, tp, c, rr, (s.heading + hl, s.heading + hu), wedge);
             }
         }
         let first = e + 1 + self.lead();
@@ -158,7 +202,7 @@ impl ActionTree {
                 let (hl, hu) = turned(l, up, lo, hi);
                 let headings = (s.heading + hl, s.heading + hu);
                 for (i, t) in self.targets.iter().enumerate() {
-                    row[i] = self.pair_bound(j, h2, t.positions[k - 1], c, rr, headings);
+                    row[i] = self.pair_bound(j, h2, t.positions[k - 1], c, rr, headings, wedge);
                 }
                 continue;
             }
@@ -181,8 +225,10 @@ impl ActionTree {
     /// `headings` (rad, absolute), for a target at `tp`: no information
     /// where the disc lies in an occluder's shadow, beyond `max_range` or
     /// where no heading's sector can hold the target (see the module docs),
-    /// else `Pd U`.
+    /// else `Pd U` (with `wedge` and a sector: `U` of the wedge cover,
+    /// [`sector_cover`]).
     #[inline]
+    #[allow(clippy::too_many_arguments)] // hot internal kernel; a struct would only add copies
     fn pair_bound(
         &self,
         j: usize,
@@ -191,6 +237,7 @@ impl ActionTree {
         c: Vector2<f64>,
         rr: f64,
         headings: (f64, f64),
+        wedge: bool,
     ) -> [f64; 3] {
         let sensor = &self.uavs[j].sensor;
         let fp = &sensor.footprint;
@@ -201,10 +248,26 @@ impl ActionTree {
         if fp.max_range < f64::INFINITY && v.norm() - rr > fp.max_range * (1.0 + 1e-12) {
             return NO_INFORMATION;
         }
-        if fp.has_sector() && !sector_may_cover(fp, v, rr, headings) {
-            return NO_INFORMATION;
-        }
-        let w = info_bound(sensor, h2, v, rr);
+        let w = if fp.has_sector() && !wedge {
+            if !sector_may_cover(fp, v, rr, headings) {
+                return NO_INFORMATION;
+            }
+            info_bound(sensor, h2, v, rr)
+        } else if fp.has_sector() {
+            let Some(cover) = sector_cover(fp, v, rr, headings) else {
+                return NO_INFORMATION;
+            };
+            if cover.dmin > fp.max_range * (1.0 + 1e-12) {
+                return NO_INFORMATION;
+            }
+            if cover.cut {
+                cone_info_bound(sensor, h2, &cover)
+            } else {
+                info_bound(sensor, h2, v, rr)
+            }
+        } else {
+            info_bound(sensor, h2, v, rr)
+        };
         let pd = sensor.detection_probability;
         if pd < 1.0 { w.map(|x| x * pd) } else { w }
     }
@@ -310,6 +373,128 @@ pub(crate) fn sector_may_cover(
     !(diff > slack)
 }
 
+/// Where a sector sensor may cover a target from a set of states: a lower
+/// bound `dmin` of the ground distance of every covering state and an arc
+/// holding the direction UAV → target of every covering state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Cover {
+    /// Lower bound of `|d|` (m).
+    pub dmin: f64,
+    /// `(centre, half-width)` of the arc of directions of `d` (rad); `None`:
+    /// any direction.
+    pub arc: Option<(f64, f64)>,
+    /// Whether the wedge cuts the disc (a larger `dmin` or a narrower arc
+    /// than the disc's own); when not, the disc's bound [`info_bound`]
+    /// applies as it is.
+    pub cut: bool,
+}
+
+/// `x` wrapped to `(−π, π]`.
+#[inline]
+fn wrap(x: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    let y = (x + PI).rem_euclid(TAU) - PI;
+    if y == -PI { PI } else { y }
+}
+
+/// Where a sector footprint `fp` on a UAV somewhere in the disc of radius
+/// `r` whose centre is at offset `v` from the target (`v = p_target −
+/// centre`), with a heading in `headings` (rad), may cover the target:
+/// `None` when no such state does, else the [`Cover`] of the covering
+/// states (module docs). The range limit is not tested.
+// `!(x > y)` is meant: a NaN must take the safe branch (may cover).
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
+pub(crate) fn sector_cover(
+    fp: &crate::model::sensor::Footprint,
+    v: Vector2<f64>,
+    r: f64,
+    headings: (f64, f64),
+) -> Option<Cover> {
+    use std::f64::consts::{FRAC_PI_2, PI};
+    let dist = v.norm();
+    let any = Some(Cover {
+        dmin: 0.0,
+        arc: None,
+        cut: false,
+    });
+    if !(dist > r) {
+        return any;
+    }
+    let gamma = (r / dist).asin();
+    let psi = v.y.atan2(v.x);
+    let cone = Cover {
+        dmin: dist - r,
+        arc: Some((psi, gamma)),
+        cut: false,
+    };
+    // Directions the footprint may look at: [off − half, off + half]
+    // relative to ψ.
+    let half = 0.5 * (headings.1 - headings.0) + 0.5 * fp.fov + ANGLE_MARGIN;
+    if !(half + gamma < PI) {
+        return Some(cone);
+    }
+    let off = wrap(0.5 * (headings.0 + headings.1) + fp.fov_center - psi);
+    if off.abs() > half + gamma {
+        return None;
+    }
+    if !(half < FRAC_PI_2) {
+        // The directions span half a turn or more: the covering positions
+        // are not convex; the disc's own bounds.
+        return Some(cone);
+    }
+    let (a1, a2) = (off - half, off + half);
+    if a1 <= -gamma && a2 >= gamma {
+        // The wedge holds the whole cone of the disc.
+        return Some(cone);
+    }
+    let (lo, hi) = (a1.max(-gamma), a2.min(gamma));
+    if lo > hi {
+        return None;
+    }
+    // Nearest covering point: the disc's nearest point when the direction
+    // to the centre is one the footprint may look at, else the entry of the
+    // edge ray nearest to ψ (the set of covering positions is the disc cut
+    // by a convex wedge with apex at the target).
+    let mut dmin = dist - r;
+    if a1 > 0.0 || a2 < 0.0 {
+        let beta = if a1 > 0.0 { a1 } else { a2 };
+        let (sb, cb) = beta.sin_cos();
+        let t = dist * cb - (r * r - dist * dist * sb * sb).max(0.0).sqrt();
+        if t > dmin {
+            dmin = t;
+        }
+    }
+    Some(Cover {
+        dmin,
+        arc: Some((psi + 0.5 * (lo + hi), 0.5 * (hi - lo))),
+        cut: true,
+    })
+}
+
+/// Upper bound (packed, Loewner order) of `R⁻¹` over ground distances of
+/// at least `cover.dmin` and directions UAV → target in `cover.arc` (the
+/// `U` of the module docs; isotropic without an arc or for a half-width of
+/// `π/4` or more).
+#[inline]
+pub(crate) fn cone_info_bound(sensor: &SensorParams, h2: f64, cover: &Cover) -> [f64; 3] {
+    let (a, b) = sensor.information_eigen_bounds(h2, cover.dmin.max(0.0));
+    let (psi, g) = match cover.arc {
+        Some((psi, g)) if g < std::f64::consts::FRAC_PI_4 => (psi, g.max(0.0)),
+        _ => {
+            let m = a.max(b);
+            return [m, 0.0, m];
+        }
+    };
+    let (s2, c2) = (2.0 * g).sin_cos();
+    let (g0, g1) = (0.5 * (a + b), 0.5 * (a - b));
+    let h0 = g0 + g1.abs() * s2;
+    let h1 = -g1 * c2;
+    let (u1, u2) = (h0 + h1, h0 - h1);
+    let (dy, dx) = psi.sin_cos();
+    let du = u1 - u2;
+    [u2 + du * dx * dx, du * dx * dy, u2 + du * dy * dy]
+}
+
 /// Per-depth bound from the root, valid for every node of a depth.
 #[derive(Debug, Clone)]
 pub(crate) struct RootBound {
@@ -327,8 +512,14 @@ impl RootBound {
     /// Bounds from the root's reachable sets: `P̲_1 = P_1` (exact; with a
     /// sector footprint `P̲_0 = P_0`), then `P̲_k = Φ(P̲_{k−1}, U_k)` with
     /// `U_k` the information bound over every position reachable from the
-    /// root at step `k`.
+    /// root at step `k` (a sector's with its wedge cover).
     pub(crate) fn new(tree: &ActionTree) -> Self {
+        Self::with_wedge(tree, true)
+    }
+
+    /// [`Self::new`]; `wedge = false`: a sector's bound over the whole
+    /// reachable disc (the beam's ranking; see the module docs).
+    pub(crate) fn with_wedge(tree: &ActionTree, wedge: bool) -> Self {
         let (h, nt, lead) = (tree.h, tree.targets.len(), tree.lead());
         let steps = tree.final_depth();
         let mut iota = vec![[0.0; 3]; steps * nt];
@@ -339,7 +530,7 @@ impl RootBound {
             .map(|u| (u.init, tree.next_position(&u.init)))
             .collect();
         for (j, (s, next)) in roots.iter().enumerate() {
-            tree.info_bounds(j, s, *next, 0, &mut scratch);
+            tree.info_bounds(j, s, *next, 0, wedge, &mut scratch);
             for (a, b) in iota.iter_mut().zip(&scratch) {
                 for (x, y) in a.iter_mut().zip(b) {
                     *x += y;

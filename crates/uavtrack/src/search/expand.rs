@@ -12,7 +12,7 @@
 //! once per UAV action and combined per joint action, and the prediction
 //! `F P_{d+ℓ} Fᵀ + Q` is shared by all children.
 
-use super::bound::RootBound;
+use super::bound::{NO_INFORMATION, RootBound};
 use super::tree::{ActionTree, Sym4};
 use crate::model::{Sym2, UavState};
 use nalgebra::Vector2;
@@ -53,6 +53,10 @@ pub(crate) struct Children {
     pub viol: Vec<f64>,
     /// Scratch positions of one joint child.
     pos: Vec<Vector2<f64>>,
+    /// Whether the bounds of a sector use its wedge cover (default; the
+    /// beam sets `false` and ranks by the bound over the whole reachable
+    /// disc, see [`super::bound`]).
+    pub wedge: bool,
 }
 
 /// Largest memory the per-depth child buffers of a search may take (1 GiB).
@@ -133,6 +137,7 @@ impl Children {
             order: (0..b as u32).collect(),
             viol: vec![0.0; b],
             pos: vec![Vector2::zeros(); n],
+            wedge: true,
         }
     }
 
@@ -330,7 +335,14 @@ impl ActionTree {
                 let j = idx / a;
                 let (s, next) = (ch.ustate[idx], ch.unext[idx]);
                 let base = idx * steps * nt;
-                self.info_bounds(j, &s, next, d, &mut ch.uiota[base..base + steps * nt]);
+                self.info_bounds(
+                    j,
+                    &s,
+                    next,
+                    d,
+                    ch.wedge,
+                    &mut ch.uiota[base..base + steps * nt],
+                );
             }
             ch.iota_ready = true;
         }
@@ -363,6 +375,44 @@ impl ActionTree {
         lb
     }
 
+    /// Whether no leaf below child `b` of `ch` (its bound evaluated) gets
+    /// any measurement: every information bound of its UAVs over the
+    /// remaining steps is [`NO_INFORMATION`] (no reachable state covers or
+    /// sees any target). Then every leaf below has the objective
+    /// [`Self::blind_objective`].
+    pub(crate) fn blind_below(&self, ch: &Children, b: usize) -> bool {
+        let (n, a, nt) = (self.n_uav(), self.n_act, self.n_target());
+        let d = ch.depth;
+        if !ch.iota_ready || d >= self.final_depth() {
+            return false;
+        }
+        let len = (self.final_depth() - d) * nt;
+        let joint = &self.joint[b * n..(b + 1) * n];
+        joint.iter().enumerate().all(|(j, &aj)| {
+            let base = (j * a + aj as usize) * len;
+            ch.uiota[base..base + len]
+                .iter()
+                .all(|w| *w == NO_INFORMATION)
+        })
+    }
+
+    /// `J` of every leaf below a node at depth `d` with cost `g` and
+    /// posteriors `posts` when no measurement is taken below it
+    /// ([`Self::blind_below`]): the predictions alone, with the arithmetic
+    /// of [`Self::expand`] (so the value is that of each such leaf, bit for
+    /// bit).
+    pub(crate) fn blind_objective(&self, d: usize, g: f64, posts: &[Sym4]) -> f64 {
+        let mut g = g;
+        let mut p = posts.to_vec();
+        for _ in (d + 1 + self.lead())..=self.h {
+            for (i, t) in self.targets.iter().enumerate() {
+                p[i] = p[i].predict(self.dt, &t.q).update(None);
+                g += p[i].cost(self.kind);
+            }
+        }
+        g
+    }
+
     /// Complete lower bound of `J` over the leaves below `node`.
     #[cfg(test)]
     pub(crate) fn node_bound(&self, node: &Node, root: &RootBound) -> f64 {
@@ -375,7 +425,7 @@ impl ActionTree {
         let mut iota = vec![[0.0; 3]; steps * nt];
         let mut scratch = vec![[0.0; 3]; steps * nt];
         for j in 0..n {
-            self.info_bounds(j, &node.states[j], node.next[j], d, &mut scratch);
+            self.info_bounds(j, &node.states[j], node.next[j], d, true, &mut scratch);
             for (x, y) in iota.iter_mut().zip(&scratch) {
                 for (p, q) in x.iter_mut().zip(y) {
                     *p += q;
