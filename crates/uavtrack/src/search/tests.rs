@@ -149,6 +149,39 @@ fn node_of(tree: &ActionTree, prefix: &[usize]) -> Node {
     node
 }
 
+/// Every node of every depth up to the final one: its bound, and its
+/// partial cost plus the root's bound on the rest, at most the best leaf
+/// beneath it; at the final depth the partial cost is that leaf's J.
+/// `leaves` are all leaves in action order ([`all_leaves`]), `h` the
+/// horizon.
+fn check_bounds_below_leaves(
+    tree: &ActionTree,
+    leaves: &[(Vec<usize>, f64)],
+    h: usize,
+) -> Result<(), TestCaseError> {
+    let root = super::bound::RootBound::new(tree);
+    let b = tree.branching();
+    for d in 0..=tree.final_depth() {
+        for chunk in leaves.chunks(b.pow((h - d) as u32)) {
+            let best = chunk.iter().map(|l| l.1).fold(f64::INFINITY, f64::min);
+            let node = node_of(tree, &chunk[0].0[..d]);
+            let lb = tree.node_bound(&node, &root);
+            prop_assert!(
+                lb <= best * (1.0 + 1e-13),
+                "depth {}: bound {} > best {}",
+                d,
+                lb,
+                best
+            );
+            prop_assert!(node.g + root.rest[d] <= best * (1.0 + 1e-13));
+            if d == tree.final_depth() {
+                prop_assert_eq!(node.g, best);
+            }
+        }
+    }
+    Ok(())
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(40))]
 
@@ -316,16 +349,7 @@ proptest! {
             prop_assert_eq!(&res.actions, &reference.actions, "{:?}", order);
             prop_assert_eq!(res.objective, reference.objective);
         }
-        let root = super::bound::RootBound::new(&tree);
-        let b = tree.branching();
-        for d in 0..h {
-            for chunk in leaves.chunks(b.pow((h - d) as u32)) {
-                let best = chunk.iter().map(|l| l.1).fold(f64::INFINITY, f64::min);
-                let node = node_of(&tree, &chunk[0].0[..d]);
-                prop_assert!(tree.node_bound(&node, &root) <= best * (1.0 + 1e-13));
-                prop_assert!(node.g + root.rest[d] <= best * (1.0 + 1e-13));
-            }
-        }
+        check_bounds_below_leaves(&tree, &leaves, h)?;
     }
 
     /// PrunMethod-A and -B agree with a direct implementation of the
@@ -1576,20 +1600,7 @@ proptest! {
         prop_assert_eq!(&res.actions, &seq);
         prop_assert_eq!(&t, &top);
         // Bounds: every node of every depth up to the final one.
-        let root = super::bound::RootBound::new(&tree);
-        let b = tree.branching();
-        for d in 0..=tree.final_depth() {
-            for chunk in leaves.chunks(b.pow((h - d) as u32)) {
-                let best = chunk.iter().map(|l| l.1).fold(f64::INFINITY, f64::min);
-                let node = node_of(&tree, &chunk[0].0[..d]);
-                let lb = tree.node_bound(&node, &root);
-                prop_assert!(lb <= best * (1.0 + 1e-13), "depth {}: bound {} > best {}", d, lb, best);
-                prop_assert!(node.g + root.rest[d] <= best * (1.0 + 1e-13));
-                if d == tree.final_depth() {
-                    prop_assert_eq!(node.g, best);
-                }
-            }
-        }
+        check_bounds_below_leaves(&tree, &leaves, h)?;
         // Full width: pruning and beam keep everything.
         let k = tree.total_leaves() as usize;
         for rule in [PruneRule::A, PruneRule::B { weight: 0.5 }] {
@@ -1716,17 +1727,7 @@ proptest! {
         }
         let s = ExactSettings { method: ExactMethod::BestFirst, ..ExactSettings::default() };
         prop_assert_eq!(&exact::solve_top(&tree, &s, keep).unwrap().1, &top);
-        let root = super::bound::RootBound::new(&tree);
-        let b = tree.branching();
-        for d in 0..=tree.final_depth() {
-            for chunk in leaves.chunks(b.pow((h - d) as u32)) {
-                let best = chunk.iter().map(|l| l.1).fold(f64::INFINITY, f64::min);
-                let node = node_of(&tree, &chunk[0].0[..d]);
-                let lb = tree.node_bound(&node, &root);
-                prop_assert!(lb <= best * (1.0 + 1e-13), "depth {}: bound {} > best {}", d, lb, best);
-                prop_assert!(node.g + root.rest[d] <= best * (1.0 + 1e-13));
-            }
-        }
+        check_bounds_below_leaves(&tree, &leaves, h)?;
     }
 }
 
