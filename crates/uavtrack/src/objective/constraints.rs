@@ -121,6 +121,26 @@ impl Term {
     }
 }
 
+/// The gradient of a penalty kept by
+/// [`PositionConstraints::penalty_keeping_gradient`]: its terms that have
+/// one, with their weights `m`.
+#[derive(Debug, Clone, Default)]
+pub struct PenaltyGradient {
+    terms: Vec<(Term, f64)>,
+}
+
+impl PenaltyGradient {
+    /// Adds the kept `∂Ψ/∂p` into `grad` (index `j H + k − 1`, as the
+    /// objective's position adjoints), term by term in the order of
+    /// [`PositionConstraints::penalty`] with `grad`: the same sums, to
+    /// the last bit.
+    pub fn add_to(&self, grad: &mut [Vector2<f64>]) {
+        for (term, m) in &self.terms {
+            term.add_grad(grad, *m);
+        }
+    }
+}
+
 /// Whether the point `c` is farther than `reach` (m) from the box
 /// `[lo, hi]` by a margin far above the rounding of a point–segment
 /// distance: then the distance from `c` to any segment inside the box,
@@ -297,6 +317,49 @@ impl PositionConstraints {
         pen: &Penalty,
         mut grad: Option<&mut [Vector2<f64>]>,
     ) -> f64 {
+        self.penalty_with(
+            states,
+            pen,
+            #[inline(always)]
+            |term, m| {
+                if let Some(gr) = grad.as_deref_mut() {
+                    term.add_grad(gr, m);
+                }
+            },
+        )
+    }
+
+    /// The penalty `Ψ(p; λ, ρ)` at `states`, as [`Self::penalty`], keeping
+    /// in `kept` what its gradient needs (the terms that have one, in
+    /// order) for [`PenaltyGradient::add_to`]: the value and the gradient
+    /// of `penalty` with `grad`, to the last bit, without a second pass
+    /// over the constraints.
+    pub fn penalty_keeping_gradient(
+        &self,
+        states: &[UavState],
+        pen: &Penalty,
+        kept: &mut PenaltyGradient,
+    ) -> f64 {
+        kept.terms.clear();
+        let terms = &mut kept.terms;
+        self.penalty_with(
+            states,
+            pen,
+            #[inline(always)]
+            |term, m| terms.push((term, m)),
+        )
+    }
+
+    /// The one loop of [`Self::penalty`] and
+    /// [`Self::penalty_keeping_gradient`]: the value, calling `active`
+    /// with each term of `m > 0` (its gradient is `m ∂g_c/∂p`) in order.
+    #[inline(always)]
+    fn penalty_with(
+        &self,
+        states: &[UavState],
+        pen: &Penalty,
+        mut active: impl FnMut(Term, f64),
+    ) -> f64 {
         debug_assert_eq!(pen.lambda.len(), self.len());
         let (rho, margin) = (pen.rho, pen.margin);
         let lambda = &pen.lambda;
@@ -317,9 +380,7 @@ impl PositionConstraints {
                 }
                 total += (m * m - lam * lam) / (2.0 * rho);
                 if m > 0.0 {
-                    if let Some(gr) = grad.as_deref_mut() {
-                        term.add_grad(gr, m);
-                    }
+                    active(term, m);
                 }
             },
         );
@@ -483,7 +544,16 @@ mod tests {
                 v_ref.to_bits()
             );
             assert_eq!(pc.penalty(&states, &pen, None).to_bits(), v_ref.to_bits());
-            for (a, b) in g.iter().zip(&g_ref) {
+            // The value with its gradient kept, then the gradient: the same.
+            let mut kept = PenaltyGradient::default();
+            assert_eq!(
+                pc.penalty_keeping_gradient(&states, &pen, &mut kept)
+                    .to_bits(),
+                v_ref.to_bits()
+            );
+            let mut g_kept = vec![Vector2::zeros(); n];
+            kept.add_to(&mut g_kept);
+            for (a, b) in g.iter().chain(&g_kept).zip(g_ref.iter().cycle()) {
                 assert_eq!(
                     (a.x.to_bits(), a.y.to_bits()),
                     (b.x.to_bits(), b.y.to_bits())

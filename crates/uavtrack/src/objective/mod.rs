@@ -71,7 +71,7 @@ use crate::filter::{Fusion, Gain, ObjectiveKind, Sym4};
 use crate::model::sensor::{inverse_sym2, unpack2};
 use crate::model::{Physics, Sym2, TargetModel, UavState};
 use crate::problem::{Problem, Uav};
-use constraints::{Penalty, PositionConstraints};
+use constraints::{Penalty, PenaltyGradient, PositionConstraints};
 use nalgebra::{Matrix4, Matrix4x2, Vector2};
 
 /// Meaning of the flat decision vector `x` (pairs per UAV `j` and step `k`,
@@ -136,6 +136,8 @@ pub struct NboObjective {
     constraints: PositionConstraints,
     /// The augmented-Lagrangian penalty of the constraints; `None`: none.
     penalty: Option<Penalty>,
+    /// The penalty's gradient at the last [`Self::value_keeping_adjoint`].
+    penalty_grad: PenaltyGradient,
     /// Smoothed weight `v`, `∂v/∂p_uav` and `∂v/∂θ_uav` per (target,
     /// step, UAV).
     vis: Vec<(f64, Vector2<f64>, f64)>,
@@ -228,6 +230,7 @@ impl NboObjective {
             smoothing: None,
             constraints: PositionConstraints::new(problem),
             penalty: None,
+            penalty_grad: PenaltyGradient::default(),
             vis: Vec::new(),
             limited: problem.physics().has_occluders()
                 || problem.uavs.iter().any(|u| u.sensor.is_limited()),
@@ -431,7 +434,13 @@ impl NboObjective {
         debug_assert_eq!(x.len(), self.dim());
         self.rollout(x, param, true);
         let j = self.filter_forward(true);
-        j + self.penalty_term(false)
+        j + match &self.penalty {
+            None => 0.0,
+            Some(pen) => {
+                self.constraints
+                    .penalty_keeping_gradient(&self.states, pen, &mut self.penalty_grad)
+            }
+        }
     }
 
     /// `∇J` at the point of the last [`Self::value_keeping_adjoint`] (with
@@ -439,10 +448,12 @@ impl NboObjective {
     pub fn gradient_of_last(&mut self, param: Parametrization, grad: &mut [f64]) {
         debug_assert_eq!(grad.len(), self.dim());
         self.filter_backward();
-        // The penalty's value is the one already added; its gradient goes
-        // into the position adjoints after the filter's, as in
-        // `value_and_gradient`.
-        self.penalty_term(true);
+        // The penalty's value is the one already added; its gradient, kept
+        // by that pass, goes into the position adjoints after the filter's,
+        // as in `value_and_gradient`.
+        if self.penalty.is_some() {
+            self.penalty_grad.add_to(&mut self.pos_bar);
+        }
         self.kinematics_backward(param, grad);
     }
 
