@@ -141,15 +141,15 @@ impl PenaltyGradient {
     }
 }
 
-/// Whether the point `c` is farther than `reach` (m) from the box
-/// `[lo, hi]` by a margin far above the rounding of a point–segment
-/// distance: then the distance from `c` to any segment inside the box,
-/// as computed by [`nearest_on_segment`], exceeds `reach`, and
-/// `reach − d` is negative. A NaN answers `false`.
-#[inline]
-fn far_from_box(lo: Vector2<f64>, hi: Vector2<f64>, c: Vector2<f64>, reach: f64) -> bool {
-    let scale = c.abs().max() + lo.abs().max().max(hi.abs().max());
-    let need = reach * (1.0 + 1e-9) + 1e-9 * (1.0 + scale);
+/// Whether the point `c` is farther than `need` (m) from the box
+/// `[lo, hi]` along an axis. With `need = reach (1 + 10⁻⁹) + 10⁻⁹ (1 +
+/// scale)`, `scale` at least the largest `|x|, |y|` of `c`, `lo` and `hi`,
+/// the margin is far above the rounding of a point–segment distance: then
+/// the distance from `c` to any segment inside the box, as computed by
+/// [`nearest_on_segment`], exceeds `reach`, and `reach − d` is negative.
+/// A NaN answers `false`.
+#[inline(always)]
+fn outside_box(lo: Vector2<f64>, hi: Vector2<f64>, c: Vector2<f64>, need: f64) -> bool {
     c.x + need < lo.x || c.x - need > hi.x || c.y + need < lo.y || c.y - need > hi.y
 }
 
@@ -202,7 +202,7 @@ impl PositionConstraints {
     /// the no-fly discs that `skip` lets it leave out: where `skip(c)` is
     /// `Some(δ)`, disc constraint `c` (of radius `r`) is left out when its
     /// centre is farther than `r + δ` from the bounding box of the
-    /// segment, so that certainly `g_c + δ < 0` ([`far_from_box`]); with
+    /// segment, so that certainly `g_c + δ < 0` ([`outside_box`]); with
     /// `None` it is visited. The one loop of [`values`](Self::values),
     /// [`worst`](Self::worst), [`penalty`](Self::penalty) and
     /// [`update_multipliers`](Self::update_multipliers).
@@ -214,13 +214,27 @@ impl PositionConstraints {
         mut f: impl FnMut(Term),
     ) {
         let h = self.h;
+        // The `outside_box` test of disc `c`, `reach = r + m` against every
+        // segment with one scale for all: the largest `|x|, |y|` of the
+        // centres and positions, at least the scale of each test (a margin
+        // as large or larger; the rounding of the sum is far below it).
+        let scale = self
+            .discs
+            .iter()
+            .fold(0.0f64, |s, (c, _)| s.max(c.abs().max()))
+            + states[..self.n_uav * (h + 1)]
+                .iter()
+                .fold(0.0f64, |s, st| s.max(st.x.abs()).max(st.y.abs()));
+        let tail = 1e-9 * (1.0 + scale);
         let mut c = 0;
         for j in 0..self.n_uav {
             for k in 0..h {
                 let (a, b) = (self.pos(states, j, k), self.pos(states, j, k + 1));
                 let (lo, hi) = (a.inf(&b), a.sup(&b));
                 for &(centre, r) in &self.discs {
-                    if !skip(c).is_some_and(|m| far_from_box(lo, hi, centre, r + m)) {
+                    if !skip(c)
+                        .is_some_and(|m| outside_box(lo, hi, centre, (r + m) * (1.0 + 1e-9) + tail))
+                    {
                         let (t, qc) = nearest_on_segment(a, b, centre);
                         let d = qc.norm();
                         let (g, l) = (r - d, None);
