@@ -259,7 +259,9 @@ impl Physics {
     /// [`Self::observe`]); as `β → ∞`, `v` tends to the exact 0/1 coverage
     /// of [`Self::covers`] away from grazing lines of sight and the
     /// footprint's edges.
-    #[inline]
+    // Inlined into the objective's forward pass (one call per UAV,
+    // target and step).
+    #[inline(always)]
     pub fn observe_smoothed(
         &self,
         sensor: &SensorParams,
