@@ -121,15 +121,35 @@ impl Term {
     }
 }
 
-/// Whether the point `c` is farther than `reach` (m) from the box
-/// `[lo, hi]` by a margin far above the rounding of a point–segment
-/// distance: then the distance from `c` to any segment inside the box,
-/// as computed by [`nearest_on_segment`], exceeds `reach`, and
-/// `reach − d` is negative. A NaN answers `false`.
-#[inline]
-fn far_from_box(lo: Vector2<f64>, hi: Vector2<f64>, c: Vector2<f64>, reach: f64) -> bool {
-    let scale = c.abs().max() + lo.abs().max().max(hi.abs().max());
-    let need = reach * (1.0 + 1e-9) + 1e-9 * (1.0 + scale);
+/// The gradient of a penalty kept by
+/// [`PositionConstraints::penalty_keeping_gradient`]: its terms that have
+/// one, with their weights `m`.
+#[derive(Debug, Clone, Default)]
+pub struct PenaltyGradient {
+    terms: Vec<(Term, f64)>,
+}
+
+impl PenaltyGradient {
+    /// Adds the kept `∂Ψ/∂p` into `grad` (index `j H + k − 1`, as the
+    /// objective's position adjoints), term by term in the order of
+    /// [`PositionConstraints::penalty`] with `grad`: the same sums, to
+    /// the last bit.
+    pub fn add_to(&self, grad: &mut [Vector2<f64>]) {
+        for (term, m) in &self.terms {
+            term.add_grad(grad, *m);
+        }
+    }
+}
+
+/// Whether the point `c` is farther than `need` (m) from the box
+/// `[lo, hi]` along an axis. With `need = reach (1 + 10⁻⁹) + 10⁻⁹ (1 +
+/// scale)`, `scale` at least the largest `|x|, |y|` of `c`, `lo` and `hi`,
+/// the margin is far above the rounding of a point–segment distance: then
+/// the distance from `c` to any segment inside the box, as computed by
+/// [`nearest_on_segment`], exceeds `reach`, and `reach − d` is negative.
+/// A NaN answers `false`.
+#[inline(always)]
+fn outside_box(lo: Vector2<f64>, hi: Vector2<f64>, c: Vector2<f64>, need: f64) -> bool {
     c.x + need < lo.x || c.x - need > hi.x || c.y + need < lo.y || c.y - need > hi.y
 }
 
@@ -182,7 +202,7 @@ impl PositionConstraints {
     /// the no-fly discs that `skip` lets it leave out: where `skip(c)` is
     /// `Some(δ)`, disc constraint `c` (of radius `r`) is left out when its
     /// centre is farther than `r + δ` from the bounding box of the
-    /// segment, so that certainly `g_c + δ < 0` ([`far_from_box`]); with
+    /// segment, so that certainly `g_c + δ < 0` ([`outside_box`]); with
     /// `None` it is visited. The one loop of [`values`](Self::values),
     /// [`worst`](Self::worst), [`penalty`](Self::penalty) and
     /// [`update_multipliers`](Self::update_multipliers).
@@ -194,13 +214,27 @@ impl PositionConstraints {
         mut f: impl FnMut(Term),
     ) {
         let h = self.h;
+        // The `outside_box` test of disc `c`, `reach = r + m` against every
+        // segment with one scale for all: the largest `|x|, |y|` of the
+        // centres and positions, at least the scale of each test (a margin
+        // as large or larger; the rounding of the sum is far below it).
+        let scale = self
+            .discs
+            .iter()
+            .fold(0.0f64, |s, (c, _)| s.max(c.abs().max()))
+            + states[..self.n_uav * (h + 1)]
+                .iter()
+                .fold(0.0f64, |s, st| s.max(st.x.abs()).max(st.y.abs()));
+        let tail = 1e-9 * (1.0 + scale);
         let mut c = 0;
         for j in 0..self.n_uav {
             for k in 0..h {
                 let (a, b) = (self.pos(states, j, k), self.pos(states, j, k + 1));
                 let (lo, hi) = (a.inf(&b), a.sup(&b));
                 for &(centre, r) in &self.discs {
-                    if !skip(c).is_some_and(|m| far_from_box(lo, hi, centre, r + m)) {
+                    if !skip(c)
+                        .is_some_and(|m| outside_box(lo, hi, centre, (r + m) * (1.0 + 1e-9) + tail))
+                    {
                         let (t, qc) = nearest_on_segment(a, b, centre);
                         let d = qc.norm();
                         let (g, l) = (r - d, None);
@@ -297,6 +331,49 @@ impl PositionConstraints {
         pen: &Penalty,
         mut grad: Option<&mut [Vector2<f64>]>,
     ) -> f64 {
+        self.penalty_with(
+            states,
+            pen,
+            #[inline(always)]
+            |term, m| {
+                if let Some(gr) = grad.as_deref_mut() {
+                    term.add_grad(gr, m);
+                }
+            },
+        )
+    }
+
+    /// The penalty `Ψ(p; λ, ρ)` at `states`, as [`Self::penalty`], keeping
+    /// in `kept` what its gradient needs (the terms that have one, in
+    /// order) for [`PenaltyGradient::add_to`]: the value and the gradient
+    /// of `penalty` with `grad`, to the last bit, without a second pass
+    /// over the constraints.
+    pub fn penalty_keeping_gradient(
+        &self,
+        states: &[UavState],
+        pen: &Penalty,
+        kept: &mut PenaltyGradient,
+    ) -> f64 {
+        kept.terms.clear();
+        let terms = &mut kept.terms;
+        self.penalty_with(
+            states,
+            pen,
+            #[inline(always)]
+            |term, m| terms.push((term, m)),
+        )
+    }
+
+    /// The one loop of [`Self::penalty`] and
+    /// [`Self::penalty_keeping_gradient`]: the value, calling `active`
+    /// with each term of `m > 0` (its gradient is `m ∂g_c/∂p`) in order.
+    #[inline(always)]
+    fn penalty_with(
+        &self,
+        states: &[UavState],
+        pen: &Penalty,
+        mut active: impl FnMut(Term, f64),
+    ) -> f64 {
         debug_assert_eq!(pen.lambda.len(), self.len());
         let (rho, margin) = (pen.rho, pen.margin);
         let lambda = &pen.lambda;
@@ -317,9 +394,7 @@ impl PositionConstraints {
                 }
                 total += (m * m - lam * lam) / (2.0 * rho);
                 if m > 0.0 {
-                    if let Some(gr) = grad.as_deref_mut() {
-                        term.add_grad(gr, m);
-                    }
+                    active(term, m);
                 }
             },
         );
@@ -483,7 +558,16 @@ mod tests {
                 v_ref.to_bits()
             );
             assert_eq!(pc.penalty(&states, &pen, None).to_bits(), v_ref.to_bits());
-            for (a, b) in g.iter().zip(&g_ref) {
+            // The value with its gradient kept, then the gradient: the same.
+            let mut kept = PenaltyGradient::default();
+            assert_eq!(
+                pc.penalty_keeping_gradient(&states, &pen, &mut kept)
+                    .to_bits(),
+                v_ref.to_bits()
+            );
+            let mut g_kept = vec![Vector2::zeros(); n];
+            kept.add_to(&mut g_kept);
+            for (a, b) in g.iter().chain(&g_kept).zip(g_ref.iter().cycle()) {
                 assert_eq!(
                     (a.x.to_bits(), a.y.to_bits()),
                     (b.x.to_bits(), b.y.to_bits())
