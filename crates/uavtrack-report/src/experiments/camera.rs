@@ -23,7 +23,7 @@
 //! table, the CDFs of the runs' mean error and mean OSPA, and the `Pd`
 //! sweep (`camera_pd_sweep.csv`, `camera_pd_sweep.png`).
 
-use super::{Outputs, PlannerConfig, Progress, ReproduceConfig, config, paper_problem};
+use super::{Extent, Outputs, PlannerConfig, Progress, ReproduceConfig, config, paper_problem};
 use crate::ReportError;
 use crate::experiments::environment::environment_chart;
 use crate::plot::{Chart, Legend, Series, Style, ecdf_steps};
@@ -300,28 +300,21 @@ fn extent(
     runs: &[(String, RunResult)],
     window: usize,
 ) -> ((f64, f64), (f64, f64)) {
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    let mut add = |x: f64, y: f64| {
-        if x.is_finite() && y.is_finite() {
-            (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
-        }
-    };
+    let mut e = Extent::new();
+    e.add_runs(runs, window);
     let marks = wedge_steps(window);
     for (_, r) in runs {
         for rec in r.records.iter().take(window + 1) {
-            rec.uavs.iter().for_each(|u| add(u.x, u.y));
-            rec.targets.iter().for_each(|t| add(t.truth[0], t.truth[1]));
             if marks.contains(&rec.step) {
                 for (j, u) in rec.uavs.iter().enumerate() {
                     wedge(problem, j, u)
                         .into_iter()
-                        .for_each(|(x, y)| add(x, y));
+                        .for_each(|(x, y)| e.add(x, y));
                 }
             }
         }
     }
-    let (mx, my) = (0.05 * (x1 - x0).max(1.0), 0.05 * (y1 - y0).max(1.0));
-    ((x0 - mx, x1 + mx), (y0 - my, y1 + my))
+    e.ranges(0.0)
 }
 
 /// Trajectory chart of steps `0..=window` of one run on `camera`: the

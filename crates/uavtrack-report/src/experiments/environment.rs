@@ -15,7 +15,7 @@
 //! drawn (`environment_trajectories_{aware,blind}`), the per-run CSV, the
 //! summary table and the CDF of the runs' mean target-location error.
 
-use super::{Outputs, PlannerConfig, Progress, ReproduceConfig, config};
+use super::{Extent, Outputs, PlannerConfig, Progress, ReproduceConfig, config};
 use crate::ReportError;
 use crate::plot::{Chart, Legend, Series, Style};
 use crate::sim::{Stats, cdf_chart, monte_carlo_table};
@@ -394,25 +394,14 @@ fn extent(
     env: &Environment,
     window: usize,
 ) -> ((f64, f64), (f64, f64)) {
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    let mut add = |x: f64, y: f64| {
-        if x.is_finite() && y.is_finite() {
-            (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
-        }
-    };
-    for (_, r) in runs {
-        for rec in r.records.iter().take(window + 1) {
-            rec.uavs.iter().for_each(|u| add(u.x, u.y));
-            rec.targets.iter().for_each(|t| add(t.truth[0], t.truth[1]));
-        }
-    }
+    let mut e = Extent::new();
+    e.add_runs(runs, window);
     for o in &env.obstacles {
-        add(o.center.x - o.radius, o.center.y - o.radius);
-        add(o.center.x + o.radius, o.center.y + o.radius);
+        e.add(o.center.x - o.radius, o.center.y - o.radius);
+        e.add(o.center.x + o.radius, o.center.y + o.radius);
     }
-    let (mx, my) = (0.05 * (x1 - x0).max(1.0), 0.05 * (y1 - y0).max(1.0));
     // Room above the data for the wind arrow (the legend is beside the plot).
-    ((x0 - mx, x1 + mx), (y0 - my, y1 + my + 0.2 * (y1 - y0)))
+    e.ranges(0.2)
 }
 
 /// Steps shown in the trajectory charts (a readable window: over 100

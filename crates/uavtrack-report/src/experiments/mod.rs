@@ -503,6 +503,55 @@ pub fn paper_problem(h: usize) -> Result<Problem, ReportError> {
     Ok(Scenario::preset("paper")?.with_horizon(h)?.problem)
 }
 
+/// Bounding box of the points of a trajectory chart, for its ranges.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Extent {
+    x: (f64, f64),
+    y: (f64, f64),
+}
+
+impl Extent {
+    /// The empty box.
+    pub(crate) fn new() -> Self {
+        Self {
+            x: (f64::MAX, f64::MIN),
+            y: (f64::MAX, f64::MIN),
+        }
+    }
+
+    /// Adds the point `(x, y)` if both coordinates are finite.
+    pub(crate) fn add(&mut self, x: f64, y: f64) {
+        if x.is_finite() && y.is_finite() {
+            self.x = (self.x.0.min(x), self.x.1.max(x));
+            self.y = (self.y.0.min(y), self.y.1.max(y));
+        }
+    }
+
+    /// Adds every UAV and true target position of steps `0..=window` of
+    /// the runs.
+    pub(crate) fn add_runs(&mut self, runs: &[(String, uavtrack::sim::RunResult)], window: usize) {
+        for (_, r) in runs {
+            for rec in r.records.iter().take(window + 1) {
+                rec.uavs.iter().for_each(|u| self.add(u.x, u.y));
+                rec.targets
+                    .iter()
+                    .for_each(|t| self.add(t.truth[0], t.truth[1]));
+            }
+        }
+    }
+
+    /// The chart ranges: the box with a margin of 5 % of each side (at
+    /// least 0.05 m), and `top` times the height more above the data.
+    pub(crate) fn ranges(&self, top: f64) -> ((f64, f64), (f64, f64)) {
+        let ((x0, x1), (y0, y1)) = (self.x, self.y);
+        let (mx, my) = (0.05 * (x1 - x0).max(1.0), 0.05 * (y1 - y0).max(1.0));
+        (
+            (x0 - mx, x1 + mx),
+            (y0 - my, y1 + my + top * (y1 - y0).max(0.0)),
+        )
+    }
+}
+
 /// Records the files an experiment wrote.
 #[derive(Debug, Default)]
 pub struct Outputs {
