@@ -149,6 +149,41 @@ fn node_of(tree: &ActionTree, prefix: &[usize]) -> Node {
     node
 }
 
+/// Every leaf's J in the tree is the NBO objective of its plan (to 1e-12
+/// relative), and enumeration returns the first minimiser over the leaves.
+/// Returns the leaves ([`all_leaves`]), that minimiser with its J, and
+/// enumeration's result.
+#[allow(clippy::type_complexity)]
+fn check_leaves_and_enumeration(
+    p: &crate::problem::Problem,
+    tree: &ActionTree,
+) -> Result<
+    (
+        Vec<(Vec<usize>, f64)>,
+        (Vec<usize>, f64),
+        super::SearchResult,
+    ),
+    TestCaseError,
+> {
+    let leaves = all_leaves(tree);
+    let mut obj = NboObjective::new(p);
+    for (s, j) in &leaves {
+        let jn = obj.value(&tree.plan_of(s).to_flat(), Parametrization::Controls);
+        prop_assert!(
+            (jn - j).abs() <= 1e-12 * jn,
+            "{:?}: tree {} vs NBO {}",
+            s,
+            j,
+            jn
+        );
+    }
+    let (seq, j) = argmin(&leaves);
+    let reference = enumerate(tree);
+    prop_assert_eq!(&reference.actions, &seq);
+    prop_assert_eq!(reference.objective, j);
+    Ok((leaves, (seq, j), reference))
+}
+
 /// Every node of every depth up to the final one: its bound, and its
 /// partial cost plus the root's bound on the rest, at most the best leaf
 /// beneath it; at the final depth the partial cost is that leaf's J.
@@ -333,16 +368,7 @@ proptest! {
         let p = p.with_environment(env).unwrap();
         let tree = ActionTree::new(&p).unwrap();
         prop_assume!(tree.total_leaves() <= 3000);
-        let leaves = all_leaves(&tree);
-        let mut obj = NboObjective::new(&p);
-        for (s, j) in &leaves {
-            let jn = obj.value(&tree.plan_of(s).to_flat(), Parametrization::Controls);
-            prop_assert!((jn - j).abs() <= 1e-12 * jn, "{:?}: tree {} vs NBO {}", s, j, jn);
-        }
-        let (seq, j) = argmin(&leaves);
-        let reference = enumerate(&tree);
-        prop_assert_eq!(&reference.actions, &seq);
-        prop_assert_eq!(reference.objective, j);
+        let (leaves, _, reference) = check_leaves_and_enumeration(&p, &tree)?;
         for order in [ChildOrder::Lexicographic, ChildOrder::PartialCost, ChildOrder::Bound] {
             let s = ExactSettings { method: ExactMethod::BranchAndBound, order, warm_beam: 1, ..ExactSettings::default() };
             let res = exact::solve(&tree, &s).unwrap();
@@ -1570,16 +1596,7 @@ proptest! {
         let sectored = p.uavs.iter().any(|u| u.sensor.footprint.has_sector());
         prop_assert_eq!(tree.lead(), usize::from(!sectored));
         prop_assume!(tree.total_leaves() <= 3000);
-        let leaves = all_leaves(&tree);
-        let mut obj = NboObjective::new(&p);
-        for (s, j) in &leaves {
-            let jn = obj.value(&tree.plan_of(s).to_flat(), Parametrization::Controls);
-            prop_assert!((jn - j).abs() <= 1e-12 * jn, "{:?}: tree {} vs NBO {}", s, j, jn);
-        }
-        let (seq, j) = argmin(&leaves);
-        let reference = enumerate(&tree);
-        prop_assert_eq!(&reference.actions, &seq);
-        prop_assert_eq!(reference.objective, j);
+        let (leaves, (seq, j), reference) = check_leaves_and_enumeration(&p, &tree)?;
         prop_assert_eq!(reference.stats.leaves, tree.total_leaves());
         prop_assert_eq!(reference.stats.nodes_generated, tree.total_nodes());
         let top = brute_top(&tree, &leaves, keep);
