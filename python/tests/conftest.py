@@ -25,15 +25,17 @@ def _cli_path() -> pathlib.Path:
 
 @pytest.fixture(scope="session")
 def cli() -> Any:
-    """Runs the `uavtrack` binary; returns (exit status, stdout, stderr)."""
+    """Runs the `uavtrack` binary with the arguments (anything with a
+    `str`: flags, numbers, paths); returns the completed process."""
     path = _cli_path()
     if not path.exists():
         pytest.skip(f"the uavtrack binary is not built ({path}); run `cargo build --release`")
 
-    def run(*args: str, check: bool = True) -> subprocess.CompletedProcess:
-        p = subprocess.run([str(path), *args], capture_output=True, text=True, timeout=600)
+    def run(*args: Any, check: bool = True) -> subprocess.CompletedProcess:
+        argv = [str(a) for a in args]
+        p = subprocess.run([str(path), *argv], capture_output=True, text=True, timeout=600)
         if check and p.returncode != 0:
-            raise AssertionError(f"uavtrack {' '.join(args)} failed: {p.stderr}")
+            raise AssertionError(f"uavtrack {' '.join(argv)} failed: {p.stderr}")
         return p
 
     return run
@@ -43,7 +45,7 @@ def cli() -> Any:
 def cli_json(cli: Any) -> Any:
     """Runs the binary with `--json` and parses its output."""
 
-    def run(*args: str) -> Any:
+    def run(*args: Any) -> Any:
         return json.loads(cli(*args, "--json").stdout)
 
     return run

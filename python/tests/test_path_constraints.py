@@ -23,17 +23,6 @@ URBAN = REPO / "crates" / "uavtrack" / "src" / "scenario" / "presets" / "urban.t
 TOL = 1e-9
 
 
-@pytest.fixture(scope="module")
-def ut(cli_json: Any) -> Any:
-    """Runs `uavtrack ARGS --json` and parses its output (conftest's
-    `cli_json`)."""
-
-    def run(*args: Any) -> Dict[str, Any]:
-        return cli_json(*map(str, args))
-
-    return run
-
-
 def uav(x: float, y: float, heading: float, speed: float = 20.0, **kw: float) -> Dict[str, Any]:
     d = dict(x=x, y=y, speed=speed, heading_deg=heading, altitude=50.0,
              speed_min=kw.pop("speed_min", 10.0), speed_max=kw.pop("speed_max", 25.0),
@@ -85,8 +74,8 @@ def write(tmp: pathlib.Path, name: str, d: Dict[str, Any], plans=()) -> tuple:
     return sc, files
 
 
-def evaluated(ut, sc: pathlib.Path, plan: pathlib.Path) -> Dict[str, Any]:
-    return ut("evaluate", "--scenario", sc, "--plan", plan)
+def evaluated(cli_json, sc: pathlib.Path, plan: pathlib.Path) -> Dict[str, Any]:
+    return cli_json("evaluate", "--scenario", sc, "--plan", plan)
 
 
 def cli_positions(out: Dict[str, Any]) -> np.ndarray:
@@ -145,7 +134,7 @@ WIND = scenario("wind-drift", [uav(0.0, 0.0, 0.0, speed=10.0, speed_min=5.0)],
     (CROSS_SOON, 10.0),                 # the UAVs meet half-way through step 1
     (WIND, 2.5 - 3.0 / math.sqrt(2.0)),  # the wind pushes the path onto the line y = x
 ])
-def test_samples_clear_but_segment_not(ut, tmp_path, d, expected):
+def test_samples_clear_but_segment_not(cli_json, tmp_path, d, expected):
     sc, (plan,) = write(tmp_path, d["name"], d, [zero_plan(d)])
     env = ref.env_from_dict(d)
     pos = ref.rollout(env, zero_plan(d))
@@ -153,17 +142,17 @@ def test_samples_clear_but_segment_not(ut, tmp_path, d, expected):
     assert ref.sampled_shortfall(env, pos) < 0.0
     chk = ref.check_path(env, pos)
     assert math.isclose(chk.violation, expected, rel_tol=1e-12, abs_tol=1e-12)
-    out = evaluated(ut, sc, plan)
+    out = evaluated(cli_json, sc, plan)
     assert np.allclose(cli_positions(out), pos, rtol=0.0, atol=1e-9)
     assert out["feasible"] is False
     assert_agrees(out, chk, d["name"])
 
 
-def test_wind_is_what_breaks_it(ut, tmp_path):
+def test_wind_is_what_breaks_it(cli_json, tmp_path):
     calm = dict(WIND, name="calm")
     del calm["wind"]
     sc, (plan,) = write(tmp_path, "calm", calm, [zero_plan(calm)])
-    out = evaluated(ut, sc, plan)
+    out = evaluated(cli_json, sc, plan)
     assert out["feasible"] is True and out["violation"] == 0.0
     assert ref.check_plan(ref.env_from_dict(calm), zero_plan(calm)).feasible
 
@@ -187,7 +176,7 @@ MANY = [
 
 
 @pytest.mark.parametrize("d", MANY, ids=[d["name"] for d in MANY])
-def test_evaluate_equals_reference_on_random_plans(ut, tmp_path, d):
+def test_evaluate_equals_reference_on_random_plans(cli_json, tmp_path, d):
     rng = np.random.default_rng(25)
     plans = [zero_plan(d)] + [random_plan(d, rng) for _ in range(40)]
     sc, files = write(tmp_path, d["name"], d, plans)
@@ -196,7 +185,7 @@ def test_evaluate_equals_reference_on_random_plans(ut, tmp_path, d):
     for i, (p, f) in enumerate(zip(plans, files)):
         pos = ref.rollout(env, p)
         chk = ref.check_path(env, pos)
-        out = evaluated(ut, sc, f)
+        out = evaluated(cli_json, sc, f)
         assert np.allclose(cli_positions(out), pos, rtol=0.0, atol=1e-9), f"plan {i}"
         assert_agrees(out, chk, f"{d['name']} plan {i}")
         kinds["feasible" if chk.feasible else "infeasible"] += 1
@@ -226,9 +215,9 @@ def test_segment_cases_in_the_random_plans(tmp_path):
 @pytest.mark.parametrize("d", MANY + [CORNER, CROSS, WIND], ids=lambda d: d["name"])
 @pytest.mark.parametrize("flags", [["--solver", "multistart", "--starts", "4", "--seed", "2"],
                                    ["--solver", "local"]], ids=["multistart", "local"])
-def test_plan_reports_the_reference_violation(ut, tmp_path, d, flags):
+def test_plan_reports_the_reference_violation(cli_json, tmp_path, d, flags):
     sc, _ = write(tmp_path, d["name"], d)
-    out = ut("plan", "--scenario", sc, "--threads", "1", *flags)
+    out = cli_json("plan", "--scenario", sc, "--threads", "1", *flags)
     chk = ref.check_plan(ref.env_from_dict(d), out["controls"])
     assert_agrees(out, chk, d["name"])
     # A feasible plan exists for every one of these scenarios.
@@ -252,9 +241,9 @@ def least_violation_cross_soon() -> float:
 
 @pytest.mark.parametrize("flags", [["--solver", "multistart", "--starts", "4", "--seed", "2"],
                                    ["--solver", "local"]], ids=["multistart", "local"])
-def test_plan_without_a_feasible_plan_reports_its_violation(ut, tmp_path, flags):
+def test_plan_without_a_feasible_plan_reports_its_violation(cli_json, tmp_path, flags):
     sc, _ = write(tmp_path, "cross-soon", CROSS_SOON)
-    out = ut("plan", "--scenario", sc, "--threads", "1", *flags)
+    out = cli_json("plan", "--scenario", sc, "--threads", "1", *flags)
     chk = ref.check_plan(ref.env_from_dict(CROSS_SOON), out["controls"])
     assert_agrees(out, chk, "cross-soon")
     assert out["feasible"] is False
@@ -265,13 +254,13 @@ def test_plan_without_a_feasible_plan_reports_its_violation(ut, tmp_path, flags)
 
 @pytest.mark.parametrize("d", [CORNER, WIND], ids=lambda d: d["name"])
 @pytest.mark.parametrize("solver", ["tree", "beam"])
-def test_discrete_solvers_keep_only_whole_path_feasible_nodes(ut, tmp_path, d, solver):
+def test_discrete_solvers_keep_only_whole_path_feasible_nodes(cli_json, tmp_path, d, solver):
     """The tree (every node, H = 3, 9 actions a step) and the beam return a
     plan whose every segment is clear, though the all-zero plan of the
     action set cuts the disc between two clear samples."""
     sc, _ = write(tmp_path, d["name"], d)
     flags = ["--k", "4"] if solver == "beam" else []
-    out = ut("plan", "--scenario", sc, "--solver", solver, *flags)
+    out = cli_json("plan", "--scenario", sc, "--solver", solver, *flags)
     chk = ref.check_plan(ref.env_from_dict(d), out["controls"])
     assert_agrees(out, chk, d["name"])
     assert out["feasible"] is True and chk.feasible
@@ -282,9 +271,9 @@ def test_discrete_solvers_keep_only_whole_path_feasible_nodes(ut, tmp_path, d, s
 # ---------------------------------------------------------------------------
 
 @pytest.fixture(scope="module")
-def urban_run(ut, tmp_path_factory) -> tuple:
+def urban_run(cli_json, tmp_path_factory) -> tuple:
     out_dir = tmp_path_factory.mktemp("urban")
-    summary = ut("simulate", "--preset", "urban", "--steps", "30", "--threads", "1",
+    summary = cli_json("simulate", "--preset", "urban", "--steps", "30", "--threads", "1",
                  "--out", out_dir)
     with open(out_dir / "steps.csv", newline="") as f:
         rows = list(csv.DictReader(f))

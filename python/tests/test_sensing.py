@@ -40,18 +40,7 @@ def raw(cli: Any) -> Any:
     completed process."""
 
     def run(*args: Any) -> subprocess.CompletedProcess:
-        return cli(*map(str, args), check=False)
-
-    return run
-
-
-@pytest.fixture(scope="module")
-def ut(cli_json: Any) -> Any:
-    """Runs `uavtrack ARGS --json` and parses its output (conftest's
-    `cli_json`)."""
-
-    def run(*args: Any) -> Dict[str, Any]:
-        return cli_json(*map(str, args))
+        return cli(*args, check=False)
 
     return run
 
@@ -151,7 +140,7 @@ def rel(a: float, b: float) -> float:
     return abs(a - b) / max(abs(b), 1e-300)
 
 
-def check_against_reference(ut: Any, tmp: pathlib.Path, name: str, d: Dict[str, Any],
+def check_against_reference(cli_json: Any, tmp: pathlib.Path, name: str, d: Dict[str, Any],
                             plans: Sequence[Any]) -> List[ref.Evaluation]:
     """`evaluate` of every plan equals the reference (objective and step
     costs to 1e-9 relative, the UAV path to 1e-9 m)."""
@@ -159,7 +148,7 @@ def check_against_reference(ut: Any, tmp: pathlib.Path, name: str, d: Dict[str, 
     m = ref.model_from_dict(d)
     out = []
     for i, (p, f) in enumerate(zip(plans, files)):
-        got = ut("evaluate", "--scenario", sc, "--plan", f)
+        got = cli_json("evaluate", "--scenario", sc, "--plan", f)
         want = ref.evaluate(m, p)
         what = f"{name} plan {i}"
         assert rel(got["objective"], want.objective) <= TOL, \
@@ -288,16 +277,16 @@ def test_reference_gnn_is_not_greedy_and_its_gate_is_the_chi_square_quantile():
 
 
 @pytest.mark.parametrize("environment", [False, True])
-def test_reference_equals_evaluate_without_sensing_keys(ut, tmp_path, environment):
+def test_reference_equals_evaluate_without_sensing_keys(cli_json, tmp_path, environment):
     rng = np.random.default_rng(2610 + environment)
     for c in range(12):
         d = random_scenario(rng, f"plain-{int(environment)}-{c}", False, environment)
         plans = [zero_plan(d)] + [random_plan(d, rng) for _ in range(3)]
-        check_against_reference(ut, tmp_path, d["name"], d, plans)
+        check_against_reference(cli_json, tmp_path, d["name"], d, plans)
 
 
 @pytest.mark.parametrize("preset", ["paper", "team", "urban"])
-def test_reference_equals_evaluate_on_the_presets(ut, raw, tmp_path, preset):
+def test_reference_equals_evaluate_on_the_presets(cli_json, raw, tmp_path, preset):
     import tomllib
 
     p = raw("preset", preset)
@@ -305,7 +294,7 @@ def test_reference_equals_evaluate_on_the_presets(ut, raw, tmp_path, preset):
     d = tomllib.loads(p.stdout)
     rng = np.random.default_rng(26)
     plans = [zero_plan(d)] + [random_plan(d, rng) for _ in range(3)]
-    check_against_reference(ut, tmp_path, preset, d, plans)
+    check_against_reference(cli_json, tmp_path, preset, d, plans)
 
 
 # ---------------------------------------------------------------------------
@@ -314,14 +303,14 @@ def test_reference_equals_evaluate_on_the_presets(ut, raw, tmp_path, preset):
 
 
 @pytest.mark.parametrize("environment", [False, True])
-def test_evaluate_equals_reference_on_random_footprint_scenarios(ut, tmp_path, environment):
+def test_evaluate_equals_reference_on_random_footprint_scenarios(cli_json, tmp_path, environment):
     rng = np.random.default_rng(1026 + environment)
     mixed = 0
     n = 40
     for c in range(n):
         d = random_scenario(rng, f"fp-{int(environment)}-{c}", True, environment)
         plans = [zero_plan(d)] + [random_plan(d, rng) for _ in range(3)]
-        evs = check_against_reference(ut, tmp_path, d["name"], d, plans)
+        evs = check_against_reference(cli_json, tmp_path, d["name"], d, plans)
         cov = np.concatenate([e.coverage.ravel() for e in evs])
         mixed += bool(cov.any() and not cov.all())
     # The cases exercise the footprint: most cover some pairs and miss others.
@@ -336,9 +325,9 @@ def _one_step(name: str, tx: float, ty: float, heading: float = 0.0, **sensor: A
     return d, zero_plan(d)
 
 
-def _j(ut: Any, tmp: pathlib.Path, d: Dict[str, Any], plan: Any) -> float:
+def _j(cli_json: Any, tmp: pathlib.Path, d: Dict[str, Any], plan: Any) -> float:
     sc, (f,) = write(tmp, d["name"], d, [plan])
-    return float(ut("evaluate", "--scenario", sc, "--plan", f)["objective"])
+    return float(cli_json("evaluate", "--scenario", sc, "--plan", f)["objective"])
 
 
 def _unseen(d: Dict[str, Any]) -> float:
@@ -354,25 +343,25 @@ def _unseen(d: Dict[str, Any]) -> float:
     return total
 
 
-def test_a_target_just_inside_and_just_outside_max_range(ut, tmp_path):
+def test_a_target_just_inside_and_just_outside_max_range(cli_json, tmp_path):
     eps = 1e-6
     # Step 1: the UAV at (10, 0), the target 150 m ahead of it, +- eps.
     d_in, p = _one_step("range-in", 10.0 + 150.0 - eps, 0.0, max_range=150.0)
     d_out, _ = _one_step("range-out", 10.0 + 150.0 + eps, 0.0, max_range=150.0)
-    j_in, j_out = _j(ut, tmp_path, d_in, p), _j(ut, tmp_path, d_out, p)
+    j_in, j_out = _j(cli_json, tmp_path, d_in, p), _j(cli_json, tmp_path, d_out, p)
     assert rel(j_in, ref.evaluate(ref.model_from_dict(d_in), p).objective) <= TOL
     assert rel(j_out, _unseen(d_out)) <= TOL
     assert j_in < 0.9 * j_out
     # Behind the UAV (fov 360): the range alone decides.
     d_b, _ = _one_step("range-behind", 10.0 - 150.0 + eps, 0.0, max_range=150.0)
-    assert rel(_j(ut, tmp_path, d_b, p), ref.evaluate(ref.model_from_dict(d_b), p).objective) <= TOL
-    assert _j(ut, tmp_path, d_b, p) < 0.9 * _unseen(d_b)
+    assert rel(_j(cli_json, tmp_path, d_b, p), ref.evaluate(ref.model_from_dict(d_b), p).objective) <= TOL
+    assert _j(cli_json, tmp_path, d_b, p) < 0.9 * _unseen(d_b)
     d_b2, _ = _one_step("range-behind-out", 10.0 - 150.0 - eps, 0.0, max_range=150.0)
-    assert rel(_j(ut, tmp_path, d_b2, p), _unseen(d_b2)) <= TOL
+    assert rel(_j(cli_json, tmp_path, d_b2, p), _unseen(d_b2)) <= TOL
 
 
 @pytest.mark.parametrize("heading", [0.0, 30.0, -135.0])
-def test_a_target_just_inside_and_just_outside_the_fov_edge(ut, tmp_path, heading):
+def test_a_target_just_inside_and_just_outside_the_fov_edge(cli_json, tmp_path, heading):
     h = math.radians(heading)
     ux, uy = 10.0 * math.cos(h), 10.0 * math.sin(h)   # the UAV at step 1
     out = {}
@@ -382,7 +371,7 @@ def test_a_target_just_inside_and_just_outside_the_fov_edge(ut, tmp_path, headin
             name = f"fov-{side}-{'l' if edge > 0 else 'r'}-{int(heading)}"
             d, p = _one_step(name, ux + 120.0 * math.cos(a), uy + 120.0 * math.sin(a),
                              heading, fov_deg=90.0)
-            j = _j(ut, tmp_path, d, p)
+            j = _j(cli_json, tmp_path, d, p)
             assert rel(j, ref.evaluate(ref.model_from_dict(d), p).objective) <= TOL, name
             out[(side, edge)] = (j, _unseen(d))
     for edge in (+1, -1):
@@ -392,18 +381,18 @@ def test_a_target_just_inside_and_just_outside_the_fov_edge(ut, tmp_path, headin
         assert rel(j_out, unseen_out) <= TOL
 
 
-def test_fov_center_90_looks_left(ut, tmp_path):
+def test_fov_center_90_looks_left(cli_json, tmp_path):
     got = {}
     for where, (tx, ty) in dict(left=(10.0, 80.0), right=(10.0, -80.0), ahead=(90.0, 0.0),
                                 behind=(-70.0, 0.0)).items():
         d, p = _one_step(f"left-{where}", tx, ty, 0.0, fov_deg=90.0, fov_center_deg=90.0)
-        j = _j(ut, tmp_path, d, p)
+        j = _j(cli_json, tmp_path, d, p)
         assert rel(j, ref.evaluate(ref.model_from_dict(d), p).objective) <= TOL, where
         got[where] = j < 0.9 * _unseen(d)
     assert got == dict(left=True, right=False, ahead=False, behind=False)
 
 
-def test_the_footprint_axis_across_the_180_degree_seam(ut, tmp_path):
+def test_the_footprint_axis_across_the_180_degree_seam(cli_json, tmp_path):
     # Heading 170, axis 170 + 20 = 190 = -170 degrees, fov 20: covers the
     # directions -180..-160, i.e. 180..200 from +x.
     got = {}
@@ -413,13 +402,13 @@ def test_the_footprint_axis_across_the_180_degree_seam(ut, tmp_path):
         ux, uy = 10.0 * math.cos(h), 10.0 * math.sin(h)
         d, p = _one_step(f"seam-{int(deg)}", ux + 60 * math.cos(a), uy + 60 * math.sin(a), 170.0,
                          fov_deg=20.0, fov_center_deg=20.0)
-        j = _j(ut, tmp_path, d, p)
+        j = _j(cli_json, tmp_path, d, p)
         assert rel(j, ref.evaluate(ref.model_from_dict(d), p).objective) <= TOL, deg
         got[deg] = j < 0.9 * _unseen(d)
     assert got == {-175.0: True, 178.0: False, 175.0: False, -155.0: False}
 
 
-def test_the_heading_is_the_one_at_the_measurement_step(ut, tmp_path):
+def test_the_heading_is_the_one_at_the_measurement_step(cli_json, tmp_path):
     # A hard turn in step 0 leaves the UAV at (10, 0) at step 1 with its
     # heading turned by ~32 degrees; a 10-degree footprint straight ahead of
     # the step-1 heading covers a target that the initial heading (0) would
@@ -431,27 +420,27 @@ def test_the_heading_is_the_one_at_the_measurement_step(ut, tmp_path):
     d["target"] = [target(float(x + 80 * math.cos(th)), float(y + 80 * math.sin(th)))]
     want = ref.evaluate(ref.model_from_dict(d), plan)
     assert want.coverage[0, 0, 0]
-    j = _j(ut, tmp_path, d, plan)
+    j = _j(cli_json, tmp_path, d, plan)
     assert rel(j, want.objective) <= TOL
     assert j < 0.9 * _unseen(d)
     # Flown straight, the same target lies 32 degrees off the axis.
-    assert rel(_j(ut, tmp_path, d, zero_plan(d)), _unseen(d)) <= TOL
+    assert rel(_j(cli_json, tmp_path, d, zero_plan(d)), _unseen(d)) <= TOL
 
 
-def test_fov_360_with_max_range_only_covers_every_direction(ut, tmp_path):
+def test_fov_360_with_max_range_only_covers_every_direction(cli_json, tmp_path):
     for deg in (0.0, 90.0, 180.0, -90.0, 135.0):
         a = math.radians(deg)
         d, p = _one_step(f"all-{int(deg)}", 10.0 + 100 * math.cos(a), 100 * math.sin(a),
                          max_range=120.0, fov_deg=360.0, fov_center_deg=37.0)
-        j = _j(ut, tmp_path, d, p)
+        j = _j(cli_json, tmp_path, d, p)
         assert rel(j, ref.evaluate(ref.model_from_dict(d), p).objective) <= TOL
         # As a sensor without any limit.
         d_free, _ = _one_step(f"free-{int(deg)}", 10.0 + 100 * math.cos(a), 100 * math.sin(a))
-        assert rel(j, _j(ut, tmp_path, d_free, p)) <= TOL
+        assert rel(j, _j(cli_json, tmp_path, d_free, p)) <= TOL
 
 
 @pytest.mark.parametrize("pd", [0.5, 0.8])
-def test_pd_is_the_j_of_a_sensor_with_r_over_pd(ut, tmp_path, pd):
+def test_pd_is_the_j_of_a_sensor_with_r_over_pd(cli_json, tmp_path, pd):
     # R / Pd: every standard deviation (floor, range and bearing noise)
     # times 1 / sqrt(Pd).
     rng = np.random.default_rng(int(pd * 100))
@@ -467,12 +456,12 @@ def test_pd_is_the_j_of_a_sensor_with_r_over_pd(ut, tmp_path, pd):
                 u_r["sensor"][k] *= s
         plans = [zero_plan(d), random_plan(d, rng)]
         for i, plan in enumerate(plans):
-            a, b = _j(ut, tmp_path, d_pd, plan), _j(ut, tmp_path, d_r, plan)
+            a, b = _j(cli_json, tmp_path, d_pd, plan), _j(cli_json, tmp_path, d_r, plan)
             assert rel(a, b) <= TOL, (c, i, a, b)
             assert rel(a, ref.evaluate(ref.model_from_dict(d_pd), plan).objective) <= TOL
 
 
-def test_two_uavs_add_only_the_covering_ones_information(ut, tmp_path):
+def test_two_uavs_add_only_the_covering_ones_information(cli_json, tmp_path):
     # UAV 0 looks ahead at the target, UAV 1 looks away from it; the J is
     # that of UAV 0 alone.
     t = target(100.0, 0.0)
@@ -482,9 +471,9 @@ def test_two_uavs_add_only_the_covering_ones_information(ut, tmp_path):
     d1 = scenario("single", [u0], [t], horizon=3)
     rng = np.random.default_rng(3)
     p2 = random_plan(d2, rng)
-    j2 = _j(ut, tmp_path, d2, p2)
+    j2 = _j(cli_json, tmp_path, d2, p2)
     assert rel(j2, ref.evaluate(ref.model_from_dict(d2), p2).objective) <= TOL
-    assert rel(j2, _j(ut, tmp_path, d1, p2[:1])) <= TOL
+    assert rel(j2, _j(cli_json, tmp_path, d1, p2[:1])) <= TOL
 
 
 # ---------------------------------------------------------------------------
@@ -562,14 +551,14 @@ def test_an_unknown_tracker_key_is_named(raw, tmp_path):
     _bad(raw, tmp_path, d, "tracker.gate")
 
 
-def test_good_sensing_keys_are_accepted(ut, tmp_path):
+def test_good_sensing_keys_are_accepted(cli_json, tmp_path):
     d = _base("good", {"max_range": 300.0, "fov_deg": 360.0, "fov_center_deg": -360.0,
                        "detection_probability": 1.0, "clutter_rate": 0.0},
               {"association": "gnn", "gate_probability": 0.5})
     d["uav"][0]["sensor"] = {"max_range": 1e-3, "fov_deg": 1e-3, "detection_probability": 1e-3,
                              "clutter_rate": 2.0}
     sc, (f,) = write(tmp_path, "good", d, [zero_plan(d)])
-    j = ut("evaluate", "--scenario", sc, "--plan", f)["objective"]
+    j = cli_json("evaluate", "--scenario", sc, "--plan", f)["objective"]
     assert rel(j, ref.evaluate(ref.model_from_dict(d), zero_plan(d)).objective) <= TOL
 
 
@@ -578,7 +567,7 @@ def test_good_sensing_keys_are_accepted(ut, tmp_path):
 # ---------------------------------------------------------------------------
 
 
-def test_defaults_written_out_give_the_same_objectives_and_plans(ut, raw, tmp_path):
+def test_defaults_written_out_give_the_same_objectives_and_plans(cli_json, raw, tmp_path):
     import tomllib
 
     for preset in ("paper", "team", "urban"):
@@ -593,14 +582,14 @@ def test_defaults_written_out_give_the_same_objectives_and_plans(ut, raw, tmp_pa
         sd, fd = write(tmp_path, f"{preset}-plain", d, plans)
         se, fe = write(tmp_path, f"{preset}-defaults", e, plans)
         for a, b in zip(fd, fe):
-            ja = ut("evaluate", "--scenario", sd, "--plan", a)
-            jb = ut("evaluate", "--scenario", se, "--plan", b)
+            ja = cli_json("evaluate", "--scenario", sd, "--plan", a)
+            jb = cli_json("evaluate", "--scenario", se, "--plan", b)
             assert ja["objective"] == jb["objective"], preset
             assert ja["step_costs"] == jb["step_costs"], preset
         h = ["--horizon", "3"]
         for solver in ("tree", "local"):
-            pa = ut("plan", "--scenario", sd, "--solver", solver, *h)
-            pb = ut("plan", "--scenario", se, "--solver", solver, *h)
+            pa = cli_json("plan", "--scenario", sd, "--solver", solver, *h)
+            pb = cli_json("plan", "--scenario", se, "--solver", solver, *h)
             assert pa["objective"] == pb["objective"], (preset, solver)
             assert pa["controls"] == pb["controls"], (preset, solver)
 
@@ -643,11 +632,11 @@ def crossing(name: str = "crossing", clutter: float = 1.5, pd: float = 0.8,
     return d
 
 
-def simulate(ut: Any, tmp: pathlib.Path, d: Dict[str, Any], steps: int, run: int = 0,
+def simulate(cli_json: Any, tmp: pathlib.Path, d: Dict[str, Any], steps: int, run: int = 0,
              solver: str = "local") -> tuple:
     sc, _ = write(tmp, d["name"], d)
     out = tmp / f"{d['name']}-sim-{run}"
-    summary = ut("simulate", "--scenario", sc, "--steps", steps, "--seed", 1, "--run", run,
+    summary = cli_json("simulate", "--scenario", sc, "--steps", steps, "--seed", 1, "--run", run,
                  "--solver", solver, "--out", out)
     return summary, read_csv(out / "steps.csv")
 
@@ -676,9 +665,9 @@ def check_metrics(rows: List[Dict[str, str]], n_targets: int) -> Dict[str, List[
     return out
 
 
-def test_closed_loop_metrics_equal_the_reference_with_gnn_and_clutter(ut, tmp_path):
+def test_closed_loop_metrics_equal_the_reference_with_gnn_and_clutter(cli_json, tmp_path):
     d = crossing()
-    summary, rows = simulate(ut, tmp_path, d, 25)
+    summary, rows = simulate(cli_json, tmp_path, d, 25)
     per = check_metrics(rows, 2)
     # Detections are missed (Pd = 0.8, footprints) and clutter exists.
     ms = [v for v in per["missed_share"] if not math.isnan(v)]
@@ -689,19 +678,19 @@ def test_closed_loop_metrics_equal_the_reference_with_gnn_and_clutter(ut, tmp_pa
         assert summary["false_updates"] == int(np.nansum(per["false_updates"]))
 
 
-def test_per_run_metrics_agree_with_the_per_step_tables(ut, tmp_path):
+def test_per_run_metrics_agree_with_the_per_step_tables(cli_json, tmp_path):
     d = crossing("crossing-mc")
     sc, _ = write(tmp_path, d["name"], d)
     steps = 15
     mc = tmp_path / "mc"
-    ut("montecarlo", "--scenario", sc, "--runs", 2, "--steps", steps, "--seed", 1,
+    cli_json("montecarlo", "--scenario", sc, "--runs", 2, "--steps", steps, "--seed", 1,
        "--solver", "local", "--out", mc, "--quiet")
     runs = read_csv(mc / "runs.csv")
     assert len(runs) == 2
     for r, row in enumerate(runs):
         for col in METRICS:
             assert col in row, f"runs.csv has no column {col}: {list(row)}"
-        _, st = simulate(ut, tmp_path, d, steps, run=r)
+        _, st = simulate(cli_json, tmp_path, d, steps, run=r)
         per = check_metrics(st, 2)
         assert abs(float(row["ospa_m"]) - float(np.mean(per["ospa_m"]))) <= 1e-6, r
         assert int(float(row["swaps"])) == int(sum(per["swaps"])), r
@@ -713,16 +702,16 @@ def test_per_run_metrics_agree_with_the_per_step_tables(ut, tmp_path):
                    float(np.mean([float(x["mean_error_m"]) for x in st[1:]]))) <= 1e-6
 
 
-def test_with_pd_one_known_labels_and_no_clutter_nothing_is_missed(ut, tmp_path):
+def test_with_pd_one_known_labels_and_no_clutter_nothing_is_missed(cli_json, tmp_path):
     d = crossing("labelled", clutter=0.0, pd=1.0, association="known", max_range=None,
                  fov=360.0)
-    _, rows = simulate(ut, tmp_path, d, 10)
+    _, rows = simulate(cli_json, tmp_path, d, 10)
     per = check_metrics(rows, 2)
     assert all(v == 0.0 or math.isnan(v) for v in per["missed_share"])
     assert all(v == 0.0 or math.isnan(v) for v in per["false_updates"])
 
 
-def test_the_missed_share_follows_pd(ut, tmp_path):
+def test_the_missed_share_follows_pd(cli_json, tmp_path):
     # Every target always inside every footprint (no limits), Pd = 0.6,
     # labelled: the missed share of 2 UAVs x 2 targets x N steps is
     # binomial around 0.4.
@@ -731,7 +720,7 @@ def test_the_missed_share_follows_pd(ut, tmp_path):
     sc, _ = write(tmp_path, d["name"], d)
     mc = tmp_path / "pd-mc"
     steps, runs = 40, 5
-    ut("montecarlo", "--scenario", sc, "--runs", runs, "--steps", steps, "--seed", 1,
+    cli_json("montecarlo", "--scenario", sc, "--runs", runs, "--steps", steps, "--seed", 1,
        "--solver", "tree", "--out", mc, "--quiet")
     share = float(np.mean([float(r["missed_share"]) for r in read_csv(mc / "runs.csv")]))
     n = 4 * steps * runs
