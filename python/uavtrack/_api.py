@@ -525,16 +525,8 @@ BUILD_FIELDS: Tuple[str, ...] = (
     "targets",
 )
 
-_SENSOR_KEYS = (
-    "range_noise",
-    "bearing_noise",
-    "floor",
-    "max_range",
-    "fov_deg",
-    "fov_center_deg",
-    "detection_probability",
-    "clutter_rate",
-)
+# The keys of a `[uav.sensor]` table, from the library's parser.
+_SENSOR_KEYS = tuple(_native.SENSOR_KEYS)
 
 
 def _uav_record(rec: Mapping[str, Any], where: str) -> Dict[str, Any]:

@@ -7,6 +7,7 @@ import numpy as np
 import numpy.typing as npt
 
 __version__: str
+SENSOR_KEYS: List[str]
 __all__ = [
     "NativeScenario",
     "plan",
@@ -18,6 +19,7 @@ __all__ = [
     "run_seed",
     "_panic_for_test",
     "__version__",
+    "SENSOR_KEYS",
 ]
 
 @final

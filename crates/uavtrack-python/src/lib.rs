@@ -909,5 +909,6 @@ fn _uavtrack(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_seed, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("SENSOR_KEYS", uavtrack::scenario::SENSOR_KEYS.to_vec())?;
     Ok(())
 }

@@ -10,6 +10,7 @@ pub mod limits;
 mod parse;
 pub mod presets;
 
+pub use parse::SENSOR_KEYS;
 pub(crate) use parse::num as parse_num;
 
 use crate::error::InputError;

@@ -12,6 +12,19 @@ use crate::problem::{
 use nalgebra::{Vector2, Vector4};
 use toml::{Table, Value};
 
+/// The keys of a `[uav.sensor]` table (the noise model and the footprint
+/// keys of spec §10), in the order of the spec.
+pub const SENSOR_KEYS: &[&str] = &[
+    "range_noise",
+    "bearing_noise",
+    "floor",
+    "max_range",
+    "fov_deg",
+    "fov_center_deg",
+    "detection_probability",
+    "clutter_rate",
+];
+
 /// Reads keys of one TOML table, remembering which were used so unknown keys
 /// can be reported.
 struct Section<'a> {
@@ -495,16 +508,7 @@ pub(super) fn parse(text: &str) -> Result<Scenario, InputError> {
             Some(st) => {
                 let d = SensorParams::default();
                 let mut ss = Section::new(format!("uav[{j}].sensor"), st);
-                ss.known(&[
-                    "range_noise",
-                    "bearing_noise",
-                    "floor",
-                    "max_range",
-                    "fov_deg",
-                    "fov_center_deg",
-                    "detection_probability",
-                    "clutter_rate",
-                ])?;
+                ss.known(SENSOR_KEYS)?;
                 let read = |ss: &mut Section,
                             name: &'static str,
                             default: f64|
