@@ -26,7 +26,9 @@ Used by test_path_constraints.py against `uavtrack evaluate`, `plan` and
 
 from __future__ import annotations
 
+import json
 import math
+import pathlib
 import tomllib
 from dataclasses import dataclass, field
 from typing import Any, Dict, List, Optional, Sequence
@@ -239,3 +241,18 @@ def to_toml(d: Dict[str, Any]) -> str:
                     if isinstance(b, dict):
                         out += [f"[{k}.{a}]"] + [f"{x} = {_fmt(y)}" for x, y in b.items()]
     return "\n".join(out) + "\n"
+
+
+def write(tmp: pathlib.Path, name: str, d: Dict[str, Any],
+          plans: Sequence[Any] = ()) -> tuple:
+    """Writes the scenario `d` as `tmp/NAME.toml` and each plan's controls
+    as `tmp/NAME-plan-I.json`; returns the scenario's path and the plans'
+    paths (the files the command line reads)."""
+    sc = tmp / f"{name}.toml"
+    sc.write_text(to_toml(d))
+    files = []
+    for i, p in enumerate(plans):
+        f = tmp / f"{name}-plan-{i}.json"
+        f.write_text(json.dumps({"controls": p}))
+        files.append(f)
+    return sc, files

@@ -8,7 +8,6 @@ steps.csv."""
 from __future__ import annotations
 
 import csv
-import json
 import math
 import pathlib
 from typing import Any, Dict, List
@@ -17,6 +16,7 @@ import numpy as np
 import pytest
 
 import path_constraints_ref as ref
+from path_constraints_ref import write
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
 URBAN = REPO / "crates" / "uavtrack" / "src" / "scenario" / "presets" / "urban.toml"
@@ -61,17 +61,6 @@ def random_plan(d: Dict[str, Any], rng: np.random.Generator):
     return [[{"accel": float(rng.uniform(-u["accel_max"], u["accel_max"])),
               "bank_deg": float(rng.uniform(-u["bank_max_deg"], u["bank_max_deg"]))}
              for _ in range(d["horizon"])] for u in d["uav"]]
-
-
-def write(tmp: pathlib.Path, name: str, d: Dict[str, Any], plans=()) -> tuple:
-    sc = tmp / f"{name}.toml"
-    sc.write_text(ref.to_toml(d))
-    files = []
-    for i, p in enumerate(plans):
-        f = tmp / f"{name}-plan-{i}.json"
-        f.write_text(json.dumps({"controls": p}))
-        files.append(f)
-    return sc, files
 
 
 def evaluated(cli_json, sc: pathlib.Path, plan: pathlib.Path) -> Dict[str, Any]:

@@ -28,7 +28,7 @@ import numpy as np
 import pytest
 
 import sensing_ref as ref
-from path_constraints_ref import to_toml
+from path_constraints_ref import to_toml, write
 
 DATA = pathlib.Path(__file__).resolve().parent / "data" / "closed_loop_today"
 TOL = 1e-9
@@ -122,18 +122,6 @@ def random_scenario(rng: np.random.Generator, name: str, footprint: bool,
                              for _ in range(int(rng.integers(1, 4)))]
     return scenario(name, uavs, targets, horizon=int(rng.integers(2, 7)),
                     dt=float(rng.choice([0.5, 1.0, 2.0])), **extra)
-
-
-def write(tmp: pathlib.Path, name: str, d: Dict[str, Any],
-          plans: Sequence[Any] = ()) -> tuple:
-    sc = tmp / f"{name}.toml"
-    sc.write_text(to_toml(d))
-    files = []
-    for i, p in enumerate(plans):
-        f = tmp / f"{name}-plan-{i}.json"
-        f.write_text(json.dumps({"controls": p}))
-        files.append(f)
-    return sc, files
 
 
 def rel(a: float, b: float) -> float:
