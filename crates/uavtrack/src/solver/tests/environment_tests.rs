@@ -1,7 +1,7 @@
 //! The continuous solvers with occluders, no-fly discs and a separation
 //! (spec §9): every result is checked against the exact model.
 
-use super::solver_tests::problem;
+use super::solver_tests::{assert_same_starts, problem};
 use crate::model::environment::{Environment, Obstacle};
 use crate::objective::{NboObjective, Parametrization};
 use crate::plan::Plan;
@@ -366,13 +366,9 @@ fn one_shot_plans_are_polished_by_default_and_warm_ones_are_not() {
         },
         None,
     );
-    assert_eq!(two.best, a.best);
+    assert_same_starts(&a, &two, "1 vs 2 threads");
     assert_eq!(two.best_result().x, a.best_result().x);
     assert_eq!(two.total_evaluations, a.total_evaluations);
-    for (sa, sb) in a.starts.iter().zip(&two.starts) {
-        assert_eq!(sa.result.x, sb.result.x);
-        assert_eq!(sa.result.evaluations, sb.result.evaluations);
-    }
     // A first start given: the default polishes none.
     let first = vec![0.0; p.dim()];
     let w = multistart(&p, &d, Some(&first));
@@ -522,15 +518,7 @@ fn screened_multistart_is_exact_and_independent_of_threads() {
     let a = run(1, ms.refined_starts);
     for threads in [2, 3] {
         let b = run(threads, ms.refined_starts);
-        assert_eq!(a.best, b.best, "{threads} threads");
-        assert_eq!(a.starts.len(), b.starts.len());
-        for (sa, sb) in a.starts.iter().zip(&b.starts) {
-            assert_eq!(sa.index, sb.index);
-            assert_eq!(sa.result.x, sb.result.x);
-            assert_eq!(sa.result.objective.to_bits(), sb.result.objective.to_bits());
-            assert_eq!(sa.result.evaluations, sb.result.evaluations);
-            assert_eq!(sa.result.status, sb.result.status);
-        }
+        assert_same_starts(&a, &b, &format!("{threads} threads"));
     }
     // The screened starts end after their first stage.
     let screened = a

@@ -66,6 +66,27 @@ pos_std = 8.0
 vel_std = 1.0
 "#;
 
+/// Two multi-start runs of one problem and settings (on different thread
+/// counts) are the same start by start: index, initial plan, final plan,
+/// objective bits, iterations, evaluations and status, and the same best.
+pub(crate) fn assert_same_starts(a: &MultistartResult, b: &MultistartResult, what: &str) {
+    assert_eq!(a.best, b.best, "{what}");
+    assert_eq!(a.starts.len(), b.starts.len(), "{what}");
+    for (sa, sb) in a.starts.iter().zip(&b.starts) {
+        assert_eq!(sa.index, sb.index, "{what}");
+        assert_eq!(sa.initial, sb.initial, "{what}");
+        assert_eq!(sa.result.x, sb.result.x, "{what}");
+        assert_eq!(
+            sa.result.objective.to_bits(),
+            sb.result.objective.to_bits(),
+            "{what}"
+        );
+        assert_eq!(sa.result.iterations, sb.result.iterations, "{what}");
+        assert_eq!(sa.result.evaluations, sb.result.evaluations, "{what}");
+        assert_eq!(sa.result.status, sb.result.status, "{what}");
+    }
+}
+
 pub(crate) fn problem(name: &str) -> Problem {
     match name {
         "chase" => Scenario::from_toml_str(CHASE).unwrap().problem,
@@ -222,15 +243,7 @@ fn multistart_is_bit_identical_with_one_and_two_threads() {
         pool.install(|| multistart(&p, &ms, None))
     };
     let (a, b) = (run(1), run(2));
-    assert_eq!(a.best, b.best);
-    for (sa, sb) in a.starts.iter().zip(&b.starts) {
-        assert_eq!(sa.initial, sb.initial);
-        assert_eq!(sa.result.x, sb.result.x);
-        assert_eq!(sa.result.objective.to_bits(), sb.result.objective.to_bits());
-        assert_eq!(sa.result.iterations, sb.result.iterations);
-        assert_eq!(sa.result.evaluations, sb.result.evaluations);
-        assert_eq!(sa.result.status, sb.result.status);
-    }
+    assert_same_starts(&a, &b, "1 vs 2 threads");
     // The settings' own pool gives the same answer.
     let c = multistart(
         &p,
