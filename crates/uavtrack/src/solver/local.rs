@@ -421,6 +421,28 @@ impl LocalResult {
             Rank::of(other.objective, other.violation, other.keeps_margin),
         )
     }
+
+    /// The result of two solves of one start run one after the other:
+    /// `other` if it is [better](Self::better_than), else `self`, with the
+    /// iterations, evaluations, stages and time of both.
+    fn or_better(self, other: LocalResult) -> LocalResult {
+        let (iterations, evaluations, stages, time) = (
+            self.iterations + other.iterations,
+            self.evaluations + other.evaluations,
+            self.stages + other.stages,
+            self.time + other.time,
+        );
+        let mut best = if other.better_than(&self) {
+            other
+        } else {
+            self
+        };
+        best.iterations = iterations;
+        best.evaluations = evaluations;
+        best.stages = stages;
+        best.time = time;
+        best
+    }
 }
 
 /// What [`LocalResult::better_than`] compares.
@@ -746,18 +768,7 @@ impl LocalSolver {
             // continuation from the same start, its last stages with the
             // full iteration budget, the better of both kept.
             let cold = self.solve_staged(x0, deadline, Begin::Cold, self.settings.max_iter);
-            let (iterations, evaluations, stages) = (
-                r.iterations + cold.iterations,
-                r.evaluations + cold.evaluations,
-                r.stages + cold.stages,
-            );
-            let time = r.time + cold.time;
-            let mut best = if cold.better_than(&r) { cold } else { r };
-            best.iterations = iterations;
-            best.evaluations = evaluations;
-            best.stages = stages;
-            best.time = time;
-            best
+            r.or_better(cold)
         } else {
             let s = &self.settings;
             let (tolerance, max_iter) = (s.tolerance, s.max_iter);
@@ -869,20 +880,7 @@ impl LocalSolver {
             } else {
                 let pen = self.last_penalty.take();
                 let exact = self.solve_staged(&fine.x, deadline, Begin::Polish(pen.as_ref()), iter);
-                let (iterations, evaluations, stages) = (
-                    fine.iterations + exact.iterations,
-                    fine.evaluations + exact.evaluations,
-                    fine.stages + exact.stages,
-                );
-                let mut best = if fine.better_than(&exact) {
-                    fine
-                } else {
-                    exact
-                };
-                best.iterations = iterations;
-                best.evaluations = evaluations;
-                best.stages = stages;
-                best
+                exact.or_better(fine)
             }
         } else {
             self.solve_staged(x0, deadline, Begin::Polish(penalty), iter)
